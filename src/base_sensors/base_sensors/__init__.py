@@ -1,0 +1,1 @@
+"""Base accelerometer and clinometer acquisition with moving-average filtering (thesis section 6.3)."""

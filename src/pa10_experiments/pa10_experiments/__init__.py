@@ -1,0 +1,1 @@
+"""The pa10 command: experiments, MCAP bags, analysis, campaigns."""

@@ -1,0 +1,1 @@
+"""Simulated PA10-6CE on its moving base: the plant node."""
