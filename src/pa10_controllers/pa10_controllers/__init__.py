@@ -1,1 +1,25 @@
-"""Every joint controller of Wronka (2010) and a ROS 2 node that runs and switches them."""
+"""Every joint controller of Wronka (2010) and a ROS 2 node that runs and switches them.
+
+    from pa10_controllers import make_controller, make_trajectory
+    law = make_controller("W-B_FULL_adap", trajectory=make_trajectory("sine"))
+    result = law.compute(t, q, qd)          # result.torque_nm (6,) joint N m
+
+The library never imports rclpy; the node is pa10_controllers.node.
+"""
+from .config import ControllerConfig, load_data
+from .errors import ControllerError
+from .gravity import GRAVITY_SOURCES
+from .laws import (FEEDBACKS, MODEL_STATES, MODELS, ControlResult, Controller, ControllerState,
+                   LawSpec, aliases, canonical_name, controller_names, make_controller, spec)
+from .safety import SAFE_COMMANDS, safe_torque
+from .switching import LawSwitch
+from .trajectories import Trajectory, make_trajectory, trajectory_names
+from .velocity_filter import VelocityFilter
+
+__all__ = [
+    "ControlResult", "Controller", "ControllerConfig", "ControllerError", "ControllerState",
+    "FEEDBACKS", "GRAVITY_SOURCES", "LawSpec", "LawSwitch", "MODELS", "MODEL_STATES",
+    "SAFE_COMMANDS", "Trajectory", "VelocityFilter", "aliases", "canonical_name",
+    "controller_names", "load_data", "make_controller", "make_trajectory", "safe_torque", "spec",
+    "trajectory_names",
+]

@@ -1,1 +1,17 @@
-"""Rigid-body dynamics of the Mitsubishi PA10-6CE on a fixed or moving base (Wronka 2010), on Pinocchio."""
+"""Rigid-body dynamics of the Mitsubishi PA10-6CE on a fixed or moving base (Wronka 2010), on Pinocchio.
+
+    from pa10_dynamics import PA10Model, BaseMotion
+    m = PA10Model()
+    m.inverse_dynamics(q, qd, qdd, base=BaseMotion.from_roll_pitch(0.1, 0.0, roll_rate=0.3))
+"""
+from .base_motion import BaseMotion
+from .errors import DynamicsError, ParameterError
+from .friction import FrictionTable, JointFriction
+from .model import ModelTerms, PA10Model, PlatformTerms, build_pinocchio_model, dh_transform
+from .parameters import JOINT_NAMES, LinkInertia, PA10Parameters
+
+__all__ = [
+    "BaseMotion", "DynamicsError", "FrictionTable", "JOINT_NAMES", "JointFriction", "LinkInertia",
+    "ModelTerms", "PA10Model", "PA10Parameters", "ParameterError", "PlatformTerms",
+    "build_pinocchio_model", "dh_transform",
+]

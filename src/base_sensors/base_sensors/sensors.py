@@ -1,0 +1,380 @@
+"""Base sensor acquisition: ADC sources, zero reference and moving average (Wronka 2010, 6.3-6.4).
+
+The platform carries, at its centre, a 3-axis accelerometer (+-1 g) and a roll/pitch clinometer
+(+-45 deg, time constant 0.3 s), read by a 14-bit ADC at 1 kHz. The resource manager keeps the
+samples and answers each request with the moving average of the last n_avg = 16; the 500 Hz arm
+loop asks every second ADC sample. Before each experiment 1 s of samples, platform level, sets the
+zero reference.
+
+Shape of the code:
+
+- ``AdcSource``: what an ADC board does: ``acquire(until_s)`` returns every sample taken since the
+  previous call, as raw integer codes per channel. A real board sits behind this interface.
+- ``SimulatedAdcSource``: the emulated sensors and ADC, fed with the TRUE platform-centre motion
+  through ``observe(t_s, rotation_platform_in_world, linear_acceleration_in_world)``.
+- ``BaseSensorFilter``: the resource manager: decodes codes to physical units, takes the zero
+  reference (``calibrate()``), serves ``read(t_s)``. Identical for simulated and real sources.
+
+Units: SI; accelerometer channels carry the specific force f = R^T (a - g) in the platform frame
+[m/s^2] (a level platform at rest reads (0, 0, +g)); clinometer channels roll and pitch [rad]
+(the platform's own roll and pitch, A_p = Rz(yaw) Ry(pitch) Rx(roll), eq. 7.33).
+"""
+from __future__ import annotations
+
+import abc
+import math
+from collections import deque
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+import yaml
+
+CHANNEL_NAMES = ("accel_x", "accel_y", "accel_z", "roll", "pitch")
+
+
+class SensorError(ValueError):
+    """Any bad input or misuse of the base_sensors library."""
+
+
+def _finite_array(value, name: str, shape: tuple) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != shape:
+        raise SensorError(f"{name} must have shape {shape}, got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise SensorError(f"{name} must be finite, got {array.tolist()}")
+    return array
+
+
+def n_avg_check(value) -> int:
+    """A moving-average length: an integer >= 1."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise SensorError(f"moving_average_samples must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class AdcChannel:
+    """One ADC channel: the physical range its codes span, its noise and its level reading.
+
+    minimum, maximum: physical values of the lowest and highest code edges (unit ``unit``).
+    level_value: what the channel reads with the platform level and still (zero reference).
+    noise_std: white noise per sample; bias: constant raw offset (removed by the zero reference).
+    """
+
+    name: str
+    unit: str
+    minimum: float
+    maximum: float
+    level_value: float
+    noise_std: float
+    bias: float
+
+    def __post_init__(self):
+        for field in ("minimum", "maximum", "level_value", "noise_std", "bias"):
+            if not math.isfinite(getattr(self, field)):
+                raise SensorError(f"channel {self.name}: {field} must be finite")
+        if not self.maximum > self.minimum:
+            raise SensorError(f"channel {self.name}: maximum must exceed minimum")
+        if self.noise_std < 0.0:
+            raise SensorError(f"channel {self.name}: noise_std must be >= 0")
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Every number of the sensor chain (data/sensors.yaml, thesis section 6.3-6.4)."""
+
+    gravity_m_s2: float
+    adc_bits: int
+    sample_rate_hz: float
+    moving_average_samples: int
+    zero_reference_duration_s: float
+    clinometer_time_constant_s: float
+    channels: tuple
+
+    def __post_init__(self):
+        if self.adc_bits < 1 or self.adc_bits > 31:
+            raise SensorError(f"adc_bits must be in 1..31, got {self.adc_bits}")
+        if not self.sample_rate_hz > 0.0:
+            raise SensorError(f"sample_rate_hz must be > 0, got {self.sample_rate_hz}")
+        n_avg_check(self.moving_average_samples)
+        if not self.zero_reference_duration_s > 0.0:
+            raise SensorError("zero_reference_duration_s must be > 0")
+        if not self.clinometer_time_constant_s >= 0.0:
+            raise SensorError("clinometer_time_constant_s must be >= 0")
+        names = tuple(channel.name for channel in self.channels)
+        if names != CHANNEL_NAMES:
+            raise SensorError(f"channels must be {CHANNEL_NAMES} in that order, got {names}")
+
+    @classmethod
+    def load(cls, path=None, **overrides) -> "SensorConfig":
+        """Read data/sensors.yaml (or ``path``); keyword overrides replace top-level fields."""
+        if path is None:
+            text = resources.files("base_sensors").joinpath("data/sensors.yaml").read_text()
+        else:
+            with open(path, encoding="utf-8") as stream:
+                text = stream.read()
+        data = yaml.safe_load(text)
+        fields = dict(
+            gravity_m_s2=float(data["gravity_m_s2"]),
+            adc_bits=int(data["adc"]["bits"]),
+            sample_rate_hz=float(data["adc"]["sample_rate_hz"]),
+            moving_average_samples=int(data["moving_average_samples"]),
+            zero_reference_duration_s=float(data["zero_reference_duration_s"]),
+            clinometer_time_constant_s=float(data["clinometer_time_constant_s"]),
+            channels=tuple(
+                AdcChannel(**{key: (value if key in ("name", "unit") else float(value))
+                              for key, value in channel.items()})
+                for channel in data["channels"]),
+        )
+        unknown = set(overrides) - set(fields)
+        if unknown:
+            raise SensorError(f"unknown SensorConfig field(s) {sorted(unknown)}; "
+                              f"valid: {sorted(fields)}")
+        fields.update(overrides)
+        return cls(**fields)
+
+    @property
+    def sample_period_s(self) -> float:
+        return 1.0 / self.sample_rate_hz
+
+    @property
+    def codes(self) -> int:
+        """Number of ADC codes, 2**bits."""
+        return 2 ** self.adc_bits
+
+    @property
+    def minimum(self) -> np.ndarray:
+        return np.array([channel.minimum for channel in self.channels])
+
+    @property
+    def maximum(self) -> np.ndarray:
+        return np.array([channel.maximum for channel in self.channels])
+
+    @property
+    def quantisation_step(self) -> np.ndarray:
+        """(5,) physical size of one ADC code per channel."""
+        return (self.maximum - self.minimum) / self.codes
+
+    @property
+    def noise_std(self) -> np.ndarray:
+        return np.array([channel.noise_std for channel in self.channels])
+
+    @property
+    def level_value(self) -> np.ndarray:
+        return np.array([channel.level_value for channel in self.channels])
+
+    def reading_variance(self, moving_average_samples: int | None = None) -> np.ndarray:
+        """(5,) variance of one served reading: white noise plus quantisation (step^2 / 12) per
+        sample, averaged over n_avg independent samples (default: the configured n_avg).
+        Excludes the clinometer lag, which is a bias, not a noise."""
+        n_avg = self.moving_average_samples if moving_average_samples is None else n_avg_check(
+            moving_average_samples)
+        per_sample = self.noise_std ** 2 + self.quantisation_step ** 2 / 12.0
+        return per_sample / n_avg
+
+    def encode(self, values: np.ndarray) -> np.ndarray:
+        """Physical values (n, 5) -> ADC codes (n, 5), clipped to the range (saturation)."""
+        codes = np.floor((values - self.minimum) / self.quantisation_step)
+        return np.clip(codes, 0, self.codes - 1).astype(np.int64)
+
+    def decode(self, codes: np.ndarray) -> np.ndarray:
+        """ADC codes (n, 5) -> physical values at the code centres (n, 5)."""
+        return self.minimum + (np.asarray(codes, dtype=float) + 0.5) * self.quantisation_step
+
+
+@dataclass(frozen=True)
+class AdcBlock:
+    """Samples returned by one ``AdcSource.acquire`` call.
+
+    index: (n,) integer sample numbers (sample time = index * sample period, seconds);
+    codes: (n, 5) raw ADC codes in CHANNEL_NAMES order.
+    """
+
+    index: np.ndarray
+    codes: np.ndarray
+
+
+class AdcSource(abc.ABC):
+    """An ADC board sampling the five base-sensor channels at a fixed rate."""
+
+    config: SensorConfig
+
+    @abc.abstractmethod
+    def acquire(self, until_s: float) -> AdcBlock:
+        """Every sample taken after the previous call, up to and including time ``until_s`` [s]."""
+
+
+def roll_pitch_from_rotation(rotation_platform_in_world: np.ndarray) -> tuple:
+    """Roll and pitch [rad] of R = Rz(yaw) Ry(pitch) Rx(roll) (section 3.1, eq. 7.33)."""
+    r = rotation_platform_in_world
+    pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
+    roll = math.atan2(r[2, 1], r[2, 2])
+    return roll, pitch
+
+
+class SimulatedAdcSource(AdcSource):
+    """Accelerometer, clinometer and 14-bit ADC emulated from the true platform-centre motion.
+
+    Sample k is taken at t = k / sample_rate. The channels see, at that time:
+    - accelerometer: specific force f = R^T (a - g) [m/s^2], platform frame, g = (0, 0, -g);
+    - clinometer: roll and pitch of R through a first-order lag, time constant 0.3 s (6.3),
+      discretised exactly per sample (y += (1 - exp(-T/tau)) (x - y)). Modelled as measuring the
+      geometric tilt (a simplification: a real electrolytic clinometer also feels acceleration);
+    then a constant bias, white Gaussian noise and 14-bit quantisation with saturation.
+
+    Between two observations the truth is interpolated linearly; before ``experiment_start_s``
+    (default 0 s) the platform is level and still (the zero-reference period of 6.4). Sampling
+    starts at ``start_s`` (default -1 s, so the zero reference second precedes the run).
+    Deterministic for a given ``rng``.
+    """
+
+    def __init__(self, rng: np.random.Generator, config: SensorConfig | None = None,
+                 start_s: float = -1.0, experiment_start_s: float = 0.0):
+        if not isinstance(rng, np.random.Generator):
+            raise SensorError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        self.config = config if config is not None else SensorConfig.load()
+        if not (math.isfinite(start_s) and math.isfinite(experiment_start_s)):
+            raise SensorError("start_s and experiment_start_s must be finite")
+        if start_s > experiment_start_s:
+            raise SensorError("start_s must not be after experiment_start_s")
+        self._rng = rng
+        self._period = self.config.sample_period_s
+        self._next_index = math.ceil(start_s / self._period - 1e-9)
+        self._experiment_start_s = float(experiment_start_s)
+        g = self.config.gravity_m_s2
+        self._level_truth = np.array([0.0, 0.0, g, 0.0, 0.0])  # f_x, f_y, f_z, roll, pitch
+        # Truth samples (t, values): the last two observations bracket the sampling instants.
+        self._previous = (-math.inf, self._level_truth)
+        self._latest = None
+        self._lag_state = np.zeros(2)  # clinometer output, starts level
+        tau = self.config.clinometer_time_constant_s
+        self._lag_gain = 1.0 if tau == 0.0 else 1.0 - math.exp(-self._period / tau)
+        self._bias = np.array([channel.bias for channel in self.config.channels])
+
+    def observe(self, t_s: float, rotation_platform_in_world, linear_acceleration_in_world):
+        """Record the true platform-centre motion at time ``t_s`` [s]: rotation (3, 3) platform
+        in world, linear acceleration (3,) of the centre in world [m/s^2]. Times must increase."""
+        if not math.isfinite(t_s):
+            raise SensorError(f"t_s must be finite, got {t_s}")
+        rotation = _finite_array(rotation_platform_in_world, "rotation_platform_in_world", (3, 3))
+        if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6):
+            raise SensorError("rotation_platform_in_world must be a rotation matrix")
+        acceleration = _finite_array(linear_acceleration_in_world,
+                                     "linear_acceleration_in_world", (3,))
+        if self._latest is not None and t_s <= self._latest[0]:
+            raise SensorError(f"observation times must increase: {t_s} after {self._latest[0]}")
+        gravity_in_world = np.array([0.0, 0.0, -self.config.gravity_m_s2])
+        specific_force = rotation.T @ (acceleration - gravity_in_world)
+        roll, pitch = roll_pitch_from_rotation(rotation)
+        values = np.array([*specific_force, roll, pitch])
+        if self._latest is None:
+            # The level, still pre-experiment state holds until the experiment starts.
+            self._previous = (min(self._experiment_start_s, t_s), self._level_truth)
+        else:
+            self._previous = self._latest
+        self._latest = (float(t_s), values)
+
+    def _truth(self, t: float) -> np.ndarray:
+        if self._latest is None or t <= self._previous[0]:
+            return self._level_truth
+        (t0, v0), (t1, v1) = self._previous, self._latest
+        weight = (t - t0) / (t1 - t0)
+        return v0 + weight * (v1 - v0)
+
+    def acquire(self, until_s: float) -> AdcBlock:
+        if not math.isfinite(until_s):
+            raise SensorError(f"until_s must be finite, got {until_s}")
+        last_index = math.floor(until_s / self._period + 1e-9)
+        horizon = self._latest[0] if self._latest is not None else self._experiment_start_s
+        if last_index * self._period > horizon + 1e-12 and not (
+                self._latest is None and last_index * self._period < self._experiment_start_s):
+            raise SensorError(
+                f"cannot sample at {until_s} s: the platform motion is known up to {horizon} s")
+        indices = np.arange(self._next_index, last_index + 1, dtype=np.int64)
+        values = np.empty((indices.size, len(CHANNEL_NAMES)))
+        for row, index in enumerate(indices):
+            truth = self._truth(index * self._period)
+            self._lag_state += self._lag_gain * (truth[3:] - self._lag_state)
+            values[row, :3] = truth[:3]
+            values[row, 3:] = self._lag_state
+        values += self._bias + self._rng.normal(0.0, 1.0, values.shape) * self.config.noise_std
+        self._next_index = max(self._next_index, last_index + 1)
+        return AdcBlock(index=indices, codes=self.config.encode(values))
+
+
+@dataclass(frozen=True)
+class BaseSensorReading:
+    """One served reading (moving average of the last n_avg zero-referenced samples).
+
+    stamp_s: time of the newest sample [s]; specific_force_platform: (3,) accelerometer, platform
+    frame [m/s^2]; roll_rad, pitch_rad: clinometer [rad]; samples: how many samples were averaged
+    (n_avg once the buffer is full).
+    """
+
+    stamp_s: float
+    specific_force_platform: np.ndarray
+    roll_rad: float
+    pitch_rad: float
+    samples: int
+
+
+class BaseSensorFilter:
+    """The sensors' resource manager (6.3): zero reference, then moving averages on request.
+
+    The same code serves a simulated or a real ``AdcSource``: it only sees raw codes.
+    """
+
+    def __init__(self, source: AdcSource, moving_average_samples: int | None = None):
+        if not isinstance(source, AdcSource):
+            raise SensorError(f"source must be an AdcSource, got {type(source).__name__}")
+        self.source = source
+        self.config = source.config
+        self.moving_average_samples = n_avg_check(
+            self.config.moving_average_samples if moving_average_samples is None
+            else moving_average_samples)
+        self._buffer = deque(maxlen=self.moving_average_samples)
+        self._last_index = None
+        self.offset = None  # (5,) added to decoded samples; set by calibrate()
+
+    @property
+    def calibrated(self) -> bool:
+        return self.offset is not None
+
+    def calibrate(self, until_s: float) -> np.ndarray:
+        """Zero reference (6.4): acquire every sample up to ``until_s`` [s]; the newest 1 s of
+        them (1000 at 1 kHz), taken with the platform level and still, sets
+        offset = level value - mean (0 for x, y, roll, pitch; +g for z). Returns the (5,) offsets.
+        """
+        n = round(self.config.zero_reference_duration_s * self.config.sample_rate_hz)
+        block = self.source.acquire(until_s)
+        if block.index.size < n:
+            raise SensorError(f"zero reference needs {n} samples up to {until_s} s, the source "
+                              f"delivered {block.index.size}")
+        mean = self.config.decode(block.codes[-n:]).mean(axis=0)
+        self.offset = self.config.level_value - mean
+        self._last_index = int(block.index[-1])
+        self._buffer.clear()
+        return self.offset.copy()
+
+    def read(self, t_s: float) -> BaseSensorReading:
+        """Acquire every sample up to ``t_s`` [s] and serve the moving average of the newest
+        n_avg zero-referenced samples."""
+        if not self.calibrated:
+            raise SensorError("read() before calibrate(): the zero reference is not taken")
+        block = self.source.acquire(t_s)
+        if block.index.size:
+            values = self.config.decode(block.codes) + self.offset
+            for row in values[-self.moving_average_samples:]:
+                self._buffer.append(row)
+            self._last_index = int(block.index[-1])
+        if not self._buffer:
+            raise SensorError(f"no samples acquired up to {t_s} s")
+        mean = np.mean(self._buffer, axis=0)
+        return BaseSensorReading(
+            stamp_s=self._last_index * self.config.sample_period_s,
+            specific_force_platform=mean[:3].copy(),
+            roll_rad=float(mean[3]),
+            pitch_rad=float(mean[4]),
+            samples=len(self._buffer),
+        )

@@ -1,0 +1,98 @@
+"""Gravity sources of chapter 8: the gravity vector (arm base frame, m/s^2) a law uses.
+
+The arm base frame is the platform frame moved by rX along x (eq. 7.33), so its axes are the
+platform axes: a base-frame vector equals the platform-frame vector.
+"""
+import math
+
+import numpy as np
+
+from .errors import ControllerError
+
+
+class ConstantGravity:
+    """Fixed-base gravity (0, 0, -g) (chapter 5 laws, Table 8.1 'constant')."""
+
+    name = "constant"
+    needs = None
+
+    def __init__(self, g_mps2):
+        self.vector = np.array([0.0, 0.0, -g_mps2])
+
+    def value(self, specific_force, roll_pitch):
+        return self.vector
+
+
+class RollPitchGravity:
+    """Eq. 8.2: gravity rotated by the clinometer roll alpha and pitch beta [rad].
+
+    g_base = (Rot(Y, beta) Rot(X, alpha))^T (0, 0, -g) = g (sin b, -sin a cos b, -cos a cos b).
+    """
+
+    name = "roll_pitch"
+    needs = "roll_pitch"
+
+    def __init__(self, g_mps2):
+        self.g = g_mps2
+
+    def value(self, specific_force, roll_pitch):
+        roll, pitch = roll_pitch[0], roll_pitch[1]
+        cos_p = math.cos(pitch)
+        return self.g * np.array([math.sin(pitch), -math.sin(roll) * cos_p,
+                                  -math.cos(roll) * cos_p])
+
+
+class AccelerometerGravity:
+    """Eq. 8.3: the measured acceleration. The accelerometer reads the specific force f
+    (platform frame, m/s^2; (0, 0, +g) at rest on a level base), so the gravity the arm must
+    hold is -f (which also contains the platform centre's own acceleration, section 8.2)."""
+
+    name = "accelerometer"
+    needs = "specific_force"
+
+    def value(self, specific_force, roll_pitch):
+        return -specific_force
+
+
+class AdaptiveGravity:
+    """Adaptive gravity estimate g_hat (sections 8.2.2-8.2.4, eqs. 8.9, 8.11, 8.13-8.15).
+
+    Update (Appendix D): g_hat <- g_hat - Gamma dt (G(q) / k)^T err, Gamma = gain per axis on the
+    motor scale (6400), k the gear ratio (G(q) is the joint-scale 6x3 gravity matrix of eq. 8.1),
+    err the adaptation error of the feedback law.
+    """
+
+    name = "adaptive"
+    needs = None
+
+    def __init__(self, start_mps2, gain_motor, gear_ratio):
+        self.start = np.array(start_mps2, dtype=float)
+        self.estimate = self.start.copy()
+        self._gain_joint = np.asarray(gain_motor, dtype=float) / gear_ratio
+
+    def reset(self, start_mps2=None):
+        self.estimate = (self.start if start_mps2 is None else np.asarray(start_mps2, float)).copy()
+
+    def value(self, specific_force, roll_pitch):
+        return self.estimate
+
+    def update(self, gravity_matrix, adaptation_error, dt_s):
+        """One update step; gravity_matrix (6, 3) joint N m per m/s^2, error (6,), dt [s]."""
+        self.estimate = self.estimate - (self._gain_joint * dt_s) * (gravity_matrix.T @ adaptation_error)
+
+
+GRAVITY_SOURCES = ("constant", "roll_pitch", "accelerometer", "adaptive")
+
+
+def make_gravity_source(kind, g_mps2, start_mps2, gain_motor, gear_ratio):
+    """Build a gravity source by kind (one of GRAVITY_SOURCES)."""
+    if kind == "constant":
+        return ConstantGravity(g_mps2)
+    if kind == "roll_pitch":
+        return RollPitchGravity(g_mps2)
+    if kind == "accelerometer":
+        return AccelerometerGravity()
+    if kind == "adaptive":
+        start = (0.0, 0.0, -g_mps2) if start_mps2 is None else start_mps2
+        return AdaptiveGravity(start, gain_motor, gear_ratio)
+    raise ControllerError(f"unknown gravity source {kind!r}; valid: {', '.join(GRAVITY_SOURCES)}")

@@ -1,0 +1,184 @@
+"""Prescribed 6-DOF motion of the arm base (frame 0), thesis section 7.3.1.
+
+The arm base stands on the platform at ``offset_x`` = rX along the platform x axis (eq. 7.33):
+
+    A_p = Trans(x, y, z) Rot(Z, yaw) Rot(Y, pitch) Rot(X, roll) Trans(rX, 0, 0)
+
+(``from_roll_pitch`` is eq. 7.33 itself: x = y = z = yaw = 0). A ``BaseMotion`` holds the arm base's
+pose, twist and acceleration in the WORLD frame and, precomputed once, the same motion in the form a
+Pinocchio free-flyer root takes it (configuration, body twist in the LOCAL frame, and the SPATIAL
+acceleration in the local frame: a_lin = R^T p_ddot - omega_local x v_local, not the classical one).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import DynamicsError
+
+_EX, _EY, _EZ = np.eye(3)
+
+
+def _rot_x(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _rot_y(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rot_z(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _vector(name: str, value, n: int = 3) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (n,):
+        raise DynamicsError(f"{name} must have shape ({n},), got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise DynamicsError(f"{name} must be finite, got {array.tolist()}")
+    return array
+
+
+def _rotation(name: str, value) -> np.ndarray:
+    rotation = np.asarray(value, dtype=float)
+    if rotation.shape != (3, 3) or not np.all(np.isfinite(rotation)):
+        raise DynamicsError(f"{name} must be a finite (3, 3) rotation matrix")
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6) or np.linalg.det(rotation) < 0.0:
+        raise DynamicsError(f"{name} is not a rotation matrix")
+    return rotation
+
+
+def _default_offset(offset_x):
+    if offset_x is None:
+        from .parameters import PA10Parameters  # the data file's rX (an assumption, see there)
+
+        return PA10Parameters.default().offset_x
+    offset_x = float(offset_x)
+    if not np.isfinite(offset_x):
+        raise DynamicsError(f"offset_x must be finite, got {offset_x}")
+    return offset_x
+
+
+class BaseMotion:
+    """Motion of the arm base frame 0 in the world frame (all vectors world frame, SI units).
+
+    Attributes:
+        rotation_base_in_world (3, 3), position_base_in_world (3,) m,
+        linear_velocity_base_in_world (3,) m/s, angular_velocity_base_in_world (3,) rad/s,
+        linear_acceleration_base_in_world (3,) m/s^2 (classical: second derivative of the position),
+        angular_acceleration_base_in_world (3,) rad/s^2.
+    """
+
+    __slots__ = (
+        "rotation_base_in_world", "position_base_in_world", "linear_velocity_base_in_world",
+        "angular_velocity_base_in_world", "linear_acceleration_base_in_world",
+        "angular_acceleration_base_in_world", "ff_configuration", "ff_velocity", "ff_acceleration",
+        "is_fixed",
+    )
+
+    def __init__(self, rotation_base_in_world, position_base_in_world, linear_velocity_base_in_world,
+                 angular_velocity_base_in_world, linear_acceleration_base_in_world,
+                 angular_acceleration_base_in_world):
+        r = _rotation("rotation_base_in_world", rotation_base_in_world)
+        p = _vector("position_base_in_world", position_base_in_world)
+        v = _vector("linear_velocity_base_in_world", linear_velocity_base_in_world)
+        w = _vector("angular_velocity_base_in_world", angular_velocity_base_in_world)
+        a = _vector("linear_acceleration_base_in_world", linear_acceleration_base_in_world)
+        dw = _vector("angular_acceleration_base_in_world", angular_acceleration_base_in_world)
+        self.rotation_base_in_world, self.position_base_in_world = r, p
+        self.linear_velocity_base_in_world, self.angular_velocity_base_in_world = v, w
+        self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world = a, dw
+        # Pinocchio free-flyer form, computed once: the model's hot path only copies these.
+        v_local, w_local = r.T @ v, r.T @ w
+        self.ff_configuration = np.concatenate([p, pin.Quaternion(r).coeffs()])
+        self.ff_velocity = np.concatenate([v_local, w_local])
+        self.ff_acceleration = np.concatenate([r.T @ a - np.cross(w_local, v_local), r.T @ dw])
+        self.is_fixed = bool(np.allclose(r, np.eye(3), atol=0.0) and not (v.any() or w.any() or a.any() or dw.any()))
+
+    # -- constructors --------------------------------------------------------------------------
+    @classmethod
+    def fixed(cls) -> "BaseMotion":
+        """The level, fixed base: frame 0 = world."""
+        zero = np.zeros(3)
+        return cls(np.eye(3), zero, zero, zero, zero, zero)
+
+    @classmethod
+    def from_platform(cls, rotation_platform_in_world, position_platform_in_world, linear_velocity_in_world,
+                      angular_velocity_in_world, linear_acceleration_in_world, angular_acceleration_in_world,
+                      offset_x=None) -> "BaseMotion":
+        """Arm-base motion from the platform-centre motion (world-frame vectors of the centre).
+
+        The base sits at r = R (rX, 0, 0) from the centre on the same rigid body:
+        p0 = p + r, v0 = v + w x r, a0 = a + dw x r + w x (w x r).
+        """
+        r_p = _rotation("rotation_platform_in_world", rotation_platform_in_world)
+        p = _vector("position_platform_in_world", position_platform_in_world)
+        v = _vector("linear_velocity_in_world", linear_velocity_in_world)
+        w = _vector("angular_velocity_in_world", angular_velocity_in_world)
+        a = _vector("linear_acceleration_in_world", linear_acceleration_in_world)
+        dw = _vector("angular_acceleration_in_world", angular_acceleration_in_world)
+        arm = r_p[:, 0] * _default_offset(offset_x)
+        w_x_arm = np.cross(w, arm)
+        return cls(r_p, p + arm, v + w_x_arm, w, a + np.cross(dw, arm) + np.cross(w, w_x_arm), dw)
+
+    @classmethod
+    def from_cuesim(cls, pose, rate=(0.0,) * 6, acc=(0.0,) * 6, offset_x=None) -> "BaseMotion":
+        """Arm-base motion from a CueSim pose (x, y, z, roll, pitch, yaw) of the platform centre
+        and its first and second time derivatives (m, rad, /s, /s^2).
+
+        R = Rz(yaw) Ry(pitch) Rx(roll): the 6-DOF generalisation of eq. 7.33 (reference sheet).
+        Angular velocity w = yaw' ez + Rz (pitch' ey + Ry roll' ex); its derivative by the product rule.
+        """
+        pose, rate, acc = _vector("pose", pose, 6), _vector("rate", rate, 6), _vector("acc", acc, 6)
+        roll, pitch, yaw = pose[3:]
+        d_roll, d_pitch, d_yaw = rate[3:]
+        dd_roll, dd_pitch, dd_yaw = acc[3:]
+        rz, ry, rx = _rot_z(yaw), _rot_y(pitch), _rot_x(roll)
+        rotation = rz @ ry @ rx
+        inner = d_pitch * _EY + ry @ _EX * d_roll                     # (pitch, roll) rates in the yawed frame
+        w = d_yaw * _EZ + rz @ inner
+        d_inner = dd_pitch * _EY + ry @ _EX * dd_roll + np.cross(d_pitch * _EY, ry @ _EX * d_roll)
+        dw = dd_yaw * _EZ + rz @ d_inner + np.cross(d_yaw * _EZ, rz @ inner)
+        return cls.from_platform(rotation, pose[:3], rate[:3], w, acc[:3], dw, offset_x)
+
+    @classmethod
+    def from_roll_pitch(cls, roll, pitch, roll_rate=0.0, pitch_rate=0.0, roll_acc=0.0, pitch_acc=0.0,
+                        offset_x=None) -> "BaseMotion":
+        """Eq. 7.33: A_p = Rot(Y, pitch) Rot(X, roll) Trans(rX, 0, 0), platform centre fixed (rad, rad/s, rad/s^2)."""
+        return cls.from_cuesim(
+            (0.0, 0.0, 0.0, roll, pitch, 0.0),
+            (0.0, 0.0, 0.0, roll_rate, pitch_rate, 0.0),
+            (0.0, 0.0, 0.0, roll_acc, pitch_acc, 0.0),
+            offset_x,
+        )
+
+    # -- uses ----------------------------------------------------------------------------------
+    def gravity_in_base(self, g_world=(0.0, 0.0, -9.81)) -> np.ndarray:
+        """The world gravity vector expressed in the arm base frame, R^T g (eq. 7.31), m/s^2."""
+        return self.rotation_base_in_world.T @ _vector("g_world", g_world)
+
+    def homogeneous(self) -> np.ndarray:
+        """A_p as a 4x4 matrix: the arm base frame in the world."""
+        a_p = np.eye(4)
+        a_p[:3, :3], a_p[:3, 3] = self.rotation_base_in_world, self.position_base_in_world
+        return a_p
+
+    def extrapolate(self, dt: float) -> "BaseMotion":
+        """The motion ``dt`` seconds later, at constant linear and angular acceleration.
+
+        Second order in dt; the simulator uses it inside one 2 ms control step.
+        """
+        w, dw = self.angular_velocity_base_in_world, self.angular_acceleration_base_in_world
+        v, a = self.linear_velocity_base_in_world, self.linear_acceleration_base_in_world
+        rotation = pin.exp3(w * dt + 0.5 * dw * dt * dt) @ self.rotation_base_in_world
+        return BaseMotion(rotation, self.position_base_in_world + v * dt + 0.5 * a * dt * dt, v + a * dt,
+                          w + dw * dt, a, dw)
+
+    def __repr__(self) -> str:
+        rpy = pin.rpy.matrixToRpy(self.rotation_base_in_world)
+        return (f"BaseMotion(position={self.position_base_in_world.round(4).tolist()}, "
+                f"rpy={rpy.round(4).tolist()}, w={self.angular_velocity_base_in_world.round(4).tolist()})")

@@ -1,0 +1,30 @@
+"""rosbag2 (Jazzy, MCAP) bags in pure Python: BagWriter, read_bag, recover_bag (no rclpy here).
+
+    from pa10_experiments.bags import BagWriter, read_bag, recover_bag, schema
+    with BagWriter("bags/run") as bag:
+        bag.write_config(config_dict, log_time_ns=0)
+        bag.write_message("/pa10/joint_states", schema.joint_state(t_ns, names, q, qd, tau), t_ns, t_ns)
+    bag = read_bag("bags/run"); bag.config; bag.joint_states("/pa10/joint_states").position
+"""
+from . import schema
+from .errors import BagError
+from .reader import Bag, ImuSeries, JointStateSeries, Vector3Series, load_metadata, read_bag
+from .recover import RecoverReport, recover_bag
+from .schema import QosProfile
+from .settings import load_settings
+from .writer import METADATA_FILE, BagWriter, TopicRecord
+
+
+def graph_topics() -> dict[str, str]:
+    """Topics of the graph contract (docs/ARCHITECTURE.md) -> message type, from the data file."""
+    return dict(load_settings()["recorder"]["graph_topics"])
+
+
+def config_topic() -> str:
+    """The topic carrying the experiment's configuration (std_msgs/String of JSON)."""
+    return load_settings()["bags"]["config_topic"]
+
+
+__all__ = ["Bag", "BagError", "BagWriter", "ImuSeries", "JointStateSeries", "METADATA_FILE",
+           "QosProfile", "RecoverReport", "TopicRecord", "Vector3Series", "config_topic",
+           "graph_topics", "load_metadata", "read_bag", "recover_bag", "schema"]

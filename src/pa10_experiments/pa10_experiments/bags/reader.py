@@ -1,0 +1,364 @@
+"""read_bag: a rosbag2 bag directory decoded by the independent `rosbags` reader, typed access.
+
+`rosbags.highlevel.AnyReader` reads metadata.yaml and the MCAP file (CRC-checked chunks), so a
+bag that `read_bag` accepts is proven readable by a reader other than the one that wrote it.
+Series are decoded per topic on first use. JointState topics, the hot path of the analysis
+(three 500 Hz topics), are decoded in one vectorised pass when every message has the same CDR
+layout (the same joint names): the layout is taken from the first message, checked byte for byte
+against every other message and against rosbags' own decoding of the first and last message;
+any other case is decoded message by message by rosbags.
+"""
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from rosbags.highlevel import AnyReader
+
+from .errors import BagError
+from .schema import deserialize, typestore
+from .settings import load_settings
+from .writer import METADATA_FILE
+
+
+@dataclass(frozen=True)
+class JointStateSeries:
+    """A sensor_msgs/JointState topic: stamps [s] (header, sim time), arrays (N, joints).
+
+    Empty fields (e.g. no effort on /pa10/reference) are arrays of shape (N, 0).
+    """
+
+    topic: str
+    stamp_ns: np.ndarray
+    names: tuple[str, ...]
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+    @property
+    def stamp_s(self) -> np.ndarray:
+        return self.stamp_ns * 1e-9
+
+
+@dataclass(frozen=True)
+class Vector3Series:
+    """A geometry_msgs/Vector3Stamped topic: stamps [s], vectors (N, 3) in `frame_id`."""
+
+    topic: str
+    stamp_ns: np.ndarray
+    vector: np.ndarray
+    frame_id: str
+
+    @property
+    def stamp_s(self) -> np.ndarray:
+        return self.stamp_ns * 1e-9
+
+
+@dataclass(frozen=True)
+class ImuSeries:
+    """A sensor_msgs/Imu topic: stamps [s], linear_acceleration (N, 3) m/s^2, orientation (N, 4) xyzw."""
+
+    topic: str
+    stamp_ns: np.ndarray
+    linear_acceleration: np.ndarray
+    orientation_xyzw: np.ndarray
+    frame_id: str
+
+    @property
+    def stamp_s(self) -> np.ndarray:
+        return self.stamp_ns * 1e-9
+
+
+def _align(offset: int, size: int) -> int:
+    return offset + (-offset) % size
+
+
+def _joint_state_layout(data: bytes) -> tuple[tuple[str, ...], list[tuple[int, int]]]:
+    """Names and (byte offset, count) of position, velocity, effort in one JointState CDR message.
+
+    CDR aligns each primitive to its size, counted from the end of the 4-byte encapsulation
+    header; a float64 sequence aligns to 8 only when it has elements (Fast CDR, rosbags).
+    """
+    base = 4
+    body = 8  # int32 sec, uint32 nanosec
+
+    def read_u32(at: int) -> tuple[int, int]:
+        at = _align(at, 4)
+        return struct.unpack_from("<I", data, base + at)[0], at + 4
+
+    length, body = read_u32(body)
+    body += length  # frame_id
+    count, body = read_u32(body)
+    names = []
+    for _ in range(count):
+        length, body = read_u32(body)
+        names.append(data[base + body:base + body + length - 1].decode())
+        body += length
+    arrays = []
+    for _ in range(3):
+        count, body = read_u32(body)
+        if count:
+            body = _align(body, 8)
+        arrays.append((base + body, count))
+        body += 8 * count
+    if base + body != len(data):
+        raise ValueError("JointState layout does not span the message")
+    return tuple(names), arrays
+
+
+def _decode_joint_states_vectorised(topic: str, raws: list[bytes]) -> JointStateSeries | None:
+    """All messages at once when they share one CDR layout; None when they do not."""
+    length = len(raws[0])
+    if any(len(r) != length for r in raws) or raws[0][:2] != b"\x00\x01":
+        return None
+    try:
+        names, arrays = _joint_state_layout(raws[0])
+    except (ValueError, struct.error, UnicodeDecodeError):
+        return None
+    rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), length)
+    structural = np.ones(length, dtype=bool)
+    structural[4:12] = False  # the stamp
+    for offset, count in arrays:
+        structural[offset:offset + 8 * count] = False
+    if not np.array_equal(rows[:, structural], np.broadcast_to(rows[0, structural],
+                                                               (len(raws), structural.sum()))):
+        return None
+    stamps = rows[:, 4:12].copy().view(np.dtype([("sec", "<i4"), ("nanosec", "<u4")])).reshape(-1)
+    stamp_ns = stamps["sec"].astype(np.int64) * 1_000_000_000 + stamps["nanosec"]
+    fields = [np.ascontiguousarray(rows[:, offset:offset + 8 * count]).view("<f8").reshape(
+        len(raws), count) for offset, count in arrays]
+    series = JointStateSeries(topic, stamp_ns, names, *fields)
+    for index in (0, len(raws) - 1):  # the reference decoding agrees on the first and last message
+        msg = deserialize(raws[index], "sensor_msgs/msg/JointState")
+        if (tuple(msg.name) != names
+                or not np.array_equal(msg.position, series.position[index])
+                or not np.array_equal(msg.velocity, series.velocity[index])
+                or not np.array_equal(msg.effort, series.effort[index])):
+            return None
+    return series
+
+
+def _stamp_ns(msg) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+class Bag:
+    """A bag read into memory: topics, counts, configuration and typed series per topic."""
+
+    def __init__(self, path: Path, info: dict, raw: dict[str, list[bytes]],
+                 log_time_ns: dict[str, np.ndarray], topic_types: dict[str, str]):
+        self.path = path
+        self.metadata = info
+        self.topic_types = topic_types
+        self._raw = raw
+        self._log_time_ns = log_time_ns
+        self._cache: dict[tuple[str, str], object] = {}
+
+    # --- what the bag holds ---
+
+    @property
+    def message_counts(self) -> dict[str, int]:
+        return {topic: len(raws) for topic, raws in self._raw.items()}
+
+    @property
+    def start_time_ns(self) -> int:
+        return int(self.metadata["starting_time"]["nanoseconds_since_epoch"])
+
+    @property
+    def duration_s(self) -> float:
+        return int(self.metadata["duration"]["nanoseconds"]) * 1e-9
+
+    @property
+    def custom_data(self) -> dict[str, str]:
+        return dict(self.metadata.get("custom_data") or {})
+
+    def has_topic(self, topic: str) -> bool:
+        return topic in self._raw
+
+    @property
+    def has_config(self) -> bool:
+        key = load_settings()["bags"]["config_custom_data_key"]
+        return key in self.custom_data or bool(self._raw.get(load_settings()["bags"]["config_topic"]))
+
+    @property
+    def config(self) -> dict:
+        """The experiment's configuration (custom_data pa10.config, else the config topic)."""
+        settings = load_settings()["bags"]
+        text = self.custom_data.get(settings["config_custom_data_key"])
+        if text is None:
+            raws = self._raw.get(settings["config_topic"])
+            if not raws:
+                raise BagError(f"bag {self.path}: no configuration (neither custom_data "
+                               f"{settings['config_custom_data_key']} nor a message on "
+                               f"{settings['config_topic']})")
+            text = deserialize(raws[0], "std_msgs/msg/String").data
+        try:
+            config = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise BagError(f"bag {self.path}: configuration is not valid JSON: {error}") from None
+        if not isinstance(config, dict):
+            raise BagError(f"bag {self.path}: configuration is not a JSON object")
+        return config
+
+    def log_time_ns(self, topic: str) -> np.ndarray:
+        """Receive times [ns] of the messages on `topic`, in bag order."""
+        self._require(topic)
+        return self._log_time_ns[topic]
+
+    def raw(self, topic: str) -> list[bytes]:
+        """Serialized (CDR) messages on `topic`, in bag order."""
+        self._require(topic)
+        return self._raw[topic]
+
+    def messages(self, topic: str) -> list:
+        """The rosbags-decoded messages on `topic`."""
+        self._require(topic)
+        return self._cached("messages", topic, lambda: [
+            deserialize(r, self.topic_types[topic]) for r in self._raw[topic]])
+
+    # --- typed series ---
+
+    def joint_states(self, topic: str) -> JointStateSeries:
+        """A sensor_msgs/JointState topic as arrays; BagError if empty, ragged or non-monotonic."""
+        self._require(topic, "sensor_msgs/msg/JointState")
+
+        def decode() -> JointStateSeries:
+            raws = self._raw[topic]
+            series = _decode_joint_states_vectorised(topic, raws)
+            if series is None:
+                series = self._joint_states_one_by_one(topic, raws)
+            self._check_monotonic(topic, series.stamp_ns)
+            return series
+
+        return self._cached("joint_states", topic, decode)
+
+    def vector3_stamped(self, topic: str) -> Vector3Series:
+        self._require(topic, "geometry_msgs/msg/Vector3Stamped")
+
+        def decode() -> Vector3Series:
+            msgs = self.messages(topic)
+            stamp_ns = np.array([_stamp_ns(m) for m in msgs], dtype=np.int64)
+            self._check_monotonic(topic, stamp_ns)
+            vector = np.array([[m.vector.x, m.vector.y, m.vector.z] for m in msgs]).reshape(-1, 3)
+            return Vector3Series(topic, stamp_ns, vector, msgs[0].header.frame_id)
+
+        return self._cached("vector3", topic, decode)
+
+    def imu(self, topic: str) -> ImuSeries:
+        self._require(topic, "sensor_msgs/msg/Imu")
+
+        def decode() -> ImuSeries:
+            msgs = self.messages(topic)
+            stamp_ns = np.array([_stamp_ns(m) for m in msgs], dtype=np.int64)
+            self._check_monotonic(topic, stamp_ns)
+            acc = np.array([[m.linear_acceleration.x, m.linear_acceleration.y,
+                             m.linear_acceleration.z] for m in msgs]).reshape(-1, 3)
+            quat = np.array([[m.orientation.x, m.orientation.y, m.orientation.z,
+                              m.orientation.w] for m in msgs]).reshape(-1, 4)
+            return ImuSeries(topic, stamp_ns, acc, quat, msgs[0].header.frame_id)
+
+        return self._cached("imu", topic, decode)
+
+    # --- helpers ---
+
+    def _joint_states_one_by_one(self, topic: str, raws: list[bytes]) -> JointStateSeries:
+        msgs = [deserialize(r, "sensor_msgs/msg/JointState") for r in raws]
+        names = tuple(msgs[0].name)
+        for index, msg in enumerate(msgs):
+            if tuple(msg.name) != names:
+                raise BagError(f"bag {self.path}: {topic} message {index} has joints "
+                               f"{list(msg.name)}, the first message {list(names)}")
+
+        def stack(field: str) -> np.ndarray:
+            sizes = {len(getattr(m, field)) for m in msgs}
+            if len(sizes) != 1 or sizes.pop() not in (0, len(names)):
+                raise BagError(f"bag {self.path}: {topic} {field} arrays are ragged or do not "
+                               f"match the {len(names)} joint names")
+            return np.array([getattr(m, field) for m in msgs], dtype=np.float64).reshape(len(msgs), -1)
+
+        stamp_ns = np.array([_stamp_ns(m) for m in msgs], dtype=np.int64)
+        return JointStateSeries(topic, stamp_ns, names, stack("position"), stack("velocity"),
+                                stack("effort"))
+
+    def _check_monotonic(self, topic: str, stamp_ns: np.ndarray) -> None:
+        backwards = np.flatnonzero(np.diff(stamp_ns) < 0)
+        if backwards.size:
+            i = int(backwards[0]) + 1
+            raise BagError(f"bag {self.path}: non-monotonic stamps on {topic}: message {i} is "
+                           f"stamped {stamp_ns[i] * 1e-9:.6f} s after {stamp_ns[i - 1] * 1e-9:.6f} s")
+
+    def _require(self, topic: str, msgtype: str | None = None) -> None:
+        if not self._raw.get(topic):
+            present = ", ".join(sorted(t for t, r in self._raw.items() if r)) or "none"
+            raise BagError(f"bag {self.path}: missing topic {topic} (topics with messages: {present})")
+        if msgtype is not None and self.topic_types[topic] != msgtype:
+            raise BagError(f"bag {self.path}: topic {topic} has type {self.topic_types[topic]}, "
+                           f"expected {msgtype}")
+
+    def _cached(self, kind: str, topic: str, compute):
+        key = (kind, topic)
+        if key not in self._cache:
+            self._cache[key] = compute()
+        return self._cache[key]
+
+
+def load_metadata(path: Path) -> dict:
+    """The `rosbag2_bagfile_information` of BAG/metadata.yaml; BagError naming what is wrong."""
+    if not path.exists():
+        raise BagError(f"bag {path}: no such file or directory")
+    if not path.is_dir():
+        raise BagError(f"bag {path}: not a bag directory (a rosbag2 bag is a directory with "
+                       f"metadata.yaml and an .mcap file)")
+    meta_path = path / METADATA_FILE
+    if not meta_path.exists():
+        hint = (f"; the recording was interrupted: run `pa10 bag recover {path}`"
+                if any(path.glob("*.mcap")) else "")
+        raise BagError(f"bag {path}: no {METADATA_FILE}{hint}")
+    try:
+        document = yaml.safe_load(meta_path.read_text())
+        info = document["rosbag2_bagfile_information"]
+        _ = info["topics_with_message_count"], info["duration"], info["starting_time"]
+    except (yaml.YAMLError, TypeError, KeyError) as error:
+        raise BagError(f"bag {path}: {METADATA_FILE} is not rosbag2 metadata ({error!r})") from None
+    return info
+
+
+def read_bag(path, topics=None) -> Bag:
+    """Read the bag directory `path` (all topics, or only `topics`) into a Bag.
+
+    Raises BagError naming the bag and the problem: not a bag, no metadata.yaml (interrupted
+    recording), a truncated or corrupt MCAP file, counts that disagree with metadata.yaml.
+    """
+    path = Path(path)
+    info = load_metadata(path)
+    wanted = None if topics is None else set(topics)
+    raw: dict[str, list[bytes]] = {}
+    log_times: dict[str, list[int]] = {}
+    topic_types: dict[str, str] = {}
+    try:
+        with AnyReader([path], default_typestore=typestore()) as reader:
+            connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
+            for connection in reader.connections:
+                topic_types[connection.topic] = connection.msgtype
+            for topic in {c.topic for c in connections}:
+                raw[topic], log_times[topic] = [], []
+            for connection, timestamp, data in reader.messages(connections=connections):
+                raw[connection.topic].append(data)
+                log_times[connection.topic].append(timestamp)
+    except Exception as error:  # noqa: BLE001 - any failure of the reader means a damaged bag
+        raise BagError(f"bag {path}: truncated or corrupt ({type(error).__name__}: {error}); "
+                       f"`pa10 bag recover {path}` may rebuild it from its intact chunks") from None
+    if wanted is not None:
+        for topic in wanted - set(raw):
+            raw[topic], log_times[topic] = [], []
+    for entry in info["topics_with_message_count"]:
+        topic, expected = entry["topic_metadata"]["name"], int(entry["message_count"])
+        if topic in raw and topic in topic_types and len(raw[topic]) != expected:
+            raise BagError(f"bag {path}: {METADATA_FILE} lists {expected} messages on {topic}, "
+                           f"the MCAP file holds {len(raw[topic])} (truncated?)")
+    return Bag(path, info, raw, {t: np.asarray(v, dtype=np.int64) for t, v in log_times.items()},
+               topic_types)

@@ -1,0 +1,56 @@
+# pa10_experiments: every number of the bag layer, the recorder and the offline analysis.
+# Each entry names its source (thesis section/equation, docs/ARCHITECTURE.md, rosbag2 format).
+
+metrics:
+  # Section 5.2: results are stored at the 500 Hz control rate, delta_t = 2 ms (rectangle rule).
+  sample_rate_hz: 500.0
+  # Section 5.2 / Fig. 5.3: torque low-pass for WMCNR (eq. 5.23): 9th-order Butterworth IIR,
+  # pass band [0, 15] Hz within 3 dB, stop band from 30 Hz with 50 dB attenuation, applied
+  # forward and backward (zero phase, Matlab filtfilt). scipy.signal.buttord(15, 30, 3, 50, fs=500)
+  # returns order 9 for this spec; the design is checked against `expected_order` at import.
+  butterworth:
+    passband_edge_hz: 15.0
+    stopband_edge_hz: 30.0
+    passband_ripple_db: 3.0
+    stopband_attenuation_db: 50.0
+    expected_order: 9
+  # Stamp matching of /pa10/reference to /pa10/joint_states: two stamps are the same sample when
+  # they differ by less than this (a quarter of the 2 ms cycle; stamps are integer ns of sim time).
+  stamp_match_tolerance_s: 0.0005
+
+bags:
+  # rosbag2 Jazzy metadata format (rosbag2_storage/metadata_io.hpp): version 9, storage mcap.
+  rosbag2_version: 9
+  ros_distro: jazzy
+  # MCAP chunk size [bytes]. A kill -9 loses at most the chunk in progress: 1 MiB is about
+  # 1.5 s of the full 500 Hz graph (~0.7 MB/s), the same order as rosbag2's default (768 KiB + zstd).
+  chunk_size_bytes: 1048576
+  chunk_compression: zstd
+  # QoS written into metadata.yaml when the publisher's own profile is unknown (rclpy defaults:
+  # keep_last 10, reliable, volatile; infinite deadline/lifespan/lease as rosbag2 writes them).
+  default_qos:
+    history: keep_last
+    depth: 10
+    reliability: reliable
+    durability: volatile
+  # The experiment's configuration (issue 4 section 4): one std_msgs/String message of JSON on
+  # this topic at the start of the bag, and the same JSON in metadata.yaml custom_data.
+  config_topic: /experiment/config
+  config_custom_data_key: pa10.config
+
+recorder:
+  # Subscription queue depth of every recorded topic: 2 s of a 500 Hz topic, so that a recorder
+  # that falls behind for a moment never drops a sample (reliable QoS, keep_last).
+  queue_depth: 1000
+  # Period of the spin loop's stop checks (signals, duration, count) [s].
+  spin_timeout_s: 0.05
+  # Topics of the graph contract (docs/ARCHITECTURE.md, "ROS graph") and their types.
+  graph_topics:
+    /clock: rosgraph_msgs/msg/Clock
+    /pa10/joint_states: sensor_msgs/msg/JointState
+    /pa10/command: sensor_msgs/msg/JointState
+    /pa10/reference: sensor_msgs/msg/JointState
+    /pa10/gravity_estimate: geometry_msgs/msg/Vector3Stamped
+    /platform/motion: trajectory_msgs/msg/MultiDOFJointTrajectory
+    /platform/state: geometry_msgs/msg/PoseStamped
+    /base/imu: sensor_msgs/msg/Imu
