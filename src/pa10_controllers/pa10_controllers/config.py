@@ -52,8 +52,6 @@ class ControllerConfig:
     pushback: bool
     pushback_upper_rad: np.ndarray
     pushback_lower_rad: np.ndarray
-    vel_kv_motor: np.ndarray
-    vel_ki_motor: np.ndarray
     vel_limit_scale: float
     torque_limit_nm: object
     control_period_s: float
@@ -81,7 +79,6 @@ class ControllerConfig:
             velocity_filter_length=d["velocity_filter"]["length"],
             pushback=d["pushback"]["enabled"], pushback_upper_rad=d["pushback"]["upper_rad"],
             pushback_lower_rad=d["pushback"]["lower_rad"],
-            vel_kv_motor=d["pa10_vel"]["kv_motor"], vel_ki_motor=d["pa10_vel"]["ki_motor"],
             vel_limit_scale=d["pa10_vel"]["velocity_limit_scale"],
             torque_limit_nm=None, control_period_s=d["control_period_s"])
 
@@ -90,11 +87,10 @@ class ControllerConfig:
         """Validate every field (shape, finiteness, range) and build the config."""
         v = dict(values)
         pos6 = ("kp_motor", "kd_motor", "sliding_lambda", "sliding_phi", "sliding_k_motor",
-                "lin_kp", "lin_kd", "vel_kv_motor")
+                "lin_kp", "lin_kd")
         for name in pos6:
             v[name] = _checks.vector(name, v[name], 6, positive=True)
-        for name in ("ki_motor", "vel_ki_motor"):
-            v[name] = _checks.vector(name, v[name], 6, nonnegative=True)
+        v["ki_motor"] = _checks.vector("ki_motor", v["ki_motor"], 6, nonnegative=True)
         for name in ("pushback_upper_rad", "pushback_lower_rad"):
             v[name] = _checks.vector(name, v[name], 6)
         if not np.all(v["pushback_lower_rad"] < v["pushback_upper_rad"]):

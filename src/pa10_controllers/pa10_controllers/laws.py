@@ -148,13 +148,13 @@ def spec(name):
 class ControlResult(NamedTuple):
     """One cycle's output. Joint order S1..W2; torques joint side."""
 
-    torque_nm: np.ndarray                 # (6,) command N m (PA10_vel: the emulated servo torque)
+    torque_nm: np.ndarray                 # (6,) command N m (PA10_vel: zero)
     velocity_command_radps: Optional[np.ndarray]  # (6,) rad/s for PA10_vel, else None
     q_desired_rad: np.ndarray
     qd_desired_radps: np.ndarray
     qdd_desired_radps2: np.ndarray
     gravity_base_mps2: np.ndarray         # (3,) gravity vector in use, arm base frame
-    saturated: np.ndarray                 # (6,) bool: joint torque at its limit this cycle
+    saturated: np.ndarray                 # (6,) bool: joint torque (PA10_vel: velocity) clipped
     adaptation_updated: bool              # the adaptive estimate was updated this cycle
     name: str
 
@@ -165,7 +165,6 @@ class ControllerState:
 
     t_prev_s: Optional[float]
     integral_error_rad_s: np.ndarray        # PID integrator, int(e) dt
-    velocity_integral_rad: np.ndarray       # PA10_vel servo loop integrator
     gravity_base_mps2: np.ndarray           # gravity in use last cycle (adaptive: the estimate)
     filter_samples: Optional[np.ndarray]    # velocity filter buffer (length, 6) rad/s
 
@@ -204,8 +203,6 @@ class Controller:
         self._kp_lin = config.lin_kp.copy()
         self._kd_lin = config.lin_kd.copy()
         self._ka = self._kp / self._kd     # K_A = Kp / Kd (eq. 8.13, eps of eq. 8.9)
-        self._kv = config.vel_kv_motor * k
-        self._kvi = config.vel_ki_motor * k
         rated = np.asarray(p.rated_torque, dtype=float)
         limit = rated if config.torque_limit_nm is None else config.torque_limit_nm
         if np.any(limit > rated):
@@ -213,10 +210,18 @@ class Controller:
                                   f"{rated.tolist()} of the model")
         self.torque_limit_nm = np.array(limit, dtype=float)
         self._vel_limit = np.asarray(p.rated_velocity, dtype=float) * config.vel_limit_scale
+        self._neg_vel_limit = -self._vel_limit
         self._windup_speed = np.asarray(p.rated_velocity, dtype=float) * config.antiwindup_velocity_zone
         self._upper = config.pushback_upper_rad
         self._lower = config.pushback_lower_rad
         self._use_coriolis = law.model == "full" and bool(model.terms.coriolis)
+        self._model_gravity = bool(model.terms.gravity)
+        self._needs = law.needs
+        self._g_level = np.array([0.0, 0.0, -float(p.gravity)])
+        self._neg_kp, self._neg_kd, self._neg_k_sl = -self._kp, -self._kd, -self._k_sl
+        self._neg_limit = -self.torque_limit_nm
+        self._upper_list = self._upper.tolist()
+        self._lower_list = self._lower.tolist()
         self._gravity = make_gravity_source(law.gravity, float(p.gravity), config.adaptation_start_mps2,
                                             config.adaptation_gain_motor, k)
         self._filter = VelocityFilter(config.velocity_filter, config.velocity_filter_length)
@@ -232,7 +237,6 @@ class Controller:
         (or at `gravity_start_mps2`, (3,) m/s^2 base frame), clock unset."""
         self._t_prev = None
         self._integral = np.zeros(6)
-        self._vel_integral = np.zeros(6)
         self._filter.reset()
         if isinstance(self._gravity, AdaptiveGravity):
             start = None if gravity_start_mps2 is None else _checks.vector(
@@ -250,16 +254,15 @@ class Controller:
 
     def state(self):
         """A copy of the carried state (see ControllerState)."""
-        buffer = None if self._filter._buffer is None else self._filter._buffer.copy()
-        return ControllerState(self._t_prev, self._integral.copy(), self._vel_integral.copy(),
-                               self.gravity_estimate_mps2, buffer)
+        buffer = self._filter.samples
+        return ControllerState(self._t_prev, self._integral.copy(), self.gravity_estimate_mps2,
+                               buffer)
 
     def reset_from(self, other):
         """Take over the state of the law `other` that this one replaces (switch at run time).
 
         Carried over: the clock (so dt stays the control period), the velocity filter samples,
-        the PID integrator (if both laws integrate), the PA10_vel loop integrator (if both are
-        PA10_vel), and the gravity in use: an adaptive law starts its estimate from the gravity
+        the PID integrator (if both laws integrate) and the gravity in use: an adaptive law starts its estimate from the gravity
         vector `other` used last (its estimate, measurement or constant). Everything else starts
         fresh (as `reset`).
         """
@@ -268,8 +271,6 @@ class Controller:
         self._filter.copy_from(other._filter)
         if self.spec.feedback == "pid" and other.spec.feedback == "pid":
             self._integral = other._integral.copy()
-        if self.spec.feedback == "velocity" and other.spec.feedback == "velocity":
-            self._vel_integral = other._vel_integral.copy()
         if isinstance(self._gravity, AdaptiveGravity) and other._t_prev is not None:
             self._gravity.reset(other.gravity_estimate_mps2)
         return self
@@ -286,7 +287,7 @@ class Controller:
         q = _checks.state("q", q, 6)
         qd = _checks.state("qd", qd, 6)
         law = self.spec
-        needs = law.needs
+        needs = self._needs
         if needs == "specific_force":
             if specific_force is None:
                 raise ControllerError(f"{self.name}: specific_force (accelerometer) is required")
@@ -296,40 +297,31 @@ class Controller:
                 raise ControllerError(f"{self.name}: roll_pitch (clinometer) is required")
             roll_pitch = _checks.state("roll_pitch", roll_pitch, 2)
         t = float(t)
-        if not np.isfinite(t):
-            raise ControllerError(f"t: must be finite, got {t}")
         t_prev = self._t_prev
-        if t_prev is not None and t <= t_prev:
-            raise ControllerError(f"t: must increase, got {t} after {t_prev}")
+        if not t > (-np.inf if t_prev is None else t_prev) or t == np.inf:
+            raise ControllerError(f"t: must be finite and increase, got {t} after {t_prev}")
         dt = self.config.control_period_s if t_prev is None else t - t_prev
         q_d, qd_d, qdd_d = self.trajectory.sample(t)
         qd_model = self._filter.push(qd)
         g = self._gravity.value(specific_force, roll_pitch)
+        fb = law.feedback
+        if fb == "velocity":
+            return self._velocity_mode(t, q_d, qd_d, qdd_d, g)
         e = q - q_d
         ed = qd - qd_d
-        fb = law.feedback
-        limit = self.torque_limit_nm
-        velocity_command = None
         sliding_saturated = False
-        adapt_error = None
-
-        if fb == "velocity":
-            return self._velocity_mode(t, q_d, qd_d, qdd_d, qd, dt, g)
         if fb == "pd":
-            c = -self._kp * e - self._kd * ed
-            adapt_error = ed + self._ka * e
+            c = self._neg_kp * e + self._neg_kd * ed
         elif fb == "pid":
-            c = -self._kp * e - self._kd * ed - self._ki * self._integral
+            c = self._neg_kp * e + self._neg_kd * ed - self._ki * self._integral
         elif fb == "sat_sliding":
             ratio = (ed + self._lam * e) / self._phi
-            r = np.clip(ratio, -1.0, 1.0)
-            c = -self._k_sl * r
-            sliding_saturated = bool(np.any(np.abs(ratio) >= 1.0))
-            adapt_error = r
+            r = np.minimum(np.maximum(ratio, -1.0), 1.0)
+            c = self._neg_k_sl * r
+            sliding_saturated = max(abs(x) for x in ratio.tolist()) >= 1.0
         elif fb == "sliding":
             s = ed + self._lam * e
-            c = -self._kd * s
-            adapt_error = s
+            c = self._neg_kd * s
         else:  # linearised_pd: an acceleration, eq. 5.12
             c = qdd_d - self._kd_lin * ed - self._kp_lin * e
 
@@ -340,42 +332,34 @@ class Controller:
         else:
             state = law.model_state
             if state == "measured":
-                qm, vm, vr, am = q, qd_model, qd_model, None
+                qm, vm = q, qd_model
             elif state == "reference":
-                qm, vm, vr, am = q_d, qd_d, qd_d, qdd_d
+                qm, vm = q_d, qd_d
             else:  # sliding reference of eqs. 5.19-5.21 (qdd_r uses the raw velocity, App. D)
-                qm, vm, vr, am = q, qd_model, qd_d - self._lam * e, qdd_d - self._lam * ed
+                qm, vm = q, qd_model
             m = self.model
             G = m.gravity_matrix(qm)
-            u = G @ g
+            u = G @ g if self._model_gravity else self._zero6
             if model_kind != "gravity":
                 u = u + m.friction(vm)
             if model_kind in ("full", "no_cc"):
-                if fb == "linearised_pd":
-                    u = u + m.mass_matrix(qm) @ c
-                    c = None
-                else:
-                    u = u + m.mass_matrix(qm) @ am
-                if self._use_coriolis:
-                    u = u + (m.coriolis(qm, vm) if vr is vm else m.coriolis_matrix(qm, vm) @ vr)
-            if c is not None:
+                u = u + self._inertia_coriolis(G, qm, vm, qd_d, qdd_d, e, ed, c)
+            if fb != "linearised_pd":
                 u = u + c
 
-        saturated = np.abs(u) >= limit
-        u = np.clip(u, -limit, limit)
+        limit = self.torque_limit_nm
+        clipped = np.minimum(np.maximum(u, self._neg_limit), limit)
+        saturated = clipped != u
+        u = clipped
         updated = False
-        if law.gravity == "adaptive" and adapt_error is not None:
-            skip = self.config.skip_adaptation_when_saturated and (saturated.any() or sliding_saturated)
+        if law.gravity == "adaptive":
+            skip = self.config.skip_adaptation_when_saturated and (sliding_saturated or saturated.any())
             if not skip:
-                self._gravity.update(G, adapt_error, dt)
+                self._gravity.update(G, self._adaptation_error(fb, e, ed), dt)
                 updated = True
         if self.config.pushback:
-            above = q >= self._upper
-            below = q <= self._lower
-            if above.any() or below.any():
-                u = np.where(above, -limit, np.where(below, limit, u))
-                saturated = saturated | above | below
-        if not np.isfinite(u).all():
+            u, saturated = self._push_back(q, u, saturated)
+        if not _checks.all_finite(u):
             # only reachable through a diverged estimate or model: never hand out NaN
             raise ControllerError(f"{self.name}: non-finite command {u.tolist()} (gravity {g.tolist()})")
         if fb == "pid":
@@ -386,24 +370,61 @@ class Controller:
                 self._integral = self._integral + e * dt
         self._t_prev = t
         self._last_gravity = g
-        return ControlResult(u, velocity_command, q_d, qd_d, qdd_d, g.copy(), saturated, updated, self.name)
+        return ControlResult(u, None, q_d, qd_d, qdd_d, g.copy(), saturated, updated, self.name)
 
-    def _velocity_mode(self, t, q_d, qd_d, qdd_d, qd, dt, g):
-        """PA10_vel: the servo's own velocity loop tracks clip(qd_d, +-rated velocity).
+    def _inertia_coriolis(self, G, qm, vm, qd_d, qdd_d, e, ed, c):
+        """Q(q_m) a + C(q_m, v_m) v_r [N m] of the full / no-C+C model (per model.terms).
 
-        Emulated as a PI loop on the velocity error (gains: data file, an assumption), saturated
-        at the torque limits; its integrator stops while a joint saturates (as eq. 5.6).
+        Q a + C v is inverse_dynamics(q, v, a) minus its gravity torque (eq. 3.9, level base).
         """
-        limit = self.torque_limit_nm
-        v_cmd = np.clip(qd_d, -self._vel_limit, self._vel_limit)
-        ev = qd - v_cmd
-        u = -self._kv * ev - self._kvi * self._vel_integral
-        saturated = np.abs(u) >= limit
-        u = np.clip(u, -limit, limit)
-        self._vel_integral = self._vel_integral + np.where(saturated, 0.0, ev * dt)
+        m = self.model
+        state = self.spec.model_state
+        if self.spec.feedback == "linearised_pd":
+            a = c                            # eq. 5.11: Q(q) v
+        elif state == "reference":
+            a = qdd_d                        # eq. 5.17: Q(q_d) qdd_d
+        else:
+            a = qdd_d - self._lam * ed       # eq. 5.21: Q(q) qdd_r
+        full = self.spec.model == "full"
+        if state == "sliding":
+            term = m.inverse_dynamics(qm, self._zero6, a)
+            if full and self._use_coriolis:
+                term = term + m.coriolis_matrix(qm, vm) @ (qd_d - self._lam * e)  # C(q, qd) qd_r
+        else:
+            term = m.inverse_dynamics(qm, vm if full else self._zero6, a)
+        if self._model_gravity:
+            term = term - G @ self._g_level
+        return term
+
+    def _adaptation_error(self, fb, e, ed):
+        """Adaptation error of the feedback (Appendix D, eqs. 8.9, 8.11, 8.13-8.15)."""
+        if fb == "pd":
+            return ed + self._ka * e                          # e' + (Kp / Kd) e
+        s = ed + self._lam * e
+        if fb == "sat_sliding":
+            return np.minimum(np.maximum(s / self._phi, -1.0), 1.0)   # sat(s / phi)
+        return s                                              # Slotine-Li s
+
+    def _push_back(self, q, u, saturated):
+        """Appendix D angle-limit control: full limit torque back towards the range."""
+        q_list = q.tolist()
+        if all(lo < x < hi for x, lo, hi in zip(q_list, self._lower_list, self._upper_list)):
+            return u, saturated
+        above = q >= self._upper
+        below = q <= self._lower
+        return (np.where(above, self._neg_limit, np.where(below, self.torque_limit_nm, u)),
+                saturated | above | below)
+
+    def _velocity_mode(self, t, q_d, qd_d, qdd_d, g):
+        """PA10_vel (section 5.2.2 footnote 3, Appendix D): the command is the desired velocity,
+        clipped at the servo's rated velocities (its "tighter internal limits", section 5.3);
+        the torque field is zero as in the C code (pT = 0). The servo unit's own velocity loop
+        that tracks it belongs to the plant (pa10_sim ArmPlant velocity mode)."""
+        v_cmd = np.minimum(np.maximum(qd_d, self._neg_vel_limit), self._vel_limit)
         self._t_prev = t
         self._last_gravity = g
-        return ControlResult(u, v_cmd, q_d, qd_d, qdd_d, g.copy(), saturated, False, self.name)
+        return ControlResult(np.zeros(6), v_cmd, q_d, qd_d, qdd_d, g.copy(), v_cmd != qd_d, False,
+                             self.name)
 
 
 def make_controller(name, model=None, trajectory=None, **params):

@@ -11,12 +11,15 @@ acceleration in the local frame: a_lin = R^T p_ddot - omega_local x v_local, not
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pinocchio as pin
 
 from .errors import DynamicsError
 
 _EX, _EY, _EZ = np.eye(3)
+_IDENTITY = np.eye(3)
 
 
 def _rot_x(a: float) -> np.ndarray:
@@ -43,20 +46,30 @@ def _vector(name: str, value, n: int = 3) -> np.ndarray:
     return array
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors (numpy.cross costs ten times more at this size)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _rotation(name: str, value) -> np.ndarray:
     rotation = np.asarray(value, dtype=float)
-    if rotation.shape != (3, 3) or not np.all(np.isfinite(rotation)):
+    if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
         raise DynamicsError(f"{name} must be a finite (3, 3) rotation matrix")
-    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6) or np.linalg.det(rotation) < 0.0:
+    if np.abs(rotation.T @ rotation - _IDENTITY).max() > 1e-6 or _cross(rotation[:, 0], rotation[:, 1]) @ rotation[:, 2] < 0.0:
         raise DynamicsError(f"{name} is not a rotation matrix")
     return rotation
 
 
+@functools.lru_cache(maxsize=1)
+def _data_file_offset() -> float:
+    from .parameters import PA10Parameters  # the data file's rX (an assumption, see there)
+
+    return PA10Parameters.default().offset_x
+
+
 def _default_offset(offset_x):
     if offset_x is None:
-        from .parameters import PA10Parameters  # the data file's rX (an assumption, see there)
-
-        return PA10Parameters.default().offset_x
+        return _data_file_offset()
     offset_x = float(offset_x)
     if not np.isfinite(offset_x):
         raise DynamicsError(f"offset_x must be finite, got {offset_x}")
@@ -77,27 +90,42 @@ class BaseMotion:
         "rotation_base_in_world", "position_base_in_world", "linear_velocity_base_in_world",
         "angular_velocity_base_in_world", "linear_acceleration_base_in_world",
         "angular_acceleration_base_in_world", "ff_configuration", "ff_velocity", "ff_acceleration",
-        "is_fixed",
     )
 
     def __init__(self, rotation_base_in_world, position_base_in_world, linear_velocity_base_in_world,
                  angular_velocity_base_in_world, linear_acceleration_base_in_world,
                  angular_acceleration_base_in_world):
-        r = _rotation("rotation_base_in_world", rotation_base_in_world)
-        p = _vector("position_base_in_world", position_base_in_world)
-        v = _vector("linear_velocity_base_in_world", linear_velocity_base_in_world)
-        w = _vector("angular_velocity_base_in_world", angular_velocity_base_in_world)
-        a = _vector("linear_acceleration_base_in_world", linear_acceleration_base_in_world)
-        dw = _vector("angular_acceleration_base_in_world", angular_acceleration_base_in_world)
+        self._set(_rotation("rotation_base_in_world", rotation_base_in_world),
+                  _vector("position_base_in_world", position_base_in_world),
+                  _vector("linear_velocity_base_in_world", linear_velocity_base_in_world),
+                  _vector("angular_velocity_base_in_world", angular_velocity_base_in_world),
+                  _vector("linear_acceleration_base_in_world", linear_acceleration_base_in_world),
+                  _vector("angular_acceleration_base_in_world", angular_acceleration_base_in_world))
+
+    @classmethod
+    def _trusted(cls, r, p, v, w, a, dw) -> "BaseMotion":
+        """Construct from values this module computed from checked inputs (no second check)."""
+        motion = cls.__new__(cls)
+        motion._set(r, p, v, w, a, dw)
+        return motion
+
+    def _set(self, r, p, v, w, a, dw) -> None:
         self.rotation_base_in_world, self.position_base_in_world = r, p
         self.linear_velocity_base_in_world, self.angular_velocity_base_in_world = v, w
         self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world = a, dw
         # Pinocchio free-flyer form, computed once: the model's hot path only copies these.
-        v_local, w_local = r.T @ v, r.T @ w
-        self.ff_configuration = np.concatenate([p, pin.Quaternion(r).coeffs()])
-        self.ff_velocity = np.concatenate([v_local, w_local])
-        self.ff_acceleration = np.concatenate([r.T @ a - np.cross(w_local, v_local), r.T @ dw])
-        self.is_fixed = bool(np.allclose(r, np.eye(3), atol=0.0) and not (v.any() or w.any() or a.any() or dw.any()))
+        rt = r.T
+        v_local, w_local = rt @ v, rt @ w
+        self.ff_configuration = np.concatenate((p, pin.Quaternion(r).coeffs()))
+        self.ff_velocity = np.concatenate((v_local, w_local))
+        self.ff_acceleration = np.concatenate((rt @ a - _cross(w_local, v_local), rt @ dw))
+
+    @property
+    def is_fixed(self) -> bool:
+        """True for the level fixed base (identity pose, no motion)."""
+        r = self.rotation_base_in_world
+        return bool((r == _IDENTITY).all() and not (self.position_base_in_world.any() or self.ff_velocity.any()
+                                                     or self.ff_acceleration.any()))
 
     # -- constructors --------------------------------------------------------------------------
     @classmethod
@@ -121,9 +149,13 @@ class BaseMotion:
         w = _vector("angular_velocity_in_world", angular_velocity_in_world)
         a = _vector("linear_acceleration_in_world", linear_acceleration_in_world)
         dw = _vector("angular_acceleration_in_world", angular_acceleration_in_world)
-        arm = r_p[:, 0] * _default_offset(offset_x)
-        w_x_arm = np.cross(w, arm)
-        return cls(r_p, p + arm, v + w_x_arm, w, a + np.cross(dw, arm) + np.cross(w, w_x_arm), dw)
+        return cls._from_checked_platform(r_p, p, v, w, a, dw, _default_offset(offset_x))
+
+    @classmethod
+    def _from_checked_platform(cls, r_p, p, v, w, a, dw, offset_x: float) -> "BaseMotion":
+        arm = r_p[:, 0] * offset_x
+        w_x_arm = _cross(w, arm)
+        return cls._trusted(r_p, p + arm, v + w_x_arm, w, a + _cross(dw, arm) + _cross(w, w_x_arm), dw)
 
     @classmethod
     def from_cuesim(cls, pose, rate=(0.0,) * 6, acc=(0.0,) * 6, offset_x=None) -> "BaseMotion":
@@ -141,9 +173,9 @@ class BaseMotion:
         rotation = rz @ ry @ rx
         inner = d_pitch * _EY + ry @ _EX * d_roll                     # (pitch, roll) rates in the yawed frame
         w = d_yaw * _EZ + rz @ inner
-        d_inner = dd_pitch * _EY + ry @ _EX * dd_roll + np.cross(d_pitch * _EY, ry @ _EX * d_roll)
-        dw = dd_yaw * _EZ + rz @ d_inner + np.cross(d_yaw * _EZ, rz @ inner)
-        return cls.from_platform(rotation, pose[:3], rate[:3], w, acc[:3], dw, offset_x)
+        d_inner = dd_pitch * _EY + ry @ _EX * dd_roll + _cross(d_pitch * _EY, ry @ _EX * d_roll)
+        dw = dd_yaw * _EZ + rz @ d_inner + _cross(d_yaw * _EZ, rz @ inner)
+        return cls._from_checked_platform(rotation, pose[:3], rate[:3], w, acc[:3], dw, _default_offset(offset_x))
 
     @classmethod
     def from_roll_pitch(cls, roll, pitch, roll_rate=0.0, pitch_rate=0.0, roll_acc=0.0, pitch_acc=0.0,
@@ -175,8 +207,8 @@ class BaseMotion:
         w, dw = self.angular_velocity_base_in_world, self.angular_acceleration_base_in_world
         v, a = self.linear_velocity_base_in_world, self.linear_acceleration_base_in_world
         rotation = pin.exp3(w * dt + 0.5 * dw * dt * dt) @ self.rotation_base_in_world
-        return BaseMotion(rotation, self.position_base_in_world + v * dt + 0.5 * a * dt * dt, v + a * dt,
-                          w + dw * dt, a, dw)
+        return BaseMotion._trusted(rotation, self.position_base_in_world + v * dt + 0.5 * a * dt * dt, v + a * dt,
+                                   w + dw * dt, a, dw)
 
     def __repr__(self) -> str:
         rpy = pin.rpy.matrixToRpy(self.rotation_base_in_world)

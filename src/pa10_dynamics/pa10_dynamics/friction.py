@@ -31,6 +31,7 @@ drops in with ``FrictionTable.load(path)`` and ``PA10Model(friction=table)``.
 """
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -77,18 +78,21 @@ class FrictionTable:
         self.stick_velocity = float(stick_velocity)
         self.static_positive = np.array([j.static_positive for j in self.joints])
         self.static_negative = np.array([j.static_negative for j in self.joints])
-        self._v, self._f = _padded(self.joints)
-        self._slope = np.diff(self._f, axis=1) / np.diff(self._v, axis=1)
-        self._rows = np.arange(6)
+        v, f = _padded(self.joints)
+        slope = np.diff(f, axis=1) / np.diff(v, axis=1)
+        # plain lists: bisect on six short curves beats any vectorised numpy form at this size
+        self._curves = [(list(v[i]), list(f[i]), list(slope[i]), v.shape[1] - 1) for i in range(6)]
 
     def __call__(self, qd) -> np.ndarray:
         """Friction torque (6,) N m at joint velocities qd (6,) rad/s (eq. 3.19)."""
         qd = np.asarray(qd, dtype=float)
         if qd.shape != (6,):
             raise ParameterError(f"friction: qd must have shape (6,), got {qd.shape}")
-        # index of the segment [v_k, v_k+1] holding qd, clipped to the padded ends
-        k = (self._v[:, 1:-1] <= qd[:, None]).sum(axis=1)
-        return self._f[self._rows, k] + self._slope[self._rows, k] * (qd - self._v[self._rows, k])
+        out = []
+        for x, (v, f, slope, last) in zip(qd.tolist(), self._curves):
+            k = bisect_right(v, x, 1, last) - 1  # segment [v_k, v_k+1] holding x; the padded ends extrapolate
+            out.append(f[k] + slope[k] * (x - v[k]))
+        return np.array(out)
 
     def scaled(self, factor) -> "FrictionTable":
         """A table with every torque and static level multiplied by ``factor`` (scalar or (6,))."""

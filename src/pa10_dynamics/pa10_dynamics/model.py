@@ -14,6 +14,7 @@ model evaluations (Fig. 5.4, Tables 7.1-7.12) need exactly these ablations.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
@@ -131,6 +132,12 @@ class PA10Model:
         self._fv = np.zeros(12)
         self._fa = np.zeros(12)
         self._zero6 = np.zeros(6)
+        self._loaded_base = None
+        self._full = terms.is_full
+        # the fixed-base hot path: the same arm with level gravity, one rnea call
+        self._gravity_model = build_pinocchio_model(self.params, floating=False, armature=armature)
+        self._gravity_model.gravity = pin.Motion(np.concatenate([self._g_level, np.zeros(3)]))
+        self._gdata = self._gravity_model.createData()
 
     def with_terms(self, **changes) -> "PA10Model":
         """The same arm with some terms switched (e.g. ``m.with_terms(coriolis=False)``)."""
@@ -211,6 +218,7 @@ class PA10Model:
 
     # -- moving-base terms ---------------------------------------------------------------------
     def _load_floating(self, q, qd, base: BaseMotion) -> None:
+        self._loaded_base = None  # the buffers no longer hold the gravity-loaded base of _full_rnea
         self._fq[:7] = base.ff_configuration
         self._fq[7:] = q
         self._fv[:6] = base.ff_velocity
@@ -241,23 +249,47 @@ class PA10Model:
 
         u = PF + PV qd + (Q + Q_M) qdd + C qd + g_p, each per ModelTerms.
         """
+        if self._full:
+            tau = self._full_rnea(q, qd, qdd, base)
+            if tau is not None:
+                return tau
         q, qd, qdd = _joint_vector_checked_later("q", q), _joint_vector_checked_later("qd", qd), _joint_vector_checked_later("qdd", qdd)
-        if self.terms.is_full:
+        tau = self._inertial_term(q, qdd) + self.bias(q, qd, base)
+        return _finite(tau, "inverse_dynamics", q=q, qd=qd, qdd=qdd)
+
+    def _full_rnea(self, q, qd, qdd, base):
+        """The hot path: every term of eq. 7.32 (friction aside) in ONE rnea call.
+
+        Fixed base: the 6-DOF model with level gravity. Moving base: the free-flyer model, the base
+        motion (with gravity as an upward base acceleration) loaded into the preallocated buffers
+        once per BaseMotion object. Returns None on malformed input, for the checked slow path to name it.
+        """
+        try:
+            if len(q) != 6 or len(qd) != 6 or len(qdd) != 6:
+                return None
             if base is None:
-                self._fq[:7] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
-                self._fq[7:] = q
-                self._fv[:6] = 0.0
-                self._fv[6:] = qd
-                self._fa[:3] = -self._g_level       # gravity as the base accelerating upwards
-                self._fa[3:6] = 0.0
+                tau = pin.rnea(self._gravity_model, self._gdata, q, qd, qdd)
             else:
-                base = _base(base)
-                self._load_floating(q, qd, base)
-                self._fa[:3] -= base.rotation_base_in_world.T @ self._g_level
-            self._fa[6:] = qdd
-            tau = pin.rnea(self.pin_floating, self._fdata, self._fq, self._fv, self._fa)[6:].copy()
-            return _finite(tau, "inverse_dynamics", q=q, qd=qd, qdd=qdd)
-        return _finite(self._inertial_term(q, qdd) + self.bias(q, qd, base), "inverse_dynamics", q=q, qd=qd, qdd=qdd)
+                if base is not self._loaded_base:
+                    self._load_base(base)
+                fq, fv, fa = self._fq, self._fv, self._fa
+                fq[7:] = q
+                fv[6:] = qd
+                fa[6:] = qdd
+                tau = pin.rnea(self.pin_floating, self._fdata, fq, fv, fa)[6:]
+        except (TypeError, ValueError):
+            return None
+        if not math.isfinite(tau @ tau):
+            return None  # the checked path names the non-finite argument
+        return tau
+
+    def _load_base(self, base) -> None:
+        base = _base(base)
+        self._fq[:7] = base.ff_configuration
+        self._fv[:6] = base.ff_velocity
+        self._fa[:6] = base.ff_acceleration
+        self._fa[:3] -= base.rotation_base_in_world.T @ self._g_level  # gravity = base accelerating upwards
+        self._loaded_base = base
 
     def bias(self, q, qd, base: BaseMotion | None = None) -> np.ndarray:
         """Everything of eq. 7.32 but the inertial term and friction: PF + PV qd + C qd + g_p (per ModelTerms)."""
@@ -286,10 +318,8 @@ class PA10Model:
         """
         q, qd, u = _joint_vector_checked_later("q", q), _joint_vector_checked_later("qd", qd), _joint_vector_checked_later("u", u)
         rhs = u - self.friction(qd)
-        if self.terms.is_full:
-            rhs -= self.inverse_dynamics(q, qd, self._zero6, base)
-        else:
-            rhs -= self.bias(q, qd, base)
+        bias = self._full_rnea(q, qd, self._zero6, base) if self._full else None
+        rhs -= bias if bias is not None else self.bias(q, qd, base)
         if self.terms.unity_inertia:
             qdd = rhs
         elif not self.terms.link_inertia:

@@ -53,16 +53,12 @@ pushback:
   upper_rad: [3.0892, 1.6406, 3.0369, 4.4506, 2.8798, 4.4506]
   lower_rad: [-3.0892, -1.6406, -3.0369, -4.4506, -2.8798, -4.4506]
 
-# PA10_vel (section 5.2.2 footnote 3, Appendix D): the servo unit's own velocity loop tracks
-# the desired velocity, limited to the rated velocities of pa10_dynamics (the "tighter internal
-# velocity limits" of section 5.3). Its loop is not described in the thesis: it is emulated by a
-# PI loop on the velocity error whose gains default to Table 5.1 (kv = Kd, ki = Kp, motor scale),
-# i.e. a PD on the position error accumulated since the start, which keeps any initial position
-# error (as section 5.2.2 observes). Assumption, not a thesis number.
+# PA10_vel (section 5.2.2 footnote 3, Appendix D): the command is the desired velocity, clipped
+# at velocity_limit_scale x the rated velocities of pa10_dynamics (the servo's "tighter internal
+# velocity limits", section 5.3); the torque is zero (pT = 0). The servo's own velocity loop is
+# emulated by the plant (pa10_sim), not here.
 pa10_vel:
-  kv_motor: [7.67, 9.20, 2.00, 0.36, 0.35, 0.35]         # N m s / rad (motor)
-  ki_motor: [61.30, 92.00, 33.00, 7.780, 17.50, 7.875]   # N m / rad (motor)
-  velocity_limit_scale: 1.0                              # x rated velocity of pa10_dynamics
+  velocity_limit_scale: 1.0
 
 # Reference trajectories, eqs. 5.24-5.28, Table 5.3.
 trajectories:

@@ -177,7 +177,8 @@ class Bag:
         return dict(self.metadata.get("custom_data") or {})
 
     def has_topic(self, topic: str) -> bool:
-        return topic in self._raw
+        """True when `topic` has at least one message in the bag."""
+        return bool(self._raw.get(topic))
 
     @property
     def has_config(self) -> bool:

@@ -1,0 +1,179 @@
+"""``PlatformEmulator``: the CueSim platform's response to its 33 Hz pose commands (section 6.4).
+
+Model of the motion queueing (Fig. 6.7: the read-out lags the desired trajectory by about 0.4 s;
+the numbers are in the data file, ``motion_queueing``):
+
+1. Each command passes the Table 6.1 limiter again (the platform's own limits) and becomes a
+   waypoint w_k at its stamp s_k.
+2. The queue input u(tau) moves linearly from w_{k-1} to w_k over [max(s_{k-1}, s_k - T), s_k]
+   (T = 0.03 s; holds w_{k-1} before that when a command is missing), so its slope never exceeds
+   the rate limits.
+3. The actual pose follows u delayed by the transport delay d through a critically damped
+   second-order filter per axis: x'' = wn^2 (u(t - d) - x) - 2 zeta wn x'. Its impulse response is
+   non-negative with unit area, so the pose stays in the envelope and its rate within the limits.
+
+The filter is propagated exactly (matrix exponential of the input-augmented system, u piecewise
+linear), so the result is independent of how often ``motion`` is called. ``motion(t)`` depends only
+on the commands stamped before ``needed_before(t)`` (<= t - d + T <= t): the bridge's commands
+may arrive up to d - T late without changing anything. Time is handled in integer nanoseconds.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from .config import LinkTiming, MotionQueueing, NS_PER_S, as_pose, seconds_to_ns
+from .envelope import Envelope, EnvelopeLimiter, LimitResult
+from .errors import CueSimError, LateCommandError
+from .kinematics import (angular_acceleration_in_world, angular_velocity_in_world,
+                         quaternion_from_rpy, rotation_from_rpy)
+
+
+@dataclass(frozen=True)
+class PlatformMotion:
+    """True motion of the platform centre at stamp_ns.
+
+    pose, rate, acc: (6,) (x, y, z, roll, pitch, yaw) and time derivatives (m, rad, /s, /s^2).
+    World-frame form (what /platform/motion carries): rotation_platform_in_world (3, 3),
+    quaternion_xyzw (4,), position_platform_in_world (3,) m, linear_velocity_in_world (3,) m/s,
+    angular_velocity_in_world (3,) rad/s, linear_acceleration_in_world (3,) m/s^2,
+    angular_acceleration_in_world (3,) rad/s^2.
+    """
+
+    stamp_ns: int
+    pose: np.ndarray
+    rate: np.ndarray
+    acc: np.ndarray
+    rotation_platform_in_world: np.ndarray
+    quaternion_xyzw: np.ndarray
+    position_platform_in_world: np.ndarray
+    linear_velocity_in_world: np.ndarray
+    angular_velocity_in_world: np.ndarray
+    linear_acceleration_in_world: np.ndarray
+    angular_acceleration_in_world: np.ndarray
+
+    @property
+    def stamp_s(self) -> float:
+        return self.stamp_ns / NS_PER_S
+
+    @classmethod
+    def from_pose(cls, stamp_ns: int, pose, rate, acc) -> "PlatformMotion":
+        """World-frame motion from the pose and its derivatives (R = Rz Ry Rx, ``kinematics``)."""
+        pose, rate, acc = as_pose("pose", pose), as_pose("rate", rate), as_pose("acc", acc)
+        rpy, rpy_rate, rpy_acc = pose[3:], rate[3:], acc[3:]
+        return cls(int(stamp_ns), pose, rate, acc, rotation_from_rpy(*rpy), quaternion_from_rpy(*rpy),
+                   pose[:3].copy(), rate[:3].copy(), angular_velocity_in_world(rpy, rpy_rate),
+                   acc[:3].copy(), angular_acceleration_in_world(rpy, rpy_rate, rpy_acc))
+
+
+class PlatformEmulator:
+    """The platform: ``command(stamp, pose)`` in stamp order, then ``motion(t)`` at non-decreasing t.
+
+    Args:
+        queueing: lag model (default: data file). envelope: limits (default: Table 6.1).
+        timing: link timing (default: data file). start_time: s, the platform rests at
+        initial_pose (default neutral) until then.
+    """
+
+    def __init__(self, queueing: MotionQueueing | None = None, envelope: Envelope | None = None,
+                 timing: LinkTiming | None = None, start_time: float = 0.0, initial_pose=np.zeros(6)):
+        self.timing = timing or LinkTiming.default()
+        self.queueing = (queueing or MotionQueueing.default()).validate(self.timing.command_period_s)
+        self.limiter = EnvelopeLimiter(envelope, initial_pose)
+        self._period_ns = self.timing.command_period_ns
+        self._delay_ns = seconds_to_ns(self.queueing.transport_delay_s)
+        self._time_ns = seconds_to_ns(start_time)       # output time of the filter state
+        self._x = self.limiter.previous.copy()
+        self._v = np.zeros(6)
+        # Waypoints of the input polyline, (input time ns, value); before the first one u holds.
+        self._tau = [self._time_ns - self._delay_ns]
+        self._value = [self._x.copy()]
+        self._segment = 0                                # vertex at or before the state's input time
+        wn, zeta = self.queueing.natural_frequency_rad_s, self.queueing.damping_ratio
+        self._wn2, self._damping = wn * wn, 2.0 * zeta * wn
+        self._a = np.array([[0.0, 1.0, 0.0, 0.0], [-wn * wn, -2.0 * zeta * wn, wn * wn, 0.0],
+                            [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
+        self._phi_cache: dict[int, np.ndarray] = {}
+
+    @property
+    def limits(self):
+        """``LimitCounts`` of the platform-side limiter."""
+        return self.limiter.counts
+
+    @property
+    def time_ns(self) -> int:
+        """Output time of the last ``motion`` query (or the start time), ns."""
+        return self._time_ns
+
+    def needed_before_ns(self, t_ns: int) -> int:
+        """Commands stamped strictly before this bound (ns) must be given before ``motion(t)``."""
+        return int(t_ns) - self._delay_ns + self._period_ns
+
+    def command(self, stamp: float, pose) -> LimitResult:
+        """Queue the desired pose (6,) (m, rad) for sim time ``stamp`` (s).
+
+        Raises LateCommandError if stamps do not increase or the command would change motion
+        already reported; CueSimError for a bad pose. Returns what the platform limiter did.
+        """
+        stamp_ns = seconds_to_ns(stamp)
+        pose = as_pose("pose", pose)
+        last_tau = self._tau[-1]
+        if stamp_ns <= last_tau:
+            raise LateCommandError(f"command stamp {stamp_ns} ns does not follow the previous one ({last_tau} ns)")
+        start = max(last_tau, stamp_ns - self._period_ns)
+        if start < self._time_ns - self._delay_ns:
+            raise LateCommandError(f"command stamped {stamp_ns} ns arrived after motion up to "
+                                   f"{self._time_ns} ns that it would change was reported")
+        result = self.limiter.limit(pose, (stamp_ns - start) / NS_PER_S)
+        if start > last_tau:
+            self._tau.append(start)
+            self._value.append(self._value[-1])
+        self._tau.append(stamp_ns)
+        self._value.append(result.pose)
+        return result
+
+    def _phi(self, dt_ns: int) -> np.ndarray:
+        phi = self._phi_cache.get(dt_ns)
+        if phi is None:
+            if len(self._phi_cache) > 512:      # irregular query times: keep the cache bounded
+                self._phi_cache.clear()
+            phi = self._phi_cache[dt_ns] = expm(self._a * (dt_ns / NS_PER_S))
+        return phi
+
+    def _input(self, index: int, tau: int) -> tuple[np.ndarray, np.ndarray]:
+        """u(tau) and its slope (per s) on the segment starting at vertex ``index``."""
+        if index + 1 >= len(self._tau):
+            return self._value[index], np.zeros(6)
+        t0, t1 = self._tau[index], self._tau[index + 1]
+        slope = (self._value[index + 1] - self._value[index]) * (NS_PER_S / (t1 - t0))
+        return self._value[index] + slope * ((tau - t0) / NS_PER_S), slope
+
+    def motion(self, t: float) -> PlatformMotion:
+        """True platform-centre motion at sim time t (s), t not before the previous query."""
+        t_ns = seconds_to_ns(t)
+        if t_ns < self._time_ns:
+            raise CueSimError(f"motion time {t_ns} ns is before the previous query ({self._time_ns} ns)")
+        tau, target = self._time_ns - self._delay_ns, t_ns - self._delay_ns
+        state = np.empty((4, 6))
+        while tau < target:
+            while self._segment + 1 < len(self._tau) and self._tau[self._segment + 1] <= tau:
+                self._segment += 1
+            end = target
+            if self._segment + 1 < len(self._tau):
+                end = min(end, self._tau[self._segment + 1])
+            u, slope = self._input(self._segment, tau)
+            state[0], state[1], state[2], state[3] = self._x, self._v, u, slope
+            state = self._phi(end - tau) @ state
+            self._x, self._v = state[0].copy(), state[1].copy()
+            tau = end
+        self._time_ns = t_ns
+        while self._segment + 1 < len(self._tau) and self._tau[self._segment + 1] <= tau:
+            self._segment += 1
+        if self._segment > 64:                    # drop the polyline's past, keep the current vertex
+            del self._tau[:self._segment], self._value[:self._segment]
+            self._segment = 0
+        u, _ = self._input(self._segment, tau)
+        acc = self._wn2 * (u - self._x) - self._damping * self._v
+        return PlatformMotion.from_pose(t_ns, self._x, self._v, acc)

@@ -1,0 +1,251 @@
+"""Offline analysis (issue 5 section 1): per run and joint, angle WMISE and WMCNR; tables.
+
+The core works on in-memory arrays (`RunData` -> `analyze_run` -> rows), so the in-process
+campaign computes the same numbers as `pa10 analyze` on a bag (`run_data_from_bag`).
+
+- angle WMISE (eq. 5.22): x = desired position (/pa10/reference), y = measured position
+  (/pa10/joint_states), paired by stamp (never by index; duplicates and drops handled).
+- WMCNR (eq. 5.23): u = commanded torque (/pa10/command effort), or, when the command carries
+  no torque (PA10_vel: a velocity command), the applied torque the arm reports (joint_states
+  effort). A gap in the command stamps is filled by linear interpolation onto the 2 ms grid
+  (counted in the row), so that the zero-phase filter sees a uniform signal.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from . import metrics
+from .bags import Bag, BagError, read_bag
+from .bags.settings import load_settings
+
+STATE_TOPIC = "/pa10/joint_states"
+COMMAND_TOPIC = "/pa10/command"
+REFERENCE_TOPIC = "/pa10/reference"
+GRAVITY_TOPIC = "/pa10/gravity_estimate"
+IMU_TOPIC = "/base/imu"
+CSV_COLUMNS = ("controller", "platform", "arm", "joint", "wmise", "wmcnr")
+
+
+class AnalysisError(ValueError):
+    """A run cannot be analysed; the message names the run (bag) and the problem."""
+
+
+def _ns(t_s) -> np.ndarray:
+    return np.round(np.asarray(t_s, dtype=np.float64) * 1e9).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class RunData:
+    """One run as arrays. Stamps [s] of sim time; joints along axis 1 in `joint_names` order.
+
+    state_*: /pa10/joint_states (position rad, velocity rad/s, applied_torque N m joint side);
+    reference_*: /pa10/reference (desired position rad, velocity rad/s);
+    command_*: /pa10/command (torque N m; empty (K, 0) for a velocity command such as PA10_vel);
+    gravity_* / imu_*: optional (plots): gravity estimate (base frame, m/s^2) and accelerometer
+    specific force (platform frame, m/s^2).
+    """
+
+    name: str
+    config: Mapping
+    joint_names: tuple[str, ...]
+    state_stamp_s: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    applied_torque: np.ndarray
+    reference_stamp_s: np.ndarray
+    reference_position: np.ndarray
+    reference_velocity: np.ndarray
+    command_stamp_s: np.ndarray
+    command_torque: np.ndarray
+    gravity_stamp_s: np.ndarray | None = None
+    gravity_estimate: np.ndarray | None = None
+    imu_stamp_s: np.ndarray | None = None
+    imu_acceleration: np.ndarray | None = None
+
+    def label(self, key: str) -> str:
+        return str(self.config.get(key, "?"))
+
+
+@dataclass(frozen=True)
+class ResultRow:
+    """One row of results: a run and a joint (CSV columns first, then diagnostics)."""
+
+    controller: str
+    platform: str
+    arm: str
+    joint: str
+    wmise: float
+    wmcnr: float
+    run: str = ""
+    samples: int = 0
+    torque_source: str = "command"
+    unmatched_states: int = 0
+    unmatched_references: int = 0
+    duplicate_messages: int = 0
+    filled_command_gaps: int = 0
+
+
+def _check_shape(run: RunData, name: str, array: np.ndarray, stamps: np.ndarray,
+                 allow_empty: bool = False) -> None:
+    width = len(run.joint_names)
+    if array.ndim != 2 or array.shape[0] != stamps.shape[0] or (
+            array.shape[1] != width and not (allow_empty and array.shape[1] == 0)):
+        raise AnalysisError(f"run {run.name}: {name} has shape {array.shape}, expected "
+                            f"({stamps.shape[0]}, {width})")
+
+
+def _uniform_command(run: RunData, stamp_s: np.ndarray, torque: np.ndarray):
+    """The command on the uniform grid of the sample rate: (t, u, number of filled samples)."""
+    dt = 1.0 / load_settings()["metrics"]["sample_rate_hz"]
+    stamp_ns = _ns(stamp_s)
+    unique_ns, first = np.unique(stamp_ns, return_index=True)
+    t_unique, u_unique = unique_ns * 1e-9, torque[first]
+    steps = int(round((t_unique[-1] - t_unique[0]) / dt))
+    grid = t_unique[0] + dt * np.arange(steps + 1)
+    filled = grid.size - unique_ns.size
+    if filled == 0:
+        return t_unique, u_unique, 0
+    u_grid = np.column_stack([np.interp(grid, t_unique, u_unique[:, j])
+                              for j in range(u_unique.shape[1])])
+    return grid, u_grid, filled
+
+
+def analyze_run(run: RunData) -> list[ResultRow]:
+    """Angle WMISE and WMCNR per joint of one run (see the module docstring)."""
+    _check_shape(run, "position", run.position, run.state_stamp_s)
+    _check_shape(run, "applied_torque", run.applied_torque, run.state_stamp_s, allow_empty=True)
+    _check_shape(run, "reference_position", run.reference_position, run.reference_stamp_s)
+    _check_shape(run, "command_torque", run.command_torque, run.command_stamp_s, allow_empty=True)
+    try:
+        match = metrics.match_by_stamp(_ns(run.reference_stamp_s), _ns(run.state_stamp_s))
+        if match.index_a.size < 2:
+            raise AnalysisError(f"run {run.name}: fewer than 2 reference stamps match a joint "
+                                f"state stamp")
+        t = run.state_stamp_s[match.index_b]
+        angle = metrics.wmise(run.reference_position[match.index_a], run.position[match.index_b], t)
+        if run.command_torque.shape[1]:
+            source, u_t, u = "command", run.command_stamp_s, run.command_torque
+        elif run.applied_torque.shape[1]:
+            source, u_t, u = "applied", run.state_stamp_s, run.applied_torque
+        else:
+            raise AnalysisError(f"run {run.name}: neither the command nor the joint states carry "
+                                f"a torque (effort) for WMCNR")
+        u_t, u, filled = _uniform_command(run, u_t, u)
+        noise = metrics.wmcnr(u, u_t)
+    except metrics.MetricsError as error:
+        raise AnalysisError(f"run {run.name}: {error}") from None
+    return [ResultRow(controller=run.label("controller"), platform=run.label("platform"),
+                      arm=run.label("arm"), joint=joint, wmise=float(angle[j]),
+                      wmcnr=float(noise[j]), run=run.name, samples=int(match.index_a.size),
+                      torque_source=source, unmatched_states=match.unmatched_b,
+                      unmatched_references=match.unmatched_a,
+                      duplicate_messages=match.duplicates_a + match.duplicates_b,
+                      filled_command_gaps=int(filled))
+            for j, joint in enumerate(run.joint_names)]
+
+
+def run_data_from_bag(bag: Bag | str) -> RunData:
+    """RunData of a bag (BagError naming the bag and the problem: missing topic, no config, ...)."""
+    if not isinstance(bag, Bag):
+        bag = read_bag(bag, topics=[STATE_TOPIC, COMMAND_TOPIC, REFERENCE_TOPIC, GRAVITY_TOPIC,
+                                    IMU_TOPIC, load_settings()["bags"]["config_topic"]])
+    config = bag.config
+    state = bag.joint_states(STATE_TOPIC)
+    reference = bag.joint_states(REFERENCE_TOPIC)
+    command = bag.joint_states(COMMAND_TOPIC)
+    for series in (reference, command):
+        if series.names != state.names:
+            raise BagError(f"bag {bag.path}: {series.topic} joints {list(series.names)} differ "
+                           f"from {STATE_TOPIC} joints {list(state.names)}")
+    gravity = bag.vector3_stamped(GRAVITY_TOPIC) if bag.has_topic(GRAVITY_TOPIC) else None
+    imu = bag.imu(IMU_TOPIC) if bag.has_topic(IMU_TOPIC) else None
+    return RunData(
+        name=str(bag.path), config=config, joint_names=state.names,
+        state_stamp_s=state.stamp_s, position=state.position, velocity=state.velocity,
+        applied_torque=state.effort, reference_stamp_s=reference.stamp_s,
+        reference_position=reference.position, reference_velocity=reference.velocity,
+        command_stamp_s=command.stamp_s, command_torque=command.effort,
+        gravity_stamp_s=None if gravity is None else gravity.stamp_s,
+        gravity_estimate=None if gravity is None else gravity.vector,
+        imu_stamp_s=None if imu is None else imu.stamp_s,
+        imu_acceleration=None if imu is None else imu.linear_acceleration)
+
+
+# --- tables ---
+
+def rows_to_csv(rows: Iterable[ResultRow]) -> str:
+    """CSV with the columns controller,platform,arm,joint,wmise,wmcnr (one row per run and joint)."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    for row in rows:
+        writer.writerow([row.controller, row.platform, row.arm, row.joint,
+                         f"{row.wmise:.6e}", f"{row.wmcnr:.6e}"])
+    return out.getvalue()
+
+
+def rows_to_json(rows: Iterable[ResultRow]) -> str:
+    """JSON list of every row with its diagnostics."""
+    return json.dumps([asdict(r) for r in rows], indent=2)
+
+
+def _thesis_number(value: float) -> str:
+    """3 significant digits in the thesis' notation: 2.76e-4 (not 2.76e-04)."""
+    mantissa, exponent = f"{value:.2e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def rows_to_markdown(rows: Sequence[ResultRow]) -> str:
+    """Tables in the layout of Appendices E (angle WMISE) and F (WMCNR): one table per platform
+    and arm trajectory, controllers as rows (in order of appearance), joints as columns."""
+    groups: dict[tuple[str, str], list[ResultRow]] = {}
+    for row in rows:
+        groups.setdefault((row.platform, row.arm), []).append(row)
+    sections = []
+    for metric, title in (("wmise", "Angle WMISE (eq. 5.22, Appendix E layout)"),
+                          ("wmcnr", "Control noise ratio WMCNR (eq. 5.23, Appendix F layout)")):
+        sections.append(f"## {title}\n")
+        for (platform, arm), members in groups.items():
+            joints = list(dict.fromkeys(r.joint for r in members))
+            table: dict[str, dict[str, float]] = {}
+            for r in members:
+                label = r.controller
+                while label in table and r.joint in table[label]:  # a second run of one controller
+                    label += "'"
+                table.setdefault(label, {})[r.joint] = getattr(r, metric)
+            lines = [f"Platform trajectory: {platform}, PA10 trajectory: {arm}.\n",
+                     "| controller | " + " | ".join(joints) + " |",
+                     "|---|" + "---|" * len(joints)]
+            for label, values in table.items():
+                lines.append(f"| {label} | " + " | ".join(
+                    _thesis_number(values[j]) if j in values else "" for j in joints) + " |")
+            sections.append("\n".join(lines) + "\n")
+    return "\n".join(sections)
+
+
+@dataclass
+class BagOutcome:
+    """The analysis of one bag: its rows, its RunData, or the error that stopped it."""
+
+    path: str
+    rows: list[ResultRow] = field(default_factory=list)
+    run: RunData | None = None
+    error: str = ""
+
+
+def analyze_bags(paths: Iterable[str]) -> list[BagOutcome]:
+    """Analyse each bag; a bad bag yields an outcome with its error and the others go on."""
+    outcomes = []
+    for path in paths:
+        try:
+            run = run_data_from_bag(path)
+            outcomes.append(BagOutcome(str(path), analyze_run(run), run))
+        except (BagError, AnalysisError) as error:
+            outcomes.append(BagOutcome(str(path), error=str(error)))
+    return outcomes

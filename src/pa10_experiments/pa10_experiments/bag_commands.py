@@ -1,0 +1,265 @@
+"""`pa10 bag info|play|recover|record`: the `ros2 bag` stand-ins for this project's bags.
+
+    pa10 bag info BAG [--json]
+    pa10 bag play BAG [--rate R] [--clock] [--loop] [--topics T ...] [--by-stamp] [--delay S]
+    pa10 bag recover BAG
+    pa10 bag record BAG [--topics T ...] [--all] [--config-json FILE] [--max-messages N]
+                        [--duration S] [--ready-file FILE] [--overwrite]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from .bags import BagError, graph_topics, load_metadata, read_bag, recover_bag
+
+
+def register(subparsers) -> None:
+    bag = subparsers.add_parser("bag", help="record, inspect, play and recover rosbag2 MCAP bags",
+                                description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = bag.add_subparsers(dest="bag_command", metavar="BAG_COMMAND", required=True)
+
+    info = commands.add_parser("info", help="topics, counts, duration and configuration of a bag")
+    info.add_argument("bag", metavar="BAG")
+    info.add_argument("--json", action="store_true", help="machine-readable output")
+    info.set_defaults(func=run_info)
+
+    play = commands.add_parser("play", help="publish a bag's messages at their recorded timing")
+    play.add_argument("bag", metavar="BAG")
+    play.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1.0)")
+    play.add_argument("--clock", action="store_true",
+                      help="publish /clock with the bag's sim time (the recorded /clock is skipped)")
+    play.add_argument("--clock-rate", type=float, default=100.0,
+                      help="/clock messages per second of bag time with --clock (default 100 Hz)")
+    play.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
+    play.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
+    play.add_argument("--by-stamp", action="store_true",
+                      help="time messages by their header stamp (sim time), not by receive time")
+    play.add_argument("--delay", type=float, default=0.5,
+                      help="seconds to wait for subscribers before playing (default 0.5)")
+    play.set_defaults(func=run_play)
+
+    recover = commands.add_parser("recover", help="rebuild index and metadata.yaml of a cut-short "
+                                                  "bag (like ros2 bag reindex)")
+    recover.add_argument("bag", metavar="BAG")
+    recover.set_defaults(func=run_recover)
+
+    record = commands.add_parser("record", help="record the graph's topics into a new bag")
+    record.add_argument("bag", metavar="BAG")
+    record.add_argument("--topics", nargs="+", metavar="TOPIC",
+                        help="topics to record, TOPIC or TOPIC:pkg/msg/Type (default: every topic "
+                             "of the graph contract)")
+    record.add_argument("--all", action="store_true",
+                        help="also record every topic that appears (not /rosout, /parameter_events)")
+    record.add_argument("--config-json", type=Path, metavar="FILE",
+                        help="the experiment's configuration (JSON object) to store in the bag")
+    record.add_argument("--max-messages", type=int, help="stop after this many messages in total")
+    record.add_argument("--duration", type=float, help="stop after this many wall seconds")
+    record.add_argument("--ready-file", type=Path,
+                        help="created once every subscription exists")
+    record.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    record.set_defaults(func=run_record)
+
+
+def _fail(message: str) -> int:
+    print(f"pa10 bag: error: {message}", file=sys.stderr)
+    return 1
+
+
+# --- info ---
+
+def bag_info(path) -> dict:
+    """What `pa10 bag info` prints, as a dict (the bag is fully decoded by rosbags to check it)."""
+    path = Path(path)
+    metadata = load_metadata(path)
+    bag = read_bag(path)
+    topics = []
+    for entry in metadata["topics_with_message_count"]:
+        meta = entry["topic_metadata"]
+        qos = (meta.get("offered_qos_profiles") or [{}])[0]
+        topics.append({"name": meta["name"], "type": meta["type"],
+                       "message_count": int(entry["message_count"]),
+                       "reliability": qos.get("reliability", "?"), "depth": qos.get("depth", "?")})
+    size = sum(p.stat().st_size for p in path.iterdir() if p.is_file())
+    return {"path": str(path), "version": metadata["version"],
+            "storage": metadata["storage_identifier"], "ros_distro": metadata.get("ros_distro"),
+            "size_bytes": size, "duration_s": bag.duration_s,
+            "start_ns": bag.start_time_ns, "message_count": int(metadata["message_count"]),
+            "topics": topics, "config": bag.config if bag.has_config else None}
+
+
+def run_info(args) -> int:
+    try:
+        info = bag_info(args.bag)
+    except BagError as error:
+        return _fail(str(error))
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    print(f"Bag:          {info['path']}")
+    print(f"Storage:      {info['storage']} (rosbag2 version {info['version']}, "
+          f"{info['ros_distro']}), {info['size_bytes'] / 1e6:.2f} MB")
+    print(f"Duration:     {info['duration_s']:.3f} s")
+    print(f"Start:        {info['start_ns'] * 1e-9:.9f} s")
+    print(f"Messages:     {info['message_count']}")
+    width = max([len(t["name"]) for t in info["topics"]] + [5])
+    print("Topics:")
+    for t in info["topics"]:
+        print(f"  {t['name']:<{width}}  {t['type']:<45} {t['message_count']:>8}  "
+              f"{t['reliability']}, depth {t['depth']}")
+    config = info["config"]
+    if config is None:
+        print("Config:       none (this bag does not describe its experiment)")
+    else:
+        summary = {k: config[k] for k in ("controller", "platform", "arm", "seed", "duration")
+                   if k in config}
+        print(f"Config:       {json.dumps(summary)}")
+    return 0
+
+
+# --- recover ---
+
+def run_recover(args) -> int:
+    try:
+        report = recover_bag(args.bag)
+    except BagError as error:
+        return _fail(str(error))
+    print(f"Recovered {report.message_count} messages from {report.chunks_kept} chunks of "
+          f"{report.path}; metadata.yaml and the MCAP index rebuilt.")
+    if report.chunks_damaged:
+        print(f"  {report.chunks_damaged} damaged chunks skipped")
+    if report.messages_without_channel:
+        print(f"  {report.messages_without_channel} messages dropped: their channel was lost")
+    if report.truncated_tail:
+        print(f"  truncated tail discarded ({report.truncated_tail})")
+    for topic, count in sorted(report.message_counts.items()):
+        print(f"  {topic}: {count}")
+    return 0
+
+
+# --- record ---
+
+def _parse_topics(specs) -> dict[str, str] | None:
+    if not specs:
+        return None
+    known = graph_topics()
+    topics = {}
+    for spec in specs:
+        name, _, msgtype = spec.partition(":")
+        if not msgtype:
+            if name not in known:
+                raise BagError(f"topic {name} is not in the graph contract "
+                               f"({', '.join(sorted(known))}): give its type as {name}:pkg/msg/Type")
+            msgtype = known[name]
+        topics[name] = msgtype
+    return topics
+
+
+def run_record(args) -> int:
+    from .recorder import record  # rclpy only when recording
+
+    try:
+        topics = _parse_topics(args.topics)
+        config = None
+        if args.config_json is not None:
+            try:
+                config = json.loads(args.config_json.read_text())
+            except (OSError, json.JSONDecodeError) as error:
+                raise BagError(f"--config-json {args.config_json}: {error}") from None
+            if not isinstance(config, dict):
+                raise BagError(f"--config-json {args.config_json}: not a JSON object")
+        report = record(args.bag, topics, config=config, discover=args.all,
+                        max_messages=args.max_messages, duration_s=args.duration,
+                        ready_file=args.ready_file, overwrite=args.overwrite)
+    except BagError as error:
+        return _fail(str(error))
+    print(json.dumps(report), flush=True)
+    return 0
+
+
+# --- play ---
+
+def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float = 100.0,
+         loop: bool = False, topics=None, by_stamp: bool = False, delay_s: float = 0.5,
+         stop_event=None, context=None) -> dict[str, int]:
+    """Publish the bag's messages (raw CDR) at their recorded timing; returns counts per topic.
+
+    Messages are timed by receive time (log_time, as `ros2 bag play`) or, with `by_stamp`, by
+    their header stamp (sim time); `rate` scales the speed. `clock` publishes /clock with the
+    sim time of the messages (at `clock_rate_hz` of bag time) instead of the recorded /clock.
+    """
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from .bags.schema import clock as clock_msg, has_leading_stamp, leading_stamp_ns, serialize
+    from .recorder import message_class
+
+    bag = read_bag(path)
+    wanted = [t for t in bag.topic_types if bag.has_topic(t)] if not topics else list(topics)
+    for topic in wanted:
+        if not bag.has_topic(topic):
+            raise BagError(f"bag {path}: no messages on {topic} (topics: "
+                           f"{', '.join(t for t in bag.topic_types if bag.has_topic(t))})")
+    if clock:
+        wanted = [t for t in wanted if t != "/clock"]
+    events = []  # (time key, sim stamp, topic, bytes)
+    for topic in wanted:
+        stamped = has_leading_stamp(bag.topic_types[topic])
+        for log_ns, data in zip(bag.log_time_ns(topic), bag.raw(topic)):
+            stamp_ns = leading_stamp_ns(data) if stamped else int(log_ns)
+            events.append((stamp_ns if by_stamp else int(log_ns), stamp_ns, topic, bytes(data)))
+    events.sort(key=lambda event: event[0])  # stable: equal times keep their bag order
+    context = context or rclpy.Context()
+    own_context = not context.ok()
+    if own_context:
+        rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+    node = rclpy.create_node("pa10_bag_player", context=context)
+    counts = {topic: 0 for topic in wanted}
+    try:
+        publishers = {t: node.create_publisher(message_class(bag.topic_types[t]), t, qos)
+                      for t in wanted}
+        clock_publisher = node.create_publisher(message_class("rosgraph_msgs/msg/Clock"),
+                                                "/clock", qos) if clock else None
+        time.sleep(max(0.0, delay_s))  # discovery: let subscribers match before the first message
+        while events:
+            wall_start, key_start, last_clock = time.monotonic(), events[0][0], None
+            for key, stamp_ns, topic, data in events:
+                if stop_event is not None and stop_event.is_set():
+                    return counts
+                pause = wall_start + (key - key_start) * 1e-9 / rate - time.monotonic()
+                if pause > 0:
+                    time.sleep(pause)
+                if clock_publisher is not None and (
+                        last_clock is None or stamp_ns - last_clock >= 1e9 / clock_rate_hz):
+                    clock_publisher.publish(serialize(clock_msg(stamp_ns)))
+                    last_clock = stamp_ns
+                publishers[topic].publish(data)
+                counts[topic] += 1
+            if not loop:
+                break
+        return counts
+    finally:
+        node.destroy_node()
+        if own_context:
+            rclpy.shutdown(context=context)
+
+
+def run_play(args) -> int:
+    if not args.rate > 0:
+        return _fail(f"--rate must be > 0, got {args.rate}")
+    if not args.clock_rate > 0:
+        return _fail(f"--clock-rate must be > 0, got {args.clock_rate}")
+    try:
+        counts = play(args.bag, rate=args.rate, clock=args.clock, clock_rate_hz=args.clock_rate,
+                      loop=args.loop, topics=args.topics, by_stamp=args.by_stamp,
+                      delay_s=args.delay)
+    except BagError as error:
+        return _fail(str(error))
+    print(json.dumps({"bag": args.bag, "published": counts}))
+    return 0

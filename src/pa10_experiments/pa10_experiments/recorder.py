@@ -1,0 +1,166 @@
+"""The recorder node (`pa10 bag record`): every topic of the graph, serialized, into a BagWriter.
+
+Subscriptions are raw (the CDR bytes go to the bag untouched), reliable, keep_last with a deep
+queue (data file: 1000 = 2 s at 500 Hz), so a recorder that falls behind for a moment drops
+nothing. Each message is written with log_time = receive time (wall clock, ns since the epoch)
+and publish_time = its header stamp (sim time) when it has one. Messages received are counted
+per topic and reported at the end.
+
+`record()` runs the node until SIGINT/SIGTERM, a message count or a wall duration, and ALWAYS
+finalises the bag (MCAP summary and metadata.yaml) on the way out.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import signal
+import threading
+import time
+from pathlib import Path
+from typing import Mapping
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .bags import BagError, BagWriter, QosProfile, graph_topics, load_settings
+from .bags.schema import check_msgtype, has_leading_stamp, leading_stamp_ns
+
+# Infrastructure topics that `ros2 bag record -a` also leaves out by default.
+_NOT_RECORDED = ("/rosout", "/parameter_events")
+
+
+def message_class(msgtype: str):
+    """The rclpy message class of "pkg/msg/Type" (BagError when its package is not installed)."""
+    package, kind, name = msgtype.split("/")
+    try:
+        return getattr(importlib.import_module(f"{package}.{kind}"), name)
+    except (ImportError, AttributeError):
+        raise BagError(f"message type {msgtype} is not installed (no Python module {package}.{kind})"
+                       ) from None
+
+
+def _qos_from_rclpy(profile) -> QosProfile:
+    names = {HistoryPolicy.KEEP_LAST: "keep_last", HistoryPolicy.KEEP_ALL: "keep_all",
+             ReliabilityPolicy.RELIABLE: "reliable", ReliabilityPolicy.BEST_EFFORT: "best_effort",
+             DurabilityPolicy.VOLATILE: "volatile",
+             DurabilityPolicy.TRANSIENT_LOCAL: "transient_local"}
+    return QosProfile(history=names.get(profile.history, "system_default"), depth=profile.depth,
+                      reliability=names.get(profile.reliability, "system_default"),
+                      durability=names.get(profile.durability, "system_default"))
+
+
+class RecorderNode(Node):
+    """Subscribes `topics` (name -> type; default: the graph contract) and writes them to `writer`.
+
+    discover=True also subscribes every topic that appears later (except /rosout and
+    /parameter_events), checked every `discovery_period_s`.
+    """
+
+    def __init__(self, writer: BagWriter, topics: Mapping[str, str] | None = None, *,
+                 discover: bool = False, discovery_period_s: float = 0.5, **node_kwargs):
+        super().__init__("pa10_recorder", **node_kwargs)
+        self._writer = writer
+        depth = int(load_settings()["recorder"]["queue_depth"])
+        self._qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                               reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.VOLATILE)
+        self.received: dict[str, int] = {}
+        self._subscriptions = {}
+        for topic, msgtype in dict(graph_topics() if topics is None else topics).items():
+            self.subscribe(topic, msgtype)
+        if discover:
+            self.create_timer(discovery_period_s, self._discover)
+
+    def subscribe(self, topic: str, msgtype: str) -> None:
+        """Record `topic` of `msgtype` ("pkg/msg/Type") from now on."""
+        if topic in self._subscriptions:
+            return
+        check_msgtype(msgtype)
+        offered = [_qos_from_rclpy(info.qos_profile)
+                   for info in self.get_publishers_info_by_topic(topic)]
+        self._writer.add_topic(topic, msgtype, offered or None)
+        stamped = has_leading_stamp(msgtype)
+        self.received[topic] = 0
+
+        def on_message(data: bytes, topic=topic, stamped=stamped) -> None:
+            log_time_ns = time.time_ns()
+            self._writer.write(topic, data, log_time_ns,
+                               leading_stamp_ns(data) if stamped else log_time_ns)
+            self.received[topic] += 1
+
+        self._subscriptions[topic] = self.create_subscription(
+            message_class(msgtype), topic, on_message, self._qos, raw=True)
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subscriptions or topic in _NOT_RECORDED or len(types) != 1:
+                continue
+            try:
+                self.subscribe(topic, types[0])
+            except BagError as error:
+                self.get_logger().warning(f"not recording {topic}: {error}")
+
+    @property
+    def total_received(self) -> int:
+        return sum(self.received.values())
+
+
+def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | None = None,
+           discover: bool = False, max_messages: int | None = None,
+           duration_s: float | None = None, ready_file=None, overwrite: bool = False,
+           stop_event: threading.Event | None = None, args=None) -> dict:
+    """Record into the bag directory `path` until a stop condition; returns the report dict.
+
+    Stop conditions: SIGINT or SIGTERM (when called from the main thread), `stop_event` set,
+    `max_messages` received in total, or `duration_s` of wall time. `config` (the experiment's
+    configuration) is stored in the bag first. `ready_file` is created once every subscription
+    exists, so that a launcher can start the graph only then.
+    """
+    if max_messages is not None and max_messages <= 0:
+        raise BagError(f"max_messages must be > 0, got {max_messages}")
+    if duration_s is not None and not duration_s > 0:
+        raise BagError(f"duration_s must be > 0 s, got {duration_s}")
+    stop = stop_event or threading.Event()
+    reason = {"stopped_by": "stop_event"}
+    previous_handlers = {}
+    if threading.current_thread() is threading.main_thread():
+        def on_signal(signum, _frame):
+            reason["stopped_by"] = signal.Signals(signum).name
+            stop.set()
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous_handlers[signum] = signal.signal(signum, on_signal)
+    context = rclpy.Context()
+    rclpy.init(args=args, context=context,
+               signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    spin_timeout = float(load_settings()["recorder"]["spin_timeout_s"])
+    try:
+        with BagWriter(path, overwrite=overwrite) as writer:
+            if config is not None:
+                writer.write_config(config, time.time_ns())
+            node = RecorderNode(writer, topics, discover=discover, context=context)
+            executor = rclpy.executors.SingleThreadedExecutor(context=context)
+            executor.add_node(node)
+            if ready_file is not None:
+                Path(ready_file).write_text(json.dumps({"bag": str(path)}))
+            started = time.monotonic()
+            try:
+                while not stop.is_set():
+                    executor.spin_once(timeout_sec=spin_timeout)
+                    if max_messages is not None and node.total_received >= max_messages:
+                        reason["stopped_by"] = "max_messages"
+                        break
+                    if duration_s is not None and time.monotonic() - started >= duration_s:
+                        reason["stopped_by"] = "duration"
+                        break
+            finally:
+                received = dict(node.received)
+                executor.shutdown()
+                node.destroy_node()
+        return {"bag": str(path), **reason, "message_counts": received,
+                "message_count": sum(received.values())}
+    finally:
+        if context.ok():
+            rclpy.shutdown(context=context)
+        for signum, handler in previous_handlers.items():
+            signal.signal(signum, handler)
