@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import abc
 import math
-from collections import deque
 from dataclasses import dataclass
 from importlib import resources
 
@@ -31,6 +30,7 @@ import numpy as np
 import yaml
 
 CHANNEL_NAMES = ("accel_x", "accel_y", "accel_z", "roll", "pitch")
+_EYE3 = np.eye(3)
 
 
 class SensorError(ValueError):
@@ -258,7 +258,7 @@ class SimulatedAdcSource(AdcSource):
         if not math.isfinite(t_s):
             raise SensorError(f"t_s must be finite, got {t_s}")
         rotation = _finite_array(rotation_platform_in_world, "rotation_platform_in_world", (3, 3))
-        if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6):
+        if abs(rotation.T @ rotation - _EYE3).max() > 1e-6:
             raise SensorError("rotation_platform_in_world must be a rotation matrix")
         acceleration = _finite_array(linear_acceleration_in_world,
                                      "linear_acceleration_in_world", (3,))
@@ -333,7 +333,10 @@ class BaseSensorFilter:
         self.moving_average_samples = n_avg_check(
             self.config.moving_average_samples if moving_average_samples is None
             else moving_average_samples)
-        self._buffer = deque(maxlen=self.moving_average_samples)
+        # Ring buffer of the newest n_avg zero-referenced samples (rows), _filled of them valid.
+        self._buffer = np.zeros((self.moving_average_samples, len(CHANNEL_NAMES)))
+        self._filled = 0
+        self._next_row = 0
         self._last_index = None
         self.offset = None  # (5,) added to decoded samples; set by calibrate()
 
@@ -351,11 +354,21 @@ class BaseSensorFilter:
         if block.index.size < n:
             raise SensorError(f"zero reference needs {n} samples up to {until_s} s, the source "
                               f"delivered {block.index.size}")
-        mean = self.config.decode(block.codes[-n:]).mean(axis=0)
-        self.offset = self.config.level_value - mean
+        values = self.config.decode(block.codes[-n:])
+        self.offset = self.config.level_value - values.mean(axis=0)
         self._last_index = int(block.index[-1])
-        self._buffer.clear()
+        # The moving average runs on through the calibration samples (they are the ADC's last
+        # samples), so the first readings of the run already average n_avg samples.
+        self._filled = self._next_row = 0
+        self._push(values[-self.moving_average_samples:] + self.offset)
         return self.offset.copy()
+
+    def _push(self, rows: np.ndarray) -> None:
+        n_avg = self.moving_average_samples
+        for row in rows[-n_avg:]:
+            self._buffer[self._next_row] = row
+            self._next_row = (self._next_row + 1) % n_avg
+        self._filled = min(n_avg, self._filled + min(len(rows), n_avg))
 
     def read(self, t_s: float) -> BaseSensorReading:
         """Acquire every sample up to ``t_s`` [s] and serve the moving average of the newest
@@ -364,17 +377,15 @@ class BaseSensorFilter:
             raise SensorError("read() before calibrate(): the zero reference is not taken")
         block = self.source.acquire(t_s)
         if block.index.size:
-            values = self.config.decode(block.codes) + self.offset
-            for row in values[-self.moving_average_samples:]:
-                self._buffer.append(row)
+            self._push(self.config.decode(block.codes) + self.offset)
             self._last_index = int(block.index[-1])
-        if not self._buffer:
+        if not self._filled:
             raise SensorError(f"no samples acquired up to {t_s} s")
-        mean = np.mean(self._buffer, axis=0)
+        mean = self._buffer[:self._filled].mean(axis=0)
         return BaseSensorReading(
             stamp_s=self._last_index * self.config.sample_period_s,
             specific_force_platform=mean[:3].copy(),
             roll_rad=float(mean[3]),
             pitch_rad=float(mean[4]),
-            samples=len(self._buffer),
+            samples=self._filled,
         )

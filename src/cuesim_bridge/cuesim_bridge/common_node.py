@@ -2,14 +2,19 @@
 time and message conversions. (A node module: imports rclpy; the library modules never do.)"""
 from __future__ import annotations
 
+import sys
 from typing import Callable
 
+import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
 
 from .config import NS_PER_S
+from .errors import CueSimError
 from .kinematics import quaternion_from_rpy
 
 
@@ -92,3 +97,22 @@ def diagnostics(stamp_ns: int, name: str, counts: dict[str, int], problems: tupl
     array.header.stamp = ns_to_time_msg(stamp_ns)
     array.status = [status]
     return array
+
+
+def run_node(node_class, args=None) -> None:
+    """The nodes' main(): construct, spin until SIGINT/SIGTERM/shutdown, clean up. A bad parameter
+    or configuration (port taken, unreadable replay bag, ...) exits 1 with one clear line."""
+    rclpy.init(args=args)
+    try:
+        node = node_class()
+    except (CueSimError, ParameterException) as error:
+        print(f"{node_class.__name__}: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(1)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

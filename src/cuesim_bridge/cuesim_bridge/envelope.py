@@ -15,6 +15,8 @@ import numpy as np
 from .config import AXES, as_pose, load_data
 from .errors import CueSimError
 
+_RATE_TOLERANCE = 1e-9
+
 
 @dataclass(frozen=True)
 class Envelope:
@@ -109,7 +111,9 @@ class EnvelopeLimiter:
         clamped = np.clip(pose, -limit, limit)
         max_step = self.envelope.rate_limit * dt_s
         delta = clamped - self.previous
-        rate_limited = np.abs(delta) > max_step
+        # Relative tolerance 1e-9: a stream already limited upstream (the bridge, then the platform
+        # again) passes unchanged although prev + step - prev differs from step by round-off.
+        rate_limited = np.abs(delta) > max_step * (1.0 + _RATE_TOLERANCE)
         # Where not limited the clamped value passes unchanged (no round-off from prev + delta).
         out = np.where(rate_limited, self.previous + np.sign(delta) * max_step, clamped)
         counts = self.counts

@@ -61,9 +61,14 @@ class PlatformMotion:
     @classmethod
     def from_pose(cls, stamp_ns: int, pose, rate, acc) -> "PlatformMotion":
         """World-frame motion from the pose and its derivatives (R = Rz Ry Rx, ``kinematics``)."""
-        pose, rate, acc = as_pose("pose", pose), as_pose("rate", rate), as_pose("acc", acc)
-        rpy, rpy_rate, rpy_acc = pose[3:], rate[3:], acc[3:]
-        return cls(int(stamp_ns), pose, rate, acc, rotation_from_rpy(*rpy), quaternion_from_rpy(*rpy),
+        return cls._build(int(stamp_ns), as_pose("pose", pose), as_pose("rate", rate), as_pose("acc", acc))
+
+    @classmethod
+    def _build(cls, stamp_ns: int, pose: np.ndarray, rate: np.ndarray, acc: np.ndarray) -> "PlatformMotion":
+        """``from_pose`` without the input checks (finite (6,) arrays by construction)."""
+        # Python floats: scalar math on numpy scalars costs several times more.
+        rpy, rpy_rate, rpy_acc = pose[3:].tolist(), rate[3:].tolist(), acc[3:].tolist()
+        return cls(stamp_ns, pose, rate, acc, rotation_from_rpy(*rpy), quaternion_from_rpy(*rpy),
                    pose[:3].copy(), rate[:3].copy(), angular_velocity_in_world(rpy, rpy_rate),
                    acc[:3].copy(), angular_acceleration_in_world(rpy, rpy_rate, rpy_acc))
 
@@ -176,4 +181,4 @@ class PlatformEmulator:
             self._segment = 0
         u, _ = self._input(self._segment, tau)
         acc = self._wn2 * (u - self._x) - self._damping * self._v
-        return PlatformMotion.from_pose(t_ns, self._x, self._v, acc)
+        return PlatformMotion._build(t_ns, self._x, self._v, acc)

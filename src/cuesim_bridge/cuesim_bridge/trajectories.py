@@ -47,17 +47,17 @@ class PlatformTrajectory:
     """
 
     def __init__(self, name: str, duration_s: float, axis, amplitude, omega_rad_s, phase_rad,
-                 offset=np.zeros(6), ramp_s: float | None = None):
+                 offset=None, ramp_s: float | None = None):
         duration_s = float(duration_s)
         if not (duration_s > 0.0) or math.isnan(duration_s):
             raise CueSimError(f"duration must be > 0 s (math.inf for no end ramp), got {duration_s}")
         self.name, self.duration_s = name, duration_s
         self.ramp_s = ramp_time_s() if ramp_s is None else float(ramp_s)
         axis = np.asarray(axis, dtype=int)
-        self.amplitude = np.asarray(amplitude, dtype=float)
         self.omega_rad_s = np.asarray(omega_rad_s, dtype=float)
         self.phase_rad = np.asarray(phase_rad, dtype=float)
-        self.offset = np.asarray(offset, dtype=float)
+        self.offset = np.zeros(6) if offset is None else np.array(offset, dtype=float)
+        self.amplitude = amplitude
         shapes = {axis.shape, self.amplitude.shape, self.omega_rad_s.shape, self.phase_rad.shape}
         if len(shapes) != 1 or axis.ndim != 1 or self.offset.shape != (6,):
             raise CueSimError(f"{name}: axis, amplitude, omega, phase must share one (K,) shape, offset (6,)")
@@ -67,6 +67,15 @@ class PlatformTrajectory:
         # (K, 6) one-hot selector: the per-axis sums become one matrix product.
         self._selector = np.zeros((axis.size, 6))
         self._selector[np.arange(axis.size), axis] = 1.0
+
+    @property
+    def amplitude(self) -> np.ndarray:
+        return self._amplitude
+
+    @amplitude.setter
+    def amplitude(self, value) -> None:
+        self._amplitude = np.asarray(value, dtype=float)
+        self._derived = None        # scalar-path coefficients, rebuilt on the next sample()
 
     def __repr__(self) -> str:
         return f"PlatformTrajectory({self.name!r}, duration_s={self.duration_s}, components={self.axis.size})"
@@ -94,12 +103,27 @@ class PlatformTrajectory:
         return r * f, dr * f + r * df, 2.0 * dr * df + r * ddf
 
     def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pose (6,) m/rad, rate (6,) m/s, rad/s and acc (6,) m/s^2, rad/s^2 at time t_s (s)."""
-        t_s = float(t_s)
-        if not math.isfinite(t_s):
-            raise CueSimError(f"t must be finite, got {t_s}")
-        pose, rate, acc = self.sample_many(np.array([t_s]))
-        return pose[0], rate[0], acc[0]
+        """Pose (6,) m/rad, rate (6,) m/s, rad/s and acc (6,) m/s^2, rad/s^2 at time t_s (s).
+
+        Same values as ``sample_many`` (to round-off), on a scalar path: it runs every command.
+        """
+        t = float(t_s)
+        if not math.isfinite(t):
+            raise CueSimError(f"t must be finite, got {t}")
+        if self._derived is None:
+            w = self.omega_rad_s
+            self._derived = (self._selector.T.copy(), self.amplitude * w, self.amplitude * w * w)
+        selector_t, amp_w, amp_w2 = self._derived
+        angle = self.omega_rad_s * t + self.phase_rad
+        sin, cos = np.sin(angle), np.cos(angle)
+        f = selector_t @ (self.amplitude * sin) + self.offset
+        df = selector_t @ (amp_w * cos)
+        ddf = -(selector_t @ (amp_w2 * sin))
+        to_end = self.duration_s - t
+        nearest = min(t, to_end)
+        r = min(max(nearest / self.ramp_s, 0.0), 1.0)
+        dr = ((1.0 if t <= to_end else -1.0) / self.ramp_s) if 0.0 < nearest < self.ramp_s else 0.0
+        return r * f, dr * f + r * df, 2.0 * dr * df + r * ddf
 
 
 def _sines(name: str, spec: dict, duration_s: float) -> PlatformTrajectory:

@@ -78,7 +78,10 @@ class AdaptiveGravity:
 
     def update(self, gravity_matrix, adaptation_error, dt_s):
         """One update step; gravity_matrix (6, 3) joint N m per m/s^2, error (6,), dt [s]."""
-        self.estimate = self.estimate - (self._gain_joint * dt_s) * (gravity_matrix.T @ adaptation_error)
+        estimate = self.estimate - (self._gain_joint * dt_s) * (gravity_matrix.T @ adaptation_error)
+        if not math.isfinite(sum(estimate.tolist())):   # keep the last good estimate
+            raise ControllerError(f"adaptive gravity: update diverged to {estimate.tolist()}")
+        self.estimate = estimate
 
 
 GRAVITY_SOURCES = ("constant", "roll_pitch", "accelerometer", "adaptive")

@@ -205,13 +205,14 @@ class Controller:
         self._ka = self._kp / self._kd     # K_A = Kp / Kd (eq. 8.13, eps of eq. 8.9)
         rated = np.asarray(p.rated_torque, dtype=float)
         limit = rated if config.torque_limit_nm is None else config.torque_limit_nm
-        if np.any(limit > rated):
+        if np.any(limit > rated * (1.0 + 1e-9)):  # tolerance: 4.64 * 50 is not exactly 232.0
             raise ControllerError(f"torque_limit_nm {limit.tolist()} exceeds the rated joint torques "
                                   f"{rated.tolist()} of the model")
         self.torque_limit_nm = np.array(limit, dtype=float)
         self._vel_limit = np.asarray(p.rated_velocity, dtype=float) * config.vel_limit_scale
         self._neg_vel_limit = -self._vel_limit
         self._windup_speed = np.asarray(p.rated_velocity, dtype=float) * config.antiwindup_velocity_zone
+        self._windup_speed_list = self._windup_speed.tolist()
         self._upper = config.pushback_upper_rad
         self._lower = config.pushback_lower_rad
         self._use_coriolis = law.model == "full" and bool(model.terms.coriolis)
@@ -219,6 +220,7 @@ class Controller:
         self._needs = law.needs
         self._g_level = np.array([0.0, 0.0, -float(p.gravity)])
         self._neg_kp, self._neg_kd, self._neg_k_sl = -self._kp, -self._kd, -self._k_sl
+        self._neg_ki = -self._ki
         self._neg_limit = -self.torque_limit_nm
         self._upper_list = self._upper.tolist()
         self._lower_list = self._lower.tolist()
@@ -242,8 +244,8 @@ class Controller:
             start = None if gravity_start_mps2 is None else _checks.vector(
                 "gravity_start_mps2", gravity_start_mps2, 3)
             self._gravity.reset(start)
-        self._last_gravity = self._gravity.value(None, (0.0, 0.0)).copy() \
-            if self.spec.needs is None else np.array([0.0, 0.0, -float(self.model.params.gravity)])
+        # before its first measurement a sensed source reports the level-base gravity
+        self._last_gravity = self._g_level.copy() if self._needs else self._gravity.value(None, None).copy()
 
     @property
     def gravity_estimate_mps2(self):
@@ -262,9 +264,9 @@ class Controller:
         """Take over the state of the law `other` that this one replaces (switch at run time).
 
         Carried over: the clock (so dt stays the control period), the velocity filter samples,
-        the PID integrator (if both laws integrate) and the gravity in use: an adaptive law starts its estimate from the gravity
-        vector `other` used last (its estimate, measurement or constant). Everything else starts
-        fresh (as `reset`).
+        the PID integrator (if both laws integrate) and the gravity in use: an adaptive law
+        starts its estimate from the gravity vector `other` used last (its estimate, measurement
+        or constant). Everything else starts fresh (as `reset`).
         """
         self.reset()
         self._t_prev = other._t_prev
@@ -313,12 +315,13 @@ class Controller:
         if fb == "pd":
             c = self._neg_kp * e + self._neg_kd * ed
         elif fb == "pid":
-            c = self._neg_kp * e + self._neg_kd * ed - self._ki * self._integral
+            c = self._neg_kp * e + self._neg_kd * ed + self._neg_ki * self._integral
         elif fb == "sat_sliding":
             ratio = (ed + self._lam * e) / self._phi
             r = np.minimum(np.maximum(ratio, -1.0), 1.0)
             c = self._neg_k_sl * r
-            sliding_saturated = max(abs(x) for x in ratio.tolist()) >= 1.0
+            if law.gravity == "adaptive":   # only the adaptation needs to know (section 8.2.4)
+                sliding_saturated = max(abs(x) for x in ratio.tolist()) >= 1.0
         elif fb == "sliding":
             s = ed + self._lam * e
             c = self._neg_kd * s
@@ -330,12 +333,9 @@ class Controller:
         if model_kind == "none":
             u = c
         else:
-            state = law.model_state
-            if state == "measured":
-                qm, vm = q, qd_model
-            elif state == "reference":
+            if law.model_state == "reference":   # Wen-Bayard: the model along q_d (eq. 5.17)
                 qm, vm = q_d, qd_d
-            else:  # sliding reference of eqs. 5.19-5.21 (qdd_r uses the raw velocity, App. D)
+            else:   # measured q, filtered qd (Slotine-Li adds its qd_r, qdd_r below)
                 qm, vm = q, qd_model
             m = self.model
             G = m.gravity_matrix(qm)
@@ -364,8 +364,15 @@ class Controller:
             raise ControllerError(f"{self.name}: non-finite command {u.tolist()} (gravity {g.tolist()})")
         if fb == "pid":
             if self.config.anti_windup:
-                hold = saturated | (np.abs(qd) > self._windup_speed)
-                self._integral = self._integral + np.where(hold, 0.0, e * dt)
+                # eq. 5.6 per joint: no integration while saturated or faster than the zone.
+                # The usual cycle holds no joint: checked on Python floats, cheaper than numpy
+                # masks on 6 elements (the 20 us budget of a model-free law).
+                if not any(saturated.tolist()) and all(
+                        abs(v) <= w for v, w in zip(qd.tolist(), self._windup_speed_list)):
+                    self._integral = self._integral + e * dt
+                else:
+                    hold = saturated | (np.abs(qd) > self._windup_speed)
+                    self._integral = np.where(hold, self._integral, self._integral + e * dt)
             else:
                 self._integral = self._integral + e * dt
         self._t_prev = t

@@ -34,6 +34,7 @@ from sensor_msgs.msg import Imu, JointState
 from .config import MAX_FILTER_LENGTH, VELOCITY_FILTERS, ControllerConfig, load_data
 from .errors import ControllerError
 from .laws import canonical_name, controller_names, default_model, make_controller
+from .laws import spec as law_spec
 from .safety import SAFE_COMMANDS, safe_torque
 from .switching import LawSwitch
 from .trajectories import JOINT_NAMES, make_trajectory, trajectory_names
@@ -152,6 +153,7 @@ class ControllerNode(Node):
         self._trajectory = None
         self._t0_ns = None
         self._last_stamp_ns = None
+        self._last_command = None        # answer to the newest state (re-sent on a duplicate)
         self._last_state_wall = None
         self._last_finite_q = None
         self._fault = None
@@ -162,6 +164,8 @@ class ControllerNode(Node):
         self.create_subscription(JointState, "joint_states", self._on_joint_state, 10)
         self.create_subscription(Imu, self._values["imu_topic"], self._on_imu, 50)
         self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog, clock=self._wall)
+        self.get_logger().info(f"controller {canonical_name(self._values['controller'])}, trajectory "
+                               f"{self._values['trajectory']}: waiting for joint_states")
 
     # -- parameters ----------------------------------------------------------------------------
     def _default_values(self):
@@ -178,7 +182,6 @@ class ControllerNode(Node):
             "switch_blend_time_s": float(data["switching"]["blend_time_s"]),
         }
         for name, (field, _) in _ARRAY_PARAMETERS.items():
-            values[name] = None if field not in ("adaptation_start_mps2", "torque_limit_nm") else None
             value = getattr(config, field)
             if field == "adaptation_start_mps2" and value is None:
                 value = [0.0, 0.0, -float(p.gravity)]
@@ -314,31 +317,39 @@ class ControllerNode(Node):
         except ControllerError as exc:
             self._publish_safe(msg.header, f"bad joint state: {exc}")
             return
+        if np.isfinite(q).all():
+            self._last_finite_q = q     # where a gravity-hold safe command holds the arm
         if self._pending is not None:
             self._publish_safe(self._pending[0], "no IMU sample with the stamp of the previous state")
             self._pending = None
         needs = self._law_needs()
-        if needs is None:
-            self._cycle(msg.header, q, qd, None)
-            return
+        # the IMU sample of this state (sim time: same stamp; wall time: the newest, if fresh),
+        # passed even to laws that do not need it (an outgoing law of a blend may)
         if self._use_sim_time():
             sample = self._imu_by_stamp.get(_stamp_ns(msg.header.stamp))
-            if sample is None:
-                self._pending = (msg.header, q, qd, time.monotonic())
-                return
         else:
             latest = self._latest_imu
-            if latest is None or time.monotonic() - latest[0] > self._values["sensor_timeout_s"]:
+            fresh = latest is not None and time.monotonic() - latest[0] <= self._values["sensor_timeout_s"]
+            sample = latest[1:] if fresh else None
+        if needs and sample is None:
+            if self._use_sim_time():
+                self._pending = (msg.header, q, qd, time.monotonic())   # wait for its IMU sample
+            else:
                 self._publish_safe(msg.header, "no recent IMU sample")
-                return
-            sample = latest[1:]
+            return
         self._cycle(msg.header, q, qd, sample)
 
     def _law_needs(self):
+        """Base-sensor inputs of the law(s) of the next cycle (a requested law included)."""
+        needs = set()
         request = self._law_request
-        name = request[0] if request is not None else (
-            self._switch.active.name if self._switch is not None else canonical_name(self._values["controller"]))
-        return make_controller.__globals__["spec"](name).needs
+        if request is not None:
+            needs.add(law_spec(request[0]).needs)
+        if self._switch is not None:
+            needs |= set(self._switch.needs)
+        elif request is None:
+            needs.add(law_spec(self._values["controller"]).needs)
+        return tuple(sorted(need for need in needs if need))
 
     # -- one cycle -----------------------------------------------------------------------------
     def _start(self, header, q):
@@ -368,10 +379,10 @@ class ControllerNode(Node):
                 self._switch = None
                 self._last_stamp_ns = None
                 self._cycle(header, q, qd, sample)
-            return  # a duplicate of the state already answered
+            if self._last_command is not None and _stamp_ns(self._last_command.header.stamp) == stamp:
+                self._command_pub.publish(self._last_command)   # a re-sent state: same answer
+            return
         self._last_stamp_ns = stamp
-        if finite_q:
-            self._last_finite_q = q
         request = self._law_request
         if request is not None:
             self._law_request = None
@@ -382,14 +393,15 @@ class ControllerNode(Node):
         specific_force, roll_pitch = (None, None) if sample is None else sample
         try:
             result = self._switch.compute((stamp - self._t0_ns) * 1e-9, q, qd, specific_force, roll_pitch)
-        except ControllerError as exc:
+        except ValueError as exc:   # ControllerError, or a DynamicsError of the model
             self._publish_safe(header, str(exc))
             return
         if self._fault is not None:
             self.get_logger().info(f"recovered from: {self._fault}")
             self._fault = None
         velocity_mode = self._switch.active.spec.command == "velocity"
-        self._command_pub.publish(command_message(header, result, velocity_mode))
+        self._last_command = command_message(header, result, velocity_mode)
+        self._command_pub.publish(self._last_command)
         reference = JointState()
         reference.header = header
         reference.name = list(JOINT_NAMES)
@@ -414,6 +426,7 @@ class ControllerNode(Node):
         msg.header = header
         msg.name = list(JOINT_NAMES)
         msg.effort = torque.tolist()
+        self._last_command = msg
         self._command_pub.publish(msg)
 
     def _on_watchdog(self):
@@ -425,8 +438,7 @@ class ControllerNode(Node):
         if self._use_sim_time() or self._last_state_wall is None:
             return  # sim time: the simulator stops time itself; nothing to guard before the first state
         if now - self._last_state_wall > self._values["state_timeout_s"]:
-            if not self._stale:
-                self._stale = True
+            self._stale = True
             header = JointState().header
             header.stamp = self.get_clock().now().to_msg()
             self._publish_safe(header, f"no joint state for {self._values['state_timeout_s']} s")

@@ -3,9 +3,9 @@
 `LawSwitch.switch(new)` hands the running law's state to `new` (`Controller.reset_from`) and,
 for `blend_time_s` after the switch, runs both laws on the same inputs and blends their torque
 linearly from the old to the new one; after that only the new law runs. With blend_time_s = 0
-the new law takes over at once (like the C code of Appendix D).
+the new law takes over at once (like the C code of Appendix D). A switch during a blend blends
+from the running blend, so even rapid switching never steps the torque.
 """
-import numpy as np
 
 from . import _checks
 
@@ -23,11 +23,23 @@ class LawSwitch:
     def blending(self):
         return self._outgoing is not None
 
+    @property
+    def needs(self):
+        """The base-sensor inputs ('specific_force', 'roll_pitch') the running laws need,
+        the outgoing ones of a blend included."""
+        needs = {self.active.spec.needs}
+        if self._outgoing is not None:
+            needs |= set(self._outgoing.needs)
+        return tuple(sorted(need for need in needs if need))
+
     def switch(self, controller):
         """Make `controller` the active law from the next compute on (state carried over)."""
         controller.reset_from(self.active)
         if self.blend_time_s > 0.0 and self.active._t_prev is not None:
-            self._outgoing = self.active
+            # the outgoing side is what ran so far, itself possibly still blending
+            previous = LawSwitch(self.active, self.blend_time_s)
+            previous._outgoing, previous._blend_start = self._outgoing, self._blend_start
+            self._outgoing = previous
             self._blend_start = None
         else:
             self._outgoing = None

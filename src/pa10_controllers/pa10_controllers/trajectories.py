@@ -10,12 +10,11 @@ at t = 0; ramp_time_s = 0 gives the pure thesis equations.
 import math
 
 import numpy as np
+from pa10_dynamics import JOINT_NAMES  # ('S1', 'S2', 'E1', 'E2', 'W1', 'W2'), one source of truth
 
 from . import _checks
 from .config import load_data
 from .errors import ControllerError
-
-JOINT_NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 
 
 def _joint_index(joint):
@@ -51,7 +50,7 @@ class Trajectory:
         self._omega3 = np.concatenate([omega_radps] * 3)
         self._shift3 = np.concatenate([np.zeros(6), np.full(6, -0.5 * math.pi), np.zeros(6)])
         self._coef3 = np.concatenate([sine, -sine * omega_radps, -sine * omega_radps ** 2])
-        self._offset3 = np.concatenate([-sine, np.zeros(12)])  # f = R (cos - 1)
+        self._offset3 = np.concatenate([q0_rad - sine, np.zeros(12)])  # q = q0 + R (cos - 1)
         self._moving = bool(np.any(range_rad != 0.0))
         self._has_steps = bool(step_mask.any())
         self._step_range = np.where(step_mask, range_rad, 0.0)
@@ -65,18 +64,20 @@ class Trajectory:
         if t <= 0.0 or not self._moving:
             return self.q0_rad.copy(), self._zero.copy(), self._zero.copy()
         out = self._coef3 * np.cos(self._omega3 * t + self._shift3) + self._offset3
-        f, fd, fdd = out[:6], out[6:12], out[12:]   # motion part of q, qd and qdd
+        q, qd, qdd = out[:6], out[6:12], out[12:]
         if self._has_steps:
-            f = f + np.where(t >= self.delay_s, self._step_range, 0.0)
+            q = q + np.where(t >= self.delay_s, self._step_range, 0.0)
         ramp = self.ramp_time_s
         if ramp > 0.0 and t < ramp:
-            # quintic blend b(s), s = t / ramp: q = q0 + b f, so qd, qdd follow by the product rule
+            # quintic blend b(s), s = t / ramp, of the motion f = q - q0: q = q0 + b f, and qd,
+            # qdd follow by the product rule
+            f = q - self.q0_rad
             s = t / ramp
             b = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
             bd = 30.0 * s * s * (1.0 - s) ** 2 / ramp
             bdd = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (ramp * ramp)
-            return self.q0_rad + b * f, bd * f + b * fd, bdd * f + 2.0 * bd * fd + b * fdd
-        return f + self.q0_rad, fd, fdd
+            return self.q0_rad + b * f, bd * f + b * qd, bdd * f + 2.0 * bd * qd + b * qdd
+        return q, qd, qdd
 
 
 def _masks(name, joint):

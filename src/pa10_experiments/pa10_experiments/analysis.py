@@ -150,11 +150,14 @@ def analyze_run(run: RunData) -> list[ResultRow]:
             for j, joint in enumerate(run.joint_names)]
 
 
-def run_data_from_bag(bag: Bag | str) -> RunData:
-    """RunData of a bag (BagError naming the bag and the problem: missing topic, no config, ...)."""
+def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
+    """RunData of a bag (BagError naming the bag and the problem: missing topic, no config, ...).
+
+    sensors=False leaves out the gravity estimate and the IMU (only the plots need them).
+    """
     if not isinstance(bag, Bag):
-        bag = read_bag(bag, topics=[STATE_TOPIC, COMMAND_TOPIC, REFERENCE_TOPIC, GRAVITY_TOPIC,
-                                    IMU_TOPIC, load_settings()["bags"]["config_topic"]])
+        topics = [STATE_TOPIC, COMMAND_TOPIC, REFERENCE_TOPIC, load_settings()["bags"]["config_topic"]]
+        bag = read_bag(bag, topics=topics + ([GRAVITY_TOPIC, IMU_TOPIC] if sensors else []))
     config = bag.config
     state = bag.joint_states(STATE_TOPIC)
     reference = bag.joint_states(REFERENCE_TOPIC)
@@ -175,6 +178,47 @@ def run_data_from_bag(bag: Bag | str) -> RunData:
         gravity_estimate=None if gravity is None else gravity.vector,
         imu_stamp_s=None if imu is None else imu.stamp_s,
         imu_acceleration=None if imu is None else imu.linear_acceleration)
+
+
+def write_run_bag(path, run: RunData, *, overwrite: bool = False) -> None:
+    """Write `run` as a bag of the graph (the campaign's `--bags`): the configuration, /clock,
+    /base/imu, /pa10/joint_states, /pa10/reference, /pa10/command, /pa10/gravity_estimate,
+    each message logged at its stamp (sim time), in the lockstep order of one cycle."""
+    from .bags import BagWriter, schema
+
+    names = run.joint_names
+    streams = []  # (stamps ns, lockstep rank, topic, serialized messages)
+    state_ns = _ns(run.state_stamp_s)
+    streams.append((state_ns, 0, "/clock", [schema.serialize(schema.clock(t)) for t in state_ns.tolist()]))
+    if run.imu_acceleration is not None:
+        imu_ns = _ns(run.imu_stamp_s)
+        streams.append((imu_ns, 1, IMU_TOPIC, [schema.serialize(schema.imu(t, f)) for t, f in
+                                              zip(imu_ns.tolist(), run.imu_acceleration)]))
+    streams.append((state_ns, 2, STATE_TOPIC, schema.joint_state_batch(
+        state_ns, names, run.position, run.velocity, run.applied_torque)))
+    reference_ns = _ns(run.reference_stamp_s)
+    streams.append((reference_ns, 3, REFERENCE_TOPIC, schema.joint_state_batch(
+        reference_ns, names, run.reference_position, run.reference_velocity)))
+    command_ns = _ns(run.command_stamp_s)
+    streams.append((command_ns, 4, COMMAND_TOPIC, schema.joint_state_batch(
+        command_ns, names, effort=run.command_torque)))
+    if run.gravity_estimate is not None:
+        gravity_ns = _ns(run.gravity_stamp_s)
+        streams.append((gravity_ns, 5, GRAVITY_TOPIC, [
+            schema.serialize(schema.vector3_stamped(t, g, "pa10_base"))
+            for t, g in zip(gravity_ns.tolist(), run.gravity_estimate)]))
+    types = load_settings()["recorder"]["graph_topics"]
+    stamps = np.concatenate([s[0] for s in streams])
+    ranks = np.concatenate([np.full(s[0].size, s[1]) for s in streams])
+    order = np.lexsort((np.arange(stamps.size), ranks, stamps))  # time, then lockstep rank
+    messages = [(s[2], m) for s in streams for m in s[3]]
+    with BagWriter(path, overwrite=overwrite) as bag:
+        bag.write_config(dict(run.config), log_time_ns=int(stamps.min()) if stamps.size else 0)
+        for _, _, topic, _ in sorted(streams, key=lambda s: s[1]):
+            bag.add_topic(topic, types[topic])
+        for index, stamp in zip(order.tolist(), stamps[order].tolist()):
+            topic, data = messages[index]
+            bag.write(topic, data, stamp, stamp)
 
 
 # --- tables ---
@@ -239,12 +283,14 @@ class BagOutcome:
     error: str = ""
 
 
-def analyze_bags(paths: Iterable[str]) -> list[BagOutcome]:
-    """Analyse each bag; a bad bag yields an outcome with its error and the others go on."""
+def analyze_bags(paths: Iterable[str], *, sensors: bool = False) -> list[BagOutcome]:
+    """Analyse each bag; a bad bag yields an outcome with its error and the others go on.
+
+    sensors=True also reads the gravity estimate and the IMU into each RunData (for plots)."""
     outcomes = []
     for path in paths:
         try:
-            run = run_data_from_bag(path)
+            run = run_data_from_bag(path, sensors=sensors)
             outcomes.append(BagOutcome(str(path), analyze_run(run), run))
         except (BagError, AnalysisError) as error:
             outcomes.append(BagOutcome(str(path), error=str(error)))

@@ -30,7 +30,7 @@ def register(subparsers) -> None:
 
 
 def run_analyze(args) -> int:
-    outcomes = analyze_bags(args.bags)
+    outcomes = analyze_bags(args.bags, sensors=args.plots is not None)
     rows = [row for outcome in outcomes for row in outcome.rows]
     for outcome in outcomes:
         if outcome.error:

@@ -24,8 +24,9 @@ class ParameterError(ValueError):
 class ParameterClient:
     """Blocking list/get/set of one node's parameters over its parameter services.
 
-    `node` is the rclpy node that calls the services; `target` the full name of the node whose
-    parameters are read ("/pa10_controller" or "pa10_controller").
+    `node` is the rclpy node that calls the services (not spinning in another executor while a
+    request runs); `target` the full name of the node whose parameters are read
+    ("/pa10_controller" or "pa10_controller").
     """
 
     def __init__(self, node, target: str, timeout_s: float = 5.0):
@@ -40,9 +41,16 @@ class ParameterClient:
                                  f"within {self.timeout_s:g} s): is it running, in this ROS_DOMAIN_ID?")
 
     def _wait(self, future, what: str):
-        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
 
-        rclpy.spin_until_future_complete(self._node, future, timeout_sec=self.timeout_s)
+        # an executor of the node's own context (the node must not be spinning elsewhere)
+        executor = SingleThreadedExecutor(context=self._node.context)
+        try:
+            executor.add_node(self._node)
+            executor.spin_until_future_complete(future, timeout_sec=self.timeout_s)
+        finally:
+            executor.remove_node(self._node)
+            executor.shutdown()
         if not future.done() or future.result() is None:
             raise ParameterError(f"node {self.target} did not answer {what} within "
                                  f"{self.timeout_s:g} s")
@@ -59,6 +67,10 @@ class ParameterClient:
         from rclpy.parameter import parameter_value_to_python
 
         result = self._wait(self._client.get_parameters(list(names)), "get_parameters")
+        if len(result.values) != len(names):  # rclpy answers nothing when any name is unknown
+            missing = sorted(set(names) - set(self.list())) or list(names)
+            raise ParameterError(f"node {self.target} has no parameter "
+                                 f"{', '.join(repr(n) for n in missing)}")
         values = {}
         for name, value in zip(names, result.values):
             if value.type == ParameterType.PARAMETER_NOT_SET:

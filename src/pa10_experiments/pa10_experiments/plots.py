@@ -91,6 +91,12 @@ def plot_gravity(run: RunData, out_dir: Path) -> Path | None:
     return _save(figure, out_dir / f"{_run_stem(run)}_gravity.png")
 
 
+def bar_order(values: dict[str, dict[str, float]]) -> list[str]:
+    """Controllers having S1, S2 and E1, ordered by the S1+S2+E1 sum, smallest first."""
+    complete = [c for c, v in values.items() if all(j in v for j in BAR_JOINTS)]
+    return sorted(complete, key=lambda c: sum(values[c][j] for j in BAR_JOINTS))
+
+
 def plot_bars(rows: Sequence[ResultRow], out_dir: Path, metric: str = "wmise") -> list[Path]:
     """One bar chart per platform/arm trajectory: controllers ordered by the S1+S2+E1 sum."""
     if metric not in ("wmise", "wmcnr"):
@@ -101,15 +107,14 @@ def plot_bars(rows: Sequence[ResultRow], out_dir: Path, metric: str = "wmise") -
             getattr(row, metric)
     paths = []
     for (platform, arm), controllers in groups.items():
-        complete = {c: v for c, v in controllers.items() if all(j in v for j in BAR_JOINTS)}
-        if not complete:
+        order = bar_order(controllers)
+        if not order:
             continue
-        order = sorted(complete, key=lambda c: sum(complete[c][j] for j in BAR_JOINTS))
         x = np.arange(len(order))
         width = 0.8 / len(BAR_JOINTS)
         figure, axis = plt.subplots(figsize=(max(6.0, 0.45 * len(order) + 2), 4.5))
         for k, joint in enumerate(BAR_JOINTS):
-            axis.bar(x + (k - 1) * width, [complete[c][joint] for c in order], width, label=joint)
+            axis.bar(x + (k - 1) * width, [controllers[c][joint] for c in order], width, label=joint)
         axis.set_yscale("log")
         axis.set_xticks(x, order, rotation=75, fontsize="small")
         axis.set_ylabel(f"angle {metric.upper()}" if metric == "wmise" else "WMCNR")

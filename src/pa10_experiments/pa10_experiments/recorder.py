@@ -41,13 +41,16 @@ def message_class(msgtype: str):
 
 
 def _qos_from_rclpy(profile) -> QosProfile:
-    names = {HistoryPolicy.KEEP_LAST: "keep_last", HistoryPolicy.KEEP_ALL: "keep_all",
-             ReliabilityPolicy.RELIABLE: "reliable", ReliabilityPolicy.BEST_EFFORT: "best_effort",
-             DurabilityPolicy.VOLATILE: "volatile",
-             DurabilityPolicy.TRANSIENT_LOCAL: "transient_local"}
-    return QosProfile(history=names.get(profile.history, "system_default"), depth=profile.depth,
-                      reliability=names.get(profile.reliability, "system_default"),
-                      durability=names.get(profile.durability, "system_default"))
+    """The bag's QosProfile of a publisher's rclpy QoS (the policies are IntEnums with
+    overlapping values: one table per policy)."""
+    history = {HistoryPolicy.KEEP_LAST: "keep_last", HistoryPolicy.KEEP_ALL: "keep_all"}
+    reliability = {ReliabilityPolicy.RELIABLE: "reliable",
+                   ReliabilityPolicy.BEST_EFFORT: "best_effort"}
+    durability = {DurabilityPolicy.VOLATILE: "volatile",
+                  DurabilityPolicy.TRANSIENT_LOCAL: "transient_local"}
+    return QosProfile(history=history.get(profile.history, "system_default"), depth=profile.depth,
+                      reliability=reliability.get(profile.reliability, "system_default"),
+                      durability=durability.get(profile.durability, "system_default"))
 
 
 class RecorderNode(Node):
@@ -66,7 +69,7 @@ class RecorderNode(Node):
                                reliability=ReliabilityPolicy.RELIABLE,
                                durability=DurabilityPolicy.VOLATILE)
         self.received: dict[str, int] = {}
-        self._subscriptions = {}
+        self._recorded = {}
         for topic, msgtype in dict(graph_topics() if topics is None else topics).items():
             self.subscribe(topic, msgtype)
         if discover:
@@ -74,12 +77,20 @@ class RecorderNode(Node):
 
     def subscribe(self, topic: str, msgtype: str) -> None:
         """Record `topic` of `msgtype` ("pkg/msg/Type") from now on."""
-        if topic in self._subscriptions:
+        if topic in self._recorded:
             return
         check_msgtype(msgtype)
         offered = [_qos_from_rclpy(info.qos_profile)
                    for info in self.get_publishers_info_by_topic(topic)]
         self._writer.add_topic(topic, msgtype, offered or None)
+        # like rosbag2: match best-effort-only publishers (a reliable reader would get nothing)
+        # and latched (transient_local-only) publishers
+        qos = QoSProfile(history=self._qos.history, depth=self._qos.depth,
+                         reliability=self._qos.reliability, durability=self._qos.durability)
+        if offered and all(q.reliability == "best_effort" for q in offered):
+            qos.reliability = ReliabilityPolicy.BEST_EFFORT
+        if offered and all(q.durability == "transient_local" for q in offered):
+            qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
         stamped = has_leading_stamp(msgtype)
         self.received[topic] = 0
 
@@ -89,12 +100,12 @@ class RecorderNode(Node):
                                leading_stamp_ns(data) if stamped else log_time_ns)
             self.received[topic] += 1
 
-        self._subscriptions[topic] = self.create_subscription(
-            message_class(msgtype), topic, on_message, self._qos, raw=True)
+        self._recorded[topic] = self.create_subscription(
+            message_class(msgtype), topic, on_message, qos, raw=True)
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._subscriptions or topic in _NOT_RECORDED or len(types) != 1:
+            if topic in self._recorded or topic in _NOT_RECORDED or len(types) != 1:
                 continue
             try:
                 self.subscribe(topic, types[0])

@@ -275,7 +275,6 @@ class ArmPlant:
         self._full_terms = self.true_model.terms.is_full
         self._zero6 = np.zeros(6)
         self.stats = PlantStats()
-        self._substeps = c.substeps_min
         self.time = 0.0
         self.reset(np.zeros(6))
 
@@ -316,6 +315,7 @@ class ArmPlant:
             self._link_q = link_q
             self._link_qd = self._motor_qd.copy()
         self._integral = np.zeros(6)  # velocity-loop integrator, N m
+        self._substeps = self.config.substeps_min  # a reset plant integrates like a new one
         self._applied = np.zeros(6)
         self._stuck = np.zeros(6, dtype=bool)
         self._measurement = self._measure_now()
@@ -442,13 +442,13 @@ class ArmPlant:
             if self.config.compliance:
                 link_before = (self._link_q, self._link_qd)
                 self._substep_compliant(u, base, h)
-                change = max(np.max(np.abs(self._link_q - link_before[0])),
-                             np.max(np.abs(self._link_qd - link_before[1])))
+                change = max(abs(self._link_q - link_before[0]).max(),
+                             abs(self._link_qd - link_before[1]).max())
             else:
                 self._substep_rigid(u, base, h)
                 change = 0.0
-            change = max(change, np.max(np.abs(self._motor_q - before[0])),
-                         np.max(np.abs(self._motor_qd - before[1])))
+            change = max(change, abs(self._motor_q - before[0]).max(),
+                         abs(self._motor_qd - before[1]).max())
             self._applied = u
             if change > tolerance:
                 return False
@@ -472,37 +472,46 @@ class ArmPlant:
     def _finish_velocity(self, old: np.ndarray, new: np.ndarray, stuck: np.ndarray) -> np.ndarray:
         """Stuck joints stay at 0; a sign change of the velocity in one sub-step stops the joint
         there (C.1, stop_vect > 6); velocities are clamped at the limits (C.2)."""
-        new = np.where(stuck, 0.0, new)
         if self._friction_on:
-            new = np.where(old * new < 0.0, 0.0, new)
-        clamped = np.clip(new, -self._velocity_limit, self._velocity_limit)
-        if np.any(clamped != new):
+            new[stuck | (old * new < 0.0)] = 0.0
+        over = abs(new) > self._velocity_limit
+        if over.any():
             self.stats.velocity_clamps += 1
-        return clamped
+            new = np.clip(new, -self._velocity_limit, self._velocity_limit)
+        return new
 
     def _substep_rigid(self, u, base, h) -> None:
         q, v = self._motor_q, self._motor_qd
         model = self.true_model
-        mass = model.mass_matrix(q)
         driving = u - self._bias(q, v, base)  # the "internal part" of C.2: everything but friction
-        friction = model.friction(v)
         stuck = self._stick_candidates(v, driving)
+        if not stuck.any():
+            # No joint can stick: the model's own forward dynamics (Pinocchio's aba), the same
+            # (Q + Q_M)^-1 (u - bias - F) at a third of the cost of forming and solving Q.
+            acceleration = model.forward_dynamics(q, v, u, base)
+            self._stuck = stuck
+            self._motor_qd = self._finish_velocity(v, v + h * acceleration, stuck)
+            self._motor_q = q + h * self._motor_qd
+            return
+        mass = model.mass_matrix(q)
+        friction = model.friction(v)
         while True:  # terminates: every pass either stops or releases at least one joint
+            if not stuck.any():
+                acceleration = np.linalg.solve(mass, driving - friction)
+                break
             acceleration = np.zeros(6)
             free = ~stuck
-            if np.any(free):
+            if free.any():
                 acceleration[free] = np.linalg.solve(mass[np.ix_(free, free)],
                                                      (driving - friction)[free])
-            if not np.any(stuck):
-                break
             # Torque friction must supply to keep the stuck joints still, given the free ones'
             # accelerations; a joint whose holding torque leaves the static band breaks away.
             holding = driving - mass @ acceleration
             breaking = stuck & ((holding <= self._static_neg) | (holding >= self._static_pos))
-            if not np.any(breaking):
+            if not breaking.any():
                 break
             stuck = stuck & ~breaking
-        if np.any(stuck):
+        if stuck.any():
             self.stats.stuck_substeps += 1
         self._stuck = stuck
         new_v = self._finish_velocity(v, v + h * acceleration, stuck)
@@ -529,7 +538,7 @@ class ArmPlant:
         lhs = mass / h + np.diag(s - free * s * s / a_m)
         new_vl = np.linalg.solve(lhs, r_l + free * s * r_m / a_m)
         new_vm = free * (r_m + s * new_vl) / a_m
-        if np.any(stuck):
+        if stuck.any():
             self.stats.stuck_substeps += 1
         self._stuck = stuck
         new_vm = self._finish_velocity(vm, new_vm, stuck)

@@ -20,7 +20,7 @@ import yaml
 from rosbags.highlevel import AnyReader
 
 from .errors import BagError
-from .schema import deserialize, typestore
+from .schema import deserialize, joint_state_layout, typestore
 from .settings import load_settings
 from .writer import METADATA_FILE
 
@@ -73,50 +73,13 @@ class ImuSeries:
         return self.stamp_ns * 1e-9
 
 
-def _align(offset: int, size: int) -> int:
-    return offset + (-offset) % size
-
-
-def _joint_state_layout(data: bytes) -> tuple[tuple[str, ...], list[tuple[int, int]]]:
-    """Names and (byte offset, count) of position, velocity, effort in one JointState CDR message.
-
-    CDR aligns each primitive to its size, counted from the end of the 4-byte encapsulation
-    header; a float64 sequence aligns to 8 only when it has elements (Fast CDR, rosbags).
-    """
-    base = 4
-    body = 8  # int32 sec, uint32 nanosec
-
-    def read_u32(at: int) -> tuple[int, int]:
-        at = _align(at, 4)
-        return struct.unpack_from("<I", data, base + at)[0], at + 4
-
-    length, body = read_u32(body)
-    body += length  # frame_id
-    count, body = read_u32(body)
-    names = []
-    for _ in range(count):
-        length, body = read_u32(body)
-        names.append(data[base + body:base + body + length - 1].decode())
-        body += length
-    arrays = []
-    for _ in range(3):
-        count, body = read_u32(body)
-        if count:
-            body = _align(body, 8)
-        arrays.append((base + body, count))
-        body += 8 * count
-    if base + body != len(data):
-        raise ValueError("JointState layout does not span the message")
-    return tuple(names), arrays
-
-
 def _decode_joint_states_vectorised(topic: str, raws: list[bytes]) -> JointStateSeries | None:
     """All messages at once when they share one CDR layout; None when they do not."""
     length = len(raws[0])
     if any(len(r) != length for r in raws) or raws[0][:2] != b"\x00\x01":
         return None
     try:
-        names, arrays = _joint_state_layout(raws[0])
+        names, arrays = joint_state_layout(raws[0])
     except (ValueError, struct.error, UnicodeDecodeError):
         return None
     rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), length)
@@ -140,6 +103,27 @@ def _decode_joint_states_vectorised(topic: str, raws: list[bytes]) -> JointState
                 or not np.array_equal(msg.effort, series.effort[index])):
             return None
     return series
+
+
+def _decode_header_floats(raws: list[bytes], count: int):
+    """(stamp_ns (N,), floats (N, count), frame_id) of messages that are a Header followed by
+    `count` float64 (Imu, Vector3Stamped), in one pass; None when the layouts differ."""
+    length = len(raws[0])
+    if any(len(r) != length for r in raws) or raws[0][:2] != b"\x00\x01":
+        return None
+    frame_length = struct.unpack_from("<I", raws[0], 12)[0]
+    start = 4 + -(-(8 + 4 + frame_length) // 8) * 8  # floats align to 8 after the frame_id
+    if start + 8 * count != length:
+        return None
+    rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), length)
+    if not np.array_equal(rows[:, 12:start], np.broadcast_to(rows[0, 12:start],
+                                                              (len(raws), start - 12))):
+        return None
+    stamps = rows[:, 4:12].copy().view(np.dtype([("sec", "<i4"), ("nanosec", "<u4")])).reshape(-1)
+    stamp_ns = stamps["sec"].astype(np.int64) * 1_000_000_000 + stamps["nanosec"]
+    floats = np.ascontiguousarray(rows[:, start:]).view("<f8").reshape(len(raws), count)
+    frame_id = bytes(rows[0, 16:16 + frame_length - 1]).decode()
+    return stamp_ns, floats, frame_id
 
 
 def _stamp_ns(msg) -> int:
@@ -241,6 +225,13 @@ class Bag:
         self._require(topic, "geometry_msgs/msg/Vector3Stamped")
 
         def decode() -> Vector3Series:
+            fast = _decode_header_floats(self._raw[topic], 3)
+            if fast is not None:
+                self._check_monotonic(topic, fast[0])
+                series = Vector3Series(topic, fast[0], fast[1], fast[2])
+                self._check_agrees(topic, series, lambda m: [m.vector.x, m.vector.y, m.vector.z],
+                                   series.vector)
+                return series
             msgs = self.messages(topic)
             stamp_ns = np.array([_stamp_ns(m) for m in msgs], dtype=np.int64)
             self._check_monotonic(topic, stamp_ns)
@@ -253,6 +244,14 @@ class Bag:
         self._require(topic, "sensor_msgs/msg/Imu")
 
         def decode() -> ImuSeries:
+            fast = _decode_header_floats(self._raw[topic], 37)
+            if fast is not None:  # orientation 0:4, covariances, linear_acceleration 25:28
+                self._check_monotonic(topic, fast[0])
+                series = ImuSeries(topic, fast[0], fast[1][:, 25:28], fast[1][:, 0:4], fast[2])
+                self._check_agrees(topic, series, lambda m: [
+                    m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z],
+                    series.linear_acceleration)
+                return series
             msgs = self.messages(topic)
             stamp_ns = np.array([_stamp_ns(m) for m in msgs], dtype=np.int64)
             self._check_monotonic(topic, stamp_ns)
@@ -284,6 +283,15 @@ class Bag:
         stamp_ns = np.array([_stamp_ns(m) for m in msgs], dtype=np.int64)
         return JointStateSeries(topic, stamp_ns, names, stack("position"), stack("velocity"),
                                 stack("effort"))
+
+    def _check_agrees(self, topic: str, series, values_of, values: np.ndarray) -> None:
+        """The vectorised decoding equals rosbags' on the first and last message."""
+        for index in (0, len(self._raw[topic]) - 1):
+            msg = deserialize(self._raw[topic][index], self.topic_types[topic])
+            if (_stamp_ns(msg) != series.stamp_ns[index] or msg.header.frame_id != series.frame_id
+                    or not np.array_equal(values_of(msg), values[index])):
+                raise BagError(f"bag {self.path}: {topic} message {index} decodes differently "
+                               f"in rosbags and in the vectorised reader")
 
     def _check_monotonic(self, topic: str, stamp_ns: np.ndarray) -> None:
         backwards = np.flatnonzero(np.diff(stamp_ns) < 0)

@@ -119,6 +119,81 @@ def qos_yaml(profiles: Sequence[QosProfile]) -> str:
     return yaml.safe_dump([p.to_metadata() for p in profiles], default_flow_style=False).strip()
 
 
+def _align(offset: int, size: int) -> int:
+    return offset + (-offset) % size
+
+
+def joint_state_layout(data: bytes) -> tuple[tuple[str, ...], list[tuple[int, int]]]:
+    """Names and (byte offset, count) of position, velocity, effort in one JointState CDR message.
+
+    CDR aligns each primitive to its size, counted from the end of the 4-byte encapsulation
+    header; a float64 sequence aligns to 8 only when it has elements (Fast CDR, rosbags).
+    """
+    base = 4
+    body = 8  # int32 sec, uint32 nanosec
+
+    def read_u32(at: int) -> tuple[int, int]:
+        at = _align(at, 4)
+        return struct.unpack_from("<I", data, base + at)[0], at + 4
+
+    length, body = read_u32(body)
+    body += length  # frame_id
+    count, body = read_u32(body)
+    names = []
+    for _ in range(count):
+        length, body = read_u32(body)
+        names.append(data[base + body:base + body + length - 1].decode())
+        body += length
+    arrays = []
+    for _ in range(3):
+        count, body = read_u32(body)
+        if count:
+            body = _align(body, 8)
+        arrays.append((base + body, count))
+        body += 8 * count
+    if base + body != len(data):
+        raise ValueError("JointState layout does not span the message")
+    return tuple(names), arrays
+
+
+def joint_state_batch(stamp_ns, names: Sequence[str], position=None, velocity=None, effort=None
+                      ) -> list[bytes]:
+    """CDR bytes of N JointState messages at once (stamps (N,) ns; arrays (N, joints) or None).
+
+    The layout of the first message serialized by rosbags is filled row by row with numpy;
+    the first and last rows are checked against rosbags' own serialization.
+    """
+    stamp_ns = np.asarray(stamp_ns, dtype=np.int64).reshape(-1)
+    n, width = stamp_ns.size, len(names)
+    fields = []
+    for label, values in (("position", position), ("velocity", velocity), ("effort", effort)):
+        array = np.empty((n, 0)) if values is None else np.asarray(values, dtype=np.float64)
+        if array.shape not in ((n, width), (n, 0)):
+            raise BagError(f"joint_state_batch {label} has shape {array.shape}, expected ({n}, {width})")
+        fields.append(array)
+    if n == 0:
+        return []
+
+    def one(k: int) -> bytes:
+        return serialize(joint_state(int(stamp_ns[k]), names, *(f[k] for f in fields)))
+
+    template = one(0)
+    _, arrays = joint_state_layout(template)
+    rows = np.tile(np.frombuffer(template, dtype=np.uint8), (n, 1))
+    if np.any(stamp_ns < 0):
+        raise BagError("joint_state_batch stamps must be >= 0 ns")
+    stamps = np.empty(n, dtype=np.dtype([("sec", "<i4"), ("nanosec", "<u4")]))
+    stamps["sec"], stamps["nanosec"] = np.divmod(stamp_ns, 1_000_000_000)
+    rows[:, 4:12] = stamps.view(np.uint8).reshape(n, 8)
+    for (offset, count), values in zip(arrays, fields):
+        rows[:, offset:offset + 8 * count] = np.ascontiguousarray(values, dtype="<f8").view(
+            np.uint8).reshape(n, 8 * count)
+    batch = [row.tobytes() for row in rows]
+    if batch[-1] != one(n - 1):
+        raise BagError("joint_state_batch disagrees with rosbags' serialization")
+    return batch
+
+
 # --- message builders (rosbags message objects; stamps are integer nanoseconds of sim time) ---
 
 def _time(stamp_ns: int):

@@ -12,8 +12,8 @@ integrator:
   # C.1's explicit Euler. 4 sub-steps (0.5 ms) is the smallest count that keeps the explicit
   # friction slope near zero velocity stable for every joint (E2: 1.6 N m over 0.01 rad/s on
   # 0.077 kg m^2 needs h < 1 ms). Measured against a DOP853 reference (rtol 1e-10) on a moving
-  # base: 1.5e-3 rad worst joint after 0.5 s of a 1.3 rad open-loop motion, halving with every
-  # doubling of the sub-steps (tests/pa10_sim/test_accuracy.py).
+  # base: 1.0e-3 rad worst joint after 0.3 s of an open-loop motion of up to 0.7 rad, halving with
+  # every doubling of the sub-steps (tests/pa10_sim/test_accuracy.py).
   substeps_min: 4
   substeps_max: 128
   substep_tolerance: 0.1       # rad and rad/s per sub-step, C.1 MAX_ABS_TOL

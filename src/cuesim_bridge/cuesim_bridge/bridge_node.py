@@ -1,0 +1,153 @@
+"""``cuesim_bridge_node`` (node /platform/cuesim_bridge): commands the disturbance to the platform.
+
+- Generates ``trajectory`` (``trajectories`` registry; ``seed``, ``duration``), or replays the
+  platform motion of ``replay_bag`` (``replay``), at the 33 Hz command schedule t = 0.03 n in sim
+  time. On each /clock tick t it sends the commands stamped <= t + ``send_ahead`` (default one
+  platform cycle); the emulator needs a command only 0.27 s after its stamp, so the lockstep
+  never waits for the bridge.
+- Every command passes ``EnvelopeLimiter`` (Table 6.1): nothing beyond the envelope or its rates is
+  ever sent; it logs when limiting starts and publishes the counts.
+- Publishes (namespace /platform):
+  ``state``: geometry_msgs/PoseStamped, the pose MEASURED by the platform, read back over UDP
+  (frame "world", stamp = the platform cycle it was measured at; published on the next /clock tick);
+  ``command``: geometry_msgs/PoseStamped, the pose sent (after limiting), stamped with its sim time;
+  ``diagnostics``: diagnostic_msgs/DiagnosticArray, limiter and link counters.
+"""
+from __future__ import annotations
+
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from .common_node import ParameterSpec, declare_parameters, diagnostics, pose_stamped, run_node, time_msg_to_ns
+from .config import AXES, LinkTiming, NS_PER_S
+from .envelope import EnvelopeLimiter
+from .errors import CueSimError
+from .link import UdpLink
+from .protocol import TYPE_MEASURED, encode_command
+from .replay import TOPIC_MOTION, TOPIC_STATE, load_bag_trajectory
+from .trajectories import make_platform_trajectory, platform_trajectory_names
+
+
+def _trajectory_name(value):
+    names = platform_trajectory_names()
+    return None if value in names else f"unknown trajectory {value!r}; valid names: {', '.join(names)}"
+
+
+def _replay_topic(value):
+    return None if value in ("", TOPIC_MOTION, TOPIC_STATE) else f"must be '', {TOPIC_MOTION} or {TOPIC_STATE}"
+
+
+def _non_empty(value):
+    return None if value else "must not be empty"
+
+
+class CueSimBridgeNode(Node):
+    """See the module docstring. kwargs go to rclpy's Node (context, parameter_overrides, ...)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("cuesim_bridge", **kwargs)
+        p = declare_parameters(self, {
+            "trajectory": ParameterSpec("zero", "platform trajectory: " + ", ".join(platform_trajectory_names()),
+                                        check=_trajectory_name),
+            "seed": ParameterSpec(0, "seed of the sea-state generator (sea_all_2)", "", (0, 2 ** 31 - 1)),
+            "duration": ParameterSpec(20.0, "trajectory length D: end ramp over [D - 1.35 s, D], zero after",
+                                      "s", (0.01, 1.0e6)),
+            "replay_bag": ParameterSpec("", "rosbag2 bag to replay instead of the trajectory ('' = none)"),
+            "replay_topic": ParameterSpec("", "topic replayed: /platform/motion, /platform/state, '' = motion if "
+                                          "present", check=_replay_topic),
+            "host": ParameterSpec("127.0.0.1", "local address of the bridge's UDP socket", check=_non_empty),
+            "port": ParameterSpec(47801, "local UDP port (0: ephemeral)", value_range=(0, 65535)),
+            "emulator_host": ParameterSpec("127.0.0.1", "platform (emulator) host", check=_non_empty),
+            "emulator_port": ParameterSpec(47800, "platform (emulator) UDP port", value_range=(1, 65535)),
+            "send_ahead": ParameterSpec(0.03, "how long before its stamp each command is sent (sim time)", "s",
+                                        (0.0, 1.0)),
+            "clock_topic": ParameterSpec("/clock", "sim-time clock topic", check=_non_empty),
+            "diagnostics_period": ParameterSpec(1.0, "sim-time period of /platform/diagnostics", "s", (0.01, 3600.0)),
+        })
+        self.params = p
+        if p["replay_bag"]:
+            self.trajectory = load_bag_trajectory(p["replay_bag"], p["replay_topic"] or None)
+        else:
+            self.trajectory = make_platform_trajectory(p["trajectory"], duration=p["duration"], seed=p["seed"])
+        self.timing = LinkTiming.default()
+        self._period_ns = self.timing.command_period_ns
+        self._ahead_ns = int(round(p["send_ahead"] * NS_PER_S))
+        self.limiter = EnvelopeLimiter()
+        self.link = UdpLink(p["host"], p["port"], p["emulator_host"], p["emulator_port"], TYPE_MEASURED)
+        self.counts = {"rejected": 0, "state_published": 0}
+        self._next_index = 0
+        self._sequence = 0
+        self._limiting = False
+        self._next_diagnostics_ns = 0
+        self.state_publisher = self.create_publisher(PoseStamped, "state", 100)
+        self.command_publisher = self.create_publisher(PoseStamped, "command", 100)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_subscription(Clock, p["clock_topic"], self._on_clock,
+                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self.get_logger().info(f"commanding {self.trajectory} to {p['emulator_host']}:{p['emulator_port']} "
+                               f"from UDP {self.link.host}:{self.link.port}")
+        # Nothing is sent before the first /clock tick: the emulator may start after the bridge,
+        # and it needs the command stamped 0 only at t = 0.27 s (transport delay - one period).
+
+    def _send_until(self, limit_ns: int) -> None:
+        """Send every scheduled command stamped <= limit_ns, in order, none skipped: commands are a
+        function of the schedule only (if the first ticks were missed, the emulator still uses the
+        commands it needs 0.27 s after their stamps, and counts as late those it cannot)."""
+        while self._next_index * self._period_ns <= limit_ns:
+            self._send(self._next_index * self._period_ns)
+            self._next_index += 1
+
+    def _send(self, stamp_ns: int) -> None:
+        pose, _, _ = self.trajectory.sample(stamp_ns / NS_PER_S)
+        dt = self._period_ns / NS_PER_S
+        try:
+            result = self.limiter.limit(pose, dt)
+        except CueSimError as error:     # a non-finite replayed pose: hold, never send it
+            self.counts["rejected"] += 1
+            self.get_logger().error(f"t={stamp_ns / NS_PER_S:.3f} s: {error}; holding the last pose")
+            result = self.limiter.limit(self.limiter.previous, dt)
+        if result.limited and not self._limiting:
+            axes = [a for a, c, r in zip(AXES, result.position_clamped, result.rate_limited) if c or r]
+            self.get_logger().warn(f"t={stamp_ns / NS_PER_S:.3f} s: command limited to the Table 6.1 envelope "
+                                   f"on {', '.join(axes)} (counts so far: {self.limit_summary()})")
+        self._limiting = result.limited
+        self.link.send(encode_command(self._sequence, stamp_ns, result.pose))
+        self._sequence = (self._sequence + 1) & 0xFFFFFFFF
+        self.command_publisher.publish(pose_stamped(stamp_ns, result.pose))
+
+    def limit_summary(self) -> str:
+        counts = self.limiter.counts
+        parts = [f"{axis}: clamp {int(c)} rate {int(r)}" for axis, c, r in
+                 zip(AXES, counts.position_clamped, counts.rate_limited) if c or r]
+        return f"{counts.limited_commands}/{counts.commands} limited" + (f" ({'; '.join(parts)})" if parts else "")
+
+    def _on_clock(self, msg: Clock) -> None:
+        t_ns = time_msg_to_ns(msg.clock)
+        for packet in self.link.receive():        # decoded packets are finite (protocol checks)
+            self.state_publisher.publish(pose_stamped(packet.stamp_ns, packet.pose))
+            self.counts["state_published"] += 1
+        self._send_until(t_ns + self._ahead_ns)
+        if t_ns >= self._next_diagnostics_ns:
+            self._next_diagnostics_ns = t_ns + int(self.params["diagnostics_period"] * NS_PER_S)
+            self.diagnostics_publisher.publish(diagnostics(t_ns, "cuesim_bridge", self.all_counts(), PROBLEMS))
+
+    def all_counts(self) -> dict[str, int]:
+        counts = {f"link_{k}": v for k, v in self.link.counts.as_dict().items()}
+        counts.update(self.counts)
+        counts.update({f"limiter_{k}": v for k, v in self.limiter.counts.as_dict().items()})
+        return counts
+
+    def destroy_node(self):
+        self.link.close()
+        return super().destroy_node()
+
+
+PROBLEMS = ("link_malformed", "link_foreign", "rejected", "limiter_limited_commands")
+
+
+def main(args=None) -> None:
+    run_node(CueSimBridgeNode, args)

@@ -1,0 +1,130 @@
+"""A small process launcher: every node of the graph in its own OS process, stopped cleanly.
+
+The `ros2 launch` tool is not installable from the package registries here, so `pa10 experiment`
+starts the nodes itself, exactly as `ros2 run` would: the console-script entry point of each node,
+with `--ros-args` for its namespace, name, parameters (a params file) and remappings.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+
+class LaunchError(RuntimeError):
+    """A node process that could not start, died, or would not stop."""
+
+
+@dataclass
+class NodeSpec:
+    """One node process: ``entry_point`` is ``module:function`` of its console script."""
+
+    name: str
+    entry_point: str
+    namespace: str = "/"
+    parameters: dict = field(default_factory=dict)
+    remappings: dict = field(default_factory=dict)
+    extra_args: list = field(default_factory=list)  # plain arguments before --ros-args (non-ROS CLIs)
+    ros: bool = True
+
+    def command(self, params_file: Path | None) -> list[str]:
+        module, function = self.entry_point.split(":")
+        # the same function the console script calls; sys.argv carries the ROS arguments
+        code = f"import sys; from {module} import {function} as main; sys.exit(main())"
+        cmd = [sys.executable, "-c", code, *map(str, self.extra_args)]
+        if self.ros:
+            cmd += ["--ros-args", "-r", f"__node:={self.name}", "-r", f"__ns:={self.namespace}"]
+            for source, target in self.remappings.items():
+                cmd += ["-r", f"{source}:={target}"]
+            if params_file is not None:
+                cmd += ["--params-file", str(params_file)]
+        return cmd
+
+    @property
+    def fully_qualified_name(self) -> str:
+        return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
+
+
+class ProcessGroup:
+    """Start node processes, watch them, stop them with SIGINT (then SIGTERM, then SIGKILL)."""
+
+    def __init__(self, specs: list[NodeSpec], log_dir: Path, env: dict | None = None):
+        self.specs = specs
+        self.log_dir = Path(log_dir)
+        self.env = dict(os.environ if env is None else env)
+        self.processes: dict[str, subprocess.Popen] = {}
+        self._logs = {}
+
+    def start(self, spec: NodeSpec) -> subprocess.Popen:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        params_file = None
+        if spec.ros and spec.parameters:
+            params_file = self.log_dir / f"{spec.name}.params.yaml"
+            params_file.write_text(yaml.safe_dump({spec.fully_qualified_name: {"ros__parameters": spec.parameters}}))
+        log = open(self.log_dir / f"{spec.name}.log", "wb")
+        self._logs[spec.name] = log
+        process = subprocess.Popen(spec.command(params_file), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+                                   start_new_session=True)
+        self.processes[spec.name] = process
+        return process
+
+    def start_all(self) -> None:
+        for spec in self.specs:
+            self.start(spec)
+
+    def dead(self) -> dict[str, int]:
+        """Processes that have exited, with their return codes."""
+        return {name: p.returncode for name, p in self.processes.items() if p.poll() is not None}
+
+    def log_tail(self, name: str, lines: int = 15) -> str:
+        path = self.log_dir / f"{name}.log"
+        if not path.exists():
+            return ""
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+
+    def stop(self, name: str, timeout: float = 10.0) -> int | None:
+        """SIGINT (what Ctrl-C sends), then SIGTERM, then SIGKILL; returns the exit code."""
+        process = self.processes[name]
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            if process.poll() is not None:
+                break
+            try:
+                process.send_signal(sig)
+            except ProcessLookupError:
+                break
+            try:
+                process.wait(wait)
+            except subprocess.TimeoutExpired:
+                continue
+        return process.poll()
+
+    def stop_all(self, order: list[str] | None = None, timeout: float = 10.0) -> dict[str, int | None]:
+        codes = {}
+        for name in order or list(reversed(list(self.processes))):
+            if name in self.processes:
+                codes[name] = self.stop(name, timeout)
+        for log in self._logs.values():
+            log.close()
+        return codes
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop_all()
+        return False
+
+
+def wait_until(predicate, timeout: float, period: float = 0.05) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(period)
+    return bool(predicate())

@@ -1,0 +1,72 @@
+"""BaseSensorFilter on a scripted ADC source: the code a real board would run behind AdcSource."""
+import math
+
+import numpy as np
+import pytest
+
+from base_sensors import AdcBlock, AdcSource, BaseSensorFilter, SensorConfig, SensorError
+
+
+class ScriptedAdc(AdcSource):
+    """A 'real' ADC stand-in: codes from a function of the sample index."""
+
+    def __init__(self, codes_of_index, first_index=-1000):
+        self.config = SensorConfig.load()
+        self._codes_of_index, self._next = codes_of_index, first_index
+
+    def acquire(self, until_s):
+        last = math.floor(until_s * self.config.sample_rate_hz + 1e-9)
+        index = np.arange(self._next, last + 1)
+        self._next = max(self._next, last + 1)
+        return AdcBlock(index, np.array([self._codes_of_index(i) for i in index],
+                                        dtype=np.int64).reshape(-1, 5))
+
+
+def ramp(i):
+    return [8000 + i % 37, 8100, 12000 + (i % 5), 8192 + i % 11, 8192]
+
+
+def test_zero_reference_is_level_value_minus_the_mean_of_one_second():
+    source = ScriptedAdc(ramp)
+    config = source.config
+    filt = BaseSensorFilter(source)
+    offset = filt.calibrate(-0.001)
+    calibration = config.decode(np.array([ramp(i) for i in range(-1000, 0)]))
+    np.testing.assert_allclose(offset, config.level_value - calibration.mean(axis=0))
+
+
+def test_read_is_the_moving_average_of_the_last_16_samples():
+    source = ScriptedAdc(ramp)
+    config = source.config
+    filt = BaseSensorFilter(source)
+    offset = filt.calibrate(-0.001)
+    for k in range(1, 30):
+        t = 0.002 * k
+        reading = filt.read(t)
+        last = round(t * 1000)
+        window = config.decode(np.array([ramp(i) for i in range(last - 15, last + 1)])) + offset
+        mean = window.mean(axis=0)
+        np.testing.assert_allclose(reading.specific_force_platform, mean[:3], atol=1e-12)
+        assert reading.roll_rad == pytest.approx(mean[3], abs=1e-12)
+        assert reading.samples == 16 and reading.stamp_s == pytest.approx(t)
+
+
+def test_moving_average_length_is_a_parameter():
+    source = ScriptedAdc(ramp)
+    filt = BaseSensorFilter(source, moving_average_samples=2)
+    offset = filt.calibrate(-0.001)
+    reading = filt.read(0.010)
+    window = source.config.decode(np.array([ramp(9), ramp(10)])) + offset
+    np.testing.assert_allclose(reading.specific_force_platform, window.mean(axis=0)[:3])
+
+
+def test_misuse_is_refused():
+    filt = BaseSensorFilter(ScriptedAdc(ramp))
+    with pytest.raises(SensorError, match="before calibrate"):
+        filt.read(0.0)
+    with pytest.raises(SensorError, match="needs 1000 samples"):
+        BaseSensorFilter(ScriptedAdc(ramp, first_index=-10)).calibrate(-0.001)
+    with pytest.raises(SensorError, match="AdcSource"):
+        BaseSensorFilter(object())
+    with pytest.raises(SensorError, match="moving_average_samples"):
+        BaseSensorFilter(ScriptedAdc(ramp), moving_average_samples=0)

@@ -1,0 +1,126 @@
+"""The emulated sensors: specific force, clinometer lag, noise, quantisation, saturation."""
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from base_sensors import BaseSensorFilter, SensorConfig, SensorError, SimulatedAdcSource
+
+G = 9.81
+
+
+def rot_x(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def rot_y(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def quiet_config(**channel_changes):
+    """The data file's sensors without noise and bias (quantisation and lag kept)."""
+    config = SensorConfig.load()
+    channels = tuple(replace(c, noise_std=0.0, bias=0.0, **channel_changes) for c in config.channels)
+    return SensorConfig.load(channels=channels)
+
+
+def run(config, rotation_of_t, acceleration_of_t, until, seed=0):
+    source = SimulatedAdcSource(np.random.default_rng(seed), config)
+    filt = BaseSensorFilter(source)
+    filt.calibrate(-config.sample_period_s)
+    readings = []
+    for k in range(round(until / 0.002) + 1):
+        t = 0.002 * k
+        source.observe(t, rotation_of_t(t), acceleration_of_t(t))
+        readings.append(filt.read(t))
+    return readings
+
+
+def test_specific_force_and_tilt_on_a_tilted_still_platform():
+    roll, pitch = 0.2, -0.15
+    rotation = rot_y(pitch) @ rot_x(roll)
+    config = SensorConfig.load()
+    readings = run(config, lambda t: rotation, lambda t: np.zeros(3), until=3.0)
+    # after ten clinometer time constants the lag is gone; average the noise of the last 0.5 s
+    tail = readings[-250:]
+    force = np.mean([r.specific_force_platform for r in tail], axis=0)
+    np.testing.assert_allclose(force, rotation.T @ np.array([0.0, 0.0, G]), atol=0.02)
+    assert np.mean([r.roll_rad for r in tail]) == pytest.approx(roll, abs=5e-4)
+    assert np.mean([r.pitch_rad for r in tail]) == pytest.approx(pitch, abs=5e-4)
+
+
+def test_accelerating_platform_adds_its_acceleration_in_the_platform_frame():
+    rotation = rot_x(0.1)
+    acceleration = np.array([1.0, -0.5, 0.8])
+    readings = run(quiet_config(), lambda t: rotation, lambda t: acceleration, until=0.1)
+    expected = rotation.T @ (acceleration - np.array([0.0, 0.0, -G]))
+    step = SensorConfig.load().quantisation_step[:3]
+    assert np.all(np.abs(readings[-1].specific_force_platform - expected) <= step)
+
+
+def test_clinometer_lag_has_the_0_3_s_time_constant():
+    config = quiet_config()
+    step_roll = 0.3
+    readings = run(config, lambda t: rot_x(step_roll), lambda t: np.zeros(3), until=1.0)
+    times = np.array([r.stamp_s for r in readings])
+    roll = np.array([r.roll_rad for r in readings])
+    # the first-order response, seen through the 16-sample moving average (mean delay 7.5 ms)
+    expected = step_roll * (1 - np.exp(-(times - 0.0075) / 0.3))
+    late = times > 0.05
+    np.testing.assert_allclose(roll[late], expected[late], atol=2e-4)
+    crossing = times[np.argmax(roll >= step_roll * (1 - math.exp(-1)))]
+    assert crossing == pytest.approx(0.3 + 0.0075, abs=0.003)
+
+
+def test_accelerometer_saturates_at_plus_minus_one_g():
+    config = quiet_config()
+    source = SimulatedAdcSource(np.random.default_rng(0), config)
+    filt = BaseSensorFilter(source)
+    offset = filt.calibrate(-0.001)
+    for k in range(30):
+        source.observe(0.002 * k, np.eye(3), np.array([30.0, -30.0, 30.0]))
+        reading = filt.read(0.002 * k)
+    top, bottom = config.decode(np.array([[2 ** 14 - 1] * 5, [0] * 5]))
+    # x and z pinned at their top code (+1 g; z: +2 g), y at its bottom code (-1 g)
+    np.testing.assert_allclose(reading.specific_force_platform,
+                               np.array([top[0], bottom[1], top[2]]) + offset[:3], atol=1e-12)
+    assert top[0] == pytest.approx(G, abs=config.quantisation_step[0])
+    assert bottom[1] == pytest.approx(-G, abs=config.quantisation_step[1])
+
+
+def test_zero_reference_removes_the_bias_and_noise_matches_the_covariance():
+    config = SensorConfig.load()
+    readings = run(config, lambda t: np.eye(3), lambda t: np.zeros(3), until=4.0, seed=4)
+    values = np.array([[*r.specific_force_platform, r.roll_rad, r.pitch_rad]
+                       for r in readings[8:]])
+    # biases of up to 0.08 m/s^2 and 0.2 deg are gone: the mean is the level value
+    np.testing.assert_allclose(values.mean(axis=0), config.level_value,
+                               atol=5 * np.sqrt(config.reading_variance()).max())
+    np.testing.assert_allclose(values.std(axis=0), np.sqrt(config.reading_variance()), rtol=0.15)
+
+
+def test_same_seed_same_readings():
+    config = SensorConfig.load()
+    a = run(config, lambda t: rot_x(0.1 * t), lambda t: np.zeros(3), until=0.1, seed=9)
+    b = run(config, lambda t: rot_x(0.1 * t), lambda t: np.zeros(3), until=0.1, seed=9)
+    c = run(config, lambda t: rot_x(0.1 * t), lambda t: np.zeros(3), until=0.1, seed=10)
+    vector = lambda rs: [tuple(r.specific_force_platform) + (r.roll_rad,) for r in rs]  # noqa
+    assert vector(a) == vector(b) and vector(a) != vector(c)
+
+
+def test_bad_observations_and_future_samples_are_refused():
+    source = SimulatedAdcSource(np.random.default_rng(0))
+    with pytest.raises(SensorError, match="rotation matrix"):
+        source.observe(0.0, 2 * np.eye(3), np.zeros(3))
+    with pytest.raises(SensorError, match="finite"):
+        source.observe(0.0, np.eye(3), [0.0, float("nan"), 0.0])
+    source.observe(0.0, np.eye(3), np.zeros(3))
+    with pytest.raises(SensorError, match="increase"):
+        source.observe(0.0, np.eye(3), np.zeros(3))
+    with pytest.raises(SensorError, match="known up to"):
+        source.acquire(0.01)
+    with pytest.raises(SensorError, match="Generator"):
+        SimulatedAdcSource(np.random.RandomState(0))

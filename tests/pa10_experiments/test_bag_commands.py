@@ -1,0 +1,96 @@
+"""`pa10 bag info` and `pa10 bag play` (published messages received by a real subscriber)."""
+import json
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from pa10_experiments.bag_commands import play
+from pa10_experiments.bags import BagError, BagWriter, schema
+from pa10_experiments.cli import main
+
+NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
+CONFIG = {"controller": "PD", "platform": "zero", "arm": "sine", "seed": 2, "duration": 0.2}
+N = 100
+
+
+@pytest.fixture
+def bag_path(tmp_path):
+    path = tmp_path / "bag"
+    with BagWriter(path) as bag:
+        bag.write_config(CONFIG, 0)
+        for k in range(N):
+            ns = k * 2_000_000
+            bag.write_message("/clock", schema.clock(ns), ns)
+            bag.write_message("/pa10/joint_states", schema.joint_state(
+                ns, NAMES, np.full(6, float(k))), ns)
+            bag.write_message("/pa10/command", schema.joint_state(ns, NAMES, (), (), np.ones(6)), ns)
+    return path
+
+
+def test_info_lists_topics_counts_and_config(bag_path, capsys):
+    assert main(["bag", "info", str(bag_path)]) == 0
+    out = capsys.readouterr().out
+    assert "rosbag2 version 9" in out and f"Messages:     {3 * N + 1}" in out
+    assert "/pa10/joint_states" in out and "sensor_msgs/msg/JointState" in out
+    assert '"controller": "PD"' in out
+    assert main(["bag", "info", str(bag_path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert {t["name"]: t["message_count"] for t in info["topics"]}["/pa10/command"] == N
+    assert info["config"] == CONFIG
+
+
+def test_info_of_a_bad_bag_exits_1(tmp_path, capsys):
+    assert main(["bag", "info", str(tmp_path / "none")]) == 1
+    assert "no such file or directory" in capsys.readouterr().err
+
+
+def test_play_publishes_every_message_in_order_with_clock(bag_path):
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("play_listener", context=context)
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                     reliability=ReliabilityPolicy.RELIABLE)
+    positions, clocks, commands = [], [], []
+    node.create_subscription(JointState, "/pa10/joint_states",
+                             lambda m: positions.append(m.position[0]), qos)
+    node.create_subscription(JointState, "/pa10/command", lambda m: commands.append(1), qos)
+    node.create_subscription(Clock, "/clock",
+                             lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), qos)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        counts = play(bag_path, rate=4.0, clock=True, clock_rate_hz=100.0, delay_s=1.0,
+                      topics=["/pa10/joint_states", "/clock"], context=context)
+        for _ in range(100):  # reliable delivery: wait until the last message arrives
+            if len(positions) == N:
+                break
+            time.sleep(0.05)
+    finally:
+        executor.shutdown()
+        thread.join(timeout=10)
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    assert counts == {"/pa10/joint_states": N}  # the recorded /clock is replaced by --clock
+    assert positions == [float(k) for k in range(N)]
+    assert commands == []  # not selected
+    # /clock with the messages' sim time, at 100 Hz of bag time: every 10 ms
+    assert clocks == list(range(0, N * 2_000_000, 10_000_000))
+
+
+def test_play_refuses_unknown_topic(bag_path):
+    with pytest.raises(BagError, match="no messages on /nothing"):
+        play(bag_path, topics=["/nothing"])
+
+
+def test_play_cli_refuses_bad_rate(bag_path, capsys):
+    assert main(["bag", "play", str(bag_path), "--rate", "0"]) == 1
+    assert "--rate must be > 0" in capsys.readouterr().err

@@ -1,0 +1,85 @@
+"""Fake controller and fake platform for in-process tests of the pa10_sim node (fixture
+``fakes``: a namespace with both classes)."""
+from __future__ import annotations
+
+import math
+
+import types
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Transform, Twist
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class FakePlatform(Node):
+    """Answers /clock t with /platform/motion t: roll = amplitude sin(2 pi t / period)."""
+
+    def __init__(self, context, amplitude=0.1, period=2.0):
+        super().__init__("fake_platform", context=context)
+        self.amplitude, self.omega = amplitude, 2 * math.pi / period
+        self.pub = self.create_publisher(MultiDOFJointTrajectory, "/platform/motion", RELIABLE)
+        self.create_subscription(Clock, "/clock", self.on_clock, RELIABLE)
+        self.sent = 0
+
+    def on_clock(self, msg):
+        t = msg.clock.sec + msg.clock.nanosec * 1e-9
+        roll = self.amplitude * math.sin(self.omega * t)
+        rate = self.amplitude * self.omega * math.cos(self.omega * t)
+        acc = -self.amplitude * self.omega ** 2 * math.sin(self.omega * t)
+        out = MultiDOFJointTrajectory()
+        out.header.stamp = msg.clock
+        out.header.frame_id = "world"
+        out.joint_names = ["platform"]
+        point = MultiDOFJointTrajectoryPoint()
+        pose = Transform()
+        pose.rotation.x, pose.rotation.w = math.sin(roll / 2), math.cos(roll / 2)
+        velocity, acceleration = Twist(), Twist()
+        velocity.angular.x, acceleration.angular.x = rate, acc
+        point.transforms, point.velocities, point.accelerations = [pose], [velocity], [acceleration]
+        out.points = [point]
+        self.pub.publish(out)
+        self.sent += 1
+
+
+class FakeController(Node):
+    """Answers joint_states t with a PD + constant command stamped t (or a scripted bad one)."""
+
+    def __init__(self, context, gravity_model=None, answer=True, bad_every=0, velocity_mode=False):
+        super().__init__("fake_controller", context=context)
+        self.model, self.answer, self.bad_every = gravity_model, answer, bad_every
+        self.velocity_mode = velocity_mode
+        self.pub = self.create_publisher(JointState, "/pa10/command", RELIABLE)
+        self.create_subscription(JointState, "/pa10/joint_states", self.on_state, RELIABLE)
+        self.states = []
+
+    def on_state(self, msg):
+        self.states.append((msg.header.stamp.sec, msg.header.stamp.nanosec,
+                            tuple(msg.position), tuple(msg.velocity), tuple(msg.effort)))
+        if not self.answer:
+            return
+        q, qd = np.array(msg.position), np.array(msg.velocity)
+        out = JointState()
+        out.header.stamp = msg.header.stamp
+        out.name = list(msg.name)
+        if self.velocity_mode:
+            out.velocity = [0.3] * 6
+        else:
+            torque = -np.array([500.0, 800, 300, 30, 30, 30]) * (q - 0.1) - 20.0 * qd
+            if self.model is not None:
+                torque += self.model.gravity(q)
+            out.effort = torque.tolist()
+            if self.bad_every and len(self.states) % self.bad_every == 0:
+                out.effort = [float("nan")] * 6
+        self.pub.publish(out)
+
+
+@pytest.fixture
+def fakes():
+    return types.SimpleNamespace(FakeController=FakeController, FakePlatform=FakePlatform)
