@@ -10,10 +10,12 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from cuesim_bridge import Envelope, decode_command, decode_measured, encode_command
+from cuesim_bridge import Envelope, PlatformEmulator, decode_command, decode_measured, encode_command
 from cuesim_bridge.bridge_node import CueSimBridgeNode
+from cuesim_bridge.commander import PlatformCommander
 from cuesim_bridge.emulator_node import CueSimEmulatorNode
 from cuesim_bridge.kinematics import rpy_from_quaternion
+from cuesim_bridge.replay import load_bag_trajectory
 
 DT_NS = 2_000_000  # the test graph's /clock step (conftest.Graph)
 ENVELOPE = Envelope.default()
@@ -94,6 +96,16 @@ def test_bridge_and_emulator_lockstep_out_of_envelope_replay_is_limited(graph, t
     roll = np.array([_roll(m) for m in graph.motion])
     assert roll.max() <= math.radians(21.0) + 1e-9
     assert not roll[:136].any() and roll[140] > 0.0        # moves at 0.3 s - 0.03 s (queue interpolation)
+    # the in-process equivalent (commander.py docstring) gives the same motion, bit for bit
+    commander, platform = PlatformCommander(load_bag_trajectory(bag)), PlatformEmulator()
+    for k, message in enumerate(graph.motion):
+        for command in commander.due(k * DT_NS + 30_000_000):
+            platform.command(command.stamp_ns / 1e9, command.result.pose)
+        expected = platform.motion(k * DT_NS / 1e9)
+        rotation = message.points[0].transforms[0].rotation
+        assert [rotation.x, rotation.y, rotation.z, rotation.w] == expected.quaternion_xyzw.tolist()
+        angular = message.points[0].accelerations[0].angular
+        assert [angular.x, angular.y, angular.z] == expected.angular_acceleration_in_world.tolist()
     # the measured pose read back over UDP is what the platform did at that stamp
     assert len(graph.state) >= 15
     by_stamp = {rclpy.time.Time.from_msg(m.header.stamp).nanoseconds: _roll(m) for m in graph.motion}
@@ -150,9 +162,9 @@ def test_bridge_holds_instead_of_sending_a_non_finite_pose(graph, free_ports):
             def sample(self, t):
                 return np.full(6, np.nan), np.zeros(6), np.zeros(6)
 
-        bridge.trajectory = Broken()
+        bridge.commander.trajectory = Broken()
         graph.clock.publish(rosgraph_clock(30_000_000))
-        graph.spin_until(lambda: bridge.counts["rejected"] == 1)
+        graph.spin_until(lambda: bridge.commander.rejected == 1)
         held = decode_command(emulator_side.recv(100))
         assert held.stamp_ns == 30_000_000 and np.array_equal(held.pose, first.pose)
     finally:

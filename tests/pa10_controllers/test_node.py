@@ -1,6 +1,7 @@
 """The node with a real rclpy executor in-process: lockstep answers, parameter switching and
 refusal, watchdog and NaN input. Each test has its own rclpy context (see tests/conftest.py)."""
 import math
+import os
 import time
 
 import numpy as np
@@ -19,28 +20,40 @@ Q0 = np.array([0.0, 0.5, 0.6, 0.0, 0.3, 0.0])
 
 
 class Rig:
-    """A ControllerNode in /pa10 plus a tester node publishing states / IMU and recording outputs."""
+    """A ControllerNode plus a tester node publishing states / IMU and recording outputs.
+
+    Each rig has its own namespace (the node's /pa10 in production) and IMU topic, so a test
+    never hears another test or another package's tests, even on the same ROS_DOMAIN_ID.
+    """
+
+    count = 0
 
     def __init__(self, overrides):
+        Rig.count += 1
+        ns = f"/pa10_test_{os.getpid()}_{Rig.count}"
+        # a long state timeout: a slow, loaded machine must not fire the watchdog mid-test
+        # (the watchdog test sets its own)
+        overrides = {"imu_topic": f"{ns}/imu", "state_timeout_s": 10.0, **overrides}
+        self.namespace = ns
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        self.node = ControllerNode(context=self.context, namespace="/pa10",
+        self.node = ControllerNode(context=self.context, namespace=ns,
                                    parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
-        self.tester = rclpy.create_node("tester", context=self.context)
+        self.tester = rclpy.create_node("tester", namespace=ns, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.executor.add_node(self.tester)
         self.commands, self.references, self.gravity = [], [], []
-        self.state_pub = self.tester.create_publisher(JointState, "/pa10/joint_states", 10)
-        self.imu_pub = self.tester.create_publisher(Imu, "/base/imu", 10)
-        self.tester.create_subscription(JointState, "/pa10/command", self.commands.append, 50)
-        self.tester.create_subscription(JointState, "/pa10/reference", self.references.append, 50)
-        self.tester.create_subscription(Vector3Stamped, "/pa10/gravity_estimate", self.gravity.append, 50)
-        self.params = AsyncParameterClient(self.tester, "/pa10/pa10_controller")
+        self.state_pub = self.tester.create_publisher(JointState, f"{ns}/joint_states", 10)
+        self.imu_pub = self.tester.create_publisher(Imu, overrides["imu_topic"], 10)
+        self.tester.create_subscription(JointState, f"{ns}/command", self.commands.append, 50)
+        self.tester.create_subscription(JointState, f"{ns}/reference", self.references.append, 50)
+        self.tester.create_subscription(Vector3Stamped, f"{ns}/gravity_estimate", self.gravity.append, 50)
+        self.params = AsyncParameterClient(self.tester, f"{ns}/pa10_controller")
         self.spin_until(lambda: self.state_pub.get_subscription_count() > 0
                         and self.imu_pub.get_subscription_count() > 0
-                        and self.tester.count_publishers("/pa10/command") > 0
-                        and len(self.tester.get_publishers_info_by_topic("/pa10/gravity_estimate")) > 0)
+                        and self.tester.count_publishers(f"{ns}/command") > 0
+                        and len(self.tester.get_publishers_info_by_topic(f"{ns}/gravity_estimate")) > 0)
         self.spin(0.2)   # let the reverse direction match too
 
     def spin_until(self, predicate, timeout=5.0):
@@ -108,7 +121,7 @@ def stamp_s(msg):
 
 def test_answers_each_state_with_a_command_of_the_same_stamp(rig_factory, model):
     rig = rig_factory()
-    assert rig.node.get_name() == "pa10_controller" and rig.node.get_namespace() == "/pa10"
+    assert rig.node.get_name() == "pa10_controller" and rig.node.get_namespace() == rig.namespace
     assert not rig.commands                      # it waits: nothing before the first state
     rig.publish_state(3.0, Q0)
     assert rig.spin_until(lambda: rig.commands and rig.references and rig.gravity)
@@ -189,6 +202,26 @@ def test_read_only_parameters_are_refused(rig_factory):
     rig = rig_factory()
     assert not rig.set(trajectory="sine")[0].successful
     assert not rig.set(imu_topic="/other")[0].successful
+
+
+def test_defaults_follow_the_graph_contract():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = ControllerNode(context=context, namespace="/pa10")
+        assert node.get_fully_qualified_name() == "/pa10/pa10_controller"
+        assert node.get_parameter("imu_topic").value == "/base/imu"
+        topics = {name for name, _ in node.get_publisher_names_and_types_by_node("pa10_controller", "/pa10")}
+        assert topics >= {"/pa10/command", "/pa10/reference", "/pa10/gravity_estimate"}
+        subscribed = {name for name, _ in node.get_subscriber_names_and_types_by_node("pa10_controller", "/pa10")}
+        assert subscribed >= {"/pa10/joint_states", "/base/imu"}
+        descriptor = node.describe_parameter("kp_motor")
+        assert "Table 5.1" in descriptor.description and not descriptor.read_only
+        assert node.describe_parameter("trajectory").read_only
+        assert node.describe_parameter("state_timeout_s").floating_point_range[0].to_value == 10.0
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
 
 
 def test_a_bad_start_value_fails_loudly():

@@ -27,7 +27,8 @@ def bag_path(tmp_path):
         bag.write_config(CONFIG, 0)
         for k in range(N):
             ns = k * 2_000_000
-            bag.write_message("/clock", schema.clock(ns), ns)
+            if k not in (40, 41, 70):  # three /clock messages dropped: two gaps
+                bag.write_message("/clock", schema.clock(ns), ns)
             bag.write_message("/pa10/joint_states", schema.joint_state(
                 ns, NAMES, np.full(6, float(k))), ns)
             bag.write_message("/pa10/command", schema.joint_state(ns, NAMES, (), (), np.ones(6)), ns)
@@ -37,12 +38,14 @@ def bag_path(tmp_path):
 def test_info_lists_topics_counts_and_config(bag_path, capsys):
     assert main(["bag", "info", str(bag_path)]) == 0
     out = capsys.readouterr().out
-    assert "rosbag2 version 9" in out and f"Messages:     {3 * N + 1}" in out
+    assert "rosbag2 version 9" in out and f"Messages:     {3 * N + 1 - 3}" in out
     assert "/pa10/joint_states" in out and "sensor_msgs/msg/JointState" in out
     assert '"controller": "PD"' in out
     assert main(["bag", "info", str(bag_path), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
-    assert {t["name"]: t["message_count"] for t in info["topics"]}["/pa10/command"] == N
+    topics = {t["name"]: t for t in info["topics"]}
+    assert topics["/pa10/command"]["message_count"] == N and topics["/pa10/command"]["stamp_gaps"] == 0
+    assert topics["/clock"]["stamp_gaps"] == 2 and topics["/experiment/config"]["stamp_gaps"] is None
     assert info["config"] == CONFIG
 
 

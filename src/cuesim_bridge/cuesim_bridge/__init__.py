@@ -2,9 +2,11 @@
 
 Library (pure Python, no rclpy): ``trajectories`` (section 6.2 family and registry),
 ``envelope`` (Table 6.1 limits), ``protocol`` (UDP packet codec), ``link`` (UDP endpoint),
-``platform`` (``PlatformEmulator``), ``replay`` (bag replay). Nodes: ``bridge_node``
+``platform`` (``PlatformEmulator``), ``commander`` (``PlatformCommander``: the bridge's command
+stream), ``replay`` (bag replay). Nodes: ``bridge_node``
 (cuesim_bridge_node), ``emulator_node`` (cuesim_emulator).
 """
+from .commander import Command, PlatformCommander
 from .config import AXES, LinkTiming, MotionQueueing, seconds_to_ns
 from .envelope import Envelope, EnvelopeLimiter, LimitCounts, LimitResult
 from .errors import CueSimError, LateCommandError, ProtocolError
@@ -14,8 +16,8 @@ from .protocol import (PACKET_SIZE, TYPE_COMMAND, TYPE_MEASURED, Packet, decode_
 from .trajectories import PlatformTrajectory, make_platform_trajectory, platform_trajectory_names
 
 __all__ = [
-    "AXES", "CueSimError", "Envelope", "EnvelopeLimiter", "LateCommandError", "LimitCounts", "LimitResult",
-    "LinkTiming", "MotionQueueing", "PACKET_SIZE", "Packet", "PlatformEmulator", "PlatformMotion",
+    "AXES", "Command", "CueSimError", "Envelope", "EnvelopeLimiter", "LateCommandError", "LimitCounts", "LimitResult",
+    "LinkTiming", "MotionQueueing", "PACKET_SIZE", "Packet", "PlatformCommander", "PlatformEmulator", "PlatformMotion",
     "PlatformTrajectory", "ProtocolError", "TYPE_COMMAND", "TYPE_MEASURED", "decode_command",
     "decode_measured", "decode_packet", "encode_command", "encode_measured", "make_platform_trajectory",
     "platform_trajectory_names", "seconds_to_ns",

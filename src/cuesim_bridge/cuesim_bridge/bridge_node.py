@@ -23,9 +23,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from .common_node import ParameterSpec, declare_parameters, diagnostics, pose_stamped, run_node, time_msg_to_ns
-from .config import AXES, LinkTiming, NS_PER_S
-from .envelope import EnvelopeLimiter
-from .errors import CueSimError
+from .config import AXES, NS_PER_S
+from .commander import PlatformCommander
 from .link import UdpLink
 from .protocol import TYPE_MEASURED, encode_command
 from .replay import TOPIC_MOTION, TOPIC_STATE, load_bag_trajectory
@@ -70,16 +69,13 @@ class CueSimBridgeNode(Node):
         })
         self.params = p
         if p["replay_bag"]:
-            self.trajectory = load_bag_trajectory(p["replay_bag"], p["replay_topic"] or None)
+            trajectory = load_bag_trajectory(p["replay_bag"], p["replay_topic"] or None)
         else:
-            self.trajectory = make_platform_trajectory(p["trajectory"], duration=p["duration"], seed=p["seed"])
-        self.timing = LinkTiming.default()
-        self._period_ns = self.timing.command_period_ns
+            trajectory = make_platform_trajectory(p["trajectory"], duration=p["duration"], seed=p["seed"])
         self._ahead_ns = int(round(p["send_ahead"] * NS_PER_S))
-        self.limiter = EnvelopeLimiter()
+        self.commander = PlatformCommander(trajectory)
         self.link = UdpLink(p["host"], p["port"], p["emulator_host"], p["emulator_port"], TYPE_MEASURED)
-        self.counts = {"rejected": 0, "state_published": 0}
-        self._next_index = 0
+        self.counts = {"state_published": 0}
         self._sequence = 0
         self._limiting = False
         self._next_diagnostics_ns = 0
@@ -88,7 +84,7 @@ class CueSimBridgeNode(Node):
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        self.get_logger().info(f"commanding {self.trajectory} to {p['emulator_host']}:{p['emulator_port']} "
+        self.get_logger().info(f"commanding {trajectory} to {p['emulator_host']}:{p['emulator_port']} "
                                f"from UDP {self.link.host}:{self.link.port}")
         # Nothing is sent before the first /clock tick: the emulator may start after the bridge,
         # and it needs the command stamped 0 only at t = 0.27 s (transport delay - one period).
@@ -97,30 +93,21 @@ class CueSimBridgeNode(Node):
         """Send every scheduled command stamped <= limit_ns, in order, none skipped: commands are a
         function of the schedule only (if the first ticks were missed, the emulator still uses the
         commands it needs 0.27 s after their stamps, and counts as late those it cannot)."""
-        while self._next_index * self._period_ns <= limit_ns:
-            self._send(self._next_index * self._period_ns)
-            self._next_index += 1
-
-    def _send(self, stamp_ns: int) -> None:
-        pose, _, _ = self.trajectory.sample(stamp_ns / NS_PER_S)
-        dt = self._period_ns / NS_PER_S
-        try:
-            result = self.limiter.limit(pose, dt)
-        except CueSimError as error:     # a non-finite replayed pose: hold, never send it
-            self.counts["rejected"] += 1
-            self.get_logger().error(f"t={stamp_ns / NS_PER_S:.3f} s: {error}; holding the last pose")
-            result = self.limiter.limit(self.limiter.previous, dt)
-        if result.limited and not self._limiting:
-            axes = [a for a, c, r in zip(AXES, result.position_clamped, result.rate_limited) if c or r]
-            self.get_logger().warn(f"t={stamp_ns / NS_PER_S:.3f} s: command limited to the Table 6.1 envelope "
-                                   f"on {', '.join(axes)} (counts so far: {self.limit_summary()})")
-        self._limiting = result.limited
-        self.link.send(encode_command(self._sequence, stamp_ns, result.pose))
-        self._sequence = (self._sequence + 1) & 0xFFFFFFFF
-        self.command_publisher.publish(pose_stamped(stamp_ns, result.pose))
+        for command in self.commander.due(limit_ns):
+            stamp_s, result = command.stamp_ns / NS_PER_S, command.result
+            if command.rejected:
+                self.get_logger().error(f"t={stamp_s:.3f} s: trajectory pose not finite; holding the last pose")
+            if result.limited and not self._limiting:
+                axes = [a for a, c, r in zip(AXES, result.position_clamped, result.rate_limited) if c or r]
+                self.get_logger().warn(f"t={stamp_s:.3f} s: command limited to the Table 6.1 envelope on "
+                                       f"{', '.join(axes)} (counts so far: {self.limit_summary()})")
+            self._limiting = result.limited
+            self.link.send(encode_command(self._sequence, command.stamp_ns, result.pose))
+            self._sequence = (self._sequence + 1) & 0xFFFFFFFF
+            self.command_publisher.publish(pose_stamped(command.stamp_ns, result.pose))
 
     def limit_summary(self) -> str:
-        counts = self.limiter.counts
+        counts = self.commander.limits
         parts = [f"{axis}: clamp {int(c)} rate {int(r)}" for axis, c, r in
                  zip(AXES, counts.position_clamped, counts.rate_limited) if c or r]
         return f"{counts.limited_commands}/{counts.commands} limited" + (f" ({'; '.join(parts)})" if parts else "")
@@ -137,8 +124,8 @@ class CueSimBridgeNode(Node):
 
     def all_counts(self) -> dict[str, int]:
         counts = {f"link_{k}": v for k, v in self.link.counts.as_dict().items()}
-        counts.update(self.counts)
-        counts.update({f"limiter_{k}": v for k, v in self.limiter.counts.as_dict().items()})
+        counts.update(self.counts, rejected=self.commander.rejected)
+        counts.update({f"limiter_{k}": v for k, v in self.commander.limits.as_dict().items()})
         return counts
 
     def destroy_node(self):

@@ -52,7 +52,7 @@ class ControllerConfig:
     pushback: bool
     pushback_upper_rad: np.ndarray
     pushback_lower_rad: np.ndarray
-    vel_limit_scale: float
+    velocity_limit_scale: float
     torque_limit_nm: object
     control_period_s: float
 
@@ -79,7 +79,7 @@ class ControllerConfig:
             velocity_filter_length=d["velocity_filter"]["length"],
             pushback=d["pushback"]["enabled"], pushback_upper_rad=d["pushback"]["upper_rad"],
             pushback_lower_rad=d["pushback"]["lower_rad"],
-            vel_limit_scale=d["pa10_vel"]["velocity_limit_scale"],
+            velocity_limit_scale=d["pa10_vel"]["velocity_limit_scale"],
             torque_limit_nm=None, control_period_s=d["control_period_s"])
 
     @classmethod
@@ -105,7 +105,7 @@ class ControllerConfig:
                 "torque_limit_nm", v["torque_limit_nm"], 6, positive=True)
         v["antiwindup_velocity_zone"] = _checks.scalar(
             "antiwindup_velocity_zone", v["antiwindup_velocity_zone"], minimum=0.0)
-        v["vel_limit_scale"] = _checks.scalar("vel_limit_scale", v["vel_limit_scale"],
+        v["velocity_limit_scale"] = _checks.scalar("velocity_limit_scale", v["velocity_limit_scale"],
                                               minimum=0.0, maximum=2.0)
         v["control_period_s"] = _checks.scalar("control_period_s", v["control_period_s"],
                                                minimum=1e-5, maximum=1.0)

@@ -209,7 +209,7 @@ class Controller:
             raise ControllerError(f"torque_limit_nm {limit.tolist()} exceeds the rated joint torques "
                                   f"{rated.tolist()} of the model")
         self.torque_limit_nm = np.array(limit, dtype=float)
-        self._vel_limit = np.asarray(p.rated_velocity, dtype=float) * config.vel_limit_scale
+        self._vel_limit = np.asarray(p.rated_velocity, dtype=float) * config.velocity_limit_scale
         self._neg_vel_limit = -self._vel_limit
         self._windup_speed = np.asarray(p.rated_velocity, dtype=float) * config.antiwindup_velocity_zone
         self._windup_speed_list = self._windup_speed.tolist()

@@ -73,7 +73,7 @@ _SCALAR_LAW_PARAMETERS = {  # name -> (config field, descriptor text, kind, rang
     "velocity_filter_length": ("velocity_filter_length", "samples of the velocity filter (Appendix D)",
                                "int", (1, MAX_FILTER_LENGTH)),
     "pushback": ("pushback", "joint-limit push-back of Appendix D on/off", "bool", None),
-    "velocity_limit_scale": ("vel_limit_scale", "PA10_vel command limit, x rated velocity", "float", (0.0, 2.0)),
+    "velocity_limit_scale": ("velocity_limit_scale", "PA10_vel command limit, x rated velocity", "float", (0.0, 2.0)),
 }
 _NODE_PARAMETERS = {  # dynamic node settings: name -> (descriptor text, kind, range)
     "safe_command": ("safe command on a fault: " + " | ".join(SAFE_COMMANDS), "string", None),

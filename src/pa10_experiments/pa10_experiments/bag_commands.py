@@ -83,13 +83,29 @@ def bag_info(path) -> dict:
         qos = (meta.get("offered_qos_profiles") or [{}])[0]
         topics.append({"name": meta["name"], "type": meta["type"],
                        "message_count": int(entry["message_count"]),
-                       "reliability": qos.get("reliability", "?"), "depth": qos.get("depth", "?")})
+                       "reliability": qos.get("reliability", "?"), "depth": qos.get("depth", "?"),
+                       "stamp_gaps": stamp_gaps(bag, meta["name"])})
     size = sum(p.stat().st_size for p in path.iterdir() if p.is_file())
     return {"path": str(path), "version": metadata["version"],
             "storage": metadata["storage_identifier"], "ros_distro": metadata.get("ros_distro"),
             "size_bytes": size, "duration_s": bag.duration_s,
             "start_ns": bag.start_time_ns, "message_count": int(metadata["message_count"]),
             "topics": topics, "config": bag.config if bag.has_config else None}
+
+
+def stamp_gaps(bag, topic: str) -> int | None:
+    """Steps between consecutive header stamps longer than 1.5 median steps (dropped messages
+    of a periodic topic); None for a topic without stamps or with fewer than 3 messages."""
+    import numpy as np
+
+    from .bags.schema import has_leading_stamp, leading_stamp_ns
+
+    if not bag.has_topic(topic) or not has_leading_stamp(bag.topic_types[topic]):
+        return None
+    steps = np.diff([leading_stamp_ns(data) for data in bag.raw(topic)])
+    if steps.size < 2:
+        return None
+    return int(np.count_nonzero(steps > 1.5 * np.median(steps)))
 
 
 def run_info(args) -> int:
@@ -109,8 +125,9 @@ def run_info(args) -> int:
     width = max([len(t["name"]) for t in info["topics"]] + [5])
     print("Topics:")
     for t in info["topics"]:
+        gaps = "" if t["stamp_gaps"] is None else f", {t['stamp_gaps']} stamp gaps"
         print(f"  {t['name']:<{width}}  {t['type']:<45} {t['message_count']:>8}  "
-              f"{t['reliability']}, depth {t['depth']}")
+              f"{t['reliability']}, depth {t['depth']}{gaps}")
     config = info["config"]
     if config is None:
         print("Config:       none (this bag does not describe its experiment)")

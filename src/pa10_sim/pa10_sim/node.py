@@ -28,7 +28,7 @@ from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -176,6 +176,9 @@ class ArmSimNode(Node):
         self._deadline = math.inf
         self._started_wall = time.monotonic()
 
+        self._clock_msg = ClockMsg()
+        self._state_msg = JointState()
+        self._state_msg.name = list(JOINT_NAMES)
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", reliable)
         self._state_pub = self.create_publisher(JointState, "joint_states", reliable)
@@ -221,21 +224,18 @@ class ArmSimNode(Node):
     def _t_ns(self) -> int:
         return self.index * self.period_ns
 
-    def _time_msg(self, ns: int):
-        msg = ClockMsg()
-        msg.clock.sec, msg.clock.nanosec = divmod(ns, NS_PER_S)
-        return msg.clock
+    def _set_stamp(self, stamp, ns: int) -> None:
+        stamp.sec, stamp.nanosec = divmod(ns, NS_PER_S)
 
     def _publish_clock(self) -> None:
-        msg = ClockMsg()
-        msg.clock = self._time_msg(self._t_ns())
-        self._clock_pub.publish(msg)
+        self._set_stamp(self._clock_msg.clock, self._t_ns())
+        self._clock_pub.publish(self._clock_msg)
 
     def _publish_state(self) -> None:
+        # One message object, refilled each cycle: building a JointState costs ~0.1 ms in Python.
         m = self.plant.measure()
-        msg = JointState()
-        msg.header.stamp = self._time_msg(self._t_ns())
-        msg.name = list(JOINT_NAMES)
+        msg = self._state_msg
+        self._set_stamp(msg.header.stamp, self._t_ns())
         msg.position, msg.velocity, msg.effort = (m.position.tolist(), m.velocity.tolist(),
                                                   m.effort.tolist())
         self._state_pub.publish(msg)
@@ -387,8 +387,10 @@ def main(args=None) -> int:
     code = 0
     try:
         node = ArmSimNode()
+        executor = SingleThreadedExecutor()  # one executor: rclpy.spin_once would re-add the node
+        executor.add_node(node)
         while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
         code = node.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
