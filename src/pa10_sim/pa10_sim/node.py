@@ -30,6 +30,7 @@ from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, Paramet
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -40,7 +41,9 @@ from pa10_sim.plant import EFFECTS, ArmCommand, ArmPlant, PlantConfig, PlantErro
 NS_PER_S = 1_000_000_000
 SAFE_COMMANDS = ("hold", "zero_torque")
 MODES = ("lockstep", "realtime")
-WATCHDOG_PERIOD_S = 0.005  # how often lockstep checks its timeouts (wall clock)
+# How often lockstep checks its timeouts (wall clock). Every wake-up of the executor costs ~0.3 ms
+# of Python on this machine, so the check is coarse: timeouts resolve within 20 ms.
+WATCHDOG_PERIOD_S = 0.02
 DISCOVERY_SETTLE_S = 0.5   # extra wait once every peer is discovered, so both ends have matched
 
 
@@ -110,6 +113,11 @@ class ArmSimNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("pa10_sim", **kwargs)
+        if self.get_parameter("use_sim_time").value:
+            # This node IS the simulated clock and never reads ROS time; with use_sim_time it would
+            # only receive its own /clock back, one extra callback per cycle.
+            self.set_parameters([Parameter("use_sim_time", value=False)])
+            self.get_logger().info("use_sim_time ignored: pa10_sim publishes /clock itself")
         self.add_on_set_parameters_callback(self._validate_parameters)
         d, p = self.declare_parameter, ParameterType
         d("mode", "lockstep", _descriptor(
