@@ -67,12 +67,14 @@ def test_clinometer_lag_has_the_0_3_s_time_constant():
     readings = run(config, lambda t: rot_x(step_roll), lambda t: np.zeros(3), until=1.0)
     times = np.array([r.stamp_s for r in readings])
     roll = np.array([r.roll_rad for r in readings])
-    # the first-order response, seen through the 16-sample moving average (mean delay 7.5 ms)
-    expected = step_roll * (1 - np.exp(-(times - 0.0075) / 0.3))
+    # the first-order response y_k = x (1 - (1 - a)^(k+1)) of samples k = 0, 1, ... (sample 0
+    # already sees the step), seen through the 16-sample moving average (mean delay 7.5 ms):
+    # an exponential delayed by 6.5 ms
+    expected = step_roll * (1 - np.exp(-(times - 0.0065) / 0.3))
     late = times > 0.05
     np.testing.assert_allclose(roll[late], expected[late], atol=2e-4)
     crossing = times[np.argmax(roll >= step_roll * (1 - math.exp(-1)))]
-    assert crossing == pytest.approx(0.3 + 0.0075, abs=0.003)
+    assert crossing == pytest.approx(0.3 + 0.0065, abs=0.003)
 
 
 def test_accelerometer_saturates_at_plus_minus_one_g():
@@ -124,3 +126,14 @@ def test_bad_observations_and_future_samples_are_refused():
         source.acquire(0.01)
     with pytest.raises(SensorError, match="Generator"):
         SimulatedAdcSource(np.random.RandomState(0))
+
+
+def test_first_observation_is_sampled_at_its_own_time():
+    # The platform is already tilted at t = 0: the sample at t = 0 sees the tilt, not the level.
+    config = quiet_config()
+    source = SimulatedAdcSource(np.random.default_rng(0), config)
+    source.acquire(-0.001)  # the zero-reference second
+    source.observe(0.0, np.eye(3), np.array([2.0, 0.0, 0.0]))
+    block = source.acquire(0.0)
+    assert block.index.tolist() == [0]
+    assert config.decode(block.codes)[0, 0] == pytest.approx(2.0, abs=config.quantisation_step[0])

@@ -86,3 +86,38 @@ def test_substep_limit_is_counted_when_even_128_is_not_enough():
     plant.reset(np.zeros(6), np.array([0.0, 0.0, 0.0, 5.0, 0.0, 0.0]))
     plant.step(np.array([0.0, 0.0, 0.0, 14.0, 0.0, 0.0]))
     assert plant.stats.last_substeps == 128 and plant.stats.substep_limit_hits == 1
+
+
+def closed_loop_errors(config, seconds=1.0):
+    """PD + model gravity (Table 5.1 gains x 50) on the sine trajectory (eq. 5.25), pitching
+    platform (sin_r0p2 amplitude and period): the joint tracking errors, rad, per cycle."""
+    model = PA10Model()
+    r = np.array([-1.0, -0.7, 0.7, -1.2, -1.0, 1.2])
+    w = 2 * np.pi / np.array([5, 4.5, 4, 4.2, 3, 4.1])
+    kp = 50 * np.array([61.3, 92, 33, 7.78, 17.5, 7.875])
+    kd = 50 * np.array([7.67, 9.2, 2.0, 0.36, 0.35, 0.35])
+    plant = ArmPlant(model, config, np.random.default_rng(1))
+    plant.reset(np.zeros(6))
+    a, wp = 0.274, 2 * np.pi / 2.25
+    errors = []
+    for k in range(round(seconds / DT)):
+        t = k * DT
+        q_d, v_d = r * (np.cos(w * t) - 1), -r * w * np.sin(w * t)
+        base = BaseMotion.from_roll_pitch(0.0, a * np.sin(wp * t), 0.0, a * wp * np.cos(wp * t),
+                                          0.0, -a * wp * wp * np.sin(wp * t))
+        m = plant.measure()
+        u = -kp * (m.position - q_d) - kd * (m.velocity - v_d) + model.gravity(
+            m.position, base.gravity_in_base())
+        plant.step(u, base)
+        errors.append(m.position - q_d)
+    return np.array(errors)
+
+
+def test_closed_loop_integration_error_is_small_against_the_tracking_error():
+    config = PlantConfig.default().without("torque_noise", "velocity_noise", "encoder_quantisation")
+    fine = closed_loop_errors(replace(config, substeps_min=32))
+    default = closed_loop_errors(config)
+    rms = np.sqrt((fine ** 2).mean(axis=0))
+    assert np.all(rms > 1e-3)  # a real tracking error to compare with
+    # measured: at most 1.5 % of the rms tracking error on any joint
+    assert np.all(np.abs(default - fine).max(axis=0) < 0.05 * rms)

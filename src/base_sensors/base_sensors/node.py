@@ -97,7 +97,8 @@ class BaseSensorsNode(Node):
         self.declare_parameter("seed", 0, ParameterDescriptor(
             type=ParameterType.PARAMETER_INTEGER, read_only=True,
             description="seed of the sensor noise generator (numpy default_rng); same seed, "
-                        "same readings"))
+                        "same readings",
+            integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)]))
         self.declare_parameter(
             "moving_average_samples", self._config.moving_average_samples, ParameterDescriptor(
                 type=ParameterType.PARAMETER_INTEGER, read_only=True,

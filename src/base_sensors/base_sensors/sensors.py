@@ -269,26 +269,31 @@ class SimulatedAdcSource(AdcSource):
         roll, pitch = roll_pitch_from_rotation(rotation)
         values = np.array([*specific_force, roll, pitch])
         if self._latest is None:
-            # The level, still pre-experiment state holds until the experiment starts.
-            self._previous = (min(self._experiment_start_s, t_s), self._level_truth)
+            # The level, still pre-experiment state holds until the experiment starts (or until
+            # this first observation, if it comes earlier).
+            self._previous = (min(self._experiment_start_s, t_s) - 1e-12, self._level_truth)
         else:
             self._previous = self._latest
         self._latest = (float(t_s), values)
 
     def _truth(self, t: float) -> np.ndarray:
-        if self._latest is None or t <= self._previous[0]:
+        """Channel truth at time t: linear between the last two observations."""
+        if self._latest is None:
             return self._level_truth
         (t0, v0), (t1, v1) = self._previous, self._latest
-        weight = (t - t0) / (t1 - t0)
-        return v0 + weight * (v1 - v0)
+        if t >= t1:
+            return v1
+        if t <= t0:
+            return v0
+        return v0 + (t - t0) / (t1 - t0) * (v1 - v0)
 
     def acquire(self, until_s: float) -> AdcBlock:
         if not math.isfinite(until_s):
             raise SensorError(f"until_s must be finite, got {until_s}")
         last_index = math.floor(until_s / self._period + 1e-9)
+        # Samples need the truth: up to the latest observation, or the pre-experiment level state.
         horizon = self._latest[0] if self._latest is not None else self._experiment_start_s
-        if last_index * self._period > horizon + 1e-12 and not (
-                self._latest is None and last_index * self._period < self._experiment_start_s):
+        if last_index * self._period > horizon + 1e-12:
             raise SensorError(
                 f"cannot sample at {until_s} s: the platform motion is known up to {horizon} s")
         indices = np.arange(self._next_index, last_index + 1, dtype=np.int64)

@@ -196,8 +196,9 @@ class PA10Model:
             return np.eye(6)
         if not self.terms.link_inertia:
             return np.diag(self._armature)
-        mass = pin.crba(self.pin_model, self._data, q)
-        return np.triu(mass) + np.triu(mass, 1).T
+        mass = pin.crba(self.pin_model, self._data, q).copy()
+        mass[_LOWER] = mass.T[_LOWER]  # crba fills the upper triangle only
+        return mass
 
     def coriolis(self, q, qd) -> np.ndarray:
         """Coriolis and centrifugal torque C(q, qd) qd (6,) N m (eq. 3.13); zero if switched off."""
@@ -328,6 +329,9 @@ class PA10Model:
             # aba at zero velocity and zero gravity is exactly (Q + Q_M)^-1 rhs
             qdd = pin.aba(self.pin_model, self._data, q, self._zero6, rhs).copy()
         return _finite(qdd, "forward_dynamics", q=q, qd=qd, u=u)
+
+
+_LOWER = np.tril_indices(6, -1)
 
 
 def _vector(name: str, value, n: int) -> np.ndarray:

@@ -25,8 +25,8 @@ import time
 import numpy as np
 import rclpy
 from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model
-from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -103,7 +103,9 @@ def command_from_message(msg: JointState) -> ArmCommand:
 def _descriptor(description: str, kind: int, read_only: bool = True,
                 low: float | None = None, high: float | None = None) -> ParameterDescriptor:
     descriptor = ParameterDescriptor(type=kind, description=description, read_only=read_only)
-    if low is not None:
+    if low is not None and kind == ParameterType.PARAMETER_INTEGER:
+        descriptor.integer_range = [IntegerRange(from_value=low, to_value=high, step=1)]
+    elif low is not None:
         descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
     return descriptor
 
@@ -130,7 +132,7 @@ class ArmSimNode(Node):
         d("platform_motion_topic", "/platform/motion", _descriptor(
             "topic of the true platform-centre motion", p.PARAMETER_STRING))
         d("seed", 0, _descriptor("seed of every plant noise (numpy default_rng)",
-                                 p.PARAMETER_INTEGER))
+                                 p.PARAMETER_INTEGER, low=0, high=2**31 - 1))
         d("period", 0.002, _descriptor("control period, s (thesis 5.2: 500 Hz)",
                                        p.PARAMETER_DOUBLE, low=1e-4, high=0.1))
         d("duration", 0.0, _descriptor(

@@ -13,7 +13,9 @@ integrator:
   # friction slope near zero velocity stable for every joint (E2: 1.6 N m over 0.01 rad/s on
   # 0.077 kg m^2 needs h < 1 ms). Measured against a DOP853 reference (rtol 1e-10) on a moving
   # base: 1.0e-3 rad worst joint after 0.3 s of an open-loop motion of up to 0.7 rad, halving with
-  # every doubling of the sub-steps (tests/pa10_sim/test_accuracy.py).
+  # every doubling of the sub-steps; in closed loop (PD + gravity, sine, pitching platform) the
+  # difference to 32 sub-steps stays under 1.5 % of the rms tracking error over 1 s
+  # (tests/pa10_sim/test_accuracy.py).
   substeps_min: 4
   substeps_max: 128
   substep_tolerance: 0.1       # rad and rad/s per sub-step, C.1 MAX_ABS_TOL

@@ -1,0 +1,210 @@
+"""`pa10 experiment` (the whole graph, one process per node, recorded to a bag) and `pa10 demo`.
+
+The experiment starts the recorder first and waits until it subscribes, then the controller,
+the base sensors, the platform emulator and bridge, and last the arm simulator, which is the clock
+source and ends the run after `--duration` simulated seconds. Everything is then stopped with
+SIGINT (Ctrl-C), the bag is closed and checked (every state answered, nothing dropped), and a
+one-screen summary is printed. A node that dies or never comes up fails the run (exit status 1).
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import socket
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .analysis import analyze_run, run_data_from_bag
+from .bags import BagError, read_bag
+from .lab import ExperimentConfig, ExperimentError, graph_nodes
+from .launch import NodeSpec, ProcessGroup, wait_until
+
+# Topics whose message counts a lockstep run fixes exactly: one per state t_0..t_N.
+PER_STATE_TOPICS = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/pa10/gravity_estimate",
+                    "/base/imu", "/platform/motion", "/clock")
+
+
+@dataclass
+class ExperimentOutcome:
+    bag: Path
+    exit_codes: dict
+    counts: dict
+    expected: int
+    wall_s: float
+    problems: list
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def _free_udp_ports(n: int) -> list[int]:
+    sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    try:
+        for s in sockets:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in sockets]
+    finally:
+        for s in sockets:
+            s.close()
+
+
+def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool = False, overwrite: bool = False,
+                         log=print, startup_timeout_s: float = 60.0) -> ExperimentOutcome:
+    """Run one experiment as a graph of processes and record it to `bag` (a rosbag2 directory)."""
+    bag = Path(bag)
+    if bag.exists():
+        if not overwrite:
+            raise ExperimentError(f"bag {bag} exists; choose another name or pass --overwrite")
+        shutil.rmtree(bag)
+    log_dir = bag.parent / f"{bag.name}.logs"
+    shutil.rmtree(log_dir, ignore_errors=True)
+    log_dir.mkdir(parents=True)
+    (log_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=1))
+    ready = log_dir / "recorder.ready"
+    emulator_port, bridge_port = _free_udp_ports(2)
+    nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port)
+    recorder = NodeSpec("recorder", "pa10_experiments.cli:main", ros=False,
+                        extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
+                                    "--ready-file", str(ready)])
+    group = ProcessGroup([recorder, *nodes], log_dir)
+    problems = []
+    start = time.monotonic()
+    try:
+        group.start(recorder)
+        if not wait_until(lambda: ready.exists() or group.dead(), startup_timeout_s) or not ready.exists():
+            raise ExperimentError(f"the recorder did not come up within {startup_timeout_s} s:\n"
+                                  f"{group.log_tail('recorder')}")
+        for spec in nodes:
+            group.start(spec)
+        log(f"running {config.name}: {config.duration_s} s simulated, {'real time' if realtime else 'lockstep'}, "
+            f"logs in {log_dir}")
+        # the sim ends the run; anything else dying first is a failure
+        deadline = start + startup_timeout_s + 30.0 + 20.0 * config.duration_s
+        while True:
+            dead = group.dead()
+            if "pa10_sim" in dead:
+                break
+            others = {name: code for name, code in dead.items() if name != "pa10_sim"}
+            if others:
+                for name in others:
+                    problems.append(f"node {name} died (exit {others[name]}):\n{group.log_tail(name)}")
+                break
+            if time.monotonic() > deadline:
+                problems.append(f"the run did not finish within {deadline - start:.0f} s")
+                break
+            time.sleep(0.1)
+        time.sleep(0.5)  # the last answers are still on their way to the recorder
+    except KeyboardInterrupt:
+        problems.append("interrupted (Ctrl-C): the bag holds what was recorded until then")
+    finally:
+        order = ["pa10_sim", "cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_controller", "recorder"]
+        codes = group.stop_all(order)
+    wall = time.monotonic() - start
+    if codes.get("pa10_sim") not in (0, None) and not problems:
+        problems.append(f"pa10_sim exited with {codes['pa10_sim']}:\n{group.log_tail('pa10_sim')}")
+    if codes.get("recorder") not in (0, None):
+        problems.append(f"the recorder exited with {codes['recorder']}:\n{group.log_tail('recorder')}")
+    counts = {}
+    try:
+        counts = dict(read_bag(bag, topics=[]).message_counts)
+    except BagError as error:
+        problems.append(f"the bag is not readable: {error}")
+    expected = config.steps + 1
+    if not realtime and counts:
+        for topic in PER_STATE_TOPICS:
+            if counts.get(topic, 0) < expected:
+                problems.append(f"{topic}: {counts.get(topic, 0)} messages recorded, {expected} expected")
+    return ExperimentOutcome(bag, codes, counts, expected, wall, problems)
+
+
+def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
+    lines = [f"experiment {config.name}",
+             f"  controller {config.controller}, arm {config.arm}, platform {config.platform}, seed {config.seed}",
+             f"  {config.duration_s:g} s simulated in {outcome.wall_s:.1f} s wall "
+             f"({config.duration_s / max(outcome.wall_s, 1e-9):.2f}x real time), bag {outcome.bag}"]
+    if outcome.counts:
+        shown = ", ".join(f"{t} {outcome.counts[t]}" for t in sorted(outcome.counts))
+        lines.append(f"  messages: {shown}")
+    try:
+        rows = analyze_run(run_data_from_bag(outcome.bag))
+        lines.append("  joint      " + "  ".join(f"{r.joint:>9}" for r in rows))
+        lines.append("  WMISE      " + "  ".join(f"{r.wmise:9.2e}" for r in rows))
+        lines.append("  WMCNR      " + "  ".join(f"{r.wmcnr:9.2e}" for r in rows))
+    except ValueError as error:
+        lines.append(f"  no metrics: {error}")
+    lines.append("  result: OK" if outcome.ok else "  result: FAILED\n    " + "\n    ".join(outcome.problems))
+    return "\n".join(lines)
+
+
+def _config_from_args(args) -> ExperimentConfig:
+    effects = None
+    if args.clean:
+        effects = ()
+    return ExperimentConfig(controller=args.controller, arm=args.arm, platform=args.platform,
+                            duration_s=args.duration, seed=args.seed, arm_joint=args.arm_joint, plant_effects=effects)
+
+
+def _experiment(args) -> int:
+    try:
+        config = _config_from_args(args)
+        bag = Path(args.bag) if args.bag else Path("bags") / config.name
+        outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite)
+    except ExperimentError as error:
+        print(f"pa10 experiment: {error}", file=sys.stderr)
+        return 2
+    print(summary(config, outcome))
+    return 0 if outcome.ok else 1
+
+
+def _demo(args) -> int:
+    """A moving-base run that shows the point of the thesis: gravity compensation that knows the
+    platform's tilt (accelerometer, eq. 8.3) against the constant-gravity model, same disturbance."""
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    status = 0
+    for controller in ("grv_frc_PD", "grv_frc_PD_s_acc"):
+        config = ExperimentConfig(controller=controller, arm="sine", platform="sin_r0p2", duration_s=args.duration,
+                                  seed=args.seed)
+        outcome = run_graph_experiment(config, out / config.name, overwrite=True)
+        print(summary(config, outcome), flush=True)
+        status |= 0 if outcome.ok else 1
+        if outcome.ok:
+            results[controller] = {r.joint: r.wmise for r in analyze_run(run_data_from_bag(outcome.bag))}
+    if len(results) == 2:
+        const, acc = results["grv_frc_PD"], results["grv_frc_PD_s_acc"]
+        print("\nPD + gravity + friction on a pitching platform (sin_r0p2), angle WMISE (eq. 5.22):")
+        print("  joint   constant g   accelerometer g   ratio")
+        for joint in ("S1", "S2", "E1", "E2", "W1", "W2"):
+            print(f"  {joint:5} {const[joint]:12.2e} {acc[joint]:17.2e}   {acc[joint] / const[joint]:5.2f}")
+        s = sum(const[j] for j in ("S1", "S2", "E1")), sum(acc[j] for j in ("S1", "S2", "E1"))
+        print(f"  S1+S2+E1: the measured gravity changes the tracking error by {100 * (s[1] / s[0] - 1):+.0f}% "
+              f"(thesis, beside Fig. 8.5: about -30%)")
+    return status
+
+
+def _add_config_arguments(parser) -> None:
+    parser.add_argument("--controller", default="grv_frc_PD", help="control law (thesis name or alias)")
+    parser.add_argument("--arm", default="sine", help="arm reference trajectory (ssine, sine, sstep, dstep, asinestep, hold)")
+    parser.add_argument("--arm-joint", default="E1", help="stepping joint of asinestep")
+    parser.add_argument("--platform", default="zero", help="platform disturbance trajectory")
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every noise")
+    parser.add_argument("--clean", action="store_true", help="switch every plant effect off")
+
+
+def register(subparsers) -> None:
+    experiment = subparsers.add_parser("experiment", help="run the whole graph (one process per node) into a bag")
+    _add_config_arguments(experiment)
+    experiment.add_argument("--bag", help="bag directory (default bags/<name>)")
+    experiment.add_argument("--realtime", action="store_true", help="wall-clock 500 Hz instead of lockstep")
+    experiment.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    experiment.set_defaults(func=_experiment)
+    demo = subparsers.add_parser("demo", help="the main job: a short moving-base experiment of the full graph")
+    demo.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
+    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--out", default="bags/demo", help="where the demo's bags go")
+    demo.set_defaults(func=_demo)
