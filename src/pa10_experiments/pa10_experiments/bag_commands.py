@@ -59,6 +59,8 @@ def register(subparsers) -> None:
                         help="the experiment's configuration (JSON object) to store in the bag")
     record.add_argument("--max-messages", type=int, help="stop after this many messages in total")
     record.add_argument("--duration", type=float, help="stop after this many wall seconds")
+    record.add_argument("--wait-for-publishers", nargs="+", default=(), metavar="TOPIC",
+                        help="write the ready file only once these topics have a publisher")
     record.add_argument("--ready-file", type=Path,
                         help="created once every subscription exists")
     record.add_argument("--overwrite", action="store_true", help="replace an existing bag")
@@ -191,7 +193,8 @@ def run_record(args) -> int:
                 raise BagError(f"--config-json {args.config_json}: not a JSON object")
         report = record(args.bag, topics, config=config, discover=args.all,
                         max_messages=args.max_messages, duration_s=args.duration,
-                        ready_file=args.ready_file, overwrite=args.overwrite)
+                        ready_file=args.ready_file, overwrite=args.overwrite,
+                        wait_for_publishers=args.wait_for_publishers)
     except BagError as error:
         return _fail(str(error))
     print(json.dumps(report), flush=True)

@@ -17,11 +17,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .analysis import analyze_run, run_data_from_bag
-from .bags import BagError, read_bag
+from .bags import BagError
+from .bags.reader import load_metadata
 from .lab import ExperimentConfig, ExperimentError, graph_nodes
 from .launch import NodeSpec, ProcessGroup, wait_until
 
 # Topics whose message counts a lockstep run fixes exactly: one per state t_0..t_N.
+# Topics of the nodes started before the clock source, that the recorder must match first.
+PEER_TOPICS = ("/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/base/imu", "/platform/motion",
+               "/platform/state")
 PER_STATE_TOPICS = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/pa10/gravity_estimate",
                     "/base/imu", "/platform/motion", "/clock")
 
@@ -66,19 +70,28 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     ready = log_dir / "recorder.ready"
     emulator_port, bridge_port = _free_udp_ports(2)
     nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port)
+    *peers, sim = nodes
+    # The clock source starts last, once the recorder has matched every other publisher and the
+    # sim has discovered every subscriber of its own topics: no message of the run can be missed.
     recorder = NodeSpec("recorder", "pa10_experiments.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
-                                    "--ready-file", str(ready)])
+                                    "--ready-file", str(ready), "--wait-for-publishers", *PEER_TOPICS])
+    sim.parameters.update(min_state_subscribers=2, min_clock_subscribers=len(peers) + 1)
     group = ProcessGroup([recorder, *nodes], log_dir)
     problems = []
     start = time.monotonic()
     try:
         group.start(recorder)
-        if not wait_until(lambda: ready.exists() or group.dead(), startup_timeout_s) or not ready.exists():
-            raise ExperimentError(f"the recorder did not come up within {startup_timeout_s} s:\n"
-                                  f"{group.log_tail('recorder')}")
-        for spec in nodes:
+        for spec in peers:
             group.start(spec)
+        if not wait_until(lambda: ready.exists() or group.dead(), startup_timeout_s) or not ready.exists():
+            dead = group.dead()
+            raise ExperimentError(f"the graph did not come up within {startup_timeout_s} s"
+                                  + "".join(f"\n{name} exited {code}:\n{group.log_tail(name)}" for name, code in dead.items()))
+        unmatched = json.loads(ready.read_text()).get("unmatched")
+        if unmatched:
+            problems.append(f"the recorder never saw a publisher of {unmatched}")
+        group.start(sim)
         log(f"running {config.name}: {config.duration_s} s simulated, {'real time' if realtime else 'lockstep'}, "
             f"logs in {log_dir}")
         # the sim ends the run; anything else dying first is a failure
@@ -109,7 +122,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         problems.append(f"the recorder exited with {codes['recorder']}:\n{group.log_tail('recorder')}")
     counts = {}
     try:
-        counts = dict(read_bag(bag, topics=[]).message_counts)
+        counts = {t["topic_metadata"]["name"]: t["message_count"]
+                  for t in load_metadata(bag)["topics_with_message_count"]}
     except BagError as error:
         problems.append(f"the bag is not readable: {error}")
     expected = config.steps + 1

@@ -112,6 +112,11 @@ class RecorderNode(Node):
             except BagError as error:
                 self.get_logger().warning(f"not recording {topic}: {error}")
 
+    def publisher_count(self, topic: str) -> int:
+        """Publishers matched by the subscription of `topic` (0 if it is not recorded)."""
+        subscription = self._recorded.get(topic)
+        return 0 if subscription is None else subscription.get_publisher_count()
+
     @property
     def total_received(self) -> int:
         return sum(self.received.values())
@@ -120,13 +125,16 @@ class RecorderNode(Node):
 def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | None = None,
            discover: bool = False, max_messages: int | None = None,
            duration_s: float | None = None, ready_file=None, overwrite: bool = False,
-           stop_event: threading.Event | None = None, args=None) -> dict:
+           stop_event: threading.Event | None = None, args=None,
+           wait_for_publishers=(), publisher_timeout_s: float = 60.0) -> dict:
     """Record into the bag directory `path` until a stop condition; returns the report dict.
 
     Stop conditions: SIGINT or SIGTERM (when called from the main thread), `stop_event` set,
     `max_messages` received in total, or `duration_s` of wall time. `config` (the experiment's
     configuration) is stored in the bag first. `ready_file` is created once every subscription
-    exists, so that a launcher can start the graph only then.
+    exists and every topic of `wait_for_publishers` has a matched publisher (so that a launcher
+    starts the clock source only when nothing it publishes can be missed), or after
+    `publisher_timeout_s` with the missing topics named in the ready file.
     """
     if max_messages is not None and max_messages <= 0:
         raise BagError(f"max_messages must be > 0, got {max_messages}")
@@ -153,7 +161,12 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
             executor = rclpy.executors.SingleThreadedExecutor(context=context)
             executor.add_node(node)
             if ready_file is not None:
-                Path(ready_file).write_text(json.dumps({"bag": str(path)}))
+                waiting = set(wait_for_publishers)
+                give_up = time.monotonic() + publisher_timeout_s
+                while waiting and time.monotonic() < give_up and not stop.is_set():
+                    executor.spin_once(timeout_sec=spin_timeout)
+                    waiting = {t for t in waiting if node.publisher_count(t) == 0}
+                Path(ready_file).write_text(json.dumps({"bag": str(path), "unmatched": sorted(waiting)}))
             started = time.monotonic()
             try:
                 while not stop.is_set():

@@ -143,6 +143,12 @@ class ArmSimNode(Node):
         d("command_timeout", 1.0, _descriptor(
             "wall-clock wait for the command of a state before the safe command applies, s",
             p.PARAMETER_DOUBLE, read_only=False, low=0.001, high=60.0))
+        d("min_state_subscribers", 1, _descriptor(
+            "subscribers of joint_states (controller, recorder, ...) to discover before t = 0",
+            p.PARAMETER_INTEGER))
+        d("min_clock_subscribers", 0, _descriptor(
+            "subscribers of /clock (every use_sim_time node, the recorder) to discover before t = 0",
+            p.PARAMETER_INTEGER))
         d("startup_timeout", 30.0, _descriptor(
             "wall-clock wait for the controller (and platform) to appear before t = 0, s",
             p.PARAMETER_DOUBLE, low=0.0, high=600.0))
@@ -263,7 +269,8 @@ class ArmSimNode(Node):
 
     def _graph_ready(self) -> bool:
         ready = (self.count_publishers(self._command_topic) > 0
-                 and self.count_subscribers("joint_states") > 0)
+                 and self.count_subscribers("joint_states") >= max(1, self.get_parameter("min_state_subscribers").value)
+                 and self.count_subscribers("/clock") >= self.get_parameter("min_clock_subscribers").value)
         if self.platform:
             ready = ready and self.count_publishers(self._motion_topic) > 0
         return ready
