@@ -1,0 +1,133 @@
+"""Campaigns: many in-process experiments across the cores, or across a Dask cluster.
+
+``thesis_matrix()`` is Appendix E's matrix: every Table 8.1 controller plus PA10_vel, on zero and
+the six platform motions, for the sine and ssine arm trajectories (39 x 7 x 2 = 546 runs).
+``run_campaign(configs, jobs=J)`` runs them in a local process pool; ``cluster="tcp://host:8786"``
+hands the same function to a Dask distributed scheduler instead. Either way each run is
+``run_in_process`` (the library objects the graph's nodes wrap) followed by ``analyze_run``, so
+the rows equal those of `pa10 analyze` on a graph bag of the same configuration and seed.
+"""
+from __future__ import annotations
+
+import functools
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+from .analysis import ResultRow, analyze_run, write_run_bag
+from .lab import ExperimentConfig, ExperimentError, run_in_process
+
+# Appendix E: the platform motions of the study (zero and six disturbances) and the arm trajectories.
+THESIS_PLATFORMS = ("zero", "sin_r2p0", "sin_r0p2", "sin_r1p2_pi2", "sin2_s20", "sin2_s20_2", "sea_all_2")
+THESIS_ARMS = ("sine", "ssine")
+
+
+def thesis_controllers() -> tuple[str, ...]:
+    """Table 8.1's 38 controllers plus the native velocity mode PA10_vel (Appendix E's rows)."""
+    from pa10_controllers import controller_names
+
+    return tuple(name for name in controller_names() if name != "grv_PD")
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    config: ExperimentConfig
+    rows: tuple
+    error: str = ""
+
+
+def thesis_matrix(duration_s: float = 20.0, seed: int = 0) -> list[ExperimentConfig]:
+    return make_matrix(thesis_controllers(), THESIS_PLATFORMS, THESIS_ARMS, duration_s, seed)
+
+
+def make_matrix(controllers, platforms, arms, duration_s: float, seed: int, **common) -> list[ExperimentConfig]:
+    """Every combination; a bad name in any list is refused up front, listing the valid ones."""
+    return [ExperimentConfig(controller=c, platform=p, arm=a, duration_s=duration_s, seed=seed, **common)
+            for c in controllers for p in platforms for a in arms]
+
+
+@functools.lru_cache(maxsize=1)
+def _worker_model():
+    # one model per worker process: building it reads the data files
+    from pa10_dynamics import PA10Model
+
+    return PA10Model()
+
+
+def run_one(config: ExperimentConfig, bag_dir: str | None = None) -> RunOutcome:
+    """One run and its result rows; an exception becomes an error string (the campaign goes on)."""
+    try:
+        run = run_in_process(config, _worker_model())
+        if bag_dir is not None:
+            write_run_bag(Path(bag_dir) / config.name, run, overwrite=True)
+        return RunOutcome(config, tuple(analyze_run(run)))
+    except Exception as error:  # noqa: BLE001 - reported per run, never lost silently
+        return RunOutcome(config, (), f"{type(error).__name__}: {error}")
+
+
+def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cluster: str | None = None,
+                 bag_dir: str | None = None, progress: bool = True) -> list[RunOutcome]:
+    """Run every configuration; outcomes come back in the order of `configs`."""
+    if not configs:
+        return []
+    jobs = jobs or os.cpu_count() or 1
+    bar = _progress(len(configs), progress)
+    outcomes: dict[int, RunOutcome] = {}
+    try:
+        if cluster:
+            for index, outcome in _run_on_dask(configs, cluster, bag_dir):
+                outcomes[index] = outcome
+                bar.update(1)
+        elif jobs == 1:
+            for index, config in enumerate(configs):
+                outcomes[index] = run_one(config, bag_dir)
+                bar.update(1)
+        else:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                futures = {pool.submit(run_one, config, bag_dir): i for i, config in enumerate(configs)}
+                for future in as_completed(futures):
+                    outcomes[futures[future]] = future.result()
+                    bar.update(1)
+    finally:
+        bar.close()
+    return [outcomes[i] for i in range(len(configs))]
+
+
+def _run_on_dask(configs, address: str, bag_dir):
+    """The same run_one on a Dask distributed scheduler (no home-made job distribution)."""
+    try:
+        from distributed import Client, as_completed as dask_completed
+    except ImportError as error:  # pragma: no cover - distributed is in requirements.txt
+        raise ExperimentError("--cluster needs the 'distributed' package") from error
+    try:
+        client = Client(address, timeout="20s")
+    except (OSError, TimeoutError) as error:
+        raise ExperimentError(f"--cluster {address}: cannot reach the Dask scheduler: {error}") from error
+    try:
+        futures = client.map(run_one, configs, bag_dir=bag_dir, pure=False)
+        index = {future.key: i for i, future in enumerate(futures)}
+        for future in dask_completed(futures):
+            yield index[future.key], future.result()
+    finally:
+        client.close()
+
+
+class _NoBar:
+    def update(self, n):
+        pass
+
+    def close(self):
+        pass
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", desc="campaign", dynamic_ncols=True)
+
+
+def rows_of(outcomes) -> list[ResultRow]:
+    return [row for outcome in outcomes for row in outcome.rows]
