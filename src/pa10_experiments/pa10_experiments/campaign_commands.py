@@ -1,0 +1,104 @@
+"""`pa10 campaign`: the thesis' experiment matrix (or any part of it), in-process and in parallel.
+
+    pa10 campaign --controllers all --platforms all --arms all --duration 20 --seed 0 --jobs 2 --out results/
+    pa10 campaign --controllers PD,grv_frc_PD,grv_frc_PD_s_acc --platforms sin_r0p2 --arms sine --bags --out r/
+    pa10 campaign ... --cluster tcp://scheduler:8786    # the same runs on a Dask distributed cluster
+
+Writes DIR/results.csv (controller,platform,arm,joint,wmise,wmcnr), DIR/tables.md (Appendix E and
+F layout), DIR/plots/ (bar charts ordered by S1+S2+E1), DIR/errors.txt for runs that failed, and
+with --bags one bag per run in DIR/bags/.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from .analysis import rows_to_csv, rows_to_markdown
+from .campaign import THESIS_ARMS, THESIS_PLATFORMS, make_matrix, rows_of, run_campaign, thesis_controllers
+from .lab import ExperimentError
+
+
+def _names(text: str, all_names, kind: str, valid) -> list[str]:
+    """A comma-separated list, or 'all'; unknown names refused up front, listing the valid ones."""
+    if text.strip() == "all":
+        return list(all_names)
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise ExperimentError(f"--{kind}: empty list")
+    bad = [n for n in names if not valid(n)]
+    if bad:
+        raise ExperimentError(f"--{kind}: unknown {', '.join(map(repr, bad))}; valid: {', '.join(all_names)} (or 'all')")
+    return names
+
+
+def _is_controller(name: str) -> bool:
+    from pa10_controllers import canonical_name
+
+    try:
+        canonical_name(name)
+        return True
+    except ValueError:
+        return False
+
+
+def _campaign(args) -> int:
+    from cuesim_bridge import platform_trajectory_names
+    from pa10_controllers import trajectory_names
+
+    try:
+        controllers = _names(args.controllers, thesis_controllers(), "controllers", _is_controller)
+        platforms = _names(args.platforms, THESIS_PLATFORMS, "platforms", lambda n: n in platform_trajectory_names())
+        arms = _names(args.arms, THESIS_ARMS, "arms", lambda n: n in trajectory_names())
+        configs = make_matrix(controllers, platforms, arms, args.duration, args.seed)
+    except ExperimentError as error:
+        print(f"pa10 campaign: {error}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    bag_dir = str(out / "bags") if args.bags else None
+    print(f"campaign: {len(configs)} runs of {args.duration:g} s ({len(controllers)} controllers x "
+          f"{len(platforms)} platforms x {len(arms)} arms), "
+          f"{'cluster ' + args.cluster if args.cluster else f'{args.jobs} local processes'}", flush=True)
+    start = time.monotonic()
+    try:
+        outcomes = run_campaign(configs, jobs=args.jobs, cluster=args.cluster, bag_dir=bag_dir,
+                                progress=not args.no_progress)
+    except ExperimentError as error:
+        print(f"pa10 campaign: {error}", file=sys.stderr)
+        return 2
+    wall = time.monotonic() - start
+    rows = rows_of(outcomes)
+    (out / "results.csv").write_text(rows_to_csv(rows))
+    (out / "tables.md").write_text(rows_to_markdown(rows))
+    failed = [o for o in outcomes if o.error]
+    if failed:
+        (out / "errors.txt").write_text("".join(f"{o.config.name}: {o.error}\n" for o in failed))
+    if rows and not args.no_plots:
+        from .plots import plot_bars
+
+        (out / "plots").mkdir(exist_ok=True)
+        for metric in ("wmise", "wmcnr"):
+            plot_bars(rows, out / "plots", metric)
+    simulated = len(configs) * args.duration
+    print(f"{len(configs) - len(failed)}/{len(configs)} runs in {wall:.1f} s: {60 * len(configs) / wall:.1f} runs/min, "
+          f"{simulated / wall:.1f} simulated s per wall s; results in {out}")
+    for o in failed:
+        print(f"FAILED {o.config.name}: {o.error}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("campaign", help="many in-process experiments (the thesis matrix), in parallel")
+    parser.add_argument("--controllers", default="all", help="comma-separated law names, or 'all' (Table 8.1 + PA10_vel)")
+    parser.add_argument("--platforms", default="all", help="comma-separated platform trajectories, or 'all' (Appendix E)")
+    parser.add_argument("--arms", default="all", help="comma-separated arm trajectories, or 'all' (sine, ssine)")
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=2, help="local worker processes")
+    parser.add_argument("--cluster", help="Dask scheduler address (tcp://host:port) instead of local processes")
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.add_argument("--bags", action="store_true", help="also write one bag per run (DIR/bags/)")
+    parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(func=_campaign)
