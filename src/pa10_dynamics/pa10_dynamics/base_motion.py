@@ -12,6 +12,7 @@ acceleration in the local frame: a_lin = R^T p_ddot - omega_local x v_local, not
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -19,7 +20,6 @@ import pinocchio as pin
 from .errors import DynamicsError
 
 _EX, _EY, _EZ = np.eye(3)
-_IDENTITY = np.eye(3)
 
 
 def _rot_x(a: float) -> np.ndarray:
@@ -38,10 +38,14 @@ def _rot_z(a: float) -> np.ndarray:
 
 
 def _vector(name: str, value, n: int = 3) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if array.shape != (n,):
-        raise DynamicsError(f"{name} must have shape ({n},), got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
+        array = value  # the per-cycle case: no conversion (asarray would not copy either)
+    else:
+        array = np.asarray(value, dtype=float)
+        if array.shape != (n,):
+            raise DynamicsError(f"{name} must have shape ({n},), got {array.shape}")
+    # Python floats: several times cheaper than np.isfinite(...).all() on 3 elements
+    if not all(map(math.isfinite, array.tolist())):
         raise DynamicsError(f"{name} must be finite, got {array.tolist()}")
     return array
 
@@ -51,11 +55,25 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
+def _cross_list(a, b) -> list:
+    """a x b for 3-vectors given as Python float sequences (same IEEE arithmetic as ``_cross``)."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
 def _rotation(name: str, value) -> np.ndarray:
     rotation = np.asarray(value, dtype=float)
-    if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
+    if rotation.shape != (3, 3):
         raise DynamicsError(f"{name} must be a finite (3, 3) rotation matrix")
-    if np.abs(rotation.T @ rotation - _IDENTITY).max() > 1e-6 or _cross(rotation[:, 0], rotation[:, 1]) @ rotation[:, 2] < 0.0:
+    rows = rotation.tolist()
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    if not all(map(math.isfinite, (a, b, c, d, e, f, g, h, i))):
+        raise DynamicsError(f"{name} must be a finite (3, 3) rotation matrix")
+    # R^T R = I (columns orthonormal, 1e-6) and det R = +1, on Python floats (a 3x3 check in
+    # numpy costs ~10 us, this ~2 us)
+    c0, c1, c2 = (a, d, g), (b, e, h), (c, f, i)
+    gram = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
+            a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
+    if max(map(abs, gram)) > 1e-6 or sum(x * y for x, y in zip(_cross_list(c0, c1), c2)) < 0.0:
         raise DynamicsError(f"{name} is not a rotation matrix")
     return rotation
 
@@ -89,7 +107,7 @@ class BaseMotion:
     __slots__ = (
         "rotation_base_in_world", "position_base_in_world", "linear_velocity_base_in_world",
         "angular_velocity_base_in_world", "linear_acceleration_base_in_world",
-        "angular_acceleration_base_in_world", "ff_configuration", "ff_velocity", "ff_acceleration",
+        "angular_acceleration_base_in_world", "_free_flyer", "_is_fixed",
     )
 
     def __init__(self, rotation_base_in_world, position_base_in_world, linear_velocity_base_in_world,
@@ -113,19 +131,55 @@ class BaseMotion:
         self.rotation_base_in_world, self.position_base_in_world = r, p
         self.linear_velocity_base_in_world, self.angular_velocity_base_in_world = v, w
         self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world = a, dw
-        # Pinocchio free-flyer form, computed once: the model's hot path only copies these.
-        rt = r.T
-        v_local, w_local = rt @ v, rt @ w
-        self.ff_configuration = np.concatenate((p, pin.Quaternion(r).coeffs()))
-        self.ff_velocity = np.concatenate((v_local, w_local))
-        self.ff_acceleration = np.concatenate((rt @ a - _cross(w_local, v_local), rt @ dw))
+        # Derived on first use: a motion that is only extrapolated (the simulator's input sample)
+        # or only read never pays for them.
+        self._free_flyer = None
+        self._is_fixed = None
+
+    def _free_flyer_form(self) -> tuple:
+        """The Pinocchio free-flyer form, computed once: configuration (7,) (position, quaternion
+        xyzw), body twist (6,) in the LOCAL frame, spatial acceleration (6,) in the local frame.
+        The model's hot path only copies these."""
+        if self._free_flyer is None:
+            r, v, w = self.rotation_base_in_world, self.linear_velocity_base_in_world, self.angular_velocity_base_in_world
+            rt = r.T
+            v_local, w_local = rt @ v, rt @ w
+            self._free_flyer = (
+                np.concatenate((self.position_base_in_world, pin.Quaternion(r).coeffs())),
+                np.concatenate((v_local, w_local)),
+                np.concatenate((rt @ self.linear_acceleration_base_in_world - _cross(w_local, v_local),
+                                rt @ self.angular_acceleration_base_in_world)),
+            )
+        return self._free_flyer
+
+    @property
+    def ff_configuration(self) -> np.ndarray:
+        """Free-flyer configuration (7,): base position in world (m), quaternion (x, y, z, w)."""
+        return self._free_flyer_form()[0]
+
+    @property
+    def ff_velocity(self) -> np.ndarray:
+        """Free-flyer twist (6,): linear (m/s) and angular (rad/s) velocity in the base frame."""
+        return self._free_flyer_form()[1]
+
+    @property
+    def ff_acceleration(self) -> np.ndarray:
+        """Free-flyer spatial acceleration (6,) in the base frame (m/s^2, rad/s^2)."""
+        return self._free_flyer_form()[2]
 
     @property
     def is_fixed(self) -> bool:
         """True for the level fixed base (identity pose, no motion)."""
-        r = self.rotation_base_in_world
-        return bool((r == _IDENTITY).all() and not (self.position_base_in_world.any() or self.ff_velocity.any()
-                                                     or self.ff_acceleration.any()))
+        if self._is_fixed is None:
+            # With R = I the local-frame twist and acceleration are the world ones, so "no motion"
+            # is the world vectors being zero (what the free-flyer form would say, without it).
+            self._is_fixed = bool(
+                self.rotation_base_in_world.tolist() == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+                and not any(self.position_base_in_world.tolist() + self.linear_velocity_base_in_world.tolist()
+                            + self.angular_velocity_base_in_world.tolist()
+                            + self.linear_acceleration_base_in_world.tolist()
+                            + self.angular_acceleration_base_in_world.tolist()))
+        return self._is_fixed
 
     # -- constructors --------------------------------------------------------------------------
     @classmethod
@@ -153,9 +207,16 @@ class BaseMotion:
 
     @classmethod
     def _from_checked_platform(cls, r_p, p, v, w, a, dw, offset_x: float) -> "BaseMotion":
-        arm = r_p[:, 0] * offset_x
-        w_x_arm = _cross(w, arm)
-        return cls._trusted(r_p, p + arm, v + w_x_arm, w, a + _cross(dw, arm) + _cross(w, w_x_arm), dw)
+        # On Python floats (the same IEEE operations as the numpy form, bit for bit, at a third
+        # of the cost for 3-vectors).
+        arm = [row[0] * offset_x for row in r_p.tolist()]
+        w_list, dw_list = w.tolist(), dw.tolist()
+        w_x_arm = _cross_list(w_list, arm)
+        dw_x_arm, w_x_w_x_arm = _cross_list(dw_list, arm), _cross_list(w_list, w_x_arm)
+        p_list, v_list, a_list = p.tolist(), v.tolist(), a.tolist()
+        return cls._trusted(r_p, np.array([p_list[i] + arm[i] for i in range(3)]),
+                            np.array([v_list[i] + w_x_arm[i] for i in range(3)]), w,
+                            np.array([a_list[i] + dw_x_arm[i] + w_x_w_x_arm[i] for i in range(3)]), dw)
 
     @classmethod
     def from_cuesim(cls, pose, rate=(0.0,) * 6, acc=(0.0,) * 6, offset_x=None) -> "BaseMotion":
@@ -204,11 +265,19 @@ class BaseMotion:
 
         Second order in dt; the simulator uses it inside one 2 ms control step.
         """
-        w, dw = self.angular_velocity_base_in_world, self.angular_acceleration_base_in_world
-        v, a = self.linear_velocity_base_in_world, self.linear_acceleration_base_in_world
-        rotation = pin.exp3(w * dt + 0.5 * dw * dt * dt) @ self.rotation_base_in_world
-        return BaseMotion._trusted(rotation, self.position_base_in_world + v * dt + 0.5 * a * dt * dt, v + a * dt,
-                                   w + dw * dt, a, dw)
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt)):
+            raise DynamicsError(f"dt must be a finite number of seconds, got {dt!r}")
+        # Python floats, the same IEEE operations in the same order as the vector form
+        # w dt + dw dt^2 / 2, p + v dt + a dt^2 / 2, v + a dt, w + dw dt (bit for bit, 3x cheaper).
+        w, dw = self.angular_velocity_base_in_world.tolist(), self.angular_acceleration_base_in_world.tolist()
+        v, a = self.linear_velocity_base_in_world.tolist(), self.linear_acceleration_base_in_world.tolist()
+        p = self.position_base_in_world.tolist()
+        turn = np.array([w[i] * dt + 0.5 * dw[i] * dt * dt for i in range(3)])
+        rotation = pin.exp3(turn) @ self.rotation_base_in_world
+        return BaseMotion._trusted(rotation, np.array([p[i] + v[i] * dt + 0.5 * a[i] * dt * dt for i in range(3)]),
+                                   np.array([v[i] + a[i] * dt for i in range(3)]),
+                                   np.array([w[i] + dw[i] * dt for i in range(3)]),
+                                   self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world)
 
     def __repr__(self) -> str:
         rpy = pin.rpy.matrixToRpy(self.rotation_base_in_world)

@@ -138,6 +138,9 @@ class PA10Model:
         self._gravity_model = build_pinocchio_model(self.params, floating=False, armature=armature)
         self._gravity_model.gravity = pin.Motion(np.concatenate([self._g_level, np.zeros(3)]))
         self._gdata = self._gravity_model.createData()
+        # inertia_solve's copy of the arm: its armature is set per call (motor + added inertia)
+        self._solve_model = pin.Model(self.pin_model)
+        self._solve_data = self._solve_model.createData()
 
     def with_terms(self, **changes) -> "PA10Model":
         """The same arm with some terms switched (e.g. ``m.with_terms(coriolis=False)``)."""
@@ -214,8 +217,35 @@ class PA10Model:
 
     def friction(self, qd) -> np.ndarray:
         """Friction torque F(qd) (6,) N m of the look-up table (eq. 3.19); zero if switched off."""
-        qd = _joint_vector("qd", qd)
-        return self.friction_table(qd) if self.terms.friction else np.zeros(6)
+        qd = _joint_vector_checked_later("qd", qd)
+        if not self.terms.friction:
+            _finite(qd, "friction", qd=qd)  # the switched-off term still refuses a NaN velocity
+            return np.zeros(6)
+        return _finite(self.friction_table(qd), "friction", qd=qd)
+
+    def inertia_solve(self, q, rhs, added_inertia=None) -> np.ndarray:
+        """x (6,) with (Q(q) + Q_M + diag(added_inertia)) x = rhs (per ModelTerms; unity: I + diag).
+
+        rhs: (6,) joint torques N m; added_inertia: (6,) kg m^2 >= 0 added on the diagonal (default
+        none), e.g. the implicit spring-damper of a compliant joint; x in rad/s^2. Pinocchio's aba at
+        zero velocity and zero gravity with the added inertia as extra armature: O(n), no matrix
+        formed (eqs. 3.10, 3.12).
+        """
+        q, rhs = _joint_vector_checked_later("q", q), _joint_vector_checked_later("rhs", rhs)
+        if added_inertia is None:
+            added = self._zero6
+        else:
+            added = _joint_vector_checked_later("added_inertia", added_inertia)
+            if not (added >= 0.0).all():
+                raise DynamicsError(f"added_inertia must be finite and >= 0, got {added.tolist()}")
+        if self.terms.unity_inertia:
+            x = rhs / (1.0 + added)
+        elif not self.terms.link_inertia:
+            x = rhs / (self._armature + added)  # > 0: motor inertia is on when link inertia is off
+        else:
+            self._solve_model.armature = self._armature + added
+            x = pin.aba(self._solve_model, self._solve_data, q, self._zero6, rhs).copy()
+        return _finite(x, "inertia_solve", q=q, rhs=rhs)
 
     # -- moving-base terms ---------------------------------------------------------------------
     def _load_floating(self, q, qd, base: BaseMotion) -> None:

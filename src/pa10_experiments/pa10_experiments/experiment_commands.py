@@ -23,6 +23,9 @@ from .lab import ExperimentConfig, ExperimentError, graph_nodes
 from .launch import NodeSpec, ProcessGroup, wait_until
 
 # Topics whose message counts a lockstep run fixes exactly: one per state t_0..t_N.
+# After a node dies, how long the run goes on so the bag shows the arm on its safe command
+# (longer than pa10_sim's command_timeout of 1 s).
+SAFE_COMMAND_GRACE_S = 3.0
 # Topics of the nodes started before the clock source, that the recorder must match first.
 PEER_TOPICS = ("/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/base/imu", "/platform/motion",
                "/platform/state")
@@ -56,8 +59,12 @@ def _free_udp_ports(n: int) -> list[int]:
 
 
 def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool = False, overwrite: bool = False,
-                         log=print, startup_timeout_s: float = 60.0) -> ExperimentOutcome:
-    """Run one experiment as a graph of processes and record it to `bag` (a rosbag2 directory)."""
+                         log=print, startup_timeout_s: float = 60.0, on_running=None) -> ExperimentOutcome:
+    """Run one experiment as a graph of processes and record it to `bag` (a rosbag2 directory).
+
+    on_running: called as on_running(group, seconds since the clock source started) while the
+    run goes on (tests use it to switch a controller or kill a node mid-run).
+    """
     bag = Path(bag)
     if bag.exists():
         if not overwrite:
@@ -92,6 +99,7 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         if unmatched:
             problems.append(f"the recorder never saw a publisher of {unmatched}")
         group.start(sim)
+        sim_started = time.monotonic()
         log(f"running {config.name}: {config.duration_s} s simulated, {'real time' if realtime else 'lockstep'}, "
             f"logs in {log_dir}")
         # the sim ends the run; anything else dying first is a failure
@@ -104,10 +112,14 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
             if others:
                 for name in others:
                     problems.append(f"node {name} died (exit {others[name]}):\n{group.log_tail(name)}")
+                # let the arm take its safe command (the sim's command timeout) before stopping
+                wait_until(lambda: "pa10_sim" in group.dead(), SAFE_COMMAND_GRACE_S)
                 break
             if time.monotonic() > deadline:
                 problems.append(f"the run did not finish within {deadline - start:.0f} s")
                 break
+            if on_running is not None:
+                on_running(group, time.monotonic() - sim_started)
             time.sleep(0.1)
         time.sleep(0.5)  # the last answers are still on their way to the recorder
     except KeyboardInterrupt:

@@ -58,6 +58,10 @@ class ProcessGroup:
         self.specs = specs
         self.log_dir = Path(log_dir)
         self.env = dict(os.environ if env is None else env)
+        # every log line reaches its file at once, even from a process that is killed later
+        self.env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
+        self.env.setdefault("PYTHONUNBUFFERED", "1")
+        self.env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
         self.processes: dict[str, subprocess.Popen] = {}
         self._logs = {}
 

@@ -272,6 +272,7 @@ class ArmPlant:
             link = np.diag(self._link_model.mass_matrix(np.zeros(6)))
             reduced = self._motor_inertia * link / (self._motor_inertia + link)
             self._damping = 2.0 * c.damping_ratio * np.sqrt(self._stiffness * reduced)
+            self._compliant_cache = {}  # sub-step length h -> _compliant_constants(h)
         self._full_terms = self.true_model.terms.is_full
         self._zero6 = np.zeros(6)
         self.stats = PlantStats()
@@ -518,28 +519,47 @@ class ArmPlant:
         self._motor_qd = new_v
         self._motor_q = q + h * new_v
 
+    def _compliant_constants(self, h: float) -> tuple:
+        """Per sub-step length h: s = h K + D, a_m = B / h + s, B / h, and the implicit
+        spring-damper's added link inertia h S_free (S_free = s - s^2 / a_m, every motor free)."""
+        constants = self._compliant_cache.get(h)
+        if constants is None:
+            k, d, b = self._stiffness, self._damping, self._motor_inertia
+            s = h * k + d
+            a_m = b / h + s
+            constants = self._compliant_cache[h] = (s, a_m, b / h, h * (s - s * s / a_m))
+        return constants
+
     def _substep_compliant(self, u, base, h) -> None:
         """Two-mass joint: B th'' = u - F(th') - tau_s; Q(q) q'' + bias(q, q') = tau_s,
-        tau_s = K (th - q) + D (th' - q'); spring-damper taken at the end of the sub-step."""
+        tau_s = K (th - q) + D (th' - q'); spring-damper taken at the end of the sub-step.
+
+        Implicit in the new velocities (w = th', v = q'): B (w' - w) / h = u - F - K (d + h w') - D (w' - v'),
+        Q (v' - v) / h + bias = K (d + h w') + D (w' - v'), d = th - q. The motor row gives
+        w' = (r_m + s v') / a_m (r_m = B w / h + u - F - K d, s = h K + D, a_m = B / h + s; a stuck
+        motor: w' = 0); in the link row it leaves (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,
+        S = s - free s^2 / a_m: the link's inertia plus a diagonal, solved by aba (inertia_solve).
+        """
         theta, vm, q, vl = self._motor_q, self._motor_qd, self._link_q, self._link_qd
         link = self._link_model
-        mass = link.mass_matrix(q)
         bias = self._bias(q, vl, base)
         friction = link.friction(vm)
-        k, d, b = self._stiffness, self._damping, self._motor_inertia
-        deflection = theta - q
-        spring = k * deflection + d * (vm - vl)
-        stuck = self._stick_candidates(vm, u - spring)  # the motor sticks, the link may swing
-        s = h * k + d
-        a_m = b / h + s
-        r_m = b * vm / h + u - friction - k * deflection
-        r_l = mass @ vl / h - bias + k * deflection
-        free = (~stuck).astype(float)
-        lhs = mass / h + np.diag(s - free * s * s / a_m)
-        new_vl = np.linalg.solve(lhs, r_l + free * s * r_m / a_m)
-        new_vm = free * (r_m + s * new_vl) / a_m
+        k, d = self._stiffness, self._damping
+        s, a_m, b_over_h, added_free = self._compliant_constants(h)
+        k_deflection = k * (theta - q)
+        r_m = b_over_h * vm + (u - friction) - k_deflection
+        stuck = self._stick_candidates(vm, u - (k_deflection + d * (vm - vl)))  # the motor sticks, the link may swing
         if stuck.any():
             self.stats.stuck_substeps += 1
+            free = (~stuck).astype(float)
+            added = h * (s - free * s * s / a_m)
+            r_l = k_deflection - bias + free * s * r_m / a_m - (added / h) * vl
+            new_vl = vl + h * link.inertia_solve(q, r_l, added)
+            new_vm = free * (r_m + s * new_vl) / a_m
+        else:
+            r_l = k_deflection - bias + s * r_m / a_m - (added_free / h) * vl
+            new_vl = vl + h * link.inertia_solve(q, r_l, added_free)
+            new_vm = (r_m + s * new_vl) / a_m
         self._stuck = stuck
         new_vm = self._finish_velocity(vm, new_vm, stuck)
         self._motor_qd, self._link_qd = new_vm, new_vl

@@ -1,0 +1,433 @@
+"""Friction identification from constant-velocity runs (thesis section 4.3.2, steps 1-9).
+
+Protocol (steps 1-2), ``run_protocol``: per joint, through the arm's velocity mode (PA10_vel,
+``ArmCommand.velocity``; the other joints commanded to 0), a warm-up along a sinusoid across the
+joint's safe window, then every velocity of the thesis' grid (footnote 3), both signs, swept
+back and forth across the window centred on its middle, one recorded run each.
+
+Estimation (steps 3-9), ``estimate_point``: keep the constant-velocity part, flag the run when
+its mean velocity misses the command by more than 0.05 rad/s (step 4), smooth the applied torque
+with a moving average of length N/40 (eq. 4.3), drop the first and last 10 %, subtract the
+modelled gravity torque at the measured angle, average. ``friction_table`` turns the accepted
+points into a ``pa10_dynamics.FrictionTable`` (eq. 3.19) at the velocities actually reached,
+with the number of samples behind each point.
+
+Units: rad, rad/s, N m joint side, s.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+import yaml
+from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
+from pa10_dynamics.friction import JointFriction
+from pa10_sim import ArmCommand, ArmPlant
+
+from ..bags import BagError, BagWriter, config_topic, graph_topics, read_bag, schema
+from .common import PERIOD_S, IdentifyError, Recorder, joint_index, settings
+
+STATE_TOPIC = "/pa10/joint_states"
+COMMAND_TOPIC = "/pa10/command"
+EXPERIMENT = "identify_friction"
+
+
+def thesis_grid(joint: str) -> np.ndarray:
+    """The positive velocities [rad/s] of the thesis' grid for ``joint`` (4.3.2 footnote 3),
+    increasing; the protocol runs each with both signs."""
+    s = settings()["friction"]
+    ranges = list(s["grid_common_rad_s"]) + [s["grid_high_rad_s"][JOINT_NAMES[joint_index(joint)]]]
+    values = []
+    for first, last, step in ranges:
+        count = int(round((last - first) / step)) + 1
+        values.extend(round(first + k * step, 6) for k in range(count))
+    return np.array(sorted(set(values)))
+
+
+@dataclass(frozen=True)
+class FrictionRun:
+    """One constant-velocity run of one joint: stamps (N,) s; position, velocity, applied_torque
+    (N, 6) in JOINT_NAMES order (rad, rad/s, N m); command_velocity (N,) rad/s, the tested
+    joint's command in force at each sample (None when only the configuration gives it)."""
+
+    name: str
+    joint: str
+    commanded_velocity_rad_s: float
+    stamp_s: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    applied_torque: np.ndarray
+    command_velocity: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class FrictionPoint:
+    """Steps 3-9 on one run: the friction torque [N m] at the velocity reached [rad/s] (the mean
+    over the constant-velocity part), ``samples`` = N-bar of step 9. ``accepted`` False flags a
+    run discarded by step 4 (or a torque against the motion) with the ``reason``."""
+
+    run: str
+    joint: str
+    commanded_rad_s: float
+    reached_rad_s: float
+    torque_nm: float
+    samples: int
+    accepted: bool
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        return {"run": self.run, "joint": self.joint, "commanded_rad_s": self.commanded_rad_s,
+                "reached_rad_s": round(self.reached_rad_s, 6), "torque_nm": round(self.torque_nm, 6),
+                "samples": self.samples, "accepted": self.accepted, "reason": self.reason}
+
+
+# --- steps 3-9 ---------------------------------------------------------------------------------
+
+def _moving_average(x: np.ndarray, length: int) -> np.ndarray:
+    """Centred moving average of odd ``length`` (eq. 4.3 divided by 2n + 1), zero padded at the
+    ends: the boundary effects that step 6 removes."""
+    return np.convolve(x, np.full(length, 1.0 / length), mode="same")
+
+
+def _period(run: FrictionRun) -> float:
+    steps = np.diff(run.stamp_s)
+    if steps.size == 0 or not np.all(steps > 0.0):
+        raise IdentifyError(f"run {run.name}: stamps must increase strictly (got {run.stamp_s.size} samples)")
+    return float(np.median(steps))
+
+
+def constant_velocity_part(run: FrictionRun) -> slice:
+    """Step 3: the samples where the joint moved at a constant velocity (see data/identify.yaml,
+    friction.constant_velocity). IdentifyError when it never does in the commanded direction."""
+    c = settings()["friction"]["constant_velocity"]
+    j = joint_index(run.joint)
+    command = run.commanded_velocity_rad_s
+    if run.command_velocity is not None:
+        phase = np.flatnonzero(np.isclose(run.command_velocity, command, rtol=0.0, atol=1e-9))
+        if phase.size == 0:
+            raise IdentifyError(f"run {run.name}: joint {run.joint} is never commanded "
+                                f"{command} rad/s")
+        begin, end = int(phase[0]), int(phase[-1]) + 1
+    else:
+        begin, end = 0, run.stamp_s.size
+    period = _period(run)
+    width = max(1, int(round(c["smoothing_s"] / period)) | 1)
+    velocity = run.velocity[begin:end, j]
+    if velocity.size < width:
+        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+                            f"the commanded phase lasts only {velocity.size} samples")
+    smooth = np.convolve(velocity, np.full(width, 1.0 / width), mode="valid")
+    offset = width // 2  # smooth[i] is centred on velocity[i + offset]
+    plateau = float(np.median(smooth))
+    band = max(c["band_abs_rad_s"], c["band_rel"] * abs(plateau))
+    if plateau * command <= 0.0 or abs(plateau) < c["band_abs_rad_s"]:
+        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity in "
+                            f"the commanded direction (median {plateau:.4f} rad/s for a command of "
+                            f"{command} rad/s)")
+    inside = np.flatnonzero(np.abs(smooth - plateau) <= band)
+    first, last = int(inside[0]) + offset, int(inside[-1]) + offset + 1
+    minimum = int(math.ceil(c["min_duration_s"] / period))
+    if last - first < minimum:
+        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+                            f"it stays within {band:.4f} rad/s of {plateau:.4f} rad/s for "
+                            f"{(last - first) * period:.3f} s, less than {c['min_duration_s']} s")
+    segment = velocity[first:last]
+    t = np.arange(segment.size) * period
+    drift = float(np.polyfit(t, segment, 1)[0] * t[-1])
+    if abs(drift) > band:
+        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+                            f"it drifts by {drift:.4f} rad/s over the selected {t[-1]:.2f} s "
+                            f"(band {band:.4f} rad/s)")
+    return slice(begin + first, begin + last)
+
+
+def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
+    """Steps 3-9 of section 4.3.2 on one run; the gravity of step 7 is ``model.gravity`` at the
+    measured angles (joint side N m)."""
+    s = settings()["friction"]
+    j = joint_index(run.joint)
+    for name in ("position", "velocity", "applied_torque"):
+        array = getattr(run, name)
+        if array.shape != (run.stamp_s.size, 6) or not np.all(np.isfinite(array)):
+            raise IdentifyError(f"run {run.name}: {name} must be finite with shape "
+                                f"({run.stamp_s.size}, 6), got {array.shape}")
+    part = constant_velocity_part(run)                                   # step 3
+    reached = float(np.mean(run.velocity[part, j]))                      # steps 4 and 9
+    torque = run.applied_torque[part, j]
+    n = torque.size
+    length = max(1, int(round(n * s["filter_length_fraction"])) | 1)     # step 5: 2n+1 = N/40
+    smoothed = _moving_average(torque, length)
+    cut = int(n * s["trim_fraction"])                                    # step 6
+    kept = slice(cut, n - cut)
+    positions = run.position[part][kept]
+    gravity = np.array([model.gravity(q)[j] for q in positions])        # step 7
+    residual = smoothed[kept] - gravity
+    estimate = float(np.mean(residual))                                  # steps 8-9
+    command = run.commanded_velocity_rad_s
+    tolerance = s["velocity_tolerance_rad_s"]
+    accepted, reason = True, ""
+    if abs(reached - command) > tolerance:                               # step 4
+        accepted = False
+        reason = (f"mean velocity {reached:.4f} rad/s misses the command {command} rad/s by more "
+                  f"than {tolerance} rad/s")
+    elif estimate * reached <= 0.0:
+        accepted = False
+        reason = f"friction torque {estimate:.4f} N m does not oppose the motion"
+    return FrictionPoint(run.name, run.joint, float(command), reached, estimate, int(residual.size),
+                         accepted, reason)
+
+
+def friction_table(points: Iterable[FrictionPoint], prior: FrictionTable) -> FrictionTable:
+    """The identified table (eq. 3.19): for every joint with accepted points, those points at
+    their reached velocities (runs of one commanded velocity merged, sample-weighted), static
+    levels = the torques at the lowest velocity of each sign (4.3.2: "the torque required to
+    initialise motion is estimated using the lowest possible velocity"); the other joints, and a
+    side without points, keep ``prior``'s curve or static level."""
+    by_joint: dict[str, dict[float, list[FrictionPoint]]] = {}
+    for p in points:
+        if p.accepted:
+            by_joint.setdefault(p.joint, {}).setdefault(p.commanded_rad_s, []).append(p)
+    curves = []
+    for name, old in zip(JOINT_NAMES, prior.joints):
+        groups = by_joint.get(name)
+        if not groups:
+            curves.append(old)
+            continue
+        rows = []
+        for members in groups.values():
+            weights = np.array([m.samples for m in members], dtype=float)
+            rows.append((float(np.average([m.reached_rad_s for m in members], weights=weights)),
+                         float(np.average([m.torque_nm for m in members], weights=weights)),
+                         float(weights.sum())))
+        rows.sort()
+        velocity = np.array([r[0] for r in rows])
+        if np.any(np.diff(velocity) <= 0.0):
+            raise IdentifyError(f"joint {name}: two commanded velocities reached the same mean "
+                                f"velocity {velocity.tolist()}")
+        if velocity.size < 2:
+            raise IdentifyError(f"joint {name}: only {velocity.size} accepted point; a table needs 2")
+        torque = np.array([r[1] for r in rows])
+        positive, negative = velocity > 0.0, velocity < 0.0
+        static_positive = float(torque[positive][0]) if positive.any() else old.static_positive
+        static_negative = float(torque[negative][-1]) if negative.any() else old.static_negative
+        curves.append(JointFriction(velocity, torque, static_positive, static_negative,
+                                    np.array([r[2] for r in rows])))
+    return FrictionTable(curves, prior.stick_velocity)
+
+
+def identify(runs: Iterable[FrictionRun], model: PA10Model) -> list[FrictionPoint]:
+    """``estimate_point`` of every run (IdentifyError of the first unusable run)."""
+    return [estimate_point(run, model) for run in runs]
+
+
+def save_table(path, table: FrictionTable, points: Sequence[FrictionPoint]) -> Path:
+    """Write the table (FrictionTable.save) with a header listing every run's outcome, and the
+    per-run report next to it (``<path stem>.report.yaml``); returns the report's path."""
+    flagged = [p for p in points if not p.accepted]
+    joints = sorted({p.joint for p in points}, key=JOINT_NAMES.index)
+    lines = [f"Identified by `pa10 identify friction` (thesis 4.3.2 steps 3-9) for joints {', '.join(joints)};",
+             "the other joints are copied from the prior table.",
+             f"{len(points) - len(flagged)} of {len(points)} runs accepted; flagged (not in the table):"]
+    lines += [f"  {p.joint} {p.commanded_rad_s:+.3f} rad/s: {p.reason}" for p in flagged] or ["  none"]
+    path = Path(path)
+    table.save(path, header="\n".join(lines))
+    report = path.with_name(path.stem + ".report.yaml")
+    report.write_text(yaml.safe_dump({"runs": [p.to_dict() for p in points]}, sort_keys=False))
+    return report
+
+
+# --- steps 1-2: the protocol on the (simulated) arm ------------------------------------------
+
+def _move(recorder: Recorder, target: np.ndarray) -> None:
+    """Velocity-mode P control of every joint to ``target`` [rad], then at rest (not a run)."""
+    s = settings()["friction"]
+    plant = recorder.plant
+    for _ in range(int(s["positioning_timeout_s"] / PERIOD_S)):
+        m = plant.measure()
+        error = target - m.position
+        if np.max(np.abs(error)) < s["positioning_tolerance_rad"] and np.max(np.abs(plant.velocity)) < 1e-3:
+            return
+        command = np.clip(s["positioning_gain_per_s"] * error, -s["positioning_speed_rad_s"],
+                          s["positioning_speed_rad_s"])
+        recorder.step(ArmCommand.velocity(command))
+    raise IdentifyError(f"positioning to {np.round(target, 4).tolist()} rad did not settle within "
+                        f"{s['positioning_timeout_s']} s")
+
+
+def _hold(recorder: Recorder, duration_s: float) -> None:
+    for _ in range(int(round(duration_s / PERIOD_S))):
+        recorder.step(ArmCommand.velocity(np.zeros(6)))
+
+
+def _warmup(recorder: Recorder, j: int, centre: float, amplitude: float, duration_s: float) -> None:
+    """Step 1: the joint follows centre + amplitude sin(w t) (velocity mode) for duration_s."""
+    omega = 2.0 * math.pi / settings()["friction"]["warmup_period_s"]
+    command = np.zeros(6)
+    for k in range(int(round(duration_s / PERIOD_S))):
+        command[j] = amplitude * omega * math.cos(omega * k * PERIOD_S)
+        recorder.step(ArmCommand.velocity(command))
+
+
+def _window(joint: str) -> tuple[float, float]:
+    lo, hi = (float(x) for x in settings()["friction"]["safe_window_rad"][joint])
+    return lo, hi
+
+
+def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: dict | None = None,
+                 warmup_s: float | None = None, max_run_s: float | None = None,
+                 on_run: Callable[[FrictionRun], None] | None = None) -> list[FrictionRun]:
+    """Steps 1-2 on ``plant`` for each joint: the warm-up (``warmup_s``, default the thesis' 10
+    minutes), then per velocity magnitude of ``velocities[joint]`` (default ``thesis_grid``) a run
+    at +v and one at -v, centred on the safe window's middle, covering the window (less the
+    braking margin |v| brake_time at each end) or |v| max_run_s when that is shorter.
+    ``on_run`` sees every run as it finishes (e.g. to write its bag)."""
+    s = settings()["friction"]
+    warmup_s = float(s["warmup_s"] if warmup_s is None else warmup_s)
+    if not (math.isfinite(warmup_s) and warmup_s >= 0.0):
+        raise IdentifyError(f"warmup_s must be finite and >= 0, got {warmup_s}")
+    if max_run_s is not None and not (math.isfinite(max_run_s) and max_run_s > 0.0):
+        raise IdentifyError(f"max_run_s must be finite and > 0, got {max_run_s}")
+    recorder = Recorder(plant)
+    runs = []
+    for joint in joints:
+        j = joint_index(joint)
+        grid = thesis_grid(joint) if not velocities or joint not in velocities else np.asarray(
+            velocities[joint], dtype=float)
+        if grid.size == 0 or np.any(grid <= 0.0) or not np.all(np.isfinite(grid)):
+            raise IdentifyError(f"joint {joint}: velocities must be finite and > 0 (magnitudes), "
+                                f"got {grid.tolist()}")
+        lo, hi = _window(joint)
+        centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        posture = np.array(s["posture_rad"], dtype=float)
+        posture[j] = centre
+        _move(recorder, posture)
+        if warmup_s > 0.0:
+            _warmup(recorder, j, centre, half * 0.9, warmup_s)
+            _move(recorder, posture)
+        for magnitude in grid:
+            travel = 2.0 * (half - magnitude * s["brake_time_s"])
+            if max_run_s is not None:
+                travel = min(travel, magnitude * max_run_s)
+            if travel <= 0.0:
+                raise IdentifyError(f"joint {joint}: the safe window [{lo}, {hi}] rad is too small "
+                                    f"to run at {magnitude} rad/s")
+            for sign in (1.0, -1.0):
+                velocity = sign * magnitude
+                start = posture.copy()
+                start[j] = centre - sign * travel / 2.0
+                _move(recorder, start)
+                runs.append(_one_run(recorder, joint, velocity, start[j], travel))
+                if on_run is not None:
+                    on_run(runs[-1])
+    return runs
+
+
+def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, travel: float) -> FrictionRun:
+    s = settings()["friction"]
+    j = joint_index(joint)
+    plant = recorder.plant
+    recorder.start()
+    _hold(recorder, s["rest_before_s"])
+    command = np.zeros(6)
+    command[j] = velocity
+    # A joint that cannot follow still ends its run: after three times the planned duration.
+    limit = int(3.0 * travel / abs(velocity) / PERIOD_S) + int(2.0 / PERIOD_S)
+    sign = math.copysign(1.0, velocity)
+    for _ in range(limit):
+        if sign * (plant.measure().position[j] - start) >= travel:
+            break
+        recorder.step(ArmCommand.velocity(command))
+    _hold(recorder, s["rest_after_s"])
+    record = recorder.stop()
+    name = f"friction_{joint}_{'p' if velocity > 0 else 'n'}{abs(velocity):.3f}"
+    return FrictionRun(name, joint, float(velocity), record.stamp_s, record.position, record.velocity,
+                       record.applied_torque, record.command_velocity[:, j].copy())
+
+
+# --- bags -------------------------------------------------------------------------------------
+
+def write_bag(path, run: FrictionRun, config: dict | None = None, *, overwrite: bool = False) -> None:
+    """The run as a bag of the graph: the configuration (experiment, joint, velocity_rad_s, ...),
+    /clock, /pa10/joint_states (position, velocity, effort = applied torque) and /pa10/command
+    (velocity = the commanded joint velocities, stamped like the state it answers)."""
+    stamps = np.round(run.stamp_s * 1e9).astype(np.int64)
+    command = np.zeros((stamps.size, 6))
+    j = joint_index(run.joint)
+    command[:, j] = (run.command_velocity if run.command_velocity is not None
+                     else run.commanded_velocity_rad_s)
+    types = graph_topics()
+    states = schema.joint_state_batch(stamps, JOINT_NAMES, run.position, run.velocity, run.applied_torque)
+    commands = schema.joint_state_batch(stamps, JOINT_NAMES, velocity=command)
+    document = {"experiment": EXPERIMENT, "name": run.name, "joint": run.joint,
+                "velocity_rad_s": run.commanded_velocity_rad_s, **(config or {})}
+    with BagWriter(path, overwrite=overwrite) as bag:
+        bag.write_config(document, log_time_ns=int(stamps[0]))
+        for topic in ("/clock", STATE_TOPIC, COMMAND_TOPIC):
+            bag.add_topic(topic, types[topic])
+        for k, t in enumerate(stamps.tolist()):
+            bag.write("/clock", schema.serialize(schema.clock(t)), t, t)
+            bag.write(STATE_TOPIC, states[k], t, t)
+            bag.write(COMMAND_TOPIC, commands[k], t, t)
+
+
+def _reordered(series, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    missing = [n for n in JOINT_NAMES if n not in series.names]
+    if missing:
+        raise IdentifyError(f"bag {path}: {series.topic} has no joint(s) {missing}")
+    order = [series.names.index(n) for n in JOINT_NAMES]
+    return series.position[:, order], series.velocity[:, order], series.effort[:, order]
+
+
+def run_from_bag(path) -> FrictionRun:
+    """A FrictionRun from a bag: the applied torque = effort of /pa10/joint_states; the commanded
+    velocity from the velocity field of /pa10/command (the command in force at each state), or
+    from the configuration (``joint``, ``velocity_rad_s``). IdentifyError / BagError naming the
+    bag and what is missing."""
+    bag = read_bag(path, topics=[STATE_TOPIC, COMMAND_TOPIC, config_topic()])
+    if not bag.has_topic(STATE_TOPIC):
+        raise BagError(f"bag {path}: missing topic {STATE_TOPIC} (the measured angles, velocities "
+                       f"and applied torques)")
+    state = bag.joint_states(STATE_TOPIC)
+    if state.effort.shape[1] == 0 or state.position.shape[1] == 0 or state.velocity.shape[1] == 0:
+        raise IdentifyError(f"bag {path}: {STATE_TOPIC} must carry position, velocity and effort "
+                            f"(the applied torque); it has {state.position.shape[1]}, "
+                            f"{state.velocity.shape[1]}, {state.effort.shape[1]} values per message")
+    position, velocity, effort = _reordered(state, path)
+    config = bag.config if bag.has_config else {}
+    command = None
+    if bag.has_topic(COMMAND_TOPIC):
+        series = bag.joint_states(COMMAND_TOPIC)
+        if series.velocity.shape[1]:
+            _, commanded, _ = _reordered(
+                type(series)(series.topic, series.stamp_ns, series.names, series.velocity,
+                             series.velocity, series.velocity), path)
+            # the command in force at each state: the latest one stamped at or before it
+            index = np.searchsorted(series.stamp_ns, state.stamp_ns, side="right") - 1
+            command = np.where(index[:, None] >= 0, commanded[np.clip(index, 0, None)], 0.0)
+    joint = config.get("joint")
+    if joint is None and command is not None:
+        moving = [JOINT_NAMES[i] for i in range(6) if np.any(command[:, i] != 0.0)]
+        if len(moving) != 1:
+            raise IdentifyError(f"bag {path}: cannot tell the tested joint: {len(moving)} joints "
+                                f"have a nonzero velocity command {moving} and the configuration "
+                                f"names no 'joint'")
+        joint = moving[0]
+    if joint is None:
+        raise IdentifyError(f"bag {path}: no commanded velocity: {COMMAND_TOPIC} carries no velocity "
+                            f"and the configuration has no 'joint' / 'velocity_rad_s'")
+    j = joint_index(str(joint))
+    commanded = config.get("velocity_rad_s")
+    if commanded is None:
+        if command is None:
+            raise IdentifyError(f"bag {path}: no commanded velocity: {COMMAND_TOPIC} carries no "
+                                f"velocity and the configuration has no 'velocity_rad_s'")
+        values, counts = np.unique(command[command[:, j] != 0.0, j], return_counts=True)
+        if values.size == 0:
+            raise IdentifyError(f"bag {path}: joint {joint} is never commanded a nonzero velocity")
+        commanded = float(values[np.argmax(counts)])
+    return FrictionRun(str(config.get("name", Path(path).name)), str(joint), float(commanded),
+                       state.stamp_s, position, velocity, effort,
+                       None if command is None else command[:, j].copy())

@@ -1,0 +1,129 @@
+"""The whole graph as separate processes: determinism, campaign equality, switching, a killed node.
+
+Each run starts six processes (recorder, controller, base sensors, platform emulator and bridge,
+arm simulator) on this test run's ROS domain (tests/conftest.py) and records a bag.
+"""
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pa10_experiments.analysis import analyze_run, run_data_from_bag
+from pa10_experiments.bags import read_bag
+from pa10_experiments.experiment_commands import PER_STATE_TOPICS, run_graph_experiment
+from pa10_experiments.lab import ExperimentConfig, run_in_process
+
+CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)
+COMPARED = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/base/imu", "/platform/motion")
+
+
+class AfterFirstState:
+    """on_running hook: calls `action(group)` once, `delay_s` (wall) after the controller's first cycle."""
+
+    def __init__(self, action, delay_s):
+        self.action, self.delay_s, self.first, self.done = action, delay_s, None, False
+
+    def __call__(self, group, elapsed):
+        if self.done:
+            return
+        if self.first is None:
+            if "running " in (group.log_dir / "pa10_controller.log").read_text():
+                self.first = elapsed
+            return
+        if elapsed - self.first >= self.delay_s:
+            self.done = True
+            self.action(group)
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("graph")
+    outcomes = [run_graph_experiment(CONFIG, out / f"run{i}", log=lambda *_: None) for i in (1, 2)]
+    for outcome in outcomes:
+        assert outcome.ok, outcome.problems
+    return outcomes
+
+
+def test_every_state_is_answered_and_recorded(two_runs):
+    outcome = two_runs[0]
+    for topic in PER_STATE_TOPICS:
+        assert outcome.counts[topic] == CONFIG.steps + 1, topic
+    assert read_bag(outcome.bag).config["controller"] == "grv_frc_PD_s_acc"
+
+
+def test_two_runs_with_one_seed_record_identical_data(two_runs):
+    first, second = (read_bag(o.bag) for o in two_runs)
+    for topic in COMPARED:
+        assert first.raw(topic) == second.raw(topic), f"{topic} differs between two runs of one seed"
+
+
+def test_a_campaign_run_gives_the_numbers_of_the_graph_run(two_runs):
+    graph = analyze_run(run_data_from_bag(two_runs[0].bag))
+    campaign = analyze_run(run_in_process(CONFIG))
+    for g, c in zip(graph, campaign):
+        assert (g.joint, g.controller, g.platform) == (c.joint, c.controller, c.platform)
+        assert c.wmise == pytest.approx(g.wmise, rel=1e-9)
+        assert c.wmcnr == pytest.approx(g.wmcnr, rel=1e-6)
+
+
+def test_the_controller_switches_through_its_parameter_during_a_run(tmp_path):
+    switched = {}
+
+    def set_law(group):
+        switched["result"] = subprocess.run(
+            [sys.executable, "-m", "pa10_experiments.cli", "param", "set", "/pa10/pa10_controller",
+             "controller", "W-B_FULL_adap"], capture_output=True, text=True, timeout=60)
+
+    switch = AfterFirstState(set_law, 1.0)
+
+    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=4.0, seed=1)
+    outcome = run_graph_experiment(config, tmp_path / "switch", log=lambda *_: None, on_running=switch)
+    assert switched, "the run ended before the switch"
+    assert switched["result"].returncode == 0, switched["result"].stdout + switched["result"].stderr
+    assert outcome.ok, outcome.problems
+    log = (tmp_path / "switch.logs" / "pa10_controller.log").read_text()
+    assert "grv_frc_PD -> W-B_FULL_adap" in log
+    # the law changed (the adaptive estimate moves the gravity in use) without a torque jump: no
+    # cycle-to-cycle step larger than twice the largest of the same run without a switch
+    run = run_data_from_bag(outcome.bag)
+    assert np.abs(run.gravity_estimate[-1] - run.gravity_estimate[0]).max() > 1e-3
+    unswitched = run_in_process(config)
+    step = np.abs(np.diff(run.command_torque, axis=0)).max(axis=0)
+    usual = np.abs(np.diff(unswitched.command_torque, axis=0)).max(axis=0)
+    assert np.all(step <= 2.0 * usual + 0.5), f"torque jump at the switch: {step} against {usual}"
+
+
+def test_a_refused_parameter_leaves_the_running_law(tmp_path):
+    answers = {}
+
+    def set_bad_law(group):
+        answers["bad"] = subprocess.run(
+            [sys.executable, "-m", "pa10_experiments.cli", "param", "set", "/pa10/pa10_controller",
+             "controller", "no_such_law"], capture_output=True, text=True, timeout=60)
+
+    refuse = AfterFirstState(set_bad_law, 0.5)
+
+    config = ExperimentConfig(controller="PD", arm="sine", platform="zero", duration_s=3.0, seed=2)
+    outcome = run_graph_experiment(config, tmp_path / "refuse", log=lambda *_: None, on_running=refuse)
+    assert answers and answers["bad"].returncode != 0
+    assert "no_such_law" in answers["bad"].stdout + answers["bad"].stderr
+    assert outcome.ok, outcome.problems
+    reference = analyze_run(run_in_process(config))
+    graph = analyze_run(run_data_from_bag(outcome.bag))
+    assert [r.wmise for r in graph] == pytest.approx([r.wmise for r in reference], rel=1e-9)
+
+
+def test_a_killed_controller_leaves_the_arm_on_its_safe_command_and_fails_the_run(tmp_path):
+    kill = AfterFirstState(lambda group: os.kill(group.processes["pa10_controller"].pid, signal.SIGKILL), 1.0)
+
+    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="zero", duration_s=30.0, seed=0)
+    outcome = run_graph_experiment(config, tmp_path / "killed", log=lambda *_: None, on_running=kill)
+    assert not outcome.ok
+    assert any("pa10_controller died" in p for p in outcome.problems)
+    sim_log = (tmp_path / "killed.logs" / "pa10_sim.log").read_text()
+    assert "safe command" in sim_log
+    bag = read_bag(outcome.bag)  # closed properly although the run failed
+    assert bag.message_counts["/pa10/joint_states"] > bag.message_counts["/pa10/command"]
