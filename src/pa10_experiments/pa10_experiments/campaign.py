@@ -67,7 +67,8 @@ def run_one(config: ExperimentConfig, bag_dir: str | None = None) -> RunOutcome:
 
 
 def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cluster: str | None = None,
-                 bag_dir: str | None = None, progress: bool = True) -> list[RunOutcome]:
+                 bag_dir: str | None = None, progress: bool = True,
+                 cluster_timeout_s: float = 20.0) -> list[RunOutcome]:
     """Run every configuration; outcomes come back in the order of `configs`."""
     if not configs:
         return []
@@ -76,7 +77,7 @@ def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cl
     outcomes: dict[int, RunOutcome] = {}
     try:
         if cluster:
-            for index, outcome in _run_on_dask(configs, cluster, bag_dir):
+            for index, outcome in _run_on_dask(configs, cluster, bag_dir, cluster_timeout_s):
                 outcomes[index] = outcome
                 bar.update(1)
         elif jobs == 1:
@@ -94,14 +95,14 @@ def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cl
     return [outcomes[i] for i in range(len(configs))]
 
 
-def _run_on_dask(configs, address: str, bag_dir):
+def _run_on_dask(configs, address: str, bag_dir, timeout_s: float):
     """The same run_one on a Dask distributed scheduler (no home-made job distribution)."""
     try:
         from distributed import Client, as_completed as dask_completed
     except ImportError as error:  # pragma: no cover - distributed is in requirements.txt
         raise ExperimentError("--cluster needs the 'distributed' package") from error
     try:
-        client = Client(address, timeout="20s")
+        client = Client(address, timeout=f"{timeout_s}s")
     except (OSError, TimeoutError) as error:
         raise ExperimentError(f"--cluster {address}: cannot reach the Dask scheduler: {error}") from error
     try:

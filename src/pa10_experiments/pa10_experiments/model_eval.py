@@ -30,7 +30,7 @@ import csv
 import io
 import os
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 
@@ -96,6 +96,7 @@ class ModelEvalResult:
     variants: tuple[str, ...]
     joint_names: tuple[str, ...]
     wmise: np.ndarray  # (variants, joints), dimensionless
+    experiment: RunData | None = field(default=None, repr=False, compare=False)  # the PID run itself
 
     def value(self, variant: str, joint: str) -> float:
         try:
@@ -177,7 +178,8 @@ def evaluate_models(arm: str = "sine", platform: str = "sin_r2p0", *, duration_s
     if not np.all(np.isfinite(wmise)):
         raise ModelEvalError(f"non-finite torque WMISE for {arm}/{platform}: {wmise.tolist()}")
     return ModelEvalResult(arm=arm, platform=platform, variant_set=variant_set, duration_s=float(duration_s),
-                           seed=seed, variants=tuple(variants), joint_names=tuple(JOINT_NAMES), wmise=wmise)
+                           seed=seed, variants=tuple(variants), joint_names=tuple(JOINT_NAMES), wmise=wmise,
+                           experiment=measured)
 
 
 def default_jobs() -> int:

@@ -256,6 +256,8 @@ class ArmPlant:
         self._static_pos = table.static_positive.copy()
         self._static_neg = table.static_negative.copy()
         self._stick_velocity = table.stick_velocity
+        self._static_pos_list, self._static_neg_list = self._static_pos.tolist(), self._static_neg.tolist()
+        self._velocity_limit_list = self._velocity_limit.tolist()
         c = self.config
         self._kp = np.array(c.velocity_loop_kp)
         self._ki = np.array(c.velocity_loop_ki)
@@ -273,6 +275,7 @@ class ArmPlant:
             reduced = self._motor_inertia * link / (self._motor_inertia + link)
             self._damping = 2.0 * c.damping_ratio * np.sqrt(self._stiffness * reduced)
             self._compliant_cache = {}  # sub-step length h -> _compliant_constants(h)
+            self._stiffness_list, self._damping_list = self._stiffness.tolist(), self._damping.tolist()
         self._full_terms = self.true_model.terms.is_full
         self._zero6 = np.zeros(6)
         self.stats = PlantStats()
@@ -437,19 +440,10 @@ class ArmPlant:
         tolerance (C.1's signal to double n)."""
         h = dt / n
         tolerance = self.config.substep_tolerance
+        substep = self._substep_compliant if self.config.compliance else self._substep_rigid
         for j in range(n):
             u = self._actuator(mode, target, noise, h)
-            before = (self._motor_q, self._motor_qd)
-            if self.config.compliance:
-                link_before = (self._link_q, self._link_qd)
-                self._substep_compliant(u, base, h)
-                change = max(abs(self._link_q - link_before[0]).max(),
-                             abs(self._link_qd - link_before[1]).max())
-            else:
-                self._substep_rigid(u, base, h)
-                change = 0.0
-            change = max(change, abs(self._motor_q - before[0]).max(),
-                         abs(self._motor_qd - before[1]).max())
+            change = substep(u, base, h)
             self._applied = u
             if change > tolerance:
                 return False
@@ -481,7 +475,8 @@ class ArmPlant:
             new = np.clip(new, -self._velocity_limit, self._velocity_limit)
         return new
 
-    def _substep_rigid(self, u, base, h) -> None:
+    def _substep_rigid(self, u, base, h) -> float:
+        """One rigid sub-step; returns the largest change of a state (rad, rad/s)."""
         q, v = self._motor_q, self._motor_qd
         model = self.true_model
         driving = u - self._bias(q, v, base)  # the "internal part" of C.2: everything but friction
@@ -493,7 +488,7 @@ class ArmPlant:
             self._stuck = stuck
             self._motor_qd = self._finish_velocity(v, v + h * acceleration, stuck)
             self._motor_q = q + h * self._motor_qd
-            return
+            return _largest_change((q, v), (self._motor_q, self._motor_qd))
         mass = model.mass_matrix(q)
         friction = model.friction(v)
         while True:  # terminates: every pass either stops or releases at least one joint
@@ -518,49 +513,87 @@ class ArmPlant:
         new_v = self._finish_velocity(v, v + h * acceleration, stuck)
         self._motor_qd = new_v
         self._motor_q = q + h * new_v
+        return _largest_change((q, v), (self._motor_q, new_v))
 
     def _compliant_constants(self, h: float) -> tuple:
-        """Per sub-step length h: s = h K + D, a_m = B / h + s, B / h, and the implicit
-        spring-damper's added link inertia h S_free (S_free = s - s^2 / a_m, every motor free)."""
+        """Per sub-step length h, as Python float lists: s = h K + D, a_m = B / h + s, B / h,
+        s / a_m, and S_free = s - s^2 / a_m (the implicit spring-damper seen by the link, every
+        motor free) with its added link inertia h S_free as an array."""
         constants = self._compliant_cache.get(h)
         if constants is None:
             k, d, b = self._stiffness, self._damping, self._motor_inertia
             s = h * k + d
             a_m = b / h + s
-            constants = self._compliant_cache[h] = (s, a_m, b / h, h * (s - s * s / a_m))
+            s_free = s - s * s / a_m
+            constants = self._compliant_cache[h] = (s.tolist(), a_m.tolist(), (b / h).tolist(),
+                                                    (s / a_m).tolist(), s_free.tolist(), h * s_free)
         return constants
 
-    def _substep_compliant(self, u, base, h) -> None:
+    def _substep_compliant(self, u, base, h) -> float:
         """Two-mass joint: B th'' = u - F(th') - tau_s; Q(q) q'' + bias(q, q') = tau_s,
         tau_s = K (th - q) + D (th' - q'); spring-damper taken at the end of the sub-step.
+        Returns the largest change of a state (rad, rad/s).
 
-        Implicit in the new velocities (w = th', v = q'): B (w' - w) / h = u - F - K (d + h w') - D (w' - v'),
-        Q (v' - v) / h + bias = K (d + h w') + D (w' - v'), d = th - q. The motor row gives
-        w' = (r_m + s v') / a_m (r_m = B w / h + u - F - K d, s = h K + D, a_m = B / h + s; a stuck
-        motor: w' = 0); in the link row it leaves (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,
-        S = s - free s^2 / a_m: the link's inertia plus a diagonal, solved by aba (inertia_solve).
+        Implicit in the new velocities (w = th', v = q', d = th - q):
+            B (w' - w) / h = u - F(w) - K (d + h w') - D (w' - v')
+            Q (v' - v) / h + bias(q, v) = K (d + h w') + D (w' - v')
+        The motor row gives w' = (r_m + s v') / a_m with r_m = B w / h + u - F - K d, s = h K + D,
+        a_m = B / h + s (a stuck motor: w' = 0); put in the link row it leaves
+            (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,   S = s - free s^2 / a_m:
+        the link inertia plus a diagonal, solved by Pinocchio's aba (``inertia_solve``), O(n).
+        The per-joint arithmetic runs on Python floats: for six joints a fused loop costs a
+        third of the two dozen numpy calls of the vector form (same equations).
         """
         theta, vm, q, vl = self._motor_q, self._motor_qd, self._link_q, self._link_qd
         link = self._link_model
-        bias = self._bias(q, vl, base)
-        friction = link.friction(vm)
-        k, d = self._stiffness, self._damping
-        s, a_m, b_over_h, added_free = self._compliant_constants(h)
-        k_deflection = k * (theta - q)
-        r_m = b_over_h * vm + (u - friction) - k_deflection
-        stuck = self._stick_candidates(vm, u - (k_deflection + d * (vm - vl)))  # the motor sticks, the link may swing
-        if stuck.any():
-            self.stats.stuck_substeps += 1
-            free = (~stuck).astype(float)
-            added = h * (s - free * s * s / a_m)
-            r_l = k_deflection - bias + free * s * r_m / a_m - (added / h) * vl
-            new_vl = vl + h * link.inertia_solve(q, r_l, added)
-            new_vm = free * (r_m + s * new_vl) / a_m
+        bias = self._bias(q, vl, base).tolist()
+        friction = link.friction(vm).tolist()
+        s, a_m, b_over_h, s_over_a, s_free, added_free = self._compliant_constants(h)
+        k, d = self._stiffness_list, self._damping_list
+        theta_l, vm_l, q_l, vl_l, u_l = theta.tolist(), vm.tolist(), q.tolist(), vl.tolist(), u.tolist()
+        k_deflection = [k[j] * (theta_l[j] - q_l[j]) for j in range(6)]
+        r_m = [b_over_h[j] * vm_l[j] + (u_l[j] - friction[j]) - k_deflection[j] for j in range(6)]
+        if self._friction_on:
+            # C.2: a motor at rest whose net driving torque u - tau_s lies in the static band sticks
+            low, high, at_rest = self._static_neg_list, self._static_pos_list, self._stick_velocity
+            stuck = [abs(vm_l[j]) < at_rest
+                     and low[j] < u_l[j] - (k_deflection[j] + d[j] * (vm_l[j] - vl_l[j])) < high[j]
+                     for j in range(6)]
         else:
-            r_l = k_deflection - bias + s * r_m / a_m - (added_free / h) * vl
-            new_vl = vl + h * link.inertia_solve(q, r_l, added_free)
-            new_vm = (r_m + s * new_vl) / a_m
-        self._stuck = stuck
-        new_vm = self._finish_velocity(vm, new_vm, stuck)
-        self._motor_qd, self._link_qd = new_vm, new_vl
-        self._motor_q, self._link_q = theta + h * new_vm, q + h * new_vl
+            stuck = [False] * 6
+        if any(stuck):
+            self.stats.stuck_substeps += 1
+            implicit = [s[j] if stuck[j] else s_free[j] for j in range(6)]
+            added = h * np.array(implicit)
+            coupling = [0.0 if stuck[j] else s_over_a[j] for j in range(6)]
+        else:
+            implicit, added, coupling = s_free, added_free, s_over_a
+        r_l = [k_deflection[j] - bias[j] + coupling[j] * r_m[j] - implicit[j] * vl_l[j] for j in range(6)]
+        acceleration = link.inertia_solve(q, np.array(r_l), added).tolist()
+        new_vl = [vl_l[j] + h * acceleration[j] for j in range(6)]
+        new_vm = [0.0 if stuck[j] else (r_m[j] + s[j] * new_vl[j]) / a_m[j] for j in range(6)]
+        self._stuck = np.array(stuck)
+        new_vm = self._finish_velocity_list(vm_l, new_vm)
+        new_theta = [theta_l[j] + h * new_vm[j] for j in range(6)]
+        new_q = [q_l[j] + h * new_vl[j] for j in range(6)]
+        change = max(max(abs(a - b) for a, b in zip(new_theta, theta_l)), max(abs(a - b) for a, b in zip(new_vm, vm_l)),
+                     max(abs(a - b) for a, b in zip(new_q, q_l)), max(abs(a - b) for a, b in zip(new_vl, vl_l)))
+        self._motor_q, self._motor_qd = np.array(new_theta), np.array(new_vm)
+        self._link_q, self._link_qd = np.array(new_q), np.array(new_vl)
+        return change
+
+    def _finish_velocity_list(self, old: list, new: list) -> list:
+        """``_finish_velocity`` on Python floats (stuck joints are already 0): a sign change in
+        one sub-step stops the joint there (C.1), velocities are clamped at the limits (C.2)."""
+        if self._friction_on:
+            new = [0.0 if o * n < 0.0 else n for o, n in zip(old, new)]
+        limit = self._velocity_limit_list
+        if any(abs(n) > lim for n, lim in zip(new, limit)):
+            self.stats.velocity_clamps += 1
+            new = [min(max(n, -lim), lim) for n, lim in zip(new, limit)]
+        return new
+
+
+def _largest_change(before, after) -> float:
+    """Largest absolute change between two tuples of state arrays."""
+    return max(float(np.abs(b - a).max()) for a, b in zip(before, after))

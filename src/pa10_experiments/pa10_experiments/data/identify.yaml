@@ -49,7 +49,7 @@ friction:
   rest_after_s: 0.3
   # 4.3.2 step 3, "only the part of motion where velocity was constant": the velocity smoothed
   # over smoothing_s lies within max(band_abs, band_rel |plateau|) of its plateau (the median
-  # over the commanded phase), from the first entry to the last exit of that band; the part
+  # over the second half of the commanded phase), from the first entry to the last exit of that band; the part
   # must last min_duration_s and show no trend beyond the band over its length (a ramp is not
   # a constant velocity). GUESS: the 3.1e-3 rad/s velocity noise of the simulated encoder
   # averages to 4e-4 over 50 ms, far inside 5e-3.

@@ -121,7 +121,8 @@ def constant_velocity_part(run: FrictionRun) -> slice:
                             f"the commanded phase lasts only {velocity.size} samples")
     smooth = np.convolve(velocity, np.full(width, 1.0 / width), mode="valid")
     offset = width // 2  # smooth[i] is centred on velocity[i + offset]
-    plateau = float(np.median(smooth))
+    # the plateau: the median of the commanded phase's second half, after any slow breakaway
+    plateau = float(np.median(smooth[smooth.size // 2:]))
     band = max(c["band_abs_rad_s"], c["band_rel"] * abs(plateau))
     if plateau * command <= 0.0 or abs(plateau) < c["band_abs_rad_s"]:
         raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity in "
@@ -373,12 +374,12 @@ def write_bag(path, run: FrictionRun, config: dict | None = None, *, overwrite: 
             bag.write(COMMAND_TOPIC, commands[k], t, t)
 
 
-def _reordered(series, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    missing = [n for n in JOINT_NAMES if n not in series.names]
+def _columns(names: tuple, array: np.ndarray, path, topic: str) -> np.ndarray:
+    """``array`` (N, len(names)) with its columns in JOINT_NAMES order."""
+    missing = [n for n in JOINT_NAMES if n not in names]
     if missing:
-        raise IdentifyError(f"bag {path}: {series.topic} has no joint(s) {missing}")
-    order = [series.names.index(n) for n in JOINT_NAMES]
-    return series.position[:, order], series.velocity[:, order], series.effort[:, order]
+        raise IdentifyError(f"bag {path}: {topic} has no joint(s) {missing}")
+    return array[:, [names.index(n) for n in JOINT_NAMES]]
 
 
 def run_from_bag(path) -> FrictionRun:
@@ -395,15 +396,14 @@ def run_from_bag(path) -> FrictionRun:
         raise IdentifyError(f"bag {path}: {STATE_TOPIC} must carry position, velocity and effort "
                             f"(the applied torque); it has {state.position.shape[1]}, "
                             f"{state.velocity.shape[1]}, {state.effort.shape[1]} values per message")
-    position, velocity, effort = _reordered(state, path)
+    position, velocity, effort = (_columns(state.names, a, path, STATE_TOPIC)
+                                  for a in (state.position, state.velocity, state.effort))
     config = bag.config if bag.has_config else {}
     command = None
     if bag.has_topic(COMMAND_TOPIC):
         series = bag.joint_states(COMMAND_TOPIC)
         if series.velocity.shape[1]:
-            _, commanded, _ = _reordered(
-                type(series)(series.topic, series.stamp_ns, series.names, series.velocity,
-                             series.velocity, series.velocity), path)
+            commanded = _columns(series.names, series.velocity, path, COMMAND_TOPIC)
             # the command in force at each state: the latest one stamped at or before it
             index = np.searchsorted(series.stamp_ns, state.stamp_ns, side="right") - 1
             command = np.where(index[:, None] >= 0, commanded[np.clip(index, 0, None)], 0.0)

@@ -1,0 +1,14 @@
+"""Identification from experiments (issue 6, `pa10 identify`): the friction table (thesis
+section 4.3.2), the reflected motor inertias (4.3.3.4) and the open-loop check (4.3.4).
+
+Pure Python (no rclpy): the experiments run on ``pa10_sim.ArmPlant`` (``--simulate``) or are read
+from bags; the results are files the dynamics core loads (``FrictionTable.load``, a motor-inertia
+YAML for ``PA10Parameters.load(motor_inertia=...)``).
+"""
+from .common import IdentifyError, load_motor_inertia, model_with, parse_joints, settings, simulated_plant
+from .friction import (FrictionPoint, FrictionRun, constant_velocity_part, estimate_point, friction_table,
+                       run_from_bag, run_protocol, save_table, thesis_grid, write_bag)
+
+__all__ = ["FrictionPoint", "FrictionRun", "IdentifyError", "constant_velocity_part", "estimate_point",
+           "friction_table", "load_motor_inertia", "model_with", "parse_joints", "run_from_bag",
+           "run_protocol", "save_table", "settings", "simulated_plant", "thesis_grid", "write_bag"]
