@@ -22,6 +22,10 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from base_sensors.sensors import (BaseSensorFilter, BaseSensorReading, SensorConfig, SensorError,
                                   SimulatedAdcSource)
 
+# History depth of every publisher the recorder records: reliable delivery to a recorder that
+# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
+RECORDED_QOS_DEPTH = 10000
+
 # Variance of a yaw angle nobody measured: a uniform distribution over [-pi, pi).
 UNMEASURED_YAW_VARIANCE = math.pi ** 2 / 3.0
 
@@ -125,7 +129,7 @@ class BaseSensorsNode(Node):
         self.rejected = 0
         self._warned = False
         self._imu = Imu()
-        self._publisher = self.create_publisher(Imu, "imu", 100)
+        self._publisher = self.create_publisher(Imu, "imu", RECORDED_QOS_DEPTH)
         self.create_subscription(MultiDOFJointTrajectory,
                                  self.get_parameter("platform_motion_topic").value,
                                  self._on_motion, 100)

@@ -30,7 +30,6 @@ import numpy as np
 import yaml
 
 CHANNEL_NAMES = ("accel_x", "accel_y", "accel_z", "roll", "pitch")
-_EYE3 = np.eye(3)
 
 
 class SensorError(ValueError):
@@ -41,7 +40,8 @@ def _finite_array(value, name: str, shape: tuple) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != shape:
         raise SensorError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    # every sample: a Python-float check is several times cheaper than np.isfinite(...).all()
+    if not all(map(math.isfinite, array.ravel().tolist())):
         raise SensorError(f"{name} must be finite, got {array.tolist()}")
     return array
 
@@ -105,6 +105,13 @@ class SensorConfig:
         names = tuple(channel.name for channel in self.channels)
         if names != CHANNEL_NAMES:
             raise SensorError(f"channels must be {CHANNEL_NAMES} in that order, got {names}")
+        # Per-channel arrays used every sample by encode/decode, built once (the public
+        # properties hand out copies).
+        minimum = np.array([channel.minimum for channel in self.channels])
+        maximum = np.array([channel.maximum for channel in self.channels])
+        object.__setattr__(self, "_minimum", minimum)
+        object.__setattr__(self, "_step", (maximum - minimum) / self.codes)
+        object.__setattr__(self, "_noise_std", np.array([channel.noise_std for channel in self.channels]))
 
     @classmethod
     def load(cls, path=None, **overrides) -> "SensorConfig":
@@ -145,7 +152,7 @@ class SensorConfig:
 
     @property
     def minimum(self) -> np.ndarray:
-        return np.array([channel.minimum for channel in self.channels])
+        return self._minimum.copy()
 
     @property
     def maximum(self) -> np.ndarray:
@@ -154,11 +161,11 @@ class SensorConfig:
     @property
     def quantisation_step(self) -> np.ndarray:
         """(5,) physical size of one ADC code per channel."""
-        return (self.maximum - self.minimum) / self.codes
+        return self._step.copy()
 
     @property
     def noise_std(self) -> np.ndarray:
-        return np.array([channel.noise_std for channel in self.channels])
+        return self._noise_std.copy()
 
     @property
     def level_value(self) -> np.ndarray:
@@ -175,12 +182,12 @@ class SensorConfig:
 
     def encode(self, values: np.ndarray) -> np.ndarray:
         """Physical values (n, 5) -> ADC codes (n, 5), clipped to the range (saturation)."""
-        codes = np.floor((values - self.minimum) / self.quantisation_step)
-        return np.clip(codes, 0, self.codes - 1).astype(np.int64)
+        codes = np.floor((values - self._minimum) / self._step)
+        return np.minimum(np.maximum(codes, 0), self.codes - 1).astype(np.int64)
 
     def decode(self, codes: np.ndarray) -> np.ndarray:
         """ADC codes (n, 5) -> physical values at the code centres (n, 5)."""
-        return self.minimum + (np.asarray(codes, dtype=float) + 0.5) * self.quantisation_step
+        return self._minimum + (np.asarray(codes, dtype=float) + 0.5) * self._step
 
 
 @dataclass(frozen=True)
@@ -207,10 +214,18 @@ class AdcSource(abc.ABC):
 
 def roll_pitch_from_rotation(rotation_platform_in_world: np.ndarray) -> tuple:
     """Roll and pitch [rad] of R = Rz(yaw) Ry(pitch) Rx(roll) (section 3.1, eq. 7.33)."""
-    r = rotation_platform_in_world
-    pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
-    roll = math.atan2(r[2, 1], r[2, 2])
+    r20, r21, r22 = np.asarray(rotation_platform_in_world, dtype=float)[2].tolist()
+    pitch = math.asin(max(-1.0, min(1.0, -r20)))
+    roll = math.atan2(r21, r22)
     return roll, pitch
+
+
+def _is_rotation(rotation: np.ndarray) -> bool:
+    """R^T R = I within 1e-6, on Python floats (a numpy 3x3 check costs 4x more per sample)."""
+    (a, b, c), (d, e, f), (g, h, i) = rotation.tolist()
+    gram = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
+            a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
+    return max(map(abs, gram)) <= 1e-6
 
 
 class SimulatedAdcSource(AdcSource):
@@ -243,11 +258,12 @@ class SimulatedAdcSource(AdcSource):
         self._next_index = math.ceil(start_s / self._period - 1e-9)
         self._experiment_start_s = float(experiment_start_s)
         g = self.config.gravity_m_s2
-        self._level_truth = np.array([0.0, 0.0, g, 0.0, 0.0])  # f_x, f_y, f_z, roll, pitch
+        self._level_truth = [0.0, 0.0, g, 0.0, 0.0]  # f_x, f_y, f_z, roll, pitch (Python floats)
+        self._gravity_in_world = np.array([0.0, 0.0, -g])
         # Truth samples (t, values): the last two observations bracket the sampling instants.
         self._previous = (-math.inf, self._level_truth)
         self._latest = None
-        self._lag_state = np.zeros(2)  # clinometer output, starts level
+        self._lag_state = [0.0, 0.0]  # clinometer output (roll, pitch), starts level
         tau = self.config.clinometer_time_constant_s
         self._lag_gain = 1.0 if tau == 0.0 else 1.0 - math.exp(-self._period / tau)
         self._bias = np.array([channel.bias for channel in self.config.channels])
@@ -258,16 +274,14 @@ class SimulatedAdcSource(AdcSource):
         if not math.isfinite(t_s):
             raise SensorError(f"t_s must be finite, got {t_s}")
         rotation = _finite_array(rotation_platform_in_world, "rotation_platform_in_world", (3, 3))
-        if abs(rotation.T @ rotation - _EYE3).max() > 1e-6:
+        if not _is_rotation(rotation):
             raise SensorError("rotation_platform_in_world must be a rotation matrix")
         acceleration = _finite_array(linear_acceleration_in_world,
                                      "linear_acceleration_in_world", (3,))
         if self._latest is not None and t_s <= self._latest[0]:
             raise SensorError(f"observation times must increase: {t_s} after {self._latest[0]}")
-        gravity_in_world = np.array([0.0, 0.0, -self.config.gravity_m_s2])
-        specific_force = rotation.T @ (acceleration - gravity_in_world)
-        roll, pitch = roll_pitch_from_rotation(rotation)
-        values = np.array([*specific_force, roll, pitch])
+        specific_force = rotation.T @ (acceleration - self._gravity_in_world)
+        values = specific_force.tolist() + list(roll_pitch_from_rotation(rotation))
         if self._latest is None:
             # The level, still pre-experiment state holds until the experiment starts (or until
             # this first observation, if it comes earlier).
@@ -276,8 +290,8 @@ class SimulatedAdcSource(AdcSource):
             self._previous = self._latest
         self._latest = (float(t_s), values)
 
-    def _truth(self, t: float) -> np.ndarray:
-        """Channel truth at time t: linear between the last two observations."""
+    def _truth(self, t: float) -> list:
+        """Channel truth at time t (five Python floats): linear between the last two observations."""
         if self._latest is None:
             return self._level_truth
         (t0, v0), (t1, v1) = self._previous, self._latest
@@ -285,7 +299,8 @@ class SimulatedAdcSource(AdcSource):
             return v1
         if t <= t0:
             return v0
-        return v0 + (t - t0) / (t1 - t0) * (v1 - v0)
+        fraction = (t - t0) / (t1 - t0)
+        return [a + fraction * (b - a) for a, b in zip(v0, v1)]
 
     def acquire(self, until_s: float) -> AdcBlock:
         if not math.isfinite(until_s):
@@ -297,13 +312,14 @@ class SimulatedAdcSource(AdcSource):
             raise SensorError(
                 f"cannot sample at {until_s} s: the platform motion is known up to {horizon} s")
         indices = np.arange(self._next_index, last_index + 1, dtype=np.int64)
-        values = np.empty((indices.size, len(CHANNEL_NAMES)))
-        for row, index in enumerate(indices):
+        rows, lag, gain = [], self._lag_state, self._lag_gain
+        for index in range(self._next_index, last_index + 1):  # a few samples per call: Python floats
             truth = self._truth(index * self._period)
-            self._lag_state += self._lag_gain * (truth[3:] - self._lag_state)
-            values[row, :3] = truth[:3]
-            values[row, 3:] = self._lag_state
-        values += self._bias + self._rng.normal(0.0, 1.0, values.shape) * self.config.noise_std
+            lag = [y + gain * (x - y) for x, y in zip(truth[3:], lag)]
+            rows.append(truth[:3] + lag)
+        self._lag_state = lag
+        values = np.array(rows, dtype=float).reshape(indices.size, len(CHANNEL_NAMES))
+        values += self._bias + self._rng.normal(0.0, 1.0, values.shape) * self.config._noise_std
         self._next_index = max(self._next_index, last_index + 1)
         return AdcBlock(index=indices, codes=self.config.encode(values))
 
@@ -386,7 +402,8 @@ class BaseSensorFilter:
             self._last_index = int(block.index[-1])
         if not self._filled:
             raise SensorError(f"no samples acquired up to {t_s} s")
-        mean = self._buffer[:self._filled].mean(axis=0)
+        # the mean as np.mean computes it (pairwise sum, one division), without its wrapper
+        mean = np.add.reduce(self._buffer[:self._filled], axis=0) / self._filled
         return BaseSensorReading(
             stamp_s=self._last_index * self.config.sample_period_s,
             specific_force_platform=mean[:3].copy(),

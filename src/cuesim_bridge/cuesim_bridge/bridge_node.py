@@ -30,6 +30,10 @@ from .protocol import TYPE_MEASURED, encode_command
 from .replay import TOPIC_MOTION, TOPIC_STATE, load_bag_trajectory
 from .trajectories import make_platform_trajectory, platform_trajectory_names
 
+# History depth of every publisher the recorder records: reliable delivery to a recorder that
+# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
+RECORDED_QOS_DEPTH = 10000
+
 
 def _trajectory_name(value):
     names = platform_trajectory_names()
@@ -79,8 +83,8 @@ class CueSimBridgeNode(Node):
         self._sequence = 0
         self._limiting = False
         self._next_diagnostics_ns = 0
-        self.state_publisher = self.create_publisher(PoseStamped, "state", 100)
-        self.command_publisher = self.create_publisher(PoseStamped, "command", 100)
+        self.state_publisher = self.create_publisher(PoseStamped, "state", RECORDED_QOS_DEPTH)
+        self.command_publisher = self.create_publisher(PoseStamped, "command", RECORDED_QOS_DEPTH)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))

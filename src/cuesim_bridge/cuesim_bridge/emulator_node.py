@@ -32,6 +32,10 @@ from .link import UdpLink
 from .platform import PlatformEmulator, PlatformMotion
 from .protocol import TYPE_COMMAND, encode_measured
 
+# History depth of every publisher the recorder records: reliable delivery to a recorder that
+# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
+RECORDED_QOS_DEPTH = 10000
+
 _MAX_PENDING = 1000   # commands buffered ahead of the clock; more is a misbehaving peer
 
 
@@ -100,7 +104,7 @@ class CueSimEmulatorNode(Node):
         self._consecutive_missed = 0
         self._sequence = 0
         self._next_diagnostics_ns = 0
-        self.motion_publisher = self.create_publisher(MultiDOFJointTrajectory, "motion", 100)
+        self.motion_publisher = self.create_publisher(MultiDOFJointTrajectory, "motion", RECORDED_QOS_DEPTH)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))

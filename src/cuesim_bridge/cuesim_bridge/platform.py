@@ -101,6 +101,8 @@ class PlatformEmulator:
         self._a = np.array([[0.0, 1.0, 0.0, 0.0], [-wn * wn, -2.0 * zeta * wn, wn * wn, 0.0],
                             [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
         self._phi_cache: dict[int, np.ndarray] = {}
+        self._zero6 = np.zeros(6)
+        self._slope_key, self._slope = None, None  # (start, end) ns of the segment whose slope is cached
 
     @property
     def limits(self):
@@ -150,9 +152,13 @@ class PlatformEmulator:
     def _input(self, index: int, tau: int) -> tuple[np.ndarray, np.ndarray]:
         """u(tau) and its slope (per s) on the segment starting at vertex ``index``."""
         if index + 1 >= len(self._tau):
-            return self._value[index], np.zeros(6)
+            return self._value[index], self._zero6
         t0, t1 = self._tau[index], self._tau[index + 1]
-        slope = (self._value[index + 1] - self._value[index]) * (NS_PER_S / (t1 - t0))
+        key = (t0, t1)
+        if self._slope_key != key:  # one slope per segment, not two per motion query
+            self._slope = (self._value[index + 1] - self._value[index]) * (NS_PER_S / (t1 - t0))
+            self._slope_key = key
+        slope = self._slope
         return self._value[index] + slope * ((tau - t0) / NS_PER_S), slope
 
     def motion(self, t: float) -> PlatformMotion:
@@ -161,7 +167,6 @@ class PlatformEmulator:
         if t_ns < self._time_ns:
             raise CueSimError(f"motion time {t_ns} ns is before the previous query ({self._time_ns} ns)")
         tau, target = self._time_ns - self._delay_ns, t_ns - self._delay_ns
-        state = np.empty((4, 6))
         while tau < target:
             while self._segment + 1 < len(self._tau) and self._tau[self._segment + 1] <= tau:
                 self._segment += 1
@@ -169,9 +174,8 @@ class PlatformEmulator:
             if self._segment + 1 < len(self._tau):
                 end = min(end, self._tau[self._segment + 1])
             u, slope = self._input(self._segment, tau)
-            state[0], state[1], state[2], state[3] = self._x, self._v, u, slope
-            state = self._phi(end - tau) @ state
-            self._x, self._v = state[0].copy(), state[1].copy()
+            state = self._phi(end - tau) @ np.array((self._x, self._v, u, slope))
+            self._x, self._v = state[0], state[1]  # rows of a fresh array, never modified in place
             tau = end
         self._time_ns = t_ns
         while self._segment + 1 < len(self._tau) and self._tau[self._segment + 1] <= tau:

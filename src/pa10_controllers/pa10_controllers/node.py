@@ -39,6 +39,10 @@ from .safety import SAFE_COMMANDS, safe_torque
 from .switching import LawSwitch
 from .trajectories import JOINT_NAMES, make_trajectory, trajectory_names
 
+# History depth of every publisher the recorder records: reliable delivery to a recorder that
+# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
+RECORDED_QOS_DEPTH = 10000
+
 GRAVITY_FRAME_ID = "pa10_base"          # the arm base frame (frame 0)
 IMU_BUFFER_SIZE = 500                   # IMU samples kept by stamp (1 s at 500 Hz)
 WATCHDOG_PERIOD_S = 0.02                # wall-clock watchdog tick
@@ -158,9 +162,9 @@ class ControllerNode(Node):
         self._last_finite_q = None
         self._fault = None
         self._stale = False
-        self._command_pub = self.create_publisher(JointState, "command", 10)
-        self._reference_pub = self.create_publisher(JointState, "reference", 10)
-        self._gravity_pub = self.create_publisher(Vector3Stamped, "gravity_estimate", 10)
+        self._command_pub = self.create_publisher(JointState, "command", RECORDED_QOS_DEPTH)
+        self._reference_pub = self.create_publisher(JointState, "reference", RECORDED_QOS_DEPTH)
+        self._gravity_pub = self.create_publisher(Vector3Stamped, "gravity_estimate", RECORDED_QOS_DEPTH)
         self.create_subscription(JointState, "joint_states", self._on_joint_state, 10)
         self.create_subscription(Imu, self._values["imu_topic"], self._on_imu, 50)
         self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog, clock=self._wall)

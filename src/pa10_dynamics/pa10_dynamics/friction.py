@@ -88,11 +88,16 @@ class FrictionTable:
         qd = np.asarray(qd, dtype=float)
         if qd.shape != (6,):
             raise ParameterError(f"friction: qd must have shape (6,), got {qd.shape}")
+        return np.array(self.evaluate(qd.tolist()))
+
+    def evaluate(self, qd: list) -> list:
+        """``table(qd)`` on six Python floats (rad/s) -> six floats (N m), unchecked: the hot
+        path of callers that already hold floats (a NaN velocity gives a NaN torque)."""
         out = []
-        for x, (v, f, slope, last) in zip(qd.tolist(), self._curves):
+        for x, (v, f, slope, last) in zip(qd, self._curves):
             k = bisect_right(v, x, 1, last) - 1  # segment [v_k, v_k+1] holding x; the padded ends extrapolate
             out.append(f[k] + slope[k] * (x - v[k]))
-        return np.array(out)
+        return out
 
     def scaled(self, factor) -> "FrictionTable":
         """A table with every torque and static level multiplied by ``factor`` (scalar or (6,))."""

@@ -141,6 +141,7 @@ class PA10Model:
         # inertia_solve's copy of the arm: its armature is set per call (motor + added inertia)
         self._solve_model = pin.Model(self.pin_model)
         self._solve_data = self._solve_model.createData()
+        self._solve_added = [0.0] * 6  # the added inertia now in _solve_model.armature
 
     def with_terms(self, **changes) -> "PA10Model":
         """The same arm with some terms switched (e.g. ``m.with_terms(coriolis=False)``)."""
@@ -236,16 +237,19 @@ class PA10Model:
             added = self._zero6
         else:
             added = _joint_vector_checked_later("added_inertia", added_inertia)
-            if not (added >= 0.0).all():
-                raise DynamicsError(f"added_inertia must be finite and >= 0, got {added.tolist()}")
         if self.terms.unity_inertia:
             x = rhs / (1.0 + added)
         elif not self.terms.link_inertia:
             x = rhs / (self._armature + added)  # > 0: motor inertia is on when link inertia is off
         else:
-            self._solve_model.armature = self._armature + added
+            values = added.tolist()
+            if values != self._solve_added:  # a simulator passes the same inertia step after step
+                if not min(values) >= 0.0:  # (also False for NaN)
+                    raise DynamicsError(f"added_inertia must be finite and >= 0, got {values}")
+                self._solve_model.armature = self._armature + added
+                self._solve_added = values
             x = pin.aba(self._solve_model, self._solve_data, q, self._zero6, rhs).copy()
-        return _finite(x, "inertia_solve", q=q, rhs=rhs)
+        return _finite(x, "inertia_solve", q=q, rhs=rhs, added_inertia=added)
 
     # -- moving-base terms ---------------------------------------------------------------------
     def _load_floating(self, q, qd, base: BaseMotion) -> None:
@@ -396,7 +400,7 @@ def _base(base) -> BaseMotion:
 
 def _finite(tau: np.ndarray, what: str, **inputs) -> np.ndarray:
     """Never return NaN silently: a non-finite result names the term and the inputs."""
-    if not np.isfinite(tau).all():
+    if not all(map(math.isfinite, tau.tolist())):  # Python floats: 3x cheaper than np.isfinite().all()
         for name, value in inputs.items():
             if not np.isfinite(value).all():
                 raise DynamicsError(f"{name} must be finite, got {np.asarray(value).tolist()}")

@@ -38,6 +38,10 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from pa10_sim.plant import EFFECTS, ArmCommand, ArmPlant, PlantConfig, PlantError
 
+# History depth of every publisher the recorder records: reliable delivery to a recorder that
+# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
+RECORDED_QOS_DEPTH = 10000
+
 NS_PER_S = 1_000_000_000
 SAFE_COMMANDS = ("hold", "zero_torque")
 MODES = ("lockstep", "realtime")
@@ -195,7 +199,7 @@ class ArmSimNode(Node):
         self._clock_msg = ClockMsg()
         self._state_msg = JointState()
         self._state_msg.name = list(JOINT_NAMES)
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = QoSProfile(depth=RECORDED_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", reliable)
         self._state_pub = self.create_publisher(JointState, "joint_states", reliable)
         self._command_topic = "command"

@@ -44,7 +44,7 @@ def _vector6(value, name: str) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (6,):
         raise PlantError(f"{name} must have shape (6,), got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not all(map(math.isfinite, array.tolist())):  # per command: 3x cheaper than np.isfinite().all()
         raise PlantError(f"{name} must be finite, got {array.tolist()}")
     return array
 
@@ -251,7 +251,8 @@ class ArmPlant:
         self._rated_torque = params.rated_torque.copy()
         self._velocity_limit = params.velocity_limit.copy()
         self._rated_velocity = params.rated_velocity.copy()
-        table = self.true_model.friction_table
+        self._neg_rated_torque, self._neg_rated_velocity = -self._rated_torque, -self._rated_velocity
+        table = self._friction_table = self.true_model.friction_table
         self._friction_on = self.true_model.terms.friction
         self._static_pos = table.static_positive.copy()
         self._static_neg = table.static_negative.copy()
@@ -386,11 +387,11 @@ class ArmPlant:
         # Noise drawn once per step, before any retry, so the draws never depend on sub-steps.
         noise = self._torque_noise * self._rng.standard_normal(6)
         if command.mode == "torque":
-            target = np.clip(command.value, -self._rated_torque, self._rated_torque)
-            if np.any(target != command.value):
+            target = np.minimum(np.maximum(command.value, self._neg_rated_torque), self._rated_torque)
+            if target.tolist() != command.value.tolist():  # (values are finite: ArmCommand checks)
                 self.stats.torque_saturations += 1
         else:
-            target = np.clip(command.value, -self._rated_velocity, self._rated_velocity)
+            target = np.minimum(np.maximum(command.value, self._neg_rated_velocity), self._rated_velocity)
         if base is not None:
             # The base forcing of every sub-step is taken at the step's midpoint (midpoint rule,
             # second order in dt): one extrapolation per step instead of one per sub-step.
@@ -412,17 +413,18 @@ class ArmPlant:
         self._measurement = self._measure_now()
         return self.measure()
 
+    # The state arrays are never modified in place (every sub-step makes new ones), so saving and
+    # restoring them for a C.1 retry needs no copies.
     def _save(self) -> tuple:
         c = self.config.compliance
-        return (self._motor_q.copy(), self._motor_qd.copy(),
-                self._link_q.copy() if c else None, self._link_qd.copy() if c else None,
-                self._integral.copy(), self.time)
+        return (self._motor_q, self._motor_qd, self._link_q if c else None, self._link_qd if c else None,
+                self._integral, self.time)
 
     def _restore(self, saved: tuple) -> None:
-        self._motor_q, self._motor_qd = saved[0].copy(), saved[1].copy()
+        self._motor_q, self._motor_qd = saved[0], saved[1]
         if self.config.compliance:
-            self._link_q, self._link_qd = saved[2].copy(), saved[3].copy()
-        self._integral = saved[4].copy()
+            self._link_q, self._link_qd = saved[2], saved[3]
+        self._integral = saved[4]
 
     def _actuator(self, mode: str, target: np.ndarray, noise: np.ndarray, h: float) -> np.ndarray:
         """Applied joint torque for one sub-step: the held torque command, or the servo's PI
@@ -433,7 +435,7 @@ class ArmPlant:
         raw = self._kp * error + self._integral + self._ki * error * h
         saturated = np.abs(raw) >= self._rated_torque
         self._integral = np.where(saturated, self._integral, self._integral + self._ki * error * h)
-        return np.clip(raw, -self._rated_torque, self._rated_torque) + noise
+        return np.minimum(np.maximum(raw, self._neg_rated_torque), self._rated_torque) + noise
 
     def _integrate(self, mode, target, noise, base, dt, n) -> bool:
         """n sub-steps of dt / n; False as soon as one changes a state by more than the
@@ -441,8 +443,9 @@ class ArmPlant:
         h = dt / n
         tolerance = self.config.substep_tolerance
         substep = self._substep_compliant if self.config.compliance else self._substep_rigid
+        held = target + noise if mode == "torque" else None  # a torque command is held over the step
         for j in range(n):
-            u = self._actuator(mode, target, noise, h)
+            u = held if held is not None else self._actuator(mode, target, noise, h)
             change = substep(u, base, h)
             self._applied = u
             if change > tolerance:
@@ -517,16 +520,15 @@ class ArmPlant:
 
     def _compliant_constants(self, h: float) -> tuple:
         """Per sub-step length h, as Python float lists: s = h K + D, a_m = B / h + s, B / h,
-        s / a_m, and S_free = s - s^2 / a_m (the implicit spring-damper seen by the link, every
-        motor free) with its added link inertia h S_free as an array."""
+        s / a_m and S_free = s - s^2 / a_m (the implicit spring-damper seen by the link when the
+        motor is free)."""
         constants = self._compliant_cache.get(h)
         if constants is None:
             k, d, b = self._stiffness, self._damping, self._motor_inertia
             s = h * k + d
             a_m = b / h + s
-            s_free = s - s * s / a_m
             constants = self._compliant_cache[h] = (s.tolist(), a_m.tolist(), (b / h).tolist(),
-                                                    (s / a_m).tolist(), s_free.tolist(), h * s_free)
+                                                    (s / a_m).tolist(), (s - s * s / a_m).tolist())
         return constants
 
     def _substep_compliant(self, u, base, h) -> float:
@@ -541,57 +543,50 @@ class ArmPlant:
         a_m = B / h + s (a stuck motor: w' = 0); put in the link row it leaves
             (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,   S = s - free s^2 / a_m:
         the link inertia plus a diagonal, solved by Pinocchio's aba (``inertia_solve``), O(n).
-        The per-joint arithmetic runs on Python floats: for six joints a fused loop costs a
-        third of the two dozen numpy calls of the vector form (same equations).
+        The per-joint arithmetic runs on Python floats in two fused loops: for six joints that
+        costs a third of the two dozen numpy calls of the vector form (same equations).
         """
-        theta, vm, q, vl = self._motor_q, self._motor_qd, self._link_q, self._link_qd
-        link = self._link_model
-        bias = self._bias(q, vl, base).tolist()
-        friction = link.friction(vm).tolist()
-        s, a_m, b_over_h, s_over_a, s_free, added_free = self._compliant_constants(h)
-        k, d = self._stiffness_list, self._damping_list
-        theta_l, vm_l, q_l, vl_l, u_l = theta.tolist(), vm.tolist(), q.tolist(), vl.tolist(), u.tolist()
-        k_deflection = [k[j] * (theta_l[j] - q_l[j]) for j in range(6)]
-        r_m = [b_over_h[j] * vm_l[j] + (u_l[j] - friction[j]) - k_deflection[j] for j in range(6)]
-        if self._friction_on:
+        theta, vm, q, vl = self._motor_q.tolist(), self._motor_qd.tolist(), self._link_q.tolist(), self._link_qd.tolist()
+        bias = self._bias(self._link_q, self._link_qd, base).tolist()
+        friction_on = self._friction_on
+        friction = self._friction_table.evaluate(vm) if friction_on else [0.0] * 6
+        s, a_m, b_over_h, s_over_a, s_free = self._compliant_constants(h)
+        k, d, torque = self._stiffness_list, self._damping_list, u.tolist()
+        low, high, at_rest = self._static_neg_list, self._static_pos_list, self._stick_velocity
+        stuck, r_m, r_l, added = [False] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6
+        for j in range(6):
+            k_deflection = k[j] * (theta[j] - q[j])
+            r_m[j] = b_over_h[j] * vm[j] + (torque[j] - friction[j]) - k_deflection
             # C.2: a motor at rest whose net driving torque u - tau_s lies in the static band sticks
-            low, high, at_rest = self._static_neg_list, self._static_pos_list, self._stick_velocity
-            stuck = [abs(vm_l[j]) < at_rest
-                     and low[j] < u_l[j] - (k_deflection[j] + d[j] * (vm_l[j] - vl_l[j])) < high[j]
-                     for j in range(6)]
-        else:
-            stuck = [False] * 6
+            stuck[j] = (friction_on and abs(vm[j]) < at_rest
+                        and low[j] < torque[j] - (k_deflection + d[j] * (vm[j] - vl[j])) < high[j])
+            if stuck[j]:
+                r_l[j] = k_deflection - bias[j] - s[j] * vl[j]
+                added[j] = h * s[j]
+            else:
+                r_l[j] = k_deflection - bias[j] + s_over_a[j] * r_m[j] - s_free[j] * vl[j]
+                added[j] = h * s_free[j]
         if any(stuck):
             self.stats.stuck_substeps += 1
-            implicit = [s[j] if stuck[j] else s_free[j] for j in range(6)]
-            added = h * np.array(implicit)
-            coupling = [0.0 if stuck[j] else s_over_a[j] for j in range(6)]
-        else:
-            implicit, added, coupling = s_free, added_free, s_over_a
-        r_l = [k_deflection[j] - bias[j] + coupling[j] * r_m[j] - implicit[j] * vl_l[j] for j in range(6)]
-        acceleration = link.inertia_solve(q, np.array(r_l), added).tolist()
-        new_vl = [vl_l[j] + h * acceleration[j] for j in range(6)]
-        new_vm = [0.0 if stuck[j] else (r_m[j] + s[j] * new_vl[j]) / a_m[j] for j in range(6)]
         self._stuck = np.array(stuck)
-        new_vm = self._finish_velocity_list(vm_l, new_vm)
-        new_theta = [theta_l[j] + h * new_vm[j] for j in range(6)]
-        new_q = [q_l[j] + h * new_vl[j] for j in range(6)]
-        change = max(max(abs(a - b) for a, b in zip(new_theta, theta_l)), max(abs(a - b) for a, b in zip(new_vm, vm_l)),
-                     max(abs(a - b) for a, b in zip(new_q, q_l)), max(abs(a - b) for a, b in zip(new_vl, vl_l)))
+        acceleration = self._link_model.inertia_solve(self._link_q, np.array(r_l), np.array(added)).tolist()
+        new_theta, new_vm, new_q, new_vl = [0.0] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6
+        limit, clamped, change = self._velocity_limit_list, False, 0.0
+        for j in range(6):
+            v = vl[j] + h * acceleration[j]
+            w = 0.0 if stuck[j] else (r_m[j] + s[j] * v) / a_m[j]
+            if friction_on and vm[j] * w < 0.0:
+                w = 0.0  # C.1: a sign change within one sub-step stops the motor there
+            if abs(w) > limit[j]:  # C.2 velocity limit
+                w, clamped = min(max(w, -limit[j]), limit[j]), True
+            new_vl[j], new_vm[j] = v, w
+            new_theta[j], new_q[j] = theta[j] + h * w, q[j] + h * v
+            change = max(change, abs(new_theta[j] - theta[j]), abs(w - vm[j]), abs(new_q[j] - q[j]), abs(v - vl[j]))
+        if clamped:
+            self.stats.velocity_clamps += 1
         self._motor_q, self._motor_qd = np.array(new_theta), np.array(new_vm)
         self._link_q, self._link_qd = np.array(new_q), np.array(new_vl)
         return change
-
-    def _finish_velocity_list(self, old: list, new: list) -> list:
-        """``_finish_velocity`` on Python floats (stuck joints are already 0): a sign change in
-        one sub-step stops the joint there (C.1), velocities are clamped at the limits (C.2)."""
-        if self._friction_on:
-            new = [0.0 if o * n < 0.0 else n for o, n in zip(old, new)]
-        limit = self._velocity_limit_list
-        if any(abs(n) > lim for n, lim in zip(new, limit)):
-            self.stats.velocity_clamps += 1
-            new = [min(max(n, -lim), lim) for n, lim in zip(new, limit)]
-        return new
 
 
 def _largest_change(before, after) -> float:

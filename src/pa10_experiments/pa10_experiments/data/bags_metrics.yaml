@@ -41,7 +41,7 @@ bags:
 recorder:
   # Subscription queue depth of every recorded topic: 2 s of a 500 Hz topic, so that a recorder
   # that falls behind for a moment never drops a sample (reliable QoS, keep_last).
-  queue_depth: 1000
+  queue_depth: 10000
   # Period of the spin loop's stop checks (signals, duration, count) [s].
   spin_timeout_s: 0.05
   # Topics of the graph contract (docs/ARCHITECTURE.md, "ROS graph") and their types.

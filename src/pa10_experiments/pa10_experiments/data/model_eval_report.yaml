@@ -82,9 +82,10 @@ report:
       arms: [sine]
       controllers: [PD, grv_frc_PD_s_acc, grv_frc_PD_adap, W-B_FULL_s_acc, W-B_FULL_adap,
                     S-L_FULL_adap]
-  # Verdict of a ratio claim: "reproduced" when the measured ratio is on the thesis' side of 1
-  # and within this factor of the thesis' ratio; "partly" when only on the right side of 1.
-  ratio_tolerance_factor: 2.0
+  # Verdict of a ratio claim, on a log scale: e = ln(measured ratio) / ln(thesis ratio);
+  # "reproduced" when 1/f <= e <= f (ten-fold: 3.2x to 100x; -30 %: -17 % to -51 %),
+  # "partly" when only the direction agrees (e > 0).
+  effect_tolerance_factor: 2.0
   # "significantly affected" / "important term" (section 5.2.1) read as: the variant's torque
   # WMISE at least this many times the full model's.
   significant_ratio: 2.0

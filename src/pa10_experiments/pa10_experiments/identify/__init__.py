@@ -4,11 +4,16 @@ section 4.3.2), the reflected motor inertias (4.3.3.4) and the open-loop check (
 Pure Python (no rclpy): the experiments run on ``pa10_sim.ArmPlant`` (``--simulate``) or are read
 from bags; the results are files the dynamics core loads (``FrictionTable.load``, a motor-inertia
 YAML for ``PA10Parameters.load(motor_inertia=...)``).
+
+    from pa10_experiments.identify import simulated_plant, run_protocol, estimate_point, friction_table
+    from pa10_experiments.identify.motor_inertia import run_steps, fit_classes, motor_inertias
+    from pa10_experiments.identify.check import run_check
 """
 from .common import IdentifyError, load_motor_inertia, model_with, parse_joints, settings, simulated_plant
-from .friction import (FrictionPoint, FrictionRun, constant_velocity_part, estimate_point, friction_table,
-                       run_from_bag, run_protocol, save_table, thesis_grid, write_bag)
+from .friction import (FrictionPoint, FrictionRun, constant_velocity_part, estimate_or_flag, estimate_point,
+                       friction_table, run_from_bag, run_protocol, save_table, thesis_grid, write_bag)
 
-__all__ = ["FrictionPoint", "FrictionRun", "IdentifyError", "constant_velocity_part", "estimate_point",
-           "friction_table", "load_motor_inertia", "model_with", "parse_joints", "run_from_bag",
-           "run_protocol", "save_table", "settings", "simulated_plant", "thesis_grid", "write_bag"]
+__all__ = ["FrictionPoint", "FrictionRun", "IdentifyError", "constant_velocity_part", "estimate_or_flag",
+           "estimate_point", "friction_table", "load_motor_inertia", "model_with", "parse_joints",
+           "run_from_bag", "run_protocol", "save_table", "settings", "simulated_plant", "thesis_grid",
+           "write_bag"]

@@ -119,8 +119,9 @@ class JointHold:
 @dataclass(frozen=True)
 class Record:
     """One recorded run at the 500 Hz control rate: the state x_k at t_k and the command that
-    answered it (stamped t_k, as on /pa10/command). Arrays (N, 6) in JOINT_NAMES order;
-    command_velocity is NaN-free only for velocity-mode runs, command_torque for torque runs."""
+    answered it (stamped t_k, as on /pa10/command). Arrays (N, 6) in JOINT_NAMES order:
+    command_velocity [rad/s] of a velocity-mode run (else None), command_torque [N m] of a
+    torque-mode run (else None)."""
 
     stamp_s: np.ndarray
     position: np.ndarray

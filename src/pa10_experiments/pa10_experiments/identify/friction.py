@@ -27,7 +27,7 @@ from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 from pa10_dynamics.friction import JointFriction
 from pa10_sim import ArmCommand, ArmPlant
 
-from ..bags import BagError, BagWriter, config_topic, graph_topics, read_bag, schema
+from ..bags import BagError, BagWriter, config_topic, graph_topics, load_metadata, read_bag, schema
 from .common import PERIOD_S, IdentifyError, Recorder, joint_index, settings
 
 STATE_TOPIC = "/pa10/joint_states"
@@ -179,6 +179,21 @@ def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
         reason = f"friction torque {estimate:.4f} N m does not oppose the motion"
     return FrictionPoint(run.name, run.joint, float(command), reached, estimate, int(residual.size),
                          accepted, reason)
+
+
+def estimate_or_flag(run: FrictionRun, model: PA10Model) -> FrictionPoint:
+    """``estimate_point``, or for a run without a constant-velocity part a flagged point (reason:
+    the refusal; reached = mean velocity of the commanded phase, torque NaN, 0 samples): the
+    protocol's runs at velocities the arm cannot hold are reported, not fatal."""
+    try:
+        return estimate_point(run, model)
+    except IdentifyError as error:
+        j = joint_index(run.joint)
+        phase = (np.ones(run.stamp_s.size, dtype=bool) if run.command_velocity is None
+                 else run.command_velocity == run.commanded_velocity_rad_s)
+        reached = float(np.mean(run.velocity[phase, j])) if phase.any() else 0.0
+        return FrictionPoint(run.name, run.joint, float(run.commanded_velocity_rad_s), reached, math.nan, 0,
+                             False, str(error))
 
 
 def friction_table(points: Iterable[FrictionPoint], prior: FrictionTable) -> FrictionTable:
@@ -387,10 +402,14 @@ def run_from_bag(path) -> FrictionRun:
     velocity from the velocity field of /pa10/command (the command in force at each state), or
     from the configuration (``joint``, ``velocity_rad_s``). IdentifyError / BagError naming the
     bag and what is missing."""
+    # checked on metadata.yaml first: read_bag(topics=...) of a bag holding none of them fails
+    # with an unrelated message (rosbags reads every connection when given an empty list)
+    present = sorted(entry["topic_metadata"]["name"] for entry in
+                     load_metadata(Path(path))["topics_with_message_count"] if entry["message_count"])
+    if STATE_TOPIC not in present:
+        raise BagError(f"bag {path}: missing topic {STATE_TOPIC} (the measured angles, velocities and "
+                       f"applied torques); topics with messages: {', '.join(present) or 'none'}")
     bag = read_bag(path, topics=[STATE_TOPIC, COMMAND_TOPIC, config_topic()])
-    if not bag.has_topic(STATE_TOPIC):
-        raise BagError(f"bag {path}: missing topic {STATE_TOPIC} (the measured angles, velocities "
-                       f"and applied torques)")
     state = bag.joint_states(STATE_TOPIC)
     if state.effort.shape[1] == 0 or state.position.shape[1] == 0 or state.velocity.shape[1] == 0:
         raise IdentifyError(f"bag {path}: {STATE_TOPIC} must carry position, velocity and effort "
