@@ -132,7 +132,7 @@ class BaseSensorsNode(Node):
         self._publisher = self.create_publisher(Imu, "imu", RECORDED_QOS_DEPTH)
         self.create_subscription(MultiDOFJointTrajectory,
                                  self.get_parameter("platform_motion_topic").value,
-                                 self._on_motion, 100)
+                                 self._on_motion, RECORDED_QOS_DEPTH)  # not gated by lockstep: may lag
 
     def _validate_parameters(self, parameters):
         for parameter in parameters:

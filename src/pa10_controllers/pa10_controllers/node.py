@@ -166,7 +166,8 @@ class ControllerNode(Node):
         self._reference_pub = self.create_publisher(JointState, "reference", RECORDED_QOS_DEPTH)
         self._gravity_pub = self.create_publisher(Vector3Stamped, "gravity_estimate", RECORDED_QOS_DEPTH)
         self.create_subscription(JointState, "joint_states", self._on_joint_state, 10)
-        self.create_subscription(Imu, self._values["imu_topic"], self._on_imu, 50)
+        # a sensorless law does not wait for the IMU: its queue must hold a lagging sensor stream
+        self.create_subscription(Imu, self._values["imu_topic"], self._on_imu, RECORDED_QOS_DEPTH)
         self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog, clock=self._wall)
         self.get_logger().info(f"controller {canonical_name(self._values['controller'])}, trajectory "
                                f"{self._values['trajectory']}: waiting for joint_states")

@@ -369,13 +369,16 @@ _LOWER = np.tril_indices(6, -1)
 
 
 def _vector(name: str, value, n: int) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise DynamicsError(f"{name} must be {n} numbers, got {value!r}") from error
-    if array.shape != (n,):
-        raise DynamicsError(f"{name} must have shape ({n},), got {array.shape}")
-    if not np.isfinite(array).all():
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
+        array = value  # the per-cycle case (asarray would not copy it either)
+    else:
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise DynamicsError(f"{name} must be {n} numbers, got {value!r}") from error
+        if array.shape != (n,):
+            raise DynamicsError(f"{name} must have shape ({n},), got {array.shape}")
+    if not all(map(math.isfinite, array.tolist())):  # Python floats: 3x cheaper than np.isfinite().all()
         raise DynamicsError(f"{name} must be finite, got {array.tolist()}")
     return array
 

@@ -61,6 +61,8 @@ def register(subparsers) -> None:
     record.add_argument("--duration", type=float, help="stop after this many wall seconds")
     record.add_argument("--wait-for-publishers", nargs="+", default=(), metavar="TOPIC",
                         help="write the ready file only once these topics have a publisher")
+    record.add_argument("--status-file", type=Path, metavar="FILE",
+                        help="rewrite FILE with the counts received so far (JSON), four times a second")
     record.add_argument("--ready-file", type=Path,
                         help="created once every subscription exists")
     record.add_argument("--overwrite", action="store_true", help="replace an existing bag")
@@ -194,7 +196,7 @@ def run_record(args) -> int:
         report = record(args.bag, topics, config=config, discover=args.all,
                         max_messages=args.max_messages, duration_s=args.duration,
                         ready_file=args.ready_file, overwrite=args.overwrite,
-                        wait_for_publishers=args.wait_for_publishers)
+                        wait_for_publishers=args.wait_for_publishers, status_file=args.status_file)
     except BagError as error:
         return _fail(str(error))
     print(json.dumps(report), flush=True)

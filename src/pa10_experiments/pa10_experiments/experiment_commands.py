@@ -26,6 +26,9 @@ from .launch import NodeSpec, ProcessGroup, wait_until
 # After a node dies, how long the run goes on so the bag shows the arm on its safe command
 # (longer than pa10_sim's command_timeout of 1 s).
 SAFE_COMMAND_GRACE_S = 3.0
+# After the clock source ends the run, how long the recorder may take to receive the last messages
+# of the nodes that lag behind the control loop (the base sensors of a law that does not wait for them).
+DRAIN_TIMEOUT_S = 30.0
 # Topics of the nodes started before the clock source, that the recorder must match first.
 PEER_TOPICS = ("/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/base/imu", "/platform/motion",
                "/platform/state")
@@ -58,6 +61,28 @@ def _free_udp_ports(n: int) -> list[int]:
             s.close()
 
 
+def _recorded_counts(status: Path) -> dict:
+    try:
+        return json.loads(status.read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _drain(status: Path, expected: int | None, quiet_s: float = 1.5, timeout_s: float = DRAIN_TIMEOUT_S) -> None:
+    """Wait until the recorder has every message of the run: each per-state topic at `expected`
+    (lockstep), or no count changing for `quiet_s` (real time), at most `timeout_s`."""
+    deadline, last, last_change = time.monotonic() + timeout_s, None, time.monotonic()
+    while time.monotonic() < deadline:
+        counts = _recorded_counts(status)
+        if expected is not None and counts and all(counts.get(t, 0) >= expected for t in PER_STATE_TOPICS):
+            return
+        if counts != last:
+            last, last_change = counts, time.monotonic()
+        elif time.monotonic() - last_change >= quiet_s and expected is None:
+            return
+        time.sleep(0.1)
+
+
 def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool = False, overwrite: bool = False,
                          log=print, startup_timeout_s: float = 60.0, on_running=None) -> ExperimentOutcome:
     """Run one experiment as a graph of processes and record it to `bag` (a rosbag2 directory).
@@ -74,7 +99,7 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     shutil.rmtree(log_dir, ignore_errors=True)
     log_dir.mkdir(parents=True)
     (log_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=1))
-    ready = log_dir / "recorder.ready"
+    ready, status = log_dir / "recorder.ready", log_dir / "recorder.status.json"
     emulator_port, bridge_port = _free_udp_ports(2)
     nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port)
     *peers, sim = nodes
@@ -82,8 +107,14 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     # sim has discovered every subscriber of its own topics: no message of the run can be missed.
     recorder = NodeSpec("recorder", "pa10_experiments.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
-                                    "--ready-file", str(ready), "--wait-for-publishers", *PEER_TOPICS])
-    sim.parameters.update(min_state_subscribers=2, min_clock_subscribers=len(peers) + 1)
+                                    "--ready-file", str(ready), "--status-file", str(status),
+                                    "--wait-for-publishers", *PEER_TOPICS])
+    sim.parameters["startup_subscribers"] = [
+        "joint_states=2",                       # controller, recorder
+        f"/clock={len(peers) + 1}",             # every use_sim_time peer, recorder
+        "/platform/motion=3",                   # sim, base sensors, recorder
+        "/base/imu=2",                          # controller, recorder
+    ]
     group = ProcessGroup([recorder, *nodes], log_dir)
     problems = []
     start = time.monotonic()
@@ -121,7 +152,7 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
             if on_running is not None:
                 on_running(group, time.monotonic() - sim_started)
             time.sleep(0.1)
-        time.sleep(0.5)  # the last answers are still on their way to the recorder
+        _drain(status, config.steps + 1 if not (realtime or problems) else None)
     except KeyboardInterrupt:
         problems.append("interrupted (Ctrl-C): the bag holds what was recorded until then")
     finally:

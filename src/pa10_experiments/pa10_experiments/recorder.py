@@ -122,11 +122,18 @@ class RecorderNode(Node):
         return sum(self.received.values())
 
 
+def _write_atomically(path: Path, text: str) -> None:
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(text)
+    partial.replace(path)
+
+
 def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | None = None,
            discover: bool = False, max_messages: int | None = None,
            duration_s: float | None = None, ready_file=None, overwrite: bool = False,
            stop_event: threading.Event | None = None, args=None,
-           wait_for_publishers=(), publisher_timeout_s: float = 60.0) -> dict:
+           wait_for_publishers=(), publisher_timeout_s: float = 60.0, status_file=None,
+           status_period_s: float = 0.25) -> dict:
     """Record into the bag directory `path` until a stop condition; returns the report dict.
 
     Stop conditions: SIGINT or SIGTERM (when called from the main thread), `stop_event` set,
@@ -134,7 +141,9 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
     configuration) is stored in the bag first. `ready_file` is created once every subscription
     exists and every topic of `wait_for_publishers` has a matched publisher (so that a launcher
     starts the clock source only when nothing it publishes can be missed), or after
-    `publisher_timeout_s` with the missing topics named in the ready file.
+    `publisher_timeout_s` with the missing topics named in the ready file. `status_file`, if
+    given, is rewritten every `status_period_s` with the counts received so far (JSON), so a
+    launcher can wait until the last messages of a run have arrived before stopping the recorder.
     """
     if max_messages is not None and max_messages <= 0:
         raise BagError(f"max_messages must be > 0, got {max_messages}")
@@ -168,9 +177,13 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
                     waiting = {t for t in waiting if node.publisher_count(t) == 0}
                 Path(ready_file).write_text(json.dumps({"bag": str(path), "unmatched": sorted(waiting)}))
             started = time.monotonic()
+            next_status = started
             try:
                 while not stop.is_set():
                     executor.spin_once(timeout_sec=spin_timeout)
+                    if status_file is not None and time.monotonic() >= next_status:
+                        _write_atomically(Path(status_file), json.dumps(node.received))
+                        next_status = time.monotonic() + status_period_s
                     if max_messages is not None and node.total_received >= max_messages:
                         reason["stopped_by"] = "max_messages"
                         break

@@ -147,12 +147,9 @@ class ArmSimNode(Node):
         d("command_timeout", 1.0, _descriptor(
             "wall-clock wait for the command of a state before the safe command applies, s",
             p.PARAMETER_DOUBLE, read_only=False, low=0.001, high=60.0))
-        d("min_state_subscribers", 1, _descriptor(
-            "subscribers of joint_states (controller, recorder, ...) to discover before t = 0",
-            p.PARAMETER_INTEGER))
-        d("min_clock_subscribers", 0, _descriptor(
-            "subscribers of /clock (every use_sim_time node, the recorder) to discover before t = 0",
-            p.PARAMETER_INTEGER))
+        d("startup_subscribers", ["joint_states=1"], _descriptor(
+            "TOPIC=COUNT entries: subscribers each topic must have (discovered) before t = 0, so "
+            "that no node and no recorder misses the first messages", p.PARAMETER_STRING_ARRAY))
         d("startup_timeout", 30.0, _descriptor(
             "wall-clock wait for the controller (and platform) to appear before t = 0, s",
             p.PARAMETER_DOUBLE, low=0.0, high=600.0))
@@ -175,6 +172,7 @@ class ArmSimNode(Node):
         self.period_s = self.period_ns / NS_PER_S
         self.last_index = round(value("duration") / self.period_s) if value("duration") else None
         self.platform = value("platform")
+        self._startup_subscribers = self._parse_subscribers(value("startup_subscribers"))
         config = PlantConfig.clean() if value("plant.clean") else PlantConfig.default().without(
             *[effect for effect in EFFECTS if not value(f"plant.{effect}")])
         self.model = PA10Model()
@@ -216,6 +214,17 @@ class ArmSimNode(Node):
             self.create_timer(self.period_s, self._realtime_tick, clock=wall)
 
     # -- parameters ----------------------------------------------------------------------------
+    @staticmethod
+    def _parse_subscribers(entries) -> list:
+        """[(topic, count)] of 'TOPIC=COUNT' entries; PlantError naming a malformed one."""
+        parsed = []
+        for entry in entries:
+            topic, _, count = entry.partition("=")
+            if not topic or not count.isdigit():
+                raise PlantError(f"startup_subscribers: {entry!r} is not TOPIC=COUNT")
+            parsed.append((topic, int(count)))
+        return parsed
+
     def _validate_parameters(self, parameters):
         for parameter in parameters:
             name, value = parameter.name, parameter.value
@@ -230,6 +239,11 @@ class ArmSimNode(Node):
                     len(value) != 6 or not all(math.isfinite(x) for x in value)):
                 return SetParametersResult(
                     successful=False, reason="initial_position must be 6 finite angles, rad")
+            if name == "startup_subscribers":
+                try:
+                    self._parse_subscribers(value)
+                except PlantError as error:
+                    return SetParametersResult(successful=False, reason=str(error))
             if name == "platform_motion_topic" and not value:
                 return SetParametersResult(successful=False,
                                            reason="platform_motion_topic must not be empty")
@@ -272,9 +286,8 @@ class ArmSimNode(Node):
             f"{reason}; counters: {self.counters}")
 
     def _graph_ready(self) -> bool:
-        ready = (self.count_publishers(self._command_topic) > 0
-                 and self.count_subscribers("joint_states") >= max(1, self.get_parameter("min_state_subscribers").value)
-                 and self.count_subscribers("/clock") >= self.get_parameter("min_clock_subscribers").value)
+        ready = self.count_publishers(self._command_topic) > 0 and all(
+            self.count_subscribers(topic) >= count for topic, count in self._startup_subscribers)
         if self.platform:
             ready = ready and self.count_publishers(self._motion_topic) > 0
         return ready
