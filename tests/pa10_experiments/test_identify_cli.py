@@ -5,6 +5,7 @@ import numpy as np
 from pa10_dynamics import FrictionTable
 
 from pa10_experiments.cli import main
+from pa10_experiments.identify import FrictionRun, write_bag
 
 
 def test_friction_needs_exactly_one_source(tmp_path, capsys):
@@ -14,24 +15,28 @@ def test_friction_needs_exactly_one_source(tmp_path, capsys):
 
 def test_friction_simulate_then_from_its_bags(tmp_path, capsys):
     out, bags = tmp_path / "f.yaml", tmp_path / "bags"
-    args = ["identify", "friction", "--simulate", "--joints", "W2", "--velocities", "0.2,7.0",
+    args = ["identify", "friction", "--simulate", "--joints", "S1", "--velocities", "0.1,1.3",
             "--warmup-s", "0", "--max-run-s", "0.5", "--out", str(out), "--bags", str(bags)]
     assert main(args) == 0
     err = capsys.readouterr().err
     assert "2 of 4 runs" in err and (tmp_path / "f.png").stat().st_size > 1000
     table = FrictionTable.load(out)
-    assert np.allclose(table.joints[5].velocity, [-0.2, 0.2], atol=0.01)  # 7 rad/s > rated 6.28: flagged
-    # too short a window at 6.28 rad/s for a constant part: flagged in the simulated protocol ...
-    assert "W2 +7.000 rad/s: run friction_W2_p7.000: joint W2 never reaches a constant" in out.read_text()
+    assert np.allclose(table.joints[0].velocity, [-0.1, 0.1], atol=0.005)  # 1.3 > rated 1 rad/s: flagged
+    assert "S1 +1.300 rad/s: mean velocity" in out.read_text()
     again = tmp_path / "g.yaml"
-    slow = sorted(str(p) for p in bags.iterdir() if "0.200" in p.name)
-    assert len(slow) == 2
-    assert main(["identify", "friction", *slow, "--out", str(again)]) == 0
-    assert np.allclose(FrictionTable.load(again).joints[5].torque, table.joints[5].torque)
-    capsys.readouterr()
-    # ... and refused when the bag is handed in
-    assert main(["identify", "friction", str(bags / "friction_W2_p7.000"), "--out", str(again)]) == 1
-    assert "never reaches a constant velocity" in capsys.readouterr().err
+    assert len(list(bags.iterdir())) == 4
+    assert main(["identify", "friction", *(str(p) for p in bags.iterdir()), "--out", str(again)]) == 0
+    assert np.allclose(FrictionTable.load(again).joints[0].torque, table.joints[0].torque)
+
+
+def test_friction_refuses_a_bag_that_never_reaches_a_constant_velocity(tmp_path, capsys):
+    t = np.arange(1000) * 0.002
+    velocity = np.zeros((1000, 6))
+    velocity[:, 0] = np.linspace(0.0, 0.5, 1000)  # a ramp
+    run = FrictionRun("ramp", "S1", 0.25, t, np.zeros((1000, 6)), velocity, np.full((1000, 6), 10.0))
+    write_bag(tmp_path / "ramp", run)
+    assert main(["identify", "friction", str(tmp_path / "ramp"), "--out", str(tmp_path / "f.yaml")]) == 1
+    assert "run ramp: joint S1 never reaches a constant velocity" in capsys.readouterr().err
 
 
 def test_friction_from_a_bad_bag_exits_1(tmp_path, capsys):

@@ -108,6 +108,10 @@ def test_bad_arrays_are_refused():
                          run.applied_torque, run.command_velocity)
     with pytest.raises(IdentifyError, match="velocity must be finite"):
         estimate_point(broken, MODEL)
+    standing = FrictionRun(run.name, run.joint, 0.0, run.stamp_s, run.position, run.velocity,
+                           run.applied_torque, None)
+    with pytest.raises(IdentifyError, match="commanded velocity must be finite and nonzero, got 0.0"):
+        estimate_point(standing, MODEL)
 
 
 def test_table_needs_two_points_and_keeps_the_prior_elsewhere():

@@ -540,8 +540,9 @@ def _dynamic_base(r: _Results):
     moving = float(np.mean([r.noise("sin_r0p2", "sine", c) for c in common]))
     return (f"mean WMCNR of {', '.join(common)}: zero {_n(zero)}, pitch sine {_n(moving)}",
             "reproduced" if moving < zero else "not reproduced",
-            "a larger low-frequency torque (the reference of the ratio) on the moving base; the noise added "
-            "by the emulated plant does not scale with the motion")
+            "cause not established here: the emulated plant adds torque noise of fixed size whatever the motion, "
+            "and the emulated platform (33 Hz commands, pa10 base motion extrapolated per 2 ms step) may add "
+            "high-frequency base forcing that the real platform's smooth motion did not")
 
 
 @_claim("8.4.2-adaptive-middle", "8.4.2 and 8.5.1",

@@ -91,7 +91,7 @@ def register(subparsers) -> None:
                                    description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", required=True, help="output directory")
     parser.add_argument("--duration", type=_positive_float, default=None,
-                        help="simulated seconds per run (default 20, --quick 1)")
+                        help="simulated seconds per run (default 20, --quick 0.6)")
     parser.add_argument("--jobs", type=_positive_int, default=2, help="worker processes (default 2)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="short runs (a smoke test of the whole report)")

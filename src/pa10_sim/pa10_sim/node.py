@@ -286,8 +286,13 @@ class ArmSimNode(Node):
             f"{reason}; counters: {self.counters}")
 
     def _graph_ready(self) -> bool:
+        # the sim's own topics: subscriptions MATCHED to its publishers (a reader that matches
+        # after /clock t_0 was sent would never get it); other topics: discovered subscribers
+        own = {"/clock": self._clock_pub, "joint_states": self._state_pub,
+               self._state_pub.topic_name: self._state_pub}
         ready = self.count_publishers(self._command_topic) > 0 and all(
-            self.count_subscribers(topic) >= count for topic, count in self._startup_subscribers)
+            (own[topic].get_subscription_count() if topic in own else self.count_subscribers(topic)) >= count
+            for topic, count in self._startup_subscribers)
         if self.platform:
             ready = ready and self.count_publishers(self._motion_topic) > 0
         return ready
@@ -415,13 +420,24 @@ class ArmSimNode(Node):
             self._finish(0, f"run complete at t = {self.last_index * self.period_s:.3f} s")
 
 
+def make_executor():
+    """rclpy's C++ EventsExecutor where this rclpy has it (Jazzy: rclpy.experimental): it runs a
+    callback without rebuilding a Python wait set per wake-up, the main cost of a lockstep cycle;
+    otherwise the SingleThreadedExecutor."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+
+
 def main(args=None) -> int:
     rclpy.init(args=args)
     node = None
     code = 0
     try:
         node = ArmSimNode()
-        executor = SingleThreadedExecutor()  # one executor: rclpy.spin_once would re-add the node
+        executor = make_executor()  # one executor: rclpy.spin_once would re-add the node
         executor.add_node(node)
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)

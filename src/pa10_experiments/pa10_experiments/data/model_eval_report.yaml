@@ -52,7 +52,7 @@ report:
   duration_s: 20.0
   # --quick (tests, smoke): every run this long [s]; enough samples for the 9th-order
   # zero-phase filter (needs > 57) and for the adaptive laws to move.
-  quick_duration_s: 1.0
+  quick_duration_s: 0.6
   # Model evaluations the report runs: (arm, platform). sin_r2p0 = roll sin (Table 7.1, fast,
   # T = 2.25 s), sin_r2p2 = roll+pitch equal periods (Tables 7.5/7.6, slow, T = 4.5 s).
   model_evals:

@@ -105,6 +105,8 @@ def constant_velocity_part(run: FrictionRun) -> slice:
     c = settings()["friction"]["constant_velocity"]
     j = joint_index(run.joint)
     command = run.commanded_velocity_rad_s
+    if not (math.isfinite(command) and command != 0.0):
+        raise IdentifyError(f"run {run.name}: the commanded velocity must be finite and nonzero, got {command}")
     if run.command_velocity is not None:
         phase = np.flatnonzero(np.isclose(run.command_velocity, command, rtol=0.0, atol=1e-9))
         if phase.size == 0:
@@ -159,7 +161,9 @@ def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
     reached = float(np.mean(run.velocity[part, j]))                      # steps 4 and 9
     torque = run.applied_torque[part, j]
     n = torque.size
-    length = max(1, int(round(n * s["filter_length_fraction"])) | 1)     # step 5: 2n+1 = N/40
+    # step 5: 2n+1 = N/40, N = the samples of the selected part (what the filter runs over),
+    # rounded up to an odd length
+    length = max(1, int(round(n * s["filter_length_fraction"])) | 1)
     smoothed = _moving_average(torque, length)
     cut = int(n * s["trim_fraction"])                                    # step 6
     kept = slice(cut, n - cut)
