@@ -137,3 +137,34 @@ def test_first_observation_is_sampled_at_its_own_time():
     block = source.acquire(0.0)
     assert block.index.tolist() == [0]
     assert config.decode(block.codes)[0, 0] == pytest.approx(2.0, abs=config.quantisation_step[0])
+
+
+def test_samples_are_the_interpolated_lagged_truth_drawn_call_by_call():
+    """The per-sample Python-float path against the vector formulas it replaced: linear truth
+    between observations, exact first-order clinometer lag, bias + N(0, 1) * std per call, codes."""
+    config = SensorConfig.load()
+    source = SimulatedAdcSource(np.random.default_rng(7), config, start_s=0.0)
+    rng = np.random.default_rng(7)
+    period, g = config.sample_period_s, np.array([0.0, 0.0, -G])
+    gain = 1.0 - math.exp(-period / config.clinometer_time_constant_s)
+    bias = np.array([c.bias for c in config.channels])
+    previous, lag, next_index = (-1e-12, np.array([0.0, 0.0, G, 0.0, 0.0])), np.zeros(2), 0
+    for k in range(40):
+        t = 0.002 * k
+        rotation = rot_y(0.2 * math.sin(3 * t)) @ rot_x(0.1 * t)
+        acceleration = np.array([0.5 * math.cos(t), 0.2, -0.3 * t])
+        source.observe(t, rotation, acceleration)
+        truth = np.concatenate([rotation.T @ (acceleration - g),
+                                [math.atan2(rotation[2, 1], rotation[2, 2]), math.asin(-rotation[2, 0])]])
+        rows = []
+        for index in range(next_index, math.floor(t / period + 1e-9) + 1):
+            ts = index * period
+            (t0, v0), v1 = previous, truth
+            value = v1 if ts >= t else v0 + (ts - t0) / (t - t0) * (v1 - v0)
+            lag = lag + gain * (value[3:] - lag)
+            rows.append(np.concatenate([value[:3], lag]))
+            next_index = index + 1
+        values = np.array(rows)
+        values += bias + rng.normal(0.0, 1.0, values.shape) * config.noise_std
+        np.testing.assert_array_equal(source.acquire(t).codes, config.encode(values))
+        previous = (t, truth)

@@ -54,10 +54,23 @@ def test_every_state_is_answered_and_recorded(two_runs):
     assert read_bag(outcome.bag).config["controller"] == "grv_frc_PD_s_acc"
 
 
+def _by_stamp(bag, topic):
+    """The messages of a topic, one per header stamp (a /clock tick the sim had to send again,
+    see pa10_sim CLOCK_RESEND_S, may repeat a message with identical content)."""
+    from pa10_experiments.bags.schema import leading_stamp_ns
+
+    out = {}
+    for data in bag.raw(topic):
+        out.setdefault(leading_stamp_ns(data), data)
+    return out
+
+
 def test_two_runs_with_one_seed_record_identical_data(two_runs):
     first, second = (read_bag(o.bag) for o in two_runs)
     for topic in COMPARED:
-        assert first.raw(topic) == second.raw(topic), f"{topic} differs between two runs of one seed"
+        a, b = _by_stamp(first, topic), _by_stamp(second, topic)
+        assert len(a) == CONFIG.steps + 1, topic
+        assert a == b, f"{topic} differs between two runs of one seed"
 
 
 def test_a_campaign_run_gives_the_numbers_of_the_graph_run(two_runs):
@@ -77,9 +90,9 @@ def test_the_controller_switches_through_its_parameter_during_a_run(tmp_path):
             [sys.executable, "-m", "pa10_experiments.cli", "param", "set", "/pa10/pa10_controller",
              "controller", "W-B_FULL_adap"], capture_output=True, text=True, timeout=60)
 
-    switch = AfterFirstState(set_law, 1.0)
+    switch = AfterFirstState(set_law, 0.5)
 
-    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=4.0, seed=1)
+    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=10.0, seed=1)
     outcome = run_graph_experiment(config, tmp_path / "switch", log=lambda *_: None, on_running=switch)
     assert switched, "the run ended before the switch"
     assert switched["result"].returncode == 0, switched["result"].stdout + switched["result"].stderr
@@ -106,7 +119,7 @@ def test_a_refused_parameter_leaves_the_running_law(tmp_path):
 
     refuse = AfterFirstState(set_bad_law, 0.5)
 
-    config = ExperimentConfig(controller="PD", arm="sine", platform="zero", duration_s=3.0, seed=2)
+    config = ExperimentConfig(controller="PD", arm="sine", platform="zero", duration_s=6.0, seed=2)
     outcome = run_graph_experiment(config, tmp_path / "refuse", log=lambda *_: None, on_running=refuse)
     assert answers and answers["bad"].returncode != 0
     assert "no_such_law" in answers["bad"].stdout + answers["bad"].stderr

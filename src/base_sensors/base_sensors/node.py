@@ -14,7 +14,7 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import (IntegerRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -166,25 +166,12 @@ class BaseSensorsNode(Node):
         self.published += 1
 
 
-def make_executor():
-    """rclpy's C++ EventsExecutor where this rclpy has it (Jazzy: rclpy.experimental): it runs a
-    callback without rebuilding a Python wait set per wake-up, the main cost of a lockstep cycle;
-    otherwise the SingleThreadedExecutor."""
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        return SingleThreadedExecutor()
-    return EventsExecutor()
-
-
 def main(args=None) -> int:
     rclpy.init(args=args)
     node = None
     try:
         node = BaseSensorsNode()
-        executor = make_executor()
-        executor.add_node(node)
-        executor.spin()
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -11,7 +11,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 
 from .config import NS_PER_S
 from .errors import CueSimError
@@ -99,17 +99,6 @@ def diagnostics(stamp_ns: int, name: str, counts: dict[str, int], problems: tupl
     return array
 
 
-def make_executor():
-    """rclpy's C++ EventsExecutor where this rclpy has it (Jazzy: rclpy.experimental): it runs a
-    callback without rebuilding a Python wait set per wake-up, the main cost of a lockstep cycle;
-    otherwise the SingleThreadedExecutor."""
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        return SingleThreadedExecutor()
-    return EventsExecutor()
-
-
 def run_node(node_class, args=None) -> None:
     """The nodes' main(): construct, spin until SIGINT/SIGTERM/shutdown, clean up. A bad parameter
     or configuration (port taken, unreadable replay bag, ...) exits 1 with one clear line."""
@@ -121,9 +110,7 @@ def run_node(node_class, args=None) -> None:
         rclpy.try_shutdown()
         sys.exit(1)
     try:
-        executor = make_executor()
-        executor.add_node(node)
-        executor.spin()
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -28,7 +28,6 @@ from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 
@@ -450,24 +449,11 @@ class ControllerNode(Node):
             self._publish_safe(header, f"no joint state for {self._values['state_timeout_s']} s")
 
 
-def make_executor():
-    """rclpy's C++ EventsExecutor where this rclpy has it (Jazzy: rclpy.experimental): it runs a
-    callback without rebuilding a Python wait set per wake-up, the main cost of a lockstep cycle;
-    otherwise the SingleThreadedExecutor."""
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        return SingleThreadedExecutor()
-    return EventsExecutor()
-
-
 def main(args=None):
     rclpy.init(args=args)
     node = ControllerNode()
     try:
-        executor = make_executor()
-        executor.add_node(node)
-        executor.spin()
+        rclpy.spin(node)
     except KeyboardInterrupt:
         pass
     finally:

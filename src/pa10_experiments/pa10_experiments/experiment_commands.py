@@ -111,7 +111,9 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
                                     "--wait-for-publishers", *PEER_TOPICS])
     sim.parameters["startup_subscribers"] = [
         "joint_states=2",                       # controller, recorder
-        f"/clock={len(peers) + 1}",             # every use_sim_time peer, recorder
+        # /clock readers: the TimeSource of every use_sim_time peer, the emulator's and the
+        # bridge's own clock subscriptions, the recorder
+        f"/clock={len(peers) + 2 + 1}",
         "/platform/motion=3",                   # sim, base sensors, recorder
         "/base/imu=2",                          # controller, recorder
     ]

@@ -49,6 +49,9 @@ MODES = ("lockstep", "realtime")
 # of Python on this machine, so the check is coarse: timeouts resolve within 20 ms.
 WATCHDOG_PERIOD_S = 0.02
 DISCOVERY_SETTLE_S = 0.5   # extra wait once every peer is discovered, so both ends have matched
+# Wall-clock wait for /platform/motion before /clock t_k is sent again; longer than the emulator's
+# own wait for a late platform command, so it only fires when a tick was really lost.
+CLOCK_RESEND_S = 3.0
 
 
 def rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
@@ -180,7 +183,7 @@ class ArmSimNode(Node):
         self.plant.reset(np.array(value("initial_position"), dtype=float))
 
         self.counters = dict(cycles=0, missing_commands=0, bad_commands=0, stale_messages=0,
-                             bad_motion=0, deadline_misses=0)
+                             bad_motion=0, deadline_misses=0, clock_resends=0)
         self._warned = set()
         self.finished = False
         self.exit_code = 0
@@ -201,10 +204,12 @@ class ArmSimNode(Node):
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", reliable)
         self._state_pub = self.create_publisher(JointState, "joint_states", reliable)
         self._command_topic = "command"
-        self.create_subscription(JointState, self._command_topic, self._on_command, reliable)
+        self._command_sub = self.create_subscription(JointState, self._command_topic, self._on_command,
+                                                     reliable)
+        self._motion_sub = None
         self._motion_topic = value("platform_motion_topic")
         if self.platform:
-            self.create_subscription(MultiDOFJointTrajectory, self._motion_topic,
+            self._motion_sub = self.create_subscription(MultiDOFJointTrajectory, self._motion_topic,
                                      self._on_motion, reliable)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         if self.mode == "lockstep":
@@ -290,11 +295,11 @@ class ArmSimNode(Node):
         # after /clock t_0 was sent would never get it); other topics: discovered subscribers
         own = {"/clock": self._clock_pub, "joint_states": self._state_pub,
                self._state_pub.topic_name: self._state_pub}
-        ready = self.count_publishers(self._command_topic) > 0 and all(
+        ready = self._command_sub.get_publisher_count() > 0 and all(
             (own[topic].get_subscription_count() if topic in own else self.count_subscribers(topic)) >= count
             for topic, count in self._startup_subscribers)
         if self.platform:
-            ready = ready and self.count_publishers(self._motion_topic) > 0
+            ready = ready and self._motion_sub.get_publisher_count() > 0
         return ready
 
     def _startup_done(self, now: float) -> bool:
@@ -326,6 +331,14 @@ class ArmSimNode(Node):
         elif self._state == "wait_motion" and now > self._deadline:
             self._finish(1, f"no {self._motion_topic} for t = {self._t_ns() / NS_PER_S:.3f} s "
                          f"within platform_timeout")
+        elif self._state == "wait_motion" and now > self._clock_resend:
+            # a /clock reader that matched just after t_k was sent never got it: send t_k again
+            # (the platform answers a repeated stamp once more; this node ignores the repeat)
+            self.counters["clock_resends"] += 1
+            self._warn_once("clock_resend", f"no {self._motion_topic} for t = {self._t_ns() / NS_PER_S:.3f} s "
+                            f"after {CLOCK_RESEND_S} s: /clock sent again")
+            self._publish_clock()
+            self._clock_resend = now + CLOCK_RESEND_S
 
     def _begin_cycle(self) -> None:
         """Step 1 of the lockstep order: /clock t_k, then wait for the platform (or go on)."""
@@ -333,6 +346,7 @@ class ArmSimNode(Node):
         if self.platform:
             self._state = "wait_motion"
             self._deadline = time.monotonic() + self.get_parameter("platform_timeout").value
+            self._clock_resend = time.monotonic() + CLOCK_RESEND_S
         else:
             self._base = None
             self._offer_state()
@@ -420,24 +434,13 @@ class ArmSimNode(Node):
             self._finish(0, f"run complete at t = {self.last_index * self.period_s:.3f} s")
 
 
-def make_executor():
-    """rclpy's C++ EventsExecutor where this rclpy has it (Jazzy: rclpy.experimental): it runs a
-    callback without rebuilding a Python wait set per wake-up, the main cost of a lockstep cycle;
-    otherwise the SingleThreadedExecutor."""
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        return SingleThreadedExecutor()
-    return EventsExecutor()
-
-
 def main(args=None) -> int:
     rclpy.init(args=args)
     node = None
     code = 0
     try:
         node = ArmSimNode()
-        executor = make_executor()  # one executor: rclpy.spin_once would re-add the node
+        executor = SingleThreadedExecutor()  # one executor: rclpy.spin_once would re-add the node
         executor.add_node(node)
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)

@@ -352,7 +352,7 @@ class ArmPlant:
     @property
     def stuck(self) -> np.ndarray:
         """(6,) bool: joints held by stiction in the last sub-step."""
-        return self._stuck.copy()
+        return np.array(self._stuck, dtype=bool)  # a (6,) array, or the sub-step's list of flags
 
     def measure(self) -> ArmMeasurement:
         """The servo unit's report of the current state (the same until the next step/reset)."""
@@ -521,14 +521,15 @@ class ArmPlant:
     def _compliant_constants(self, h: float) -> tuple:
         """Per sub-step length h, as Python float lists: s = h K + D, a_m = B / h + s, B / h,
         s / a_m and S_free = s - s^2 / a_m (the implicit spring-damper seen by the link when the
-        motor is free)."""
+        motor is free); and h S_free as an array (the link's added inertia, every motor free)."""
         constants = self._compliant_cache.get(h)
         if constants is None:
             k, d, b = self._stiffness, self._damping, self._motor_inertia
             s = h * k + d
             a_m = b / h + s
+            s_free = s - s * s / a_m
             constants = self._compliant_cache[h] = (s.tolist(), a_m.tolist(), (b / h).tolist(),
-                                                    (s / a_m).tolist(), (s - s * s / a_m).tolist())
+                                                    (s / a_m).tolist(), s_free.tolist(), h * s_free)
         return constants
 
     def _substep_compliant(self, u, base, h) -> float:
@@ -550,7 +551,7 @@ class ArmPlant:
         bias = self._bias(self._link_q, self._link_qd, base).tolist()
         friction_on = self._friction_on
         friction = self._friction_table.evaluate(vm) if friction_on else [0.0] * 6
-        s, a_m, b_over_h, s_over_a, s_free = self._compliant_constants(h)
+        s, a_m, b_over_h, s_over_a, s_free, added_free = self._compliant_constants(h)
         k, d, torque = self._stiffness_list, self._damping_list, u.tolist()
         low, high, at_rest = self._static_neg_list, self._static_pos_list, self._stick_velocity
         stuck, r_m, r_l, added = [False] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6
@@ -568,8 +569,11 @@ class ArmPlant:
                 added[j] = h * s_free[j]
         if any(stuck):
             self.stats.stuck_substeps += 1
-        self._stuck = np.array(stuck)
-        acceleration = self._link_model.inertia_solve(self._link_q, np.array(r_l), np.array(added)).tolist()
+            added_inertia = np.array(added)
+        else:
+            added_inertia = added_free  # the same values: h S_free (the cached array)
+        self._stuck = stuck  # as a list: made an array only when asked (``stuck``)
+        acceleration = self._link_model.inertia_solve(self._link_q, np.array(r_l), added_inertia).tolist()
         new_theta, new_vm, new_q, new_vl = [0.0] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6
         limit, clamped, change = self._velocity_limit_list, False, 0.0
         for j in range(6):
