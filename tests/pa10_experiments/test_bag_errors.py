@@ -102,3 +102,13 @@ def test_non_monotonic_stamps(tmp_path):
     with pytest.raises(BagError, match=r"non-monotonic stamps on /pa10/joint_states: message 3 is "
                                        r"stamped 0.003000 s after 0.004000 s"):
         bag.joint_states("/pa10/joint_states")
+
+
+def test_reading_only_topics_the_bag_lacks_reads_nothing(tmp_path):
+    from pa10_experiments.bags import BagWriter, read_bag, schema
+
+    with BagWriter(tmp_path / "bag") as bag:
+        bag.write_message("/pa10/joint_states", schema.joint_state(0, ["S1"], [0.0], [0.0], [0.0]), 0, 0)
+    only = read_bag(tmp_path / "bag", topics=["/base/imu"])   # used to fail as "truncated or corrupt"
+    assert only.message_counts.get("/base/imu", 0) == 0
+    assert read_bag(tmp_path / "bag").message_counts["/pa10/joint_states"] == 1

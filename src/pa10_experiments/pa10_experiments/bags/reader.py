@@ -355,7 +355,8 @@ def read_bag(path, topics=None) -> Bag:
                 topic_types[connection.topic] = connection.msgtype
             for topic in {c.topic for c in connections}:
                 raw[topic], log_times[topic] = [], []
-            for connection, timestamp, data in reader.messages(connections=connections):
+            # rosbags reads EVERY connection when given an empty list: ask only when there are some
+            for connection, timestamp, data in (reader.messages(connections=connections) if connections else ()):
                 raw[connection.topic].append(data)
                 log_times[connection.topic].append(timestamp)
     except Exception as error:  # noqa: BLE001 - any failure of the reader means a damaged bag
