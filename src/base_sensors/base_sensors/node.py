@@ -171,7 +171,10 @@ def main(args=None) -> int:
     node = None
     try:
         node = BaseSensorsNode()
-        rclpy.spin(node)
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

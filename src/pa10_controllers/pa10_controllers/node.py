@@ -453,7 +453,10 @@ def main(args=None):
     rclpy.init(args=args)
     node = ControllerNode()
     try:
-        rclpy.spin(node)
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+        executor.add_node(node)
+        executor.spin()
     except KeyboardInterrupt:
         pass
     finally:

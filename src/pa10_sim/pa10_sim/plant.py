@@ -363,7 +363,7 @@ class ArmPlant:
         position = self._motor_q.copy()
         resolution = self.config.encoder_resolution
         if resolution > 0.0:
-            position = np.round(position / resolution) * resolution
+            position = np.rint(position / resolution) * resolution  # = np.round, without its wrapper
         velocity = self._motor_qd + self._velocity_noise * self._rng.standard_normal(6)
         return ArmMeasurement(position, velocity, self._applied.copy())
 
@@ -554,42 +554,44 @@ class ArmPlant:
         s, a_m, b_over_h, s_over_a, s_free, added_free = self._compliant_constants(h)
         k, d, torque = self._stiffness_list, self._damping_list, u.tolist()
         low, high, at_rest = self._static_neg_list, self._static_pos_list, self._stick_velocity
-        stuck, r_m, r_l, added = [False] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6
-        for j in range(6):
-            k_deflection = k[j] * (theta[j] - q[j])
-            r_m[j] = b_over_h[j] * vm[j] + (torque[j] - friction[j]) - k_deflection
+        stuck, r_m, r_l = [], [], []
+        for th, w, x, v, tau, f, bias_j, k_j, d_j, b_h, s_j, s_a, s_f, lo, hi in zip(
+                theta, vm, q, vl, torque, friction, bias, k, d, b_over_h, s, s_over_a, s_free, low, high):
+            k_deflection = k_j * (th - x)
+            r = b_h * w + (tau - f) - k_deflection
             # C.2: a motor at rest whose net driving torque u - tau_s lies in the static band sticks
-            stuck[j] = (friction_on and abs(vm[j]) < at_rest
-                        and low[j] < torque[j] - (k_deflection + d[j] * (vm[j] - vl[j])) < high[j])
-            if stuck[j]:
-                r_l[j] = k_deflection - bias[j] - s[j] * vl[j]
-                added[j] = h * s[j]
-            else:
-                r_l[j] = k_deflection - bias[j] + s_over_a[j] * r_m[j] - s_free[j] * vl[j]
-                added[j] = h * s_free[j]
+            held = friction_on and abs(w) < at_rest and lo < tau - (k_deflection + d_j * (w - v)) < hi
+            stuck.append(held)
+            r_m.append(r)
+            r_l.append(k_deflection - bias_j - s_j * v if held else k_deflection - bias_j + s_a * r - s_f * v)
         if any(stuck):
             self.stats.stuck_substeps += 1
-            added_inertia = np.array(added)
+            added_inertia = np.array([h * (s_j if held else s_f) for held, s_j, s_f in zip(stuck, s, s_free)])
         else:
             added_inertia = added_free  # the same values: h S_free (the cached array)
         self._stuck = stuck  # as a list: made an array only when asked (``stuck``)
         acceleration = self._link_model.inertia_solve(self._link_q, np.array(r_l), added_inertia).tolist()
-        new_theta, new_vm, new_q, new_vl = [0.0] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6
-        limit, clamped, change = self._velocity_limit_list, False, 0.0
-        for j in range(6):
-            v = vl[j] + h * acceleration[j]
-            w = 0.0 if stuck[j] else (r_m[j] + s[j] * v) / a_m[j]
-            if friction_on and vm[j] * w < 0.0:
-                w = 0.0  # C.1: a sign change within one sub-step stops the motor there
-            if abs(w) > limit[j]:  # C.2 velocity limit
-                w, clamped = min(max(w, -limit[j]), limit[j]), True
-            new_vl[j], new_vm[j] = v, w
-            new_theta[j], new_q[j] = theta[j] + h * w, q[j] + h * v
-            change = max(change, abs(new_theta[j] - theta[j]), abs(w - vm[j]), abs(new_q[j] - q[j]), abs(v - vl[j]))
+        new_theta, new_vm, new_q, new_vl, changes = [], [], [], [], []
+        limit, clamped = self._velocity_limit_list, False
+        for th, w, x, v, acc, held, r, s_j, a_j, lim in zip(theta, vm, q, vl, acceleration, stuck, r_m, s, a_m,
+                                                             limit):
+            v_new = v + h * acc
+            w_new = 0.0 if held else (r + s_j * v_new) / a_j
+            if friction_on and w * w_new < 0.0:
+                w_new = 0.0  # C.1: a sign change within one sub-step stops the motor there
+            if abs(w_new) > lim:  # C.2 velocity limit
+                w_new, clamped = min(max(w_new, -lim), lim), True
+            th_new, x_new = th + h * w_new, x + h * v_new
+            new_theta.append(th_new)
+            new_vm.append(w_new)
+            new_q.append(x_new)
+            new_vl.append(v_new)
+            changes += (th_new - th, w_new - w, x_new - x, v_new - v)
         if clamped:
             self.stats.velocity_clamps += 1
         self._motor_q, self._motor_qd = np.array(new_theta), np.array(new_vm)
         self._link_q, self._link_qd = np.array(new_q), np.array(new_vl)
+        change = max(map(abs, changes))
         return change
 
 
