@@ -171,10 +171,7 @@ def main(args=None) -> int:
     node = None
     try:
         node = BaseSensorsNode()
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor()
-        executor.add_node(node)
-        executor.spin()
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

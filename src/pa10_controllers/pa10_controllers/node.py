@@ -453,10 +453,7 @@ def main(args=None):
     rclpy.init(args=args)
     node = ControllerNode()
     try:
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor()
-        executor.add_node(node)
-        executor.spin()
+        rclpy.spin(node)
     except KeyboardInterrupt:
         pass
     finally:

@@ -440,8 +440,7 @@ def main(args=None) -> int:
     code = 0
     try:
         node = ArmSimNode()
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor()  # one executor: rclpy.spin_once would re-add the node
+        executor = SingleThreadedExecutor()  # one executor: rclpy.spin_once would re-add the node
         executor.add_node(node)
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
