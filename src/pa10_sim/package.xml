@@ -11,6 +11,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>pa10_dynamics</exec_depend>
+  <exec_depend>cuesim_bridge</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

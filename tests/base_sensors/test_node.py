@@ -98,7 +98,7 @@ def test_incomplete_motion_is_dropped_and_counted():
 
 def test_quaternion_of_roll_and_pitch_is_ry_rx():
     x, y, z, w = quaternion_from_roll_pitch(0.3, -0.2)
-    from base_sensors.node import rotation_from_quaternion
+    from cuesim_bridge.kinematics import rotation_from_quaternion
     c, s = math.cos, math.sin
     ry = np.array([[c(-0.2), 0, s(-0.2)], [0, 1, 0], [-s(-0.2), 0, c(-0.2)]])
     rx = np.array([[1, 0, 0], [0, c(0.3), -s(0.3)], [0, s(0.3), c(0.3)]])

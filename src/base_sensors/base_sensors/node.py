@@ -19,6 +19,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from cuesim_bridge.kinematics import rotation_from_quaternion
+
 from base_sensors.sensors import (BaseSensorFilter, BaseSensorReading, SensorConfig, SensorError,
                                   SimulatedAdcSource)
 
@@ -28,19 +30,6 @@ RECORDED_QOS_DEPTH = 10000
 
 # Variance of a yaw angle nobody measured: a uniform distribution over [-pi, pi).
 UNMEASURED_YAW_VARIANCE = math.pi ** 2 / 3.0
-
-
-def rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
-    """(3, 3) rotation matrix of a unit quaternion (normalised here); raises on a zero one."""
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    if not math.isfinite(norm) or norm < 1e-9:
-        raise SensorError(f"quaternion ({x}, {y}, {z}, {w}) is not a rotation")
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def quaternion_from_roll_pitch(roll: float, pitch: float) -> tuple:
@@ -58,7 +47,10 @@ def motion_from_message(msg: MultiDOFJointTrajectory) -> tuple:
                           "points[0].accelerations[0]")
     point = msg.points[0]
     q = point.transforms[0].rotation
-    rotation = rotation_from_quaternion(q.x, q.y, q.z, q.w)
+    try:
+        rotation = rotation_from_quaternion(q.x, q.y, q.z, q.w)
+    except ValueError as error:  # CueSimError
+        raise SensorError(str(error)) from error
     a = point.accelerations[0].linear
     acceleration = np.array([a.x, a.y, a.z])
     if not np.all(np.isfinite(acceleration)):

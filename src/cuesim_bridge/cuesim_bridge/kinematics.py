@@ -26,6 +26,20 @@ def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     ])
 
 
+def rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """(3, 3) rotation matrix of a quaternion (x, y, z, w), normalised here: how the consumers of
+    /platform/motion read its orientation. CueSimError if it is not a rotation (zero, NaN)."""
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if not math.isfinite(norm) or norm < 1e-9:
+        raise CueSimError(f"quaternion ({x}, {y}, {z}, {w}) is not a rotation")
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
 def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of Rz(yaw) Ry(pitch) Rx(roll), w >= 0."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)

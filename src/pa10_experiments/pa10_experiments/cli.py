@@ -15,7 +15,7 @@ SUBCOMMAND_MODULES = (
     "pa10_experiments.param_commands",     # pa10 param get|set|list
     "pa10_experiments.analysis_commands",  # pa10 analyze, pa10 model-eval
     "pa10_experiments.experiment_commands",  # pa10 experiment, pa10 demo
-    "pa10_experiments.campaign_commands",  # pa10 campaign, pa10 report
+    "pa10_experiments.campaign_commands",  # pa10 campaign
     "pa10_experiments.identify_commands",  # pa10 identify friction|motor-inertia|check
     "pa10_experiments.report_commands",    # pa10 model-eval, pa10 report
 )

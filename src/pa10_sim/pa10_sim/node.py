@@ -36,6 +36,8 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from cuesim_bridge.kinematics import rotation_from_quaternion
+
 from pa10_sim.plant import EFFECTS, ArmCommand, ArmPlant, PlantConfig, PlantError
 
 # History depth of every publisher the recorder records: reliable delivery to a recorder that
@@ -52,19 +54,6 @@ DISCOVERY_SETTLE_S = 0.5   # extra wait once every peer is discovered, so both e
 # Wall-clock wait for /platform/motion before /clock t_k is sent again; longer than the emulator's
 # own wait for a late platform command, so it only fires when a tick was really lost.
 CLOCK_RESEND_S = 3.0
-
-
-def rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
-    """(3, 3) rotation matrix of a quaternion (normalised here); PlantError if it is not one."""
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    if not math.isfinite(norm) or norm < 1e-9:
-        raise PlantError(f"quaternion ({x}, {y}, {z}, {w}) is not a rotation")
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def stamp_ns(stamp) -> int:
