@@ -13,7 +13,7 @@ import sys
 SUBCOMMAND_MODULES = (
     "pa10_experiments.bag_commands",       # pa10 bag info|play|recover|record
     "pa10_experiments.param_commands",     # pa10 param get|set|list
-    "pa10_experiments.analysis_commands",  # pa10 analyze, pa10 model-eval
+    "pa10_experiments.analysis_commands",  # pa10 analyze
     "pa10_experiments.experiment_commands",  # pa10 experiment, pa10 demo
     "pa10_experiments.campaign_commands",  # pa10 campaign
     "pa10_experiments.identify_commands",  # pa10 identify friction|motor-inertia|check
@@ -28,13 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module_name in SUBCOMMAND_MODULES:
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as error:
-            if error.name != module_name:  # a real import failure inside the module: loud
-                raise
-            continue  # that capability is not installed in this tree
-        module.register(subparsers)
+        importlib.import_module(module_name).register(subparsers)
     return parser
 
 
