@@ -40,6 +40,8 @@ def _run_once(graph_factory, ports, ticks):
         graph.spin_until(lambda: graph.helper.count_publishers("/platform/state") >= 1
                          and graph.clock.get_subscription_count() >= 2, timeout=30.0)
         graph.run(ticks)
+        # the measured poses come back over UDP asynchronously: let the last ones arrive
+        graph.spin_until(lambda: len(graph.state) >= 15, timeout=10.0)
         motion = np.array([[*(getattr(m.points[0].transforms[0].translation, a) for a in "xyz"),
                             *(getattr(m.points[0].transforms[0].rotation, a) for a in "xyzw"),
                             *(getattr(m.points[0].accelerations[0].angular, a) for a in "xyz")]
