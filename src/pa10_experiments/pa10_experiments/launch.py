@@ -17,8 +17,15 @@ from pathlib import Path
 import yaml
 
 
-class LaunchError(RuntimeError):
-    """A node process that could not start, died, or would not stop."""
+def _die_with_the_launcher() -> None:
+    """In the child, before exec: get SIGTERM when the launcher dies, even by SIGKILL (Linux), so
+    no node outlives the experiment that started it."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # not Linux: the launcher's own stop_all still ends every node it started
 
 
 @dataclass
@@ -74,7 +81,7 @@ class ProcessGroup:
         log = open(self.log_dir / f"{spec.name}.log", "wb")
         self._logs[spec.name] = log
         process = subprocess.Popen(spec.command(params_file), stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                                   start_new_session=True)
+                                   start_new_session=True, preexec_fn=_die_with_the_launcher)
         self.processes[spec.name] = process
         return process
 

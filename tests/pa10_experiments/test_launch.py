@@ -1,0 +1,47 @@
+"""The process launcher behind `pa10 experiment`: command lines, and no orphans."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from pa10_experiments.launch import NodeSpec
+
+
+def test_a_node_command_is_its_console_script_with_ros_arguments(tmp_path):
+    spec = NodeSpec("pa10_sim", "pa10_sim.node:main", "/pa10", {"seed": 3}, {"command": "/x/command"})
+    cmd = spec.command(tmp_path / "p.yaml")
+    assert cmd[:2] == [sys.executable, "-c"] and "from pa10_sim.node import main" in cmd[2]
+    assert cmd[3:] == ["--ros-args", "-r", "__node:=pa10_sim", "-r", "__ns:=/pa10", "-r", "command:=/x/command",
+                       "--params-file", str(tmp_path / "p.yaml")]
+    assert spec.fully_qualified_name == "/pa10/pa10_sim"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    return "\nState:\tZ" not in state  # a zombie has exited already
+
+
+def test_nodes_do_not_outlive_a_launcher_killed_with_sigkill(tmp_path):
+    script = (
+        "import sys, time\n"
+        "from pa10_experiments.launch import NodeSpec, ProcessGroup\n"
+        f"group = ProcessGroup([], {str(tmp_path)!r})\n"
+        "process = group.start(NodeSpec('pa10_sim', 'pa10_sim.node:main', '/pa10', {'startup_timeout': 120.0}))\n"
+        "print(process.pid, flush=True)\n"
+        "time.sleep(120)\n"
+    )
+    launcher = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    child = int(launcher.stdout.readline())
+    time.sleep(1.0)
+    assert _alive(child)
+    os.kill(launcher.pid, signal.SIGKILL)
+    launcher.wait()
+    deadline = time.monotonic() + 20.0
+    while _alive(child) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _alive(child), "the node outlived its launcher"
