@@ -14,7 +14,7 @@ from pa10_experiments.report import (VERDICTS, ReportError, ReportInputs, claim_
 
 JOINTS = ("S1", "S2", "E1", "E2", "W1", "W2")
 # claims that cannot be computed from the lab's runs (their reason is in the report)
-NOT_COMPUTABLE = {"8.4.3-convergence"}
+NOT_COMPUTABLE = set()  # every claim can now be computed (8.4.3 runs its own experiments)
 
 
 def test_ratio_verdict_compares_effects_on_a_log_scale():
@@ -83,13 +83,21 @@ def test_model_variant_ordering_claim_from_hand_made_tables():
 
 
 def test_missing_runs_are_not_evaluated_naming_the_run():
-    claims = evaluate_claims(ReportInputs([], {}, 20.0, 0))
+    claims = evaluate_claims(ReportInputs([], {}, 0.6, 0))
     assert [c.key for c in claims] == list(claim_keys())
-    assert all(c.verdict == "not evaluated" and c.measured == "-" for c in claims)
+    # every claim but the convergence one (which runs its own short experiments) needs the campaign
+    others = [c for c in claims if c.key != "8.4.3-convergence"]
+    assert all(c.verdict == "not evaluated" and c.measured == "-" for c in others)
+    assert "too short to converge" in _claim(claims, "8.4.3-convergence").why
     assert "no run PD / sin_r1p2_pi2 / ssine" in _claim(claims, "8.4.1-pd-vs-grv-frc").why
     assert "no model evaluation sine / zero" in _claim(claims, "fig5.4-gravity").why
-    text = render_report(ReportInputs([], {}, 20.0, 0), claims)
-    assert f"0 reproduced, 0 partly, 0 not reproduced, {len(claims)} not evaluated" in text
+    text = render_report(ReportInputs([], {}, 0.6, 0), claims)
+    assert f"0 reproduced, 0 partly, 1 not reproduced, {len(claims) - 1} not evaluated" in text
+
+
+def test_the_adaptive_estimate_converges_as_in_figs_8_10_to_8_13():
+    claim = _claim(evaluate_claims(ReportInputs([], {}, 20.0, 0)), "8.4.3-convergence")
+    assert claim.verdict == "reproduced", claim
 
 
 def test_report_configs_cover_every_claims_runs():

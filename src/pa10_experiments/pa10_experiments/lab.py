@@ -62,7 +62,10 @@ class ExperimentConfig:
     arm: reference trajectory (ssine, sine, sstep, dstep, asinestep, hold); arm_joint: the
     stepping joint of asinestep; platform: disturbance trajectory of cuesim_bridge; duration_s:
     simulated seconds; seed: every noise; plant_effects: the plant's effects switched on (names of
-    pa10_sim.EFFECTS, None = the documented defaults, () = a clean plant).
+    pa10_sim.EFFECTS, None = the documented defaults, () = a clean plant); controller_params:
+    (name, value) pairs overriding the law's thesis defaults (ControllerConfig fields, e.g.
+    ("adaptation_start_mps2", (5.66, -5.66, -5.66)), the deliberately wrong start of Figs. 8.10-8.13),
+    which the graph passes as the controller node's parameters of the same names.
     """
 
     controller: str = "grv_frc_PD"
@@ -73,6 +76,7 @@ class ExperimentConfig:
     arm_joint: str = "E1"
     plant_effects: tuple | None = None
     name: str = ""
+    controller_params: tuple = ()
 
     def __post_init__(self):
         try:
@@ -91,6 +95,14 @@ class ExperimentConfig:
             for effect in effects:
                 _choose("plant effect", effect, EFFECTS)
             object.__setattr__(self, "plant_effects", effects)
+        params = tuple(sorted((str(k), tuple(v) if isinstance(v, (list, tuple, np.ndarray)) else v)
+                              for k, v in dict(self.controller_params).items()))
+        object.__setattr__(self, "controller_params", params)
+        if params:
+            try:
+                make_controller(self.controller, **dict(params))
+            except (TypeError, ValueError) as error:
+                raise ExperimentError(f"controller_params {dict(params)}: {error}") from error
         if not self.name:
             object.__setattr__(self, "name", f"{self.controller}__{self.platform}__{self.arm}__s{self.seed}")
 
@@ -110,6 +122,7 @@ class ExperimentConfig:
         d["duration"] = d.pop("duration_s")
         d["plant"] = {"effects": list(self.plant_config().active_effects())}
         d.pop("plant_effects")
+        d["controller_params"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.controller_params}
         return d
 
     @classmethod
@@ -117,7 +130,8 @@ class ExperimentConfig:
         effects = d.get("plant", {}).get("effects")
         return cls(controller=d["controller"], arm=d["arm"], platform=d["platform"],
                    duration_s=float(d["duration"]), seed=int(d["seed"]), arm_joint=d.get("arm_joint", "E1"),
-                   plant_effects=None if effects is None else tuple(effects), name=d.get("name", ""))
+                   plant_effects=None if effects is None else tuple(effects), name=d.get("name", ""),
+                   controller_params=tuple(d.get("controller_params", {}).items()))
 
 
 @dataclass
@@ -148,7 +162,8 @@ def build_parts(config: ExperimentConfig, model: PA10Model | None = None) -> Lab
     data = load_data()
     reference = make_trajectory(config.arm, joint=config.arm_joint, q0_rad=plant.measure().position,
                                 ramp_time_s=float(data["trajectories"]["ramp_time_s"]))
-    law = LawSwitch(make_controller(config.controller, model, reference), float(data["switching"]["blend_time_s"]))
+    law = LawSwitch(make_controller(config.controller, model, reference, **dict(config.controller_params)),
+                    float(data["switching"]["blend_time_s"]))
     return LabParts(model, plant, commander, emulator, sensors, law, round(SEND_AHEAD_S * NS_PER_S))
 
 
@@ -219,7 +234,8 @@ def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_po
     return [
         NodeSpec("pa10_controller", "pa10_controllers.node:main", "/pa10",
                  {**sim_time, "controller": config.controller, "trajectory": config.arm,
-                  "trajectory_joint": config.arm_joint}),
+                  "trajectory_joint": config.arm_joint,
+                  **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}}),
         NodeSpec("base_sensors", "base_sensors.node:main", "/base",
                  {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET}),
         NodeSpec("cuesim_emulator", "cuesim_bridge.emulator_node:main", "/platform",

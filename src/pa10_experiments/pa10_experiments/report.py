@@ -584,8 +584,31 @@ def _velocities(r: _Results):
         "\"The gravity estimates reach the actual values within 1.5 s for the sine trajectory and within 1.8 s for "
         "the ssine\" (from the wrong start (5.66, -5.66, -5.66))", "1.5 s (sine), 1.8 s (ssine)")
 def _convergence(r: _Results):
-    raise _Missing("the lab's ExperimentConfig has no parameter for a deliberately wrong initial gravity estimate "
-                   "(the adaptive laws start at (0, 0, -g)); needs a lab.py option (lead)")
+    """First time the adaptive estimate comes within tolerance of the true gravity, from the thesis'
+    deliberately wrong start, on a level base (in-process runs of their own: a start option)."""
+    from .lab import ExperimentConfig, run_in_process
+
+    c = _settings()["convergence"]
+    duration = min(float(c["duration_s"]), r.inputs.duration_s)
+    g_true = np.array([0.0, 0.0, -float(c["gravity_mps2"])])
+    times, parts = {}, []
+    for arm, thesis_s in c["thesis_s"].items():
+        config = ExperimentConfig(controller=c["controller"], arm=arm, platform="zero", duration_s=duration,
+                                  seed=r.inputs.seed,
+                                  controller_params=(("adaptation_start_mps2", tuple(c["wrong_start_mps2"])),))
+        run = run_in_process(config)
+        inside = np.linalg.norm(run.gravity_estimate - g_true, axis=1) < float(c["tolerance_mps2"])
+        times[arm] = float(run.gravity_stamp_s[np.argmax(inside)]) if inside.any() else math.inf
+        parts.append(f"{arm} {times[arm]:.2f} s" if inside.any() else f"{arm} not within {duration:g} s")
+    factor = float(_settings()["effect_tolerance_factor"])
+    within = [1.0 / factor <= times[a] / t <= factor for a, t in c["thesis_s"].items() if math.isfinite(times[a])]
+    verdict = ("reproduced" if len(within) == len(times) and all(within)
+               else "partly" if any(within) else "not reproduced")
+    why = ("" if verdict == "reproduced" else
+           f"a run of {duration:g} s is too short to converge" if not any(math.isfinite(t) for t in times.values())
+           else "the estimate also absorbs the plant's unmodelled payload and mass errors")
+    return (f"{c['controller']} from {tuple(c['wrong_start_mps2'])}, first within {c['tolerance_mps2']} m/s^2: "
+            + ", ".join(parts), verdict, why)
 
 
 def evaluate_claims(inputs: ReportInputs) -> list[Claim]:

@@ -93,6 +93,14 @@ report:
   # 7.4.1) read as: within this relative change of the reference.
   negligible_relative_change: 0.25
   # Thesis numbers quoted by the claims (section and figure in each claim's text in report.py).
+  # 8.4.3, Figs. 8.10-8.13: the adaptive estimate from a deliberately wrong start of length g.
+  convergence:
+    controller: W-B_FULL_adap
+    wrong_start_mps2: [5.66, -5.66, -5.66]   # section 8.4.3
+    gravity_mps2: 9.81
+    tolerance_mps2: 1.0                      # "reach the actual values": within 1 m/s^2 (ours)
+    duration_s: 4.0
+    thesis_s: {sine: 1.5, ssine: 1.8}        # "within 1.5 s for the sine ... within 1.8 s for the ssine"
   thesis:
     pd_over_grv_frc_pd: 10.0          # 8.4.1 beside Fig. 8.5: "the error reduces ten-fold"
     grv_frc_pd_over_s_rp: 1.4286      # "further reduces by approximately 30%": 1 / (1 - 0.3)
