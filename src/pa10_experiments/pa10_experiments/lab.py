@@ -120,14 +120,16 @@ class ExperimentConfig:
         """The configuration a bag stores (`/experiment/config`), JSON-friendly."""
         d = dataclasses.asdict(self)
         d["duration"] = d.pop("duration_s")
-        d["plant"] = {"effects": list(self.plant_config().active_effects())}
+        d["plant"] = {"effects": list(self.plant_config().active_effects()),
+                      "defaults": self.plant_effects is None}
         d.pop("plant_effects")
         d["controller_params"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.controller_params}
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "ExperimentConfig":
-        effects = d.get("plant", {}).get("effects")
+        plant = d.get("plant", {})
+        effects = None if plant.get("defaults", True) else plant.get("effects")
         return cls(controller=d["controller"], arm=d["arm"], platform=d["platform"],
                    duration_s=float(d["duration"]), seed=int(d["seed"]), arm_joint=d.get("arm_joint", "E1"),
                    plant_effects=None if effects is None else tuple(effects), name=d.get("name", ""),

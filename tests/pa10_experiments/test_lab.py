@@ -1,0 +1,25 @@
+"""ExperimentConfig: one description for the in-process lab and the graph."""
+import pytest
+
+from pa10_experiments.lab import ExperimentConfig, ExperimentError, graph_nodes
+
+WRONG_START = (5.66, -5.66, -5.66)
+
+
+def test_controller_parameters_reach_the_graph_nodes_and_the_bag_config():
+    config = ExperimentConfig(controller="W-B_FULL_adap", platform="sin_r2p0",
+                              controller_params=(("adaptation_start_mps2", WRONG_START),), seed=4)
+    nodes = {n.name: n for n in graph_nodes(config)}
+    assert nodes["pa10_controller"].parameters["adaptation_start_mps2"] == list(WRONG_START)
+    assert nodes["pa10_controller"].parameters["controller"] == "W-B_FULL_adap"
+    assert nodes["base_sensors"].parameters["seed"] == 5 and nodes["pa10_sim"].parameters["seed"] == 4
+    assert config.to_dict()["controller_params"] == {"adaptation_start_mps2": list(WRONG_START)}
+    assert ExperimentConfig.from_dict(config.to_dict()) == config
+
+
+def test_aliases_are_stored_canonical_and_unknown_names_list_the_valid_ones():
+    assert ExperimentConfig(controller="PD+grav+frict").controller == "grv_frc_PD"
+    with pytest.raises(ExperimentError, match="valid: .*sin_r0p2"):
+        ExperimentConfig(platform="sin_r9p9")
+    with pytest.raises(ExperimentError, match="unknown controller parameter.*kp_motr"):
+        ExperimentConfig(controller="PD", controller_params=(("kp_motr", 1.0),))
