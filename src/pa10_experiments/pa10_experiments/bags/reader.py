@@ -25,8 +25,18 @@ from .settings import load_settings
 from .writer import METADATA_FILE
 
 
+class _StampedSeries:
+    """A decoded topic: `stamp_ns` (N,) header stamps in ns; `stamp_s` the same in seconds."""
+
+    stamp_ns: np.ndarray
+
+    @property
+    def stamp_s(self) -> np.ndarray:
+        return self.stamp_ns * 1e-9
+
+
 @dataclass(frozen=True)
-class JointStateSeries:
+class JointStateSeries(_StampedSeries):
     """A sensor_msgs/JointState topic: stamps [s] (header, sim time), arrays (N, joints).
 
     Empty fields (e.g. no effort on /pa10/reference) are arrays of shape (N, 0).
@@ -39,13 +49,9 @@ class JointStateSeries:
     velocity: np.ndarray
     effort: np.ndarray
 
-    @property
-    def stamp_s(self) -> np.ndarray:
-        return self.stamp_ns * 1e-9
-
 
 @dataclass(frozen=True)
-class Vector3Series:
+class Vector3Series(_StampedSeries):
     """A geometry_msgs/Vector3Stamped topic: stamps [s], vectors (N, 3) in `frame_id`."""
 
     topic: str
@@ -53,13 +59,9 @@ class Vector3Series:
     vector: np.ndarray
     frame_id: str
 
-    @property
-    def stamp_s(self) -> np.ndarray:
-        return self.stamp_ns * 1e-9
-
 
 @dataclass(frozen=True)
-class ImuSeries:
+class ImuSeries(_StampedSeries):
     """A sensor_msgs/Imu topic: stamps [s], linear_acceleration (N, 3) m/s^2, orientation (N, 4) xyzw."""
 
     topic: str
@@ -67,10 +69,6 @@ class ImuSeries:
     linear_acceleration: np.ndarray
     orientation_xyzw: np.ndarray
     frame_id: str
-
-    @property
-    def stamp_s(self) -> np.ndarray:
-        return self.stamp_ns * 1e-9
 
 
 def _decode_joint_states_vectorised(topic: str, raws: list[bytes]) -> JointStateSeries | None:
