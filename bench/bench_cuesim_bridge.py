@@ -13,6 +13,9 @@ from common import per_call_us, write_table
 
 from cuesim_bridge import (EnvelopeLimiter, PlatformEmulator, PlatformMotion, decode_command, encode_command,
                            make_platform_trajectory)
+from cuesim_bridge.kinematics import (angular_acceleration_in_world, angular_velocity_in_world,
+                                      quaternion_from_rpy, rotation_from_rpy)
+from pa10_dynamics import BaseMotion
 
 POSE = np.array([0.01, -0.02, 0.03, 0.1, -0.2, 0.05])
 
@@ -63,6 +66,22 @@ def main():
                  f"bare 4x4 @ 4x6 propagation: {floor:.2f}", f"{target / floor:.1f}"])
     target = per_call_us(lambda: PlatformMotion.from_pose(0, POSE, POSE, POSE))
     rows.append(["PlatformMotion.from_pose (checked; motion() uses the unchecked build)", f"{target:.2f}", "", ""])
+    # What motion() pays for the world-frame form, next to the kinematics functions it fuses
+    # (rotation, quaternion, angular velocity and acceleration, each with its own sines and arrays).
+    rpy = POSE[3:].tolist()
+    floor = per_call_us(lambda: (rotation_from_rpy(*rpy), quaternion_from_rpy(*rpy),
+                                 angular_velocity_in_world(rpy, rpy), angular_acceleration_in_world(rpy, rpy, rpy)))
+    target = per_call_us(lambda: PlatformMotion._build(0, POSE, POSE, POSE))
+    rows.append(["PlatformMotion._build (unchecked, fused trigonometry)", f"{target:.2f}",
+                 f"the four kinematics calls alone: {floor:.2f}", f"{target / floor:.1f}"])
+    motion = PlatformMotion.from_pose(0, POSE, POSE, POSE)
+    args = (motion.rotation_platform_in_world, motion.position_platform_in_world, motion.linear_velocity_in_world,
+            motion.angular_velocity_in_world, motion.linear_acceleration_in_world,
+            motion.angular_acceleration_in_world)
+    floor = per_call_us(lambda: [np.array([1.0, 2.0, 3.0]) for _ in range(3)])
+    target = per_call_us(lambda: BaseMotion.from_platform(*args, offset_x=0.1))
+    rows.append(["BaseMotion.from_platform of an emulator motion (the lab's arm-base motion, checked)",
+                 f"{target:.2f}", f"its three result arrays alone: {floor:.2f}", f"{target / floor:.1f}"])
 
     limiter = EnvelopeLimiter()
     limit = limiter.envelope.position_limit

@@ -1,11 +1,14 @@
-"""The whole graph (six processes over DDS) and the campaign, each next to its baseline.
+"""The whole graph (six processes over DDS), next to its baselines, in one run.
 
 - lockstep speed: simulated seconds per wall second of the run phase (first to last recorded
   state), target >= 1x; baseline: the same experiment in one process (lab.run_in_process);
-- real-time mode: cycles whose wall period overran 2 ms (pa10_sim's deadline_misses), target < 1 %;
-- state-to-command latency at the recorder (command receive time - state receive time) p50/p99,
-  next to a bare rclpy ping-pong of the same JointState between two processes;
-- campaign throughput (runs per minute, simulated s per wall s) with 2 processes next to 1.
+- real-time mode: 2 ms cycles that missed their deadline (pa10_sim's deadline_misses: a state
+  answered more than one period after it went out, or never, and ticks a whole period late),
+  target < 1 %; also the ticks that found the previous answer not there yet (held_ticks) and the
+  loop latency p50 / p99 measured by the sim (state out -> command in);
+- state-to-command latency at the recorder in lockstep (command receive time - state receive time)
+  p50/p99, next to a bare rclpy ping-pong of the same JointState between two processes.
+The campaign's throughput is bench_lab.py (sample) and bench_campaign.py (the whole matrix).
 """
 import json
 import os
@@ -25,11 +28,11 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 from pa10_experiments.bags import read_bag  # noqa: E402
-from pa10_experiments.campaign import make_matrix, run_campaign  # noqa: E402
 from pa10_experiments.experiment_commands import run_graph_experiment  # noqa: E402
 from pa10_experiments.lab import ExperimentConfig, run_in_process  # noqa: E402
 
-DURATION = 6.0
+DURATION = 10.0
+REPEATS = 3
 CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=DURATION)
 
 PING_PONG = textwrap.dedent("""
@@ -96,32 +99,34 @@ def main():
     start = time.perf_counter()
     run_in_process(CONFIG)
     in_process = time.perf_counter() - start
-    phase, _, latency, states = graph_run(False, out)
-    rt_phase, rt_counters, _, rt_states = graph_run(True, out)
+    lockstep = [graph_run(False, out) for _ in range(REPEATS)]
+    realtime = [graph_run(True, out) for _ in range(REPEATS)]
     one_way = ping_pong()
-    misses = rt_counters.get("deadline_misses", float("nan"))
-    configs = make_matrix(["PD", "grv_frc_PD_s_acc", "W-B_FULL_adap", "PA10_vel"], ["zero", "sin_r0p2"], ["sine"], 5.0, 0)
-    timings = {}
-    for jobs in (1, 2):
-        start = time.perf_counter()
-        run_campaign(configs, jobs=jobs, progress=False)
-        timings[jobs] = time.perf_counter() - start
-    simulated = len(configs) * 5.0
-    full_matrix_min = 546 * 20.0 / (simulated / timings[2]) / 60.0
+    speeds = sorted(DURATION / phase for phase, *_ in lockstep)
+    latency = np.concatenate([run[2] for run in lockstep])
+    cycles = sum(run[3] for run in realtime)
+    misses = [run[1].get("deadline_misses", 0) for run in realtime]
+    held = sum(run[1].get("held_ticks", 0) for run in realtime)
+    loop = [(run[1].get("loop_latency_p50_us", 0), run[1].get("loop_latency_p99_us", 0)) for run in realtime]
     rows = [
-        ["lockstep graph, 6 processes", f"{DURATION / phase:.2f}x real time ({states} states in {phase:.1f} s)",
-         "in-process lab, same run", f"{DURATION / in_process:.2f}x real time", ">= 1x"],
-        ["real-time mode: cycles over their 2 ms deadline", f"{misses} of {rt_states} ({100 * misses / max(rt_states, 1):.2f} %)",
-         "", "", "< 1 %"],
+        ["lockstep graph, 6 processes", f"{speeds[len(speeds) // 2]:.2f}x real time (median of {REPEATS}; "
+         f"{speeds[0]:.2f}-{speeds[-1]:.2f})", "in-process lab, same run", f"{DURATION / in_process:.2f}x real time",
+         ">= 1x"],
+        ["real-time mode: cycles that missed their 2 ms deadline",
+         f"{sum(misses)} of {cycles} ({100 * sum(misses) / max(cycles, 1):.2f} %; per run {misses})", "", "", "< 1 %"],
+        ["real-time mode: ticks that held the older command (answer not there yet)",
+         f"{held} of {cycles} ({100 * held / max(cycles, 1):.2f} %)", "", "", ""],
+        ["real-time mode: loop latency p50 / p99 (sim: state out -> command in)",
+         "; ".join(f"{p50 / 1e3:.2f} / {p99 / 1e3:.2f} ms" for p50, p99 in loop), "", "", "< 2 ms"],
         ["state-to-command latency p50 / p99 (lockstep, at the recorder)",
          f"{1e3 * np.percentile(latency, 50):.2f} / {1e3 * np.percentile(latency, 99):.2f} ms",
          "bare rclpy JointState one-way p50 / p99", f"{1e3 * np.percentile(one_way, 50):.2f} / {1e3 * np.percentile(one_way, 99):.2f} ms", ""],
-        [f"campaign, {len(configs)} runs x 5 s, 2 processes", f"{60 * len(configs) / timings[2]:.1f} runs/min, {simulated / timings[2]:.1f} sim s per s",
-         "same, 1 process", f"{60 * len(configs) / timings[1]:.1f} runs/min, {simulated / timings[1]:.1f} sim s per s",
-         f"546 x 20 s < 10 min (extrapolated: {full_matrix_min:.0f} min)"],
     ]
-    write_table("graph", "The ROS graph and the campaign", ["measure", "value", "baseline", "baseline value", "target"], rows,
-                "The real-time row counts pa10_sim's deadline_misses (a tick later than one period after its schedule).")
+    write_table("graph", "The ROS graph: lockstep speed, real-time deadlines, latency",
+                ["measure", "value", "baseline", "baseline value", "target"], rows,
+                f"{CONFIG.name}, {DURATION:g} s per run, {REPEATS} runs per mode. The real-time rows come from "
+                "pa10_sim's counters (its log): deadline_misses = late_answers (a state answered more than one "
+                "period after it went out, or never) + overruns (a tick a whole period late).")
 
 
 if __name__ == "__main__":

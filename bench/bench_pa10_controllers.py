@@ -81,6 +81,19 @@ def main():
         target = 100.0 if model_based else 20.0
         rows.append((name, "model-based" if model_based else "model-free", us, target))
 
+    # The call the lab and the node make: LawSwitch.compute (no blend running) around the law.
+    switch_rows = []
+    for name in ("PD", "PID", "sat_sl", "grv_frc_PD_s_acc"):
+        switch = pc.LawSwitch(pc.make_controller(name, model, traj), 0.5)
+
+        def restart(switch=switch):
+            switch.active.reset()
+
+        def switched(t, q, qd, switch=switch):
+            switch.compute(t, q, qd, **sensors)
+        switch_rows.append((name, per_call_us(switched, timed, setup=restart),
+                            next(us for law, _, us, _ in rows if law == name)))
+
     lines = [
         "# pa10_controllers: per-cycle compute time",
         "",
@@ -100,6 +113,9 @@ def main():
               f"| bare numpy PD of the same gains (trajectory sample + clip) | {baseline_pd:.1f} |",
               f"| one pinocchio.rnea on the PA10 model | {baseline_rnea:.1f} |"]
     lines += [f"| {call} | {us:.1f} |" for call, us in dynamics.items()]
+    lines += ["", "LawSwitch.compute (what the lab and the controller node call, no blend running), same run:", "",
+              "| law | LawSwitch.compute us | Controller.compute us | switch overhead us |", "|---|---:|---:|---:|"]
+    lines += [f"| {name} | {us:.1f} | {law_us:.1f} | {us - law_us:.1f} |" for name, us, law_us in switch_rows]
     worst_free = max(us for _, kind, us, _ in rows if kind == "model-free")
     worst_model = max(us for _, kind, us, _ in rows if kind == "model-based")
     lines += ["", f"Slowest model-free law: {worst_free:.1f} us (target 20); slowest model-based law: "

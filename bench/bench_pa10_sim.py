@@ -2,7 +2,8 @@
 
 Targets next to their baselines, in one run: the plant step (clean and default effects, fixed and
 moving base, torque and velocity mode) next to one bare ``PA10Model.forward_dynamics`` call (a
-plant step makes 4 sub-steps, each about one forward-dynamics worth of model calls); the base
+plant step makes one rnea + one crba for its rigid-body terms and 2 sub-steps on Python floats,
+about two forward-dynamics worth of work); the base
 sensor read per 2 ms (observe + 2 ADC samples + moving average) next to a bare numpy mean of a
 16 x 5 buffer. Writes bench/results/pa10_sim.md. Not a test: nothing here asserts on time.
 """
@@ -149,7 +150,7 @@ def lab_cycle_rows(seconds: float = 2.0) -> list:
         samples.append((t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t5 - t0))
     median = np.median(np.array(samples), axis=0) * 1e6
     names = ("platform commander + emulator", "base sensors observe + read", "BaseMotion.from_platform + measure",
-             "controller (LawSwitch.compute)", "plant.step (command, midpoint base, 4 sub-steps)")
+             "controller (LawSwitch.compute)", "plant.step (command, midpoint base, 2 sub-steps)")
     return ([(f"lab cycle, median: {name}", us) for name, us in zip(names, median[:5])]
             + [("lab cycle, median: all of one cycle", median[5])])
 

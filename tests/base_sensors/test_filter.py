@@ -70,3 +70,46 @@ def test_misuse_is_refused():
         BaseSensorFilter(object())
     with pytest.raises(SensorError, match="moving_average_samples"):
         BaseSensorFilter(ScriptedAdc(ramp), moving_average_samples=0)
+
+
+class NumpyRingFilter:
+    """The filter as a numpy ring buffer with np.add.reduce (the array form the Python-float
+    running sums replace): what every served reading must equal, bit for bit."""
+
+    def __init__(self, config, offset, n_avg=16):
+        self.config, self.offset, self.buffer, self.row = config, offset, np.zeros((n_avg, 5)), 0
+
+    def push_codes(self, codes):
+        for row in self.config.decode(np.asarray(codes).reshape(-1, 5)) + self.offset:
+            self.buffer[self.row] = row
+            self.row = (self.row + 1) % len(self.buffer)
+
+    def mean(self):
+        return np.add.reduce(self.buffer, axis=0) / len(self.buffer)
+
+
+def test_served_mean_is_the_array_mean_bit_for_bit_over_many_reads():
+    rng = np.random.default_rng(3)
+    table = rng.integers(0, 2 ** 14, size=(6000, 5))
+    source = ScriptedAdc(lambda i: table[i + 1000].tolist())
+    filt = BaseSensorFilter(source)
+    offset = filt.calibrate(-0.001)
+    reference = NumpyRingFilter(source.config, offset)
+    reference.push_codes([table[i + 1000] for i in range(-16, 0)])
+    last = -1
+    for k in range(1, 1500):
+        t = 0.002 * k + (0.001 if k % 7 == 0 else 0.0)   # mostly 2 samples a read, sometimes 3 or 1
+        reading = filt.read(t)
+        now = round(t * 1000)
+        reference.push_codes([table[i + 1000] for i in range(last + 1, now + 1)])
+        last = now
+        mean = reference.mean()
+        assert reading.specific_force_platform.tolist() == mean[:3].tolist()
+        assert (reading.roll_rad, reading.pitch_rad) == (mean[3], mean[4])
+
+
+def test_a_source_with_only_acquire_feeds_the_filter_through_acquire_rows():
+    source = ScriptedAdc(ramp)
+    last, rows = source.acquire_rows(-0.995)
+    assert last == -995 and rows == [ramp(i) for i in range(-1000, -994)]
+    assert source.acquire_rows(-0.995) == (None, [])

@@ -168,3 +168,26 @@ def test_samples_are_the_interpolated_lagged_truth_drawn_call_by_call():
         values += bias + rng.normal(0.0, 1.0, values.shape) * config.noise_std
         np.testing.assert_array_equal(source.acquire(t).codes, config.encode(values))
         previous = (t, truth)
+
+
+def test_codes_do_not_depend_on_how_the_samples_are_acquired():
+    """The noise comes from one stream drawn in blocks: acquiring sample by sample, two at a time
+    or all at once gives the same codes (and acquire_rows the same as acquire)."""
+    config = SensorConfig.load()
+
+    def source():
+        s = SimulatedAdcSource(np.random.default_rng(11), config)
+        for k in range(400):
+            s.observe(0.005 * k, rot_x(0.2 * math.sin(k / 30)), np.array([0.1 * k % 3, 0.0, -0.5]))
+        return s
+
+    until, last = 0.005 * 399, 1995                  # the newest sample: index 1995 (t = 1.995 s)
+    all_at_once = source().acquire(until)
+    one_by_one, pairs = source(), source()
+    singles = np.concatenate([one_by_one.acquire(i / 1000).codes for i in range(-1000, last + 1)])
+    by_rows = [row for k in range(-500, last // 2 + 1) for row in pairs.acquire_rows(k / 500)[1]]
+    by_rows += pairs.acquire_rows(until)[1]
+    assert all_at_once.index.tolist() == list(range(-1000, last + 1))
+    np.testing.assert_array_equal(singles, all_at_once.codes)
+    np.testing.assert_array_equal(np.array(by_rows), all_at_once.codes)
+    assert SimulatedAdcSource.NOISE_BLOCK_SAMPLES < len(by_rows)  # several noise blocks were drawn

@@ -26,6 +26,20 @@ def _roll(msg):
     return rpy_from_quaternion(q.x, q.y, q.z, q.w)[0]
 
 
+def assert_motion_is_the_in_process_one(messages, bag):
+    """/platform/motion messages k = 0, 1, ... equal, bit for bit, the in-process commander and
+    emulator replaying `bag` (commander.py docstring)."""
+    commander, platform = PlatformCommander(load_bag_trajectory(bag)), PlatformEmulator()
+    for k, message in enumerate(messages):
+        for command in commander.due(k * DT_NS + 30_000_000):
+            platform.command(command.stamp_ns / 1e9, command.result.pose)
+        expected = platform.motion(k * DT_NS / 1e9)
+        rotation = message.points[0].transforms[0].rotation
+        assert [rotation.x, rotation.y, rotation.z, rotation.w] == expected.quaternion_xyzw.tolist()
+        angular = message.points[0].accelerations[0].angular
+        assert [angular.x, angular.y, angular.z] == expected.angular_acceleration_in_world.tolist()
+
+
 def test_emulator_drops_foreign_and_malformed_packets_and_publishes_motion_on_clock(graph):
     peer, stranger = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
     try:
@@ -97,15 +111,7 @@ def test_bridge_and_emulator_lockstep_out_of_envelope_replay_is_limited(graph, t
     assert roll.max() <= math.radians(21.0) + 1e-9
     assert not roll[:136].any() and roll[140] > 0.0        # moves at 0.3 s - 0.03 s (queue interpolation)
     # the in-process equivalent (commander.py docstring) gives the same motion, bit for bit
-    commander, platform = PlatformCommander(load_bag_trajectory(bag)), PlatformEmulator()
-    for k, message in enumerate(graph.motion):
-        for command in commander.due(k * DT_NS + 30_000_000):
-            platform.command(command.stamp_ns / 1e9, command.result.pose)
-        expected = platform.motion(k * DT_NS / 1e9)
-        rotation = message.points[0].transforms[0].rotation
-        assert [rotation.x, rotation.y, rotation.z, rotation.w] == expected.quaternion_xyzw.tolist()
-        angular = message.points[0].accelerations[0].angular
-        assert [angular.x, angular.y, angular.z] == expected.angular_acceleration_in_world.tolist()
+    assert_motion_is_the_in_process_one(graph.motion, bag)
     # the measured pose read back over UDP is what the platform did at that stamp
     assert len(graph.state) >= 15
     by_stamp = {rclpy.time.Time.from_msg(m.header.stamp).nanoseconds: _roll(m) for m in graph.motion}
@@ -113,6 +119,22 @@ def test_bridge_and_emulator_lockstep_out_of_envelope_replay_is_limited(graph, t
         stamp = rclpy.time.Time.from_msg(state.header.stamp).nanoseconds
         o = state.pose.orientation
         assert rpy_from_quaternion(o.x, o.y, o.z, o.w)[0] == pytest.approx(by_stamp[stamp], abs=1e-12)
+
+
+def test_a_leading_emulator_publishes_the_next_ticks_motion_unchanged(graph, tmp_path, bag_writer, free_ports):
+    """lead = one tick: /clock t_k answers motion(t_k+1) (the first tick also t_0), the same values."""
+    samples = [(0.03 * k, np.array([0.0, 0.0, 0.0, 0.1 * math.sin(0.5 * k), 0.0, 0.0])) for k in range(40)]
+    bag = bag_writer(tmp_path / "bag", samples)
+    bridge_port, emulator_port = free_ports(2)
+    graph.add(CueSimEmulatorNode, port=emulator_port, peer_port=bridge_port, command_timeout=5.0,
+              lead=DT_NS / 1e9)
+    graph.add(CueSimBridgeNode, replay_bag=str(bag), port=bridge_port, emulator_port=emulator_port)
+    graph.connect(2)
+    graph.run(300)
+    stamps = [rclpy.time.Time.from_msg(m.header.stamp).nanoseconds for m in graph.motion]
+    assert stamps == [k * DT_NS for k in range(len(stamps))] and len(stamps) >= 301
+    assert_motion_is_the_in_process_one(graph.motion, bag)
+    assert _roll(graph.motion[-1]) != 0.0
 
 
 def test_emulator_waits_for_a_missing_command_then_gives_up(graph, free_ports):

@@ -1,9 +1,11 @@
 """PlatformEmulator: the ~0.4 s motion-queueing lag (Fig. 6.7), limits, determinism, bad input."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from cuesim_bridge import (CueSimError, Envelope, LateCommandError, MotionQueueing, PlatformEmulator,
-                           make_platform_trajectory)
+                           PlatformMotion, make_platform_trajectory)
 
 T = 0.03
 DT = 0.002
@@ -142,3 +144,27 @@ def test_world_frame_fields_of_the_motion():
     np.testing.assert_array_equal(m.linear_velocity_in_world, m.rate[:3])
     assert np.linalg.norm(m.quaternion_xyzw) == pytest.approx(1.0)
     assert m.stamp_s == pytest.approx(3.0 - DT)
+
+
+def test_the_motion_build_is_the_kinematics_functions_bit_for_bit():
+    """PlatformMotion._build fuses rotation_from_rpy, quaternion_from_rpy, angular_velocity_in_world
+    and angular_acceleration_in_world: the very same values."""
+    from cuesim_bridge.kinematics import (angular_acceleration_in_world, angular_velocity_in_world,
+                                          quaternion_from_rpy, rotation_from_rpy)
+
+    rng = np.random.default_rng(2)
+    for _ in range(500):
+        pose, rate, acc = rng.normal(size=6) * 2.0, rng.normal(size=6), rng.normal(size=6) * 3
+        motion = PlatformMotion._build(7, pose, rate, acc)
+        rpy, rpy_rate, rpy_acc = pose[3:].tolist(), rate[3:].tolist(), acc[3:].tolist()
+        expected = {
+            "rotation_platform_in_world": rotation_from_rpy(*rpy), "quaternion_xyzw": quaternion_from_rpy(*rpy),
+            "position_platform_in_world": pose[:3], "linear_velocity_in_world": rate[:3],
+            "angular_velocity_in_world": angular_velocity_in_world(rpy, rpy_rate),
+            "linear_acceleration_in_world": acc[:3],
+            "angular_acceleration_in_world": angular_acceleration_in_world(rpy, rpy_rate, rpy_acc),
+        }
+        for name, value in expected.items():
+            assert getattr(motion, name).tolist() == value.tolist(), name
+        assert motion.pose is pose and motion.rate is rate and motion.acc is acc and motion.stamp_ns == 7
+    assert [f.name for f in dataclasses.fields(PlatformMotion)] == list(vars(motion))  # every field, in order

@@ -183,3 +183,35 @@ def test_safe_torque(model):
     np.testing.assert_array_equal(pc.safe_torque("gravity_hold", model, None), np.zeros(6))
     with pytest.raises(pc.ControllerError, match="gravity_hold"):
         pc.safe_torque("brake", model, q)
+
+
+def test_pd_command_is_the_clipped_feedback_with_exact_saturation_flags(model, trajectory):
+    """The saturation decided on floats: inside the limits the command is the raw feedback itself,
+    outside it is np.clip's value, and the flags name exactly the clipped joints."""
+    law = pc.make_controller("PD", model, trajectory)
+    k = float(model.params.gear_ratio)
+    kp, kd = np.array(pc.load_data()["pid"]["kp_motor"]) * k, np.array(pc.load_data()["pid"]["kd_motor"]) * k
+    limit = np.asarray(model.params.rated_torque, dtype=float)
+    rng = np.random.default_rng(4)
+    clipped_cycles = 0
+    for step in range(60):
+        t = 1.0 + 0.002 * step
+        q_d, qd_d, _ = trajectory.sample(t)
+        q = q_d + rng.normal(0.0, 0.5 if step % 3 == 0 else 0.002, 6)     # every third cycle saturates
+        qd = qd_d + rng.normal(0.0, 0.01, 6)
+        raw = -kp * (q - q_d) + -kd * (qd - qd_d)
+        expected = np.minimum(np.maximum(raw, -limit), limit)
+        r = law.compute(t, q, qd)
+        assert r.torque_nm.tolist() == expected.tolist()
+        assert r.saturated.tolist() == (expected != raw).tolist()
+        clipped_cycles += bool(r.saturated.any())
+    assert 10 <= clipped_cycles <= 30
+
+
+def test_roll_pitch_gravity_is_eq_8_2():
+    source = pc.gravity.RollPitchGravity(9.81)
+    for roll, pitch in ((0.1, -0.05), (-0.4, 0.3), (0.0, 0.0)):
+        g = source.value(None, np.array([roll, pitch]))
+        expected = 9.81 * np.array([np.sin(pitch), -np.sin(roll) * np.cos(pitch), -np.cos(roll) * np.cos(pitch)])
+        assert g.tolist() == expected.tolist()
+        assert source.value(None, [roll, pitch]).tolist() == expected.tolist()

@@ -149,6 +149,25 @@ def test_sim_time_waits_for_the_imu_sample_of_the_same_stamp(rig_factory, model)
     np.testing.assert_allclose((g.x, g.y, g.z), -np.array(force))
 
 
+def test_latest_pairing_answers_at_once_with_the_newest_imu_sample(rig_factory, model):
+    """Real time under sim time (`pa10 experiment --realtime`): no waiting for the same stamp."""
+    rig = rig_factory(use_sim_time=True, controller="grv_frc_PD_s_acc", imu_pairing="latest")
+    force = (0.5, -0.4, 9.7)
+    rig.publish_imu(0.998, (0.0, 0.0, 9.81))
+    rig.publish_imu(0.999, force)                   # the newest before the state
+    rig.spin(0.2)
+    rig.publish_state(1.0, Q0)
+    assert rig.spin_until(lambda: rig.commands)
+    assert stamp_s(rig.commands[-1]) == 1.0
+    np.testing.assert_allclose(rig.commands[-1].effort, model.gravity(Q0, -np.array(force)), atol=1e-9)
+    # a sample stamped after the state (a platform side running ahead) is not the state's
+    rig.publish_imu(1.004, (0.0, 0.0, 9.81))
+    rig.spin(0.2)
+    rig.publish_state(1.002, Q0)
+    assert rig.spin_until(lambda: len(rig.commands) == 2)
+    np.testing.assert_allclose(rig.commands[-1].effort, model.gravity(Q0, -np.array(force)), atol=1e-9)
+
+
 def test_sim_time_imu_timeout_gives_the_safe_command(rig_factory, model):
     rig = rig_factory(use_sim_time=True, controller="W-B_FULL_s_rp", sensor_timeout_s=0.05)
     rig.publish_state(2.0, Q0)
@@ -184,6 +203,7 @@ def test_switching_through_the_parameter_service(rig_factory):
     ({"velocity_filter": "kalman"}, "velocity_filter"),
     ({"state_timeout_s": 20.0}, "state_timeout_s"),
     ({"safe_command": "brake"}, "safe_command"),
+    ({"imu_pairing": "nearest"}, "imu_pairing"),
     ({"controller": "PID", "kp_motor": [-1.0] * 6}, "kp_motor"),
 ])
 def test_bad_names_and_values_are_refused_and_the_law_goes_on(rig_factory, values, fragment):

@@ -66,3 +66,63 @@ def test_fixed_base_is_the_identity():
 def test_bad_input_names_the_argument(call, name):
     with pytest.raises(DynamicsError, match=name):
         call()
+
+
+def _reference_from_cuesim(pose, rate, acc, offset_x):
+    """from_cuesim as the matrix products it is defined by (R = Rz Ry Rx, w = yaw' ez + Rz (pitch' ey
+    + Ry roll' ex), dw by the product rule) and the rigid-body offset of from_platform."""
+    (x, y, z, roll, pitch, yaw), (dr, dp, dy), (ddr, ddp, ddy) = pose, rate[3:], acc[3:]
+    def rz(a): return np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    def ry(a): return np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    def rx(a): return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    ex, ey, ez = np.eye(3)
+    r = rz(yaw) @ ry(pitch) @ rx(roll)
+    inner = dp * ey + ry(pitch) @ ex * dr
+    w = dy * ez + rz(yaw) @ inner
+    d_inner = ddp * ey + ry(pitch) @ ex * ddr + np.cross(dp * ey, ry(pitch) @ ex * dr)
+    dw = ddy * ez + rz(yaw) @ d_inner + np.cross(dy * ez, rz(yaw) @ inner)
+    arm = r @ np.array([offset_x, 0.0, 0.0])
+    return (r, np.array(pose[:3]) + arm, np.array(rate[:3]) + np.cross(w, arm), w,
+            np.array(acc[:3]) + np.cross(dw, arm) + np.cross(w, np.cross(w, arm)), dw)
+
+
+def test_from_cuesim_on_floats_is_the_matrix_product_form():
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        pose, rate, acc = rng.normal(size=6) * 0.5, rng.normal(size=6), rng.normal(size=6) * 4
+        base = BaseMotion.from_cuesim(pose, rate, acc, offset_x=0.3)
+        expected = _reference_from_cuesim(pose, rate, acc, 0.3)
+        for name, value in zip(BaseMotion.__slots__[:6], expected):
+            np.testing.assert_allclose(getattr(base, name), value, rtol=0, atol=1e-13, err_msg=name)
+
+
+def test_from_platform_takes_arrays_unconverted_and_other_inputs_through_the_checks():
+    base = BaseMotion.from_cuesim((0.1, -0.05, 0.02, 0.2, -0.1, 0.3), (0.3, 0.1, -0.2, 0.5, -0.4, 0.2),
+                                  (1.0, -2.0, 0.5, 3.0, 1.0, -2.0), offset_x=0.0)
+    arrays = [getattr(base, name) for name in BaseMotion.__slots__[:6]]
+    fast = BaseMotion.from_platform(*arrays, offset_x=0.25)
+    converted = BaseMotion.from_platform(*[a.tolist() for a in arrays], offset_x=0.25)
+    for name in BaseMotion.__slots__[:6]:
+        assert getattr(fast, name).tolist() == getattr(converted, name).tolist()
+    assert fast.angular_velocity_base_in_world is arrays[3]   # the caller's array, not a copy
+    with pytest.raises(DynamicsError, match="linear_acceleration_in_world"):
+        BaseMotion.from_platform(*arrays[:4], np.array([0.0, np.inf, 0.0]), arrays[5])
+    with pytest.raises(DynamicsError, match="angular_velocity_in_world"):
+        BaseMotion.from_platform(*arrays[:3], np.zeros(2), *arrays[4:])
+
+
+def test_a_frozen_motion_is_read_only_and_shares_one_extrapolation():
+    base = BaseMotion.from_roll_pitch(0.1, -0.2, 0.4, 0.3, -1.5, 2.0)
+    plain = base.extrapolate(0.001)
+    frozen = base.freeze()
+    assert frozen is base and base.frozen
+    with pytest.raises(ValueError, match="read-only"):
+        base.rotation_base_in_world[0, 0] = 1.0
+    later = base.extrapolate(0.001)
+    assert base.extrapolate(0.001) is later and later.frozen    # memoised, read-only too
+    assert base.extrapolate(0.002) is not later                  # another dt: computed again
+    for name in BaseMotion.__slots__[:6]:
+        assert getattr(later, name).tolist() == getattr(plain, name).tolist()
+    with pytest.raises(ValueError, match="read-only"):
+        later.ff_velocity[0] = 1.0
+    assert not BaseMotion.from_roll_pitch(0.1, 0.0).extrapolate(0.001).frozen

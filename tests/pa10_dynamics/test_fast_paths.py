@@ -108,3 +108,18 @@ def test_rotation_check_refuses_a_reflection_and_a_skewed_matrix():
         BaseMotion.from_platform(skewed, zero, zero, zero, zero, zero)
     with pytest.raises(DynamicsError, match="finite"):
         BaseMotion.from_platform(np.full((3, 3), np.nan), zero, zero, zero, zero, zero)
+
+
+@pytest.mark.parametrize("terms", [dict(), dict(coriolis=False), dict(motor_inertia=False)])
+def test_rigid_body_terms_are_the_bias_and_the_mass_matrix(model, terms):
+    switched = model.with_terms(**terms)
+    qd = np.array([0.4, -0.2, 0.3, 0.9, -0.5, 0.7])
+    base = BaseMotion.from_roll_pitch(0.1, -0.2, 0.4, 0.3, -1.5, 2.0)
+    for b in (None, base):
+        bias, inertia = switched.rigid_body_terms(Q, qd, b)
+        np.testing.assert_allclose(bias, switched.inverse_dynamics(Q, qd, np.zeros(6), b), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(inertia, switched.mass_matrix(Q), rtol=1e-12, atol=1e-14)
+        np.testing.assert_array_equal(inertia, inertia.T)
+    bias[:] = 0.0  # fresh arrays: writing them changes nothing the model holds
+    np.testing.assert_allclose(switched.rigid_body_terms(Q, qd, base)[0],
+                               switched.inverse_dynamics(Q, qd, np.zeros(6), base), rtol=1e-12)

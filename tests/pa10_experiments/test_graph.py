@@ -14,10 +14,17 @@ import pytest
 from pa10_experiments.analysis import analyze_run, run_data_from_bag
 from pa10_experiments.bags import read_bag
 from pa10_experiments.experiment_commands import PER_STATE_TOPICS, run_graph_experiment
-from pa10_experiments.lab import ExperimentConfig, run_in_process
+from pa10_experiments.lab import CLOCK_EVERY, EMULATOR_LEAD_PERIODS, ExperimentConfig, run_in_process
 
 CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)
 COMPARED = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/base/imu", "/platform/motion")
+# The platform side leads the arm in lockstep (the emulator's `lead`): its topics also hold the
+# motions, and the base sensors' readings, of t_N+1 .. t_N+lead.
+LEADING = ("/base/imu", "/platform/motion")
+
+
+def expected_count(topic):
+    return CONFIG.steps + 1 + (EMULATOR_LEAD_PERIODS if topic in LEADING else 0)
 
 
 class AfterFirstState:
@@ -56,7 +63,8 @@ def two_runs(tmp_path_factory):
 def test_every_state_is_answered_and_recorded(two_runs):
     outcome = two_runs[0]
     for topic in PER_STATE_TOPICS:
-        assert outcome.counts[topic] == CONFIG.steps + 1, topic
+        assert outcome.counts[topic] == expected_count(topic), topic
+    assert outcome.counts["/clock"] == CONFIG.steps // CLOCK_EVERY + 1   # /clock every CLOCK_EVERY steps
     assert read_bag(outcome.bag).config["controller"] == "grv_frc_PD_s_acc"
 
 
@@ -75,7 +83,7 @@ def test_two_runs_with_one_seed_record_identical_data(two_runs):
     first, second = (read_bag(o.bag) for o in two_runs)
     for topic in COMPARED:
         a, b = _by_stamp(first, topic), _by_stamp(second, topic)
-        assert len(a) == CONFIG.steps + 1, topic
+        assert len(a) == expected_count(topic), topic
         assert a == b, f"{topic} differs between two runs of one seed"
 
 

@@ -15,8 +15,9 @@ def test_friction_needs_exactly_one_source(tmp_path, capsys):
 
 def test_friction_simulate_then_from_its_bags(tmp_path, capsys):
     out, bags = tmp_path / "f.yaml", tmp_path / "bags"
+    # 0.8 s runs: S1's servo loop settles at -0.1 rad/s, past its stiction, in about 0.6 s
     args = ["identify", "friction", "--simulate", "--joints", "S1", "--velocities", "0.1,1.3",
-            "--warmup-s", "0", "--max-run-s", "0.5", "--out", str(out), "--bags", str(bags)]
+            "--warmup-s", "0", "--max-run-s", "0.8", "--out", str(out), "--bags", str(bags)]
     assert main(args) == 0
     err = capsys.readouterr().err
     assert "2 of 4 runs" in err and (tmp_path / "f.png").stat().st_size > 1000

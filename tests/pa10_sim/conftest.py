@@ -19,22 +19,36 @@ RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class FakePlatform(Node):
-    """Answers /clock t with /platform/motion t: roll = amplitude sin(2 pi t / period)."""
+    """Answers /clock t with /platform/motion t: roll = amplitude sin(2 pi t / period). With
+    lead_ns > 0 it answers t with every 2 ms motion up to t + lead_ns not sent yet, as the emulator's
+    ``lead`` does."""
 
-    def __init__(self, context, amplitude=0.1, period=2.0):
+    def __init__(self, context, amplitude=0.1, period=2.0, lead_ns=0):
         super().__init__("fake_platform", context=context)
-        self.amplitude, self.omega = amplitude, 2 * math.pi / period
+        self.amplitude, self.omega, self.lead_ns = amplitude, 2 * math.pi / period, lead_ns
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "/platform/motion", RELIABLE)
         self.create_subscription(Clock, "/clock", self.on_clock, RELIABLE)
         self.sent = 0
+        self.last_ns = None
 
     def on_clock(self, msg):
-        t = msg.clock.sec + msg.clock.nanosec * 1e-9
+        t_ns = msg.clock.sec * 10**9 + msg.clock.nanosec
+        if not self.lead_ns:
+            self.publish_motion(t_ns)
+            return
+        # as the emulator: every 2 ms tick up to t + lead not published yet
+        first = t_ns if self.last_ns is None else self.last_ns + 2_000_000
+        for stamp in range(first, t_ns + self.lead_ns + 1, 2_000_000):
+            self.publish_motion(stamp)
+            self.last_ns = stamp
+
+    def publish_motion(self, t_ns):
+        t = t_ns * 1e-9
         roll = self.amplitude * math.sin(self.omega * t)
         rate = self.amplitude * self.omega * math.cos(self.omega * t)
         acc = -self.amplitude * self.omega ** 2 * math.sin(self.omega * t)
         out = MultiDOFJointTrajectory()
-        out.header.stamp = msg.clock
+        out.header.stamp.sec, out.header.stamp.nanosec = divmod(t_ns, 10**9)
         out.header.frame_id = "world"
         out.joint_names = ["platform"]
         point = MultiDOFJointTrajectoryPoint()
@@ -57,7 +71,11 @@ class FakeController(Node):
         self.velocity_mode = velocity_mode
         self.pub = self.create_publisher(JointState, "/pa10/command", RELIABLE)
         self.create_subscription(JointState, "/pa10/joint_states", self.on_state, RELIABLE)
-        self.states = []
+        self.create_subscription(Clock, "/clock", self.on_clock, RELIABLE)
+        self.states, self.clock_stamps = [], []
+
+    def on_clock(self, msg):
+        self.clock_stamps.append(msg.clock.sec * 10**9 + msg.clock.nanosec)
 
     def on_state(self, msg):
         self.states.append((msg.header.stamp.sec, msg.header.stamp.nanosec,

@@ -17,7 +17,7 @@ pytestmark = pytest.mark.timeout(60)
 
 
 def run_graph(fakes, params, controller=None, platform=True, wall_limit=20.0,
-              fake_platform=True):
+              fake_platform=True, platform_lead_ns=0):
     """Run the sim (namespace /pa10) with fakes until it finishes; returns (sim, controller)."""
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -30,7 +30,7 @@ def run_graph(fakes, params, controller=None, platform=True, wall_limit=20.0,
         fake = fakes.FakeController(context, **(controller or {"gravity_model": PA10Model()}))
         nodes.append(fake)
         if platform and fake_platform:
-            nodes.append(fakes.FakePlatform(context))
+            nodes.append(fakes.FakePlatform(context, lead_ns=platform_lead_ns))
         executor = SingleThreadedExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
@@ -72,7 +72,27 @@ def test_missing_platform_motion_fails_the_run(fakes):
     sim, controller = run_graph(fakes, {"duration": 0.1, "startup_timeout": 0.1,
                                         "platform_timeout": 0.05}, fake_platform=False)
     assert sim.finished and sim.exit_code == 1
-    assert controller.states == []  # no state without the platform motion of its cycle
+    # the state t_0 goes out with /clock t_0, but no step is integrated without its platform motion
+    assert len(controller.states) <= 1 and sim.index == 0
+
+
+def test_a_platform_leading_by_one_cycle_gives_the_same_run(fakes):
+    """The emulator's lead: motion(t_k+1) arrives during cycle k and waits for its cycle."""
+    params = {"duration": 0.06, "seed": 5}
+    plain = run_graph(fakes, params)
+    leading = run_graph(fakes, params, platform_lead_ns=2_000_000)
+    assert leading[0].exit_code == 0 and leading[0].counters["stale_messages"] == 0
+    assert leading[1].states == plain[1].states and len(plain[1].states) == 31
+
+
+def test_a_coarser_clock_with_a_leading_platform_gives_the_same_run(fakes):
+    """clock_every = 5: /clock every 10 ms; nodes pair by stamp, so the states do not change."""
+    params = {"duration": 0.06, "seed": 5}
+    plain = run_graph(fakes, params)
+    coarse = run_graph(fakes, {**params, "clock_every": 5}, platform_lead_ns=10_000_000)
+    assert coarse[0].exit_code == 0 and coarse[0].counters["stale_messages"] == 0
+    assert coarse[1].states == plain[1].states
+    assert coarse[1].clock_stamps == [k * 10_000_000 for k in range(7)]
 
 
 def test_missing_commands_time_out_to_the_safe_command_and_are_counted(fakes):

@@ -12,7 +12,7 @@ def test_default_turns_every_effect_on_with_the_data_file_numbers():
     assert config.link_mass_scale == 1.05 and config.friction_scale == 1.1
     assert config.stiffness == (5.0e4, 5.0e4, 2.5e4, 5.0e3, 2.5e3, 5.0e3)
     assert config.encoder_resolution == pytest.approx(2 * np.pi / (8192 * 50))
-    assert (config.substeps_min, config.substeps_max, config.substep_tolerance) == (4, 128, 0.1)
+    assert (config.substeps_min, config.substeps_max, config.substep_tolerance) == (2, 128, 0.1)
 
 
 def test_clean_turns_every_effect_off_and_keeps_the_integrator():

@@ -16,6 +16,7 @@ from rcl_interfaces.msg import (IntegerRange, ParameterDescriptor, ParameterType
                                 SetParametersResult)
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from pa10_ros import RECORDED_QOS_DEPTH, spin
 from sensor_msgs.msg import Imu
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -24,9 +25,6 @@ from cuesim_bridge.kinematics import rotation_from_quaternion
 from base_sensors.sensors import (BaseSensorFilter, BaseSensorReading, SensorConfig, SensorError,
                                   SimulatedAdcSource)
 
-# History depth of every publisher the recorder records: reliable delivery to a recorder that
-# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
-RECORDED_QOS_DEPTH = 10000
 
 # Variance of a yaw angle nobody measured: a uniform distribution over [-pi, pi).
 UNMEASURED_YAW_VARIANCE = math.pi ** 2 / 3.0
@@ -163,7 +161,7 @@ def main(args=None) -> int:
     node = None
     try:
         node = BaseSensorsNode()
-        rclpy.spin(node)
+        spin(node)  # pa10_ros.LeanExecutor: the 500 Hz callbacks without rclpy's executor overhead
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -20,6 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from pa10_ros import RECORDED_QOS_DEPTH
 from rosgraph_msgs.msg import Clock
 
 from .common_node import ParameterSpec, declare_parameters, diagnostics, pose_stamped, run_node, time_msg_to_ns
@@ -29,10 +30,6 @@ from .link import UdpLink
 from .protocol import TYPE_MEASURED, encode_command
 from .replay import TOPIC_MOTION, TOPIC_STATE, load_bag_trajectory
 from .trajectories import make_platform_trajectory, platform_trajectory_names
-
-# History depth of every publisher the recorder records: reliable delivery to a recorder that
-# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
-RECORDED_QOS_DEPTH = 10000
 
 
 def _trajectory_name(value):

@@ -12,6 +12,7 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from pa10_ros import spin
 
 from .config import NS_PER_S
 from .errors import CueSimError
@@ -110,7 +111,7 @@ def run_node(node_class, args=None) -> None:
         rclpy.try_shutdown()
         sys.exit(1)
     try:
-        rclpy.spin(node)
+        spin(node)  # pa10_ros.LeanExecutor: the 500 Hz callbacks without rclpy's executor overhead
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

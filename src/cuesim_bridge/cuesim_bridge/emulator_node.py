@@ -2,11 +2,17 @@
 
 - UDP server (``host``:``port``, loopback by default) receiving COMMAND packets only from
   ``peer_host``:``peer_port`` (the bridge); foreign and malformed datagrams are counted and dropped.
-- On every /clock tick t (sim time) it feeds the commands stamped <= t to ``PlatformEmulator`` and
-  publishes ``motion`` (/platform/motion, trajectory_msgs/MultiDOFJointTrajectory: one point,
+- On every /clock tick t (sim time) it feeds the commands stamped <= t + lead to ``PlatformEmulator``
+  and publishes ``motion`` (/platform/motion, trajectory_msgs/MultiDOFJointTrajectory: one point,
   joint_names ["platform"], frame "world", transforms[0] = platform-centre pose, velocities[0] and
-  accelerations[0] = (linear, angular) in the world frame, header stamp t).
-- Every platform cycle (t a multiple of 0.03 s) it replies with a MEASURED packet (pose at t).
+  accelerations[0] = (linear, angular) in the world frame, header stamp t; with ``lead`` > 0 every
+  stamp t + j ``tick`` up to t + lead not published yet). ``lead`` (s, default 0) lets a lockstep
+  graph compute the platform side of the next arm cycles while the arm answers this one: the
+  platform's motion depends only on the commands, which the bridge sends ``send_ahead`` before their
+  stamps, so motion(t + lead) is known at t whenever lead < send_ahead. ``tick`` is the sim's /clock
+  step (the grid of the motions published ahead). ``pa10 experiment`` sets lead to five arm periods
+  in lockstep: the slack that keeps the platform side ahead of the arm through scheduling jitter.
+- Every platform cycle (a multiple of 0.03 s) it replies with a MEASURED packet (pose at that time).
 - Lockstep determinism: if a command the 33 Hz schedule says exists is needed for motion(t)
   (stamp < t - delay + T) and has not arrived, it waits for it (``command_timeout``, wall clock),
   counting waits and misses; after ``max_missed`` consecutive misses it stops waiting until the
@@ -21,6 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Transform, Twist
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from pa10_ros import RECORDED_QOS_DEPTH
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
@@ -32,9 +39,6 @@ from .link import UdpLink
 from .platform import PlatformEmulator, PlatformMotion
 from .protocol import TYPE_COMMAND, encode_measured
 
-# History depth of every publisher the recorder records: reliable delivery to a recorder that
-# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
-RECORDED_QOS_DEPTH = 10000
 
 _MAX_PENDING = 1000   # commands buffered ahead of the clock; more is a misbehaving peer
 
@@ -77,6 +81,10 @@ class CueSimEmulatorNode(Node):
             "peer_port": ParameterSpec(47801, "the only UDP port commands are accepted from; replies go there "
                                        "(0: any port of peer_host, replies to the last sender)", value_range=(0, 65535)),
             "clock_topic": ParameterSpec("/clock", "sim-time clock topic", check=_non_empty),
+            "lead": ParameterSpec(0.0, "publish the motion this far ahead of /clock (lockstep pipelining; "
+                                  "must stay below the bridge's send_ahead)", "s", (0.0, 0.025)),
+            "tick": ParameterSpec(0.002, "the /clock step of the sim: grid of the motions published ahead",
+                                  "s", (0.0001, 1.0)),
             "require_commands": ParameterSpec(True, "expect the 33 Hz command stream from t = 0 (wait for it)"),
             "command_timeout": ParameterSpec(1.0, "wall-clock wait for a needed command before counting it missed",
                                              "s", (0.0, 60.0), read_only=False),
@@ -104,6 +112,9 @@ class CueSimEmulatorNode(Node):
         self._consecutive_missed = 0
         self._sequence = 0
         self._next_diagnostics_ns = 0
+        self._lead_ns = round(p["lead"] * NS_PER_S)
+        self._tick_ns = round(p["tick"] * NS_PER_S)
+        self._published_ns = None            # stamp of the last motion published
         self.motion_publisher = self.create_publisher(MultiDOFJointTrajectory, "motion", RECORDED_QOS_DEPTH)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
@@ -165,14 +176,26 @@ class CueSimEmulatorNode(Node):
     # -- the cycle -----------------------------------------------------------------------------
     def _on_clock(self, msg: Clock) -> None:
         t_ns = time_msg_to_ns(msg.clock)
-        if t_ns < self.emulator.time_ns:
+        targets = [t_ns + self._lead_ns]
+        if self._lead_ns:
+            # every tick up to t + lead not published yet (the first tick: t, t + tick, ...)
+            first = t_ns if self._published_ns is None else self._published_ns + self._tick_ns
+            targets = list(range(first, t_ns + self._lead_ns + 1, self._tick_ns)) or targets
+        if targets[-1] < self.emulator.time_ns:
             self.counts["clock_backwards"] += 1
             return
         self._drain()
+        for target_ns in targets:
+            self._publish_motion(target_ns)
+
+    def _publish_motion(self, t_ns: int) -> None:
+        """Feed the commands needed for time t_ns, publish the motion at t_ns (a repeated t_ns is
+        answered once more: the sim re-sends a /clock tick a late reader missed)."""
         self._await_needed(t_ns)
         self._feed(t_ns)
         motion = self.emulator.motion(t_ns / NS_PER_S)
         self.motion_publisher.publish(motion_message(motion))
+        self._published_ns = t_ns
         if t_ns % self._period_ns == 0:
             if self.link.send(encode_measured(self._sequence, t_ns, motion.pose)):
                 self.counts["measured_sent"] += 1

@@ -19,6 +19,7 @@ may arrive up to d - T late without changing anything. Time is handled in intege
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,13 +65,53 @@ class PlatformMotion:
         return cls._build(int(stamp_ns), as_pose("pose", pose), as_pose("rate", rate), as_pose("acc", acc))
 
     @classmethod
-    def _build(cls, stamp_ns: int, pose: np.ndarray, rate: np.ndarray, acc: np.ndarray) -> "PlatformMotion":
-        """``from_pose`` without the input checks (finite (6,) arrays by construction)."""
-        # Python floats: scalar math on numpy scalars costs several times more.
-        rpy, rpy_rate, rpy_acc = pose[3:].tolist(), rate[3:].tolist(), acc[3:].tolist()
-        return cls(stamp_ns, pose, rate, acc, rotation_from_rpy(*rpy), quaternion_from_rpy(*rpy),
-                   pose[:3].copy(), rate[:3].copy(), angular_velocity_in_world(rpy, rpy_rate),
-                   acc[:3].copy(), angular_acceleration_in_world(rpy, rpy_rate, rpy_acc))
+    def _build(cls, stamp_ns: int, pose: np.ndarray, rate: np.ndarray, acc: np.ndarray,
+               lists: tuple | None = None) -> "PlatformMotion":
+        """``from_pose`` without the input checks (finite (6,) arrays by construction; ``lists``:
+        the same three as Python float lists when the caller has them).
+
+        The world-frame form of ``kinematics`` (rotation_from_rpy, quaternion_from_rpy,
+        angular_velocity_in_world, angular_acceleration_in_world), fused: each sine and cosine
+        computed once, Python floats, the same expressions (the same values, tested), and the
+        frozen dataclass filled without its per-field ``__init__``.
+        """
+        pose_list, rate_list, acc_list = lists if lists is not None else (pose.tolist(), rate.tolist(), acc.tolist())
+        x, y, z, roll, pitch, yaw = pose_list
+        dx, dy, dz, d_roll, d_pitch, d_yaw = rate_list
+        ddx, ddy, ddz, dd_roll, dd_pitch, dd_yaw = acc_list
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        rotation = np.array([
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ])
+        hcr, hsr = math.cos(roll / 2), math.sin(roll / 2)
+        hcp, hsp = math.cos(pitch / 2), math.sin(pitch / 2)
+        hcy, hsy = math.cos(yaw / 2), math.sin(yaw / 2)
+        quaternion = [hsr * hcp * hcy - hcr * hsp * hsy, hcr * hsp * hcy + hsr * hcp * hsy,
+                      hcr * hcp * hsy - hsr * hsp * hcy, hcr * hcp * hcy + hsr * hsp * hsy]
+        if not quaternion[3] >= 0.0:
+            quaternion = [-e for e in quaternion]
+        angular_velocity = np.array([
+            d_roll * cy * cp - d_pitch * sy,
+            d_roll * sy * cp + d_pitch * cy,
+            d_yaw - d_roll * sp,
+        ])
+        angular_acceleration = np.array([
+            dd_roll * cy * cp - d_roll * (sy * d_yaw * cp + cy * sp * d_pitch) - dd_pitch * sy - d_pitch * cy * d_yaw,
+            dd_roll * sy * cp + d_roll * (cy * d_yaw * cp - sy * sp * d_pitch) + dd_pitch * cy - d_pitch * sy * d_yaw,
+            dd_yaw - dd_roll * sp - d_roll * cp * d_pitch,
+        ])
+        motion = cls.__new__(cls)
+        motion.__dict__.update(
+            stamp_ns=stamp_ns, pose=pose, rate=rate, acc=acc, rotation_platform_in_world=rotation,
+            quaternion_xyzw=np.array(quaternion), position_platform_in_world=np.array((x, y, z)),
+            linear_velocity_in_world=np.array((dx, dy, dz)), angular_velocity_in_world=angular_velocity,
+            linear_acceleration_in_world=np.array((ddx, ddy, ddz)),
+            angular_acceleration_in_world=angular_acceleration)
+        return motion
 
 
 class PlatformEmulator:
@@ -184,5 +225,8 @@ class PlatformEmulator:
             del self._tau[:self._segment], self._value[:self._segment]
             self._segment = 0
         u, _ = self._input(self._segment, tau)
-        acc = self._wn2 * (u - self._x) - self._damping * self._v
-        return PlatformMotion._build(t_ns, self._x, self._v, acc)
+        # acc = wn^2 (u - x) - 2 zeta wn v per axis, on Python floats (the numpy form's operations)
+        wn2, damping = self._wn2, self._damping
+        x, v = self._x.tolist(), self._v.tolist()
+        acc = [wn2 * (a - b) - damping * c for a, b, c in zip(u.tolist(), x, v)]
+        return PlatformMotion._build(t_ns, self._x, self._v, np.array(acc), (x, v, acc))

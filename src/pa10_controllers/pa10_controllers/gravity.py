@@ -36,10 +36,11 @@ class RollPitchGravity:
         self.g = g_mps2
 
     def value(self, specific_force, roll_pitch):
-        roll, pitch = roll_pitch[0], roll_pitch[1]
-        cos_p = math.cos(pitch)
-        return self.g * np.array([math.sin(pitch), -math.sin(roll) * cos_p,
-                                  -math.cos(roll) * cos_p])
+        # Python floats: g * (each element), the operations of g * np.array([...]) without two
+        # numpy calls on 3 elements
+        roll, pitch = roll_pitch.tolist() if type(roll_pitch) is np.ndarray else (roll_pitch[0], roll_pitch[1])
+        g, cos_p = self.g, math.cos(pitch)
+        return np.array([g * math.sin(pitch), g * (-math.sin(roll) * cos_p), g * (-math.cos(roll) * cos_p)])
 
 
 class AccelerometerGravity:

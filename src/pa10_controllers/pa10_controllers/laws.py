@@ -27,6 +27,8 @@ One cycle of `Controller.compute` follows the C code of Appendix D:
 Gains of Tables 5.1 and 5.2 are on the motor scale: they are multiplied by the gear ratio (50).
 """
 import dataclasses
+import math
+import operator
 import re
 from typing import NamedTuple, Optional
 
@@ -39,6 +41,11 @@ from .gravity import AdaptiveGravity, make_gravity_source
 from .trajectories import make_trajectory
 from .velocity_filter import VelocityFilter
 
+_FLOAT64 = np.dtype(np.float64)
+# The saturation flags of a cycle that clipped no joint: one shared read-only array (a result's
+# flags are only read; an in-place change raises).
+_NOT_SATURATED = np.zeros(6, dtype=bool)
+_NOT_SATURATED.setflags(write=False)
 FEEDBACKS = ("pd", "pid", "sat_sliding", "sliding", "linearised_pd", "velocity")
 MODELS = ("none", "gravity", "gravity_friction", "full", "no_cc")
 MODEL_STATES = ("measured", "reference", "sliding")
@@ -159,6 +166,9 @@ class ControlResult(NamedTuple):
     name: str
 
 
+_new_tuple = tuple.__new__
+
+
 @dataclasses.dataclass
 class ControllerState:
     """What a law carries from cycle to cycle, and what `reset_from` hands over."""
@@ -224,6 +234,14 @@ class Controller:
         self._neg_limit = -self.torque_limit_nm
         self._upper_list = self._upper.tolist()
         self._lower_list = self._lower.tolist()
+        self._limit_list = self.torque_limit_nm.tolist()
+        self._neg_limit_list = self._neg_limit.tolist()
+        # the law's shape as plain attributes: read every cycle
+        self._feedback = law.feedback
+        self._adaptive = law.gravity == "adaptive"
+        self._pushback = bool(config.pushback)
+        self._anti_windup = bool(config.anti_windup)
+        self._period = float(config.control_period_s)
         self._gravity = make_gravity_source(law.gravity, float(p.gravity), config.adaptation_start_mps2,
                                             config.adaptation_gain_motor, k)
         self._filter = VelocityFilter(config.velocity_filter, config.velocity_filter_length)
@@ -286,8 +304,12 @@ class Controller:
         rad (needed by *_s_rp laws). A non-finite or mis-shaped input raises ControllerError
         before any state changes; the output is always finite.
         """
-        q = _checks.state("q", q, 6)
-        qd = _checks.state("qd", qd, 6)
+        if not (type(q) is np.ndarray and q.dtype is _FLOAT64 and q.shape == (6,) and type(qd) is np.ndarray
+                and qd.dtype is _FLOAT64 and qd.shape == (6,) and math.isfinite(sum(q.tolist()) + sum(qd.tolist()))):
+            # not two finite float (6,) arrays (or finite values summing past the float range):
+            # the checks that convert and name the bad argument
+            q = _checks.state("q", q, 6)
+            qd = _checks.state("qd", qd, 6)
         law = self.spec
         needs = self._needs
         if needs == "specific_force":
@@ -300,13 +322,13 @@ class Controller:
             roll_pitch = _checks.state("roll_pitch", roll_pitch, 2)
         t = float(t)
         t_prev = self._t_prev
-        if not t > (-np.inf if t_prev is None else t_prev) or t == np.inf:
+        if not t > (-math.inf if t_prev is None else t_prev) or t == math.inf:
             raise ControllerError(f"t: must be finite and increase, got {t} after {t_prev}")
-        dt = self.config.control_period_s if t_prev is None else t - t_prev
+        dt = self._period if t_prev is None else t - t_prev
         q_d, qd_d, qdd_d = self.trajectory.sample(t)
         qd_model = self._filter.push(qd)
         g = self._gravity.value(specific_force, roll_pitch)
-        fb = law.feedback
+        fb = self._feedback
         if fb == "velocity":
             return self._velocity_mode(t, q_d, qd_d, qdd_d, g)
         e = q - q_d
@@ -320,7 +342,7 @@ class Controller:
             ratio = (ed + self._lam * e) / self._phi
             r = np.minimum(np.maximum(ratio, -1.0), 1.0)
             c = self._neg_k_sl * r
-            if law.gravity == "adaptive":   # only the adaptation needs to know (section 8.2.4)
+            if self._adaptive:   # only the adaptation needs to know (section 8.2.4)
                 sliding_saturated = max(abs(x) for x in ratio.tolist()) >= 1.0
         elif fb == "sliding":
             s = ed + self._lam * e
@@ -347,28 +369,40 @@ class Controller:
             if fb != "linearised_pd":
                 u = u + c
 
-        limit = self.torque_limit_nm
-        clipped = np.minimum(np.maximum(u, self._neg_limit), limit)
-        saturated = clipped != u
-        u = clipped
+        # Saturation at the torque limits. The usual cycle clips nothing: decided on Python floats
+        # (NaN fails the test and takes the numpy path), where u itself is the clipped command
+        # (np.minimum(np.maximum(u, -limit), limit) == u) and no joint is saturated.
+        u_list = u.tolist()
+        if all(map(operator.le, self._neg_limit_list, u_list)) and all(map(operator.le, u_list, self._limit_list)):
+            saturated = _NOT_SATURATED
+            any_saturated = False
+        else:
+            clipped = np.minimum(np.maximum(u, self._neg_limit), self.torque_limit_nm)
+            saturated = clipped != u
+            u = clipped
+            u_list = u.tolist()
+            any_saturated = any(saturated.tolist())
         updated = False
-        if law.gravity == "adaptive":
-            skip = self.config.skip_adaptation_when_saturated and (sliding_saturated or saturated.any())
+        if self._adaptive:
+            skip = self.config.skip_adaptation_when_saturated and (sliding_saturated or any_saturated)
             if not skip:
                 self._gravity.update(G, self._adaptation_error(fb, e, ed), dt)
                 updated = True
-        if self.config.pushback:
-            u, saturated = self._push_back(q, u, saturated)
-        if not _checks.all_finite(u):
+        if self._pushback:
+            q_list = q.tolist()
+            if not (all(map(operator.lt, self._lower_list, q_list)) and all(map(operator.lt, q_list, self._upper_list))):
+                u, saturated = self._push_back(q, u, saturated)
+                u_list = u.tolist()
+                any_saturated = any(saturated.tolist())
+        if not math.isfinite(sum(u_list)):
             # only reachable through a diverged estimate or model: never hand out NaN
             raise ControllerError(f"{self.name}: non-finite command {u.tolist()} (gravity {g.tolist()})")
         if fb == "pid":
-            if self.config.anti_windup:
+            if self._anti_windup:
                 # eq. 5.6 per joint: no integration while saturated or faster than the zone.
                 # The usual cycle holds no joint: checked on Python floats, cheaper than numpy
                 # masks on 6 elements (the 20 us budget of a model-free law).
-                if not any(saturated.tolist()) and all(
-                        abs(v) <= w for v, w in zip(qd.tolist(), self._windup_speed_list)):
+                if not any_saturated and all(map(operator.le, map(abs, qd.tolist()), self._windup_speed_list)):
                     self._integral = self._integral + e * dt
                 else:
                     hold = saturated | (np.abs(qd) > self._windup_speed)
@@ -377,7 +411,8 @@ class Controller:
                 self._integral = self._integral + e * dt
         self._t_prev = t
         self._last_gravity = g
-        return ControlResult(u, None, q_d, qd_d, qdd_d, g.copy(), saturated, updated, self.name)
+        # ControlResult(...) without the generated __new__'s argument handling (as its _make does)
+        return _new_tuple(ControlResult, (u, None, q_d, qd_d, qdd_d, g.copy(), saturated, updated, self.name))
 
     def _inertia_coriolis(self, G, qm, vm, qd_d, qdd_d, e, ed, c):
         """Q(q_m) a + C(q_m, v_m) v_r [N m] of the full / no-C+C model (per model.terms).
@@ -413,10 +448,8 @@ class Controller:
         return s                                              # Slotine-Li s
 
     def _push_back(self, q, u, saturated):
-        """Appendix D angle-limit control: full limit torque back towards the range."""
-        q_list = q.tolist()
-        if all(lo < x < hi for x, lo, hi in zip(q_list, self._lower_list, self._upper_list)):
-            return u, saturated
+        """Appendix D angle-limit control: full limit torque back towards the range (called when
+        a joint is at or beyond a limit; compute checks that on Python floats)."""
         above = q >= self._upper
         below = q <= self._lower
         return (np.where(above, self._neg_limit, np.where(below, self.torque_limit_nm, u)),

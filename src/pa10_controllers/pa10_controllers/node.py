@@ -8,12 +8,14 @@ Topics (relative names, started in namespace /pa10):
                                                  velocity command rad/s and effort empty
   pub  reference         sensor_msgs/JointState  desired position rad and velocity rad/s
   pub  gravity_estimate  geometry_msgs/Vector3Stamped  gravity vector in use, arm base frame m/s^2
-Every output is stamped with the stamp of the joint state it answers. In sim time a law that
-needs base sensors waits for the IMU sample with that very stamp (docs/ARCHITECTURE.md lockstep).
+Every output is stamped with the stamp of the joint state it answers. A law that needs base
+sensors uses the IMU sample with that very stamp, waiting for it (imu_pairing 'stamp', the default
+under sim time: docs/ARCHITECTURE.md lockstep), or the newest sample (imu_pairing 'latest', the
+default in wall time, and what `pa10 experiment --realtime` sets: a real-time loop cannot wait).
 
-Safety: a non-finite or malformed input, a law error, or a missing IMU sample (sim time: none with
-the state's stamp within sensor_timeout_s of wall time; wall time: none newer than
-sensor_timeout_s) is answered with the safe command (parameter safe_command: 'gravity_hold' =
+Safety: a non-finite or malformed input, a law error, or a missing IMU sample (stamp pairing: none
+with the state's stamp within sensor_timeout_s of wall time; latest pairing: none stamped at most
+sensor_timeout_s before the state) is answered with the safe command (parameter safe_command: 'gravity_hold' =
 gravity torque at the last finite position with the gravity last in use, or 'zero'), logged once
 per event. In wall time, no joint state for state_timeout_s makes the node publish the safe
 command on every watchdog tick until states come back. Nothing is published before the first
@@ -29,6 +31,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from pa10_ros import RECORDED_QOS_DEPTH, spin
 from sensor_msgs.msg import Imu, JointState
 
 from .config import MAX_FILTER_LENGTH, VELOCITY_FILTERS, ControllerConfig, load_data
@@ -39,9 +42,6 @@ from .safety import SAFE_COMMANDS, safe_torque
 from .switching import LawSwitch
 from .trajectories import JOINT_NAMES, make_trajectory, trajectory_names
 
-# History depth of every publisher the recorder records: reliable delivery to a recorder that
-# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
-RECORDED_QOS_DEPTH = 10000
 
 GRAVITY_FRAME_ID = "pa10_base"          # the arm base frame (frame 0)
 IMU_BUFFER_SIZE = 500                   # IMU samples kept by stamp (1 s at 500 Hz)
@@ -82,11 +82,16 @@ _SCALAR_LAW_PARAMETERS = {  # name -> (config field, descriptor text, kind, rang
 _NODE_PARAMETERS = {  # dynamic node settings: name -> (descriptor text, kind, range)
     "safe_command": ("safe command on a fault: " + " | ".join(SAFE_COMMANDS), "string", None),
     "state_timeout_s": ("wall time: no joint state for this long -> safe command, s", "float", (0.001, 10.0)),
-    "sensor_timeout_s": ("IMU wait limit (sim time: wall s for the matching stamp; wall time: age), s",
+    "sensor_timeout_s": ("IMU limit (stamp pairing: wall s to wait for the matching stamp; latest "
+                         "pairing: largest age of the sample against the state's stamp), s",
                          "float", (0.001, 10.0)),
     "switch_blend_time_s": ("law switch: old and new torques blended over this time, s (0 = instant)",
                             "float", (0.0, 10.0)),
+    "imu_pairing": ("IMU sample used for a state: 'stamp' = the sample with the state's stamp (lockstep), "
+                    "'latest' = the newest stamped at or before the state and at most sensor_timeout_s "
+                    "older (real time), 'auto' = stamp under use_sim_time, latest otherwise", "string", None),
 }
+IMU_PAIRINGS = ("auto", "stamp", "latest")
 
 
 def joint_state_arrays(msg):
@@ -150,7 +155,6 @@ class ControllerNode(Node):
         self._ready = True
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._imu_by_stamp = {}          # stamp ns -> (specific force, roll_pitch)
-        self._latest_imu = None          # (wall s, specific force, roll_pitch)
         self._pending = None             # (header, q, qd, wall s) waiting for its IMU sample
         self._switch = None              # LawSwitch, built at the first state
         self._law_request = None         # law name and config values to switch to
@@ -185,6 +189,7 @@ class ControllerNode(Node):
             "imu_topic": "/base/imu",
             "safe_command": "gravity_hold", "state_timeout_s": 0.1, "sensor_timeout_s": 0.5,
             "switch_blend_time_s": float(data["switching"]["blend_time_s"]),
+            "imu_pairing": "auto",
         }
         for name, (field, _) in _ARRAY_PARAMETERS.items():
             value = getattr(config, field)
@@ -281,6 +286,8 @@ class ControllerNode(Node):
                                   f"{', '.join(SAFE_COMMANDS)}")
         if not values["imu_topic"]:
             raise ControllerError("imu_topic: must not be empty")
+        if values["imu_pairing"] not in IMU_PAIRINGS:
+            raise ControllerError(f"imu_pairing: unknown {values['imu_pairing']!r}; valid: {', '.join(IMU_PAIRINGS)}")
         for name, (_, kind, value_range) in _NODE_PARAMETERS.items():
             if kind == "float" and not value_range[0] <= float(values[name]) <= value_range[1]:
                 raise ControllerError(f"{name}: {values[name]} outside [{value_range[0]}, {value_range[1]}]")
@@ -294,8 +301,9 @@ class ControllerNode(Node):
         """The running Controller (None before the first state)."""
         return None if self._switch is None else self._switch.active
 
-    def _use_sim_time(self):
-        return bool(self.get_parameter("use_sim_time").value)
+    def _pair_by_stamp(self):
+        pairing = self._values["imu_pairing"]
+        return pairing == "stamp" or (pairing == "auto" and bool(self.get_parameter("use_sim_time").value))
 
     def _on_imu(self, msg):
         try:
@@ -306,7 +314,6 @@ class ControllerNode(Node):
         self._imu_by_stamp[stamp] = sample
         if len(self._imu_by_stamp) > IMU_BUFFER_SIZE:
             del self._imu_by_stamp[next(iter(self._imu_by_stamp))]
-        self._latest_imu = (time.monotonic(), *sample)
         pending = self._pending
         if pending is not None and _stamp_ns(pending[0].stamp) == stamp:
             self._pending = None
@@ -328,21 +335,29 @@ class ControllerNode(Node):
             self._publish_safe(self._pending[0], "no IMU sample with the stamp of the previous state")
             self._pending = None
         needs = self._law_needs()
-        # the IMU sample of this state (sim time: same stamp; wall time: the newest, if fresh),
+        # the IMU sample of this state (lockstep: same stamp; real time: the newest, if fresh),
         # passed even to laws that do not need it (an outgoing law of a blend may)
-        if self._use_sim_time():
-            sample = self._imu_by_stamp.get(_stamp_ns(msg.header.stamp))
+        stamp = _stamp_ns(msg.header.stamp)
+        if self._pair_by_stamp():
+            sample = self._imu_by_stamp.get(stamp)
         else:
-            latest = self._latest_imu
-            fresh = latest is not None and time.monotonic() - latest[0] <= self._values["sensor_timeout_s"]
-            sample = latest[1:] if fresh else None
+            sample = self._newest_imu_up_to(stamp)
         if needs and sample is None:
-            if self._use_sim_time():
+            if self._pair_by_stamp():
                 self._pending = (msg.header, q, qd, time.monotonic())   # wait for its IMU sample
             else:
                 self._publish_safe(msg.header, "no recent IMU sample")
             return
         self._cycle(msg.header, q, qd, sample)
+
+    def _newest_imu_up_to(self, stamp_ns):
+        """The newest IMU sample stamped at or before stamp_ns and at most sensor_timeout_s older
+        (a platform emulator may publish ahead of the arm: a later sample is not the state's)."""
+        oldest = stamp_ns - self._values["sensor_timeout_s"] * 1e9
+        for sample_ns in reversed(self._imu_by_stamp):   # stamps arrive in increasing order
+            if sample_ns <= stamp_ns:
+                return self._imu_by_stamp[sample_ns] if sample_ns >= oldest else None
+        return None
 
     def _law_needs(self):
         """Base-sensor inputs of the law(s) of the next cycle (a requested law included)."""
@@ -440,7 +455,7 @@ class ControllerNode(Node):
         if pending is not None and now - pending[3] > self._values["sensor_timeout_s"]:
             self._pending = None
             self._publish_safe(pending[0], "no IMU sample with the state's stamp within sensor_timeout_s")
-        if self._use_sim_time() or self._last_state_wall is None:
+        if bool(self.get_parameter("use_sim_time").value) or self._last_state_wall is None:
             return  # sim time: the simulator stops time itself; nothing to guard before the first state
         if now - self._last_state_wall > self._values["state_timeout_s"]:
             self._stale = True
@@ -453,7 +468,7 @@ def main(args=None):
     rclpy.init(args=args)
     node = ControllerNode()
     try:
-        rclpy.spin(node)
+        spin(node)  # pa10_ros.LeanExecutor: the 500 Hz callbacks without rclpy's executor overhead
     except KeyboardInterrupt:
         pass
     finally:

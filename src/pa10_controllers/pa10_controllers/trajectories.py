@@ -46,11 +46,11 @@ class Trajectory:
             array.setflags(write=False)
         sine = np.where(step_mask, 0.0, range_rad)
         # One cosine call per sample: cos(omega t + (0, -pi/2, 0)) gives (cos, sin, cos) and
-        # (q, qd, qdd) = coefficient * that + offset, stacked as (3, 6).
-        self._omega3 = np.concatenate([omega_radps] * 3)
-        self._shift3 = np.concatenate([np.zeros(6), np.full(6, -0.5 * math.pi), np.zeros(6)])
-        self._coef3 = np.concatenate([sine, -sine * omega_radps, -sine * omega_radps ** 2])
-        self._offset3 = np.concatenate([q0_rad - sine, np.zeros(12)])  # q = q0 + R (cos - 1)
+        # (q, qd, qdd) = coefficient * that + offset, stacked as the rows of a (3, 6) array.
+        self._omega3 = np.array([omega_radps] * 3)
+        self._shift3 = np.array([np.zeros(6), np.full(6, -0.5 * math.pi), np.zeros(6)])
+        self._coef3 = np.array([sine, -sine * omega_radps, -sine * omega_radps ** 2])
+        self._offset3 = np.array([q0_rad - sine, np.zeros(6), np.zeros(6)])  # q = q0 + R (cos - 1)
         self._moving = bool(np.any(range_rad != 0.0))
         self._has_steps = bool(step_mask.any())
         self._step_range = np.where(step_mask, range_rad, 0.0)
@@ -63,8 +63,13 @@ class Trajectory:
             raise ControllerError(f"t: must be finite, got {t}")
         if t <= 0.0 or not self._moving:
             return self.q0_rad.copy(), self._zero.copy(), self._zero.copy()
-        out = self._coef3 * np.cos(self._omega3 * t + self._shift3) + self._offset3
-        q, qd, qdd = out[:6], out[6:12], out[12:]
+        # in place on the one fresh array (the same operations; no temporaries)
+        out = self._omega3 * t
+        out += self._shift3
+        np.cos(out, out=out)
+        out *= self._coef3
+        out += self._offset3
+        q, qd, qdd = out[0], out[1], out[2]
         if self._has_steps:
             q = q + np.where(t >= self.delay_s, self._step_range, 0.0)
         ramp = self.ramp_time_s

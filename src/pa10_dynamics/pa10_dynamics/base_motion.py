@@ -50,6 +50,15 @@ def _vector(name: str, value, n: int = 3) -> np.ndarray:
     return array
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _is_float_array(value, shape: tuple) -> bool:
+    """value is a float64 ndarray of that shape (the per-cycle inputs; anything else takes the
+    converting, checking path)."""
+    return type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == shape
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b for 3-vectors (numpy.cross costs ten times more at this size)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
@@ -60,22 +69,33 @@ def _cross_list(a, b) -> list:
     return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
+def _rotation_error(rows) -> str | None:
+    """Why the (3, 3) rows (Python floats, finite) are not a rotation, or None. R^T R = I (columns
+    orthonormal, 1e-6) and det R = +1, on Python floats (a 3x3 check in numpy costs ~10 us, this ~1 us)."""
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    if (abs(a * a + d * d + g * g - 1.0) > 1e-6 or abs(b * b + e * e + h * h - 1.0) > 1e-6
+            or abs(c * c + f * f + i * i - 1.0) > 1e-6 or abs(a * b + d * e + g * h) > 1e-6
+            or abs(a * c + d * f + g * i) > 1e-6 or abs(b * c + e * f + h * i) > 1e-6
+            or a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) < 0.0):   # det R
+        return "is not a rotation matrix"
+    return None
+
+
 def _rotation(name: str, value) -> np.ndarray:
     rotation = np.asarray(value, dtype=float)
     if rotation.shape != (3, 3):
         raise DynamicsError(f"{name} must be a finite (3, 3) rotation matrix")
     rows = rotation.tolist()
-    (a, b, c), (d, e, f), (g, h, i) = rows
-    if not all(map(math.isfinite, (a, b, c, d, e, f, g, h, i))):
+    if not all(map(math.isfinite, rows[0] + rows[1] + rows[2])):
         raise DynamicsError(f"{name} must be a finite (3, 3) rotation matrix")
-    # R^T R = I (columns orthonormal, 1e-6) and det R = +1, on Python floats (a 3x3 check in
-    # numpy costs ~10 us, this ~2 us)
-    c0, c1, c2 = (a, d, g), (b, e, h), (c, f, i)
-    gram = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
-            a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
-    if max(map(abs, gram)) > 1e-6 or sum(x * y for x, y in zip(_cross_list(c0, c1), c2)) < 0.0:
-        raise DynamicsError(f"{name} is not a rotation matrix")
+    error = _rotation_error(rows)
+    if error is not None:
+        raise DynamicsError(f"{name} {error}")
     return rotation
+
+
+_PLATFORM_VECTORS = ("position_platform_in_world", "linear_velocity_in_world", "angular_velocity_in_world",
+                     "linear_acceleration_in_world", "angular_acceleration_in_world")
 
 
 @functools.lru_cache(maxsize=1)
@@ -89,7 +109,7 @@ def _default_offset(offset_x):
     if offset_x is None:
         return _data_file_offset()
     offset_x = float(offset_x)
-    if not np.isfinite(offset_x):
+    if not math.isfinite(offset_x):
         raise DynamicsError(f"offset_x must be finite, got {offset_x}")
     return offset_x
 
@@ -107,7 +127,7 @@ class BaseMotion:
     __slots__ = (
         "rotation_base_in_world", "position_base_in_world", "linear_velocity_base_in_world",
         "angular_velocity_base_in_world", "linear_acceleration_base_in_world",
-        "angular_acceleration_base_in_world", "_free_flyer", "_is_fixed",
+        "angular_acceleration_base_in_world", "_free_flyer", "_is_fixed", "_frozen", "_extrapolated",
     )
 
     def __init__(self, rotation_base_in_world, position_base_in_world, linear_velocity_base_in_world,
@@ -135,6 +155,33 @@ class BaseMotion:
         # or only read never pays for them.
         self._free_flyer = None
         self._is_fixed = None
+        self._frozen = False
+        self._extrapolated = None  # (dt, motion): memo of a frozen motion's last extrapolation
+
+    def freeze(self) -> "BaseMotion":
+        """Make this motion immutable and shareable; returns it.
+
+        Its arrays become read-only (an in-place write by a consumer raises instead of changing
+        another run's input), and so do the arrays it derives later (free-flyer form,
+        extrapolations). A frozen motion memoises its last ``extrapolate(dt)``: the simulator's
+        midpoint sample of a shared motion (pa10_experiments' platform tape, the same motion for
+        every configuration of a campaign) is computed once. Values are unchanged.
+        """
+        if not self._frozen:
+            for array in (self.rotation_base_in_world, self.position_base_in_world,
+                          self.linear_velocity_base_in_world, self.angular_velocity_base_in_world,
+                          self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world):
+                array.setflags(write=False)
+            if self._free_flyer is not None:
+                for array in self._free_flyer:
+                    array.setflags(write=False)
+            self._frozen = True
+        return self
+
+    @property
+    def frozen(self) -> bool:
+        """True once ``freeze()`` made the motion read-only."""
+        return self._frozen
 
     def _free_flyer_form(self) -> tuple:
         """The Pinocchio free-flyer form, computed once: configuration (7,) (position, quaternion
@@ -150,6 +197,9 @@ class BaseMotion:
                 np.concatenate((rt @ self.linear_acceleration_base_in_world - _cross(w_local, v_local),
                                 rt @ self.angular_acceleration_base_in_world)),
             )
+            if self._frozen:
+                for array in self._free_flyer:
+                    array.setflags(write=False)
         return self._free_flyer
 
     @property
@@ -197,25 +247,38 @@ class BaseMotion:
         The base sits at r = R (rX, 0, 0) from the centre on the same rigid body:
         p0 = p + r, v0 = v + w x r, a0 = a + dw x r + w x (w x r).
         """
+        vectors = (position_platform_in_world, linear_velocity_in_world, angular_velocity_in_world,
+                   linear_acceleration_in_world, angular_acceleration_in_world)
+        p, v, w, a, dw = vectors
+        if (_is_float_array(rotation_platform_in_world, (3, 3)) and _is_float_array(p, (3,))
+                and _is_float_array(v, (3,)) and _is_float_array(w, (3,)) and _is_float_array(a, (3,))
+                and _is_float_array(dw, (3,))):
+            # The per-cycle case (float64 arrays, e.g. the emulator's PlatformMotion): one finite
+            # check over all 24 numbers and the rotation check, on Python floats. A non-finite sum
+            # (a NaN or Inf, or finite values overflowing) falls back to the argument-naming checks.
+            rows = rotation_platform_in_world.tolist()
+            lists = [p.tolist(), v.tolist(), w.tolist(), a.tolist(), dw.tolist()]
+            if math.isfinite(sum(rows[0] + rows[1] + rows[2] + lists[0] + lists[1] + lists[2] + lists[3] + lists[4])):
+                if _rotation_error(rows) is None:
+                    return cls._from_checked_platform(rotation_platform_in_world, rows, lists, w, dw,
+                                                      _default_offset(offset_x))
         r_p = _rotation("rotation_platform_in_world", rotation_platform_in_world)
-        p = _vector("position_platform_in_world", position_platform_in_world)
-        v = _vector("linear_velocity_in_world", linear_velocity_in_world)
-        w = _vector("angular_velocity_in_world", angular_velocity_in_world)
-        a = _vector("linear_acceleration_in_world", linear_acceleration_in_world)
-        dw = _vector("angular_acceleration_in_world", angular_acceleration_in_world)
-        return cls._from_checked_platform(r_p, p, v, w, a, dw, _default_offset(offset_x))
+        checked = [_vector(name, value) for name, value in zip(_PLATFORM_VECTORS, vectors)]
+        return cls._from_checked_platform(r_p, r_p.tolist(), [x.tolist() for x in checked], checked[2], checked[4],
+                                          _default_offset(offset_x))
 
     @classmethod
-    def _from_checked_platform(cls, r_p, p, v, w, a, dw, offset_x: float) -> "BaseMotion":
+    def _from_checked_platform(cls, r_p, rows, lists, w, dw, offset_x: float) -> "BaseMotion":
+        """r_p (3, 3) and its rows as lists; lists: p, v, w, a, dw as Python float lists; w, dw the
+        arrays themselves (kept as the base's angular velocity and acceleration)."""
         # On Python floats (the same IEEE operations as the numpy form, bit for bit, at a third
         # of the cost for 3-vectors).
-        arm = [row[0] * offset_x for row in r_p.tolist()]
-        w_list, dw_list = w.tolist(), dw.tolist()
+        arm = [row[0] * offset_x for row in rows]
+        p_list, v_list, w_list, a_list, dw_list = lists
         w_x_arm = _cross_list(w_list, arm)
         dw_x_arm, w_x_w_x_arm = _cross_list(dw_list, arm), _cross_list(w_list, w_x_arm)
-        p_list, v_list, a_list = p.tolist(), v.tolist(), a.tolist()
-        return cls._trusted(r_p, np.array([p_list[i] + arm[i] for i in range(3)]),
-                            np.array([v_list[i] + w_x_arm[i] for i in range(3)]), w,
+        return cls._trusted(r_p, np.array([p_list[0] + arm[0], p_list[1] + arm[1], p_list[2] + arm[2]]),
+                            np.array([v_list[0] + w_x_arm[0], v_list[1] + w_x_arm[1], v_list[2] + w_x_arm[2]]), w,
                             np.array([a_list[i] + dw_x_arm[i] + w_x_w_x_arm[i] for i in range(3)]), dw)
 
     @classmethod
@@ -227,16 +290,28 @@ class BaseMotion:
         Angular velocity w = yaw' ez + Rz (pitch' ey + Ry roll' ex); its derivative by the product rule.
         """
         pose, rate, acc = _vector("pose", pose, 6), _vector("rate", rate, 6), _vector("acc", acc, 6)
-        roll, pitch, yaw = pose[3:]
-        d_roll, d_pitch, d_yaw = rate[3:]
-        dd_roll, dd_pitch, dd_yaw = acc[3:]
-        rz, ry, rx = _rot_z(yaw), _rot_y(pitch), _rot_x(roll)
-        rotation = rz @ ry @ rx
-        inner = d_pitch * _EY + ry @ _EX * d_roll                     # (pitch, roll) rates in the yawed frame
-        w = d_yaw * _EZ + rz @ inner
-        d_inner = dd_pitch * _EY + ry @ _EX * dd_roll + _cross(d_pitch * _EY, ry @ _EX * d_roll)
-        dw = dd_yaw * _EZ + rz @ d_inner + _cross(d_yaw * _EZ, rz @ inner)
-        return cls._from_checked_platform(rotation, pose[:3], rate[:3], w, acc[:3], dw, _default_offset(offset_x))
+        x, y, z, roll, pitch, yaw = pose.tolist()
+        dx, dy, dz, d_roll, d_pitch, d_yaw = rate.tolist()
+        ddx, ddy, ddz, dd_roll, dd_pitch, dd_yaw = acc.tolist()
+        # Python floats (a 3x3 numpy product costs ~1 us, the numpy form of this ~60 us in all):
+        # R = Rz Ry Rx entry by entry, and with ry_ex = Ry ex = (cp, 0, -sp)
+        cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                                  math.cos(yaw), math.sin(yaw))
+        rows = [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr]]
+        # inner = pitch' ey + Ry ex roll' (the rates in the yawed frame), w = yaw' ez + Rz inner
+        inner = (cp * d_roll, d_pitch, -sp * d_roll)
+        w = [cy * inner[0] - sy * inner[1], sy * inner[0] + cy * inner[1], d_yaw + inner[2]]
+        # d_inner = pitch'' ey + Ry ex roll'' + (pitch' ey) x (Ry ex roll'');
+        # dw = yaw'' ez + Rz d_inner + (yaw' ez) x (Rz inner)
+        rz_inner = (w[0], w[1])
+        d_inner = (cp * dd_roll + d_pitch * (-sp * d_roll), dd_pitch, -sp * dd_roll - d_pitch * (cp * d_roll))
+        dw = [cy * d_inner[0] - sy * d_inner[1] - d_yaw * rz_inner[1],
+              sy * d_inner[0] + cy * d_inner[1] + d_yaw * rz_inner[0],
+              dd_yaw + d_inner[2]]
+        return cls._from_checked_platform(np.array(rows), rows, [[x, y, z], [dx, dy, dz], w, [ddx, ddy, ddz], dw],
+                                          np.array(w), np.array(dw), _default_offset(offset_x))
 
     @classmethod
     def from_roll_pitch(cls, roll, pitch, roll_rate=0.0, pitch_rate=0.0, roll_acc=0.0, pitch_acc=0.0,
@@ -267,6 +342,9 @@ class BaseMotion:
         """
         if not (isinstance(dt, (int, float)) and math.isfinite(dt)):
             raise DynamicsError(f"dt must be a finite number of seconds, got {dt!r}")
+        memo = self._extrapolated
+        if memo is not None and memo[0] == dt:
+            return memo[1]
         # Python floats, the same IEEE operations in the same order as the vector form
         # w dt + dw dt^2 / 2, p + v dt + a dt^2 / 2, v + a dt, w + dw dt (bit for bit, 3x cheaper).
         w, dw = self.angular_velocity_base_in_world.tolist(), self.angular_acceleration_base_in_world.tolist()
@@ -274,10 +352,14 @@ class BaseMotion:
         p = self.position_base_in_world.tolist()
         turn = np.array([w[i] * dt + 0.5 * dw[i] * dt * dt for i in range(3)])
         rotation = pin.exp3(turn) @ self.rotation_base_in_world
-        return BaseMotion._trusted(rotation, np.array([p[i] + v[i] * dt + 0.5 * a[i] * dt * dt for i in range(3)]),
-                                   np.array([v[i] + a[i] * dt for i in range(3)]),
-                                   np.array([w[i] + dw[i] * dt for i in range(3)]),
-                                   self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world)
+        later = BaseMotion._trusted(rotation, np.array([p[i] + v[i] * dt + 0.5 * a[i] * dt * dt for i in range(3)]),
+                                    np.array([v[i] + a[i] * dt for i in range(3)]),
+                                    np.array([w[i] + dw[i] * dt for i in range(3)]),
+                                    self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world)
+        if self._frozen:
+            # a shared motion: its extrapolation is shared too, read-only like it
+            self._extrapolated = (dt, later.freeze())
+        return later
 
     def __repr__(self) -> str:
         rpy = pin.rpy.matrixToRpy(self.rotation_base_in_world)

@@ -339,6 +339,25 @@ class PA10Model:
             tau = tau + (pf if t.platform_force else 0.0) + (pv if t.platform_velocity else 0.0)
         return tau
 
+    def rigid_body_terms(self, q, qd, base: BaseMotion | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(bias, inertia) at one state: bias (6,) N m = PF + PV qd + C qd + g_p (what
+        ``inverse_dynamics`` gives at zero acceleration) and inertia (6, 6) kg m^2 = Q(q) + Q_M
+        (``mass_matrix``), each per ModelTerms (eq. 7.32 without friction: u = inertia qdd + bias).
+
+        The simulator's once-per-step call: with every term on, one rnea and one crba and no other
+        work (the checked per-term path otherwise). Fresh arrays, never views of Pinocchio's data.
+        """
+        q, qd = _joint_vector_checked_later("q", q), _joint_vector_checked_later("qd", qd)
+        bias = self._full_rnea(q, qd, self._zero6, base) if self._full else None
+        if bias is None:
+            bias = self.bias(q, qd, base)
+            mass = self.mass_matrix(q)
+        else:
+            bias = bias.copy()
+            mass = pin.crba(self.pin_model, self._data, q)  # a new array (upper triangle computed)
+            mass[_LOWER] = mass.T[_LOWER]
+        return _finite(bias, "bias", q=q, qd=qd), _finite(mass.ravel(), "inertia", q=q).reshape(6, 6)
+
     def _inertial_term(self, q, qdd) -> np.ndarray:
         if self.terms.unity_inertia:
             return qdd.copy()

@@ -6,17 +6,24 @@ the six platform motions, for the sine and ssine arm trajectories (39 x 7 x 2 = 
 hands the same function to a Dask distributed scheduler instead. Either way each run is
 ``run_in_process`` (the library objects the graph's nodes wrap) followed by ``analyze_run``, so
 the rows equal those of `pa10 analyze` on a graph bag of the same configuration and seed.
+
+The platform side of a run (bridge, emulator, base sensors, arm-base motion) does not depend on the
+controller or the arm trajectory: each worker process keeps the last ``TAPE_CACHE_SIZE`` platform
+tapes (``lab.platform_side``) and runs every configuration of the same (platform, duration, seed)
+on one, and the campaign hands the configurations out grouped by platform motion. Same numbers
+bit for bit (tests/pa10_experiments/test_lab_tape.py).
 """
 from __future__ import annotations
 
 import functools
 import os
+from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 from .analysis import ResultRow, analyze_run, write_run_bag
-from .lab import ExperimentConfig, ExperimentError, run_in_process
+from .lab import ExperimentConfig, ExperimentError, PlatformTape, platform_side, run_in_process, tape_key
 
 # Appendix E: the platform motions of the study (zero and six disturbances) and the arm trajectories.
 THESIS_PLATFORMS = ("zero", "sin_r2p0", "sin_r0p2", "sin_r1p2_pi2", "sin2_s20", "sin2_s20_2", "sea_all_2")
@@ -55,10 +62,32 @@ def _worker_model():
     return PA10Model()
 
 
+# Platform tapes a worker keeps: the thesis matrix has 7 platform motions (one seed, one duration).
+# One 20 s tape holds 10^4 cycles of base motion and IMU reading: ~10 MB, ~25 MB once the plant's
+# midpoint motions are memoised in it (measured with tracemalloc), so ~200 MB per worker at most.
+TAPE_CACHE_SIZE = 8
+_TAPES: "OrderedDict[tuple, PlatformTape]" = OrderedDict()
+
+
+def worker_tape(config: ExperimentConfig, offset_x: float) -> PlatformTape:
+    """The platform tape of ``config`` from this process' bounded cache (least recently used
+    evicted), computed on a miss."""
+    key = tape_key(config, offset_x)
+    tape = _TAPES.get(key)
+    if tape is None:
+        tape = _TAPES[key] = platform_side(config, offset_x)
+        while len(_TAPES) > TAPE_CACHE_SIZE:
+            _TAPES.popitem(last=False)
+    else:
+        _TAPES.move_to_end(key)
+    return tape
+
+
 def run_one(config: ExperimentConfig, bag_dir: str | None = None) -> RunOutcome:
     """One run and its result rows; an exception becomes an error string (the campaign goes on)."""
     try:
-        run = run_in_process(config, _worker_model())
+        model = _worker_model()
+        run = run_in_process(config, model, worker_tape(config, model.params.offset_x))
         if bag_dir is not None:
             write_run_bag(Path(bag_dir) / config.name, run, overwrite=True)
         return RunOutcome(config, tuple(analyze_run(run)))
@@ -75,18 +104,23 @@ def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cl
     jobs = jobs or os.cpu_count() or 1
     bar = _progress(len(configs), progress)
     outcomes: dict[int, RunOutcome] = {}
+    # Handed out grouped by platform motion (stable: the given order within a group), so that a
+    # worker's bounded tape cache hits however many platforms and seeds the campaign has.
+    order = sorted(range(len(configs)), key=lambda i: (configs[i].platform, configs[i].seed,
+                                                       float(configs[i].duration_s)))
     try:
         if cluster:
-            for index, outcome in _run_on_dask(configs, cluster, bag_dir, cluster_timeout_s):
-                outcomes[index] = outcome
+            grouped = [configs[i] for i in order]
+            for index, outcome in _run_on_dask(grouped, cluster, bag_dir, cluster_timeout_s):
+                outcomes[order[index]] = outcome
                 bar.update(1)
         elif jobs == 1:
-            for index, config in enumerate(configs):
-                outcomes[index] = run_one(config, bag_dir)
+            for index in order:
+                outcomes[index] = run_one(configs[index], bag_dir)
                 bar.update(1)
         else:
             with ProcessPoolExecutor(max_workers=jobs) as pool:
-                futures = {pool.submit(run_one, config, bag_dir): i for i, config in enumerate(configs)}
+                futures = {pool.submit(run_one, configs[i], bag_dir): i for i in order}
                 for future in as_completed(futures):
                     outcomes[futures[future]] = future.result()
                     bar.update(1)

@@ -18,8 +18,8 @@ from pathlib import Path
 
 from .analysis import analyze_run, run_data_from_bag
 from .bags import BagError
-from .bags.reader import load_metadata
-from .lab import ExperimentConfig, ExperimentError, graph_nodes
+from .bags.reader import load_metadata, read_bag
+from .lab import CLOCK_EVERY, ExperimentConfig, ExperimentError, graph_nodes
 from .launch import NodeSpec, ProcessGroup, wait_until
 
 # Topics whose message counts a lockstep run fixes exactly: one per state t_0..t_N.
@@ -32,8 +32,17 @@ DRAIN_TIMEOUT_S = 30.0
 # Topics of the nodes started before the clock source, that the recorder must match first.
 PEER_TOPICS = ("/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/base/imu", "/platform/motion",
                "/platform/state")
+RECORDER_NICE = 10
 PER_STATE_TOPICS = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/pa10/gravity_estimate",
-                    "/base/imu", "/platform/motion", "/clock")
+                    "/base/imu", "/platform/motion")
+
+
+def expected_counts(config: ExperimentConfig) -> dict[str, int]:
+    """Messages a complete lockstep run records at least: one per state t_0..t_N on every
+    per-state topic (the platform side may hold a few more: its lead), /clock every CLOCK_EVERY."""
+    counts = {topic: config.steps + 1 for topic in PER_STATE_TOPICS}
+    counts["/clock"] = config.steps // CLOCK_EVERY + 1
+    return counts
 
 
 @dataclass
@@ -68,13 +77,13 @@ def _recorded_counts(status: Path) -> dict:
         return {}
 
 
-def _drain(status: Path, expected: int | None, quiet_s: float = 1.5, timeout_s: float = DRAIN_TIMEOUT_S) -> None:
-    """Wait until the recorder has every message of the run: each per-state topic at `expected`
-    (lockstep), or no count changing for `quiet_s` (real time), at most `timeout_s`."""
+def _drain(status: Path, expected: dict | None, quiet_s: float = 1.5, timeout_s: float = DRAIN_TIMEOUT_S) -> None:
+    """Wait until the recorder has every message of the run: each topic of `expected` (topic ->
+    count, lockstep) at its count, or no count changing for `quiet_s` (real time), at most `timeout_s`."""
     deadline, last, last_change = time.monotonic() + timeout_s, None, time.monotonic()
     while time.monotonic() < deadline:
         counts = _recorded_counts(status)
-        if expected is not None and counts and all(counts.get(t, 0) >= expected for t in PER_STATE_TOPICS):
+        if expected is not None and counts and all(counts.get(t, 0) >= n for t, n in expected.items()):
             return
         if counts != last:
             last, last_change = counts, time.monotonic()
@@ -108,7 +117,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     recorder = NodeSpec("recorder", "pa10_experiments.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
                                     "--ready-file", str(ready), "--status-file", str(status),
-                                    "--wait-for-publishers", *PEER_TOPICS])
+                                    "--wait-for-publishers", *PEER_TOPICS],
+                        nice=RECORDER_NICE)  # its queues are deep: it may lag, the loop may not
     sim.parameters["startup_subscribers"] = [
         "joint_states=2",                       # controller, recorder
         # /clock readers: the TimeSource of every use_sim_time peer, the emulator's and the
@@ -154,7 +164,7 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
             if on_running is not None:
                 on_running(group, time.monotonic() - sim_started)
             time.sleep(0.1)
-        _drain(status, config.steps + 1 if not (realtime or problems) else None)
+        _drain(status, expected_counts(config) if not (realtime or problems) else None)
     except KeyboardInterrupt:
         problems.append("interrupted (Ctrl-C): the bag holds what was recorded until then")
     finally:
@@ -173,17 +183,31 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         problems.append(f"the bag is not readable: {error}")
     expected = config.steps + 1
     if not realtime and counts:
-        for topic in PER_STATE_TOPICS:
-            if counts.get(topic, 0) < expected:
-                problems.append(f"{topic}: {counts.get(topic, 0)} messages recorded, {expected} expected")
+        for topic, count in expected_counts(config).items():
+            if counts.get(topic, 0) < count:
+                problems.append(f"{topic}: {counts.get(topic, 0)} messages recorded, {count} expected")
     return ExperimentOutcome(bag, codes, counts, expected, wall, problems)
+
+
+def _run_phase(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
+    """' (start-up A s, run B s: Cx real time)': the run is first to last recorded arm state."""
+    try:
+        stamps = read_bag(outcome.bag, topics=["/pa10/joint_states"]).log_time_ns("/pa10/joint_states")
+    except (BagError, KeyError, ValueError):
+        return ""
+    if len(stamps) < 2:
+        return ""
+    run_s = (stamps[-1] - stamps[0]) * 1e-9
+    simulated_s = (len(stamps) - 1) * config.duration_s / config.steps
+    return (f" (start-up and shut-down {max(outcome.wall_s - run_s, 0.0):.1f} s, run {run_s:.1f} s: "
+            f"{simulated_s / max(run_s, 1e-9):.2f}x real time)")
 
 
 def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
     lines = [f"experiment {config.name}",
              f"  controller {config.controller}, arm {config.arm}, platform {config.platform}, seed {config.seed}",
-             f"  {config.duration_s:g} s simulated in {outcome.wall_s:.1f} s wall "
-             f"({config.duration_s / max(outcome.wall_s, 1e-9):.2f}x real time), bag {outcome.bag}"]
+             f"  {config.duration_s:g} s simulated in {outcome.wall_s:.1f} s wall{_run_phase(config, outcome)}, "
+             f"bag {outcome.bag}"]
     if outcome.counts:
         shown = ", ".join(f"{t} {outcome.counts[t]}" for t in sorted(outcome.counts))
         lines.append(f"  messages: {shown}")

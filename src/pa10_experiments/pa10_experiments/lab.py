@@ -13,6 +13,13 @@ One cycle k, t_k = k * 2 ms:
   4. the arm's measurement at t_k (encoder, velocity, torque noise);
   5. the controller answers state t_k with the IMU reading of t_k;
   6. the plant integrates t_k -> t_k+1 under that command, on the base motion of t_k.
+
+Steps 1-3 (and the arm-base motion built from step 2) are open loop: they depend on (platform,
+duration_s, seed) and the arm base's offset on the platform, never on the controller or the arm.
+``platform_side(config)`` runs them alone, with the same objects in the same order, into a
+read-only ``PlatformTape``; ``run_in_process`` then steps 4-6 on it. A campaign worker runs every
+configuration of one platform motion on one tape (campaign.worker_tape); the numbers are the same
+bit for bit as the interleaved cycle (tests/pa10_experiments/test_lab_tape.py).
 """
 from __future__ import annotations
 
@@ -29,7 +36,7 @@ from cuesim_bridge.config import LinkTiming
 from pa10_controllers import (LawSwitch, canonical_name, controller_names, load_data, make_controller,
                               make_trajectory, trajectory_names)
 from pa10_controllers import spec as law_spec
-from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model
+from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model, PA10Parameters
 from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig
 
 from .analysis import RunData
@@ -41,6 +48,15 @@ SENSOR_SEED_OFFSET = 1
 # The bridge sends each platform command this long before its stamp (its `send_ahead` parameter,
 # passed explicitly to the graph so both paths use this one value).
 SEND_AHEAD_S = 0.03
+# A lockstep graph publishes /clock every CLOCK_EVERY arm periods (pa10_sim `clock_every`): its
+# nodes pair messages by stamp, so a 100 Hz clock spares six processes a callback per 2 ms step.
+# The platform emulator publishes its (open-loop) motion EMULATOR_LEAD_PERIODS periods ahead of
+# /clock (cuesim_emulator `lead`, >= CLOCK_EVERY), so the platform side never holds the arm loop up.
+CLOCK_EVERY = 5
+# The platform side runs ahead (or, in real time, feeds the newest sample): the launcher gives it a
+# lower priority than the sim and the controller, whose 2 ms loop is the critical path.
+PLATFORM_SIDE_NICE = 5
+EMULATOR_LEAD_PERIODS = 10
 
 
 class ExperimentError(ValueError):
@@ -150,10 +166,9 @@ class LabParts:
     extra: dict = field(default_factory=dict)
 
 
-def build_parts(config: ExperimentConfig, model: PA10Model | None = None) -> LabParts:
-    model = model or PA10Model()
-    plant = ArmPlant(model, config.plant_config(), np.random.default_rng(config.seed))
-    plant.reset(np.zeros(6))
+def _platform_parts(config: ExperimentConfig):
+    """The platform side's objects, built exactly as the bridge, emulator and base-sensor nodes
+    build them: (commander, emulator, calibrated sensors)."""
     trajectory = make_platform_trajectory(config.platform, duration=config.duration_s, seed=config.seed)
     timing = LinkTiming.default()
     commander, emulator = PlatformCommander(trajectory, timing=timing), PlatformEmulator()
@@ -161,54 +176,143 @@ def build_parts(config: ExperimentConfig, model: PA10Model | None = None) -> Lab
     source = SimulatedAdcSource(np.random.default_rng(config.seed + SENSOR_SEED_OFFSET), sensor_config)
     sensors = BaseSensorFilter(source)
     sensors.calibrate(-sensor_config.sample_period_s)  # zero reference before t = 0, as the node does
+    return commander, emulator, sensors
+
+
+def _arm_parts(config: ExperimentConfig, model: PA10Model):
+    """The arm side's objects, built as the sim and controller nodes build them: (plant, law)."""
+    plant = ArmPlant(model, config.plant_config(), np.random.default_rng(config.seed))
+    plant.reset(np.zeros(6))
     data = load_data()
     reference = make_trajectory(config.arm, joint=config.arm_joint, q0_rad=plant.measure().position,
                                 ramp_time_s=float(data["trajectories"]["ramp_time_s"]))
     law = LawSwitch(make_controller(config.controller, model, reference, **dict(config.controller_params)),
                     float(data["switching"]["blend_time_s"]))
+    return plant, law
+
+
+def build_parts(config: ExperimentConfig, model: PA10Model | None = None) -> LabParts:
+    model = model or PA10Model()
+    plant, law = _arm_parts(config, model)
+    commander, emulator, sensors = _platform_parts(config)
     return LabParts(model, plant, commander, emulator, sensors, law, round(SEND_AHEAD_S * NS_PER_S))
 
 
-def run_in_process(config: ExperimentConfig, model: PA10Model | None = None) -> RunData:
-    """Run one experiment without ROS; returns the arrays a bag of the same run would hold."""
-    parts = build_parts(config, model)
+# -- the platform side: open loop, computed once per platform motion --------------------------
+@dataclass(frozen=True)
+class PlatformTape:
+    """The platform side of an experiment, cycle by cycle (k = 0 .. steps, t_k = k * 2 ms).
+
+    The bridge's commands, the emulator's true motion, the base sensors' readings (noise seed
+    seed + SENSOR_SEED_OFFSET) and the arm-base motion built from it depend only on (platform,
+    duration_s, seed) and the arm base's offset rX on the platform, never on the controller or the
+    arm: a campaign runs one tape under every configuration of the same platform motion.
+
+    base: tuple of frozen ``BaseMotion`` (arm base frame 0 in the world) per cycle, what the plant
+    integrates on; specific_force_platform (n, 3) m/s^2 and roll_pitch_rad (n, 2) rad: the IMU
+    reading the controller answers with (accelerometer, clinometer). Every array is read-only:
+    the tape is shared between runs and no consumer may change it.
+    """
+
+    platform: str
+    duration_s: float
+    seed: int
+    offset_x: float
+    base: tuple
+    specific_force_platform: np.ndarray
+    roll_pitch_rad: np.ndarray
+
+    @property
+    def key(self) -> tuple:
+        return (self.platform, self.duration_s, self.seed, self.offset_x)
+
+    @property
+    def steps(self) -> int:
+        return len(self.base) - 1
+
+
+def tape_key(config: ExperimentConfig, offset_x: float) -> tuple:
+    """What a platform tape depends on: (platform, duration_s, seed, offset_x)."""
+    return (config.platform, float(config.duration_s), config.seed, float(offset_x))
+
+
+def platform_side(config: ExperimentConfig, offset_x: float | None = None) -> PlatformTape:
+    """Run the platform side of ``config`` alone: steps 1-3 of every cycle (module docstring) and
+    the arm-base motion of the cycle, with the very objects and calls of the nodes, in their
+    order. ``offset_x``: the arm base's offset rX on the platform [m] (default: the data file's,
+    what ``PA10Model()`` uses)."""
+    if offset_x is None:
+        offset_x = PA10Parameters.default().offset_x
+    offset_x = float(offset_x)
+    commander, emulator, sensors = _platform_parts(config)
+    send_ahead_ns = round(SEND_AHEAD_S * NS_PER_S)
     n = config.steps + 1
-    offset_x = parts.model.params.offset_x
+    bases = []
+    readings = np.empty((n, 5))
+    for k in range(n):
+        t_ns = k * PERIOD_NS
+        for command in commander.due(t_ns + send_ahead_ns):
+            emulator.command(command.stamp_ns / NS_PER_S, command.result.pose)
+        motion = emulator.motion(t_ns / NS_PER_S)
+        sensors.source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world,
+                               motion.linear_acceleration_in_world)
+        reading = sensors.read(t_ns / NS_PER_S)
+        bases.append(BaseMotion.from_platform(
+            motion.rotation_platform_in_world, motion.position_platform_in_world,
+            motion.linear_velocity_in_world, motion.angular_velocity_in_world,
+            motion.linear_acceleration_in_world, motion.angular_acceleration_in_world,
+            offset_x=offset_x).freeze())
+        readings[k, :3] = reading.specific_force_platform
+        readings[k, 3], readings[k, 4] = reading.roll_rad, reading.pitch_rad
+    specific_force, roll_pitch = readings[:, :3].copy(), readings[:, 3:].copy()
+    specific_force.setflags(write=False)
+    roll_pitch.setflags(write=False)
+    return PlatformTape(config.platform, float(config.duration_s), config.seed, offset_x, tuple(bases),
+                        specific_force, roll_pitch)
+
+
+def run_in_process(config: ExperimentConfig, model: PA10Model | None = None,
+                   tape: PlatformTape | None = None) -> RunData:
+    """Run one experiment without ROS; returns the arrays a bag of the same run would hold.
+
+    ``tape``: the platform side of the run, ``platform_side(config, model.params.offset_x)``
+    (computed here when not given; a campaign worker reuses it for every configuration of the
+    same platform motion). The numbers are the same bit for bit either way."""
+    model = model or PA10Model()
+    offset_x = model.params.offset_x
+    if tape is None:
+        tape = platform_side(config, offset_x)
+    elif tape.key != tape_key(config, offset_x) or tape.steps != config.steps:
+        raise ExperimentError(f"platform tape {tape.key} ({tape.steps} steps) does not belong to "
+                              f"{tape_key(config, offset_x)} ({config.steps} steps)")
+    plant, law = _arm_parts(config, model)
+    n = config.steps + 1
     t_s = np.arange(n) * (PERIOD_NS / NS_PER_S)
     position, velocity, effort = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
     q_ref, qd_ref = np.empty((n, 6)), np.empty((n, 6))
     torque = np.empty((n, 6))
-    gravity, imu = np.empty((n, 3)), np.empty((n, 3))
+    gravity = np.empty((n, 3))
     velocity_mode = law_spec(config.controller).command == "velocity"
+    bases, specific_force, roll_pitch = tape.base, tape.specific_force_platform, tape.roll_pitch_rad
     for k in range(n):
         t_ns = k * PERIOD_NS
-        for command in parts.commander.due(t_ns + parts.send_ahead_ns):
-            parts.emulator.command(command.stamp_ns / NS_PER_S, command.result.pose)
-        motion = parts.emulator.motion(t_ns / NS_PER_S)
-        parts.sensors.source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world,
-                                     motion.linear_acceleration_in_world)
-        reading = parts.sensors.read(t_ns / NS_PER_S)
-        base = BaseMotion.from_platform(motion.rotation_platform_in_world, motion.position_platform_in_world,
-                                        motion.linear_velocity_in_world, motion.angular_velocity_in_world,
-                                        motion.linear_acceleration_in_world, motion.angular_acceleration_in_world,
-                                        offset_x=offset_x)
-        m = parts.plant.measure()
-        result = parts.law.compute(t_ns / NS_PER_S, m.position, m.velocity, reading.specific_force_platform,
-                                   np.array([reading.roll_rad, reading.pitch_rad]))
+        m = plant.measure()
+        # steps 1-3 of the cycle are the tape's row k; 4-6 as the sim and controller nodes do them
+        result = law.compute(t_ns / NS_PER_S, m.position, m.velocity, specific_force[k], roll_pitch[k])
         position[k], velocity[k], effort[k] = m.position, m.velocity, m.effort
         q_ref[k], qd_ref[k], torque[k] = result.q_desired_rad, result.qd_desired_radps, result.torque_nm
-        gravity[k], imu[k] = result.gravity_base_mps2, reading.specific_force_platform
+        gravity[k] = result.gravity_base_mps2
         if k == n - 1:
             break  # the last state is answered but not integrated (the sim stops at t_N)
         command = (ArmCommand.velocity(result.velocity_command_radps) if velocity_mode
                    else ArmCommand.torque(result.torque_nm))
-        parts.plant.step(command, base, PERIOD_NS / NS_PER_S)
+        plant.step(command, bases[k], PERIOD_NS / NS_PER_S)
     return RunData(
         name=config.name, config=config.to_dict(), joint_names=tuple(JOINT_NAMES),
         state_stamp_s=t_s, position=position, velocity=velocity, applied_torque=effort,
         reference_stamp_s=t_s, reference_position=q_ref, reference_velocity=qd_ref,
         command_stamp_s=t_s, command_torque=np.empty((n, 0)) if velocity_mode else torque,
-        gravity_stamp_s=t_s, gravity_estimate=gravity, imu_stamp_s=t_s, imu_acceleration=imu,
+        gravity_stamp_s=t_s, gravity_estimate=gravity, imu_stamp_s=t_s, imu_acceleration=specific_force.copy(),
     )
 
 
@@ -219,8 +323,8 @@ def config_json(config: ExperimentConfig, parameters: dict | None = None) -> str
     return json.dumps(d, sort_keys=True)
 
 
-__all__ = ["ExperimentConfig", "ExperimentError", "LabParts", "build_parts", "config_json", "controller_names",
-           "run_in_process"]
+__all__ = ["ExperimentConfig", "ExperimentError", "LabParts", "PlatformTape", "build_parts", "config_json",
+           "controller_names", "platform_side", "run_in_process", "tape_key"]
 
 
 # -- the same experiment as a ROS graph -------------------------------------------------------
@@ -236,16 +340,21 @@ def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_po
     return [
         NodeSpec("pa10_controller", "pa10_controllers.node:main", "/pa10",
                  {**sim_time, "controller": config.controller, "trajectory": config.arm,
-                  "trajectory_joint": config.arm_joint,
+                  "trajectory_joint": config.arm_joint, "imu_pairing": "latest" if realtime else "stamp",
                   **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}}),
         NodeSpec("base_sensors", "base_sensors.node:main", "/base",
-                 {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET}),
+                 {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET}, nice=PLATFORM_SIDE_NICE),
         NodeSpec("cuesim_emulator", "cuesim_bridge.emulator_node:main", "/platform",
-                 {**sim_time, "port": emulator_port, "peer_port": bridge_port}),
+                 {**sim_time, "port": emulator_port, "peer_port": bridge_port,
+                  # the platform side of cycles k+1.. runs while the arm answers cycle k
+                  "lead": EMULATOR_LEAD_PERIODS * PERIOD_NS / NS_PER_S,
+                  "tick": PERIOD_NS / NS_PER_S}, nice=PLATFORM_SIDE_NICE),
         NodeSpec("cuesim_bridge", "cuesim_bridge.bridge_node:main", "/platform",
                  {**sim_time, "trajectory": config.platform, "seed": config.seed, "duration": float(config.duration_s),
-                  "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S}),
+                  "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S},
+                 nice=PLATFORM_SIDE_NICE),
         NodeSpec("pa10_sim", "pa10_sim.node:main", "/pa10",
                  {"mode": "realtime" if realtime else "lockstep", "platform": True, "seed": config.seed,
+                  "clock_every": CLOCK_EVERY,
                   "duration": float(config.duration_s), **plant}),
     ]

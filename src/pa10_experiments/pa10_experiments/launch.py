@@ -6,6 +6,7 @@ with `--ros-args` for its namespace, name, parameters (a params file) and remapp
 """
 from __future__ import annotations
 
+import functools
 import os
 import signal
 import subprocess
@@ -28,6 +29,12 @@ def _die_with_the_launcher() -> None:
         pass  # not Linux: the launcher's own stop_all still ends every node it started
 
 
+def _child_setup(nice: int) -> None:
+    _die_with_the_launcher()
+    if nice:
+        os.nice(nice)  # raising niceness needs no privilege
+
+
 @dataclass
 class NodeSpec:
     """One node process: ``entry_point`` is ``module:function`` of its console script."""
@@ -39,6 +46,9 @@ class NodeSpec:
     remappings: dict = field(default_factory=dict)
     extra_args: list = field(default_factory=list)  # plain arguments before --ros-args (non-ROS CLIs)
     ros: bool = True
+    # Scheduling niceness added to the process: the launcher gives the processes off the control
+    # loop's critical path (recorder, platform side) a lower priority than the sim and controller.
+    nice: int = 0
 
     def command(self, params_file: Path | None) -> list[str]:
         module, function = self.entry_point.split(":")
@@ -81,7 +91,7 @@ class ProcessGroup:
         log = open(self.log_dir / f"{spec.name}.log", "wb")
         self._logs[spec.name] = log
         process = subprocess.Popen(spec.command(params_file), stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                                   start_new_session=True, preexec_fn=_die_with_the_launcher)
+                                   start_new_session=True, preexec_fn=functools.partial(_child_setup, spec.nice))
         self.processes[spec.name] = process
         return process
 

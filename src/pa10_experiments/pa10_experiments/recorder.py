@@ -22,6 +22,7 @@ from typing import Mapping
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from pa10_ros import LeanExecutor
 
 from .bags import BagError, BagWriter, QosProfile, graph_topics, load_settings
 from .bags.schema import check_msgtype, has_leading_stamp, leading_stamp_ns
@@ -167,7 +168,7 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
             if config is not None:
                 writer.write_config(config, time.time_ns())
             node = RecorderNode(writer, topics, discover=discover, context=context)
-            executor = rclpy.executors.SingleThreadedExecutor(context=context)
+            executor = LeanExecutor(context=context)  # drains every queue per wake (pa10_ros.executor)
             executor.add_node(node)
             if ready_file is not None:
                 waiting = set(wait_for_publishers)

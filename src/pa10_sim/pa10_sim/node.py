@@ -7,14 +7,19 @@ velocity = joint velocity rad/s for the servo's own velocity mode, PA10_vel) and
 ``platform: true``, the true platform motion ``/platform/motion``
 (trajectory_msgs/MultiDOFJointTrajectory).
 
-Lockstep (``mode: lockstep``, default): publish /clock t_k, wait for /platform/motion stamped t_k,
-publish joint_states t_k, wait for the command stamped t_k, integrate t_k -> t_k+1, repeat, as
-fast as the graph answers. A command missing for ``command_timeout`` s (wall clock) or malformed
+Lockstep (``mode: lockstep``, default): publish /clock t_k and joint_states t_k, wait for the
+command stamped t_k and (with a platform) /platform/motion stamped t_k, integrate t_k -> t_k+1 on
+that motion, repeat, as fast as the graph answers. Motions stamped ahead of t_k are kept until their
+cycle (the platform emulator's ``lead`` computes the next cycle's platform side while the arm
+answers this one). A command missing for ``command_timeout`` s (wall clock) or malformed
 (NaN/Inf, wrong length, wrong joint names) is dropped, counted, logged once, and replaced by the
 safe command: ``hold`` (zero velocity through the servo's velocity loop, the arm stays put) or
 ``zero_torque``. Realtime (``mode: realtime``): a 500 Hz wall-clock timer publishes the state and
-steps with the latest command. All timers of this node run on the steady wall clock, never on
-the simulated time it publishes itself.
+steps with the latest command. A state answered more than one period after it went out, or
+never (``late_answers``), and a tick a whole period late (``overruns``) are ``deadline_misses``;
+``held_ticks`` counts the ticks at which the previous state's answer was not there yet (the older
+command held), and the counters end with the loop latency p50 / p99 / max (state out -> command in).
+All timers of this node run on the steady wall clock, never on the simulated time it publishes.
 """
 from __future__ import annotations
 
@@ -28,10 +33,11 @@ from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from pa10_ros import RECORDED_QOS_DEPTH, LeanExecutor, freeze_startup_objects
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -40,9 +46,6 @@ from cuesim_bridge.kinematics import rotation_from_quaternion
 
 from pa10_sim.plant import EFFECTS, ArmCommand, ArmPlant, PlantConfig, PlantError
 
-# History depth of every publisher the recorder records: reliable delivery to a recorder that
-# falls behind by up to 20 s of 500 Hz data loses nothing (docs/ARCHITECTURE.md).
-RECORDED_QOS_DEPTH = 10000
 
 NS_PER_S = 1_000_000_000
 SAFE_COMMANDS = ("hold", "zero_torque")
@@ -54,6 +57,10 @@ DISCOVERY_SETTLE_S = 0.5   # extra wait once every peer is discovered, so both e
 # Wall-clock wait for /platform/motion before /clock t_k is sent again; longer than the emulator's
 # own wait for a late platform command, so it only fires when a tick was really lost.
 CLOCK_RESEND_S = 3.0
+# Platform motions kept ahead of the current cycle (the emulator leads by one cycle in `pa10 experiment`).
+MOTION_BUFFER_SIZE = 64
+# Real time: a state still unanswered after this long (wall) counts as a missed deadline.
+UNANSWERED_S = 0.1
 
 
 def stamp_ns(stamp) -> int:
@@ -131,6 +138,11 @@ class ArmSimNode(Node):
                                  p.PARAMETER_INTEGER, low=0, high=2**31 - 1))
         d("period", 0.002, _descriptor("control period, s (thesis 5.2: 500 Hz)",
                                        p.PARAMETER_DOUBLE, low=1e-4, high=0.1))
+        d("clock_every", 1, _descriptor(
+            "publish /clock every this many steps (1: every step). Lockstep nodes pair messages by "
+            "their stamps, not by ROS time, so a coarser clock only spares every use_sim_time node a "
+            "callback per step; the platform emulator then needs a lead of at least this many steps",
+            p.PARAMETER_INTEGER, low=1, high=1000))
         d("duration", 0.0, _descriptor(
             "simulated time to run, s; states t_0..t_N, N = duration / period, then exit 0 "
             "(0: run until shut down)", p.PARAMETER_DOUBLE, low=0.0, high=1e6))
@@ -162,6 +174,7 @@ class ArmSimNode(Node):
         self.mode = value("mode")
         self.period_ns = round(value("period") * NS_PER_S)
         self.period_s = self.period_ns / NS_PER_S
+        self.clock_every = value("clock_every")
         self.last_index = round(value("duration") / self.period_s) if value("duration") else None
         self.platform = value("platform")
         self._startup_subscribers = self._parse_subscribers(value("startup_subscribers"))
@@ -172,16 +185,22 @@ class ArmSimNode(Node):
         self.plant.reset(np.array(value("initial_position"), dtype=float))
 
         self.counters = dict(cycles=0, missing_commands=0, bad_commands=0, stale_messages=0,
-                             bad_motion=0, deadline_misses=0, clock_resends=0)
+                             bad_motion=0, deadline_misses=0, late_answers=0, overruns=0, held_ticks=0,
+                             clock_resends=0)
+        self.loop_latencies_s = []  # real time: state published -> its command received, wall s
+        self._state_wall = {}       # real time: stamp -> wall time its state went out, until answered
         self._warned = set()
         self.finished = False
         self.exit_code = 0
         self.index = 0
         self._base = None      # BaseMotion of the current cycle (None: fixed level base)
         self._base_ns = 0
+        self._motions = {}     # lockstep: stamp ns -> BaseMotion received for this or a later cycle
+        self._command = None   # lockstep: the command answering state t_k, once it arrived
         self._ready_wall = None
         self._latest_command = None
         self._latest_command_wall = -math.inf
+        self._latest_command_ns = -1   # stamp of the state the latest command answers
         self._state = "starting"
         self._deadline = math.inf
         self._started_wall = time.monotonic()
@@ -256,7 +275,8 @@ class ArmSimNode(Node):
         stamp.sec, stamp.nanosec = divmod(ns, NS_PER_S)
 
     def _publish_clock(self) -> None:
-        self._set_stamp(self._clock_msg.clock, self._t_ns())
+        """/clock = the latest multiple of clock_every steps at or before t_k."""
+        self._set_stamp(self._clock_msg.clock, (self.index - self.index % self.clock_every) * self.period_ns)
         self._clock_pub.publish(self._clock_msg)
 
     def _publish_state(self) -> None:
@@ -276,6 +296,10 @@ class ArmSimNode(Node):
 
     def _finish(self, code: int, reason: str) -> None:
         self.finished, self.exit_code = True, code
+        if self.loop_latencies_s:
+            latencies = np.array(self.loop_latencies_s) * 1e6
+            self.counters.update({f"loop_latency_{name}_us": int(np.percentile(latencies, q))
+                                  for name, q in (("p50", 50), ("p99", 99), ("max", 100))})
         (self.get_logger().info if code == 0 else self.get_logger().error)(
             f"{reason}; counters: {self.counters}")
 
@@ -312,39 +336,46 @@ class ArmSimNode(Node):
             if not self._startup_done(now):
                 return
             self._begin_cycle()
-        elif self._state == "wait_command" and now > self._deadline:
+        elif self._state != "waiting":
+            return
+        elif self._command is None and now > self._deadline:
             self.counters["missing_commands"] += 1
             self._warn_once("missing", f"no command for t = {self._t_ns() / NS_PER_S:.3f} s "
                             f"within command_timeout; applying the safe command")
-            self._advance(self._safe_command())
-        elif self._state == "wait_motion" and now > self._deadline:
+            self._command = self._safe_command()
+            self._try_advance()
+        elif self._motion_missing() and now > self._motion_deadline:
             self._finish(1, f"no {self._motion_topic} for t = {self._t_ns() / NS_PER_S:.3f} s "
                          f"within platform_timeout")
-        elif self._state == "wait_motion" and now > self._clock_resend:
+        elif self._motion_missing() and now > self._clock_resend:
             # a /clock reader that matched just after t_k was sent never got it: send t_k again
-            # (the platform answers a repeated stamp once more; this node ignores the repeat)
+            # (the platform answers a repeated stamp once more)
             self.counters["clock_resends"] += 1
             self._warn_once("clock_resend", f"no {self._motion_topic} for t = {self._t_ns() / NS_PER_S:.3f} s "
                             f"after {CLOCK_RESEND_S} s: /clock sent again")
             self._publish_clock()
             self._clock_resend = now + CLOCK_RESEND_S
 
-    def _begin_cycle(self) -> None:
-        """Step 1 of the lockstep order: /clock t_k, then wait for the platform (or go on)."""
-        self._publish_clock()
-        if self.platform:
-            self._state = "wait_motion"
-            self._deadline = time.monotonic() + self.get_parameter("platform_timeout").value
-            self._clock_resend = time.monotonic() + CLOCK_RESEND_S
-        else:
-            self._base = None
-            self._offer_state()
+    def _motion_missing(self) -> bool:
+        return self.platform and self._t_ns() not in self._motions
 
-    def _offer_state(self) -> None:
-        """Step 4: joint_states t_k, then wait for the command stamped t_k."""
-        self._publish_state()
-        self._state = "wait_command"
-        self._deadline = time.monotonic() + self.get_parameter("command_timeout").value
+    def _begin_cycle(self) -> None:
+        """joint_states t_k and /clock t_k, then wait for the command and the platform motion of t_k."""
+        self._publish_state()  # first: the controller's answer to it is the loop's critical path
+        if self.index % self.clock_every == 0:
+            self._publish_clock()
+        self._state = "waiting"
+        self._command = None
+        now = time.monotonic()
+        self._motion_deadline = now + self.get_parameter("platform_timeout").value
+        self._clock_resend = now + CLOCK_RESEND_S
+        self._start_command_wait(now)
+
+    def _start_command_wait(self, now: float) -> None:
+        # The controller answers once it has the base sensors' reading of t_k, which follows the
+        # platform motion of t_k: the command timeout runs from when that motion is here.
+        self._deadline = (now + self.get_parameter("command_timeout").value if not self._motion_missing()
+                          else math.inf)
 
     def _on_motion(self, msg: MultiDOFJointTrajectory) -> None:
         try:
@@ -353,14 +384,27 @@ class ArmSimNode(Node):
             self.counters["bad_motion"] += 1
             self._warn_once("motion", f"platform motion dropped: {error}")
             return
+        stamp = stamp_ns(msg.header.stamp)
         if self.mode == "realtime":
-            self._base, self._base_ns = base, stamp_ns(msg.header.stamp)
+            # kept by stamp: a leading emulator's motion waits for its tick (see _realtime_base)
+            self._motions[stamp] = base
+            if len(self._motions) > MOTION_BUFFER_SIZE:
+                del self._motions[min(self._motions)]
             return
-        if self._state != "wait_motion" or stamp_ns(msg.header.stamp) != self._t_ns():
+        if stamp < self._t_ns() or (stamp == self._t_ns() and self._state not in ("starting", "waiting")):
             self.counters["stale_messages"] += 1
             return
-        self._base = base
-        self._offer_state()
+        if stamp in self._motions:
+            return  # a repeated answer to a re-sent /clock tick
+        if len(self._motions) >= MOTION_BUFFER_SIZE:
+            self.counters["stale_messages"] += 1
+            self._warn_once("motion_ahead", f"{self._motion_topic} runs more than {MOTION_BUFFER_SIZE} "
+                            "cycles ahead; dropping the newest")
+            return
+        self._motions[stamp] = base
+        if self._state == "waiting" and stamp == self._t_ns():
+            self._start_command_wait(time.monotonic())
+            self._try_advance()
 
     def _on_command(self, msg: JointState) -> None:
         try:
@@ -371,16 +415,30 @@ class ArmSimNode(Node):
             self._warn_once("bad", f"malformed command dropped: {error}")
         if self.mode == "realtime":
             if command is not None:
-                self._latest_command, self._latest_command_wall = command, time.monotonic()
+                now = time.monotonic()
+                self._latest_command, self._latest_command_wall = command, now
+                self._latest_command_ns = stamp = stamp_ns(msg.header.stamp)
+                sent = self._state_wall.pop(stamp, None)
+                if sent is not None:  # the control loop: state out -> its command in
+                    self.loop_latencies_s.append(now - sent)
+                    if now - sent > self.period_s:
+                        self._count_late_answer()
             return
-        if self._state != "wait_command" or stamp_ns(msg.header.stamp) != self._t_ns():
+        if self._state != "waiting" or self._command is not None or stamp_ns(msg.header.stamp) != self._t_ns():
             self.counters["stale_messages"] += 1
             return
         # A malformed answer to this state will not be followed by a good one: go safe now.
-        self._advance(command if command is not None else self._safe_command())
+        self._command = command if command is not None else self._safe_command()
+        self._try_advance()
+
+    def _try_advance(self) -> None:
+        if self._command is None or self._motion_missing():
+            return
+        self._base = self._motions.pop(self._t_ns()) if self.platform else None
+        self._advance(self._command)
 
     def _advance(self, command: ArmCommand) -> None:
-        """Step 6: integrate t_k -> t_k+1; then the next cycle, or the end of the run."""
+        """Integrate t_k -> t_k+1 on the base motion of t_k; then the next cycle, or the end."""
         self.plant.step(command, self._base, self.period_s)
         self.index += 1
         if self.last_index is not None and self.index > self.last_index:
@@ -399,28 +457,50 @@ class ArmSimNode(Node):
                 return
             self._state = "running"
         if self._tick_origin is None:
-            self._tick_origin = now
-        elif now - (self._tick_origin + self.index * self.period_s) > self.period_s:
-            self.counters["deadline_misses"] += 1
-        self._publish_clock()
+            self._tick_origin = self._tick_due = now
+        else:
+            # A tick a whole period late is an overrun (the timer skipped a tick; the schedule is
+            # re-based so that one overrun counts once) and a missed deadline.
+            self._tick_due += self.period_s
+            if now - self._tick_due > self.period_s:
+                self.counters["overruns"] += 1
+                self.counters["deadline_misses"] += 1
+                self._tick_due = now
+            if self._latest_command_ns != self._t_ns() - self.period_ns:
+                self.counters["held_ticks"] += 1  # the previous state's answer is not here yet
+            for stamp in [s for s, sent in self._state_wall.items() if now - sent > UNANSWERED_S]:
+                del self._state_wall[stamp]
+                self._count_late_answer()  # never answered
+        if self.index % self.clock_every == 0:
+            self._publish_clock()
         self._publish_state()
+        self._state_wall[self._t_ns()] = time.monotonic()
         command = self._latest_command
         if command is None or now - self._latest_command_wall > self.get_parameter(
                 "command_timeout").value:
             self.counters["missing_commands"] += 1
             command = self._safe_command()
-        base = None
-        if self.platform:
-            if self._base is None:
-                self._warn_once("no_motion", "no platform motion yet: level fixed base")
-            else:
-                ahead = self._t_ns() - self._base_ns
-                base = (self._base.extrapolate(ahead / NS_PER_S) if 0 < ahead < NS_PER_S // 10
-                        else self._base)
-        self.plant.step(command, base, self.period_s)
+        self.plant.step(command, self._realtime_base() if self.platform else None, self.period_s)
         self.index += 1
         if self.last_index is not None and self.index > self.last_index:
             self._finish(0, f"run complete at t = {self.last_index * self.period_s:.3f} s")
+
+    def _count_late_answer(self) -> None:
+        """A state answered more than one period after it went out, or never: a missed deadline."""
+        self.counters["late_answers"] += 1
+        self.counters["deadline_misses"] += 1
+
+    def _realtime_base(self):
+        """The platform motion of this tick: the sample stamped t_k, else the newest earlier one
+        extrapolated to t_k (within 0.1 s), else a fixed base (logged once)."""
+        t_ns = self._t_ns()
+        for stamp in [s for s in self._motions if s <= t_ns]:
+            self._base, self._base_ns = self._motions.pop(stamp), stamp
+        if self._base is None:
+            self._warn_once("no_motion", "no platform motion yet: level fixed base")
+            return None
+        behind = t_ns - self._base_ns
+        return self._base.extrapolate(behind / NS_PER_S) if 0 < behind < NS_PER_S // 10 else self._base
 
 
 def main(args=None) -> int:
@@ -429,8 +509,10 @@ def main(args=None) -> int:
     code = 0
     try:
         node = ArmSimNode()
-        executor = SingleThreadedExecutor()  # one executor: rclpy.spin_once would re-add the node
+        # one executor (rclpy.spin_once would re-add the node); lean: see pa10_ros.executor
+        executor = LeanExecutor()
         executor.add_node(node)
+        freeze_startup_objects()
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
         code = node.exit_code

@@ -7,16 +7,20 @@
 # --- integrator (Appendix C.1, "ode_cw") ----------------------------------------------------------
 integrator:
   # C.1 starts each 2 ms step with MIN_SUB_STEPS = 2 and doubles while any state changes by more
-  # than MAX_ABS_TOL = 0.1 in one sub-step, up to MAX_SUB_STEPS = 128. The inner stepper here is
-  # semi-implicit Euler with the transmission spring implicit (see plant.py), first order like
-  # C.1's explicit Euler. 4 sub-steps (0.5 ms) is the smallest count that keeps the explicit
-  # friction slope near zero velocity stable for every joint (E2: 1.6 N m over 0.01 rad/s on
-  # 0.077 kg m^2 needs h < 1 ms). Measured against a DOP853 reference (rtol 1e-10) on a moving
-  # base: 1.0e-3 rad worst joint after 0.3 s of an open-loop motion of up to 0.7 rad, halving with
-  # every doubling of the sub-steps; in closed loop (PD + gravity, sine, pitching platform) the
-  # difference to 32 sub-steps stays under 1.5 % of the rms tracking error over 1 s
-  # (tests/pa10_sim/test_accuracy.py).
-  substeps_min: 4
+  # than MAX_ABS_TOL = 0.1 in one sub-step, up to MAX_SUB_STEPS = 128; so does this plant. Inner
+  # stepper (plant.py): the rigid-body terms (bias = Coriolis + gravity + platform terms, link
+  # inertia) once per step at the step-midpoint configuration; in the sub-steps the transmission
+  # spring-damper implicit (backward Euler) and the friction implicit, linearised about the current
+  # velocity on its table segment, so 2 sub-steps (h = 1 ms) are stable although the explicit
+  # friction slope near rest needed h < 1 ms (E2: 1.6 N m over 0.01 rad/s on 0.077 kg m^2);
+  # positions by the trapezoid rule. Measured on a moving base (tests/pa10_sim/test_accuracy.py)
+  # against DOP853 (rtol 1e-10) after 0.3 s of an open-loop motion of up to 0.7 rad: 8.4e-5 rad
+  # worst joint rigid, 1.7e-4 rad compliant (the previous semi-implicit scheme at its 4 sub-steps:
+  # 1.0e-3 and 9.3e-4); in closed loop (PD + gravity, sine, pitching platform, 1 s) against 16
+  # plant steps per period: rms tracking error within 0.1 %, ISE (what WMISE weights) within
+  # 0.2 %, error trajectories within 2 % of the rms, every joint (previous: 0.75 %, 1.5 %, 1.6 %).
+  # Velocity mode (PA10_vel, its PI loop explicit per sub-step): rms within 4.8 %, as before.
+  substeps_min: 2
   substeps_max: 128
   substep_tolerance: 0.1       # rad and rad/s per sub-step, C.1 MAX_ABS_TOL
 

@@ -1,0 +1,183 @@
+"""``LeanExecutor``: rclpy's single-threaded executor with a fast path for the graph's 500 Hz topics.
+
+Why: every node of the lab answers a message each 2 ms cycle, and rclpy's ``SingleThreadedExecutor``
+spends most of a node's CPU on itself, not on the callback: per ``spin_once`` it gathers every entity
+of its nodes into a new wait set through Python context managers, creates a timeout ``Timer``, and
+hands each ready callback over through a generator, a ``Task`` and a coroutine. Measured here
+(bench/bench_graph.py, one JointState per 2 ms into a node with three subscriptions, three publishers
+and a timer): 524 us of CPU per message with the stock executor, 130 us with this one.
+
+How: ``spin_once`` waits once on every subscription and timer of its nodes (plain, synchronous
+callbacks) and on the executor's and nodes' guard conditions and services. Every message queued on
+a ready subscription is then taken and its callback called directly, in queue order (the queue is
+drained, not one message per wait); ready timers are called the same way. Everything else (services
+such as the parameter services, clients, node guard conditions, waitables such as the QoS event
+handlers, coroutine callbacks, pending tasks) is left to ``SingleThreadedExecutor.spin_once(0)``:
+as soon as a service, client or node guard is ready, and every ``housekeeping_period_s`` of wall time
+for the waitables, which have no handle to wait on cheaply. So ``ros2 param`` answers at once, and a
+QoS-incompatibility warning appears within that period.
+
+Callbacks run in the spinning thread, one at a time (a single-threaded executor: callback groups
+have nothing to arbitrate); an exception in a callback propagates out of ``spin_once`` as with
+rclpy's executors. This module uses rclpy's wait-set binding and the executor's guard conditions
+(``rclpy.impl.implementation_singleton``, ``Executor._guard``), as ``rclpy.wait_for_message`` does;
+rclpy is pinned in constraints.txt and the behaviour is covered by tests/pa10_ros.
+"""
+from __future__ import annotations
+
+import gc
+import inspect
+import time
+from contextlib import ExitStack
+
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.subscription import Subscription
+from rclpy.utilities import timeout_sec_to_nsec
+
+# Messages taken from one subscription per wait at most, so that one flooded topic cannot starve
+# the others (and the services) forever.
+MAX_TAKEN_PER_WAIT = 1000
+
+
+def _synchronous(entity) -> bool:
+    return not inspect.iscoroutinefunction(entity.callback)
+
+
+class _Entities:
+    """What the fast path waits on for one set of nodes, and a wait set of that size (reused)."""
+
+    def __init__(self, key, nodes, own_guards, context):
+        self.key = key
+        self.subscriptions = [s for node in nodes for s in node.subscriptions if _synchronous(s)]
+        self.timers = [t for node in nodes for t in node.timers if _synchronous(t)]
+        self.guards = [g for node in nodes for g in node.guards]
+        self.subscription_handles = [s.handle for s in self.subscriptions]
+        self.timer_handles = [t.handle for t in self.timers]
+        self.guard_handles = [g.handle for g in (*self.guards, *own_guards)]
+        self.handles = [*self.subscription_handles, *self.timer_handles, *self.guard_handles, context.handle]
+        with context.handle:
+            self.wait_set = _rclpy.WaitSet(len(self.subscriptions), len(self.guard_handles), len(self.timers),
+                                           0, 0, 0, context.handle)
+
+
+class LeanExecutor(SingleThreadedExecutor):
+    """A ``SingleThreadedExecutor`` whose ``spin_once`` serves subscriptions and timers directly.
+
+    housekeeping_period_s: wall seconds between two passes of the stock executor over the
+    entities the fast path does not wait on (QoS event handlers); > 0.
+    """
+
+    def __init__(self, *, context=None, housekeeping_period_s: float = 0.05):
+        super().__init__(context=context)  # first: its __del__ expects a whole executor
+        if not housekeeping_period_s > 0.0:
+            raise ValueError(f"housekeeping_period_s must be > 0 s, got {housekeeping_period_s!r}")
+        self.housekeeping_period_s = float(housekeeping_period_s)
+        self._next_housekeeping = 0.0
+        self.messages_taken = 0  # by the fast path, for tests and diagnostics
+        self._plan = None
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        """Wait up to ``timeout_sec`` (None: forever) for work, then do all of it that is ready."""
+        now = time.monotonic()
+        if now >= self._next_housekeeping or self._tasks:
+            self._next_housekeeping = now + self.housekeeping_period_s
+            super().spin_once(timeout_sec=0)  # one stock pass: QoS events, tasks, anything queued
+        if self._is_shutdown or not self._context.ok():
+            return
+        timeout_ns = timeout_sec_to_nsec(timeout_sec)
+        until_housekeeping_ns = max(0, int((self._next_housekeeping - time.monotonic()) * 1e9))
+        timeout_ns = until_housekeeping_ns if timeout_ns < 0 else min(timeout_ns, until_housekeeping_ns)
+        self._wait_and_serve(timeout_ns)
+
+    def _entities(self) -> _Entities:
+        """The wait plan of the current nodes, rebuilt only when an entity was added or removed."""
+        nodes = self.get_nodes()
+        key = tuple((id(node), len(node._subscriptions), len(node._timers), len(node._services),
+                     len(node._clients), len(node._guards)) for node in nodes)
+        if self._plan is None or self._plan.key != key:
+            self._plan = _Entities(key, nodes, (self._guard, self._sigint_gc), self._context)
+        return self._plan
+
+    def _wait_and_serve(self, timeout_ns: int) -> None:
+        plan = self._entities()
+        wait_set = plan.wait_set
+        handles = plan.handles
+        entered = 0
+        try:
+            for handle in handles:
+                handle.__enter__()
+                entered += 1
+            wait_set.clear_entities()
+            for handle in plan.subscription_handles:
+                wait_set.add_subscription(handle)
+            for handle in plan.timer_handles:
+                wait_set.add_timer(handle)
+            for handle in plan.guard_handles:
+                wait_set.add_guard_condition(handle)
+            wait_set.wait(timeout_ns)
+            if self._is_shutdown:
+                return
+            if not self._context.ok():
+                raise ExternalShutdownException()
+            ready_timers = wait_set.get_ready_entities("timer")
+            ready_subscriptions = wait_set.get_ready_entities("subscription")
+            ready_guards = wait_set.get_ready_entities("guard_condition") if plan.guards else ()
+        finally:
+            for handle in handles[entered - 1::-1] if entered else ():
+                handle.__exit__(None, None, None)
+        hand_over = False
+        for guard in plan.guards:
+            if guard.handle.pointer in ready_guards:
+                guard._executor_triggered = True  # as the stock executor marks it, to hand it over
+                hand_over = True
+        # Messages first: one that arrived before a timer fell due is in when the timer runs (a
+        # real-time tick sees the answer that made its deadline).
+        if ready_subscriptions:
+            for sub in plan.subscriptions:
+                if sub.handle.pointer in ready_subscriptions:
+                    self._drain(sub)
+        if ready_timers:
+            for timer in plan.timers:
+                if timer.handle.pointer in ready_timers:
+                    with timer.handle:
+                        if not timer.handle.is_timer_ready():  # rcl quirk with cancelled timers
+                            continue
+                        timer.handle.call_timer()
+                    timer.callback()
+        if hand_over:
+            super().spin_once(timeout_sec=0)
+
+    def _drain(self, sub) -> None:
+        message_only = sub._callback_type is Subscription.CallbackType.MessageOnly
+        for _ in range(MAX_TAKEN_PER_WAIT):
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is None:
+                return
+            self.messages_taken += 1
+            if message_only:
+                sub.callback(taken[0])
+            else:
+                sub.callback(*taken)
+
+
+def freeze_startup_objects() -> None:
+    """Move every object alive now out of the garbage collector's reach (``gc.freeze``): a node's
+    start-up leaves ~10^5 objects (Pinocchio, numpy, rclpy, messages) that a full collection would
+    scan again and again, a pause of milliseconds in a 2 ms loop. Call it once the node is built."""
+    gc.collect()
+    gc.freeze()
+
+
+def spin(node, executor: LeanExecutor | None = None) -> None:
+    """``rclpy.spin`` with a ``LeanExecutor``: serve ``node`` until its context shuts down
+    (after ``freeze_startup_objects``)."""
+    executor = executor or LeanExecutor(context=node.context)
+    executor.add_node(node)
+    freeze_startup_objects()
+    try:
+        while executor.context.ok():
+            executor.spin_once()
+    finally:
+        executor.remove_node(node)

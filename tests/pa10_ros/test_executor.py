@@ -1,0 +1,136 @@
+"""LeanExecutor: every message, timer, service and coroutine callback is served, in order, as by
+rclpy's SingleThreadedExecutor (one rclpy context per test, cleaned up)."""
+import time
+
+import pytest
+import rclpy
+from rcl_interfaces.srv import GetParameters
+from rclpy.parameter import Parameter
+from std_msgs.msg import Int32
+
+from pa10_ros import LeanExecutor, spin
+
+pytestmark = pytest.mark.timeout(60)
+
+
+@pytest.fixture
+def context():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    rclpy.shutdown(context=context)
+
+
+def spin_until(executor, condition, limit_s=10.0):
+    end = time.monotonic() + limit_s
+    while not condition() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    return condition()
+
+
+def pair(context):
+    sender = rclpy.create_node("sender", context=context)
+    receiver = rclpy.create_node("receiver", context=context)
+    publisher = sender.create_publisher(Int32, "numbers", 1000)
+    got = []
+    receiver.create_subscription(Int32, "numbers", lambda m: got.append(m.data), 1000)
+    return sender, receiver, publisher, got
+
+
+def test_every_queued_message_is_delivered_in_order_and_drained_per_wake(context):
+    sender, receiver, publisher, got = pair(context)
+    executor = LeanExecutor(context=context)
+    executor.add_node(receiver)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() == 1)
+    for i in range(200):
+        publisher.publish(Int32(data=i))
+    time.sleep(0.2)  # all 200 queued before the next wait
+    assert spin_until(executor, lambda: len(got) == 200)
+    assert got == list(range(200))
+    assert executor.messages_taken >= 190  # the fast path took them (a stock pass may take a few)
+    for node in (sender, receiver):
+        node.destroy_node()
+
+
+def test_timers_fire_at_their_period(context):
+    node = rclpy.create_node("timed", context=context)
+    ticks = []
+    node.create_timer(0.01, lambda: ticks.append(time.monotonic()))
+    executor = LeanExecutor(context=context)
+    executor.add_node(node)
+    start = time.monotonic()
+    while time.monotonic() - start < 0.5:
+        executor.spin_once(timeout_sec=0.1)
+    assert 30 <= len(ticks) <= 51
+    node.destroy_node()
+
+
+def test_parameter_services_answer_while_spinning(context):
+    node = rclpy.create_node("served", context=context,
+                             parameter_overrides=[Parameter("gain", value=2.5)],
+                             automatically_declare_parameters_from_overrides=True)
+    client_node = rclpy.create_node("asker", context=context)
+    client = client_node.create_client(GetParameters, "/served/get_parameters")
+    executor = LeanExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(client_node)
+    assert spin_until(executor, client.service_is_ready)
+    future = client.call_async(GetParameters.Request(names=["gain"]))
+    assert spin_until(executor, future.done, limit_s=5.0)
+    assert future.result().values[0].double_value == 2.5
+    for n in (node, client_node):
+        n.destroy_node()
+
+
+def test_coroutine_callbacks_are_served_by_the_stock_path(context):
+    sender, receiver, publisher, _ = pair(context)
+    got = []
+
+    async def on_number(msg):
+        got.append(msg.data)
+
+    receiver.create_subscription(Int32, "numbers", on_number, 1000)
+    executor = LeanExecutor(context=context)
+    executor.add_node(receiver)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() == 2)
+    for i in range(5):
+        publisher.publish(Int32(data=i))
+    assert spin_until(executor, lambda: len(got) == 5)
+    assert got == list(range(5))
+    for node in (sender, receiver):
+        node.destroy_node()
+
+
+def test_an_exception_in_a_callback_propagates_out_of_spin_once(context):
+    sender = rclpy.create_node("sender", context=context)
+    receiver = rclpy.create_node("receiver", context=context)
+    publisher = sender.create_publisher(Int32, "numbers", 10)
+
+    def fail(msg):
+        raise RuntimeError(f"bad number {msg.data}")
+
+    receiver.create_subscription(Int32, "numbers", fail, 10)
+    executor = LeanExecutor(context=context)
+    executor.add_node(receiver)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() == 1)
+    publisher.publish(Int32(data=7))
+    with pytest.raises(RuntimeError, match="bad number 7"):
+        for _ in range(100):
+            executor.spin_once(timeout_sec=0.05)
+    for node in (sender, receiver):
+        node.destroy_node()
+
+
+def test_spin_returns_when_the_context_shuts_down():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("stopper", context=context)
+    node.create_timer(0.05, lambda: rclpy.shutdown(context=context))
+    spin(node)  # returns: the timer shut the context down
+    assert not context.ok()
+    node.destroy_node()
+
+
+def test_a_non_positive_housekeeping_period_is_refused(context):
+    with pytest.raises(ValueError, match="housekeeping_period_s"):
+        LeanExecutor(context=context, housekeeping_period_s=0.0)
