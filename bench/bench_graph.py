@@ -6,8 +6,8 @@
   answered more than one period after it went out, or never, and ticks a whole period late),
   target < 1 %; also the ticks that found the previous answer not there yet (held_ticks) and the
   loop latency p50 / p99 measured by the sim (state out -> command in);
-- state-to-command latency at the recorder in lockstep (command receive time - state receive time)
-  p50/p99, next to a bare rclpy ping-pong of the same JointState between two processes.
+- state-to-command latency p50/p99 (real time, as the sim measures it), next to a bare rclpy
+  round trip of the same JointState between two processes.
 The campaign's throughput is bench_lab.py (sample) and bench_campaign.py (the whole matrix).
 """
 import json
@@ -78,20 +78,17 @@ def ping_pong(n=2000):
     return round_trip / 2.0  # one way
 
 
-def graph_run(realtime: bool, out: Path):
+def graph_run(realtime: bool, out: Path, loop_priority: bool = True):
     outcome = run_graph_experiment(CONFIG, out / ("realtime" if realtime else "lockstep"), realtime=realtime,
-                                   overwrite=True, log=lambda *_: None)
+                                   overwrite=True, log=lambda *_: None, loop_priority=loop_priority)
     if not outcome.ok:
         raise SystemExit(f"graph run failed: {outcome.problems}")
-    bag = read_bag(outcome.bag, topics=["/pa10/joint_states", "/pa10/command"])
-    state_t, command_t = bag.log_time_ns("/pa10/joint_states"), bag.log_time_ns("/pa10/command")
+    state_t = read_bag(outcome.bag, topics=["/pa10/joint_states"]).log_time_ns("/pa10/joint_states")
     phase = (state_t[-1] - state_t[0]) * 1e-9
     log = (outcome.bag.parent / f"{outcome.bag.name}.logs" / "pa10_sim.log").read_text()
     counters = re.findall(r"counters: (\{.*\})", log)
     counters = json.loads(counters[-1].replace("'", '"')) if counters else {}
-    n = min(len(state_t), len(command_t))
-    latency = (command_t[:n] - state_t[:n]) * 1e-9 if not realtime else None
-    return phase, counters, latency, len(state_t)
+    return phase, counters, None, len(state_t)
 
 
 def main():
@@ -101,9 +98,10 @@ def main():
     in_process = time.perf_counter() - start
     lockstep = [graph_run(False, out) for _ in range(REPEATS)]
     realtime = [graph_run(True, out) for _ in range(REPEATS)]
+    plain = graph_run(True, out, loop_priority=False)   # baseline: the normal scheduler
+    plain_misses, plain_cycles = plain[1].get("deadline_misses", 0), plain[3]
     one_way = ping_pong()
     speeds = sorted(DURATION / phase for phase, *_ in lockstep)
-    latency = np.concatenate([run[2] for run in lockstep])
     cycles = sum(run[3] for run in realtime)
     misses = [run[1].get("deadline_misses", 0) for run in realtime]
     held = sum(run[1].get("held_ticks", 0) for run in realtime)
@@ -114,17 +112,21 @@ def main():
          ">= 1x"],
         ["real-time mode: cycles that missed their 2 ms deadline",
          f"{sum(misses)} of {cycles} ({100 * sum(misses) / max(cycles, 1):.2f} %; per run {misses})", "", "", "< 1 %"],
+        ["real-time mode without SCHED_FIFO (--no-loop-priority): missed deadlines",
+         f"{plain_misses} of {plain_cycles} ({100 * plain_misses / max(plain_cycles, 1):.2f} %); loop p50 / p99 "
+         f"{plain[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {plain[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms",
+         "", "", ""],
         ["real-time mode: ticks that held the older command (answer not there yet)",
          f"{held} of {cycles} ({100 * held / max(cycles, 1):.2f} %)", "", "", ""],
-        ["real-time mode: loop latency p50 / p99 (sim: state out -> command in)",
-         "; ".join(f"{p50 / 1e3:.2f} / {p99 / 1e3:.2f} ms" for p50, p99 in loop), "", "", "< 2 ms"],
-        ["state-to-command latency p50 / p99 (lockstep, at the recorder)",
-         f"{1e3 * np.percentile(latency, 50):.2f} / {1e3 * np.percentile(latency, 99):.2f} ms",
-         "bare rclpy JointState one-way p50 / p99", f"{1e3 * np.percentile(one_way, 50):.2f} / {1e3 * np.percentile(one_way, 99):.2f} ms", ""],
+        ["state-to-command latency p50 / p99 (real time, measured by the sim: state out -> command in), per run",
+         "; ".join(f"{p50 / 1e3:.2f} / {p99 / 1e3:.2f} ms" for p50, p99 in loop),
+         "bare rclpy JointState round trip p50 / p99 (two processes, stock executor)",
+         f"{2e3 * np.percentile(one_way, 50):.2f} / {2e3 * np.percentile(one_way, 99):.2f} ms", "< 2 ms"],
     ]
     write_table("graph", "The ROS graph: lockstep speed, real-time deadlines, latency",
                 ["measure", "value", "baseline", "baseline value", "target"], rows,
-                f"{CONFIG.name}, {DURATION:g} s per run, {REPEATS} runs per mode. The real-time rows come from "
+                f"{CONFIG.name}, {DURATION:g} s per run, {REPEATS} runs per mode. In real time `pa10 experiment` runs "
+                "the sim and the controller SCHED_FIFO (priority 10) where permitted (here: root). The real-time rows come from "
                 "pa10_sim's counters (its log): deadline_misses = late_answers (a state answered more than one "
                 "period after it went out, or never) + overruns (a tick a whole period late).")
 

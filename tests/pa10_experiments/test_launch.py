@@ -45,3 +45,22 @@ def test_nodes_do_not_outlive_a_launcher_killed_with_sigkill(tmp_path):
     while _alive(child) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not _alive(child), "the node outlived its launcher"
+
+
+def test_a_node_gets_its_niceness_and_the_loop_its_fifo_priority_where_permitted(tmp_path):
+    """The launcher lowers the recorder's and the platform side's priority, and asks SCHED_FIFO for
+    the real-time loop (granted to root or with an rtprio limit; otherwise the normal scheduler)."""
+    from pa10_experiments.launch import ProcessGroup
+
+    group = ProcessGroup([], tmp_path)
+    report = "import os, sys; print(os.nice(0), os.sched_getscheduler(0), flush=True)"
+    specs = [NodeSpec("low", "os:getpid", ros=False, nice=5), NodeSpec("loop", "os:getpid", ros=False, fifo_priority=10)]
+    for spec in specs:
+        spec.command = lambda params_file, code=report: [sys.executable, "-c", code]
+        group.start(spec).wait(timeout=30)
+    low, loop = ((tmp_path / f"{name}.log").read_text().split() for name in ("low", "loop"))
+    assert int(low[0]) == os.nice(0) + 5 and int(low[1]) == os.SCHED_OTHER
+    import resource
+
+    permitted = os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 10
+    assert int(loop[1]) == (os.SCHED_FIFO if permitted else os.SCHED_OTHER)

@@ -128,7 +128,20 @@ def test_realtime_mode_runs_on_the_wall_clock_with_the_latest_command(fakes):
     assert sim.exit_code == 0 and sim.counters["cycles"] == 101
     assert len(controller.states) >= 95  # the last states may still be in flight at the end
     assert time.monotonic() - start > 0.2  # paced by the wall clock
-    assert "deadline_misses" in sim.counters
+    # every answered state's loop latency is measured; the counters add up
+    assert len(sim.loop_latencies_s) >= 95 and all(0.0 < x < 1.0 for x in sim.loop_latencies_s)
+    assert 0 < sim.counters["loop_latency_p50_us"] <= sim.counters["loop_latency_p99_us"] <= sim.counters[
+        "loop_latency_max_us"]
+    assert sim.counters["deadline_misses"] == sim.counters["late_answers"] + sim.counters["overruns"]
+
+
+def test_realtime_mode_steps_on_the_motion_of_each_tick(fakes):
+    """A leading platform's motions wait for their tick; none is used before its time."""
+    sim, _ = run_graph(fakes, {"mode": "realtime", "duration": 0.1, "plant.clean": True, "clock_every": 5},
+                       platform_lead_ns=20_000_000)
+    assert sim.exit_code == 0 and sim.counters["bad_motion"] == 0
+    assert sim._base_ns == sim.last_index * sim.period_ns   # the last tick stepped on its own motion
+    assert all(stamp > sim._base_ns for stamp in sim._motions)  # what is left is ahead
 
 
 def test_command_message_contract():

@@ -93,11 +93,13 @@ def _drain(status: Path, expected: dict | None, quiet_s: float = 1.5, timeout_s:
 
 
 def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool = False, overwrite: bool = False,
-                         log=print, startup_timeout_s: float = 60.0, on_running=None) -> ExperimentOutcome:
+                         log=print, startup_timeout_s: float = 60.0, on_running=None,
+                         loop_priority: bool = True) -> ExperimentOutcome:
     """Run one experiment as a graph of processes and record it to `bag` (a rosbag2 directory).
 
     on_running: called as on_running(group, seconds since the clock source started) while the
-    run goes on (tests use it to switch a controller or kill a node mid-run).
+    run goes on (tests use it to switch a controller or kill a node mid-run). loop_priority: in
+    real time, run the sim and the controller SCHED_FIFO where the system permits it.
     """
     bag = Path(bag)
     if bag.exists():
@@ -110,7 +112,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     (log_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=1))
     ready, status = log_dir / "recorder.ready", log_dir / "recorder.status.json"
     emulator_port, bridge_port = _free_udp_ports(2)
-    nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port)
+    nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
+                        loop_priority=loop_priority)
     *peers, sim = nodes
     # The clock source starts last, once the recorder has matched every other publisher and the
     # sim has discovered every subscriber of its own topics: no message of the run can be missed.
@@ -234,7 +237,8 @@ def _experiment(args) -> int:
     try:
         config = _config_from_args(args)
         bag = Path(args.bag) if args.bag else Path("bags") / config.name
-        outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite)
+        outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite,
+                                       loop_priority=not args.no_loop_priority)
     except ExperimentError as error:
         print(f"pa10 experiment: {error}", file=sys.stderr)
         return 2
@@ -284,6 +288,8 @@ def register(subparsers) -> None:
     _add_config_arguments(experiment)
     experiment.add_argument("--bag", help="bag directory (default bags/<name>)")
     experiment.add_argument("--realtime", action="store_true", help="wall-clock 500 Hz instead of lockstep")
+    experiment.add_argument("--no-loop-priority", action="store_true",
+                            help="real time: do not ask SCHED_FIFO for the sim and the controller")
     experiment.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     experiment.set_defaults(func=_experiment)
     demo = subparsers.add_parser("demo", help="the main job: a short moving-base experiment of the full graph")

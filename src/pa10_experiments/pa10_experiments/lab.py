@@ -56,6 +56,9 @@ CLOCK_EVERY = 5
 # The platform side runs ahead (or, in real time, feeds the newest sample): the launcher gives it a
 # lower priority than the sim and the controller, whose 2 ms loop is the critical path.
 PLATFORM_SIDE_NICE = 5
+# In real time the sim and the controller, the 2 ms loop itself, run SCHED_FIFO where permitted, as
+# a real-time control loop would (both block between messages; the kernel's RT throttling applies).
+LOOP_FIFO_PRIORITY = 10
 EMULATOR_LEAD_PERIODS = 10
 
 
@@ -329,9 +332,10 @@ __all__ = ["ExperimentConfig", "ExperimentError", "LabParts", "PlatformTape", "b
 
 # -- the same experiment as a ROS graph -------------------------------------------------------
 def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = 47800,
-                bridge_port: int = 47801):
+                bridge_port: int = 47801, loop_priority: bool = True):
     """NodeSpecs of the experiment's graph (namespaces /pa10, /platform, /base), the clock source
-    (pa10_sim) last. Parameters come from the configuration, with the seeds of run_in_process."""
+    (pa10_sim) last. Parameters come from the configuration, with the seeds of run_in_process.
+    loop_priority: in real time, the sim and the controller ask for SCHED_FIFO."""
     from .launch import NodeSpec
 
     sim_time = {"use_sim_time": True}
@@ -341,7 +345,8 @@ def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_po
         NodeSpec("pa10_controller", "pa10_controllers.node:main", "/pa10",
                  {**sim_time, "controller": config.controller, "trajectory": config.arm,
                   "trajectory_joint": config.arm_joint, "imu_pairing": "latest" if realtime else "stamp",
-                  **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}}),
+                  **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}},
+                 fifo_priority=LOOP_FIFO_PRIORITY if realtime and loop_priority else 0),
         NodeSpec("base_sensors", "base_sensors.node:main", "/base",
                  {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET}, nice=PLATFORM_SIDE_NICE),
         NodeSpec("cuesim_emulator", "cuesim_bridge.emulator_node:main", "/platform",
@@ -356,5 +361,6 @@ def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_po
         NodeSpec("pa10_sim", "pa10_sim.node:main", "/pa10",
                  {"mode": "realtime" if realtime else "lockstep", "platform": True, "seed": config.seed,
                   "clock_every": CLOCK_EVERY,
-                  "duration": float(config.duration_s), **plant}),
+                  "duration": float(config.duration_s), **plant},
+                 fifo_priority=LOOP_FIFO_PRIORITY if realtime and loop_priority else 0),
     ]

@@ -29,10 +29,15 @@ def _die_with_the_launcher() -> None:
         pass  # not Linux: the launcher's own stop_all still ends every node it started
 
 
-def _child_setup(nice: int) -> None:
+def _child_setup(nice: int, fifo_priority: int) -> None:
     _die_with_the_launcher()
     if nice:
         os.nice(nice)  # raising niceness needs no privilege
+    if fifo_priority:
+        try:  # before the process starts its DDS threads: they inherit it
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo_priority))
+        except (PermissionError, AttributeError, OSError):
+            pass  # not permitted here (no CAP_SYS_NICE / rtprio limit): the normal scheduler
 
 
 @dataclass
@@ -49,6 +54,9 @@ class NodeSpec:
     # Scheduling niceness added to the process: the launcher gives the processes off the control
     # loop's critical path (recorder, platform side) a lower priority than the sim and controller.
     nice: int = 0
+    # Real-time (SCHED_FIFO) priority for the processes of a wall-clock control loop, where the
+    # system permits it (root, CAP_SYS_NICE or an rtprio limit); 0: the normal scheduler.
+    fifo_priority: int = 0
 
     def command(self, params_file: Path | None) -> list[str]:
         module, function = self.entry_point.split(":")
@@ -91,7 +99,7 @@ class ProcessGroup:
         log = open(self.log_dir / f"{spec.name}.log", "wb")
         self._logs[spec.name] = log
         process = subprocess.Popen(spec.command(params_file), stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                                   start_new_session=True, preexec_fn=functools.partial(_child_setup, spec.nice))
+                                   start_new_session=True, preexec_fn=functools.partial(_child_setup, spec.nice, spec.fifo_priority))
         self.processes[spec.name] = process
         return process
 

@@ -17,6 +17,10 @@ import sys
 import yaml
 
 
+
+DEFAULT_TIMEOUT_S = 15.0  # s: wait for a node's parameter services (see --timeout)
+
+
 class ParameterError(ValueError):
     """A parameter request failed: the message names the node, the parameter and the reason."""
 
@@ -29,7 +33,7 @@ class ParameterClient:
     ("/pa10_controller" or "pa10_controller").
     """
 
-    def __init__(self, node, target: str, timeout_s: float = 5.0):
+    def __init__(self, node, target: str, timeout_s: float = DEFAULT_TIMEOUT_S):
         from rclpy.parameter_client import AsyncParameterClient
 
         self._node = node
@@ -110,8 +114,10 @@ def register(subparsers) -> None:
             command.add_argument("name", metavar="NAME")
         if name == "set":
             command.add_argument("value", metavar="VALUE")
-        command.add_argument("--timeout", type=float, default=5.0,
-                             help="seconds to wait for the node (default 5)")
+        # DDS discovery of a new participant in a busy 500 Hz graph takes 3-6 s here (FastDDS
+        # announces a participant 5 times at once, then every few seconds): 5 s was too tight
+        command.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
+                             help=f"seconds to wait for the node (default {DEFAULT_TIMEOUT_S:g})")
         command.set_defaults(func=run_param)
 
 

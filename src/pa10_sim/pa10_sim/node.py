@@ -378,18 +378,16 @@ class ArmSimNode(Node):
                           else math.inf)
 
     def _on_motion(self, msg: MultiDOFJointTrajectory) -> None:
-        try:
-            base = base_motion_from_message(msg, self.model.params.offset_x)
-        except PlantError as error:
-            self.counters["bad_motion"] += 1
-            self._warn_once("motion", f"platform motion dropped: {error}")
-            return
         stamp = stamp_ns(msg.header.stamp)
         if self.mode == "realtime":
-            # kept by stamp: a leading emulator's motion waits for its tick (see _realtime_base)
-            self._motions[stamp] = base
+            # kept by stamp, as the message: a leading emulator's motion waits for its tick and is
+            # converted only if used (_realtime_base), off the path of the command in flight
+            self._motions[stamp] = msg
             if len(self._motions) > MOTION_BUFFER_SIZE:
                 del self._motions[min(self._motions)]
+            return
+        base = self._base_motion(msg)
+        if base is None:
             return
         if stamp < self._t_ns() or (stamp == self._t_ns() and self._state not in ("starting", "waiting")):
             self.counters["stale_messages"] += 1
@@ -471,8 +469,6 @@ class ArmSimNode(Node):
             for stamp in [s for s, sent in self._state_wall.items() if now - sent > UNANSWERED_S]:
                 del self._state_wall[stamp]
                 self._count_late_answer()  # never answered
-        if self.index % self.clock_every == 0:
-            self._publish_clock()
         self._publish_state()
         self._state_wall[self._t_ns()] = time.monotonic()
         command = self._latest_command
@@ -481,6 +477,10 @@ class ArmSimNode(Node):
             self.counters["missing_commands"] += 1
             command = self._safe_command()
         self.plant.step(command, self._realtime_base() if self.platform else None, self.period_s)
+        if self.index % self.clock_every == 0:
+            # after the state and the step: the ticks of every use_sim_time node (and the
+            # platform side's work they start) come after the controller has the state
+            self._publish_clock()
         self.index += 1
         if self.last_index is not None and self.index > self.last_index:
             self._finish(0, f"run complete at t = {self.last_index * self.period_s:.3f} s")
@@ -490,12 +490,26 @@ class ArmSimNode(Node):
         self.counters["late_answers"] += 1
         self.counters["deadline_misses"] += 1
 
+    def _base_motion(self, msg):
+        """BaseMotion of a /platform/motion message; None (counted, logged once) if malformed."""
+        try:
+            return base_motion_from_message(msg, self.model.params.offset_x)
+        except PlantError as error:
+            self.counters["bad_motion"] += 1
+            self._warn_once("motion", f"platform motion dropped: {error}")
+            return None
+
     def _realtime_base(self):
         """The platform motion of this tick: the sample stamped t_k, else the newest earlier one
         extrapolated to t_k (within 0.1 s), else a fixed base (logged once)."""
         t_ns = self._t_ns()
+        newest = None
         for stamp in [s for s in self._motions if s <= t_ns]:
-            self._base, self._base_ns = self._motions.pop(stamp), stamp
+            newest = (stamp, self._motions.pop(stamp))
+        if newest is not None:
+            base = self._base_motion(newest[1])
+            if base is not None:
+                self._base, self._base_ns = base, newest[0]
         if self._base is None:
             self._warn_once("no_motion", "no platform motion yet: level fixed base")
             return None
