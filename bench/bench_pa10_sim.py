@@ -113,46 +113,17 @@ def main() -> None:
 
 def lab_cycle_rows(seconds: float = 2.0) -> list:
     """One in-process lab cycle (pa10_experiments.lab order, grv_frc_PD_s_acc on sin_r0p2, default
-    plant), timed by phase: the median over the cycles of each phase (robust to a shared machine)."""
-    from pa10_controllers import spec
-    from pa10_experiments.lab import NS_PER_S, PERIOD_NS, ExperimentConfig, build_parts
+    plant), timed by phase (bench_lab.interleaved_stages): the median over the cycles of each phase
+    (robust to a shared machine)."""
+    from bench_lab import interleaved_stages
+    from pa10_experiments.lab import ExperimentConfig
 
     config = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r0p2", duration_s=seconds)
-    parts = build_parts(config)
-    clock = time.perf_counter
-    velocity_mode = spec(config.controller).command == "velocity"
-    offset_x = parts.model.params.offset_x
-    samples = []
-    for k in range(config.steps):
-        t_ns = k * PERIOD_NS
-        t0 = clock()
-        for command in parts.commander.due(t_ns + parts.send_ahead_ns):
-            parts.emulator.command(command.stamp_ns / NS_PER_S, command.result.pose)
-        motion = parts.emulator.motion(t_ns / NS_PER_S)
-        t1 = clock()
-        parts.sensors.source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world,
-                                     motion.linear_acceleration_in_world)
-        reading = parts.sensors.read(t_ns / NS_PER_S)
-        t2 = clock()
-        base = BaseMotion.from_platform(motion.rotation_platform_in_world, motion.position_platform_in_world,
-                                        motion.linear_velocity_in_world, motion.angular_velocity_in_world,
-                                        motion.linear_acceleration_in_world, motion.angular_acceleration_in_world,
-                                        offset_x=offset_x)
-        m = parts.plant.measure()
-        t3 = clock()
-        result = parts.law.compute(t_ns / NS_PER_S, m.position, m.velocity, reading.specific_force_platform,
-                                   np.array([reading.roll_rad, reading.pitch_rad]))
-        t4 = clock()
-        command = (ArmCommand.velocity(result.velocity_command_radps) if velocity_mode
-                   else ArmCommand.torque(result.torque_nm))
-        parts.plant.step(command, base, PERIOD_NS / NS_PER_S)
-        t5 = clock()
-        samples.append((t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t5 - t0))
-    median = np.median(np.array(samples), axis=0) * 1e6
-    names = ("platform commander + emulator", "base sensors observe + read", "BaseMotion.from_platform + measure",
-             "controller (LawSwitch.compute)", "plant.step (command, midpoint base, 2 sub-steps)")
-    return ([(f"lab cycle, median: {name}", us) for name, us in zip(names, median[:5])]
-            + [("lab cycle, median: all of one cycle", median[5])])
+    median = np.median(interleaved_stages(config), axis=0) * 1e6
+    names = ("platform commander + emulator", "base sensors observe + read", "BaseMotion.from_platform",
+             "plant.measure", "controller (LawSwitch.compute)", "plant.step (command, midpoint base, 2 sub-steps)",
+             "all of one cycle")
+    return [(f"lab cycle, median: {name}", us) for name, us in zip(names, median)]
 
 
 if __name__ == "__main__":
