@@ -144,3 +144,19 @@ def test_a_killed_controller_leaves_the_arm_on_its_safe_command_and_fails_the_ru
     assert "safe command" in sim_log
     bag = read_bag(outcome.bag)  # closed properly although the run failed
     assert bag.message_counts["/pa10/joint_states"] > bag.message_counts["/pa10/command"]
+
+
+def test_a_real_time_run_tracks_as_the_lockstep_run_does(tmp_path):
+    """--realtime: wall-clock 500 Hz, the newest IMU sample, the platform side ahead; the arm tracks
+    the sine as in lockstep (late commands only hold the previous one for a cycle)."""
+    config = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=3.0, seed=1)
+    outcome = run_graph_experiment(config, tmp_path / "rt", realtime=True, log=lambda *_: None)
+    assert outcome.ok, outcome.problems
+    assert outcome.counts["/pa10/joint_states"] == config.steps + 1
+    assert outcome.counts["/pa10/command"] >= 0.9 * (config.steps + 1)
+    log = (tmp_path / "rt.logs" / "pa10_sim.log").read_text()
+    assert "deadline_misses" in log and "loop_latency_p50_us" in log
+    graph = analyze_run(run_data_from_bag(outcome.bag))
+    lockstep = analyze_run(run_in_process(config))
+    for g, c in zip(graph, lockstep):
+        assert c.wmise / 3 < g.wmise < 3 * c.wmise, g.joint

@@ -33,6 +33,7 @@ from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -61,6 +62,8 @@ CLOCK_RESEND_S = 3.0
 MOTION_BUFFER_SIZE = 64
 # Real time: a state still unanswered after this long (wall) counts as a missed deadline.
 UNANSWERED_S = 0.1
+# At the end of a run: wall-clock wait for the readers to acknowledge the last messages.
+FLUSH_TIMEOUT_S = 2.0
 
 
 def stamp_ns(stamp) -> int:
@@ -485,6 +488,13 @@ class ArmSimNode(Node):
         if self.last_index is not None and self.index > self.last_index:
             self._finish(0, f"run complete at t = {self.last_index * self.period_s:.3f} s")
 
+    def flush(self, timeout_s: float) -> bool:
+        """Wait (at most timeout_s) until every reader acknowledged every state and clock message,
+        so that exiting right after the last tick loses none (in real time nothing waits for the
+        last state's answer). True if all were acknowledged."""
+        timeout = Duration(nanoseconds=int(timeout_s * NS_PER_S))
+        return all([publisher.wait_for_all_acked(timeout) for publisher in (self._state_pub, self._clock_pub)])
+
     def _count_late_answer(self) -> None:
         """A state answered more than one period after it went out, or never: a missed deadline."""
         self.counters["late_answers"] += 1
@@ -530,6 +540,7 @@ def main(args=None) -> int:
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
         code = node.exit_code
+        node.flush(FLUSH_TIMEOUT_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
