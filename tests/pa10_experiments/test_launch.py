@@ -54,7 +54,8 @@ def test_a_node_gets_its_niceness_and_the_loop_its_fifo_priority_where_permitted
 
     group = ProcessGroup([], tmp_path)
     report = "import os, sys; print(os.nice(0), os.sched_getscheduler(0), flush=True)"
-    specs = [NodeSpec("low", "os:getpid", ros=False, nice=5), NodeSpec("loop", "os:getpid", ros=False, fifo_priority=10)]
+    specs = [NodeSpec("low", "os:getpid", ros=False, nice=5), NodeSpec("loop", "os:getpid", ros=False, fifo_priority=10),
+             NodeSpec("refused", "os:getpid", ros=False, fifo_priority=1000)]   # beyond SCHED_FIFO's 1..99
     for spec in specs:
         spec.command = lambda params_file, code=report: [sys.executable, "-c", code]
         group.start(spec).wait(timeout=30)
@@ -64,3 +65,6 @@ def test_a_node_gets_its_niceness_and_the_loop_its_fifo_priority_where_permitted
 
     permitted = os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 10
     assert int(loop[1]) == (os.SCHED_FIFO if permitted else os.SCHED_OTHER)
+    # the launcher says so when refused; the refused node still runs, on the normal scheduler
+    assert group.fifo_denied == (["refused"] if permitted else ["loop", "refused"])
+    assert int((tmp_path / "refused.log").read_text().split()[1]) == os.SCHED_OTHER

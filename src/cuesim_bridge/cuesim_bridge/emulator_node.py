@@ -10,8 +10,8 @@
   graph compute the platform side of the next arm cycles while the arm answers this one: the
   platform's motion depends only on the commands, which the bridge sends ``send_ahead`` before their
   stamps, so motion(t + lead) is known at t whenever lead < send_ahead. ``tick`` is the sim's /clock
-  step (the grid of the motions published ahead). ``pa10 experiment`` sets lead to five arm periods
-  in lockstep: the slack that keeps the platform side ahead of the arm through scheduling jitter.
+  step (the grid of the motions published ahead). ``pa10 experiment`` sets lead to ten arm periods
+  (20 ms): the slack that keeps the platform side ahead of the arm through scheduling jitter.
 - Every platform cycle (a multiple of 0.03 s) it replies with a MEASURED packet (pose at that time).
 - Lockstep determinism: if a command the 33 Hz schedule says exists is needed for motion(t)
   (stamp < t - delay + T) and has not arrived, it waits for it (``command_timeout``, wall clock),

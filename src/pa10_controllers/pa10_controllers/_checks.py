@@ -53,7 +53,3 @@ def state(name, value, size):
         raise ControllerError(f"{name}: non-finite value in {value.tolist()}")
     return value
 
-
-def all_finite(array):
-    """True when every element of a small float array is finite (see `state`)."""
-    return math.isfinite(sum(array.tolist()))

@@ -148,6 +148,9 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         sim_started = time.monotonic()
         log(f"running {config.name}: {config.duration_s} s simulated, {'real time' if realtime else 'lockstep'}, "
             f"logs in {log_dir}")
+        if group.fifo_denied:
+            log(f"warning: SCHED_FIFO not permitted here for {', '.join(group.fifo_denied)} (needs root, "
+                "CAP_SYS_NICE or an rtprio limit): the normal scheduler runs the loop, expect more late cycles")
         # the sim ends the run; anything else dying first is a failure
         deadline = start + startup_timeout_s + 30.0 + 20.0 * config.duration_s
         while True:

@@ -53,8 +53,8 @@ SEND_AHEAD_S = 0.03
 # The platform emulator publishes its (open-loop) motion EMULATOR_LEAD_PERIODS periods ahead of
 # /clock (cuesim_emulator `lead`, >= CLOCK_EVERY), so the platform side never holds the arm loop up.
 CLOCK_EVERY = 5
-# The platform side runs ahead (or, in real time, feeds the newest sample): the launcher gives it a
-# lower priority than the sim and the controller, whose 2 ms loop is the critical path.
+# The platform side runs ahead of the arm: the launcher gives it a lower priority than the sim and
+# the controller, whose 2 ms loop is the critical path.
 PLATFORM_SIDE_NICE = 5
 # In real time the sim and the controller, the 2 ms loop itself, run SCHED_FIFO where permitted, as
 # a real-time control loop would (both block between messages; the kernel's RT throttling applies).

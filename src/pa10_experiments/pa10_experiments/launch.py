@@ -40,6 +40,13 @@ def _child_setup(nice: int, fifo_priority: int) -> None:
             pass  # not permitted here (no CAP_SYS_NICE / rtprio limit): the normal scheduler
 
 
+def _runs_fifo(pid: int) -> bool:
+    try:
+        return os.sched_getscheduler(pid) == os.SCHED_FIFO
+    except (OSError, AttributeError):
+        return False
+
+
 @dataclass
 class NodeSpec:
     """One node process: ``entry_point`` is ``module:function`` of its console script."""
@@ -88,6 +95,7 @@ class ProcessGroup:
         self.env.setdefault("PYTHONUNBUFFERED", "1")
         self.env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
         self.processes: dict[str, subprocess.Popen] = {}
+        self.fifo_denied: list[str] = []  # nodes that asked for SCHED_FIFO and did not get it
         self._logs = {}
 
     def start(self, spec: NodeSpec) -> subprocess.Popen:
@@ -99,8 +107,11 @@ class ProcessGroup:
         log = open(self.log_dir / f"{spec.name}.log", "wb")
         self._logs[spec.name] = log
         process = subprocess.Popen(spec.command(params_file), stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                                   start_new_session=True, preexec_fn=functools.partial(_child_setup, spec.nice, spec.fifo_priority))
+                                   start_new_session=True,
+                                   preexec_fn=functools.partial(_child_setup, spec.nice, spec.fifo_priority))
         self.processes[spec.name] = process
+        if spec.fifo_priority and not _runs_fifo(process.pid):
+            self.fifo_denied.append(spec.name)
         return process
 
     def start_all(self) -> None:

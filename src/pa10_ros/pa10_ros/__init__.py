@@ -1,6 +1,6 @@
 """Node-side helpers shared by the nodes of this workspace (these modules import rclpy; the
 libraries pa10_dynamics, pa10_controllers, pa10_sim, cuesim_bridge and base_sensors never do)."""
-from .executor import LeanExecutor, freeze_startup_objects, spin
+from .executor import LeanExecutor, spin
 from .qos import RECORDED_QOS_DEPTH
 
-__all__ = ["LeanExecutor", "RECORDED_QOS_DEPTH", "freeze_startup_objects", "spin"]
+__all__ = ["LeanExecutor", "RECORDED_QOS_DEPTH", "spin"]

@@ -3,19 +3,19 @@
 Why: every node of the lab answers a message each 2 ms cycle, and rclpy's ``SingleThreadedExecutor``
 spends most of a node's CPU on itself, not on the callback: per ``spin_once`` it gathers every entity
 of its nodes into a new wait set through Python context managers, creates a timeout ``Timer``, and
-hands each ready callback over through a generator, a ``Task`` and a coroutine. Measured here
-(bench/bench_graph.py, one JointState per 2 ms into a node with three subscriptions, three publishers
-and a timer): 524 us of CPU per message with the stock executor, 130 us with this one.
+hands each ready callback over through a generator, a ``Task`` and a coroutine. Measured by
+bench/bench_pa10_ros.py (one JointState per 2 ms into a node with three subscriptions, three
+publishers and a timer): CPU per message with the stock executor, with this one, and with a bare
+wait-and-take loop (the floor), side by side.
 
 How: ``spin_once`` waits once on every subscription and timer of its nodes (plain, synchronous
-callbacks) and on the executor's and nodes' guard conditions and services. Every message queued on
-a ready subscription is then taken and its callback called directly, in queue order (the queue is
-drained, not one message per wait); ready timers are called the same way. Everything else (services
-such as the parameter services, clients, node guard conditions, waitables such as the QoS event
-handlers, coroutine callbacks, pending tasks) is left to ``SingleThreadedExecutor.spin_once(0)``:
-as soon as a service, client or node guard is ready, and every ``housekeeping_period_s`` of wall time
-for the waitables, which have no handle to wait on cheaply. So ``ros2 param`` answers at once, and a
-QoS-incompatibility warning appears within that period.
+callbacks) and on the executor's and nodes' guard conditions. Every message queued on a ready
+subscription is then taken and its callback called directly, in queue order (the queue is drained,
+not one message per wait); ready timers are called the same way. Everything else (services such as
+the parameter services, clients, waitables such as the QoS event handlers, coroutine callbacks,
+pending tasks) is left to one ``SingleThreadedExecutor.spin_once(0)`` pass every
+``housekeeping_period_s`` of wall time (and at once when a node guard condition fires), so
+``ros2 param`` answers within that period.
 
 Callbacks run in the spinning thread, one at a time (a single-threaded executor: callback groups
 have nothing to arbitrate); an exception in a callback propagates out of ``spin_once`` as with
@@ -25,10 +25,8 @@ rclpy is pinned in constraints.txt and the behaviour is covered by tests/pa10_ro
 """
 from __future__ import annotations
 
-import gc
 import inspect
 import time
-from contextlib import ExitStack
 
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -162,20 +160,10 @@ class LeanExecutor(SingleThreadedExecutor):
                 sub.callback(*taken)
 
 
-def freeze_startup_objects() -> None:
-    """Move every object alive now out of the garbage collector's reach (``gc.freeze``): a node's
-    start-up leaves ~10^5 objects (Pinocchio, numpy, rclpy, messages) that a full collection would
-    scan again and again, a pause of milliseconds in a 2 ms loop. Call it once the node is built."""
-    gc.collect()
-    gc.freeze()
-
-
 def spin(node, executor: LeanExecutor | None = None) -> None:
-    """``rclpy.spin`` with a ``LeanExecutor``: serve ``node`` until its context shuts down
-    (after ``freeze_startup_objects``)."""
+    """``rclpy.spin`` with a ``LeanExecutor``: serve ``node`` until its context shuts down."""
     executor = executor or LeanExecutor(context=node.context)
     executor.add_node(node)
-    freeze_startup_objects()
     try:
         while executor.context.ok():
             executor.spin_once()

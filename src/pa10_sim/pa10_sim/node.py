@@ -7,7 +7,8 @@ velocity = joint velocity rad/s for the servo's own velocity mode, PA10_vel) and
 ``platform: true``, the true platform motion ``/platform/motion``
 (trajectory_msgs/MultiDOFJointTrajectory).
 
-Lockstep (``mode: lockstep``, default): publish /clock t_k and joint_states t_k, wait for the
+Lockstep (``mode: lockstep``, default): publish joint_states t_k (and /clock every
+``clock_every`` steps), wait for the
 command stamped t_k and (with a platform) /platform/motion stamped t_k, integrate t_k -> t_k+1 on
 that motion, repeat, as fast as the graph answers. Motions stamped ahead of t_k are kept until their
 cycle (the platform emulator's ``lead`` computes the next cycle's platform side while the arm
@@ -38,7 +39,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from pa10_ros import RECORDED_QOS_DEPTH, LeanExecutor, freeze_startup_objects
+from pa10_ros import RECORDED_QOS_DEPTH, LeanExecutor
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -58,7 +59,7 @@ DISCOVERY_SETTLE_S = 0.5   # extra wait once every peer is discovered, so both e
 # Wall-clock wait for /platform/motion before /clock t_k is sent again; longer than the emulator's
 # own wait for a late platform command, so it only fires when a tick was really lost.
 CLOCK_RESEND_S = 3.0
-# Platform motions kept ahead of the current cycle (the emulator leads by one cycle in `pa10 experiment`).
+# Platform motions kept ahead of the current cycle (the emulator leads by 10 cycles in `pa10 experiment`).
 MOTION_BUFFER_SIZE = 64
 # Real time: a state still unanswered after this long (wall) counts as a missed deadline.
 UNANSWERED_S = 0.1
@@ -144,7 +145,7 @@ class ArmSimNode(Node):
         d("clock_every", 1, _descriptor(
             "publish /clock every this many steps (1: every step). Lockstep nodes pair messages by "
             "their stamps, not by ROS time, so a coarser clock only spares every use_sim_time node a "
-            "callback per step; the platform emulator then needs a lead of at least this many steps",
+            "callback per step; the platform emulator then needs a lead of at least clock_every - 1 steps",
             p.PARAMETER_INTEGER, low=1, high=1000))
         d("duration", 0.0, _descriptor(
             "simulated time to run, s; states t_0..t_N, N = duration / period, then exit 0 "
@@ -198,7 +199,7 @@ class ArmSimNode(Node):
         self.index = 0
         self._base = None      # BaseMotion of the current cycle (None: fixed level base)
         self._base_ns = 0
-        self._motions = {}     # lockstep: stamp ns -> BaseMotion received for this or a later cycle
+        self._motions = {}     # stamp ns -> BaseMotion received for this or a later cycle
         self._command = None   # lockstep: the command answering state t_k, once it arrived
         self._ready_wall = None
         self._latest_command = None
@@ -348,8 +349,10 @@ class ArmSimNode(Node):
             self._command = self._safe_command()
             self._try_advance()
         elif self._motion_missing() and now > self._motion_deadline:
+            hint = (f" (with clock_every = {self.clock_every} the platform emulator's lead must be at least "
+                    f"{self.clock_every - 1} steps)" if self.clock_every > 1 else "")
             self._finish(1, f"no {self._motion_topic} for t = {self._t_ns() / NS_PER_S:.3f} s "
-                         f"within platform_timeout")
+                         f"within platform_timeout{hint}")
         elif self._motion_missing() and now > self._clock_resend:
             # a /clock reader that matched just after t_k was sent never got it: send t_k again
             # (the platform answers a repeated stamp once more)
@@ -382,15 +385,14 @@ class ArmSimNode(Node):
 
     def _on_motion(self, msg: MultiDOFJointTrajectory) -> None:
         stamp = stamp_ns(msg.header.stamp)
-        if self.mode == "realtime":
-            # kept by stamp, as the message: a leading emulator's motion waits for its tick and is
-            # converted only if used (_realtime_base), off the path of the command in flight
-            self._motions[stamp] = msg
-            if len(self._motions) > MOTION_BUFFER_SIZE:
-                del self._motions[min(self._motions)]
-            return
         base = self._base_motion(msg)
         if base is None:
+            return
+        if self.mode == "realtime":
+            # kept by stamp: a leading emulator's motion waits for its tick (_realtime_base)
+            self._motions[stamp] = base
+            if len(self._motions) > MOTION_BUFFER_SIZE:
+                del self._motions[min(self._motions)]
             return
         if stamp < self._t_ns() or (stamp == self._t_ns() and self._state not in ("starting", "waiting")):
             self.counters["stale_messages"] += 1
@@ -513,13 +515,8 @@ class ArmSimNode(Node):
         """The platform motion of this tick: the sample stamped t_k, else the newest earlier one
         extrapolated to t_k (within 0.1 s), else a fixed base (logged once)."""
         t_ns = self._t_ns()
-        newest = None
         for stamp in [s for s in self._motions if s <= t_ns]:
-            newest = (stamp, self._motions.pop(stamp))
-        if newest is not None:
-            base = self._base_motion(newest[1])
-            if base is not None:
-                self._base, self._base_ns = base, newest[0]
+            self._base, self._base_ns = self._motions.pop(stamp), stamp
         if self._base is None:
             self._warn_once("no_motion", "no platform motion yet: level fixed base")
             return None
@@ -536,7 +533,6 @@ def main(args=None) -> int:
         # one executor (rclpy.spin_once would re-add the node); lean: see pa10_ros.executor
         executor = LeanExecutor()
         executor.add_node(node)
-        freeze_startup_objects()
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
         code = node.exit_code
