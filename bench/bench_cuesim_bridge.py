@@ -8,13 +8,22 @@ import socket
 import struct
 
 import numpy as np
-
 from common import per_call_us, write_table
 
-from cuesim_bridge import (EnvelopeLimiter, PlatformEmulator, PlatformMotion, decode_command, encode_command,
-                           make_platform_trajectory)
-from cuesim_bridge.kinematics import (angular_acceleration_in_world, angular_velocity_in_world,
-                                      quaternion_from_rpy, rotation_from_rpy)
+from cuesim_bridge import (
+    EnvelopeLimiter,
+    PlatformEmulator,
+    PlatformMotion,
+    decode_command,
+    encode_command,
+    make_platform_trajectory,
+)
+from cuesim_bridge.kinematics import (
+    angular_acceleration_in_world,
+    angular_velocity_in_world,
+    quaternion_from_rpy,
+    rotation_from_rpy,
+)
 from pa10_dynamics import BaseMotion
 
 POSE = np.array([0.01, -0.02, 0.03, 0.1, -0.2, 0.05])

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 from common import write_table
+
 from pa10_experiments.identify import estimate_point, model_with, run_protocol, simulated_plant
 from pa10_experiments.identify.motor_inertia import fit_classes, run_steps, simulate_eq_4_5
 

@@ -23,6 +23,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+
 from pa10_controllers import spec
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_experiments import campaign

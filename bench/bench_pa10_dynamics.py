@@ -8,13 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-
 from common import per_call_us, write_table
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "pa10_dynamics"))
-from trace_model import TraceModel, platform_transform  # noqa: E402
+from trace_model import TraceModel, platform_transform
 
-from pa10_dynamics import BaseMotion, PA10Model  # noqa: E402
+from pa10_dynamics import BaseMotion, PA10Model
 
 
 def main():

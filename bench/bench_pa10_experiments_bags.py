@@ -12,9 +12,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from common import write_table
 from rosbags.highlevel import AnyReader
 
-from common import write_table
 from pa10_experiments.analysis import RunData, analyze_run, run_data_from_bag, write_run_bag
 from pa10_experiments.bags.synthetic import synthetic_signals, write_synthetic_bag
 

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 from base_sensors import BaseSensorFilter, SimulatedAdcSource
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig
@@ -116,6 +117,7 @@ def lab_cycle_rows(seconds: float = 2.0) -> list:
     plant), timed by phase (bench_lab.interleaved_stages): the median over the cycles of each phase
     (robust to a shared machine)."""
     from bench_lab import interleaved_stages
+
     from pa10_experiments.lab import ExperimentConfig
 
     config = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r0p2", duration_s=seconds)

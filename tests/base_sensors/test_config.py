@@ -1,7 +1,8 @@
 """SensorConfig: the data file, the ADC code mapping, and bad values."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
-from dataclasses import replace
 
 from base_sensors import CHANNEL_NAMES, SensorConfig, SensorError
 

@@ -13,7 +13,7 @@ from sensor_msgs.msg import Imu
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from base_sensors import SensorConfig
-from base_sensors.node import BaseSensorsNode, UNMEASURED_YAW_VARIANCE, quaternion_from_roll_pitch
+from base_sensors.node import UNMEASURED_YAW_VARIANCE, BaseSensorsNode, quaternion_from_roll_pitch
 
 pytestmark = pytest.mark.timeout(60)
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

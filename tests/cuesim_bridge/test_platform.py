@@ -4,8 +4,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cuesim_bridge import (CueSimError, Envelope, LateCommandError, MotionQueueing, PlatformEmulator,
-                           PlatformMotion, make_platform_trajectory)
+from cuesim_bridge import (
+    CueSimError,
+    Envelope,
+    LateCommandError,
+    MotionQueueing,
+    PlatformEmulator,
+    PlatformMotion,
+    make_platform_trajectory,
+)
 
 T = 0.03
 DT = 0.002
@@ -149,8 +156,12 @@ def test_world_frame_fields_of_the_motion():
 def test_the_motion_build_is_the_kinematics_functions_bit_for_bit():
     """PlatformMotion._build fuses rotation_from_rpy, quaternion_from_rpy, angular_velocity_in_world
     and angular_acceleration_in_world: the very same values."""
-    from cuesim_bridge.kinematics import (angular_acceleration_in_world, angular_velocity_in_world,
-                                          quaternion_from_rpy, rotation_from_rpy)
+    from cuesim_bridge.kinematics import (
+        angular_acceleration_in_world,
+        angular_velocity_in_world,
+        quaternion_from_rpy,
+        rotation_from_rpy,
+    )
 
     rng = np.random.default_rng(2)
     for _ in range(500):

@@ -4,8 +4,17 @@ import struct
 import numpy as np
 import pytest
 
-from cuesim_bridge import (PACKET_SIZE, TYPE_COMMAND, TYPE_MEASURED, ProtocolError, decode_command,
-                           decode_measured, decode_packet, encode_command, encode_measured)
+from cuesim_bridge import (
+    PACKET_SIZE,
+    TYPE_COMMAND,
+    TYPE_MEASURED,
+    ProtocolError,
+    decode_command,
+    decode_measured,
+    decode_packet,
+    encode_command,
+    encode_measured,
+)
 
 POSE = [0.01, -0.02, 0.03, 0.1, -0.2, 0.05]
 

@@ -1,6 +1,7 @@
 """Shared fixtures of the pa10_controllers tests: thesis models and a small closed-loop simulator."""
 import numpy as np
 import pytest
+
 from pa10_dynamics import PA10Model
 
 CONTROL_PERIOD_S = 0.002  # 500 Hz, section 5.2

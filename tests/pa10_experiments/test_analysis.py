@@ -7,9 +7,16 @@ import numpy as np
 import pytest
 
 from pa10_experiments import metrics
-from pa10_experiments.analysis import (AnalysisError, RunData, analyze_run, rows_to_csv,
-                                       rows_to_json, rows_to_markdown, run_data_from_bag,
-                                       write_run_bag)
+from pa10_experiments.analysis import (
+    AnalysisError,
+    RunData,
+    analyze_run,
+    rows_to_csv,
+    rows_to_json,
+    rows_to_markdown,
+    run_data_from_bag,
+    write_run_bag,
+)
 from pa10_experiments.bags import BagWriter, schema
 from pa10_experiments.bags.synthetic import synthetic_signals, write_synthetic_bag
 from pa10_experiments.cli import main

@@ -4,8 +4,14 @@ import csv
 import pytest
 
 from pa10_experiments.analysis import analyze_bags
-from pa10_experiments.campaign import (THESIS_PLATFORMS, make_matrix, rows_of, run_campaign, thesis_controllers,
-                                       thesis_matrix)
+from pa10_experiments.campaign import (
+    THESIS_PLATFORMS,
+    make_matrix,
+    rows_of,
+    run_campaign,
+    thesis_controllers,
+    thesis_matrix,
+)
 from pa10_experiments.cli import main
 from pa10_experiments.lab import ExperimentConfig, ExperimentError
 

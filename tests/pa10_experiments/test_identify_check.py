@@ -2,11 +2,11 @@
 gravity, the run against the model's own simulation."""
 import numpy as np
 import pytest
-from pa10_dynamics import PA10Model
-from pa10_sim import ArmPlant, PlantConfig
 
+from pa10_dynamics import PA10Model
 from pa10_experiments.identify import simulated_plant
 from pa10_experiments.identify.check import run_check, sine_torques, summary_table
+from pa10_sim import ArmPlant, PlantConfig
 
 
 def test_sine_torques_are_table_4_8():

@@ -2,8 +2,8 @@
 import json
 
 import numpy as np
-from pa10_dynamics import FrictionTable
 
+from pa10_dynamics import FrictionTable
 from pa10_experiments.cli import main
 from pa10_experiments.identify import FrictionRun, write_bag
 

@@ -2,13 +2,23 @@
 simulated arm (its other plant effects on), bags in and out, and the refusals."""
 import numpy as np
 import pytest
-from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 
+from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 from pa10_experiments.bags import BagError, BagWriter, schema
-from pa10_experiments.identify import (FrictionRun, IdentifyError, constant_velocity_part, estimate_or_flag,
-                                       estimate_point,
-                                       friction_table, run_from_bag, run_protocol, save_table,
-                                       simulated_plant, thesis_grid, write_bag)
+from pa10_experiments.identify import (
+    FrictionRun,
+    IdentifyError,
+    constant_velocity_part,
+    estimate_or_flag,
+    estimate_point,
+    friction_table,
+    run_from_bag,
+    run_protocol,
+    save_table,
+    simulated_plant,
+    thesis_grid,
+    write_bag,
+)
 
 MODEL = PA10Model()
 # A known table unlike the shipped one: every joint's friction scaled by its own factor.

@@ -2,11 +2,17 @@
 class, the YAML file, and the refusals."""
 import numpy as np
 import pytest
-from pa10_dynamics import JOINT_NAMES
 
+from pa10_dynamics import JOINT_NAMES
 from pa10_experiments.identify import IdentifyError, load_motor_inertia, model_with, simulated_plant
-from pa10_experiments.identify.motor_inertia import (fit_classes, motor_inertias, run_steps, save_motor_inertias,
-                                                     simulate_eq_4_5, step_torques)
+from pa10_experiments.identify.motor_inertia import (
+    fit_classes,
+    motor_inertias,
+    run_steps,
+    save_motor_inertias,
+    simulate_eq_4_5,
+    step_torques,
+)
 
 # Known motor inertias in the plant, one per class (S1, S2), (E1), (E2), (W1, W2), unlike Table 4.9.
 KNOWN = np.array([3.0, 3.0, 0.7, 0.08, 0.14, 0.14])

@@ -7,8 +7,15 @@ import pytest
 from pa10_controllers import spec
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_experiments import campaign
-from pa10_experiments.lab import (NS_PER_S, PERIOD_NS, ExperimentConfig, ExperimentError, build_parts,
-                                  platform_side, run_in_process)
+from pa10_experiments.lab import (
+    NS_PER_S,
+    PERIOD_NS,
+    ExperimentConfig,
+    ExperimentError,
+    build_parts,
+    platform_side,
+    run_in_process,
+)
 from pa10_sim import ArmCommand
 
 FIELDS = ("position", "velocity", "applied_torque", "reference_position", "reference_velocity", "command_torque",

@@ -9,8 +9,17 @@ import pytest
 from pa10_experiments.analysis import ResultRow
 from pa10_experiments.cli import main
 from pa10_experiments.model_eval import ModelEvalResult
-from pa10_experiments.report import (VERDICTS, ReportError, ReportInputs, claim_keys, count_verdict,
-                                     evaluate_claims, ratio_verdict, render_report, report_configs)
+from pa10_experiments.report import (
+    VERDICTS,
+    ReportError,
+    ReportInputs,
+    claim_keys,
+    count_verdict,
+    evaluate_claims,
+    ratio_verdict,
+    render_report,
+    report_configs,
+)
 
 JOINTS = ("S1", "S2", "E1", "E2", "W1", "W2")
 # claims that cannot be computed from the lab's runs (their reason is in the report)

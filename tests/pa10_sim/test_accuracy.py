@@ -1,10 +1,12 @@
 """The plant's integration against an independent fine reference, and clean == the model."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
-from dataclasses import replace
+from scipy.integrate import solve_ivp
+
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig
-from scipy.integrate import solve_ivp
 
 DT = 0.002
 STEPS = 150  # 0.3 s

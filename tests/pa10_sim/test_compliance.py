@@ -1,6 +1,8 @@
 """Harmonic-drive compliance: spring deflection under load, encoder on the motor side."""
-import numpy as np
 from dataclasses import replace
+
+import numpy as np
+
 from pa10_dynamics import PA10Model
 from pa10_sim import ArmPlant, PlantConfig
 

@@ -1,5 +1,6 @@
 """Rated-torque saturation, velocity limits and the servo's velocity mode (PA10_vel)."""
 import numpy as np
+
 from pa10_dynamics import PA10Model
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig
 

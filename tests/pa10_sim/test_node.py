@@ -5,11 +5,11 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from pa10_dynamics import PA10Model
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
+from pa10_dynamics import PA10Model
 from pa10_sim.node import ArmSimNode, command_from_message
 from pa10_sim.plant import PlantError
 

@@ -2,6 +2,7 @@
 from dataclasses import replace
 
 import numpy as np
+
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_sim import ArmPlant, PlantConfig
 

@@ -1,6 +1,7 @@
 """PlantConfig: the documented default, the clean plant, switches and bad values."""
 import numpy as np
 import pytest
+
 from pa10_dynamics import PA10Model
 from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig, PlantError
 

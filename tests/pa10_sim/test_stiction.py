@@ -1,6 +1,7 @@
 """Appendix C.2 stiction: a joint at rest under its static friction stays; above it, it moves."""
 import numpy as np
 import pytest
+
 from pa10_dynamics import PA10Model
 from pa10_sim import ArmPlant, PlantConfig
 

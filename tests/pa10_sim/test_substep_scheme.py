@@ -5,6 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+
 from pa10_dynamics import BaseMotion
 from pa10_sim import ArmPlant, PlantConfig
 

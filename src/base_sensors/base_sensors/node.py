@@ -12,19 +12,15 @@ import sys
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import (IntegerRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from pa10_ros import RECORDED_QOS_DEPTH, spin
 from sensor_msgs.msg import Imu
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from base_sensors.sensors import BaseSensorFilter, BaseSensorReading, SensorConfig, SensorError, SimulatedAdcSource
 from cuesim_bridge.kinematics import rotation_from_quaternion
-
-from base_sensors.sensors import (BaseSensorFilter, BaseSensorReading, SensorConfig, SensorError,
-                                  SimulatedAdcSource)
-
+from pa10_ros import RECORDED_QOS_DEPTH, spin
 
 # Variance of a yaw angle nobody measured: a uniform distribution over [-pi, pi).
 UNMEASURED_YAW_VARIANCE = math.pi ** 2 / 3.0

@@ -115,7 +115,7 @@ class SensorConfig:
         object.__setattr__(self, "_noise_std", np.array([channel.noise_std for channel in self.channels]))
 
     @classmethod
-    def load(cls, path=None, **overrides) -> "SensorConfig":
+    def load(cls, path=None, **overrides) -> SensorConfig:
         """Read data/sensors.yaml (or ``path``); keyword overrides replace top-level fields."""
         if path is None:
             text = resources.files("base_sensors").joinpath("data/sensors.yaml").read_text()

@@ -11,14 +11,45 @@ from .config import AXES, LinkTiming, MotionQueueing, seconds_to_ns
 from .envelope import Envelope, EnvelopeLimiter, LimitCounts, LimitResult
 from .errors import CueSimError, LateCommandError, ProtocolError
 from .platform import PlatformEmulator, PlatformMotion
-from .protocol import (PACKET_SIZE, TYPE_COMMAND, TYPE_MEASURED, Packet, decode_command, decode_measured,
-                       decode_packet, encode_command, encode_measured)
+from .protocol import (
+                       PACKET_SIZE,
+                       TYPE_COMMAND,
+                       TYPE_MEASURED,
+                       Packet,
+                       decode_command,
+                       decode_measured,
+                       decode_packet,
+                       encode_command,
+                       encode_measured,
+)
 from .trajectories import PlatformTrajectory, make_platform_trajectory, platform_trajectory_names
 
 __all__ = [
-    "AXES", "Command", "CueSimError", "Envelope", "EnvelopeLimiter", "LateCommandError", "LimitCounts", "LimitResult",
-    "LinkTiming", "MotionQueueing", "PACKET_SIZE", "Packet", "PlatformCommander", "PlatformEmulator", "PlatformMotion",
-    "PlatformTrajectory", "ProtocolError", "TYPE_COMMAND", "TYPE_MEASURED", "decode_command",
-    "decode_measured", "decode_packet", "encode_command", "encode_measured", "make_platform_trajectory",
-    "platform_trajectory_names", "seconds_to_ns",
+                       "AXES",
+                       "PACKET_SIZE",
+                       "TYPE_COMMAND",
+                       "TYPE_MEASURED",
+                       "Command",
+                       "CueSimError",
+                       "Envelope",
+                       "EnvelopeLimiter",
+                       "LateCommandError",
+                       "LimitCounts",
+                       "LimitResult",
+                       "LinkTiming",
+                       "MotionQueueing",
+                       "Packet",
+                       "PlatformCommander",
+                       "PlatformEmulator",
+                       "PlatformMotion",
+                       "PlatformTrajectory",
+                       "ProtocolError",
+                       "decode_command",
+                       "decode_measured",
+                       "decode_packet",
+                       "encode_command",
+                       "encode_measured",
+                       "make_platform_trajectory",
+                       "platform_trajectory_names",
+                       "seconds_to_ns",
 ]

@@ -15,17 +15,17 @@
 """
 from __future__ import annotations
 
-
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from pa10_ros import RECORDED_QOS_DEPTH
 from rosgraph_msgs.msg import Clock
 
+from pa10_ros import RECORDED_QOS_DEPTH
+
+from .commander import PlatformCommander
 from .common_node import ParameterSpec, declare_parameters, diagnostics, pose_stamped, run_node, time_msg_to_ns
 from .config import AXES, NS_PER_S
-from .commander import PlatformCommander
 from .link import UdpLink
 from .protocol import TYPE_MEASURED, encode_command
 from .replay import TOPIC_MOTION, TOPIC_STATE, load_bag_trajectory

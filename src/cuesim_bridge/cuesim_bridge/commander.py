@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from .config import LinkTiming, NS_PER_S
+from .config import NS_PER_S, LinkTiming
 from .envelope import Envelope, EnvelopeLimiter, LimitResult
 from .errors import CueSimError
 

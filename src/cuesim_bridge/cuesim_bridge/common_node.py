@@ -3,7 +3,7 @@ time and message conversions. (A node module: imports rclpy; the library modules
 from __future__ import annotations
 
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 import rclpy
 from builtin_interfaces.msg import Time
@@ -12,6 +12,7 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+
 from pa10_ros import spin
 
 from .config import NS_PER_S

@@ -39,7 +39,7 @@ class LinkTiming:
         return seconds_to_ns(self.command_period_s)
 
     @classmethod
-    def default(cls) -> "LinkTiming":
+    def default(cls) -> LinkTiming:
         link = load_data()["link"]
         timing = cls(float(link["command_period_s"]), float(link["arm_cycle_s"]))
         cycles = timing.command_period_s / timing.arm_cycle_s
@@ -62,11 +62,11 @@ class MotionQueueing:
     damping_ratio: float
 
     @classmethod
-    def default(cls) -> "MotionQueueing":
+    def default(cls) -> MotionQueueing:
         mq = load_data()["motion_queueing"]
         return cls(float(mq["transport_delay_s"]), float(mq["natural_frequency_rad_s"]), float(mq["damping_ratio"]))
 
-    def validate(self, command_period_s: float) -> "MotionQueueing":
+    def validate(self, command_period_s: float) -> MotionQueueing:
         """Raise CueSimError naming the bad field; returns self."""
         for name in ("transport_delay_s", "natural_frequency_rad_s", "damping_ratio"):
             if not math.isfinite(getattr(self, name)):

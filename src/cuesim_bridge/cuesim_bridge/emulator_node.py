@@ -27,18 +27,17 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Transform, Twist
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from pa10_ros import RECORDED_QOS_DEPTH
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-from .common_node import (ParameterSpec, declare_parameters, diagnostics, ns_to_time_msg, run_node,
-                          time_msg_to_ns)
-from .config import LinkTiming, MotionQueueing, NS_PER_S
+from pa10_ros import RECORDED_QOS_DEPTH
+
+from .common_node import ParameterSpec, declare_parameters, diagnostics, ns_to_time_msg, run_node, time_msg_to_ns
+from .config import NS_PER_S, LinkTiming, MotionQueueing
 from .errors import LateCommandError
 from .link import UdpLink
 from .platform import PlatformEmulator, PlatformMotion
 from .protocol import TYPE_COMMAND, encode_measured
-
 
 _MAX_PENDING = 1000   # commands buffered ahead of the clock; more is a misbehaving peer
 

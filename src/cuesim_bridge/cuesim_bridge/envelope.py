@@ -35,7 +35,7 @@ class Envelope:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def default(cls) -> "Envelope":
+    def default(cls) -> Envelope:
         """Table 6.1, from the data file."""
         e = load_data()["envelope"]
         deg = math.pi / 180.0

@@ -25,11 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .config import LinkTiming, MotionQueueing, NS_PER_S, as_pose, seconds_to_ns
+from .config import NS_PER_S, LinkTiming, MotionQueueing, as_pose, seconds_to_ns
 from .envelope import Envelope, EnvelopeLimiter, LimitResult
 from .errors import CueSimError, LateCommandError
-from .kinematics import (angular_acceleration_in_world, angular_velocity_in_world,
-                         quaternion_from_rpy, rotation_from_rpy)
 
 
 @dataclass(frozen=True)
@@ -60,13 +58,13 @@ class PlatformMotion:
         return self.stamp_ns / NS_PER_S
 
     @classmethod
-    def from_pose(cls, stamp_ns: int, pose, rate, acc) -> "PlatformMotion":
+    def from_pose(cls, stamp_ns: int, pose, rate, acc) -> PlatformMotion:
         """World-frame motion from the pose and its derivatives (R = Rz Ry Rx, ``kinematics``)."""
         return cls._build(int(stamp_ns), as_pose("pose", pose), as_pose("rate", rate), as_pose("acc", acc))
 
     @classmethod
     def _build(cls, stamp_ns: int, pose: np.ndarray, rate: np.ndarray, acc: np.ndarray,
-               lists: tuple | None = None) -> "PlatformMotion":
+               lists: tuple | None = None) -> PlatformMotion:
         """``from_pose`` without the input checks (finite (6,) arrays by construction; ``lists``:
         the same three as Python float lists when the caller has them).
 

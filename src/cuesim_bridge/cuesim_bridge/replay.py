@@ -81,7 +81,7 @@ def _pose_of(topic: str, message) -> np.ndarray:
 def load_bag_trajectory(path, topic: str | None = None) -> RecordedTrajectory:
     """Read the platform motion of a bag directory (or file). topic: /platform/motion,
     /platform/state, or None: /platform/motion if the bag has it, else /platform/state."""
-    from rosbags.highlevel import AnyReader   # imported here: only replay needs it
+    from rosbags.highlevel import AnyReader  # imported here: only replay needs it
     from rosbags.typesys import Stores, get_typestore
 
     path = Path(path)

@@ -9,17 +9,47 @@ The library never imports rclpy; the node is pa10_controllers.node.
 from .config import ControllerConfig, load_data
 from .errors import ControllerError
 from .gravity import GRAVITY_SOURCES
-from .laws import (FEEDBACKS, MODEL_STATES, MODELS, ControlResult, Controller, ControllerState,
-                   LawSpec, aliases, canonical_name, controller_names, make_controller, spec)
+from .laws import (
+                   FEEDBACKS,
+                   MODEL_STATES,
+                   MODELS,
+                   Controller,
+                   ControllerState,
+                   ControlResult,
+                   LawSpec,
+                   aliases,
+                   canonical_name,
+                   controller_names,
+                   make_controller,
+                   spec,
+)
 from .safety import SAFE_COMMANDS, safe_torque
 from .switching import LawSwitch
 from .trajectories import Trajectory, make_trajectory, trajectory_names
 from .velocity_filter import VelocityFilter
 
 __all__ = [
-    "ControlResult", "Controller", "ControllerConfig", "ControllerError", "ControllerState",
-    "FEEDBACKS", "GRAVITY_SOURCES", "LawSpec", "LawSwitch", "MODELS", "MODEL_STATES",
-    "SAFE_COMMANDS", "Trajectory", "VelocityFilter", "aliases", "canonical_name",
-    "controller_names", "load_data", "make_controller", "make_trajectory", "safe_torque", "spec",
-    "trajectory_names",
+                   "FEEDBACKS",
+                   "GRAVITY_SOURCES",
+                   "MODELS",
+                   "MODEL_STATES",
+                   "SAFE_COMMANDS",
+                   "ControlResult",
+                   "Controller",
+                   "ControllerConfig",
+                   "ControllerError",
+                   "ControllerState",
+                   "LawSpec",
+                   "LawSwitch",
+                   "Trajectory",
+                   "VelocityFilter",
+                   "aliases",
+                   "canonical_name",
+                   "controller_names",
+                   "load_data",
+                   "make_controller",
+                   "make_trajectory",
+                   "safe_torque",
+                   "spec",
+                   "trajectory_names",
 ]

@@ -30,7 +30,7 @@ import dataclasses
 import math
 import operator
 import re
-from typing import NamedTuple, Optional
+from typing import NamedTuple
 
 import numpy as np
 
@@ -156,7 +156,7 @@ class ControlResult(NamedTuple):
     """One cycle's output. Joint order S1..W2; torques joint side."""
 
     torque_nm: np.ndarray                 # (6,) command N m (PA10_vel: zero)
-    velocity_command_radps: Optional[np.ndarray]  # (6,) rad/s for PA10_vel, else None
+    velocity_command_radps: np.ndarray | None  # (6,) rad/s for PA10_vel, else None
     q_desired_rad: np.ndarray
     qd_desired_radps: np.ndarray
     qdd_desired_radps2: np.ndarray
@@ -173,10 +173,10 @@ _new_tuple = tuple.__new__
 class ControllerState:
     """What a law carries from cycle to cycle, and what `reset_from` hands over."""
 
-    t_prev_s: Optional[float]
+    t_prev_s: float | None
     integral_error_rad_s: np.ndarray        # PID integrator, int(e) dt
     gravity_base_mps2: np.ndarray           # gravity in use last cycle (adaptive: the estimate)
-    filter_samples: Optional[np.ndarray]    # velocity filter buffer (length, 6) rad/s
+    filter_samples: np.ndarray | None    # velocity filter buffer (length, 6) rad/s
 
 
 _DEFAULT_MODEL = None

@@ -27,12 +27,12 @@ import time
 import numpy as np
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from pa10_ros import RECORDED_QOS_DEPTH, spin
 from sensor_msgs.msg import Imu, JointState
+
+from pa10_ros import RECORDED_QOS_DEPTH, spin
 
 from .config import MAX_FILTER_LENGTH, VELOCITY_FILTERS, ControllerConfig, load_data
 from .errors import ControllerError
@@ -41,7 +41,6 @@ from .laws import spec as law_spec
 from .safety import SAFE_COMMANDS, safe_torque
 from .switching import LawSwitch
 from .trajectories import JOINT_NAMES, make_trajectory, trajectory_names
-
 
 GRAVITY_FRAME_ID = "pa10_base"          # the arm base frame (frame 0)
 IMU_BUFFER_SIZE = 500                   # IMU samples kept by stamp (1 s at 500 Hz)

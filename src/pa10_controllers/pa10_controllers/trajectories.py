@@ -10,6 +10,7 @@ at t = 0; ramp_time_s = 0 gives the pure thesis equations.
 import math
 
 import numpy as np
+
 from pa10_dynamics import JOINT_NAMES  # ('S1', 'S2', 'E1', 'E2', 'W1', 'W2'), one source of truth
 
 from . import _checks

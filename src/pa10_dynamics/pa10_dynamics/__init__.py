@@ -11,7 +11,17 @@ from .model import ModelTerms, PA10Model, PlatformTerms, build_pinocchio_model, 
 from .parameters import JOINT_NAMES, LinkInertia, PA10Parameters
 
 __all__ = [
-    "BaseMotion", "DynamicsError", "FrictionTable", "JOINT_NAMES", "JointFriction", "LinkInertia",
-    "ModelTerms", "PA10Model", "PA10Parameters", "ParameterError", "PlatformTerms",
-    "build_pinocchio_model", "dh_transform",
+    "JOINT_NAMES",
+    "BaseMotion",
+    "DynamicsError",
+    "FrictionTable",
+    "JointFriction",
+    "LinkInertia",
+    "ModelTerms",
+    "PA10Model",
+    "PA10Parameters",
+    "ParameterError",
+    "PlatformTerms",
+    "build_pinocchio_model",
+    "dh_transform",
 ]

@@ -141,7 +141,7 @@ class BaseMotion:
                   _vector("angular_acceleration_base_in_world", angular_acceleration_base_in_world))
 
     @classmethod
-    def _trusted(cls, r, p, v, w, a, dw) -> "BaseMotion":
+    def _trusted(cls, r, p, v, w, a, dw) -> BaseMotion:
         """Construct from values this module computed from checked inputs (no second check)."""
         motion = cls.__new__(cls)
         motion._set(r, p, v, w, a, dw)
@@ -158,7 +158,7 @@ class BaseMotion:
         self._frozen = False
         self._extrapolated = None  # (dt, motion): memo of a frozen motion's last extrapolation
 
-    def freeze(self) -> "BaseMotion":
+    def freeze(self) -> BaseMotion:
         """Make this motion immutable and shareable; returns it.
 
         Its arrays become read-only (an in-place write by a consumer raises instead of changing
@@ -233,7 +233,7 @@ class BaseMotion:
 
     # -- constructors --------------------------------------------------------------------------
     @classmethod
-    def fixed(cls) -> "BaseMotion":
+    def fixed(cls) -> BaseMotion:
         """The level, fixed base: frame 0 = world."""
         zero = np.zeros(3)
         return cls(np.eye(3), zero, zero, zero, zero, zero)
@@ -241,7 +241,7 @@ class BaseMotion:
     @classmethod
     def from_platform(cls, rotation_platform_in_world, position_platform_in_world, linear_velocity_in_world,
                       angular_velocity_in_world, linear_acceleration_in_world, angular_acceleration_in_world,
-                      offset_x=None) -> "BaseMotion":
+                      offset_x=None) -> BaseMotion:
         """Arm-base motion from the platform-centre motion (world-frame vectors of the centre).
 
         The base sits at r = R (rX, 0, 0) from the centre on the same rigid body:
@@ -268,7 +268,7 @@ class BaseMotion:
                                           _default_offset(offset_x))
 
     @classmethod
-    def _from_checked_platform(cls, r_p, rows, lists, w, dw, offset_x: float) -> "BaseMotion":
+    def _from_checked_platform(cls, r_p, rows, lists, w, dw, offset_x: float) -> BaseMotion:
         """r_p (3, 3) and its rows as lists; lists: p, v, w, a, dw as Python float lists; w, dw the
         arrays themselves (kept as the base's angular velocity and acceleration)."""
         # On Python floats (the same IEEE operations as the numpy form, bit for bit, at a third
@@ -282,7 +282,7 @@ class BaseMotion:
                             np.array([a_list[i] + dw_x_arm[i] + w_x_w_x_arm[i] for i in range(3)]), dw)
 
     @classmethod
-    def from_cuesim(cls, pose, rate=(0.0,) * 6, acc=(0.0,) * 6, offset_x=None) -> "BaseMotion":
+    def from_cuesim(cls, pose, rate=(0.0,) * 6, acc=(0.0,) * 6, offset_x=None) -> BaseMotion:
         """Arm-base motion from a CueSim pose (x, y, z, roll, pitch, yaw) of the platform centre
         and its first and second time derivatives (m, rad, /s, /s^2).
 
@@ -315,7 +315,7 @@ class BaseMotion:
 
     @classmethod
     def from_roll_pitch(cls, roll, pitch, roll_rate=0.0, pitch_rate=0.0, roll_acc=0.0, pitch_acc=0.0,
-                        offset_x=None) -> "BaseMotion":
+                        offset_x=None) -> BaseMotion:
         """Eq. 7.33: A_p = Rot(Y, pitch) Rot(X, roll) Trans(rX, 0, 0), platform centre fixed (rad, rad/s, rad/s^2)."""
         return cls.from_cuesim(
             (0.0, 0.0, 0.0, roll, pitch, 0.0),
@@ -335,7 +335,7 @@ class BaseMotion:
         a_p[:3, :3], a_p[:3, 3] = self.rotation_base_in_world, self.position_base_in_world
         return a_p
 
-    def extrapolate(self, dt: float) -> "BaseMotion":
+    def extrapolate(self, dt: float) -> BaseMotion:
         """The motion ``dt`` seconds later, at constant linear and angular acceleration.
 
         Second order in dt; the simulator uses it inside one 2 ms control step.

@@ -99,7 +99,7 @@ class FrictionTable:
             out.append(f[k] + slope[k] * (x - v[k]))
         return out
 
-    def scaled(self, factor) -> "FrictionTable":
+    def scaled(self, factor) -> FrictionTable:
         """A table with every torque and static level multiplied by ``factor`` (scalar or (6,))."""
         factor = np.broadcast_to(np.asarray(factor, dtype=float), (6,))
         return FrictionTable(
@@ -112,12 +112,12 @@ class FrictionTable:
 
     # -- files ---------------------------------------------------------------------------------
     @classmethod
-    def default(cls) -> "FrictionTable":
+    def default(cls) -> FrictionTable:
         """The shipped approximation of Fig. 4.4 (see the header of data/friction_default.yaml)."""
         return cls.load(Path(__file__).parent / "data" / "friction_default.yaml")
 
     @classmethod
-    def load(cls, path) -> "FrictionTable":
+    def load(cls, path) -> FrictionTable:
         """Read a table file; any malformed content raises ParameterError naming the file and field."""
         path = Path(path)
         try:

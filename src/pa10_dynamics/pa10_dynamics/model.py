@@ -143,7 +143,7 @@ class PA10Model:
         self._solve_data = self._solve_model.createData()
         self._solve_added = [0.0] * 6  # the added inertia now in _solve_model.armature
 
-    def with_terms(self, **changes) -> "PA10Model":
+    def with_terms(self, **changes) -> PA10Model:
         """The same arm with some terms switched (e.g. ``m.with_terms(coriolis=False)``)."""
         unknown = sorted(set(changes) - set(ModelTerms.names()))
         if unknown:

@@ -97,7 +97,7 @@ class PA10Parameters:
 
     # -- loading -------------------------------------------------------------------------------
     @classmethod
-    def load(cls, path=None, **overrides) -> "PA10Parameters":
+    def load(cls, path=None, **overrides) -> PA10Parameters:
         """Read a parameter file (default: the shipped thesis values), apply overrides, check.
 
         Raises ParameterError naming the file and the offending field.
@@ -140,10 +140,10 @@ class PA10Parameters:
         return params.with_overrides(**overrides) if overrides else params.checked()
 
     @classmethod
-    def default(cls) -> "PA10Parameters":
+    def default(cls) -> PA10Parameters:
         return cls.load()
 
-    def with_overrides(self, **overrides) -> "PA10Parameters":
+    def with_overrides(self, **overrides) -> PA10Parameters:
         """A copy with some values replaced (``payload_inertia`` may be a scalar: a sphere-like
         isotropic inertia), checked."""
         unknown = sorted(set(overrides) - set(self.__dataclass_fields__))
@@ -164,7 +164,7 @@ class PA10Parameters:
             converted[key] = value
         return replace(self, **converted).checked()
 
-    def checked(self) -> "PA10Parameters":
+    def checked(self) -> PA10Parameters:
         """Return self after checking shapes, signs, finiteness and positive-definiteness."""
         where = self.source
         if self.joint_names != JOINT_NAMES:

@@ -217,7 +217,8 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
     import rclpy
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    from .bags.schema import clock as clock_msg, has_leading_stamp, leading_stamp_ns, serialize
+    from .bags.schema import clock as clock_msg
+    from .bags.schema import has_leading_stamp, leading_stamp_ns, serialize
     from .recorder import message_class
 
     bag = read_bag(path)

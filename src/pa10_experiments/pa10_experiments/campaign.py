@@ -66,7 +66,7 @@ def _worker_model():
 # One 20 s tape holds 10^4 cycles of base motion and IMU reading: ~10 MB, ~25 MB once the plant's
 # midpoint motions are memoised in it (measured with tracemalloc), so ~200 MB per worker at most.
 TAPE_CACHE_SIZE = 8
-_TAPES: "OrderedDict[tuple, PlatformTape]" = OrderedDict()
+_TAPES: OrderedDict[tuple, PlatformTape] = OrderedDict()
 
 
 def worker_tape(config: ExperimentConfig, offset_x: float) -> PlatformTape:
@@ -91,7 +91,7 @@ def run_one(config: ExperimentConfig, bag_dir: str | None = None) -> RunOutcome:
         if bag_dir is not None:
             write_run_bag(Path(bag_dir) / config.name, run, overwrite=True)
         return RunOutcome(config, tuple(analyze_run(run)))
-    except Exception as error:  # noqa: BLE001 - reported per run, never lost silently
+    except Exception as error:
         return RunOutcome(config, (), f"{type(error).__name__}: {error}")
 
 
@@ -132,7 +132,8 @@ def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cl
 def _run_on_dask(configs, address: str, bag_dir, timeout_s: float):
     """The same run_one on a Dask distributed scheduler (no home-made job distribution)."""
     try:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import Client
+        from distributed import as_completed as dask_completed
     except ImportError as error:  # pragma: no cover - distributed is in requirements.txt
         raise ExperimentError("--cluster needs the 'distributed' package") from error
     try:

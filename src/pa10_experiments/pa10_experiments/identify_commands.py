@@ -20,9 +20,9 @@ from pa10_sim import EFFECTS
 
 from .bags import BagError
 from .identify import IdentifyError, load_motor_inertia, model_with, parse_joints, simulated_plant
+from .identify import check as check_id
 from .identify import friction as friction_id
 from .identify import motor_inertia as motor_id
-from .identify import check as check_id
 
 PROG = "pa10 identify"
 

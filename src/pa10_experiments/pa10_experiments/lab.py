@@ -29,12 +29,20 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from base_sensors import BaseSensorFilter, SensorConfig, SimulatedAdcSource
 from cuesim_bridge import PlatformEmulator, make_platform_trajectory, platform_trajectory_names
 from cuesim_bridge.commander import PlatformCommander
 from cuesim_bridge.config import LinkTiming
-from pa10_controllers import (LawSwitch, canonical_name, controller_names, load_data, make_controller,
-                              make_trajectory, trajectory_names)
+from pa10_controllers import (
+    LawSwitch,
+    canonical_name,
+    controller_names,
+    load_data,
+    make_controller,
+    make_trajectory,
+    trajectory_names,
+)
 from pa10_controllers import spec as law_spec
 from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model, PA10Parameters
 from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig
@@ -146,7 +154,7 @@ class ExperimentConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "ExperimentConfig":
+    def from_dict(cls, d: dict) -> ExperimentConfig:
         plant = d.get("plant", {})
         effects = None if plant.get("defaults", True) else plant.get("effects")
         return cls(controller=d["controller"], arm=d["arm"], platform=d["platform"],

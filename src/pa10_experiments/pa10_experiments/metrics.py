@@ -82,7 +82,7 @@ def wmise(x, y, t):
     return _weighted_ratio(x, y, t_w, "reference x")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def torque_filter_sos(sample_rate_hz: float | None = None) -> np.ndarray:
     """Second-order sections of the section 5.2 torque low-pass at `sample_rate_hz` (default 500).
 

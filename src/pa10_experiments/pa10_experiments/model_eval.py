@@ -36,11 +36,13 @@ from importlib import resources
 
 import numpy as np
 import yaml
+
 from pa10_dynamics import JOINT_NAMES, ModelTerms, PA10Model
 
 from . import metrics
 from .analysis import RunData
 from .lab import ExperimentConfig, ExperimentError, run_in_process
+
 
 class ModelEvalError(ValueError):
     """A model evaluation that names something that does not exist, or bad run data."""

@@ -16,8 +16,6 @@ import sys
 
 import yaml
 
-
-
 DEFAULT_TIMEOUT_S = 15.0  # s: wait for a node's parameter services (see --timeout)
 
 

@@ -10,16 +10,16 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")  # files only; never needs a display
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .analysis import AnalysisError, ResultRow, RunData, metrics  # noqa: E402
+from .analysis import AnalysisError, ResultRow, RunData, metrics
 
 BAR_JOINTS = ("S1", "S2", "E1")  # the joints summed to order the bars (Figs. 8.1-8.9)
 

@@ -16,12 +16,13 @@ import json
 import signal
 import threading
 import time
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
 from pa10_ros import LeanExecutor
 
 from .bags import BagError, BagWriter, QosProfile, graph_topics, load_settings

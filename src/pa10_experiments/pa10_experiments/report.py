@@ -16,9 +16,9 @@ the same sum of WMCNR (eq. 5.23). Verdicts: "reproduced", "partly", "not reprodu
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -708,5 +708,18 @@ def write_report(out_dir, *, duration_s: float | None = None, quick: bool = Fals
     return path
 
 
-__all__ = ["Claim", "ReportError", "ReportInputs", "VERDICTS", "claim_keys", "collect", "count_verdict",
-           "evaluate_claims", "plot_model_eval", "ratio_verdict", "render_report", "report_configs", "write_report"]
+__all__ = [
+    "VERDICTS",
+    "Claim",
+    "ReportError",
+    "ReportInputs",
+    "claim_keys",
+    "collect",
+    "count_verdict",
+    "evaluate_claims",
+    "plot_model_eval",
+    "ratio_verdict",
+    "render_report",
+    "report_configs",
+    "write_report",
+]

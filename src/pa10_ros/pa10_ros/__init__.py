@@ -3,4 +3,4 @@ libraries pa10_dynamics, pa10_controllers, pa10_sim, cuesim_bridge and base_sens
 from .executor import LeanExecutor, spin
 from .qos import RECORDED_QOS_DEPTH
 
-__all__ = ["LeanExecutor", "RECORDED_QOS_DEPTH", "spin"]
+__all__ = ["RECORDED_QOS_DEPTH", "LeanExecutor", "spin"]

@@ -4,8 +4,7 @@ Library (pure Python, no rclpy): ``ArmPlant`` stepped at 500 Hz, ``PlantConfig``
 the documented differences between the true plant and the controllers' model), ``ArmCommand``,
 ``ArmMeasurement``, ``PlantError``.
 """
-from pa10_sim.plant import (EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig,
-                            PlantError, PlantStats)
+from pa10_sim.plant import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig, PlantError, PlantStats
 
 __all__ = ["EFFECTS", "ArmCommand", "ArmMeasurement", "ArmPlant", "PlantConfig", "PlantError",
            "PlantStats"]

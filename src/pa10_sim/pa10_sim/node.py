@@ -30,24 +30,21 @@ import time
 
 import numpy as np
 import rclpy
-from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from pa10_ros import RECORDED_QOS_DEPTH, LeanExecutor
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cuesim_bridge.kinematics import rotation_from_quaternion
-
+from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model
+from pa10_ros import RECORDED_QOS_DEPTH, LeanExecutor
 from pa10_sim.plant import EFFECTS, ArmCommand, ArmPlant, PlantConfig, PlantError
-
 
 NS_PER_S = 1_000_000_000
 SAFE_COMMANDS = ("hold", "zero_torque")

@@ -35,8 +35,9 @@ from importlib import resources
 
 import numpy as np
 import yaml
-from pa10_dynamics import BaseMotion, PA10Model
 from scipy.linalg import lapack
+
+from pa10_dynamics import BaseMotion, PA10Model
 
 EFFECTS = ("payload", "parameter_errors", "compliance", "torque_noise", "velocity_noise",
            "encoder_quantisation")
@@ -113,7 +114,7 @@ class PlantConfig:
                              f"1 <= min <= max, got {self.substeps_min}, {self.substeps_max}")
 
     @classmethod
-    def load(cls, path=None) -> "PlantConfig":
+    def load(cls, path=None) -> PlantConfig:
         """Every effect as data/plant.yaml (or ``path``) sets it: the documented default plant."""
         if path is None:
             text = resources.files("pa10_sim").joinpath("data/plant.yaml").read_text()
@@ -147,16 +148,16 @@ class PlantConfig:
             raise PlantError(f"plant data file: bad or missing field {error}") from error
 
     @classmethod
-    def default(cls) -> "PlantConfig":
+    def default(cls) -> PlantConfig:
         """The documented default plant: every effect on (data/plant.yaml)."""
         return cls.load()
 
     @classmethod
-    def clean(cls) -> "PlantConfig":
+    def clean(cls) -> PlantConfig:
         """Every effect off, the integrator and servo loop as in data/plant.yaml."""
         return cls.default().without(*EFFECTS)
 
-    def without(self, *effects: str) -> "PlantConfig":
+    def without(self, *effects: str) -> PlantConfig:
         """A copy with the named effects (from ``EFFECTS``) switched off."""
         unknown = sorted(set(effects) - set(EFFECTS))
         if unknown:
@@ -203,11 +204,11 @@ class ArmCommand:
         object.__setattr__(self, "value", _vector6(self.value, f"{self.mode} command"))
 
     @classmethod
-    def torque(cls, torque_nm) -> "ArmCommand":
+    def torque(cls, torque_nm) -> ArmCommand:
         return cls("torque", torque_nm)
 
     @classmethod
-    def velocity(cls, velocity_rad_s) -> "ArmCommand":
+    def velocity(cls, velocity_rad_s) -> ArmCommand:
         return cls("velocity", velocity_rad_s)
 
 

@@ -25,6 +25,21 @@ def config_topic() -> str:
     return load_settings()["bags"]["config_topic"]
 
 
-__all__ = ["Bag", "BagError", "BagWriter", "ImuSeries", "JointStateSeries", "METADATA_FILE",
-           "QosProfile", "RecoverReport", "TopicRecord", "Vector3Series", "config_topic",
-           "graph_topics", "load_metadata", "read_bag", "recover_bag", "schema"]
+__all__ = [
+    "METADATA_FILE",
+    "Bag",
+    "BagError",
+    "BagWriter",
+    "ImuSeries",
+    "JointStateSeries",
+    "QosProfile",
+    "RecoverReport",
+    "TopicRecord",
+    "Vector3Series",
+    "config_topic",
+    "graph_topics",
+    "load_metadata",
+    "read_bag",
+    "recover_bag",
+    "schema",
+]

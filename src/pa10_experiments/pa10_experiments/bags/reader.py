@@ -357,7 +357,7 @@ def read_bag(path, topics=None) -> Bag:
             for connection, timestamp, data in (reader.messages(connections=connections) if connections else ()):
                 raw[connection.topic].append(data)
                 log_times[connection.topic].append(timestamp)
-    except Exception as error:  # noqa: BLE001 - any failure of the reader means a damaged bag
+    except Exception as error:
         raise BagError(f"bag {path}: truncated or corrupt ({type(error).__name__}: {error}); "
                        f"`pa10 bag recover {path}` may rebuild it from its intact chunks") from None
     if wanted is not None:

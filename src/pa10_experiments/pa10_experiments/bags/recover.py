@@ -17,13 +17,21 @@ from pathlib import Path
 import yaml
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
-from mcap.writer import CompressionType, Writer as McapWriter
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
 
 from .errors import BagError
 from .schema import QosProfile, deserialize
 from .settings import load_settings
-from .writer import (METADATA_FILE, TopicRecord, _TimeSpan, _UnbufferedFile, build_metadata,
-                     serialized_metadata, write_metadata_file)
+from .writer import (
+    METADATA_FILE,
+    TopicRecord,
+    _TimeSpan,
+    _UnbufferedFile,
+    build_metadata,
+    serialized_metadata,
+    write_metadata_file,
+)
 
 
 @dataclass
@@ -62,14 +70,14 @@ def _records(mcap_path: Path, report: RecoverReport):
                 if isinstance(record, Chunk):
                     try:
                         inner = breakup_chunk(record, validate_crc=True)
-                    except Exception:  # noqa: BLE001 - CRC or decompression failure: chunk lost
+                    except Exception:
                         report.chunks_damaged += 1
                         continue
                     report.chunks_kept += 1
                     yield from inner
                 elif isinstance(record, (Schema, Channel, Message, Metadata)):
                     yield record
-        except Exception as error:  # noqa: BLE001 - the truncated tail ends the readable part
+        except Exception as error:
             report.truncated_tail = f"{type(error).__name__}: {error}"
 
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import functools
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import yaml
@@ -27,7 +27,7 @@ _DURABILITIES = ("volatile", "transient_local", "system_default")
 _STAMPED_FIRST_FIELDS = ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def typestore():
     """The rosbags typestore of ROS 2 Jazzy (standard message types)."""
     return get_typestore(Stores.ROS2_JAZZY)
@@ -39,7 +39,7 @@ def check_msgtype(msgtype: str) -> None:
         raise BagError(f"unknown message type {msgtype!r}: not a ROS 2 Jazzy standard type")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def message_definition(msgtype: str) -> tuple[str, str]:
     """(ros2msg schema text, RIHS01 type hash) of `msgtype`, as rosbag2 stores them."""
     check_msgtype(msgtype)
@@ -47,7 +47,7 @@ def message_definition(msgtype: str) -> tuple[str, str]:
     return text, typestore().hash_rihs01(msgtype)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def has_leading_stamp(msgtype: str) -> bool:
     """True when the first field of `msgtype` is a Header or a Time: its CDR starts with the stamp."""
     check_msgtype(msgtype)
@@ -95,7 +95,7 @@ class QosProfile:
             raise BagError(f"QoS depth must be >= 0, got {self.depth}")
 
     @classmethod
-    def default(cls) -> "QosProfile":
+    def default(cls) -> QosProfile:
         """The data file's default profile (rclpy's default: keep_last 10, reliable, volatile)."""
         return cls(**load_settings()["bags"]["default_qos"])
 

@@ -7,7 +7,7 @@ from importlib import resources
 import yaml
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def load_settings() -> dict:
     """The parsed `data/bags_metrics.yaml` (sections `metrics`, `bags`, `recorder`)."""
     text = resources.files("pa10_experiments").joinpath("data/bags_metrics.yaml").read_text()

@@ -17,12 +17,13 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
 
 import yaml
-from mcap.writer import CompressionType, Writer as McapWriter
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
 
 from .errors import BagError
 from .schema import QosProfile, message_definition, qos_yaml, serialize, string
@@ -281,7 +282,7 @@ class BagWriter:
         if self._closed:
             raise BagError(f"bag {self.path} is closed")
 
-    def __enter__(self) -> "BagWriter":
+    def __enter__(self) -> BagWriter:
         return self
 
     def __exit__(self, exc_type, exc, traceback) -> bool:

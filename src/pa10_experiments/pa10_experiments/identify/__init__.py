@@ -10,8 +10,19 @@ YAML for ``PA10Parameters.load(motor_inertia=...)``).
     from pa10_experiments.identify.check import run_check
 """
 from .common import IdentifyError, load_motor_inertia, model_with, parse_joints, settings, simulated_plant
-from .friction import (FrictionPoint, FrictionRun, constant_velocity_part, estimate_or_flag, estimate_point,
-                       friction_table, run_from_bag, run_protocol, save_table, thesis_grid, write_bag)
+from .friction import (
+                       FrictionPoint,
+                       FrictionRun,
+                       constant_velocity_part,
+                       estimate_or_flag,
+                       estimate_point,
+                       friction_table,
+                       run_from_bag,
+                       run_protocol,
+                       save_table,
+                       thesis_grid,
+                       write_bag,
+)
 
 __all__ = ["FrictionPoint", "FrictionRun", "IdentifyError", "constant_velocity_part", "estimate_or_flag",
            "estimate_point", "friction_table", "load_motor_inertia", "model_with", "parse_joints",

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from pa10_dynamics import JOINT_NAMES, PA10Model
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig
 

@@ -11,6 +11,7 @@ from importlib import resources
 
 import numpy as np
 import yaml
+
 from pa10_controllers import load_data as controller_data
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model, PA10Parameters
 from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig
@@ -22,7 +23,7 @@ class IdentifyError(ValueError):
     """An identification input (bag, run, option) that cannot be used; the message says why."""
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def settings() -> dict:
     """The parsed data/identify.yaml (sections friction, motor_inertia, check)."""
     text = resources.files("pa10_experiments").joinpath("data/identify.yaml").read_text()

@@ -17,12 +17,13 @@ Units: rad, rad/s, N m joint side, s.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import yaml
+
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 from pa10_dynamics.friction import JointFriction
 from pa10_sim import ArmCommand, ArmPlant

@@ -20,15 +20,16 @@ Units: kg m^2 joint side, N m, rad, rad/s, s.
 from __future__ import annotations
 
 from bisect import bisect_right
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import yaml
+from scipy.optimize import minimize_scalar
+
 from pa10_dynamics import JOINT_NAMES, PA10Model
 from pa10_sim import ArmCommand, ArmPlant
-from scipy.optimize import minimize_scalar
 
 from .common import PERIOD_S, IdentifyError, JointHold, Recorder, joint_index, settings
 

@@ -9,20 +9,21 @@
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from pa10_dynamics import JOINT_NAMES, FrictionTable  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .check import CheckResult  # noqa: E402
-from .common import joint_index  # noqa: E402
-from .friction import FrictionPoint  # noqa: E402
-from .motor_inertia import StepRun, simulate_eq_4_5  # noqa: E402
+from pa10_dynamics import JOINT_NAMES, FrictionTable
+
+from .check import CheckResult
+from .common import joint_index
+from .friction import FrictionPoint
+from .motor_inertia import StepRun, simulate_eq_4_5
 
 
 def _save(figure, path: Path) -> Path:
