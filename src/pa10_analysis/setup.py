@@ -1,7 +1,7 @@
-"""ament_python package pa10_experiments: builds with colcon on ROS 2 Jazzy and installs with plain pip."""
+"""ament_python package pa10_analysis: builds with colcon on ROS 2 Jazzy and installs with plain pip."""
 from setuptools import find_packages, setup
 
-package_name = "pa10_experiments"
+package_name = "pa10_analysis"
 
 setup(
     name=package_name,
@@ -12,11 +12,10 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=['setuptools', 'numpy', 'scipy', 'matplotlib', 'pyyaml', 'mcap', 'rosbags', 'pa10_dynamics', 'pa10_controllers', 'pa10_sim', 'cuesim_bridge', 'base_sensors', 'pa10_ros'],
+    install_requires=['setuptools', 'numpy', 'matplotlib', 'pyyaml', 'pa10_dynamics', 'pa10_bags', 'pa10_metrics', 'pa10_lab'],
     zip_safe=False,
     maintainer="PA10 moving-base project",
     maintainer_email="pa10@example.org",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
-    entry_points={"console_scripts": ['pa10 = pa10_experiments.cli:main']},
 )

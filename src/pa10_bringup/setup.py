@@ -1,0 +1,23 @@
+"""ament_python package pa10_bringup: builds with colcon on ROS 2 Jazzy and installs with plain pip."""
+from setuptools import find_packages, setup
+
+package_name = "pa10_bringup"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "tests"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=['setuptools', 'numpy', 'pyyaml', 'pa10_dynamics', 'pa10_controllers', 'pa10_sim', 'cuesim_bridge',
+                      'base_sensors', 'pa10_ros', 'pa10_bags', 'pa10_metrics', 'pa10_lab', 'pa10_analysis',
+                      'pa10_identify'],
+    zip_safe=False,
+    maintainer="PA10 moving-base project",
+    maintainer_email="pa10@example.org",
+    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    license="Apache-2.0",
+    entry_points={"console_scripts": ['pa10 = pa10_bringup.cli:main']},
+)

@@ -1,1 +1,0 @@
-"""The pa10 command: experiments, MCAP bags, analysis, campaigns."""

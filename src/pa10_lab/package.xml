@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pa10_lab</name>
+  <version>0.1.0</version>
+  <description>The lab in one process: ExperimentConfig, the one lockstep cycle, the platform tape, campaigns.</description>
+  <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>pa10_dynamics</exec_depend>
+  <exec_depend>pa10_controllers</exec_depend>
+  <exec_depend>pa10_sim</exec_depend>
+  <exec_depend>cuesim_bridge</exec_depend>
+  <exec_depend>base_sensors</exec_depend>
+  <exec_depend>pa10_bags</exec_depend>
+  <exec_depend>pa10_metrics</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
