@@ -38,20 +38,17 @@ import numpy as np
 import yaml
 
 from pa10_dynamics import JOINT_NAMES, ModelTerms, PA10Model
+from pa10_lab.lab import ExperimentConfig, ExperimentError, run_in_process
+from pa10_metrics import metrics
+from pa10_metrics.run import RunData
 
-from . import metrics
-from .analysis import RunData
-from .lab import ExperimentConfig, ExperimentError, run_in_process
-
-
-class ModelEvalError(ValueError):
-    """A model evaluation that names something that does not exist, or bad run data."""
+from .errors import ModelEvalError
 
 
 @lru_cache(maxsize=1)
 def load_data() -> dict:
     """data/model_eval_report.yaml (model evaluation and report numbers, with their sources)."""
-    text = resources.files("pa10_experiments").joinpath("data/model_eval_report.yaml").read_text()
+    text = resources.files("pa10_analysis").joinpath("data/model_eval_report.yaml").read_text()
     return yaml.safe_load(text)
 
 

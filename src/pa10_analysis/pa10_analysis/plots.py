@@ -19,7 +19,10 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .analysis import AnalysisError, ResultRow, RunData, metrics
+from pa10_metrics import metrics
+from pa10_metrics.run import ResultRow, RunData
+
+from .errors import PlotError
 
 BAR_JOINTS = ("S1", "S2", "E1")  # the joints summed to order the bars (Figs. 8.1-8.9)
 
@@ -100,7 +103,7 @@ def bar_order(values: dict[str, dict[str, float]]) -> list[str]:
 def plot_bars(rows: Sequence[ResultRow], out_dir: Path, metric: str = "wmise") -> list[Path]:
     """One bar chart per platform/arm trajectory: controllers ordered by the S1+S2+E1 sum."""
     if metric not in ("wmise", "wmcnr"):
-        raise AnalysisError(f"metric must be 'wmise' or 'wmcnr', got {metric!r}")
+        raise PlotError(f"metric must be 'wmise' or 'wmcnr', got {metric!r}")
     groups: dict[tuple[str, str], dict[str, dict[str, float]]] = {}
     for row in rows:
         groups.setdefault((row.platform, row.arm), {}).setdefault(row.controller, {})[row.joint] = \

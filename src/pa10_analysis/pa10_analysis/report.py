@@ -22,9 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import ResultRow, rows_to_csv, rows_to_markdown
-from .campaign import make_matrix, rows_of, run_campaign
+from pa10_lab.campaign import make_matrix, rows_of, run_campaign
+from pa10_metrics.run import ResultRow
+
+from .errors import ReportError
 from .model_eval import ModelEvalError, ModelEvalResult, evaluate_models, load_data, thesis_table
+from .tables import rows_to_csv, rows_to_markdown
 
 SUM_JOINTS = ("S1", "S2", "E1")  # section 8.4.1: "only joints S1, S2 and E1 need to be analysed"
 BASE_JOINTS, WRIST_JOINTS = ("S1", "S2", "E1"), ("E2", "W1", "W2")
@@ -39,10 +42,6 @@ WHY_SENSORS = ("the accelerometer and clinometer are emulated (noise, 16-sample 
                "and the real mounting-plate vibration that the thesis blames for accelerometer noise is absent")
 WHY_INTEGRATION = ("the clean simulated plant (semi-implicit Euler, 2^n sub-steps) is not the real arm, and "
                    "without motor inertia the Table 5.1 PID at 500 Hz drives the light links unstable")
-
-
-class ReportError(ValueError):
-    """A report that cannot be made: bad arguments, or a results set without what a claim needs."""
 
 
 @dataclass(frozen=True)
@@ -586,7 +585,7 @@ def _velocities(r: _Results):
 def _convergence(r: _Results):
     """First time the adaptive estimate comes within tolerance of the true gravity, from the thesis'
     deliberately wrong start, on a level base (in-process runs of their own: a start option)."""
-    from .lab import ExperimentConfig, run_in_process
+    from pa10_lab.lab import ExperimentConfig, run_in_process
 
     c = _settings()["convergence"]
     duration = min(float(c["duration_s"]), r.inputs.duration_s)

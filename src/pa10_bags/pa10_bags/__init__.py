@@ -1,6 +1,6 @@
 """rosbag2 (Jazzy, MCAP) bags in pure Python: BagWriter, read_bag, recover_bag (no rclpy here).
 
-    from pa10_experiments.bags import BagWriter, read_bag, recover_bag, schema
+    from pa10_bags import BagWriter, read_bag, recover_bag, schema
     with BagWriter("bags/run") as bag:
         bag.write_config(config_dict, log_time_ns=0)
         bag.write_message("/pa10/joint_states", schema.joint_state(t_ns, names, q, qd, tau), t_ns, t_ns)

@@ -99,7 +99,7 @@ def recover_bag(path) -> RecoverReport:
     output = _UnbufferedFile(target)
     writer = McapWriter(output, chunk_size=int(settings["chunk_size_bytes"]),
                         compression=CompressionType.ZSTD)
-    writer.start(profile="ros2", library="pa10_experiments (recovered)")
+    writer.start(profile="ros2", library="pa10_bags (recovered)")
     schemas: dict[int, tuple[int, str]] = {}  # old id -> (new id, type name)
     channels: dict[int, tuple[int, TopicRecord]] = {}
     topics: dict[str, TopicRecord] = {}

@@ -1,4 +1,4 @@
-"""The package data file (`data/bags_metrics.yaml`): the one source of every number used here."""
+"""The package data file (`data/bags.yaml`): the one source of every number used here."""
 from __future__ import annotations
 
 import functools
@@ -9,6 +9,6 @@ import yaml
 
 @functools.cache
 def load_settings() -> dict:
-    """The parsed `data/bags_metrics.yaml` (sections `metrics`, `bags`, `recorder`)."""
-    text = resources.files("pa10_experiments").joinpath("data/bags_metrics.yaml").read_text()
+    """The parsed `data/bags.yaml` (sections `bags`, `recorder`)."""
+    text = resources.files("pa10_bags").joinpath("data/bags.yaml").read_text()
     return yaml.safe_load(text)

@@ -169,7 +169,7 @@ class BagWriter:
         self._file = _UnbufferedFile(self.path / self.file_name)
         self._mcap = McapWriter(self._file, chunk_size=chunk_size,
                                 compression=_COMPRESSION[compression])
-        self._mcap.start(profile="ros2", library="pa10_experiments")
+        self._mcap.start(profile="ros2", library="pa10_bags")
         self._topics: dict[str, TopicRecord] = {}
         self._schema_ids: dict[str, int] = {}
         self._custom_data: dict[str, str] = {}

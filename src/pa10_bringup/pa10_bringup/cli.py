@@ -1,8 +1,9 @@
-"""The `pa10` command: one entry point, one sub-command module per capability.
+"""The `pa10` command: one entry point, one thin module per verb (`pa10_bringup.verbs.<verb>`).
 
-Each module in SUBCOMMAND_MODULES defines ``register(subparsers)``, which adds its sub-commands
-with ``parser.set_defaults(func=handler)``; a handler takes the parsed arguments and returns the
-process exit status.
+Each verb module defines ``register(parser)``, which adds the verb's arguments to its parser with
+``parser.set_defaults(func=handler)``; a handler takes the parsed arguments and returns the process
+exit status. Only the module of the verb given on the command line is imported, and each verb
+imports what it uses when it runs: `pa10 --help` imports nothing but argparse and this table.
 """
 from __future__ import annotations
 
@@ -10,30 +11,43 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMAND_MODULES = (
-    "pa10_experiments.bag_commands",       # pa10 bag info|play|recover|record
-    "pa10_experiments.param_commands",     # pa10 param get|set|list
-    "pa10_experiments.analysis_commands",  # pa10 analyze
-    "pa10_experiments.experiment_commands",  # pa10 experiment, pa10 demo
-    "pa10_experiments.campaign_commands",  # pa10 campaign
-    "pa10_experiments.identify_commands",  # pa10 identify friction|motor-inertia|check
-    "pa10_experiments.report_commands",    # pa10 model-eval, pa10 report
+# (verb, module, one-line help): the one table of the command's verbs, in the order of `--help`.
+VERBS = (
+    ("bag", "pa10_bringup.verbs.bag", "record, inspect, play and recover rosbag2 MCAP bags"),
+    ("param", "pa10_bringup.verbs.param", "list, get and set node parameters (ros2 param)"),
+    ("analyze", "pa10_bringup.verbs.analyze", "angle WMISE and WMCNR per bag and joint (tables, plots)"),
+    ("experiment", "pa10_bringup.verbs.experiment", "run the whole graph (one process per node) into a bag"),
+    ("demo", "pa10_bringup.verbs.demo", "the main job: a short moving-base experiment of the full graph"),
+    ("campaign", "pa10_bringup.verbs.campaign", "many in-process experiments (the thesis matrix), in parallel"),
+    ("identify", "pa10_bringup.verbs.identify", "identify friction, motor inertias; open-loop check"),
+    ("model-eval", "pa10_bringup.verbs.model_eval", "torque WMISE of model variants against a PID experiment"),
+    ("report", "pa10_bringup.verbs.report", "the thesis' conclusions beside this simulation's (REPORT.md)"),
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _chosen_verb(argv: list[str]) -> str | None:
+    """The verb of the command line: its first argument that is not an option."""
+    return next((arg for arg in argv if not arg.startswith("-")), None)
+
+
+def build_parser(verb: str | None = "*") -> argparse.ArgumentParser:
+    """The parser with every verb's full arguments (verb "*"), or with only `verb`'s (the other
+    verbs listed with their help; None: the top level only, for `pa10 --help`)."""
     parser = argparse.ArgumentParser(
         prog="pa10",
         description="PA10-6CE on a moving base: experiments, bags, analysis, campaigns.",
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module_name in SUBCOMMAND_MODULES:
-        importlib.import_module(module_name).register(subparsers)
+    for name, module_name, help_text in VERBS:
+        sub = subparsers.add_parser(name, help=help_text)
+        if verb in ("*", name):
+            importlib.import_module(module_name).register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_chosen_verb(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

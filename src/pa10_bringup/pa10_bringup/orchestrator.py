@@ -1,4 +1,5 @@
-"""`pa10 experiment` (the whole graph, one process per node, recorded to a bag) and `pa10 demo`.
+"""The graph orchestrator of `pa10 experiment` and `pa10 demo`: the whole graph, one process per
+node, recorded to a bag.
 
 The experiment starts the recorder first and waits until it subscribes, then the controller,
 the base sensors, the platform emulator and bridge, and last the arm simulator, which is the clock
@@ -11,16 +12,28 @@ from __future__ import annotations
 import json
 import shutil
 import socket
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .analysis import analyze_run, run_data_from_bag
-from .bags import BagError
-from .bags.reader import load_metadata, read_bag
-from .lab import CLOCK_EVERY, ExperimentConfig, ExperimentError, graph_nodes
-from .launch import NodeSpec, ProcessGroup, wait_until
+from pa10_bags import BagError
+from pa10_bags.reader import load_metadata, read_bag
+from pa10_lab.lab import (
+    CLOCK_EVERY,
+    EMULATOR_LEAD_PERIODS,
+    LOOP_FIFO_PRIORITY,
+    NS_PER_S,
+    PERIOD_NS,
+    PLATFORM_SIDE_NICE,
+    SEND_AHEAD_S,
+    SENSOR_SEED_OFFSET,
+    ExperimentConfig,
+    ExperimentError,
+)
+from pa10_metrics.run import analyze_run, run_data_from_bag
+from pa10_sim import EFFECTS
+
+from .launcher import NodeSpec, ProcessGroup, wait_until
 
 # Topics whose message counts a lockstep run fixes exactly: one per state t_0..t_N.
 # After a node dies, how long the run goes on so the bag shows the arm on its safe command
@@ -35,6 +48,40 @@ PEER_TOPICS = ("/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/b
 RECORDER_NICE = 10
 PER_STATE_TOPICS = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/pa10/gravity_estimate",
                     "/base/imu", "/platform/motion")
+
+
+# -- one experiment as a ROS graph ------------------------------------------------------------
+def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = 47800,
+                bridge_port: int = 47801, loop_priority: bool = True):
+    """NodeSpecs of the experiment's graph (namespaces /pa10, /platform, /base), the clock source
+    (pa10_sim) last. Parameters come from the configuration, with the seeds of run_in_process.
+    loop_priority: in real time, the sim and the controller ask for SCHED_FIFO."""
+    sim_time = {"use_sim_time": True}
+    effects = set(config.plant_config().active_effects())
+    plant = {f"plant.{effect}": effect in effects for effect in EFFECTS}
+    return [
+        NodeSpec("pa10_controller", "pa10_controllers.node:main", "/pa10",
+                 {**sim_time, "controller": config.controller, "trajectory": config.arm,
+                  "trajectory_joint": config.arm_joint, "imu_pairing": "latest" if realtime else "stamp",
+                  **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}},
+                 fifo_priority=LOOP_FIFO_PRIORITY if realtime and loop_priority else 0),
+        NodeSpec("base_sensors", "base_sensors.node:main", "/base",
+                 {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET}, nice=PLATFORM_SIDE_NICE),
+        NodeSpec("cuesim_emulator", "cuesim_bridge.emulator_node:main", "/platform",
+                 {**sim_time, "port": emulator_port, "peer_port": bridge_port,
+                  # the platform side of cycles k+1.. runs while the arm answers cycle k
+                  "lead": EMULATOR_LEAD_PERIODS * PERIOD_NS / NS_PER_S,
+                  "tick": PERIOD_NS / NS_PER_S}, nice=PLATFORM_SIDE_NICE),
+        NodeSpec("cuesim_bridge", "cuesim_bridge.bridge_node:main", "/platform",
+                 {**sim_time, "trajectory": config.platform, "seed": config.seed, "duration": float(config.duration_s),
+                  "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S},
+                 nice=PLATFORM_SIDE_NICE),
+        NodeSpec("pa10_sim", "pa10_sim.node:main", "/pa10",
+                 {"mode": "realtime" if realtime else "lockstep", "platform": True, "seed": config.seed,
+                  "clock_every": CLOCK_EVERY,
+                  "duration": float(config.duration_s), **plant},
+                 fifo_priority=LOOP_FIFO_PRIORITY if realtime and loop_priority else 0),
+    ]
 
 
 def expected_counts(config: ExperimentConfig) -> dict[str, int]:
@@ -117,7 +164,7 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     *peers, sim = nodes
     # The clock source starts last, once the recorder has matched every other publisher and the
     # sim has discovered every subscriber of its own topics: no message of the run can be missed.
-    recorder = NodeSpec("recorder", "pa10_experiments.cli:main", ros=False,
+    recorder = NodeSpec("recorder", "pa10_bringup.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
                                     "--ready-file", str(ready), "--status-file", str(status),
                                     "--wait-for-publishers", *PEER_TOPICS],
@@ -226,77 +273,3 @@ def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
         lines.append(f"  no metrics: {error}")
     lines.append("  result: OK" if outcome.ok else "  result: FAILED\n    " + "\n    ".join(outcome.problems))
     return "\n".join(lines)
-
-
-def _config_from_args(args) -> ExperimentConfig:
-    effects = None
-    if args.clean:
-        effects = ()
-    return ExperimentConfig(controller=args.controller, arm=args.arm, platform=args.platform,
-                            duration_s=args.duration, seed=args.seed, arm_joint=args.arm_joint, plant_effects=effects)
-
-
-def _experiment(args) -> int:
-    try:
-        config = _config_from_args(args)
-        bag = Path(args.bag) if args.bag else Path("bags") / config.name
-        outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite,
-                                       loop_priority=not args.no_loop_priority)
-    except ExperimentError as error:
-        print(f"pa10 experiment: {error}", file=sys.stderr)
-        return 2
-    print(summary(config, outcome))
-    return 0 if outcome.ok else 1
-
-
-def _demo(args) -> int:
-    """A moving-base run that shows the point of the thesis: gravity compensation that knows the
-    platform's tilt (accelerometer, eq. 8.3) against the constant-gravity model, same disturbance."""
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    results = {}
-    status = 0
-    for controller in ("grv_frc_PD", "grv_frc_PD_s_acc"):
-        config = ExperimentConfig(controller=controller, arm="sine", platform="sin_r0p2", duration_s=args.duration,
-                                  seed=args.seed)
-        outcome = run_graph_experiment(config, out / config.name, overwrite=True)
-        print(summary(config, outcome), flush=True)
-        status |= 0 if outcome.ok else 1
-        if outcome.ok:
-            results[controller] = {r.joint: r.wmise for r in analyze_run(run_data_from_bag(outcome.bag))}
-    if len(results) == 2:
-        const, acc = results["grv_frc_PD"], results["grv_frc_PD_s_acc"]
-        print("\nPD + gravity + friction on a pitching platform (sin_r0p2), angle WMISE (eq. 5.22):")
-        print("  joint   constant g   accelerometer g   ratio")
-        for joint in ("S1", "S2", "E1", "E2", "W1", "W2"):
-            print(f"  {joint:5} {const[joint]:12.2e} {acc[joint]:17.2e}   {acc[joint] / const[joint]:5.2f}")
-        s = sum(const[j] for j in ("S1", "S2", "E1")), sum(acc[j] for j in ("S1", "S2", "E1"))
-        print(f"  S1+S2+E1: the measured gravity changes the tracking error by {100 * (s[1] / s[0] - 1):+.0f}% "
-              f"(thesis, beside Fig. 8.5: about -30%)")
-    return status
-
-
-def _add_config_arguments(parser) -> None:
-    parser.add_argument("--controller", default="grv_frc_PD", help="control law (thesis name or alias)")
-    parser.add_argument("--arm", default="sine", help="arm reference trajectory (ssine, sine, sstep, dstep, asinestep, hold)")
-    parser.add_argument("--arm-joint", default="E1", help="stepping joint of asinestep")
-    parser.add_argument("--platform", default="zero", help="platform disturbance trajectory")
-    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
-    parser.add_argument("--seed", type=int, default=0, help="seed of every noise")
-    parser.add_argument("--clean", action="store_true", help="switch every plant effect off")
-
-
-def register(subparsers) -> None:
-    experiment = subparsers.add_parser("experiment", help="run the whole graph (one process per node) into a bag")
-    _add_config_arguments(experiment)
-    experiment.add_argument("--bag", help="bag directory (default bags/<name>)")
-    experiment.add_argument("--realtime", action="store_true", help="wall-clock 500 Hz instead of lockstep")
-    experiment.add_argument("--no-loop-priority", action="store_true",
-                            help="real time: do not ask SCHED_FIFO for the sim and the controller")
-    experiment.add_argument("--overwrite", action="store_true", help="replace an existing bag")
-    experiment.set_defaults(func=_experiment)
-    demo = subparsers.add_parser("demo", help="the main job: a short moving-base experiment of the full graph")
-    demo.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--out", default="bags/demo", help="where the demo's bags go")
-    demo.set_defaults(func=_demo)

@@ -23,10 +23,9 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from pa10_bags import BagError, BagWriter, QosProfile, graph_topics, load_settings
+from pa10_bags.schema import check_msgtype, has_leading_stamp, leading_stamp_ns
 from pa10_ros import LeanExecutor
-
-from .bags import BagError, BagWriter, QosProfile, graph_topics, load_settings
-from .bags.schema import check_msgtype, has_leading_stamp, leading_stamp_ns
 
 # Infrastructure topics that `ros2 bag record -a` also leaves out by default.
 _NOT_RECORDED = ("/rosout", "/parameter_events")

@@ -164,7 +164,7 @@ class BaseMotion:
         Its arrays become read-only (an in-place write by a consumer raises instead of changing
         another run's input), and so do the arrays it derives later (free-flyer form,
         extrapolations). A frozen motion memoises its last ``extrapolate(dt)``: the simulator's
-        midpoint sample of a shared motion (pa10_experiments' platform tape, the same motion for
+        midpoint sample of a shared motion (pa10_lab's platform tape, the same motion for
         every configuration of a campaign) is computed once. Values are unchanged.
         """
         if not self._frozen:

@@ -5,9 +5,9 @@ Pure Python (no rclpy): the experiments run on ``pa10_sim.ArmPlant`` (``--simula
 from bags; the results are files the dynamics core loads (``FrictionTable.load``, a motor-inertia
 YAML for ``PA10Parameters.load(motor_inertia=...)``).
 
-    from pa10_experiments.identify import simulated_plant, run_protocol, estimate_point, friction_table
-    from pa10_experiments.identify.motor_inertia import run_steps, fit_classes, motor_inertias
-    from pa10_experiments.identify.check import run_check
+    from pa10_identify import simulated_plant, run_protocol, estimate_point, friction_table
+    from pa10_identify.motor_inertia import run_steps, fit_classes, motor_inertias
+    from pa10_identify.check import run_check
 """
 from .common import IdentifyError, load_motor_inertia, model_with, parse_joints, settings, simulated_plant
 from .friction import (

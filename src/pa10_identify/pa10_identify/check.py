@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from pa10_dynamics import JOINT_NAMES, PA10Model
+from pa10_metrics import metrics
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig
 
-from .. import metrics
 from .common import PERIOD_S, JointHold, Record, Recorder, settings
 
 

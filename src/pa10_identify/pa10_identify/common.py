@@ -26,7 +26,7 @@ class IdentifyError(ValueError):
 @functools.cache
 def settings() -> dict:
     """The parsed data/identify.yaml (sections friction, motor_inertia, check)."""
-    text = resources.files("pa10_experiments").joinpath("data/identify.yaml").read_text()
+    text = resources.files("pa10_identify").joinpath("data/identify.yaml").read_text()
     return yaml.safe_load(text)
 
 

@@ -24,11 +24,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from pa10_bags import BagError, BagWriter, config_topic, graph_topics, load_metadata, read_bag, schema
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 from pa10_dynamics.friction import JointFriction
 from pa10_sim import ArmCommand, ArmPlant
 
-from ..bags import BagError, BagWriter, config_topic, graph_topics, load_metadata, read_bag, schema
 from .common import PERIOD_S, IdentifyError, Recorder, joint_index, settings
 
 STATE_TOPIC = "/pa10/joint_states"

@@ -11,7 +11,7 @@ The platform side of a run (bridge, emulator, base sensors, arm-base motion) doe
 controller or the arm trajectory: each worker process keeps the last ``TAPE_CACHE_SIZE`` platform
 tapes (``lab.platform_side``) and runs every configuration of the same (platform, duration, seed)
 on one, and the campaign hands the configurations out grouped by platform motion. Same numbers
-bit for bit (tests/pa10_experiments/test_lab_tape.py).
+bit for bit (tests/pa10_lab/test_lab_tape.py).
 """
 from __future__ import annotations
 
@@ -22,7 +22,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
-from .analysis import ResultRow, analyze_run, write_run_bag
+from pa10_metrics.run import ResultRow, analyze_run, write_run_bag
+
 from .lab import ExperimentConfig, ExperimentError, PlatformTape, platform_side, run_in_process, tape_key
 
 # Appendix E: the platform motions of the study (zero and six disturbances) and the arm trajectories.

@@ -2,9 +2,9 @@
 
 One ``ExperimentConfig`` describes an experiment; ``run_in_process(config)`` runs it without DDS
 (campaigns, model evaluation, tests) and ``graph_nodes(config)`` gives the node processes and
-parameters of the same experiment for ``pa10 experiment``. Both use the same seeds and the same
+parameters of the same experiment for ``pa10 experiment`` (in pa10_bringup.graph). Both use the same seeds and the same
 library calls in the order of docs/ARCHITECTURE.md, so a campaign run and a graph run of one
-configuration give the same numbers (tests/pa10_experiments/test_campaign_vs_graph.py).
+configuration give the same numbers (tests/pa10_bringup/test_graph.py).
 
 One cycle k, t_k = k * 2 ms:
   1. the bridge's commands stamped <= t_k + send-ahead go to the platform emulator (33 Hz);
@@ -19,7 +19,7 @@ duration_s, seed) and the arm base's offset on the platform, never on the contro
 ``platform_side(config)`` runs them alone, with the same objects in the same order, into a
 read-only ``PlatformTape``; ``run_in_process`` then steps 4-6 on it. A campaign worker runs every
 configuration of one platform motion on one tape (campaign.worker_tape); the numbers are the same
-bit for bit as the interleaved cycle (tests/pa10_experiments/test_lab_tape.py).
+bit for bit as the interleaved cycle (tests/pa10_lab/test_lab_tape.py).
 """
 from __future__ import annotations
 
@@ -45,9 +45,10 @@ from pa10_controllers import (
 )
 from pa10_controllers import spec as law_spec
 from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model, PA10Parameters
+from pa10_metrics.run import RunData
 from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig
 
-from .analysis import RunData
+from .errors import ExperimentError
 
 PERIOD_NS = 2_000_000  # 500 Hz control (thesis section 5.2)
 NS_PER_S = 1_000_000_000
@@ -68,10 +69,6 @@ PLATFORM_SIDE_NICE = 5
 # a real-time control loop would (both block between messages; the kernel's RT throttling applies).
 LOOP_FIFO_PRIORITY = 10
 EMULATOR_LEAD_PERIODS = 10
-
-
-class ExperimentError(ValueError):
-    """A configuration that names something that does not exist, or an impossible value."""
 
 
 def _choose(kind: str, name: str, valid) -> str:
@@ -336,39 +333,3 @@ def config_json(config: ExperimentConfig, parameters: dict | None = None) -> str
 
 __all__ = ["ExperimentConfig", "ExperimentError", "LabParts", "PlatformTape", "build_parts", "config_json",
            "controller_names", "platform_side", "run_in_process", "tape_key"]
-
-
-# -- the same experiment as a ROS graph -------------------------------------------------------
-def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = 47800,
-                bridge_port: int = 47801, loop_priority: bool = True):
-    """NodeSpecs of the experiment's graph (namespaces /pa10, /platform, /base), the clock source
-    (pa10_sim) last. Parameters come from the configuration, with the seeds of run_in_process.
-    loop_priority: in real time, the sim and the controller ask for SCHED_FIFO."""
-    from .launch import NodeSpec
-
-    sim_time = {"use_sim_time": True}
-    effects = set(config.plant_config().active_effects())
-    plant = {f"plant.{effect}": effect in effects for effect in EFFECTS}
-    return [
-        NodeSpec("pa10_controller", "pa10_controllers.node:main", "/pa10",
-                 {**sim_time, "controller": config.controller, "trajectory": config.arm,
-                  "trajectory_joint": config.arm_joint, "imu_pairing": "latest" if realtime else "stamp",
-                  **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}},
-                 fifo_priority=LOOP_FIFO_PRIORITY if realtime and loop_priority else 0),
-        NodeSpec("base_sensors", "base_sensors.node:main", "/base",
-                 {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET}, nice=PLATFORM_SIDE_NICE),
-        NodeSpec("cuesim_emulator", "cuesim_bridge.emulator_node:main", "/platform",
-                 {**sim_time, "port": emulator_port, "peer_port": bridge_port,
-                  # the platform side of cycles k+1.. runs while the arm answers cycle k
-                  "lead": EMULATOR_LEAD_PERIODS * PERIOD_NS / NS_PER_S,
-                  "tick": PERIOD_NS / NS_PER_S}, nice=PLATFORM_SIDE_NICE),
-        NodeSpec("cuesim_bridge", "cuesim_bridge.bridge_node:main", "/platform",
-                 {**sim_time, "trajectory": config.platform, "seed": config.seed, "duration": float(config.duration_s),
-                  "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S},
-                 nice=PLATFORM_SIDE_NICE),
-        NodeSpec("pa10_sim", "pa10_sim.node:main", "/pa10",
-                 {"mode": "realtime" if realtime else "lockstep", "platform": True, "seed": config.seed,
-                  "clock_every": CLOCK_EVERY,
-                  "duration": float(config.duration_s), **plant},
-                 fifo_priority=LOOP_FIFO_PRIORITY if realtime and loop_priority else 0),
-    ]

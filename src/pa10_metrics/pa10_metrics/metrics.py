@@ -17,19 +17,20 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from importlib import resources
 
 import numpy as np
-from scipy import signal
+import yaml
 
-from .bags.settings import load_settings
-
-
-class MetricsError(ValueError):
-    """Bad input to a metric: the message names the argument and what is wrong."""
+from .errors import MetricsError
 
 
-def _settings() -> dict:
-    return load_settings()["metrics"]
+@functools.cache
+def settings() -> dict:
+    """The parsed `data/metrics.yaml`: every number of section 5.2 used here (sample rate,
+    Butterworth spec, stamp tolerance)."""
+    return yaml.safe_load(resources.files("pa10_metrics").joinpath("data/metrics.yaml").read_text())
+
 
 
 def _as_signal(name: str, values, n: int | None = None) -> np.ndarray:
@@ -89,14 +90,16 @@ def torque_filter_sos(sample_rate_hz: float | None = None) -> np.ndarray:
     scipy.signal.buttord(15, 30, 3, 50, fs) gives the lowest Butterworth order meeting the spec;
     at 500 Hz it must be the thesis' 9 (data file `expected_order`), checked here.
     """
-    spec = _settings()["butterworth"]
-    fs = float(_settings()["sample_rate_hz"] if sample_rate_hz is None else sample_rate_hz)
+    from scipy import signal  # scipy.signal takes ~0.5 s to import: only when a metric needs it
+
+    spec = settings()["butterworth"]
+    fs = float(settings()["sample_rate_hz"] if sample_rate_hz is None else sample_rate_hz)
     if not fs > 2 * spec["stopband_edge_hz"]:
         raise MetricsError(f"sample_rate_hz must exceed {2 * spec['stopband_edge_hz']} Hz, got {fs}")
     order, natural = signal.buttord(spec["passband_edge_hz"], spec["stopband_edge_hz"],
                                     spec["passband_ripple_db"], spec["stopband_attenuation_db"],
                                     fs=fs)
-    if fs == _settings()["sample_rate_hz"] and order != spec["expected_order"]:
+    if fs == settings()["sample_rate_hz"] and order != spec["expected_order"]:
         raise MetricsError(f"buttord gives order {order}, section 5.2 says {spec['expected_order']}")
     sos = signal.butter(order, natural, btype="low", output="sos", fs=fs)
     sos.setflags(write=False)
@@ -110,14 +113,16 @@ def filter_torque(u, sample_rate_hz: float | None = None) -> np.ndarray:
     pad = 3 * (2 * len(sos) + 1)  # scipy's default sosfiltfilt padding
     if u.shape[0] <= pad:
         raise MetricsError(f"u has {u.shape[0]} samples: the zero-phase filter needs more than {pad}")
+    from scipy import signal
+
     return signal.sosfiltfilt(np.array(sos), u, axis=0)  # scipy wants a writable copy
 
 
 def check_uniform(t_s, sample_rate_hz: float | None = None) -> None:
     """Raise MetricsError unless t_s [s] is the uniform grid of `sample_rate_hz` (default 500 Hz)."""
-    fs = float(_settings()["sample_rate_hz"] if sample_rate_hz is None else sample_rate_hz)
+    fs = float(settings()["sample_rate_hz"] if sample_rate_hz is None else sample_rate_hz)
     steps = np.diff(_as_signal("t", t_s))
-    tolerance = _settings()["stamp_match_tolerance_s"]
+    tolerance = settings()["stamp_match_tolerance_s"]
     bad = np.flatnonzero(np.abs(steps - 1.0 / fs) > tolerance)
     if bad.size:
         i = int(bad[0])
@@ -162,7 +167,7 @@ def match_by_stamp(stamp_a_ns, stamp_b_ns, tolerance_ns: int | None = None) -> S
     (a duplicated message) keeps its first message.
     """
     if tolerance_ns is None:
-        tolerance_ns = int(round(_settings()["stamp_match_tolerance_s"] * 1e9))
+        tolerance_ns = int(round(settings()["stamp_match_tolerance_s"] * 1e9))
     a = np.asarray(stamp_a_ns, dtype=np.int64)
     b = np.asarray(stamp_b_ns, dtype=np.int64)
     for name, s in (("stamp_a_ns", a), ("stamp_b_ns", b)):

@@ -1,7 +1,8 @@
-"""Offline analysis (issue 5 section 1): per run and joint, angle WMISE and WMCNR; tables.
+"""The one run type and its metrics (issue 5 section 1): per run and joint, angle WMISE and WMCNR.
 
 The core works on in-memory arrays (`RunData` -> `analyze_run` -> rows), so the in-process
-campaign computes the same numbers as `pa10 analyze` on a bag (`run_data_from_bag`).
+campaign computes the same numbers as `pa10 analyze` on a bag (`run_data_from_bag`); a RunData
+goes to a bag of the graph and back (`write_run_bag`, `run_data_from_bag`).
 
 - angle WMISE (eq. 5.22): x = desired position (/pa10/reference), y = measured position
   (/pa10/joint_states), paired by stamp (never by index; duplicates and drops handled).
@@ -12,28 +13,22 @@ campaign computes the same numbers as `pa10 analyze` on a bag (`run_data_from_ba
 """
 from __future__ import annotations
 
-import csv
-import io
-import json
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
+from pa10_bags import Bag, BagError, read_bag
+from pa10_bags.settings import load_settings
+
 from . import metrics
-from .bags import Bag, BagError, read_bag
-from .bags.settings import load_settings
+from .errors import AnalysisError
 
 STATE_TOPIC = "/pa10/joint_states"
 COMMAND_TOPIC = "/pa10/command"
 REFERENCE_TOPIC = "/pa10/reference"
 GRAVITY_TOPIC = "/pa10/gravity_estimate"
 IMU_TOPIC = "/base/imu"
-CSV_COLUMNS = ("controller", "platform", "arm", "joint", "wmise", "wmcnr")
-
-
-class AnalysisError(ValueError):
-    """A run cannot be analysed; the message names the run (bag) and the problem."""
 
 
 def _ns(t_s) -> np.ndarray:
@@ -102,7 +97,7 @@ def _check_shape(run: RunData, name: str, array: np.ndarray, stamps: np.ndarray,
 
 def _uniform_command(run: RunData, stamp_s: np.ndarray, torque: np.ndarray):
     """The command on the uniform grid of the sample rate: (t, u, number of filled samples)."""
-    dt = 1.0 / load_settings()["metrics"]["sample_rate_hz"]
+    dt = 1.0 / metrics.settings()["sample_rate_hz"]
     stamp_ns = _ns(stamp_s)
     unique_ns, first = np.unique(stamp_ns, return_index=True)
     t_unique, u_unique = unique_ns * 1e-9, torque[first]
@@ -184,7 +179,7 @@ def write_run_bag(path, run: RunData, *, overwrite: bool = False) -> None:
     """Write `run` as a bag of the graph (the campaign's `--bags`): the configuration, /clock,
     /base/imu, /pa10/joint_states, /pa10/reference, /pa10/command, /pa10/gravity_estimate,
     each message logged at its stamp (sim time), in the lockstep order of one cycle."""
-    from .bags import BagWriter, schema
+    from pa10_bags import BagWriter, schema
 
     names = run.joint_names
     streams = []  # (stamps ns, lockstep rank, topic, serialized messages)
@@ -219,79 +214,3 @@ def write_run_bag(path, run: RunData, *, overwrite: bool = False) -> None:
         for index, stamp in zip(order.tolist(), stamps[order].tolist()):
             topic, data = messages[index]
             bag.write(topic, data, stamp, stamp)
-
-
-# --- tables ---
-
-def rows_to_csv(rows: Iterable[ResultRow]) -> str:
-    """CSV with the columns controller,platform,arm,joint,wmise,wmcnr (one row per run and joint)."""
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(CSV_COLUMNS)
-    for row in rows:
-        writer.writerow([row.controller, row.platform, row.arm, row.joint,
-                         f"{row.wmise:.6e}", f"{row.wmcnr:.6e}"])
-    return out.getvalue()
-
-
-def rows_to_json(rows: Iterable[ResultRow]) -> str:
-    """JSON list of every row with its diagnostics."""
-    return json.dumps([asdict(r) for r in rows], indent=2)
-
-
-def _thesis_number(value: float) -> str:
-    """3 significant digits in the thesis' notation: 2.76e-4 (not 2.76e-04)."""
-    mantissa, exponent = f"{value:.2e}".split("e")
-    return f"{mantissa}e{int(exponent)}"
-
-
-def rows_to_markdown(rows: Sequence[ResultRow]) -> str:
-    """Tables in the layout of Appendices E (angle WMISE) and F (WMCNR): one table per platform
-    and arm trajectory, controllers as rows (in order of appearance), joints as columns."""
-    groups: dict[tuple[str, str], list[ResultRow]] = {}
-    for row in rows:
-        groups.setdefault((row.platform, row.arm), []).append(row)
-    sections = []
-    for metric, title in (("wmise", "Angle WMISE (eq. 5.22, Appendix E layout)"),
-                          ("wmcnr", "Control noise ratio WMCNR (eq. 5.23, Appendix F layout)")):
-        sections.append(f"## {title}\n")
-        for (platform, arm), members in groups.items():
-            joints = list(dict.fromkeys(r.joint for r in members))
-            table: dict[str, dict[str, float]] = {}
-            for r in members:
-                label = r.controller
-                while label in table and r.joint in table[label]:  # a second run of one controller
-                    label += "'"
-                table.setdefault(label, {})[r.joint] = getattr(r, metric)
-            lines = [f"Platform trajectory: {platform}, PA10 trajectory: {arm}.\n",
-                     "| controller | " + " | ".join(joints) + " |",
-                     "|---|" + "---|" * len(joints)]
-            for label, values in table.items():
-                lines.append(f"| {label} | " + " | ".join(
-                    _thesis_number(values[j]) if j in values else "" for j in joints) + " |")
-            sections.append("\n".join(lines) + "\n")
-    return "\n".join(sections)
-
-
-@dataclass
-class BagOutcome:
-    """The analysis of one bag: its rows, its RunData, or the error that stopped it."""
-
-    path: str
-    rows: list[ResultRow] = field(default_factory=list)
-    run: RunData | None = None
-    error: str = ""
-
-
-def analyze_bags(paths: Iterable[str], *, sensors: bool = False) -> list[BagOutcome]:
-    """Analyse each bag; a bad bag yields an outcome with its error and the others go on.
-
-    sensors=True also reads the gravity estimate and the IMU into each RunData (for plots)."""
-    outcomes = []
-    for path in paths:
-        try:
-            run = run_data_from_bag(path, sensors=sensors)
-            outcomes.append(BagOutcome(str(path), analyze_run(run), run))
-        except (BagError, AnalysisError) as error:
-            outcomes.append(BagOutcome(str(path), error=str(error)))
-    return outcomes

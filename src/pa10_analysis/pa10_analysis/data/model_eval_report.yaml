@@ -1,4 +1,4 @@
-# pa10_experiments: model evaluation (`pa10 model-eval`, sections 5.2.1 and 7.4) and the
+# pa10_analysis: model evaluation (`pa10 model-eval`, sections 5.2.1 and 7.4) and the
 # reproduction report (`pa10 report`, sections 5.3, 7.5, 8.4, 8.5). Every number with its source.
 
 model_eval:

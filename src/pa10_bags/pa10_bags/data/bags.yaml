@@ -1,22 +1,5 @@
-# pa10_experiments: every number of the bag layer, the recorder and the offline analysis.
-# Each entry names its source (thesis section/equation, docs/ARCHITECTURE.md, rosbag2 format).
-
-metrics:
-  # Section 5.2: results are stored at the 500 Hz control rate, delta_t = 2 ms (rectangle rule).
-  sample_rate_hz: 500.0
-  # Section 5.2 / Fig. 5.3: torque low-pass for WMCNR (eq. 5.23): 9th-order Butterworth IIR,
-  # pass band [0, 15] Hz within 3 dB, stop band from 30 Hz with 50 dB attenuation, applied
-  # forward and backward (zero phase, Matlab filtfilt). scipy.signal.buttord(15, 30, 3, 50, fs=500)
-  # returns order 9 for this spec; the design is checked against `expected_order` at import.
-  butterworth:
-    passband_edge_hz: 15.0
-    stopband_edge_hz: 30.0
-    passband_ripple_db: 3.0
-    stopband_attenuation_db: 50.0
-    expected_order: 9
-  # Stamp matching of /pa10/reference to /pa10/joint_states: two stamps are the same sample when
-  # they differ by less than this (a quarter of the 2 ms cycle; stamps are integer ns of sim time).
-  stamp_match_tolerance_s: 0.0005
+# pa10_bags: every number of the bag layer and the recorder.
+# Each entry names its source (docs/ARCHITECTURE.md, rosbag2 format).
 
 bags:
   # rosbag2 Jazzy metadata format (rosbag2_storage/metadata_io.hpp): version 9, storage mcap.
@@ -39,8 +22,9 @@ bags:
   config_custom_data_key: pa10.config
 
 recorder:
-  # Subscription queue depth of every recorded topic: 2 s of a 500 Hz topic, so that a recorder
-  # that falls behind for a moment never drops a sample (reliable QoS, keep_last).
+  # Subscription queue depth of every recorded topic: 20 s of a 500 Hz topic, so that a recorder
+  # that falls behind for a moment never drops a sample (reliable QoS, keep_last; the publishers'
+  # depth, pa10_ros.RECORDED_QOS_DEPTH, is the same).
   queue_depth: 10000
   # Period of the spin loop's stop checks (signals, duration, count) [s].
   spin_timeout_s: 0.05

@@ -10,15 +10,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from .analysis import analyze_bags, rows_to_csv, rows_to_json, rows_to_markdown
-
-FORMATS = {"md": rows_to_markdown, "csv": rows_to_csv, "json": rows_to_json}
+FORMATS = ("csv", "json", "md")  # pa10_analysis.tables.rows_to_<format>
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "analyze", help="angle WMISE and WMCNR per bag and joint (tables, plots)",
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def register(parser: argparse.ArgumentParser) -> None:
+    parser.description, parser.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     parser.add_argument("bags", nargs="+", metavar="BAG", help="rosbag2 bag directories")
     parser.add_argument("--format", choices=sorted(FORMATS), default="md",
                         help="md: Appendix E/F tables; csv: controller,platform,arm,joint,wmise,"
@@ -30,19 +26,22 @@ def register(subparsers) -> None:
 
 
 def run_analyze(args) -> int:
-    outcomes = analyze_bags(args.bags, sensors=args.plots is not None)
+    from pa10_analysis import tables
+
+    formats = {"md": tables.rows_to_markdown, "csv": tables.rows_to_csv, "json": tables.rows_to_json}
+    outcomes = tables.analyze_bags(args.bags, sensors=args.plots is not None)
     rows = [row for outcome in outcomes for row in outcome.rows]
     for outcome in outcomes:
         if outcome.error:
             print(f"pa10 analyze: error: {outcome.error}", file=sys.stderr)
     if rows:
-        text = FORMATS[args.format](rows)
+        text = formats[args.format](rows)
         if args.output:
             args.output.write_text(text)
         else:
             sys.stdout.write(text)
         if args.plots:
-            from .plots import plot_all  # matplotlib only when plots are asked for
+            from pa10_analysis.plots import plot_all  # matplotlib only when plots are asked for
 
             written = plot_all([o.run for o in outcomes if o.run is not None], rows, args.plots)
             print(f"pa10 analyze: {len(written)} plots in {args.plots}", file=sys.stderr)

@@ -11,16 +11,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
-from .bags import BagError, graph_topics, load_metadata, read_bag, recover_bag
 
-
-def register(subparsers) -> None:
-    bag = subparsers.add_parser("bag", help="record, inspect, play and recover rosbag2 MCAP bags",
-                                description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+def register(bag: argparse.ArgumentParser) -> None:
+    bag.description, bag.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     commands = bag.add_subparsers(dest="bag_command", metavar="BAG_COMMAND", required=True)
 
     info = commands.add_parser("info", help="topics, counts, duration and configuration of a bag")
@@ -78,6 +73,8 @@ def _fail(message: str) -> int:
 
 def bag_info(path) -> dict:
     """What `pa10 bag info` prints, as a dict (the bag is fully decoded by rosbags to check it)."""
+    from pa10_bags import load_metadata, read_bag
+
     path = Path(path)
     metadata = load_metadata(path)
     bag = read_bag(path)
@@ -102,7 +99,7 @@ def stamp_gaps(bag, topic: str) -> int | None:
     of a periodic topic); None for a topic without stamps or with fewer than 3 messages."""
     import numpy as np
 
-    from .bags.schema import has_leading_stamp, leading_stamp_ns
+    from pa10_bags.schema import has_leading_stamp, leading_stamp_ns
 
     if not bag.has_topic(topic) or not has_leading_stamp(bag.topic_types[topic]):
         return None
@@ -113,6 +110,8 @@ def stamp_gaps(bag, topic: str) -> int | None:
 
 
 def run_info(args) -> int:
+    from pa10_bags import BagError
+
     try:
         info = bag_info(args.bag)
     except BagError as error:
@@ -145,6 +144,8 @@ def run_info(args) -> int:
 # --- recover ---
 
 def run_recover(args) -> int:
+    from pa10_bags import BagError, recover_bag
+
     try:
         report = recover_bag(args.bag)
     except BagError as error:
@@ -165,6 +166,8 @@ def run_recover(args) -> int:
 # --- record ---
 
 def _parse_topics(specs) -> dict[str, str] | None:
+    from pa10_bags import BagError, graph_topics
+
     if not specs:
         return None
     known = graph_topics()
@@ -181,7 +184,9 @@ def _parse_topics(specs) -> dict[str, str] | None:
 
 
 def run_record(args) -> int:
-    from .recorder import record  # rclpy only when recording
+    from pa10_bags import BagError
+
+    from ..recorder_node import record  # rclpy only when recording
 
     try:
         topics = _parse_topics(args.topics)
@@ -205,75 +210,11 @@ def run_record(args) -> int:
 
 # --- play ---
 
-def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float = 100.0,
-         loop: bool = False, topics=None, by_stamp: bool = False, delay_s: float = 0.5,
-         stop_event=None, context=None) -> dict[str, int]:
-    """Publish the bag's messages (raw CDR) at their recorded timing; returns counts per topic.
-
-    Messages are timed by receive time (log_time, as `ros2 bag play`) or, with `by_stamp`, by
-    their header stamp (sim time); `rate` scales the speed. `clock` publishes /clock with the
-    sim time of the messages (at `clock_rate_hz` of bag time) instead of the recorded /clock.
-    """
-    import rclpy
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    from .bags.schema import clock as clock_msg
-    from .bags.schema import has_leading_stamp, leading_stamp_ns, serialize
-    from .recorder import message_class
-
-    bag = read_bag(path)
-    wanted = [t for t in bag.topic_types if bag.has_topic(t)] if not topics else list(topics)
-    for topic in wanted:
-        if not bag.has_topic(topic):
-            raise BagError(f"bag {path}: no messages on {topic} (topics: "
-                           f"{', '.join(t for t in bag.topic_types if bag.has_topic(t))})")
-    if clock:
-        wanted = [t for t in wanted if t != "/clock"]
-    events = []  # (time key, sim stamp, topic, bytes)
-    for topic in wanted:
-        stamped = has_leading_stamp(bag.topic_types[topic])
-        for log_ns, data in zip(bag.log_time_ns(topic), bag.raw(topic)):
-            stamp_ns = leading_stamp_ns(data) if stamped else int(log_ns)
-            events.append((stamp_ns if by_stamp else int(log_ns), stamp_ns, topic, bytes(data)))
-    events.sort(key=lambda event: event[0])  # stable: equal times keep their bag order
-    context = context or rclpy.Context()
-    own_context = not context.ok()
-    if own_context:
-        rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-    node = rclpy.create_node("pa10_bag_player", context=context)
-    counts = {topic: 0 for topic in wanted}
-    try:
-        publishers = {t: node.create_publisher(message_class(bag.topic_types[t]), t, qos)
-                      for t in wanted}
-        clock_publisher = node.create_publisher(message_class("rosgraph_msgs/msg/Clock"),
-                                                "/clock", qos) if clock else None
-        time.sleep(max(0.0, delay_s))  # discovery: let subscribers match before the first message
-        while events:
-            wall_start, key_start, last_clock = time.monotonic(), events[0][0], None
-            for key, stamp_ns, topic, data in events:
-                if stop_event is not None and stop_event.is_set():
-                    return counts
-                pause = wall_start + (key - key_start) * 1e-9 / rate - time.monotonic()
-                if pause > 0:
-                    time.sleep(pause)
-                if clock_publisher is not None and (
-                        last_clock is None or stamp_ns - last_clock >= 1e9 / clock_rate_hz):
-                    clock_publisher.publish(serialize(clock_msg(stamp_ns)))
-                    last_clock = stamp_ns
-                publishers[topic].publish(data)
-                counts[topic] += 1
-            if not loop:
-                break
-        return counts
-    finally:
-        node.destroy_node()
-        if own_context:
-            rclpy.shutdown(context=context)
-
-
 def run_play(args) -> int:
+    from pa10_bags import BagError
+
+    from ..player_node import play  # rclpy only when playing
+
     if not args.rate > 0:
         return _fail(f"--rate must be > 0, got {args.rate}")
     if not args.clock_rate > 0:

@@ -10,17 +10,16 @@ with --bags one bag per run in DIR/bags/.
 """
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
 
-from .analysis import rows_to_csv, rows_to_markdown
-from .campaign import THESIS_ARMS, THESIS_PLATFORMS, make_matrix, rows_of, run_campaign, thesis_controllers
-from .lab import ExperimentError
-
 
 def _names(text: str, all_names, kind: str, valid) -> list[str]:
     """A comma-separated list, or 'all'; unknown names refused up front, listing the valid ones."""
+    from pa10_lab import ExperimentError
+
     if text.strip() == "all":
         return list(all_names)
     names = [n.strip() for n in text.split(",") if n.strip()]
@@ -44,7 +43,10 @@ def _is_controller(name: str) -> bool:
 
 def _campaign(args) -> int:
     from cuesim_bridge import platform_trajectory_names
+    from pa10_analysis.tables import rows_to_csv, rows_to_markdown
     from pa10_controllers import trajectory_names
+    from pa10_lab import ExperimentError
+    from pa10_lab.campaign import THESIS_ARMS, THESIS_PLATFORMS, make_matrix, rows_of, run_campaign, thesis_controllers
 
     try:
         controllers = _names(args.controllers, thesis_controllers(), "controllers", _is_controller)
@@ -75,7 +77,7 @@ def _campaign(args) -> int:
     if failed:
         (out / "errors.txt").write_text("".join(f"{o.config.name}: {o.error}\n" for o in failed))
     if rows and not args.no_plots:
-        from .plots import plot_bars
+        from pa10_analysis.plots import plot_bars
 
         (out / "plots").mkdir(exist_ok=True)
         for metric in ("wmise", "wmcnr"):
@@ -88,8 +90,7 @@ def _campaign(args) -> int:
     return 1 if failed else 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser("campaign", help="many in-process experiments (the thesis matrix), in parallel")
+def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controllers", default="all", help="comma-separated law names, or 'all' (Table 8.1 + PA10_vel)")
     parser.add_argument("--platforms", default="all", help="comma-separated platform trajectories, or 'all' (Appendix E)")
     parser.add_argument("--arms", default="all", help="comma-separated arm trajectories, or 'all' (sine, ssine)")

@@ -14,16 +14,6 @@ import json
 import sys
 from pathlib import Path
 
-from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
-from pa10_dynamics.errors import DynamicsError
-from pa10_sim import EFFECTS
-
-from .bags import BagError
-from .identify import IdentifyError, load_motor_inertia, model_with, parse_joints, simulated_plant
-from .identify import check as check_id
-from .identify import friction as friction_id
-from .identify import motor_inertia as motor_id
-
 PROG = "pa10 identify"
 
 
@@ -35,6 +25,8 @@ def _floats(text: str) -> list[float]:
 
 
 def _effects(text: str) -> tuple:
+    from pa10_sim import EFFECTS
+
     names = tuple(x.strip() for x in text.split(",") if x.strip())
     unknown = [n for n in names if n not in EFFECTS]
     if unknown:
@@ -43,6 +35,8 @@ def _effects(text: str) -> tuple:
 
 
 def _plant_options(parser) -> None:
+    from pa10_sim import EFFECTS
+
     group = parser.add_argument_group("simulated arm (--simulate)")
     group.add_argument("--plant-friction", metavar="FILE", type=Path,
                        help="the simulated arm's true friction table (default: the shipped table)")
@@ -53,9 +47,14 @@ def _plant_options(parser) -> None:
     group.add_argument("--seed", type=int, default=0, help="seed of the plant's noise (default 0)")
 
 
-def register(subparsers) -> None:
-    top = subparsers.add_parser("identify", help="identify friction, motor inertias; open-loop check",
-                                description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def register(top: argparse.ArgumentParser) -> None:
+    # imported only when `pa10 identify` is the verb: the sub-commands' help needs them
+    from pa10_dynamics import JOINT_NAMES
+    from pa10_identify import check as check_id  # the sub-commands' help is the modules' docstrings
+    from pa10_identify import friction as friction_id
+    from pa10_identify import motor_inertia as motor_id
+
+    top.description, top.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     sub = top.add_subparsers(dest="identify_command", metavar="WHAT")
 
     def usage(args) -> int:  # `pa10 identify` alone
@@ -111,6 +110,9 @@ def _fail(message: str, status: int = 1) -> int:
 
 
 def _plant(args):
+    from pa10_dynamics import FrictionTable
+    from pa10_identify import load_motor_inertia, simulated_plant
+
     friction = FrictionTable.load(args.plant_friction) if args.plant_friction else None
     inertia = load_motor_inertia(args.plant_motor_inertia) if args.plant_motor_inertia else None
     return simulated_plant(args.seed, friction, inertia, args.plant_without)
@@ -119,6 +121,11 @@ def _plant(args):
 def run_friction(args) -> int:
     if bool(args.bags) == bool(args.simulate):
         return _fail("give either --simulate or bags (BAG...), not both and not neither", 2)
+    from pa10_bags import BagError
+    from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
+    from pa10_dynamics.errors import DynamicsError
+    from pa10_identify import IdentifyError, parse_joints
+    from pa10_identify import friction as friction_id
     try:
         model = PA10Model()
         prior = FrictionTable.load(args.prior) if args.prior else model.friction_table
@@ -148,7 +155,7 @@ def run_friction(args) -> int:
             reference = None
         table = friction_id.friction_table(points, prior)
         report = friction_id.save_table(args.out, table, points)
-        from .identify.plots import plot_friction  # matplotlib only when it is needed
+        from pa10_identify.plots import plot_friction  # matplotlib only when it is needed
 
         plot = plot_friction(args.plot or args.out.with_suffix(".png"), table, joints, points, reference)
     except (IdentifyError, BagError, DynamicsError) as error:
@@ -162,6 +169,11 @@ def run_friction(args) -> int:
 def run_motor_inertia(args) -> int:
     if not args.simulate:
         return _fail("motor-inertia runs its torque steps on the simulated arm: pass --simulate", 2)
+    from pa10_bags import BagError
+    from pa10_dynamics import JOINT_NAMES, FrictionTable
+    from pa10_dynamics.errors import DynamicsError
+    from pa10_identify import IdentifyError, model_with, parse_joints
+    from pa10_identify import motor_inertia as motor_id
     try:
         joints = parse_joints(args.joints)
         model = model_with(FrictionTable.load(args.friction) if args.friction else None)
@@ -172,7 +184,7 @@ def run_motor_inertia(args) -> int:
         if args.out:
             motor_id.save_motor_inertias(args.out, values, fits)
         if args.plots:
-            from .identify.plots import plot_steps
+            from pa10_identify.plots import plot_steps
 
             for sign, name in ((1.0, "motor_inertia_positive_steps.png"), (-1.0, "motor_inertia_negative_steps.png")):
                 plot_steps(args.plots / name, runs, model, values, sign)
@@ -189,12 +201,17 @@ def run_motor_inertia(args) -> int:
 def run_check_command(args) -> int:
     if not args.simulate:
         return _fail("check drives the simulated arm: pass --simulate", 2)
+    from pa10_bags import BagError
+    from pa10_dynamics import FrictionTable
+    from pa10_dynamics.errors import DynamicsError
+    from pa10_identify import IdentifyError, load_motor_inertia, model_with
+    from pa10_identify import check as check_id
     try:
         inertia = load_motor_inertia(args.motor_inertia) if args.motor_inertia else None
         model = model_with(FrictionTable.load(args.friction) if args.friction else None, inertia)
         result = check_id.run_check(_plant(args), model, args.duration, args.seed)
         if args.plot:
-            from .identify.plots import plot_check
+            from pa10_identify.plots import plot_check
 
             plot_check(args.plot, result)
     except (IdentifyError, BagError, DynamicsError) as error:

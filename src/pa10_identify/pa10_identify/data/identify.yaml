@@ -1,4 +1,4 @@
-# pa10_experiments identification (issue 6, `pa10 identify`): every number of the friction,
+# pa10_identify: identification (issue 6, `pa10 identify`): every number of the friction,
 # motor-inertia and open-loop-check experiments. Thesis: Wronka (2010) sections 4.3.2, 4.3.3.4,
 # 4.3.4 and Table 4.8; reference sheet ../shared/pa10-reference-data.md ("Friction").
 # Arm numbers (rated torques, gear ratio, rated velocities) are NOT here: they are read through

@@ -1,0 +1,59 @@
+"""`pa10 experiment`: one experiment as the whole graph (one process per node), recorded to a bag.
+
+The recorder starts first, then the controller, the base sensors, the platform emulator and
+bridge, and last the arm simulator (the clock source), which ends the run after `--duration`
+simulated seconds (pa10_bringup.orchestrator). A node that dies or never comes up fails the run
+(exit status 1); a bad configuration exits 2.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _config_from_args(args):
+    from pa10_lab.lab import ExperimentConfig
+
+    effects = None
+    if args.clean:
+        effects = ()
+    return ExperimentConfig(controller=args.controller, arm=args.arm, platform=args.platform,
+                            duration_s=args.duration, seed=args.seed, arm_joint=args.arm_joint, plant_effects=effects)
+
+
+def _experiment(args) -> int:
+    from pa10_lab import ExperimentError
+
+    from ..orchestrator import run_graph_experiment, summary
+
+    try:
+        config = _config_from_args(args)
+        bag = Path(args.bag) if args.bag else Path("bags") / config.name
+        outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite,
+                                       loop_priority=not args.no_loop_priority)
+    except ExperimentError as error:
+        print(f"pa10 experiment: {error}", file=sys.stderr)
+        return 2
+    print(summary(config, outcome))
+    return 0 if outcome.ok else 1
+
+
+def _add_config_arguments(parser) -> None:
+    parser.add_argument("--controller", default="grv_frc_PD", help="control law (thesis name or alias)")
+    parser.add_argument("--arm", default="sine", help="arm reference trajectory (ssine, sine, sstep, dstep, asinestep, hold)")
+    parser.add_argument("--arm-joint", default="E1", help="stepping joint of asinestep")
+    parser.add_argument("--platform", default="zero", help="platform disturbance trajectory")
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every noise")
+    parser.add_argument("--clean", action="store_true", help="switch every plant effect off")
+
+
+def register(experiment: argparse.ArgumentParser) -> None:
+    _add_config_arguments(experiment)
+    experiment.add_argument("--bag", help="bag directory (default bags/<name>)")
+    experiment.add_argument("--realtime", action="store_true", help="wall-clock 500 Hz instead of lockstep")
+    experiment.add_argument("--no-loop-priority", action="store_true",
+                            help="real time: do not ask SCHED_FIFO for the sim and the controller")
+    experiment.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    experiment.set_defaults(func=_experiment)
