@@ -9,8 +9,8 @@ import time
 
 from common import write_table
 
-from pa10_experiments.campaign import rows_of, run_campaign, thesis_matrix
-from pa10_experiments.lab import ExperimentConfig, run_in_process
+from pa10_lab.campaign import rows_of, run_campaign, thesis_matrix
+from pa10_lab.lab import ExperimentConfig, run_in_process
 
 DURATION_S = 20.0
 TARGET_MIN = 10.0

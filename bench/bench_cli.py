@@ -4,7 +4,7 @@ interpreter's own start-up, the floor) in the same run.
 
 Each command is a fresh process (imports included, as a user meets it); the time is the wall time
 of the whole process, best and median of REPEAT runs. The bag: the 60 s synthetic bag of
-bench_pa10_experiments_bags.py (180 001 messages, 500 Hz, 6 topics).
+bench_pa10_bags.py (180 001 messages, 500 Hz, 6 topics).
 """
 from __future__ import annotations
 

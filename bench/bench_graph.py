@@ -26,9 +26,9 @@ from common import write_table
 os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
-from pa10_experiments.bags import read_bag
-from pa10_experiments.experiment_commands import run_graph_experiment
-from pa10_experiments.lab import ExperimentConfig, run_in_process
+from pa10_bags import read_bag
+from pa10_bringup.orchestrator import run_graph_experiment
+from pa10_lab.lab import ExperimentConfig, run_in_process
 
 DURATION = 10.0
 REPEATS = 3

@@ -1,4 +1,4 @@
-"""Benchmark of `pa10 identify` (pa10_experiments.identify): the identification next to the
+"""Benchmark of `pa10 identify` (pa10_identify): the identification next to the
 experiment it analyses, per second of recorded run, in one process.
 
 - friction steps 3-9 (``estimate_point``) on a 10 s constant-velocity run, next to the simulated
@@ -15,8 +15,8 @@ import time
 
 from common import write_table
 
-from pa10_experiments.identify import estimate_point, model_with, run_protocol, simulated_plant
-from pa10_experiments.identify.motor_inertia import fit_classes, run_steps, simulate_eq_4_5
+from pa10_identify import estimate_point, model_with, run_protocol, simulated_plant
+from pa10_identify.motor_inertia import fit_classes, run_steps, simulate_eq_4_5
 
 
 def timed(function, repeats: int = 3) -> tuple[float, object]:

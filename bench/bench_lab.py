@@ -1,4 +1,4 @@
-"""Benchmark of the in-process lab (pa10_experiments.lab): one cycle by stage, with and without the
+"""Benchmark of the in-process lab (pa10_lab.lab): one cycle by stage, with and without the
 platform tape, and a campaign throughput sample extrapolated to the thesis matrix.
 
 1. One lockstep cycle of grv_frc_PD_s_acc on sin_r0p2 (default plant), the median over the cycles
@@ -26,9 +26,9 @@ import numpy as np
 
 from pa10_controllers import spec
 from pa10_dynamics import BaseMotion, PA10Model
-from pa10_experiments import campaign
-from pa10_experiments.analysis import analyze_run
-from pa10_experiments.lab import NS_PER_S, PERIOD_NS, ExperimentConfig, build_parts, platform_side, run_in_process
+from pa10_lab import campaign
+from pa10_lab.lab import NS_PER_S, PERIOD_NS, ExperimentConfig, build_parts, platform_side, run_in_process
+from pa10_metrics.run import analyze_run
 from pa10_sim import ArmCommand
 
 RESULTS = Path(__file__).parent / "results" / "lab.md"
@@ -168,7 +168,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=THESIS_DURATION_S, help="simulated s per sample run")
     parser.add_argument("--skip-campaign", action="store_true")
     args = parser.parse_args()
-    lines = ["# pa10_experiments lab: one cycle by stage, with and without the platform tape", "",
+    lines = ["# pa10_lab: one cycle by stage, with and without the platform tape", "",
              f"Machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
              f"{os.cpu_count()} cores (shared), {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.", "",
              f"One cycle of {STAGE_CONFIG.controller} on {STAGE_CONFIG.platform}, default plant, "

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from pa10_dynamics import JOINT_NAMES
-from pa10_experiments.identify import IdentifyError, load_motor_inertia, model_with, simulated_plant
-from pa10_experiments.identify.motor_inertia import (
+from pa10_identify import IdentifyError, load_motor_inertia, model_with, simulated_plant
+from pa10_identify.motor_inertia import (
     fit_classes,
     motor_inertias,
     run_steps,

@@ -6,8 +6,8 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 
-from pa10_experiments.cli import main
-from pa10_experiments.param_commands import ParameterClient, ParameterError
+from pa10_bringup.cli import main
+from pa10_bringup.param_client_node import ParameterClient, ParameterError
 
 
 @pytest.fixture

@@ -6,8 +6,8 @@ import pytest
 
 from pa10_controllers import spec
 from pa10_dynamics import BaseMotion, PA10Model
-from pa10_experiments import campaign
-from pa10_experiments.lab import (
+from pa10_lab import campaign
+from pa10_lab.lab import (
     NS_PER_S,
     PERIOD_NS,
     ExperimentConfig,

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from pa10_dynamics import PA10Model
-from pa10_experiments.identify import simulated_plant
-from pa10_experiments.identify.check import run_check, sine_torques, summary_table
+from pa10_identify import simulated_plant
+from pa10_identify.check import run_check, sine_torques, summary_table
 from pa10_sim import ArmPlant, PlantConfig
 
 

@@ -6,10 +6,8 @@ import re
 import numpy as np
 import pytest
 
-from pa10_experiments.analysis import ResultRow
-from pa10_experiments.cli import main
-from pa10_experiments.model_eval import ModelEvalResult
-from pa10_experiments.report import (
+from pa10_analysis.model_eval import ModelEvalResult
+from pa10_analysis.report import (
     VERDICTS,
     ReportError,
     ReportInputs,
@@ -20,6 +18,8 @@ from pa10_experiments.report import (
     render_report,
     report_configs,
 )
+from pa10_bringup.cli import main
+from pa10_metrics.run import ResultRow
 
 JOINTS = ("S1", "S2", "E1", "E2", "W1", "W2")
 # claims that cannot be computed from the lab's runs (their reason is in the report)

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from pa10_experiments import metrics
-from pa10_experiments.metrics import MetricsError
+from pa10_metrics import metrics
+from pa10_metrics.metrics import MetricsError
 
 FS = 500.0
 

@@ -3,8 +3,9 @@ import csv
 
 import pytest
 
-from pa10_experiments.analysis import analyze_bags
-from pa10_experiments.campaign import (
+from pa10_analysis.tables import analyze_bags
+from pa10_bringup.cli import main
+from pa10_lab.campaign import (
     THESIS_PLATFORMS,
     make_matrix,
     rows_of,
@@ -12,8 +13,7 @@ from pa10_experiments.campaign import (
     thesis_controllers,
     thesis_matrix,
 )
-from pa10_experiments.cli import main
-from pa10_experiments.lab import ExperimentConfig, ExperimentError
+from pa10_lab.lab import ExperimentConfig, ExperimentError
 
 
 def test_the_thesis_matrix_is_appendix_e():

@@ -13,7 +13,7 @@ from mcap.reader import make_reader
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from pa10_experiments.bags import read_bag
+from pa10_bags import read_bag
 
 NAMES = ["S1", "S2", "E1", "E2", "W1", "W2"]
 CONFIG = {"controller": "PD", "platform": "zero", "arm": "sine", "seed": 5, "duration": 1.0}
@@ -25,7 +25,7 @@ def start_recorder(tmp_path, *extra):
     config.write_text(json.dumps(CONFIG))
     ready = tmp_path / "ready"
     process = subprocess.Popen(
-        [sys.executable, "-m", "pa10_experiments.cli", "bag", "record", str(tmp_path / "bag"),
+        [sys.executable, "-m", "pa10_bringup.cli", "bag", "record", str(tmp_path / "bag"),
          "--topics", *TOPICS, "--config-json", str(config), "--ready-file", str(ready), *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
@@ -106,13 +106,13 @@ def test_signal_closes_the_bag_properly(tmp_path, signum):
 
 
 def test_record_refuses_unknown_topic_and_bad_config(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "pa10_experiments.cli", "bag", "record",
+    result = subprocess.run([sys.executable, "-m", "pa10_bringup.cli", "bag", "record",
                              str(tmp_path / "b"), "--topics", "/nowhere"],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 1
     assert "/nowhere is not in the graph contract" in result.stderr
     (tmp_path / "c.json").write_text("[1, 2]")
-    result = subprocess.run([sys.executable, "-m", "pa10_experiments.cli", "bag", "record",
+    result = subprocess.run([sys.executable, "-m", "pa10_bringup.cli", "bag", "record",
                              str(tmp_path / "b"), "--config-json", str(tmp_path / "c.json")],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 1 and "not a JSON object" in result.stderr
@@ -121,7 +121,7 @@ def test_record_refuses_unknown_topic_and_bad_config(tmp_path):
 def test_in_process_recorder_discovers_new_topics(tmp_path):
     from std_msgs.msg import String
 
-    from pa10_experiments.recorder import record
+    from pa10_bringup.recorder_node import record
 
     stop = threading.Event()
     reports = []

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from pa10_experiments.bags import BagError, BagWriter, read_bag, recover_bag, schema
-from pa10_experiments.cli import main
+from pa10_bags import BagError, BagWriter, read_bag, recover_bag, schema
+from pa10_bringup.cli import main
 
 CONFIG = {"controller": "PD", "platform": "sin_r2p0", "arm": "sine", "seed": 11}
 
 WRITER_SCRIPT = """
 import json, sys, numpy as np
-from pa10_experiments.bags import BagWriter, schema
+from pa10_bags import BagWriter, schema
 bag = BagWriter(sys.argv[1], chunk_size=8192)
 bag.write_config(json.loads(sys.argv[2]), 0)
 k = 0

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from pa10_experiments.bags import BagError, BagWriter, read_bag, schema
+from pa10_bags import BagError, BagWriter, read_bag, schema
 
 NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 
@@ -105,7 +105,7 @@ def test_non_monotonic_stamps(tmp_path):
 
 
 def test_reading_only_topics_the_bag_lacks_reads_nothing(tmp_path):
-    from pa10_experiments.bags import BagWriter, read_bag, schema
+    from pa10_bags import BagWriter, read_bag, schema
 
     with BagWriter(tmp_path / "bag") as bag:
         bag.write_message("/pa10/joint_states", schema.joint_state(0, ["S1"], [0.0], [0.0], [0.0]), 0, 0)

@@ -11,10 +11,10 @@ import sys
 import numpy as np
 import pytest
 
-from pa10_experiments.analysis import analyze_run, run_data_from_bag
-from pa10_experiments.bags import read_bag
-from pa10_experiments.experiment_commands import PER_STATE_TOPICS, run_graph_experiment
-from pa10_experiments.lab import CLOCK_EVERY, EMULATOR_LEAD_PERIODS, ExperimentConfig, run_in_process
+from pa10_bags import read_bag
+from pa10_bringup.orchestrator import PER_STATE_TOPICS, run_graph_experiment
+from pa10_lab.lab import CLOCK_EVERY, EMULATOR_LEAD_PERIODS, ExperimentConfig, run_in_process
+from pa10_metrics.run import analyze_run, run_data_from_bag
 
 CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)
 COMPARED = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/base/imu", "/platform/motion")
@@ -47,7 +47,7 @@ class AfterFirstState:
 
 def param_set(name, value):
     """`pa10 param set` on the running controller, as a user would type it."""
-    return subprocess.run([sys.executable, "-m", "pa10_experiments.cli", "param", "set", "/pa10/pa10_controller",
+    return subprocess.run([sys.executable, "-m", "pa10_bringup.cli", "param", "set", "/pa10/pa10_controller",
                            name, value], capture_output=True, text=True, timeout=60)
 
 
@@ -71,7 +71,7 @@ def test_every_state_is_answered_and_recorded(two_runs):
 def _by_stamp(bag, topic):
     """The messages of a topic, one per header stamp (a /clock tick the sim had to send again,
     see pa10_sim CLOCK_RESEND_S, may repeat a message with identical content)."""
-    from pa10_experiments.bags.schema import leading_stamp_ns
+    from pa10_bags.schema import leading_stamp_ns
 
     out = {}
     for data in bag.raw(topic):

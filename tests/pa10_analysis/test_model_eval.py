@@ -6,11 +6,11 @@ import io
 import numpy as np
 import pytest
 
+from pa10_analysis.model_eval import ModelEvalError, evaluate_models, thesis_table, torque_wmise, variant_sets
+from pa10_bringup.cli import main
 from pa10_dynamics import ModelTerms, PA10Model
-from pa10_experiments.analysis import RunData
-from pa10_experiments.cli import main
-from pa10_experiments.lab import ExperimentConfig, run_in_process
-from pa10_experiments.model_eval import ModelEvalError, evaluate_models, thesis_table, torque_wmise, variant_sets
+from pa10_lab.lab import ExperimentConfig, run_in_process
+from pa10_metrics.run import RunData
 
 FIG_5_4 = ("full", "no friction", "no gravity", "no motor inertia", "no joint inertia", "unity inertia", "no C+C")
 TABLES_7 = ("full model", "no mPF", "no mPV", "no mPV no mPF", "no platform")

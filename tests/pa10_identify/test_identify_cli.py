@@ -3,9 +3,9 @@ import json
 
 import numpy as np
 
+from pa10_bringup.cli import main
 from pa10_dynamics import FrictionTable
-from pa10_experiments.cli import main
-from pa10_experiments.identify import FrictionRun, write_bag
+from pa10_identify import FrictionRun, write_bag
 
 
 def test_friction_needs_exactly_one_source(tmp_path, capsys):

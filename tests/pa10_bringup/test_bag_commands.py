@@ -11,9 +11,9 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from pa10_experiments.bag_commands import play
-from pa10_experiments.bags import BagError, BagWriter, schema
-from pa10_experiments.cli import main
+from pa10_bags import BagError, BagWriter, schema
+from pa10_bringup.cli import main
+from pa10_bringup.player_node import play
 
 NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 CONFIG = {"controller": "PD", "platform": "zero", "arm": "sine", "seed": 2, "duration": 0.2}

@@ -6,21 +6,14 @@ import json
 import numpy as np
 import pytest
 
-from pa10_experiments import metrics
-from pa10_experiments.analysis import (
-    AnalysisError,
-    RunData,
-    analyze_run,
-    rows_to_csv,
-    rows_to_json,
-    rows_to_markdown,
-    run_data_from_bag,
-    write_run_bag,
-)
-from pa10_experiments.bags import BagWriter, schema
-from pa10_experiments.bags.synthetic import synthetic_signals, write_synthetic_bag
-from pa10_experiments.cli import main
-from pa10_experiments.plots import bar_order
+from pa10_analysis.plots import bar_order
+from pa10_analysis.tables import rows_to_csv, rows_to_json, rows_to_markdown
+from pa10_bags import BagWriter, schema
+from pa10_bags.synthetic import synthetic_signals, write_synthetic_bag
+from pa10_bringup.cli import main
+from pa10_metrics import metrics
+from pa10_metrics.errors import AnalysisError
+from pa10_metrics.run import RunData, analyze_run, run_data_from_bag, write_run_bag
 
 CONFIG = {"controller": "grv_frc_PD", "platform": "sin_r2p0", "arm": "sine", "seed": 4}
 

@@ -3,9 +3,9 @@ simulated arm (its other plant effects on), bags in and out, and the refusals.""
 import numpy as np
 import pytest
 
+from pa10_bags import BagError, BagWriter, schema
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
-from pa10_experiments.bags import BagError, BagWriter, schema
-from pa10_experiments.identify import (
+from pa10_identify import (
     FrictionRun,
     IdentifyError,
     constant_velocity_part,

@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from pa10_experiments.launch import NodeSpec
+from pa10_bringup.launcher import NodeSpec
 
 
 def test_a_node_command_is_its_console_script_with_ros_arguments(tmp_path):
@@ -29,7 +29,7 @@ def _alive(pid: int) -> bool:
 def test_nodes_do_not_outlive_a_launcher_killed_with_sigkill(tmp_path):
     script = (
         "import sys, time\n"
-        "from pa10_experiments.launch import NodeSpec, ProcessGroup\n"
+        "from pa10_bringup.launcher import NodeSpec, ProcessGroup\n"
         f"group = ProcessGroup([], {str(tmp_path)!r})\n"
         "process = group.start(NodeSpec('pa10_sim', 'pa10_sim.node:main', '/pa10', {'startup_timeout': 120.0}))\n"
         "print(process.pid, flush=True)\n"
@@ -50,7 +50,7 @@ def test_nodes_do_not_outlive_a_launcher_killed_with_sigkill(tmp_path):
 def test_a_node_gets_its_niceness_and_the_loop_its_fifo_priority_where_permitted(tmp_path):
     """The launcher lowers the recorder's and the platform side's priority, and asks SCHED_FIFO for
     the real-time loop (granted to root or with an rtprio limit; otherwise the normal scheduler)."""
-    from pa10_experiments.launch import ProcessGroup
+    from pa10_bringup.launcher import ProcessGroup
 
     group = ProcessGroup([], tmp_path)
     report = "import os, sys; print(os.nice(0), os.sched_getscheduler(0), flush=True)"

@@ -1,7 +1,8 @@
 """ExperimentConfig: one description for the in-process lab and the graph."""
 import pytest
 
-from pa10_experiments.lab import ExperimentConfig, ExperimentError, graph_nodes
+from pa10_bringup.orchestrator import graph_nodes
+from pa10_lab.lab import ExperimentConfig, ExperimentError
 
 WRONG_START = (5.66, -5.66, -5.66)
 

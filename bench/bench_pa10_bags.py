@@ -15,8 +15,8 @@ from pathlib import Path
 from common import write_table
 from rosbags.highlevel import AnyReader
 
-from pa10_experiments.analysis import RunData, analyze_run, run_data_from_bag, write_run_bag
-from pa10_experiments.bags.synthetic import synthetic_signals, write_synthetic_bag
+from pa10_bags.synthetic import synthetic_signals, write_synthetic_bag
+from pa10_metrics.run import RunData, analyze_run, run_data_from_bag, write_run_bag
 
 DURATION_S = 60.0
 REPEAT = 3
@@ -91,10 +91,10 @@ def main() -> None:
              f"{metrics_med:.3f}", ""],
             [f"write bag, per message (BagWriter.write_message, {messages} msgs, {size_mb:.1f} MB)",
              f"{per_message_write_s:.3f}", "", f"{messages / per_message_write_s:,.0f} msg/s"],
-            ["write bag, batched JointState (analysis.write_run_bag, same run)",
+            ["write bag, batched JointState (pa10_metrics.run.write_run_bag, same run)",
              f"{batched_write_s:.3f}", "", f"{messages / batched_write_s:,.0f} msg/s"],
         ]
-        write_table("pa10_experiments_bags", "pa10_experiments: bags and offline analysis (seconds)",
+        write_table("pa10_bags", "pa10_bags and pa10_metrics: bags and offline analysis (seconds)",
                     ["what", "min s", "median s", "vs baseline / throughput"], table,
                     notes=f"{REPEAT} repeats (writes: 1). 60 s bag, 500 Hz, 6 topics, zstd chunks "
                           f"of 1 MiB. The analysis reads only the topics it needs and decodes "

@@ -9,8 +9,8 @@ import yaml
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from pa10_experiments.bags import BagError, BagWriter, QosProfile, read_bag, schema
-from pa10_experiments.bags.reader import _decode_joint_states_vectorised
+from pa10_bags import BagError, BagWriter, QosProfile, read_bag, schema
+from pa10_bags.reader import _decode_joint_states_vectorised
 
 NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 CONFIG = {"controller": "PD", "platform": "zero", "arm": "sine", "seed": 3,
