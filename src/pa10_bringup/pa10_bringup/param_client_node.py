@@ -90,3 +90,34 @@ class ParameterClient:
         if not outcome.successful:
             raise ParameterError(f"node {self.target} refused {name} = {value_text}: "
                                  f"{outcome.reason or 'no reason given'}")
+
+
+def run_param_command(args) -> int:
+    """`pa10 param` (pa10_bringup.verbs.param): one request, printed; the exit status."""
+    import rclpy
+
+    context = rclpy.Context()
+    rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    node = rclpy.create_node("pa10_param_client", context=context,
+                             start_parameter_services=False)
+    try:
+        client = ParameterClient(node, args.node, timeout_s=args.timeout)
+        if args.param_command == "list":
+            for name in client.list():
+                print(f"  {name}")
+        elif args.param_command == "get":
+            value = client.get([args.name])[args.name]
+            print(json.dumps(value) if not isinstance(value, str) else value)
+        elif args.param_command == "set":
+            client.set(args.name, args.value)
+            print("Set parameter successful")
+        else:
+            print(yaml.safe_dump({client.target: {"ros__parameters": client.get_all()}},
+                                 default_flow_style=False), end="")
+        return 0
+    except ParameterError as error:
+        print(f"pa10 param: error: {error}", file=sys.stderr)
+        return 1
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
