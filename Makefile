@@ -17,6 +17,8 @@ demo: $(STAMP)
 	$(VENV)/bin/pa10 demo
 
 test: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
 	$(PY) -m pytest
 
 bench: $(STAMP)

@@ -22,7 +22,7 @@ def graph_topics() -> dict[str, str]:
 
 def config_topic() -> str:
     """The topic carrying the experiment's configuration (std_msgs/String of JSON)."""
-    return load_settings()["bags"]["config_topic"]
+    return str(load_settings()["bags"]["config_topic"])
 
 
 __all__ = [

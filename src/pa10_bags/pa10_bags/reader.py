@@ -11,9 +11,12 @@ any other case is decoded message by message by rosbags.
 from __future__ import annotations
 
 import json
+import os
 import struct
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar, cast
 
 import numpy as np
 import yaml
@@ -23,6 +26,8 @@ from .errors import BagError
 from .schema import deserialize, joint_state_layout, typestore
 from .settings import load_settings
 from .writer import METADATA_FILE
+
+_T = TypeVar("_T")
 
 
 class _StampedSeries:
@@ -103,7 +108,7 @@ def _decode_joint_states_vectorised(topic: str, raws: list[bytes]) -> JointState
     return series
 
 
-def _decode_header_floats(raws: list[bytes], count: int):
+def _decode_header_floats(raws: list[bytes], count: int) -> tuple[np.ndarray, np.ndarray, str] | None:
     """(stamp_ns (N,), floats (N, count), frame_id) of messages that are a Header followed by
     `count` float64 (Imu, Vector3Stamped), in one pass; None when the layouts differ."""
     length = len(raws[0])
@@ -124,15 +129,15 @@ def _decode_header_floats(raws: list[bytes], count: int):
     return stamp_ns, floats, frame_id
 
 
-def _stamp_ns(msg) -> int:
+def _stamp_ns(msg: Any) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
 class Bag:
     """A bag read into memory: topics, counts, configuration and typed series per topic."""
 
-    def __init__(self, path: Path, info: dict, raw: dict[str, list[bytes]],
-                 log_time_ns: dict[str, np.ndarray], topic_types: dict[str, str]):
+    def __init__(self, path: Path, info: dict[str, Any], raw: dict[str, list[bytes]],
+                 log_time_ns: dict[str, np.ndarray], topic_types: dict[str, str]) -> None:
         self.path = path
         self.metadata = info
         self.topic_types = topic_types
@@ -168,7 +173,7 @@ class Bag:
         return key in self.custom_data or bool(self._raw.get(load_settings()["bags"]["config_topic"]))
 
     @property
-    def config(self) -> dict:
+    def config(self) -> dict[str, Any]:
         """The experiment's configuration (custom_data pa10.config, else the config topic)."""
         settings = load_settings()["bags"]
         text = self.custom_data.get(settings["config_custom_data_key"])
@@ -197,7 +202,7 @@ class Bag:
         self._require(topic)
         return self._raw[topic]
 
-    def messages(self, topic: str) -> list:
+    def messages(self, topic: str) -> list[Any]:
         """The rosbags-decoded messages on `topic`."""
         self._require(topic)
         return self._cached("messages", topic, lambda: [
@@ -282,7 +287,8 @@ class Bag:
         return JointStateSeries(topic, stamp_ns, names, stack("position"), stack("velocity"),
                                 stack("effort"))
 
-    def _check_agrees(self, topic: str, series, values_of, values: np.ndarray) -> None:
+    def _check_agrees(self, topic: str, series: Vector3Series | ImuSeries, values_of: Callable[[Any], Any],
+                      values: np.ndarray) -> None:
         """The vectorised decoding equals rosbags' on the first and last message."""
         for index in (0, len(self._raw[topic]) - 1):
             msg = deserialize(self._raw[topic][index], self.topic_types[topic])
@@ -306,15 +312,16 @@ class Bag:
             raise BagError(f"bag {self.path}: topic {topic} has type {self.topic_types[topic]}, "
                            f"expected {msgtype}")
 
-    def _cached(self, kind: str, topic: str, compute):
+    def _cached(self, kind: str, topic: str, compute: Callable[[], _T]) -> _T:
         key = (kind, topic)
         if key not in self._cache:
             self._cache[key] = compute()
-        return self._cache[key]
+        return cast(_T, self._cache[key])
 
 
-def load_metadata(path: Path) -> dict:
+def load_metadata(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The `rosbag2_bagfile_information` of BAG/metadata.yaml; BagError naming what is wrong."""
+    path = Path(path)
     if not path.exists():
         raise BagError(f"bag {path}: no such file or directory")
     if not path.is_dir():
@@ -331,10 +338,10 @@ def load_metadata(path: Path) -> dict:
         _ = info["topics_with_message_count"], info["duration"], info["starting_time"]
     except (yaml.YAMLError, TypeError, KeyError) as error:
         raise BagError(f"bag {path}: {METADATA_FILE} is not rosbag2 metadata ({error!r})") from None
-    return info
+    return dict(info)
 
 
-def read_bag(path, topics=None) -> Bag:
+def read_bag(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> Bag:
     """Read the bag directory `path` (all topics, or only `topics`) into a Bag.
 
     Raises BagError naming the bag and the problem: not a bag, no metadata.yaml (interrupted

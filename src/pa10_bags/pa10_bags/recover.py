@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import yaml
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
@@ -61,7 +63,7 @@ def _qos_from_channel(channel: Channel) -> tuple[QosProfile, ...]:
         return (QosProfile.default(),)
 
 
-def _records(mcap_path: Path, report: RecoverReport):
+def _records(mcap_path: Path, report: RecoverReport) -> Iterator[Any]:
     """The schema, channel, message and metadata records of the readable part of the file."""
     with open(mcap_path, "rb") as stream:
         reader = StreamReader(stream, emit_chunks=True, validate_crcs=False)
@@ -81,7 +83,7 @@ def _records(mcap_path: Path, report: RecoverReport):
             report.truncated_tail = f"{type(error).__name__}: {error}"
 
 
-def recover_bag(path) -> RecoverReport:
+def recover_bag(path: str | os.PathLike[str]) -> RecoverReport:
     """Rebuild the MCAP summary/indexes and metadata.yaml of the bag directory `path`."""
     path = Path(path)
     if not path.is_dir():
@@ -97,7 +99,7 @@ def recover_bag(path) -> RecoverReport:
     report = RecoverReport(path)
     target = source.with_name(source.name + ".recovering")
     output = _UnbufferedFile(target)
-    writer = McapWriter(output, chunk_size=int(settings["chunk_size_bytes"]),
+    writer = McapWriter(output, chunk_size=int(settings["chunk_size_bytes"]),  # type: ignore[arg-type]
                         compression=CompressionType.ZSTD)
     writer.start(profile="ros2", library="pa10_bags (recovered)")
     schemas: dict[int, tuple[int, str]] = {}  # old id -> (new id, type name)
@@ -133,7 +135,7 @@ def recover_bag(path) -> RecoverReport:
                     config_text = deserialize(record.data, "std_msgs/msg/String").data
             elif isinstance(record, Metadata) and record.name != "rosbag2":
                 writer.add_metadata(record.name, dict(record.metadata))
-        custom_data = {}
+        custom_data: dict[str, str] = {}
         old_meta = path / METADATA_FILE
         if old_meta.exists():
             try:

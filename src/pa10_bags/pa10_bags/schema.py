@@ -11,8 +11,10 @@ import functools
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import yaml
 from rosbags.typesys import Stores, get_typestore
 
@@ -25,10 +27,12 @@ _HISTORIES = ("keep_last", "keep_all", "system_default")
 _RELIABILITIES = ("reliable", "best_effort", "system_default")
 _DURABILITIES = ("volatile", "transient_local", "system_default")
 _STAMPED_FIRST_FIELDS = ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+# A rosbags message object (the typestore's generated dataclasses carry no static types).
+Msg = Any
 
 
 @functools.cache
-def typestore():
+def typestore() -> Any:
     """The rosbags typestore of ROS 2 Jazzy (standard message types)."""
     return get_typestore(Stores.ROS2_JAZZY)
 
@@ -63,15 +67,15 @@ def leading_stamp_ns(data: bytes | memoryview) -> int:
     if len(data) < 12 or bytes(data[:2]) != b"\x00\x01":
         raise BagError("message is not little-endian CDR with a leading stamp")
     sec, nanosec = struct.unpack_from("<iI", data, 4)
-    return sec * 1_000_000_000 + nanosec
+    return int(sec) * 1_000_000_000 + int(nanosec)
 
 
-def serialize(msg) -> bytes:
+def serialize(msg: Msg) -> bytes:
     """Little-endian CDR bytes (with the 4-byte encapsulation header) of a rosbags message."""
     return bytes(typestore().serialize_cdr(msg, msg.__msgtype__))
 
 
-def deserialize(data: bytes | memoryview, msgtype: str):
+def deserialize(data: bytes | memoryview, msgtype: str) -> Msg:
     """The rosbags message decoded from CDR `data`."""
     return typestore().deserialize_cdr(data, msgtype)
 
@@ -85,7 +89,7 @@ class QosProfile:
     reliability: str = "reliable"
     durability: str = "volatile"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name, value, valid in (("history", self.history, _HISTORIES),
                                    ("reliability", self.reliability, _RELIABILITIES),
                                    ("durability", self.durability, _DURABILITIES)):
@@ -99,7 +103,7 @@ class QosProfile:
         """The data file's default profile (rclpy's default: keep_last 10, reliable, volatile)."""
         return cls(**load_settings()["bags"]["default_qos"])
 
-    def to_metadata(self) -> dict:
+    def to_metadata(self) -> dict[str, Any]:
         """One entry of a v9 `offered_qos_profiles` list (rosbag2 Jazzy metadata_io)."""
         return {
             "history": self.history,
@@ -116,7 +120,7 @@ class QosProfile:
 
 def qos_yaml(profiles: Sequence[QosProfile]) -> str:
     """The `offered_qos_profiles` string of an MCAP channel's metadata (rosbag2 storage_mcap)."""
-    return yaml.safe_dump([p.to_metadata() for p in profiles], default_flow_style=False).strip()
+    return str(yaml.safe_dump([p.to_metadata() for p in profiles], default_flow_style=False)).strip()
 
 
 def _align(offset: int, size: int) -> int:
@@ -156,7 +160,8 @@ def joint_state_layout(data: bytes) -> tuple[tuple[str, ...], list[tuple[int, in
     return tuple(names), arrays
 
 
-def joint_state_batch(stamp_ns, names: Sequence[str], position=None, velocity=None, effort=None
+def joint_state_batch(stamp_ns: npt.ArrayLike, names: Sequence[str], position: npt.ArrayLike | None = None,
+                      velocity: npt.ArrayLike | None = None, effort: npt.ArrayLike | None = None
                       ) -> list[bytes]:
     """CDR bytes of N JointState messages at once (stamps (N,) ns; arrays (N, joints) or None).
 
@@ -196,7 +201,7 @@ def joint_state_batch(stamp_ns, names: Sequence[str], position=None, velocity=No
 
 # --- message builders (rosbags message objects; stamps are integer nanoseconds of sim time) ---
 
-def _time(stamp_ns: int):
+def _time(stamp_ns: int) -> Msg:
     stamp_ns = int(stamp_ns)
     if stamp_ns < 0:
         raise BagError(f"stamp must be >= 0 ns, got {stamp_ns}")
@@ -204,23 +209,23 @@ def _time(stamp_ns: int):
         sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
 
 
-def _header(stamp_ns: int, frame_id: str = ""):
+def _header(stamp_ns: int, frame_id: str = "") -> Msg:
     return typestore().types["std_msgs/msg/Header"](stamp=_time(stamp_ns), frame_id=frame_id)
 
 
-def _float_array(name: str, values, size: int | None = None) -> np.ndarray:
+def _float_array(name: str, values: npt.ArrayLike, size: int | None = None) -> np.ndarray:
     array = np.asarray(values, dtype=np.float64).reshape(-1)
     if size is not None and array.size != size:
         raise BagError(f"{name} must have {size} values, got {array.size}")
     return array
 
 
-def _vector3(name: str, values):
+def _vector3(name: str, values: npt.ArrayLike) -> Msg:
     x, y, z = _float_array(name, values, 3)
     return typestore().types["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
 
 
-def _quaternion(name: str, xyzw):
+def _quaternion(name: str, xyzw: npt.ArrayLike) -> Msg:
     x, y, z, w = _float_array(name, xyzw, 4)
     return typestore().types["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w)
 
@@ -230,7 +235,8 @@ def seconds_to_ns(t_s: float) -> int:
     return int(round(float(t_s) * 1e9))
 
 
-def joint_state(stamp_ns: int, names: Sequence[str], position=(), velocity=(), effort=()):
+def joint_state(stamp_ns: int, names: Sequence[str], position: npt.ArrayLike = (), velocity: npt.ArrayLike = (),
+                effort: npt.ArrayLike = ()) -> Msg:
     """sensor_msgs/JointState: position rad, velocity rad/s, effort N m (joint side)."""
     arrays = [_float_array(n, v) for n, v in (("position", position), ("velocity", velocity),
                                               ("effort", effort))]
@@ -242,23 +248,24 @@ def joint_state(stamp_ns: int, names: Sequence[str], position=(), velocity=(), e
         effort=arrays[2])
 
 
-def clock(stamp_ns: int):
+def clock(stamp_ns: int) -> Msg:
     """rosgraph_msgs/Clock of sim time `stamp_ns`."""
     return typestore().types["rosgraph_msgs/msg/Clock"](clock=_time(stamp_ns))
 
 
-def string(text: str):
+def string(text: str) -> Msg:
     """std_msgs/String."""
     return typestore().types["std_msgs/msg/String"](data=str(text))
 
 
-def vector3_stamped(stamp_ns: int, vector, frame_id: str = ""):
+def vector3_stamped(stamp_ns: int, vector: npt.ArrayLike, frame_id: str = "") -> Msg:
     """geometry_msgs/Vector3Stamped (e.g. the gravity estimate, m/s^2 in the arm base frame)."""
     return typestore().types["geometry_msgs/msg/Vector3Stamped"](
         header=_header(stamp_ns, frame_id), vector=_vector3("vector", vector))
 
 
-def pose_stamped(stamp_ns: int, position, orientation_xyzw, frame_id: str = "world"):
+def pose_stamped(stamp_ns: int, position: npt.ArrayLike, orientation_xyzw: npt.ArrayLike,
+                 frame_id: str = "world") -> Msg:
     """geometry_msgs/PoseStamped: position m, orientation quaternion (x, y, z, w)."""
     types = typestore().types
     pose = types["geometry_msgs/msg/Pose"](
@@ -267,10 +274,11 @@ def pose_stamped(stamp_ns: int, position, orientation_xyzw, frame_id: str = "wor
     return types["geometry_msgs/msg/PoseStamped"](header=_header(stamp_ns, frame_id), pose=pose)
 
 
-def imu(stamp_ns: int, linear_acceleration, orientation_xyzw=(0.0, 0.0, 0.0, 1.0),
-        angular_velocity=(0.0, 0.0, 0.0), orientation_covariance=(-1.0,) + (0.0,) * 8,
-        angular_velocity_covariance=(-1.0,) + (0.0,) * 8,
-        linear_acceleration_covariance=(0.0,) * 9, frame_id: str = "platform"):
+def imu(stamp_ns: int, linear_acceleration: npt.ArrayLike, orientation_xyzw: npt.ArrayLike = (0.0, 0.0, 0.0, 1.0),
+        angular_velocity: npt.ArrayLike = (0.0, 0.0, 0.0),
+        orientation_covariance: npt.ArrayLike = (-1.0,) + (0.0,) * 8,
+        angular_velocity_covariance: npt.ArrayLike = (-1.0,) + (0.0,) * 8,
+        linear_acceleration_covariance: npt.ArrayLike = (0.0,) * 9, frame_id: str = "platform") -> Msg:
     """sensor_msgs/Imu: specific force m/s^2, angular velocity rad/s (covariance -1 = not provided)."""
     return typestore().types["sensor_msgs/msg/Imu"](
         header=_header(stamp_ns, frame_id),
@@ -284,9 +292,10 @@ def imu(stamp_ns: int, linear_acceleration, orientation_xyzw=(0.0, 0.0, 0.0, 1.0
                                                     linear_acceleration_covariance, 9))
 
 
-def platform_motion(stamp_ns: int, position_in_world, orientation_xyzw, linear_velocity_in_world,
-                    angular_velocity_in_world, linear_acceleration_in_world,
-                    angular_acceleration_in_world):
+def platform_motion(stamp_ns: int, position_in_world: npt.ArrayLike, orientation_xyzw: npt.ArrayLike,
+                    linear_velocity_in_world: npt.ArrayLike, angular_velocity_in_world: npt.ArrayLike,
+                    linear_acceleration_in_world: npt.ArrayLike,
+                    angular_acceleration_in_world: npt.ArrayLike) -> Msg:
     """trajectory_msgs/MultiDOFJointTrajectory of /platform/motion (docs/ARCHITECTURE.md):
     one point, joint "platform", frame "world"; m, m/s, m/s^2, rad/s, rad/s^2."""
     types = typestore().types

@@ -11,7 +11,10 @@ the same arrays. Per 2 ms cycle, in the lockstep order of docs/ARCHITECTURE.md: 
 """
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -37,9 +40,11 @@ class SyntheticSignals:
     gravity_estimate: np.ndarray
 
 
-def synthetic_signals(duration_s: float, seed: int, *, amplitude_rad=(0.5, 0.35, 0.35, 0.6, 0.5, 0.6),
-                      period_s=(5.0, 4.5, 4.0, 4.2, 3.0, 4.1), lag_s: float = 0.01,
-                      angle_noise_rad: float = 1e-4, torque_amplitude_nm=(40.0, 60.0, 20.0, 3.0, 3.0, 2.0),
+def synthetic_signals(duration_s: float, seed: int, *,
+                      amplitude_rad: Sequence[float] = (0.5, 0.35, 0.35, 0.6, 0.5, 0.6),
+                      period_s: Sequence[float] = (5.0, 4.5, 4.0, 4.2, 3.0, 4.1), lag_s: float = 0.01,
+                      angle_noise_rad: float = 1e-4,
+                      torque_amplitude_nm: Sequence[float] = (40.0, 60.0, 20.0, 3.0, 3.0, 2.0),
                       torque_noise_nm: float = 0.5) -> SyntheticSignals:
     """The synthetic signals of a run of `duration_s` [s], noise from numpy Generator(seed)."""
     from pa10_dynamics import JOINT_NAMES
@@ -61,7 +66,7 @@ def synthetic_signals(duration_s: float, seed: int, *, amplitude_rad=(0.5, 0.35,
     return SyntheticSignals(stamp_ns, tuple(JOINT_NAMES), q_d, qd_d, q, qd, u, f, -f)
 
 
-def write_synthetic_bag(path, signals: SyntheticSignals, config: dict | None, *,
+def write_synthetic_bag(path: str | os.PathLike[str], signals: SyntheticSignals, config: dict[str, Any] | None, *,
                         overwrite: bool = False) -> None:
     """Write `signals` as a bag of the graph; `config` None writes a bag without configuration."""
     names = signals.joint_names

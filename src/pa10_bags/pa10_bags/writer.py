@@ -20,6 +20,8 @@ import shutil
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import TracebackType
+from typing import Any, Literal
 
 import yaml
 from mcap.writer import CompressionType
@@ -44,7 +46,7 @@ class _UnbufferedFile:
         self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         self._position = 0
 
-    def write(self, data) -> int:
+    def write(self, data: bytes) -> int:
         view = memoryview(data)
         while view:  # os.write may write less than asked
             written = os.write(self._fd, view)
@@ -92,7 +94,7 @@ def is_bag_directory(path: Path) -> bool:
 
 
 def build_metadata(file_name: str, topics: list[TopicRecord], start_ns: int | None,
-                   end_ns: int | None, custom_data: Mapping[str, str]) -> dict:
+                   end_ns: int | None, custom_data: Mapping[str, str]) -> dict[str, Any]:
     """The `rosbag2_bagfile_information` mapping of a one-file mcap bag (rosbag2 Jazzy, v9)."""
     start = int(start_ns or 0)
     duration = int((end_ns or 0) - start) if start_ns is not None else 0
@@ -119,7 +121,7 @@ def build_metadata(file_name: str, topics: list[TopicRecord], start_ns: int | No
     }
 
 
-def write_metadata_file(bag_dir: Path, info: dict) -> None:
+def write_metadata_file(bag_dir: Path, info: dict[str, Any]) -> None:
     """Write BAG/metadata.yaml atomically (temporary file, then rename)."""
     text = yaml.safe_dump({"rosbag2_bagfile_information": info}, default_flow_style=False,
                           sort_keys=False)
@@ -128,7 +130,7 @@ def write_metadata_file(bag_dir: Path, info: dict) -> None:
     os.replace(temporary, bag_dir / METADATA_FILE)
 
 
-def serialized_metadata(info: dict) -> dict[str, str]:
+def serialized_metadata(info: dict[str, Any]) -> dict[str, str]:
     """The "rosbag2" MCAP metadata record that rosbag2_storage_mcap writes at close."""
     return {"serialized_metadata": yaml.safe_dump(info, default_flow_style=False, sort_keys=False),
             "ros_distro": str(info["ros_distro"])}
@@ -147,7 +149,7 @@ class BagWriter:
     ...     bag.write_message("/pa10/joint_states", joint_state(0, names, q, qd, tau), 0)
     """
 
-    def __init__(self, path: str | os.PathLike, *, chunk_size: int | None = None,
+    def __init__(self, path: str | os.PathLike[str], *, chunk_size: int | None = None,
                  compression: str | None = None, overwrite: bool = False):
         settings = load_settings()["bags"]
         self.path = Path(path)
@@ -167,7 +169,7 @@ class BagWriter:
         self.path.mkdir(parents=True)
         self.file_name = f"{self.path.name}_0.mcap"
         self._file = _UnbufferedFile(self.path / self.file_name)
-        self._mcap = McapWriter(self._file, chunk_size=chunk_size,
+        self._mcap = McapWriter(self._file, chunk_size=chunk_size,  # type: ignore[arg-type]  # a file-like with write()
                                 compression=_COMPRESSION[compression])
         self._mcap.start(profile="ros2", library="pa10_bags")
         self._topics: dict[str, TopicRecord] = {}
@@ -229,14 +231,14 @@ class BagWriter:
         record.message_count += 1
         self._span.add(log_time_ns)
 
-    def write_message(self, topic: str, msg, log_time_ns: int,
+    def write_message(self, topic: str, msg: Any, log_time_ns: int,
                       publish_time_ns: int | None = None) -> None:
         """Serialize a rosbags message (see `schema`'s builders) and write it; registers the topic."""
         if topic not in self._topics:
             self.add_topic(topic, msg.__msgtype__)
         self.write(topic, serialize(msg), log_time_ns, publish_time_ns)
 
-    def write_config(self, config: Mapping, log_time_ns: int) -> None:
+    def write_config(self, config: Mapping[str, Any], log_time_ns: int) -> None:
         """Store the experiment's configuration (JSON) so that the bag describes itself.
 
         One std_msgs/String message on the config topic (data file: /experiment/config) and the
@@ -285,6 +287,7 @@ class BagWriter:
     def __enter__(self) -> BagWriter:
         return self
 
-    def __exit__(self, exc_type, exc, traceback) -> bool:
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 traceback: TracebackType | None) -> Literal[False]:
         self.close()  # on an exception too: what was written stays a valid bag
         return False

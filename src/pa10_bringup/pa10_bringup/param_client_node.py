@@ -8,6 +8,11 @@ uses it to store every node's parameters in the experiment's configuration).
 """
 from __future__ import annotations
 
+import json
+import sys
+
+import yaml
+
 from .errors import BringupError
 
 DEFAULT_TIMEOUT_S = 15.0  # s: wait for a node's parameter services (see --timeout)

@@ -18,9 +18,11 @@ from __future__ import annotations
 import functools
 import os
 from collections import OrderedDict
+from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from pa10_metrics.run import ResultRow, analyze_run, write_run_bag
 
@@ -41,7 +43,7 @@ def thesis_controllers() -> tuple[str, ...]:
 @dataclass(frozen=True)
 class RunOutcome:
     config: ExperimentConfig
-    rows: tuple
+    rows: tuple[ResultRow, ...]
     error: str = ""
 
 
@@ -49,14 +51,15 @@ def thesis_matrix(duration_s: float = 20.0, seed: int = 0) -> list[ExperimentCon
     return make_matrix(thesis_controllers(), THESIS_PLATFORMS, THESIS_ARMS, duration_s, seed)
 
 
-def make_matrix(controllers, platforms, arms, duration_s: float, seed: int, **common) -> list[ExperimentConfig]:
+def make_matrix(controllers: Iterable[str], platforms: Iterable[str], arms: Iterable[str], duration_s: float,
+                seed: int, **common: Any) -> list[ExperimentConfig]:
     """Every combination; a bad name in any list is refused up front, listing the valid ones."""
     return [ExperimentConfig(controller=c, platform=p, arm=a, duration_s=duration_s, seed=seed, **common)
             for c in controllers for p in platforms for a in arms]
 
 
 @functools.lru_cache(maxsize=1)
-def _worker_model():
+def _worker_model() -> Any:  # a PA10Model (pa10_dynamics imported in the worker)
     # one model per worker process: building it reads the data files
     from pa10_dynamics import PA10Model
 
@@ -67,7 +70,7 @@ def _worker_model():
 # One 20 s tape holds 10^4 cycles of base motion and IMU reading: ~10 MB, ~25 MB once the plant's
 # midpoint motions are memoised in it (measured with tracemalloc), so ~200 MB per worker at most.
 TAPE_CACHE_SIZE = 8
-_TAPES: OrderedDict[tuple, PlatformTape] = OrderedDict()
+_TAPES: OrderedDict[tuple[str, float, int, float], PlatformTape] = OrderedDict()
 
 
 def worker_tape(config: ExperimentConfig, offset_x: float) -> PlatformTape:
@@ -130,7 +133,8 @@ def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cl
     return [outcomes[i] for i in range(len(configs))]
 
 
-def _run_on_dask(configs, address: str, bag_dir, timeout_s: float):
+def _run_on_dask(configs: list[ExperimentConfig], address: str, bag_dir: str | None,
+                 timeout_s: float) -> Iterator[tuple[int, RunOutcome]]:
     """The same run_one on a Dask distributed scheduler (no home-made job distribution)."""
     try:
         from distributed import Client
@@ -151,14 +155,14 @@ def _run_on_dask(configs, address: str, bag_dir, timeout_s: float):
 
 
 class _NoBar:
-    def update(self, n):
+    def update(self, n: int) -> None:
         pass
 
-    def close(self):
+    def close(self) -> None:
         pass
 
 
-def _progress(total: int, enabled: bool):
+def _progress(total: int, enabled: bool) -> Any:  # a tqdm bar or _NoBar
     if not enabled:
         return _NoBar()
     from tqdm import tqdm
@@ -166,5 +170,5 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, unit="run", desc="campaign", dynamic_ncols=True)
 
 
-def rows_of(outcomes) -> list[ResultRow]:
+def rows_of(outcomes: Iterable[RunOutcome]) -> list[ResultRow]:
     return [row for outcome in outcomes for row in outcome.rows]

@@ -26,7 +26,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -71,7 +73,7 @@ LOOP_FIFO_PRIORITY = 10
 EMULATOR_LEAD_PERIODS = 10
 
 
-def _choose(kind: str, name: str, valid) -> str:
+def _choose(kind: str, name: str, valid: Iterable[str]) -> str:
     valid = list(valid)
     if name not in valid:
         raise ExperimentError(f"unknown {kind} {name!r}; valid: {', '.join(valid)}")
@@ -98,11 +100,11 @@ class ExperimentConfig:
     duration_s: float = 20.0
     seed: int = 0
     arm_joint: str = "E1"
-    plant_effects: tuple | None = None
+    plant_effects: tuple[str, ...] | None = None
     name: str = ""
-    controller_params: tuple = ()
+    controller_params: tuple[tuple[str, Any], ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         try:
             object.__setattr__(self, "controller", canonical_name(self.controller))
         except ValueError as error:
@@ -140,7 +142,7 @@ class ExperimentConfig:
             return PlantConfig.default()
         return PlantConfig.default().without(*[e for e in EFFECTS if e not in self.plant_effects])
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The configuration a bag stores (`/experiment/config`), JSON-friendly."""
         d = dataclasses.asdict(self)
         d["duration"] = d.pop("duration_s")
@@ -151,7 +153,7 @@ class ExperimentConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> ExperimentConfig:
+    def from_dict(cls, d: dict[str, Any]) -> ExperimentConfig:
         plant = d.get("plant", {})
         effects = None if plant.get("defaults", True) else plant.get("effects")
         return cls(controller=d["controller"], arm=d["arm"], platform=d["platform"],
@@ -171,10 +173,10 @@ class LabParts:
     sensors: BaseSensorFilter
     law: LawSwitch
     send_ahead_ns: int
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
 
-def _platform_parts(config: ExperimentConfig):
+def _platform_parts(config: ExperimentConfig) -> tuple[PlatformCommander, PlatformEmulator, BaseSensorFilter]:
     """The platform side's objects, built exactly as the bridge, emulator and base-sensor nodes
     build them: (commander, emulator, calibrated sensors)."""
     trajectory = make_platform_trajectory(config.platform, duration=config.duration_s, seed=config.seed)
@@ -187,7 +189,7 @@ def _platform_parts(config: ExperimentConfig):
     return commander, emulator, sensors
 
 
-def _arm_parts(config: ExperimentConfig, model: PA10Model):
+def _arm_parts(config: ExperimentConfig, model: PA10Model) -> tuple[ArmPlant, LawSwitch]:
     """The arm side's objects, built as the sim and controller nodes build them: (plant, law)."""
     plant = ArmPlant(model, config.plant_config(), np.random.default_rng(config.seed))
     plant.reset(np.zeros(6))
@@ -226,12 +228,12 @@ class PlatformTape:
     duration_s: float
     seed: int
     offset_x: float
-    base: tuple
+    base: tuple[BaseMotion, ...]
     specific_force_platform: np.ndarray
     roll_pitch_rad: np.ndarray
 
     @property
-    def key(self) -> tuple:
+    def key(self) -> tuple[str, float, int, float]:
         return (self.platform, self.duration_s, self.seed, self.offset_x)
 
     @property
@@ -239,7 +241,7 @@ class PlatformTape:
         return len(self.base) - 1
 
 
-def tape_key(config: ExperimentConfig, offset_x: float) -> tuple:
+def tape_key(config: ExperimentConfig, offset_x: float) -> tuple[str, float, int, float]:
     """What a platform tape depends on: (platform, duration_s, seed, offset_x)."""
     return (config.platform, float(config.duration_s), config.seed, float(offset_x))
 
@@ -257,13 +259,15 @@ def platform_side(config: ExperimentConfig, offset_x: float | None = None) -> Pl
     n = config.steps + 1
     bases = []
     readings = np.empty((n, 5))
+    source = sensors.source
+    assert isinstance(source, SimulatedAdcSource)  # the lab's sensors read the true motion
     for k in range(n):
         t_ns = k * PERIOD_NS
         for command in commander.due(t_ns + send_ahead_ns):
             emulator.command(command.stamp_ns / NS_PER_S, command.result.pose)
         motion = emulator.motion(t_ns / NS_PER_S)
-        sensors.source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world,
-                               motion.linear_acceleration_in_world)
+        source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world,
+                       motion.linear_acceleration_in_world)
         reading = sensors.read(t_ns / NS_PER_S)
         bases.append(BaseMotion.from_platform(
             motion.rotation_platform_in_world, motion.position_platform_in_world,
@@ -324,7 +328,7 @@ def run_in_process(config: ExperimentConfig, model: PA10Model | None = None,
     )
 
 
-def config_json(config: ExperimentConfig, parameters: dict | None = None) -> str:
+def config_json(config: ExperimentConfig, parameters: dict[str, Any] | None = None) -> str:
     d = config.to_dict()
     if parameters:
         d["parameters"] = parameters

@@ -18,22 +18,25 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 from importlib import resources
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import yaml
 
 from .errors import MetricsError
 
 
 @functools.cache
-def settings() -> dict:
+def settings() -> dict[str, Any]:
     """The parsed `data/metrics.yaml`: every number of section 5.2 used here (sample rate,
     Butterworth spec, stamp tolerance)."""
-    return yaml.safe_load(resources.files("pa10_metrics").joinpath("data/metrics.yaml").read_text())
+    values: dict[str, Any] = yaml.safe_load(resources.files("pa10_metrics").joinpath("data/metrics.yaml").read_text())
+    return values
 
 
 
-def _as_signal(name: str, values, n: int | None = None) -> np.ndarray:
+def _as_signal(name: str, values: npt.ArrayLike, n: int | None = None) -> np.ndarray:
     array = np.asarray(values, dtype=np.float64)
     if array.ndim not in (1, 2):
         raise MetricsError(f"{name} must be (N,) or (N, joints), got shape {array.shape}")
@@ -45,7 +48,7 @@ def _as_signal(name: str, values, n: int | None = None) -> np.ndarray:
     return array
 
 
-def sample_weights(t_s) -> np.ndarray:
+def sample_weights(t_s: npt.ArrayLike) -> np.ndarray:
     """Rectangle-rule weights dt_i [s] of samples at times `t_s` (strictly increasing, N >= 2)."""
     t = _as_signal("t", t_s)
     if t.ndim != 1 or t.size < 2:
@@ -58,7 +61,7 @@ def sample_weights(t_s) -> np.ndarray:
 
 
 def _weighted_ratio(reference: np.ndarray, compared: np.ndarray, weights: np.ndarray,
-                    reference_name: str):
+                    reference_name: str) -> float | np.ndarray:
     w = weights if reference.ndim == 1 else weights[:, None]
     error_energy = np.sum((reference - compared) ** 2 * w, axis=0)
     reference_energy = np.sum(reference ** 2 * w, axis=0)
@@ -70,7 +73,7 @@ def _weighted_ratio(reference: np.ndarray, compared: np.ndarray, weights: np.nda
     return float(ratio) if np.ndim(ratio) == 0 else ratio
 
 
-def wmise(x, y, t):
+def wmise(x: npt.ArrayLike, y: npt.ArrayLike, t: npt.ArrayLike) -> float | np.ndarray:
     """Weighted mean integral squared error (eq. 5.22) of y against the reference x.
 
     x, y: (N,) or (N, joints) samples at times t [s] (N,). Dimensionless; float, or (joints,).
@@ -103,10 +106,10 @@ def torque_filter_sos(sample_rate_hz: float | None = None) -> np.ndarray:
         raise MetricsError(f"buttord gives order {order}, section 5.2 says {spec['expected_order']}")
     sos = signal.butter(order, natural, btype="low", output="sos", fs=fs)
     sos.setflags(write=False)
-    return sos
+    return np.asarray(sos)
 
 
-def filter_torque(u, sample_rate_hz: float | None = None) -> np.ndarray:
+def filter_torque(u: npt.ArrayLike, sample_rate_hz: float | None = None) -> np.ndarray:
     """u_f: the zero-phase (forward-backward) section 5.2 low-pass of u (N,) or (N, joints)."""
     u = _as_signal("u", u)
     sos = torque_filter_sos(sample_rate_hz)
@@ -115,10 +118,10 @@ def filter_torque(u, sample_rate_hz: float | None = None) -> np.ndarray:
         raise MetricsError(f"u has {u.shape[0]} samples: the zero-phase filter needs more than {pad}")
     from scipy import signal
 
-    return signal.sosfiltfilt(np.array(sos), u, axis=0)  # scipy wants a writable copy
+    return np.asarray(signal.sosfiltfilt(np.array(sos), u, axis=0))  # scipy wants a writable copy
 
 
-def check_uniform(t_s, sample_rate_hz: float | None = None) -> None:
+def check_uniform(t_s: npt.ArrayLike, sample_rate_hz: float | None = None) -> None:
     """Raise MetricsError unless t_s [s] is the uniform grid of `sample_rate_hz` (default 500 Hz)."""
     fs = float(settings()["sample_rate_hz"] if sample_rate_hz is None else sample_rate_hz)
     steps = np.diff(_as_signal("t", t_s))
@@ -130,7 +133,7 @@ def check_uniform(t_s, sample_rate_hz: float | None = None) -> None:
                            f"(a gap or a duplicate at t = {float(np.asarray(t_s)[i]):.6f} s)")
 
 
-def wmcnr(u, t, sample_rate_hz: float | None = None):
+def wmcnr(u: npt.ArrayLike, t: npt.ArrayLike, sample_rate_hz: float | None = None) -> float | np.ndarray:
     """Weighted mean control noise ratio (eq. 5.23) of the torque u at times t [s].
 
     u: (N,) or (N, joints), uniformly sampled at `sample_rate_hz` (default 500 Hz: the filter is
@@ -160,7 +163,7 @@ class StampMatch:
     unmatched_b: int
 
 
-def match_by_stamp(stamp_a_ns, stamp_b_ns, tolerance_ns: int | None = None) -> StampMatch:
+def match_by_stamp(stamp_a_ns: npt.ArrayLike, stamp_b_ns: npt.ArrayLike, tolerance_ns: int | None = None) -> StampMatch:
     """Match the samples of two topics by stamp [integer ns], never by index.
 
     Stamps within `tolerance_ns` (default: data file, 0.5 ms) are the same sample. A repeated stamp

@@ -13,10 +13,13 @@ goes to a bag of the graph and back (`write_run_bag`, `run_data_from_bag`).
 """
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from pa10_bags import Bag, BagError, read_bag
 from pa10_bags.settings import load_settings
@@ -31,7 +34,7 @@ GRAVITY_TOPIC = "/pa10/gravity_estimate"
 IMU_TOPIC = "/base/imu"
 
 
-def _ns(t_s) -> np.ndarray:
+def _ns(t_s: npt.ArrayLike) -> np.ndarray:
     return np.round(np.asarray(t_s, dtype=np.float64) * 1e9).astype(np.int64)
 
 
@@ -47,7 +50,7 @@ class RunData:
     """
 
     name: str
-    config: Mapping
+    config: Mapping[str, Any]
     joint_names: tuple[str, ...]
     state_stamp_s: np.ndarray
     position: np.ndarray
@@ -95,7 +98,8 @@ def _check_shape(run: RunData, name: str, array: np.ndarray, stamps: np.ndarray,
                             f"({stamps.shape[0]}, {width})")
 
 
-def _uniform_command(run: RunData, stamp_s: np.ndarray, torque: np.ndarray):
+def _uniform_command(run: RunData, stamp_s: np.ndarray, torque: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, int]:
     """The command on the uniform grid of the sample rate: (t, u, number of filled samples)."""
     dt = 1.0 / metrics.settings()["sample_rate_hz"]
     stamp_ns = _ns(stamp_s)
@@ -123,7 +127,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
             raise AnalysisError(f"run {run.name}: fewer than 2 reference stamps match a joint "
                                 f"state stamp")
         t = run.state_stamp_s[match.index_b]
-        angle = metrics.wmise(run.reference_position[match.index_a], run.position[match.index_b], t)
+        angle = np.asarray(metrics.wmise(run.reference_position[match.index_a], run.position[match.index_b], t))
         if run.command_torque.shape[1]:
             source, u_t, u = "command", run.command_stamp_s, run.command_torque
         elif run.applied_torque.shape[1]:
@@ -132,7 +136,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
             raise AnalysisError(f"run {run.name}: neither the command nor the joint states carry "
                                 f"a torque (effort) for WMCNR")
         u_t, u, filled = _uniform_command(run, u_t, u)
-        noise = metrics.wmcnr(u, u_t)
+        noise = np.asarray(metrics.wmcnr(u, u_t))
     except metrics.MetricsError as error:
         raise AnalysisError(f"run {run.name}: {error}") from None
     return [ResultRow(controller=run.label("controller"), platform=run.label("platform"),
@@ -175,7 +179,7 @@ def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
         imu_acceleration=None if imu is None else imu.linear_acceleration)
 
 
-def write_run_bag(path, run: RunData, *, overwrite: bool = False) -> None:
+def write_run_bag(path: str | os.PathLike[str], run: RunData, *, overwrite: bool = False) -> None:
     """Write `run` as a bag of the graph (the campaign's `--bags`): the configuration, /clock,
     /base/imu, /pa10/joint_states, /pa10/reference, /pa10/command, /pa10/gravity_estimate,
     each message logged at its stamp (sim time), in the lockstep order of one cycle."""
@@ -185,7 +189,7 @@ def write_run_bag(path, run: RunData, *, overwrite: bool = False) -> None:
     streams = []  # (stamps ns, lockstep rank, topic, serialized messages)
     state_ns = _ns(run.state_stamp_s)
     streams.append((state_ns, 0, "/clock", [schema.serialize(schema.clock(t)) for t in state_ns.tolist()]))
-    if run.imu_acceleration is not None:
+    if run.imu_acceleration is not None and run.imu_stamp_s is not None:
         imu_ns = _ns(run.imu_stamp_s)
         streams.append((imu_ns, 1, IMU_TOPIC, [schema.serialize(schema.imu(t, f)) for t, f in
                                               zip(imu_ns.tolist(), run.imu_acceleration)]))
@@ -197,7 +201,7 @@ def write_run_bag(path, run: RunData, *, overwrite: bool = False) -> None:
     command_ns = _ns(run.command_stamp_s)
     streams.append((command_ns, 4, COMMAND_TOPIC, schema.joint_state_batch(
         command_ns, names, effort=run.command_torque)))
-    if run.gravity_estimate is not None:
+    if run.gravity_estimate is not None and run.gravity_stamp_s is not None:
         gravity_ns = _ns(run.gravity_stamp_s)
         streams.append((gravity_ns, 5, GRAVITY_TOPIC, [
             schema.serialize(schema.vector3_stamped(t, g, "pa10_base"))
