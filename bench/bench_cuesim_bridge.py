@@ -57,7 +57,7 @@ def main():
     rows = []
     for name in ("sin_r2p0", "sin2_s20", "sea_all_2"):
         trajectory = make_platform_trajectory(name, duration=1e6, seed=0)
-        target = per_call_us(lambda: trajectory.sample(7.3))
+        target = per_call_us(lambda trajectory=trajectory: trajectory.sample(7.3))
         floor = per_call_us(_bare_sines(trajectory))
         rows.append([f"trajectory {name}.sample(t) ({trajectory.amplitude.size} sinusoids)", f"{target:.2f}",
                      f"numpy sin + dot of the same sinusoids: {floor:.2f}", f"{target / floor:.1f}"])

@@ -125,7 +125,8 @@ def main():
     write_table("graph", "The ROS graph: lockstep speed, real-time deadlines, latency",
                 ["measure", "value", "baseline", "baseline value", "target"], rows,
                 f"{CONFIG.name}, {DURATION:g} s per run, {REPEATS} runs per mode. In real time `pa10 experiment` runs "
-                "the sim and the controller SCHED_FIFO (priority 10) where permitted (here: root). The real-time rows come from "
+                "the sim and the controller SCHED_FIFO (priority 10) where permitted (here: root). "
+                "The real-time rows come from "
                 "pa10_sim's counters (its log): deadline_misses = late_answers (a state answered more than one "
                 "period after it went out, or never) + overruns (a tick a whole period late).")
 

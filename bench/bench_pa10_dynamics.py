@@ -54,7 +54,8 @@ def main():
         rows.append([label, f"{t:.2f}", f"{t / floor:.2f}", f"{trace_time / t:.0f}x" if trace_time else ""])
     write_table("pa10_dynamics", "pa10_dynamics: per-call time (us)",
                 ["call", "us per call", "ratio to its rnea floor", "speed-up over trace formulation"], rows,
-                "Targets: moving-base inverse_dynamics <= 3x the free-flyer rnea floor; >= 100x faster than the trace formulation. "
+                "Targets: moving-base inverse_dynamics <= 3x the free-flyer rnea floor; "
+          ">= 100x faster than the trace formulation. "
                 "Floors and calls measured in the same run (best of 7 repeats).")
 
 

@@ -93,7 +93,8 @@ def main():
     rows = [["rclpy SingleThreadedExecutor (baseline)", f"{results['stock']:.0f}", "1.00"],
             ["pa10_ros.LeanExecutor", f"{results['lean']:.0f}", f"{results['stock'] / results['lean']:.2f}"],
             ["bare wait + take loop (floor)", f"{results['bare']:.0f}", f"{results['stock'] / results['bare']:.2f}"]]
-    write_table("pa10_ros", "pa10_ros: CPU per received message", ["executor", "us CPU per message", "x less than stock"],
+    write_table("pa10_ros", "pa10_ros: CPU per received message",
+                ["executor", "us CPU per message", "x less than stock"],
                 rows, f"{MESSAGES} JointState messages at 500 Hz from another process; the subscriber node has "
                 "3 subscriptions, 3 publishers and a timer (a graph node's shape).")
 

@@ -30,7 +30,8 @@ def per_call_us(fn, *, repeat: int = 7, min_time: float = 0.05) -> float:
 
 def write_table(name: str, title: str, header: list[str], rows: list[list], notes: str = "") -> Path:
     RESULTS.mkdir(exist_ok=True)
-    lines = [f"# {title}", "", f"Machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+    machine = platform.processor() or platform.machine()
+    lines = [f"# {title}", "", f"Machine: {machine}, Python {platform.python_version()}, "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}", ""]
     lines.append("| " + " | ".join(header) + " |")
     lines.append("|" + "---|" * len(header))

@@ -136,7 +136,7 @@ def test_quick_report_has_every_claim_with_numbers(quick_report):
     assert len(table) == len(claim_keys())
     claims = evaluate_claims(ReportInputs([], {}, 1.0, 0))  # for the statements, in order
     for row, claim in zip(table, claims):
-        number, source, statement, thesis, measured, verdict, why = row
+        _number, source, statement, _thesis, measured, verdict, why = row
         assert source == claim.source and statement == claim.statement.replace("|", "/")
         assert verdict.strip("*") in VERDICTS
         if claim.key in NOT_COMPUTABLE:

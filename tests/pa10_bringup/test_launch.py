@@ -54,7 +54,8 @@ def test_a_node_gets_its_niceness_and_the_loop_its_fifo_priority_where_permitted
 
     group = ProcessGroup([], tmp_path)
     report = "import os, sys; print(os.nice(0), os.sched_getscheduler(0), flush=True)"
-    specs = [NodeSpec("low", "os:getpid", ros=False, nice=5), NodeSpec("loop", "os:getpid", ros=False, fifo_priority=10),
+    specs = [NodeSpec("low", "os:getpid", ros=False, nice=5),
+             NodeSpec("loop", "os:getpid", ros=False, fifo_priority=10),
              NodeSpec("refused", "os:getpid", ros=False, fifo_priority=1000)]   # beyond SCHED_FIFO's 1..99
     for spec in specs:
         spec.command = lambda params_file, code=report: [sys.executable, "-c", code]

@@ -71,7 +71,7 @@ def test_bad_input_names_the_argument(call, name):
 def _reference_from_cuesim(pose, rate, acc, offset_x):
     """from_cuesim as the matrix products it is defined by (R = Rz Ry Rx, w = yaw' ez + Rz (pitch' ey
     + Ry roll' ex), dw by the product rule) and the rigid-body offset of from_platform."""
-    (x, y, z, roll, pitch, yaw), (dr, dp, dy), (ddr, ddp, ddy) = pose, rate[3:], acc[3:]
+    (_x, _y, _z, roll, pitch, yaw), (dr, dp, dy), (ddr, ddp, ddy) = pose, rate[3:], acc[3:]
     def rz(a): return np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
     def ry(a): return np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
     def rx(a): return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])

@@ -188,7 +188,7 @@ def test_the_saved_table_loads_with_reached_velocities_and_samples(protocol, tmp
 
 
 def test_bags_round_trip_to_the_same_point(protocol, tmp_path):
-    _, runs, points = protocol
+    _, runs, _points = protocol
     write_bag(tmp_path / "run", runs[2], {"seed": 3})
     back = run_from_bag(tmp_path / "run")
     assert back.joint == runs[2].joint and back.commanded_velocity_rad_s == runs[2].commanded_velocity_rad_s

@@ -68,8 +68,10 @@ def test_a_campaign_writes_results_tables_plots_and_bags_that_analyze_to_the_sam
 
 def test_one_process_and_two_give_the_same_rows():
     configs = make_matrix(["PD", "S-L_FULL_s_acc"], ["sin_r0p2"], ["ssine"], 0.5, 4)
-    one, two = rows_of(run_campaign(configs, jobs=1, progress=False)), rows_of(run_campaign(configs, jobs=2, progress=False))
-    assert [(r.controller, r.joint, r.wmise, r.wmcnr) for r in one] == [(r.controller, r.joint, r.wmise, r.wmcnr) for r in two]
+    one = rows_of(run_campaign(configs, jobs=1, progress=False))
+    two = rows_of(run_campaign(configs, jobs=2, progress=False))
+    assert ([(r.controller, r.joint, r.wmise, r.wmcnr) for r in one]
+            == [(r.controller, r.joint, r.wmise, r.wmcnr) for r in two])
 
 
 def test_a_dask_cluster_on_loopback_runs_the_same_campaign():

@@ -62,7 +62,7 @@ def test_filter_order_and_attenuation_meet_section_5_2():
     sos = metrics.torque_filter_sos()
     _, poles, _ = signal.sos2zpk(sos)
     assert np.count_nonzero(np.abs(poles) > 1e-12) == 9  # 9th order (sos2zpk pads a pole at 0)
-    freq, response = signal.sosfreqz(sos, worN=[0.1, 15.0, 30.0, 60.0], fs=FS)
+    _freq, response = signal.sosfreqz(sos, worN=[0.1, 15.0, 30.0, 60.0], fs=FS)
     gain_db = 20 * np.log10(np.abs(response))
     assert gain_db[0] == pytest.approx(0.0, abs=1e-6)
     assert gain_db[1] >= -3.0            # pass band [0, 15] Hz within 3 dB

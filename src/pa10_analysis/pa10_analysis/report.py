@@ -15,6 +15,7 @@ the same sum of WMCNR (eq. 5.23). Verdicts: "reproduced", "partly", "not reprodu
 """
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -345,7 +346,7 @@ def _ordering(r: _Results):
         result = r.model_eval(*case)
         sums = {v: sum(result.value(v, j) for j in BASE_JOINTS) for v in expected}
         order = sorted(expected, key=sums.get)
-        hits += sum(sums[a] < sums[b] for a, b in zip(expected, expected[1:]))
+        hits += sum(sums[a] < sums[b] for a, b in itertools.pairwise(expected))
         total += len(expected) - 1
         parts.append(f"{case[1]}/{case[0]}: " + " < ".join(order))
     return ("; ".join(parts), count_verdict(hits, total),
@@ -591,7 +592,7 @@ def _convergence(r: _Results):
     duration = min(float(c["duration_s"]), r.inputs.duration_s)
     g_true = np.array([0.0, 0.0, -float(c["gravity_mps2"])])
     times, parts = {}, []
-    for arm, thesis_s in c["thesis_s"].items():
+    for arm in c["thesis_s"]:
         config = ExperimentConfig(controller=c["controller"], arm=arm, platform="zero", duration_s=duration,
                                   seed=r.inputs.seed,
                                   controller_params=(("adaptation_start_mps2", tuple(c["wrong_start_mps2"])),))

@@ -187,7 +187,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         if not wait_until(lambda: ready.exists() or group.dead(), startup_timeout_s) or not ready.exists():
             dead = group.dead()
             raise ExperimentError(f"the graph did not come up within {startup_timeout_s} s"
-                                  + "".join(f"\n{name} exited {code}:\n{group.log_tail(name)}" for name, code in dead.items()))
+                                  + "".join(f"\n{name} exited {code}:\n{group.log_tail(name)}"
+                                            for name, code in dead.items()))
         unmatched = json.loads(ready.read_text()).get("unmatched")
         if unmatched:
             problems.append(f"the recorder never saw a publisher of {unmatched}")

@@ -157,7 +157,7 @@ class Recorder:
         m = self.plant.measure()
         mode = self._rows[0][4].mode if self._rows else "velocity"
         last = ArmCommand(mode, np.zeros(6))
-        rows = self._rows + [(self.plant.time, m.position, m.velocity, m.effort, last)]
+        rows = [*self._rows, (self.plant.time, m.position, m.velocity, m.effort, last)]
         self.recording = False
         self._rows = []
         values = np.array([row[4].value for row in rows])

@@ -40,7 +40,7 @@ def thesis_grid(joint: str) -> np.ndarray:
     """The positive velocities [rad/s] of the thesis' grid for ``joint`` (4.3.2 footnote 3),
     increasing; the protocol runs each with both signs."""
     s = settings()["friction"]
-    ranges = list(s["grid_common_rad_s"]) + [s["grid_high_rad_s"][JOINT_NAMES[joint_index(joint)]]]
+    ranges = [*s["grid_common_rad_s"], s["grid_high_rad_s"][JOINT_NAMES[joint_index(joint)]]]
     values = []
     for first, last, step in ranges:
         count = int(round((last - first) / step)) + 1

@@ -183,7 +183,7 @@ def fit_classes(runs: Sequence[StepRun], model: PA10Model) -> list[ClassFit]:
             continue
         scale = float(max(reference[joint_index(joints[0])], 1e-6))
         lo, hi = (float(x) * scale for x in s["search_scale"])
-        result = minimize_scalar(lambda x: _cost(members, model, x), bounds=(lo, hi), method="bounded",
+        result = minimize_scalar(lambda x, members=members: _cost(members, model, x), bounds=(lo, hi), method="bounded",
                                  options={"xatol": s["relative_tolerance"] * scale})
         if not result.success:
             raise IdentifyError(f"class {joints}: the fit did not converge: {result.message}")

@@ -27,7 +27,8 @@ def _names(text: str, all_names, kind: str, valid) -> list[str]:
         raise ExperimentError(f"--{kind}: empty list")
     bad = [n for n in names if not valid(n)]
     if bad:
-        raise ExperimentError(f"--{kind}: unknown {', '.join(map(repr, bad))}; valid: {', '.join(all_names)} (or 'all')")
+        raise ExperimentError(f"--{kind}: unknown {', '.join(map(repr, bad))}; "
+                              f"valid: {', '.join(all_names)} (or 'all')")
     return names
 
 
@@ -91,8 +92,10 @@ def _campaign(args) -> int:
 
 
 def register(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--controllers", default="all", help="comma-separated law names, or 'all' (Table 8.1 + PA10_vel)")
-    parser.add_argument("--platforms", default="all", help="comma-separated platform trajectories, or 'all' (Appendix E)")
+    parser.add_argument("--controllers", default="all",
+                        help="comma-separated law names, or 'all' (Table 8.1 + PA10_vel)")
+    parser.add_argument("--platforms", default="all",
+                        help="comma-separated platform trajectories, or 'all' (Appendix E)")
     parser.add_argument("--arms", default="all", help="comma-separated arm trajectories, or 'all' (sine, ssine)")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
     parser.add_argument("--seed", type=int, default=0)

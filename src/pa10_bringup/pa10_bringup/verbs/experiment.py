@@ -41,7 +41,8 @@ def _experiment(args) -> int:
 
 def _add_config_arguments(parser) -> None:
     parser.add_argument("--controller", default="grv_frc_PD", help="control law (thesis name or alias)")
-    parser.add_argument("--arm", default="sine", help="arm reference trajectory (ssine, sine, sstep, dstep, asinestep, hold)")
+    parser.add_argument("--arm", default="sine",
+                        help="arm reference trajectory (ssine, sine, sstep, dstep, asinestep, hold)")
     parser.add_argument("--arm-joint", default="E1", help="stepping joint of asinestep")
     parser.add_argument("--platform", default="zero", help="platform disturbance trajectory")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
