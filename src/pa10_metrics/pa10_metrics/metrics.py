@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from . import zero_phase
 from .errors import MetricsError
 
 
@@ -91,34 +92,48 @@ def torque_filter_sos(sample_rate_hz: float | None = None) -> np.ndarray:
     """Second-order sections of the section 5.2 torque low-pass at `sample_rate_hz` (default 500).
 
     scipy.signal.buttord(15, 30, 3, 50, fs) gives the lowest Butterworth order meeting the spec;
-    at 500 Hz it must be the thesis' 9 (data file `expected_order`), checked here.
+    at 500 Hz it must be the thesis' 9 (data file `expected_order`). At the data file's sample
+    rate the design is read from the data file (`sos_at_sample_rate`, equal to the design bit for
+    bit, tested), so the analysis does not import scipy.signal; any other rate is designed here.
     """
-    from scipy import signal  # scipy.signal takes ~0.5 s to import: only when a metric needs it
-
     spec = settings()["butterworth"]
     fs = float(settings()["sample_rate_hz"] if sample_rate_hz is None else sample_rate_hz)
     if not fs > 2 * spec["stopband_edge_hz"]:
         raise MetricsError(f"sample_rate_hz must exceed {2 * spec['stopband_edge_hz']} Hz, got {fs}")
+    if fs == settings()["sample_rate_hz"]:
+        sos = np.array(spec["sos_at_sample_rate"], dtype=np.float64)
+        if sos.shape != (-(-spec["expected_order"] // 2), 6):
+            raise MetricsError(f"data file sos_at_sample_rate has shape {sos.shape}, section 5.2's order "
+                               f"{spec['expected_order']} needs ({-(-spec['expected_order'] // 2)}, 6)")
+    else:
+        sos = design_torque_filter(fs)
+    sos.setflags(write=False)
+    return sos
+
+
+def design_torque_filter(sample_rate_hz: float) -> np.ndarray:
+    """The section 5.2 Butterworth design at `sample_rate_hz` with scipy.signal (buttord, butter)."""
+    from scipy import signal  # ~1 s to import: only for a rate the data file does not hold
+
+    spec = settings()["butterworth"]
+    fs = float(sample_rate_hz)
     order, natural = signal.buttord(spec["passband_edge_hz"], spec["stopband_edge_hz"],
                                     spec["passband_ripple_db"], spec["stopband_attenuation_db"],
                                     fs=fs)
     if fs == settings()["sample_rate_hz"] and order != spec["expected_order"]:
         raise MetricsError(f"buttord gives order {order}, section 5.2 says {spec['expected_order']}")
-    sos = signal.butter(order, natural, btype="low", output="sos", fs=fs)
-    sos.setflags(write=False)
-    return np.asarray(sos)
+    return np.asarray(signal.butter(order, natural, btype="low", output="sos", fs=fs))
 
 
 def filter_torque(u: npt.ArrayLike, sample_rate_hz: float | None = None) -> np.ndarray:
-    """u_f: the zero-phase (forward-backward) section 5.2 low-pass of u (N,) or (N, joints)."""
+    """u_f: the zero-phase (forward-backward) section 5.2 low-pass of u (N,) or (N, joints)
+    (scipy.signal.sosfiltfilt's operations, zero_phase.sosfiltfilt)."""
     u = _as_signal("u", u)
     sos = torque_filter_sos(sample_rate_hz)
     pad = 3 * (2 * len(sos) + 1)  # scipy's default sosfiltfilt padding
     if u.shape[0] <= pad:
         raise MetricsError(f"u has {u.shape[0]} samples: the zero-phase filter needs more than {pad}")
-    from scipy import signal
-
-    return np.asarray(signal.sosfiltfilt(np.array(sos), u, axis=0))  # scipy wants a writable copy
+    return zero_phase.sosfiltfilt(np.array(sos), u)
 
 
 def check_uniform(t_s: npt.ArrayLike, sample_rate_hz: float | None = None) -> None:
