@@ -9,21 +9,10 @@ The library never imports rclpy; the node is pa10_controllers.node.
 from .config import ControllerConfig, load_data
 from .errors import ControllerError
 from .gravity import GRAVITY_SOURCES
-from .laws import (
-                   FEEDBACKS,
-                   MODEL_STATES,
-                   MODELS,
-                   Controller,
-                   ControllerState,
-                   ControlResult,
-                   LawSpec,
-                   aliases,
-                   canonical_name,
-                   controller_names,
-                   make_controller,
-                   spec,
-)
+from .laws import Controller, ControllerState, ControlResult
+from .registry import make, make_controller, names
 from .safety import SAFE_COMMANDS, safe_torque
+from .specs import FEEDBACKS, MODEL_STATES, MODELS, LawSpec, aliases, canonical_name, controller_names, spec
 from .switching import LawSwitch
 from .trajectories import Trajectory, make_trajectory, trajectory_names
 from .velocity_filter import VelocityFilter
@@ -47,8 +36,10 @@ __all__ = [
                    "canonical_name",
                    "controller_names",
                    "load_data",
+                   "make",
                    "make_controller",
                    "make_trajectory",
+                   "names",
                    "safe_torque",
                    "spec",
                    "trajectory_names",

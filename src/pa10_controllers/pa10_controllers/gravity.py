@@ -1,25 +1,40 @@
 """Gravity sources of chapter 8: the gravity vector (arm base frame, m/s^2) a law uses.
 
 The arm base frame is the platform frame moved by rX along x (eq. 7.33), so its axes are the
-platform axes: a base-frame vector equals the platform-frame vector.
+platform axes: a base-frame vector equals the platform-frame vector. Each source is built once
+with the law; `value(specific_force, roll_pitch)` is its per-cycle term.
 """
+from __future__ import annotations
+
 import math
+from typing import Any, Protocol
 
 import numpy as np
 
 from .errors import ControllerError
+from .specs import GravityKind, Need
+from .terms import Vec
+
+
+class GravitySource(Protocol):
+    """value(specific force (3,) m/s^2 platform frame | None, (roll, pitch) rad | None) -> g (3,)."""
+
+    name: GravityKind
+    needs: Need | None
+
+    def value(self, specific_force: Any, roll_pitch: Any) -> Vec: ...
 
 
 class ConstantGravity:
     """Fixed-base gravity (0, 0, -g) (chapter 5 laws, Table 8.1 'constant')."""
 
-    name = "constant"
-    needs = None
+    name: GravityKind = "constant"
+    needs: Need | None = None
 
-    def __init__(self, g_mps2):
-        self.vector = np.array([0.0, 0.0, -g_mps2])
+    def __init__(self, g_mps2: float):
+        self.vector: Vec = np.array([0.0, 0.0, -g_mps2])
 
-    def value(self, specific_force, roll_pitch):
+    def value(self, specific_force: Any, roll_pitch: Any) -> Vec:
         return self.vector
 
 
@@ -29,13 +44,13 @@ class RollPitchGravity:
     g_base = (Rot(Y, beta) Rot(X, alpha))^T (0, 0, -g) = g (sin b, -sin a cos b, -cos a cos b).
     """
 
-    name = "roll_pitch"
-    needs = "roll_pitch"
+    name: GravityKind = "roll_pitch"
+    needs: Need | None = "roll_pitch"
 
-    def __init__(self, g_mps2):
+    def __init__(self, g_mps2: float):
         self.g = g_mps2
 
-    def value(self, specific_force, roll_pitch):
+    def value(self, specific_force: Any, roll_pitch: Any) -> Vec:
         # Python floats: g * (each element), the operations of g * np.array([...]) without two
         # numpy calls on 3 elements
         roll, pitch = roll_pitch.tolist() if type(roll_pitch) is np.ndarray else (roll_pitch[0], roll_pitch[1])
@@ -48,11 +63,12 @@ class AccelerometerGravity:
     (platform frame, m/s^2; (0, 0, +g) at rest on a level base), so the gravity the arm must
     hold is -f (which also contains the platform centre's own acceleration, section 8.2)."""
 
-    name = "accelerometer"
-    needs = "specific_force"
+    name: GravityKind = "accelerometer"
+    needs: Need | None = "specific_force"
 
-    def value(self, specific_force, roll_pitch):
-        return -specific_force
+    def value(self, specific_force: Any, roll_pitch: Any) -> Vec:
+        result: Vec = -specific_force
+        return result
 
 
 class AdaptiveGravity:
@@ -63,21 +79,21 @@ class AdaptiveGravity:
     err the adaptation error of the feedback law.
     """
 
-    name = "adaptive"
-    needs = None
+    name: GravityKind = "adaptive"
+    needs: Need | None = None
 
-    def __init__(self, start_mps2, gain_motor, gear_ratio):
-        self.start = np.array(start_mps2, dtype=float)
-        self.estimate = self.start.copy()
-        self._gain_joint = np.asarray(gain_motor, dtype=float) / gear_ratio
+    def __init__(self, start_mps2: Any, gain_motor: Any, gear_ratio: float):
+        self.start: Vec = np.array(start_mps2, dtype=float)
+        self.estimate: Vec = self.start.copy()
+        self._gain_joint: Vec = np.asarray(gain_motor, dtype=float) / gear_ratio
 
-    def reset(self, start_mps2=None):
+    def reset(self, start_mps2: Any = None) -> None:
         self.estimate = (self.start if start_mps2 is None else np.asarray(start_mps2, float)).copy()
 
-    def value(self, specific_force, roll_pitch):
+    def value(self, specific_force: Any, roll_pitch: Any) -> Vec:
         return self.estimate
 
-    def update(self, gravity_matrix, adaptation_error, dt_s):
+    def update(self, gravity_matrix: Vec, adaptation_error: Vec, dt_s: float) -> None:
         """One update step; gravity_matrix (6, 3) joint N m per m/s^2, error (6,), dt [s]."""
         estimate = self.estimate - (self._gain_joint * dt_s) * (gravity_matrix.T @ adaptation_error)
         if not math.isfinite(sum(estimate.tolist())):   # keep the last good estimate
@@ -85,10 +101,11 @@ class AdaptiveGravity:
         self.estimate = estimate
 
 
-GRAVITY_SOURCES = ("constant", "roll_pitch", "accelerometer", "adaptive")
+GRAVITY_SOURCES: tuple[GravityKind, ...] = ("constant", "roll_pitch", "accelerometer", "adaptive")
 
 
-def make_gravity_source(kind, g_mps2, start_mps2, gain_motor, gear_ratio):
+def make_gravity_source(kind: str, g_mps2: float, start_mps2: Any, gain_motor: Any,
+                        gear_ratio: float) -> GravitySource:
     """Build a gravity source by kind (one of GRAVITY_SOURCES)."""
     if kind == "constant":
         return ConstantGravity(g_mps2)

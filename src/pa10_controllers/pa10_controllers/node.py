@@ -36,9 +36,11 @@ from pa10_ros import RECORDED_QOS_DEPTH, spin
 
 from .config import MAX_FILTER_LENGTH, VELOCITY_FILTERS, ControllerConfig, load_data
 from .errors import ControllerError
-from .laws import canonical_name, controller_names, default_model, make_controller
-from .laws import spec as law_spec
+from .laws import default_model
+from .registry import make_controller
 from .safety import SAFE_COMMANDS, safe_torque
+from .specs import canonical_name, controller_names
+from .specs import spec as law_spec
 from .switching import LawSwitch
 from .trajectories import JOINT_NAMES, make_trajectory, trajectory_names
 
