@@ -1,12 +1,17 @@
 """Small input checks shared by the library modules (fast paths: they run every 2 ms cycle)."""
+from __future__ import annotations
+
 import math
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from .errors import ControllerError
 
 
-def vector(name, value, size, *, positive=False, nonnegative=False):
+def vector(name: str, value: Any, size: int, *, positive: bool = False,
+           nonnegative: bool = False) -> npt.NDArray[np.float64]:
     """Return `value` as a float (size,) array, or raise ControllerError naming `name`."""
     try:
         array = np.array(value, dtype=float).reshape(-1)
@@ -23,7 +28,7 @@ def vector(name, value, size, *, positive=False, nonnegative=False):
     return array
 
 
-def scalar(name, value, *, minimum=None, maximum=None):
+def scalar(name: str, value: Any, *, minimum: float | None = None, maximum: float | None = None) -> float:
     """Return `value` as a finite float within [minimum, maximum], or raise ControllerError."""
     try:
         number = float(value)
@@ -38,7 +43,7 @@ def scalar(name, value, *, minimum=None, maximum=None):
     return number
 
 
-def state(name, value, size):
+def state(name: str, value: Any, size: int) -> npt.NDArray[np.float64]:
     """Per-cycle check of a measured vector: float (size,) and finite (no copy when possible)."""
     if type(value) is not np.ndarray or value.dtype != np.float64:
         try:
@@ -51,5 +56,6 @@ def state(name, value, size):
     # several times cheaper than np.isfinite(...).all() on 6 elements
     if not math.isfinite(sum(value.tolist())):
         raise ControllerError(f"{name}: non-finite value in {value.tolist()}")
-    return value
+    result: npt.NDArray[np.float64] = value
+    return result
 

@@ -5,11 +5,15 @@ Table 5.4 in acceleration units); `Controller` converts them to the joint scale 
 ratio of pa10_dynamics. Rated torques and velocities are not here: they come from
 `model.params` (pa10_dynamics is their one source of truth).
 """
+from __future__ import annotations
+
 import dataclasses
 import functools
 from importlib import resources
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import yaml
 
 from . import _checks
@@ -20,10 +24,11 @@ MAX_FILTER_LENGTH = 20  # the C code's temp_buf[20] (Appendix D)
 
 
 @functools.lru_cache(maxsize=1)
-def load_data():
+def load_data() -> dict[str, Any]:
     """The parsed data/controllers.yaml (cached; treat as read-only)."""
     text = resources.files(__package__).joinpath("data/controllers.yaml").read_text()
-    return yaml.safe_load(text)
+    data: dict[str, Any] = yaml.safe_load(text)
+    return data
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,35 +39,35 @@ class ControllerConfig:
     of the model (Appendix D saturation); `adaptation_start_mps2` None means (0, 0, -g).
     """
 
-    kp_motor: np.ndarray
-    ki_motor: np.ndarray
-    kd_motor: np.ndarray
+    kp_motor: npt.NDArray[np.float64]
+    ki_motor: npt.NDArray[np.float64]
+    kd_motor: npt.NDArray[np.float64]
     anti_windup: bool
     antiwindup_velocity_zone: float
-    sliding_lambda: np.ndarray
-    sliding_phi: np.ndarray
-    sliding_k_motor: np.ndarray
-    lin_kp: np.ndarray
-    lin_kd: np.ndarray
-    adaptation_gain_motor: np.ndarray
-    adaptation_start_mps2: object
+    sliding_lambda: npt.NDArray[np.float64]
+    sliding_phi: npt.NDArray[np.float64]
+    sliding_k_motor: npt.NDArray[np.float64]
+    lin_kp: npt.NDArray[np.float64]
+    lin_kd: npt.NDArray[np.float64]
+    adaptation_gain_motor: npt.NDArray[np.float64]
+    adaptation_start_mps2: npt.NDArray[np.float64] | None
     skip_adaptation_when_saturated: bool
     velocity_filter: str
     velocity_filter_length: int
     pushback: bool
-    pushback_upper_rad: np.ndarray
-    pushback_lower_rad: np.ndarray
+    pushback_upper_rad: npt.NDArray[np.float64]
+    pushback_lower_rad: npt.NDArray[np.float64]
     velocity_limit_scale: float
-    torque_limit_nm: object
+    torque_limit_nm: npt.NDArray[np.float64] | None
     control_period_s: float
 
     @classmethod
-    def names(cls):
+    def names(cls) -> tuple[str, ...]:
         """The accepted parameter names (keyword arguments of `make_controller`)."""
         return tuple(field.name for field in dataclasses.fields(cls))
 
     @classmethod
-    def defaults(cls):
+    def defaults(cls) -> ControllerConfig:
         """The thesis values, from the data file."""
         d = load_data()
         return cls.create(
@@ -83,7 +88,7 @@ class ControllerConfig:
             torque_limit_nm=None, control_period_s=d["control_period_s"])
 
     @classmethod
-    def create(cls, **values):
+    def create(cls, **values: Any) -> ControllerConfig:
         """Validate every field (shape, finiteness, range) and build the config."""
         v = dict(values)
         pos6 = ("kp_motor", "kd_motor", "sliding_lambda", "sliding_phi", "sliding_k_motor",
@@ -126,7 +131,7 @@ class ControllerConfig:
                 array_value.setflags(write=False)
         return cls(**v)
 
-    def replace(self, **overrides):
+    def replace(self, **overrides: Any) -> ControllerConfig:
         """A new validated config with some fields changed; unknown names raise."""
         unknown = sorted(set(overrides) - set(self.names()))
         if unknown:

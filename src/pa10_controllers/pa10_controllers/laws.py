@@ -330,7 +330,7 @@ class Controller:
         self._t_prev = t
         self._last_gravity = g
         # ControlResult(...) without the generated __new__'s argument handling (as its _make does)
-        return _new_tuple(ControlResult, (u, None, q_d, qd_d, qdd_d, g.copy(), saturated, updated,  # type: ignore[arg-type]
+        return _new_tuple(ControlResult, (u, None, q_d, qd_d, qdd_d, g.copy(), saturated, updated,
                                           self.name))
 
     def _velocity_cycle(self, t: float, q_d: Vec, qd_d: Vec, qdd_d: Vec, g: Vec) -> ControlResult:

@@ -7,9 +7,13 @@ For t < 0 the trajectory holds its start. The gentle start (project choice, data
 (b = b' = b'' = 0 at t = 0, b = 1 from ramp_time_s on), so the commanded torque does not step
 at t = 0; ramp_time_s = 0 gives the pure thesis equations.
 """
+from __future__ import annotations
+
 import math
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from pa10_dynamics import JOINT_NAMES  # ('S1', 'S2', 'E1', 'E2', 'W1', 'W2'), one source of truth
 
@@ -17,8 +21,10 @@ from . import _checks
 from .config import load_data
 from .errors import ControllerError
 
+Vec = npt.NDArray[np.float64]
 
-def _joint_index(joint):
+
+def _joint_index(joint: object) -> int:
     if isinstance(joint, str):
         if joint not in JOINT_NAMES:
             raise ControllerError(f"joint: unknown {joint!r}; valid: {', '.join(JOINT_NAMES)}")
@@ -35,7 +41,8 @@ class Trajectory:
     is a step joint; every joint is offset by q0_i [rad].
     """
 
-    def __init__(self, name, range_rad, omega_radps, delay_s, step_mask, q0_rad, ramp_time_s):
+    def __init__(self, name: str, range_rad: Vec, omega_radps: Vec, delay_s: Vec, step_mask: npt.NDArray[np.bool_],
+                 q0_rad: Vec, ramp_time_s: float):
         self.name = name
         self.range_rad = range_rad
         self.omega_radps = omega_radps
@@ -57,7 +64,7 @@ class Trajectory:
         self._step_range = np.where(step_mask, range_rad, 0.0)
         self._zero = np.zeros(6)
 
-    def sample(self, t):
+    def sample(self, t: float) -> tuple[Vec, Vec, Vec]:
         """(q_d [rad], qd_d [rad/s], qdd_d [rad/s^2]) at time t [s] (eqs. 5.24-5.28)."""
         t = float(t)
         if not math.isfinite(t):
@@ -86,7 +93,7 @@ class Trajectory:
         return q, qd, qdd
 
 
-def _masks(name, joint):
+def _masks(name: str, joint: object) -> npt.NDArray[np.bool_]:
     if name in ("ssine", "sine"):
         return np.zeros(6, dtype=bool)
     if name in ("sstep", "dstep"):
@@ -106,13 +113,13 @@ _DESCRIPTIONS = {
 }
 
 
-def trajectory_names():
+def trajectory_names() -> tuple[str, ...]:
     """Every registered trajectory name."""
     return tuple(_DESCRIPTIONS)
 
 
-def make_trajectory(name, *, joint=None, q0_rad=None, ramp_time_s=None, range_rad=None,
-                    period_s=None, delay_s=None):
+def make_trajectory(name: str, *, joint: object = None, q0_rad: Any = None, ramp_time_s: float | None = None,
+                    range_rad: Any = None, period_s: Any = None, delay_s: Any = None) -> Trajectory:
     """Build a reference trajectory by name (see `trajectory_names()`).
 
     joint: stepping joint of asinestep (name 'S1'..'W2' or index 0..5; default from the data

@@ -1,8 +1,13 @@
 """Velocity filter of Appendix D, used for the model terms only (the feedback uses raw qd)."""
+from __future__ import annotations
+
 import numpy as np
+import numpy.typing as npt
 
 from .config import MAX_FILTER_LENGTH, VELOCITY_FILTERS
 from .errors import ControllerError
+
+Vec = npt.NDArray[np.float64]
 
 
 class VelocityFilter:
@@ -13,7 +18,7 @@ class VelocityFilter:
     starting from the first measurement avoids a start-up dip of the model velocity).
     """
 
-    def __init__(self, kind="none", length=1):
+    def __init__(self, kind: str = "none", length: int = 1):
         if kind not in VELOCITY_FILTERS:
             raise ControllerError(f"velocity_filter: unknown {kind!r}; valid: {', '.join(VELOCITY_FILTERS)}")
         if isinstance(length, bool) or int(length) != length or not 1 <= length <= MAX_FILTER_LENGTH:
@@ -23,20 +28,20 @@ class VelocityFilter:
         self._filtering = kind != "none" and self.length > 1
         self.reset()
 
-    def reset(self):
-        self._buffer = None   # (length, 6) rad/s, only when filtering
+    def reset(self) -> None:
+        self._buffer: Vec | None = None   # (length, 6) rad/s, only when filtering
         self._count = 0
-        self._last = None     # newest raw sample (6,) rad/s
+        self._last: Vec | None = None     # newest raw sample (6,) rad/s
 
     @property
-    def samples(self):
+    def samples(self) -> Vec | None:
         """Copy of the stored samples (length, 6) rad/s, oldest slot first in ring order; None
         before the first sample."""
         if self._buffer is not None:
             return self._buffer.copy()
         return None if self._last is None else self._last.reshape(1, 6).copy()
 
-    def copy_from(self, other):
+    def copy_from(self, other: VelocityFilter) -> None:
         """Take over another filter's samples (same length: all of them; else its newest one)."""
         self.reset()
         if other._last is None:
@@ -44,14 +49,14 @@ class VelocityFilter:
         self._last = other._last.copy()
         if not self._filtering:
             return
-        if other._filtering and other.length == self.length:
+        if other._filtering and other.length == self.length and other._buffer is not None:
             self._buffer = other._buffer.copy()
             self._count = other._count
         else:
             self._buffer = np.tile(other._last, (self.length, 1))
             self._count = 0
 
-    def push(self, qd_radps):
+    def push(self, qd_radps: Vec) -> Vec:
         """Store one raw velocity (6,) [rad/s] and return the filtered velocity [rad/s]."""
         self._last = qd_radps.copy()
         if not self._filtering:
@@ -62,10 +67,12 @@ class VelocityFilter:
             self._buffer[self._count % self.length] = qd_radps
         self._count += 1
         if self.kind == "mean":
-            return self._buffer.mean(axis=0)
+            mean: Vec = self._buffer.mean(axis=0)
+            return mean
         ordered = np.sort(self._buffer, axis=0)
         half = self.length // 2
-        median = ordered[half] if self.length % 2 else 0.5 * (ordered[half - 1] + ordered[half])
+        median: Vec = ordered[half] if self.length % 2 else 0.5 * (ordered[half - 1] + ordered[half])
         if self.kind == "median":
             return median
-        return 0.5 * (self._buffer.mean(axis=0) + median)
+        both: Vec = 0.5 * (self._buffer.mean(axis=0) + median)
+        return both
