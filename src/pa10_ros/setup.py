@@ -11,7 +11,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=["setuptools"],
+    install_requires=["setuptools", "pa10_graph"],
     zip_safe=False,
     maintainer="PA10 moving-base project",
     maintainer_email="pa10@example.org",

@@ -1,0 +1,14 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pa10_graph</name>
+  <version>0.1.0</version>
+  <description>The graph contract of the PA10 moving-base workspace, pure Python (no rclpy): the topic table, QoS depth, stamp helpers, the /platform/motion layout and the parameter-schema machinery.</description>
+  <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>python3-yaml</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

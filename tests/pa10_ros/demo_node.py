@@ -1,0 +1,40 @@
+"""A tiny node for the pa10_ros tests: declares the schema demo_node.yaml, runs with run_node."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from rclpy.node import Node
+
+from pa10_graph import ParameterSchema
+from pa10_ros import declare_from_schema, run_node
+
+SCHEMA = ParameterSchema.load(Path(__file__).with_name("demo_node.yaml"))
+
+
+class DemoNode(Node):
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__("demo_node", **kwargs)
+        self.values = declare_from_schema(self, SCHEMA)
+        self.finished = False
+        self.exit_code = 0
+        self.ticks = 0
+        if self.values["ticks"]:
+            self.create_timer(0.01, self._tick)
+        self.get_logger().info("ready")
+
+    def _tick(self) -> None:
+        self.ticks += 1
+        if self.ticks >= self.values["ticks"]:
+            self.finished, self.exit_code = True, self.values["exit_code"]
+
+    def stop_summary(self) -> str:
+        return f"ticks {self.ticks}"
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(DemoNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
