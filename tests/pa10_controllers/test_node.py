@@ -174,7 +174,7 @@ def test_sim_time_imu_timeout_gives_the_safe_command(rig_factory, model):
     assert rig.spin_until(lambda: rig.commands, timeout=3.0)
     assert stamp_s(rig.commands[-1]) == 2.0
     np.testing.assert_allclose(rig.commands[-1].effort, model.gravity(Q0), atol=1e-9)   # gravity hold
-    assert "IMU" in rig.node._fault
+    assert "IMU" in rig.node.loop.fault
 
 
 def test_switching_through_the_parameter_service(rig_factory):
@@ -260,9 +260,9 @@ def test_watchdog_publishes_the_safe_command_when_states_stop(rig_factory, model
     assert rig.spin_until(lambda: rig.commands)
     assert rig.spin_until(lambda: len(rig.commands) >= 4, timeout=3.0)
     assert all(list(c.effort) == [0.0] * 6 for c in rig.commands[1:])
-    assert "no joint state" in rig.node._fault
+    assert "no joint state" in rig.node.loop.fault
     rig.publish_state(1.5, Q0)                     # states are back: the law runs again
-    assert rig.spin_until(lambda: rig.node._fault is None)
+    assert rig.spin_until(lambda: rig.node.loop.fault is None)
 
 
 @pytest.mark.parametrize("field", ["position", "velocity"])
@@ -277,7 +277,7 @@ def test_nan_input_gives_a_finite_safe_command(rig_factory, model, field):
     effort = np.array(rig.commands[1].effort)
     assert np.isfinite(effort).all() and stamp_s(rig.commands[1]) == 1.002
     np.testing.assert_allclose(effort, model.gravity(Q0), atol=1e-9)   # gravity hold at last finite q
-    assert "non-finite" in rig.node._fault
+    assert "non-finite" in rig.node.loop.fault
 
 
 def test_velocity_mode_fills_the_velocity_field(rig_factory):
@@ -293,7 +293,7 @@ def test_nan_imu_for_a_sensor_law_gives_the_safe_command(rig_factory, model):
     rig.publish_state(1.0, Q0)
     assert rig.spin_until(lambda: rig.commands)
     np.testing.assert_allclose(rig.commands[-1].effort, model.gravity(Q0), atol=1e-9)
-    assert "specific_force" in rig.node._fault
+    assert "specific_force" in rig.node.loop.fault
 
 
 def test_switch_from_a_sensor_law_keeps_using_the_imu_while_blending(rig_factory):
@@ -309,7 +309,7 @@ def test_switch_from_a_sensor_law_keeps_using_the_imu_while_blending(rig_factory
         assert len(rig.commands) == k         # waiting for the IMU sample of this stamp
         rig.publish_imu(t, (0.0, 0.0, 9.81), roll=0.1)
         assert rig.spin_until(lambda: len(rig.commands) == k + 1)
-    assert rig.node._fault is None and rig.node.controller.name == "PD"
+    assert rig.node.loop.fault is None and rig.node.controller.name == "PD"
 
 
 def test_a_re_sent_state_gets_the_same_answer(rig_factory):

@@ -193,7 +193,9 @@ class Controller:
         if np.any(limit > rated * (1.0 + 1e-9)):  # tolerance: 4.64 * 50 is not exactly 232.0
             raise ControllerError(f"torque_limit_nm {limit.tolist()} exceeds the rated joint torques "
                                   f"{rated.tolist()} of the model")
-        self.torque_limit_nm: Vec = np.array(limit, dtype=float)
+        # a limit within the tolerance of the rated torque is the rated torque (a parameter file
+        # writes 232.0 for 4.64 N m x 50)
+        self.torque_limit_nm: Vec = np.where(np.abs(limit - rated) <= rated * 1e-9, rated, limit)
         self.velocity_limit_radps: Vec = np.asarray(p.rated_velocity, dtype=float) * config.velocity_limit_scale
         self._g_level: Vec = np.array([0.0, 0.0, -float(p.gravity)])
         self._period = float(config.control_period_s)

@@ -59,7 +59,7 @@ if TYPE_CHECKING:
 IMU_PAIRINGS = ("auto", "stamp", "latest")
 IMU_BUFFER_SIZE = 500                   # IMU samples kept by stamp (1 s at 500 Hz)
 # Measurements beyond these are absurd (a broken sensor or message), not a state of the arm:
-# the largest joint range is +-255 deg (4.45 rad), the largest velocity limit ~3 rad/s, the
+# the largest joint range is +-255 deg (4.45 rad), the largest velocity limit ~9.6 rad/s, the
 # platform's accelerations a few m/s^2.
 MAX_POSITION_RAD = 2.0 * math.pi
 MAX_VELOCITY_RADPS = 30.0
