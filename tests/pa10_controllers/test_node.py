@@ -320,3 +320,35 @@ def test_a_re_sent_state_gets_the_same_answer(rig_factory):
     assert rig.spin_until(lambda: len(rig.commands) == 2)
     assert list(rig.commands[1].effort) == list(rig.commands[0].effort)
     assert stamp_s(rig.commands[1]) == 1.0
+
+
+def test_use_sim_time_is_read_only_at_run_time(rig_factory):
+    """Issue 14: a controller switched to sim time mid-run stamped its watchdog's safe commands
+    with wall time in a sim-time bag; use_sim_time is fixed at start-up."""
+    rig = rig_factory(use_sim_time=True)
+    results = rig.set(use_sim_time=False)
+    assert not results[0].successful and "read-only" in results[0].reason
+    assert rig.node.get_parameter("use_sim_time").value is True and rig.node.loop.settings.sim_time
+
+
+def test_a_refused_value_leaves_the_running_law_untouched(rig_factory):
+    rig = rig_factory(controller="PD")
+    rig.publish_state(1.0, Q0)
+    assert rig.spin_until(lambda: rig.commands)
+    law = rig.node.controller
+    for values in ({"adaptation_gain_motor": [1e300] * 3}, {"kp_motor": [1e300] * 6},
+                   {"controller": "PID", "velocity_limit_scale": 1e300}):
+        assert not rig.set(**values)[0].successful
+    rig.publish_state(1.002, Q0)
+    assert rig.spin_until(lambda: len(rig.commands) == 2)
+    assert rig.node.controller is law and rig.node.get_parameter("kp_motor").value[0] == 61.3
+
+
+def test_main_exits_zero_on_a_stop_and_two_on_a_bad_parameter(tmp_path):
+    import subprocess
+    import sys
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    kp_motr: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n")
+    done = subprocess.run([sys.executable, "-m", "pa10_controllers.node", "--ros-args", "--params-file", str(bad),
+                           "-r", f"__ns:=/pa10_exit_{os.getpid()}"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "kp_motr" in done.stderr and "Traceback" not in done.stderr

@@ -95,7 +95,7 @@ class ControllerNode(Node):
         super().__init__(parameters.NODE_NAME, **kwargs)
         self._model = default_model() if model is None else model
         self._values = declare_from_schema(self, parameters.schema())
-        self.loop = ControlLoop(parameters.settings(self._values), self._model, self._log)
+        self.loop = ControlLoop(parameters.settings(self._values, self._model), self._model, self._log)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._command_pub = self.create_publisher(JointState, "command", RECORDED_QOS_DEPTH)
         self._reference_pub = self.create_publisher(JointState, "reference", RECORDED_QOS_DEPTH)
@@ -129,7 +129,7 @@ class ControllerNode(Node):
         candidate = dict(self._values)
         candidate.update({p.name: p.value for p in changes if p.name in parameters.schema()})
         try:
-            settings = parameters.settings(candidate)
+            settings = parameters.settings(candidate, self._model)
             changed = {p.name for p in changes}
             if changed & (set(parameters.LAW_PARAMETERS) | {"controller"}):
                 self.loop.request_switch(settings.controller, settings.law_params)   # next cycle

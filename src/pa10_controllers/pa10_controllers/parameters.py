@@ -7,13 +7,17 @@ import functools
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pa10_graph import ParameterSchema, SchemaError
 
 from .config import ControllerConfig
 from .errors import ControllerError
 from .loop import LoopSettings
+from .registry import make_controller
+
+if TYPE_CHECKING:
+    from pa10_dynamics import PA10Model
 
 NODE_NAME = "pa10_controller"
 SCHEMA_PATH = Path(str(resources.files(__package__).joinpath("data/pa10_controller.yaml")))
@@ -37,12 +41,15 @@ def law_params(values: Mapping[str, Any]) -> dict[str, Any]:
     return {name: values[name] for name in LAW_PARAMETERS}
 
 
-def settings(values: Mapping[str, Any]) -> LoopSettings:
+def settings(values: Mapping[str, Any], model: PA10Model | None = None) -> LoopSettings:
     """The LoopSettings of parameter values (missing ones at their defaults); ControllerError
-    naming the parameter for a value the schema or the library refuses."""
+    naming the parameter for a value the schema or the library refuses (the law is built once
+    on `model`, default the thesis model, so that every check runs: e.g. limits vs rated torque)."""
     try:
         typed = schema().validate(values)
     except SchemaError as error:
         raise ControllerError(str(error)) from error
-    return LoopSettings(**{name: typed[name] for name in LOOP_PARAMETERS}, law_params=law_params(typed),
-                        sim_time=bool(typed["use_sim_time"])).validated()
+    result = LoopSettings(**{name: typed[name] for name in LOOP_PARAMETERS}, law_params=law_params(typed),
+                          sim_time=bool(typed["use_sim_time"])).validated()
+    make_controller(result.controller, model, None, **dict(result.law_params))
+    return result
