@@ -42,6 +42,8 @@ from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
 import numpy as np
 
+from pa10_dynamics import JOINT_NAMES
+
 from .config import ControllerConfig, load_data
 from .errors import ControllerError
 from .laws import Controller, ControlResult, default_model
@@ -51,7 +53,7 @@ from .specs import Need, canonical_name
 from .specs import spec as law_spec
 from .switching import LawSwitch
 from .terms import Vec
-from .trajectories import JOINT_NAMES, make_trajectory, trajectory_names
+from .trajectories import make_trajectory, trajectory_names
 
 if TYPE_CHECKING:
     from pa10_dynamics import PA10Model
@@ -116,7 +118,7 @@ class LoopSettings:
     def defaults(cls, **values: Any) -> LoopSettings:
         """The data file's defaults (trajectory joint, ramp, blend time) with `values` over them."""
         data = load_data()
-        base = {"trajectory_joint": str(data["trajectories"]["asinestep_joint"]),
+        base: dict[str, Any] = {"trajectory_joint": str(data["trajectories"]["asinestep_joint"]),
                 "ramp_time_s": float(data["trajectories"]["ramp_time_s"]),
                 "switch_blend_time_s": float(data["switching"]["blend_time_s"])}
         base.update(values)

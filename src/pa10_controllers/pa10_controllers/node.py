@@ -25,11 +25,13 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
 
+from pa10_dynamics import JOINT_NAMES
 from pa10_graph import RECORDED_QOS_DEPTH, SchemaError, set_stamp, stamp_to_ns
 from pa10_ros import declare_from_schema, run_node
 
@@ -38,7 +40,6 @@ from .errors import ControllerError
 from .laws import Controller, default_model
 from .loop import Command, ControlLoop
 from .terms import Vec
-from .trajectories import JOINT_NAMES
 
 GRAVITY_FRAME_ID = "pa10_base"          # the arm base frame (frame 0)
 WATCHDOG_PERIOD_S = 0.02                # wall-clock watchdog tick

@@ -49,7 +49,7 @@ def settings(values: Mapping[str, Any], model: PA10Model | None = None) -> LoopS
         typed = schema().validate(values)
     except SchemaError as error:
         raise ControllerError(str(error)) from error
-    result = LoopSettings(**{name: typed[name] for name in LOOP_PARAMETERS}, law_params=law_params(typed),
-                          sim_time=bool(typed["use_sim_time"])).validated()
+    loop_values: dict[str, Any] = {name: typed[name] for name in LOOP_PARAMETERS}
+    result = LoopSettings(**loop_values, law_params=law_params(typed), sim_time=bool(typed["use_sim_time"])).validated()
     make_controller(result.controller, model, None, **dict(result.law_params))
     return result
