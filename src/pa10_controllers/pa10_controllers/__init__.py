@@ -4,12 +4,14 @@
     law = make_controller("W-B_FULL_adap", trajectory=make_trajectory("sine"))
     result = law.compute(t, q, qd)          # result.torque_nm (6,) joint N m
 
-The library never imports rclpy; the node is pa10_controllers.node.
+The library never imports rclpy; the node is pa10_controllers.node, its policy
+pa10_controllers.loop.ControlLoop and its parameter schema pa10_controllers.parameters.
 """
 from .config import ControllerConfig, load_data
 from .errors import ControllerError
 from .gravity import GRAVITY_SOURCES
 from .laws import Controller, ControllerState, ControlResult
+from .loop import Command, ControlLoop, LoopSettings
 from .registry import make, make_controller, names
 from .safety import SAFE_COMMANDS, safe_torque
 from .specs import FEEDBACKS, MODEL_STATES, MODELS, LawSpec, aliases, canonical_name, controller_names, spec
@@ -23,6 +25,8 @@ __all__ = [
                    "MODELS",
                    "MODEL_STATES",
                    "SAFE_COMMANDS",
+                   "Command",
+                   "ControlLoop",
                    "ControlResult",
                    "Controller",
                    "ControllerConfig",
@@ -30,6 +34,7 @@ __all__ = [
                    "ControllerState",
                    "LawSpec",
                    "LawSwitch",
+                   "LoopSettings",
                    "Trajectory",
                    "VelocityFilter",
                    "aliases",

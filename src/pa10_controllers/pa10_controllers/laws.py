@@ -32,7 +32,7 @@ from . import _checks, terms
 from .config import ControllerConfig
 from .errors import ControllerError
 from .gravity import AdaptiveGravity, GravitySource, make_gravity_source
-from .specs import LawSpec
+from .specs import LawSpec, Need
 from .terms import Flags, Vec
 from .velocity_filter import VelocityFilter
 
@@ -204,6 +204,7 @@ class Controller:
         self._adaptive_gravity = self._gravity if isinstance(self._gravity, AdaptiveGravity) else None
         self._filter = VelocityFilter(config.velocity_filter, config.velocity_filter_length)
         # the law's terms, bound once
+        self.needs: tuple[Need, ...] = () if law.needs is None else (law.needs,)
         self._check_sensors = _sensor_check(law)
         self._feedback = _feedback_term(law, gains)
         self._model_terms = _feedforward(law, model, gains, self._g_level)

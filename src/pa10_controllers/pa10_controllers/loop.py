@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
@@ -149,11 +150,20 @@ def _one_of(name: str, value: object, valid: tuple[str, ...]) -> None:
 def _plausible(name: str, value: Vec, bound: float) -> str | None:
     """None if every element is finite and within +-bound, else the reason."""
     values = value.tolist()
-    if not math.isfinite(sum(values)):
+    finite = math.isfinite(sum(values))     # NaN and +-Inf propagate through a sum
+    if finite and -bound <= min(values) and max(values) <= bound:
+        return None
+    if not finite:
         return f"non-finite {name} {values}"
-    if max(map(abs, values)) > bound:
-        return f"absurd {name} {values} (beyond +-{bound})"
-    return None
+    return f"absurd {name} {values} (beyond +-{bound})"
+
+
+def _as_state(value: Any) -> Vec:
+    """A float (6,) copy of a measured vector (no conversion for the usual float array)."""
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        return value.reshape(-1).copy()
+    array: Vec = np.array(value, dtype=float).reshape(-1)
+    return array
 
 
 class _Pending(NamedTuple):
@@ -175,6 +185,7 @@ class ControlLoop:
         # the law built from the settings now, so a bad combination fails at construction
         make_controller(self.settings.controller, self.model, None, **dict(self.settings.law_params))
         self._rated = np.asarray(self.model.params.rated_torque, dtype=float)
+        self._rated_list: list[float] = self._rated.tolist()
         self._imu: dict[int, tuple[Vec, Vec]] = {}   # stamp ns -> (specific force, roll-pitch)
         self._pending: _Pending | None = None        # a state waiting for its IMU sample
         self._switch: LawSwitch | None = None        # built at the first state
@@ -220,6 +231,8 @@ class ControlLoop:
 
     def _needs(self) -> tuple[Need, ...]:
         """Base-sensor inputs of the law(s) of the next cycle (a requested law included)."""
+        if self._request is None and self._switch is not None:
+            return self._switch.needs
         needs: set[Need | None] = set()
         if self._request is not None:
             needs.add(law_spec(self._request[0]).needs)
@@ -256,7 +269,7 @@ class ControlLoop:
             out.append(self._safe(self._pending.stamp_ns, "no IMU sample with the stamp of the previous state"))
             self._pending = None
         try:
-            q, qd = np.array(q, dtype=float).reshape(-1), np.array(qd, dtype=float).reshape(-1)
+            q, qd = _as_state(q), _as_state(qd)
         except (TypeError, ValueError):
             return [*out, self._safe(stamp_ns, "bad joint state: not numbers")]
         if q.shape != (6,) or qd.shape != (6,):
@@ -264,7 +277,7 @@ class ControlLoop:
         if _plausible("q", q, MAX_POSITION_RAD) is None:
             self._last_plausible_q = q            # where a gravity-hold safe command holds the arm
         sample = self._imu.get(stamp_ns) if self._pair_by_stamp() else self._latest_imu(stamp_ns)
-        if self._needs() and sample is None:
+        if sample is None and self._needs():
             if self._pair_by_stamp():
                 self._pending = _Pending(stamp_ns, q, qd, self._applied(tau), now_s)
                 return out
@@ -313,7 +326,12 @@ class ControlLoop:
         """The measured applied torque (6,) N m clamped at the rated torques (it starts the blend
         out of PA10_vel), or None when absent, malformed or not finite."""
         torque = _torque_or_none(tau)
-        if torque is None or not math.isfinite(sum(torque.tolist())):
+        if torque is None:
+            return None
+        values = torque.tolist()
+        if all(map(operator.le, map(abs, values), self._rated_list)):
+            return torque
+        if not math.isfinite(sum(values)):
             return None
         clipped: Vec = np.minimum(np.maximum(torque, -self._rated), self._rated)
         return clipped
@@ -375,7 +393,7 @@ class ControlLoop:
         out of the limits)."""
         specific_force, roll_pitch = (None, None) if sample is None else sample
         reason = _plausible("q", q, MAX_POSITION_RAD) or _plausible("qd", qd, MAX_VELOCITY_RADPS)
-        if reason is None and specific_force is not None and "specific_force" in switch.needs:
+        if reason is None and specific_force is not None and switch.needs and "specific_force" in switch.needs:
             reason = _plausible("specific_force", specific_force, MAX_SPECIFIC_FORCE_MPS2)
         if reason is not None:
             return self._safe(stamp_ns, reason)
@@ -383,13 +401,13 @@ class ControlLoop:
             result = switch.compute((stamp_ns - self._t0_ns) * 1e-9, q, qd, specific_force, roll_pitch, tau)
         except ValueError as exc:   # ControllerError, or a DynamicsError of the model
             return self._safe(stamp_ns, str(exc))
-        if switch.active.spec.command == "velocity":
-            command = Command(stamp_ns, None, result.velocity_command_radps, result)
-            reason = self._out_of_limits("velocity", result.velocity_command_radps,
-                                         switch.active.velocity_limit_radps)
+        velocity = result.velocity_command_radps
+        if velocity is not None and switch.active.spec.command == "velocity":
+            command = Command(stamp_ns, None, velocity, result)
+            reason = _out_of_limits("velocity", velocity, switch.active.velocity_limit_radps.tolist())
         else:
             command = Command(stamp_ns, result.torque_nm, None, result)
-            reason = self._out_of_limits("torque", result.torque_nm, self._rated)
+            reason = _out_of_limits("torque", result.torque_nm, self._rated_list)
         if reason is not None:
             return self._safe(stamp_ns, reason)
         if self.fault is not None:
@@ -397,18 +415,6 @@ class ControlLoop:
             self.fault = None
         self._last_command = command
         return command
-
-    @staticmethod
-    def _out_of_limits(name: str, value: Vec | None, limit: Vec) -> str | None:
-        """None if the command is finite and within +-limit (1e-9 relative), else the reason."""
-        if value is None:
-            return f"no {name} command"
-        values = value.tolist()
-        if not math.isfinite(sum(values)):
-            return f"non-finite {name} command {values}"
-        if any(abs(x) > bound * (1.0 + 1e-9) for x, bound in zip(values, limit.tolist(), strict=True)):
-            return f"{name} command {values} beyond its limits {limit.tolist()}"
-        return None
 
     def _safe(self, stamp_ns: int, reason: str) -> Command:
         """The safe torque (never NaN) for a state, logged once per fault."""
@@ -422,10 +428,22 @@ class ControlLoop:
         return command
 
 
+def _out_of_limits(name: str, value: Vec, limit: list[float]) -> str | None:
+    """None if the command is finite and within +-limit, else the reason (NaN fails the test)."""
+    values = value.tolist()
+    if all(map(operator.le, map(abs, values), limit)):
+        return None
+    if not math.isfinite(sum(values)):
+        return f"non-finite {name} command {values}"
+    return f"{name} command {values} beyond its limits {limit}"
+
+
 def _torque_or_none(tau: Any) -> Vec | None:
     """A measured applied torque (6,) N m, or None when absent or malformed."""
     if tau is None:
         return None
+    if type(tau) is np.ndarray and tau.dtype == np.float64 and tau.shape == (6,):
+        return tau
     try:
         array = np.array(tau, dtype=float).reshape(-1)
     except (TypeError, ValueError):

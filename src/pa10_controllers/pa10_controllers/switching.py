@@ -42,9 +42,10 @@ class LawSwitch:
     def needs(self) -> tuple[Need, ...]:
         """The base-sensor inputs ('specific_force', 'roll_pitch') the running laws need,
         the outgoing ones of a blend included."""
+        if self._outgoing is None:
+            return self.active.needs
         needs: set[Need | None] = {self.active.spec.needs}
-        if self._outgoing is not None:
-            needs |= set(self._outgoing.needs)
+        needs |= set(self._outgoing.needs)
         return tuple(sorted(need for need in needs if need))
 
     def switch(self, controller: Controller) -> None:
