@@ -172,6 +172,7 @@ class _Pending(NamedTuple):
     qd: Vec
     tau: Vec | None
     since_s: float
+    bad_input: str | None
 
 
 class ControlLoop:
@@ -253,7 +254,8 @@ class ControlLoop:
         if pending is None or pending.stamp_ns != stamp_ns:
             return []
         self._pending = None
-        return self._cycle(pending.stamp_ns, pending.q, pending.qd, pending.tau, self._imu[stamp_ns])
+        return self._cycle(pending.stamp_ns, pending.q, pending.qd, pending.tau, self._imu[stamp_ns],
+                           pending.bad_input)
 
     def on_state(self, now_s: float, stamp_ns: int, q: Any, qd: Any, tau: Any = None) -> list[Command]:
         """A joint state (q rad, qd rad/s, tau the applied torque N m or None); the commands it
@@ -274,15 +276,17 @@ class ControlLoop:
             return [*out, self._safe(stamp_ns, "bad joint state: not numbers")]
         if q.shape != (6,) or qd.shape != (6,):
             return [*out, self._safe(stamp_ns, f"bad joint state: {q.size} positions, {qd.size} velocities")]
-        if _plausible("q", q, MAX_POSITION_RAD) is None:
+        bad_input = _plausible("q", q, MAX_POSITION_RAD)
+        if bad_input is None:
             self._last_plausible_q = q            # where a gravity-hold safe command holds the arm
+            bad_input = _plausible("qd", qd, MAX_VELOCITY_RADPS)
         sample = self._imu.get(stamp_ns) if self._pair_by_stamp() else self._latest_imu(stamp_ns)
         if sample is None and self._needs():
             if self._pair_by_stamp():
-                self._pending = _Pending(stamp_ns, q, qd, self._applied(tau), now_s)
+                self._pending = _Pending(stamp_ns, q, qd, self._applied(tau), now_s, bad_input)
                 return out
             return [*out, self._safe(stamp_ns, "no recent IMU sample")]
-        return out + self._cycle(stamp_ns, q, qd, self._applied(tau), sample)
+        return out + self._cycle(stamp_ns, q, qd, self._applied(tau), sample, bad_input)
 
     def on_bad_state(self, now_s: float, stamp_ns: int, reason: str) -> list[Command]:
         """A joint state message that could not be read (missing joints or fields): the safe
@@ -358,8 +362,10 @@ class ControlLoop:
         self._t0_ns = stamp_ns
         self._log("info", f"running {s.controller} on trajectory {s.trajectory}")
 
-    def _cycle(self, stamp_ns: int, q: Vec, qd: Vec, tau: Vec | None,
-               sample: tuple[Vec, Vec] | None) -> list[Command]:
+    def _cycle(self, stamp_ns: int, q: Vec, qd: Vec, tau: Vec | None, sample: tuple[Vec, Vec] | None,
+               bad_input: str | None) -> list[Command]:
+        """The answer to a state whose IMU sample is there (bad_input: why q or qd is not
+        plausible, None if they are)."""
         if self._switch is None:
             if _plausible("q", q, MAX_POSITION_RAD) is not None:
                 return [self._safe(stamp_ns, "non-finite joint position before the first cycle")]
@@ -370,7 +376,7 @@ class ControlLoop:
                 self._log("warn", "joint state stamp went backwards: restarting the trajectory")
                 self._switch = None
                 self._last_stamp_ns = None
-                return self._cycle(stamp_ns, q, qd, tau, sample)
+                return self._cycle(stamp_ns, q, qd, tau, sample, bad_input)
             previous = self._last_command
             if previous is not None and previous.stamp_ns == stamp_ns:
                 return [previous._replace(result=None)]   # a re-sent state: the same answer
@@ -385,14 +391,13 @@ class ControlLoop:
             old_name = switch.active.name
             switch.switch(new)
             self._log("info", f"controller {old_name} -> {new.name}")
-        return [self._answer(switch, stamp_ns, q, qd, tau, sample)]
+        return [self._answer(switch, stamp_ns, q, qd, tau, sample, bad_input)]
 
     def _answer(self, switch: LawSwitch, stamp_ns: int, q: Vec, qd: Vec, tau: Vec | None,
-                sample: tuple[Vec, Vec] | None) -> Command:
+                sample: tuple[Vec, Vec] | None, reason: str | None) -> Command:
         """The law's command for a state, or the safe command (absurd input, law error, a command
         out of the limits)."""
         specific_force, roll_pitch = (None, None) if sample is None else sample
-        reason = _plausible("q", q, MAX_POSITION_RAD) or _plausible("qd", qd, MAX_VELOCITY_RADPS)
         if reason is None and specific_force is not None and switch.needs and "specific_force" in switch.needs:
             reason = _plausible("specific_force", specific_force, MAX_SPECIFIC_FORCE_MPS2)
         if reason is not None:
