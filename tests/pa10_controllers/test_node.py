@@ -174,7 +174,7 @@ def test_sim_time_imu_timeout_gives_the_safe_command(rig_factory, model):
     assert rig.spin_until(lambda: rig.commands, timeout=3.0)
     assert stamp_s(rig.commands[-1]) == 2.0
     np.testing.assert_allclose(rig.commands[-1].effort, model.gravity(Q0), atol=1e-9)   # gravity hold
-    assert "IMU" in rig.node._fault
+    assert "IMU" in rig.node.loop.fault
 
 
 def test_switching_through_the_parameter_service(rig_factory):
@@ -260,9 +260,9 @@ def test_watchdog_publishes_the_safe_command_when_states_stop(rig_factory, model
     assert rig.spin_until(lambda: rig.commands)
     assert rig.spin_until(lambda: len(rig.commands) >= 4, timeout=3.0)
     assert all(list(c.effort) == [0.0] * 6 for c in rig.commands[1:])
-    assert "no joint state" in rig.node._fault
+    assert "no joint state" in rig.node.loop.fault
     rig.publish_state(1.5, Q0)                     # states are back: the law runs again
-    assert rig.spin_until(lambda: rig.node._fault is None)
+    assert rig.spin_until(lambda: rig.node.loop.fault is None)
 
 
 @pytest.mark.parametrize("field", ["position", "velocity"])
@@ -277,7 +277,7 @@ def test_nan_input_gives_a_finite_safe_command(rig_factory, model, field):
     effort = np.array(rig.commands[1].effort)
     assert np.isfinite(effort).all() and stamp_s(rig.commands[1]) == 1.002
     np.testing.assert_allclose(effort, model.gravity(Q0), atol=1e-9)   # gravity hold at last finite q
-    assert "non-finite" in rig.node._fault
+    assert "non-finite" in rig.node.loop.fault
 
 
 def test_velocity_mode_fills_the_velocity_field(rig_factory):
@@ -293,7 +293,7 @@ def test_nan_imu_for_a_sensor_law_gives_the_safe_command(rig_factory, model):
     rig.publish_state(1.0, Q0)
     assert rig.spin_until(lambda: rig.commands)
     np.testing.assert_allclose(rig.commands[-1].effort, model.gravity(Q0), atol=1e-9)
-    assert "specific_force" in rig.node._fault
+    assert "specific_force" in rig.node.loop.fault
 
 
 def test_switch_from_a_sensor_law_keeps_using_the_imu_while_blending(rig_factory):
@@ -309,7 +309,7 @@ def test_switch_from_a_sensor_law_keeps_using_the_imu_while_blending(rig_factory
         assert len(rig.commands) == k         # waiting for the IMU sample of this stamp
         rig.publish_imu(t, (0.0, 0.0, 9.81), roll=0.1)
         assert rig.spin_until(lambda: len(rig.commands) == k + 1)
-    assert rig.node._fault is None and rig.node.controller.name == "PD"
+    assert rig.node.loop.fault is None and rig.node.controller.name == "PD"
 
 
 def test_a_re_sent_state_gets_the_same_answer(rig_factory):
@@ -320,3 +320,35 @@ def test_a_re_sent_state_gets_the_same_answer(rig_factory):
     assert rig.spin_until(lambda: len(rig.commands) == 2)
     assert list(rig.commands[1].effort) == list(rig.commands[0].effort)
     assert stamp_s(rig.commands[1]) == 1.0
+
+
+def test_use_sim_time_is_read_only_at_run_time(rig_factory):
+    """Issue 14: a controller switched to sim time mid-run stamped its watchdog's safe commands
+    with wall time in a sim-time bag; use_sim_time is fixed at start-up."""
+    rig = rig_factory(use_sim_time=True)
+    results = rig.set(use_sim_time=False)
+    assert not results[0].successful and "read-only" in results[0].reason
+    assert rig.node.get_parameter("use_sim_time").value is True and rig.node.loop.settings.sim_time
+
+
+def test_a_refused_value_leaves_the_running_law_untouched(rig_factory):
+    rig = rig_factory(controller="PD")
+    rig.publish_state(1.0, Q0)
+    assert rig.spin_until(lambda: rig.commands)
+    law = rig.node.controller
+    for values in ({"adaptation_gain_motor": [1e300] * 3}, {"kp_motor": [1e300] * 6},
+                   {"controller": "PID", "velocity_limit_scale": 1e300}):
+        assert not rig.set(**values)[0].successful
+    rig.publish_state(1.002, Q0)
+    assert rig.spin_until(lambda: len(rig.commands) == 2)
+    assert rig.node.controller is law and rig.node.get_parameter("kp_motor").value[0] == 61.3
+
+
+def test_main_exits_zero_on_a_stop_and_two_on_a_bad_parameter(tmp_path):
+    import subprocess
+    import sys
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    kp_motr: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n")
+    done = subprocess.run([sys.executable, "-m", "pa10_controllers.node", "--ros-args", "--params-file", str(bad),
+                           "-r", f"__ns:=/pa10_exit_{os.getpid()}"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "kp_motr" in done.stderr and "Traceback" not in done.stderr
