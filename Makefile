@@ -22,5 +22,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/run_all.py
 
+include mk/ament.mk
+
 clean:
 	rm -rf $(VENV) build .pytest_cache
