@@ -6,12 +6,19 @@
   <description>Base accelerometer and clinometer acquisition with moving-average filtering (thesis section 6.3).</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
+  <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
+       rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>pa10_ros</exec_depend>
+  <exec_depend>cuesim_bridge</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
-  <exec_depend>cuesim_bridge</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>geometry_msgs</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -6,6 +6,9 @@
   <description>CueSim 6-DOF motion platform: disturbance trajectories, network bridge and emulator.</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
+  <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
+       rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
+  <!-- rosbags (bag replay): key python3-rosbags-pip (a pip key of rosdep/python.yaml) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>pa10_ros</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -17,8 +20,9 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- rosbags (bag replay) has no rosdep key: installed with pip (setup.py install_requires) -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -6,6 +6,10 @@
   <description>The pa10 command: experiments, MCAP bags, analysis, campaigns.</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
+  <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
+       rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
+  <!-- rosbags: key python3-rosbags-pip (pip). No rosdep key, installed with pip (setup.py -->
+  <!-- install_requires): mcap (bag writer), dask + distributed (pa10 campaign --cluster only) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>pa10_ros</exec_depend>
   <exec_depend>pa10_dynamics</exec_depend>
@@ -13,7 +17,21 @@
   <exec_depend>pa10_sim</exec_depend>
   <exec_depend>cuesim_bridge</exec_depend>
   <exec_depend>base_sensors</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -6,8 +6,13 @@
   <description>Node-side helpers shared by the nodes of the PA10 moving-base workspace: a lean single-threaded executor and the QoS of the recorded topics.</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
+  <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
+       rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
   <exec_depend>rclpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>rcl_interfaces</test_depend>
+  <test_depend>std_msgs</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>
