@@ -59,23 +59,29 @@ class RosPackage:
 
 def package_name(package_xml: Path) -> str:
     """The <name> of a package.xml (format 2 or 3)."""
-    root = ET.parse(package_xml).getroot()
+    try:
+        root = ET.parse(package_xml).getroot()
+    except ET.ParseError as error:
+        raise SystemExit(f"ament_prefix: {package_xml} is not well-formed XML: {error}") from error
     name = root.findtext("name")
     if not name or not name.strip():
         raise SystemExit(f"ament_prefix: {package_xml} has no <name>")
     return name.strip()
 
 
-def console_scripts(distribution: str, python_paths: list[str]) -> tuple[str, ...] | None:
-    """Names of the console_scripts entry points of an installed distribution, None if not installed."""
-    found = [d for d in metadata.distributions(path=python_paths)
+def console_scripts(distribution: str, python_paths: list[str] | None = None) -> tuple[str, ...] | None:
+    """Names of the console_scripts entry points of an installed distribution, None if not installed.
+
+    python_paths: where to look (default sys.path: run this script with the venv's python, so an
+    editable install of either kind, PEP 660 or a legacy egg-link, is found)."""
+    found = [d for d in metadata.distributions(**({"path": python_paths} if python_paths else {}))
              if (d.metadata["Name"] or "").replace("-", "_").lower() == distribution.replace("-", "_").lower()]
     if not found:
         return None
     return tuple(sorted({ep.name for ep in found[0].entry_points if ep.group == "console_scripts"}))
 
 
-def discover(src: Path, python_paths: list[str]) -> tuple[list[RosPackage], list[str]]:
+def discover(src: Path, python_paths: list[str] | None = None) -> tuple[list[RosPackage], list[str]]:
     """(packages installed in the venv, names of src packages that are not installed)."""
     packages, missing = [], []
     for package_xml in sorted(src.glob("*/package.xml")):
@@ -146,12 +152,6 @@ def remove_stale(venv: Path, previous: Iterable[str], current: Iterable[str]) ->
     return removed
 
 
-def venv_site_packages(venv: Path) -> list[str]:
-    """The venv's purelib/platlib folders (where its distributions' metadata live)."""
-    lib = venv / "lib"
-    return sorted(str(p) for p in lib.glob("python3*/site-packages"))
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--venv", type=Path, default=Path(".venv"))
@@ -161,7 +161,10 @@ def main(argv: list[str] | None = None) -> int:
     if not (venv / "bin").is_dir():
         print(f"ament_prefix: {venv} is not a venv", file=sys.stderr)
         return 1
-    packages, missing = discover(src, venv_site_packages(venv))
+    if Path(sys.prefix).resolve() != venv:
+        print(f"ament_prefix: run me with {venv}/bin/python (this is {sys.executable})", file=sys.stderr)
+        return 1
+    packages, missing = discover(src)
     for name in missing:
         print(f"ament_prefix: warning: package {name} (src/) is not installed in {venv}: "
               f"add '-e src/{name}' to requirements.txt", file=sys.stderr)

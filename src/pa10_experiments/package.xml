@@ -9,7 +9,7 @@
   <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
        rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
   <!-- rosbags: key python3-rosbags-pip (pip). No rosdep key, installed with pip (setup.py -->
-  <!-- install_requires): mcap (bag writer), dask + distributed (pa10 campaign --cluster only) -->
+  <!-- install_requires): mcap (bag writer), dask + distributed (only for a campaign on a Dask cluster) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>pa10_ros</exec_depend>
   <exec_depend>pa10_dynamics</exec_depend>

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pa10_description</name>
+  <version>0.1.0</version>
+  <description>URDF of the PA10-6CE on the CueSim platform generated from the one parameter file, link poses and markers for RViz and Foxglove, a headless run renderer.</description>
+  <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
+  <license>Apache-2.0</license>
+  <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
+       rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
+  <exec_depend>pa10_dynamics</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>pinocchio</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
