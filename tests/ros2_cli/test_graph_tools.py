@@ -1,0 +1,68 @@
+"""`ros2 node|topic|param` on a small graph started with `ros2 run`: the simulated arm on a fixed
+base (`pa10_sim_node`, platform false) and `pa10_controller_node`, namespace /pa10, lockstep."""
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable
+
+import pytest
+from ros2_cli_support import GraphProbe, Ros2Process, run_ros2
+
+pytestmark = pytest.mark.timeout(240)
+
+SIM = "/pa10/pa10_sim"
+CONTROLLER = "/pa10/pa10_controller"
+
+
+@pytest.fixture
+def small_graph(start: Callable[..., Ros2Process], probe: GraphProbe) -> dict[str, Ros2Process]:
+    controller = start("controller", "run", "pa10_controllers", "pa10_controller_node",
+                       "--ros-args", "-r", "__ns:=/pa10", "-p", "controller:=PD")
+    sim = start("sim", "run", "pa10_sim", "pa10_sim_node",
+                "--ros-args", "-r", "__ns:=/pa10", "-p", "platform:=false")
+    for name, process in ((CONTROLLER, controller), (SIM, sim)):
+        assert probe.wait_for_node(name, 45.0, lambda p=process: p.running), (
+            f"{name} did not appear:\n{process.output()[-3000:]}")
+    return {"sim": sim, "controller": controller}
+
+
+def test_node_and_topic_list(ros2: str, ros_env: dict[str, str], small_graph: dict[str, Ros2Process]) -> None:
+    nodes = run_ros2(ros2, ros_env, "node", "list", "--no-daemon")
+    assert nodes.returncode == 0, nodes.stderr
+    assert {SIM, CONTROLLER} <= set(nodes.stdout.split())
+    topics = run_ros2(ros2, ros_env, "topic", "list", "--no-daemon", "-t")
+    assert topics.returncode == 0, topics.stderr
+    assert "/pa10/joint_states [sensor_msgs/msg/JointState]" in topics.stdout
+    assert "/pa10/command [sensor_msgs/msg/JointState]" in topics.stdout
+
+
+def test_topic_hz_of_the_joint_states(start: Callable[..., Ros2Process], small_graph: dict[str, Ros2Process]) -> None:
+    hz = start("hz", "topic", "hz", "/pa10/joint_states")
+    deadline = time.monotonic() + 40.0
+    rates: list[float] = []
+    while time.monotonic() < deadline and hz.running and len(rates) < 3:
+        time.sleep(0.5)
+        rates = [float(r) for r in re.findall(r"average rate: ([0-9.]+)", hz.output())]
+    status = hz.interrupt(timeout=20.0)
+    assert len(rates) >= 3, f"`ros2 topic hz` printed no rates:\n{hz.output()[-3000:]}"
+    assert all(rate > 0.0 for rate in rates)  # lockstep runs as fast as the loop answers: no number
+    assert status is not None
+    assert small_graph["sim"].running and small_graph["controller"].running
+
+
+def test_param_set_of_the_controller_accepted_and_refused(ros2: str, ros_env: dict[str, str],
+                                                          small_graph: dict[str, Ros2Process]) -> None:
+    accepted = run_ros2(ros2, ros_env, "param", "set", CONTROLLER, "controller", "grv_PD")
+    assert accepted.returncode == 0, accepted.stderr
+    assert "Set parameter successful" in accepted.stdout
+    refused = run_ros2(ros2, ros_env, "param", "set", CONTROLLER, "controller", "NOT_A_LAW")
+    text = refused.stdout + refused.stderr
+    assert "Setting parameter failed" in text, text
+    assert "NOT_A_LAW" in text and "grv_PD" in text and "PD" in text  # the valid names are listed
+    bad_value = run_ros2(ros2, ros_env, "param", "set", CONTROLLER, "state_timeout_s", "100.0")
+    assert "Setting parameter failed" in bad_value.stdout + bad_value.stderr
+    current = run_ros2(ros2, ros_env, "param", "get", CONTROLLER, "controller")
+    assert current.returncode == 0, current.stderr
+    assert "grv_PD" in current.stdout
+    assert small_graph["sim"].running and small_graph["controller"].running

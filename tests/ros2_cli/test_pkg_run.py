@@ -1,0 +1,94 @@
+"""`ros2 pkg list|executables|prefix` see every project package in the venv that `make` built, and
+`ros2 run` starts every node, which stops on Ctrl-C (SIGINT to its process group)."""
+from __future__ import annotations
+
+import socket
+import time
+from pathlib import Path
+
+import pytest
+from ros2_cli_support import TRACEBACK, VENV, node_executables, project_packages, run_ros2
+
+pytestmark = pytest.mark.timeout(180)
+
+CLEAN_EXIT_ISSUE = ("issue 13 (clean shutdown: every node exits 0 on SIGINT, no traceback), being fixed on "
+                    "branch `nodes` (pa10_ros.run_node)")
+
+
+def _free_udp_ports(count: int) -> list[int]:
+    sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(count)]
+    try:
+        for s in sockets:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in sockets]
+    finally:
+        for s in sockets:
+            s.close()
+
+
+def _node_arguments(executable: str) -> list[str]:
+    """Parameters a node needs to start beside other graphs on this host: free UDP ports for the
+    platform link (the defaults are fixed ports, issue 13). Parameters a node does not declare are
+    ignored by rclpy, so this stays right when the nodes learn to pick their own ports."""
+    first, second = _free_udp_ports(2)
+    return ["-p", f"port:={first}", "-p", f"peer_port:={second}", "-p", f"emulator_port:={second}"]
+
+
+def test_pkg_list_shows_every_project_package(ros2: str, ros_env: dict[str, str]) -> None:
+    result = run_ros2(ros2, ros_env, "pkg", "list")
+    assert result.returncode == 0, result.stderr
+    listed = set(result.stdout.split())
+    expected = {p.name for p in project_packages()}
+    assert expected <= listed, f"missing from `ros2 pkg list`: {sorted(expected - listed)}"
+
+
+def test_pkg_prefix_is_the_venv(ros2: str, ros_env: dict[str, str]) -> None:
+    for package in project_packages():
+        result = run_ros2(ros2, ros_env, "pkg", "prefix", package.name)
+        assert result.returncode == 0, result.stderr
+        assert Path(result.stdout.strip()) == VENV
+
+
+def test_pkg_executables_are_the_console_scripts(ros2: str, ros_env: dict[str, str]) -> None:
+    result = run_ros2(ros2, ros_env, "pkg", "executables")
+    assert result.returncode == 0, result.stderr
+    listed = {tuple(line.split()) for line in result.stdout.splitlines() if line.strip()}
+    expected = {(p.name, exe) for p in project_packages() for exe in p.console_scripts}
+    assert expected, "no console scripts found: is the project installed in this venv?"
+    assert expected <= listed, f"missing from `ros2 pkg executables`: {sorted(expected - listed)}"
+
+
+def test_package_xml_is_installed_and_current(ros2: str, ros_env: dict[str, str]) -> None:
+    for package in project_packages():
+        installed = VENV / "share" / package.name / "package.xml"
+        source = Path(__file__).resolve().parents[2] / "src" / package.name / "package.xml"
+        assert installed.read_text() == source.read_text(), f"{installed} differs from {source}: run make"
+
+
+def test_ros2_run_of_a_plain_program(ros2: str, ros_env: dict[str, str]) -> None:
+    result = run_ros2(ros2, ros_env, "run", "pa10_description", "pa10_urdf")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("<?xml") and "<robot " in result.stdout
+
+
+@pytest.mark.parametrize(("package", "executable"), node_executables())
+def test_ros2_run_starts_the_node_and_ctrl_c_stops_it(start, probe, package: str, executable: str) -> None:
+    namespace = f"/ros2_cli_{executable}"
+    process = start(executable, "run", package, executable, "--ros-args", "-r", f"__ns:={namespace}",
+                    *_node_arguments(executable))
+    deadline = time.monotonic() + 45.0
+    appeared = None
+    while time.monotonic() < deadline and process.running and appeared is None:
+        appeared = next((n for n in probe.node_names() if n.startswith(namespace + "/")), None)
+        time.sleep(0.1)
+    assert appeared is not None, (f"`ros2 run {package} {executable}` started no node in {namespace} "
+                                  f"(exit {process.process.poll()}):\n{process.output()[-3000:]}")
+    time.sleep(1.0)  # let it spin
+    assert process.running, f"{executable} stopped by itself:\n{process.output()[-3000:]}"
+    status = process.interrupt(timeout=20.0)
+    output = process.output()
+    assert status is not None, f"{executable} still running 20 s after SIGINT:\n{output[-3000:]}"
+    assert not process.running
+    if status != 0 or TRACEBACK.search(output):
+        pytest.xfail(f"{CLEAN_EXIT_ISSUE}: `ros2 run {package} {executable}` exited {status} on SIGINT"
+                     + (" with a traceback" if TRACEBACK.search(output) else ""))
