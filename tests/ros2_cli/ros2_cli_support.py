@@ -90,6 +90,22 @@ def run_ros2(ros2: str, env: dict[str, str], *args: str, timeout: float = COMMAN
                           preexec_fn=_default_sigint)
 
 
+DISCOVERY = ("--no-daemon", "--spin-time", "3")  # no daemon left behind; time to discover on a busy host
+
+
+def run_discovering(ros2: str, env: dict[str, str], *args: str, until: Callable[[str], bool],
+                    attempts: int = 5) -> subprocess.CompletedProcess:
+    """`ros2 VERB ... --no-daemon --spin-time 3`, again (at most `attempts` times) while its output
+    does not satisfy `until` (discovery of a just-started graph takes a moment)."""
+    result = run_ros2(ros2, env, *args, *DISCOVERY)
+    for _ in range(attempts - 1):
+        if until(result.stdout + result.stderr):
+            break
+        time.sleep(1.0)
+        result = run_ros2(ros2, env, *args, *DISCOVERY)
+    return result
+
+
 class Ros2Process:
     """A long-running `ros2 ...` command (`ros2 run`, `ros2 topic hz`) in its own process group,
     stopped as a terminal's Ctrl-C stops it: SIGINT to the whole group."""
@@ -112,6 +128,20 @@ class Ros2Process:
         """SIGINT to the process group, wait up to `timeout`; the exit status, None if still running."""
         if self.running:
             os.killpg(self.process.pid, signal.SIGINT)
+        try:
+            return self.process.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def signal_child(self, signum: int, timeout: float = 20.0) -> int | None:
+        """`signum` to the program `ros2 run` started (its child), not to `ros2 run` itself: what
+        `ros2 launch` does on shutdown (SIGINT, then SIGTERM). `ros2 run` exits with the child's status."""
+        children = Path(f"/proc/{self.process.pid}/task/{self.process.pid}/children")
+        pids = [int(p) for p in children.read_text().split()] if children.exists() else []
+        if not pids:
+            raise RuntimeError(f"{self.name}: `ros2 run` has no child process")
+        for pid in pids:
+            os.kill(pid, signum)
         try:
             return self.process.wait(timeout=timeout)
         except subprocess.TimeoutExpired:

@@ -7,7 +7,7 @@ import time
 from collections.abc import Callable
 
 import pytest
-from ros2_cli_support import GraphProbe, Ros2Process, run_ros2
+from ros2_cli_support import GraphProbe, Ros2Process, run_discovering
 
 pytestmark = pytest.mark.timeout(240)
 
@@ -28,13 +28,13 @@ def small_graph(start: Callable[..., Ros2Process], probe: GraphProbe) -> dict[st
 
 
 def test_node_and_topic_list(ros2: str, ros_env: dict[str, str], small_graph: dict[str, Ros2Process]) -> None:
-    nodes = run_ros2(ros2, ros_env, "node", "list", "--no-daemon")
+    nodes = run_discovering(ros2, ros_env, "node", "list", until=lambda out: {SIM, CONTROLLER} <= set(out.split()))
     assert nodes.returncode == 0, nodes.stderr
     assert {SIM, CONTROLLER} <= set(nodes.stdout.split())
-    topics = run_ros2(ros2, ros_env, "topic", "list", "--no-daemon", "-t")
+    expected = ("/pa10/joint_states [sensor_msgs/msg/JointState]", "/pa10/command [sensor_msgs/msg/JointState]")
+    topics = run_discovering(ros2, ros_env, "topic", "list", "-t", until=lambda out: all(e in out for e in expected))
     assert topics.returncode == 0, topics.stderr
-    assert "/pa10/joint_states [sensor_msgs/msg/JointState]" in topics.stdout
-    assert "/pa10/command [sensor_msgs/msg/JointState]" in topics.stdout
+    assert all(e in topics.stdout for e in expected), topics.stdout
 
 
 def test_topic_hz_of_the_joint_states(start: Callable[..., Ros2Process], small_graph: dict[str, Ros2Process]) -> None:
@@ -53,16 +53,20 @@ def test_topic_hz_of_the_joint_states(start: Callable[..., Ros2Process], small_g
 
 def test_param_set_of_the_controller_accepted_and_refused(ros2: str, ros_env: dict[str, str],
                                                           small_graph: dict[str, Ros2Process]) -> None:
-    accepted = run_ros2(ros2, ros_env, "param", "set", CONTROLLER, "controller", "grv_PD")
+    def answered(out: str) -> bool:
+        return "Node not found" not in out
+
+    accepted = run_discovering(ros2, ros_env, "param", "set", CONTROLLER, "controller", "grv_PD", until=answered)
     assert accepted.returncode == 0, accepted.stderr
     assert "Set parameter successful" in accepted.stdout
-    refused = run_ros2(ros2, ros_env, "param", "set", CONTROLLER, "controller", "NOT_A_LAW")
+    refused = run_discovering(ros2, ros_env, "param", "set", CONTROLLER, "controller", "NOT_A_LAW", until=answered)
     text = refused.stdout + refused.stderr
     assert "Setting parameter failed" in text, text
     assert "NOT_A_LAW" in text and "grv_PD" in text and "PD" in text  # the valid names are listed
-    bad_value = run_ros2(ros2, ros_env, "param", "set", CONTROLLER, "state_timeout_s", "100.0")
+    bad_value = run_discovering(ros2, ros_env, "param", "set", CONTROLLER, "state_timeout_s", "100.0",
+                                until=answered)
     assert "Setting parameter failed" in bad_value.stdout + bad_value.stderr
-    current = run_ros2(ros2, ros_env, "param", "get", CONTROLLER, "controller")
+    current = run_discovering(ros2, ros_env, "param", "get", CONTROLLER, "controller", until=answered)
     assert current.returncode == 0, current.stderr
     assert "grv_PD" in current.stdout
     assert small_graph["sim"].running and small_graph["controller"].running

@@ -2,6 +2,7 @@
 `ros2 run` starts every node, which stops on Ctrl-C (SIGINT to its process group)."""
 from __future__ import annotations
 
+import signal
 import socket
 import time
 from pathlib import Path
@@ -11,7 +12,7 @@ from ros2_cli_support import TRACEBACK, VENV, node_executables, project_packages
 
 pytestmark = pytest.mark.timeout(180)
 
-CLEAN_EXIT_ISSUE = ("issue 13 (clean shutdown: every node exits 0 on SIGINT, no traceback), being fixed on "
+CLEAN_EXIT_ISSUE = ("issue 13 (clean shutdown: every node exits 0 on SIGINT, SIGTERM and launch shutdown, no traceback), being fixed on "
                     "branch `nodes` (pa10_ros.run_node)")
 
 
@@ -71,8 +72,17 @@ def test_ros2_run_of_a_plain_program(ros2: str, ros_env: dict[str, str]) -> None
     assert result.stdout.startswith("<?xml") and "<robot " in result.stdout
 
 
+STOPS = {
+    "ctrl-c": "SIGINT to the process group of `ros2 run` (Ctrl-C in a terminal)",
+    "sigint": "SIGINT to the node process only (`ros2 launch` shutdown)",
+    "sigterm": "SIGTERM to the node process only (`ros2 launch` escalation, kill, systemd)",
+}
+
+
+@pytest.mark.parametrize("stop", list(STOPS))
 @pytest.mark.parametrize(("package", "executable"), node_executables())
-def test_ros2_run_starts_the_node_and_ctrl_c_stops_it(start, probe, package: str, executable: str) -> None:
+def test_ros2_run_starts_the_node_and_a_signal_stops_it(start, probe, package: str, executable: str,
+                                                          stop: str) -> None:
     namespace = f"/ros2_cli_{executable}"
     process = start(executable, "run", package, executable, "--ros-args", "-r", f"__ns:={namespace}",
                     *_node_arguments(executable))
@@ -85,10 +95,13 @@ def test_ros2_run_starts_the_node_and_ctrl_c_stops_it(start, probe, package: str
                                   f"(exit {process.process.poll()}):\n{process.output()[-3000:]}")
     time.sleep(1.0)  # let it spin
     assert process.running, f"{executable} stopped by itself:\n{process.output()[-3000:]}"
-    status = process.interrupt(timeout=20.0)
+    if stop == "ctrl-c":
+        status = process.interrupt(timeout=20.0)
+    else:
+        status = process.signal_child(signal.SIGINT if stop == "sigint" else signal.SIGTERM, timeout=20.0)
     output = process.output()
-    assert status is not None, f"{executable} still running 20 s after SIGINT:\n{output[-3000:]}"
+    assert status is not None, f"{executable} still running 20 s after {STOPS[stop]}:\n{output[-3000:]}"
     assert not process.running
     if status != 0 or TRACEBACK.search(output):
-        pytest.xfail(f"{CLEAN_EXIT_ISSUE}: `ros2 run {package} {executable}` exited {status} on SIGINT"
+        pytest.xfail(f"{CLEAN_EXIT_ISSUE}: `ros2 run {package} {executable}` exited {status} on {STOPS[stop]}"
                      + (" with a traceback" if TRACEBACK.search(output) else ""))
