@@ -2,8 +2,10 @@
 `ros2 run` starts every node, which stops on Ctrl-C (SIGINT to its process group)."""
 from __future__ import annotations
 
+import os
 import signal
 import socket
+import subprocess
 import time
 from pathlib import Path
 
@@ -105,3 +107,16 @@ def test_ros2_run_starts_the_node_and_a_signal_stops_it(start, probe, package: s
     if status != 0 or TRACEBACK.search(output):
         pytest.xfail(f"{CLEAN_EXIT_ISSUE}: `ros2 run {package} {executable}` exited {status} on {STOPS[stop]}"
                      + (" with a traceback" if TRACEBACK.search(output) else ""))
+
+
+def test_sourcing_venv_setup_sh_is_all_a_user_needs(ros2: str, ros_env: dict[str, str]) -> None:
+    """docs/ROS2.md: `. .venv/setup.sh` then `ros2 pkg prefix` (no AMENT_PREFIX_PATH set before)."""
+    env = {k: v for k, v in ros_env.items() if k not in ("AMENT_PREFIX_PATH", "VIRTUAL_ENV")}
+    env["PATH"] = os.pathsep.join(p for p in env["PATH"].split(os.pathsep) if Path(p) != VENV / "bin")
+    ros2_dir = str(Path(ros2).parent)
+    if Path(ros2_dir) != VENV / "bin":
+        env["PATH"] = f"{env['PATH']}{os.pathsep}{ros2_dir}"
+    script = f". '{VENV}/setup.sh' && ros2 pkg prefix pa10_sim && ros2 pkg executables pa10_sim"
+    result = subprocess.run(["bash", "-c", script], env=env, capture_output=True, text=True, timeout=60, check=False)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == [str(VENV), "pa10_sim", "pa10_sim_node"]
