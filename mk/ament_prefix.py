@@ -74,7 +74,8 @@ def console_scripts(distribution: str, python_paths: list[str] | None = None) ->
 
     python_paths: where to look (default sys.path: run this script with the venv's python, so an
     editable install of either kind, PEP 660 or a legacy egg-link, is found)."""
-    found = [d for d in metadata.distributions(**({"path": python_paths} if python_paths else {}))
+    candidates = metadata.distributions(path=python_paths) if python_paths else metadata.distributions()
+    found = [d for d in candidates
              if (d.metadata["Name"] or "").replace("-", "_").lower() == distribution.replace("-", "_").lower()]
     if not found:
         return None

@@ -23,7 +23,7 @@ ANIMATION_SUFFIXES = (".gif",)
 STRIP_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
 
 
-def _check_run(times: ArrayLike, q: ArrayLike, platform_poses: ArrayLike | Sequence[ArrayLike] | None
+def _check_run(times: ArrayLike, q: ArrayLike, platform_poses: np.ndarray | Sequence[ArrayLike] | None
                ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
     times = np.asarray(times, dtype=float).reshape(-1)
     q = np.asarray(q, dtype=float)
@@ -79,7 +79,7 @@ def _limits(params: PA10Parameters, q: np.ndarray, poses: list[np.ndarray], pick
     return np.array([[c - half, c + half] for c in center])
 
 
-def render_run(times: ArrayLike, q: ArrayLike, platform_poses: ArrayLike | Sequence[ArrayLike] | None,
+def render_run(times: ArrayLike, q: ArrayLike, platform_poses: np.ndarray | Sequence[ArrayLike] | None,
                out_path: str | Path, *, frames: int = 8, fps: float = 10.0,
                params: PA10Parameters | None = None, title: str | None = None) -> Path:
     """Draw the run and write `out_path`; returns it.
@@ -132,6 +132,6 @@ def render_run(times: ArrayLike, q: ArrayLike, platform_poses: ArrayLike | Seque
         return []
 
     movie = animation.FuncAnimation(figure, frame, frames=len(picks), blit=False)
-    movie.save(str(out_path), writer=animation.PillowWriter(fps=fps), dpi=80)
+    movie.save(str(out_path), writer=animation.PillowWriter(fps=max(1, round(fps))), dpi=80)
     plt.close(figure)
     return out_path
