@@ -98,3 +98,30 @@ def test_rpy_round_trips_through_pinocchio() -> None:
     for _ in range(50):
         rotation = pin.Quaternion(*rng.normal(size=4)).normalized().matrix()
         np.testing.assert_allclose(pin.rpy.rpyToMatrix(*matrix_to_rpy(rotation)), rotation, atol=1e-12)
+
+
+def test_moving_platform_free_flyer_root_matches_pa10model_moving_base(urdf: str) -> None:
+    """The URDF behind a free-flyer root at the platform centre (the platform's motion) gives the
+    joint torques of eq. 7.32 that PA10Model computes for the arm base at Trans(rX) on it."""
+    from pa10_dynamics import BaseMotion
+
+    model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+    reference = PA10Model()
+    armature = np.zeros(model.nv)
+    armature[6:] = reference.params.motor_inertia
+    model.armature = armature
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -reference.params.gravity, 0.0, 0.0, 0.0]))
+    data = model.createData()
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for q, qd, qdd in _states(50, seed=13):
+        rotation = pin.Quaternion(*rng.normal(size=4)).normalized().matrix()
+        position, v, w, a, dw = (rng.uniform(-1.0, 1.0, 3) for _ in range(5))
+        base = BaseMotion.from_platform(rotation, position, v, w, a, dw)
+        v_local, w_local = rotation.T @ v, rotation.T @ w
+        configuration = np.concatenate([position, pin.Quaternion(rotation).coeffs(), q])
+        velocity = np.concatenate([v_local, w_local, qd])
+        acceleration = np.concatenate([rotation.T @ a - np.cross(w_local, v_local), rotation.T @ dw, qdd])
+        tau = pin.rnea(model, data, configuration, velocity, acceleration)[6:]
+        worst = max(worst, float(np.abs(tau - reference.inverse_dynamics(q, qd, qdd, base)).max()))
+    assert worst < TOLERANCE, worst
