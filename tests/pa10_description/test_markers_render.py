@@ -122,3 +122,33 @@ def test_render_run_refuses_bad_input(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="unknown output type"):
         render_run(times, q, poses, tmp_path / "x.mp3")
     render_run(times, q, None, tmp_path / "fixed.png", frames=2)
+
+
+def test_markers_serialize_as_a_jazzy_marker_array_for_bags() -> None:
+    """What the bag layer needs to record the markers: every field of a Jazzy Marker (rosbags'
+    typestore, the one the bag writer uses), CDR round trip."""
+    typesys = pytest.importorskip("rosbags.typesys", reason="rosbags (the bag layer's typestore) missing")
+    store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
+    t = store.types
+    stamp = t["builtin_interfaces/msg/Time"](sec=1, nanosec=500_000_000)
+    empty = np.zeros(0, np.uint8)
+
+    def marker(spec):
+        header = t["std_msgs/msg/Header"](stamp=stamp, frame_id=spec.frame_id)
+        pose = t["geometry_msgs/msg/Pose"](position=t["geometry_msgs/msg/Point"](*spec.position),
+                                           orientation=t["geometry_msgs/msg/Quaternion"](*spec.orientation))
+        return t["visualization_msgs/msg/Marker"](
+            header=header, ns=spec.ns, id=spec.id, type=spec.type, action=0, pose=pose,
+            scale=t["geometry_msgs/msg/Vector3"](*spec.scale), color=t["std_msgs/msg/ColorRGBA"](*spec.color),
+            lifetime=t["builtin_interfaces/msg/Duration"](sec=0, nanosec=0), frame_locked=False, points=[],
+            colors=[], texture_resource="",
+            texture=t["sensor_msgs/msg/CompressedImage"](header=header, format="", data=empty),
+            uv_coordinates=[], text="", mesh_resource="",
+            mesh_file=t["visualization_msgs/msg/MeshFile"](filename="", data=empty), mesh_use_embedded_materials=False)
+
+    specs = arm_markers(np.full(6, 0.2))
+    msgtype = "visualization_msgs/msg/MarkerArray"
+    data = store.serialize_cdr(t[msgtype](markers=[marker(s) for s in specs]), msgtype)
+    back = store.deserialize_cdr(data, msgtype)
+    assert [m.id for m in back.markers] == [s.id for s in specs]
+    assert back.markers[0].pose.orientation.w == pytest.approx(specs[0].orientation[3])
