@@ -127,3 +127,17 @@ def test_every_key_is_a_project_package_or_a_verified_rosdep_key(package: str) -
     run, test, _ = _depends(PACKAGES[package])
     unknown = sorted(k for k in run | test if k not in PACKAGES and k not in VERIFIED_KEYS)
     assert not unknown, f"{package}/package.xml: keys not verified in rosdistro: {unknown}"
+
+
+@pytest.mark.parametrize("package", sorted(PACKAGES))
+def test_colcon_installs_package_xml_marker_and_launch_files(package: str) -> None:
+    """What `colcon build` needs from setup.py: the ament marker, package.xml and, for a package
+    with a launch/ folder, its launch files in share/<pkg>/launch (docs/ROS2.md)."""
+    package_dir = PACKAGES[package]
+    setup_py = (package_dir / "setup.py").read_text()
+    assert (package_dir / "resource" / package).exists(), f"{package}: resource/{package} (the ament marker) missing"
+    assert "share/ament_index/resource_index/packages" in setup_py and "package.xml" in setup_py, (
+        f"{package}/setup.py: data_files must install resource/{package} and package.xml")
+    if any((package_dir / "launch").glob("*.launch.py")):
+        assert re.search(r"glob\(\s*['\"]launch/\*\.launch\.py['\"]\s*\)", setup_py), (
+            f'{package}/setup.py: add ("share/" + package_name + "/launch", glob("launch/*.launch.py")) to data_files')
