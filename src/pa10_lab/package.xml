@@ -14,6 +14,7 @@
   <exec_depend>pa10_bags</exec_depend>
   <exec_depend>pa10_metrics</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>
