@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pa10_fidelity</name>
+  <version>0.1.0</version>
+  <description>The real PA10-6CE's measurements of Wronka (2010) as data, and the cell-by-cell comparison of a simulated campaign with them.</description>
+  <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>pa10_controllers</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,22 @@
+"""ament_python package pa10_fidelity: builds with colcon on ROS 2 Jazzy and installs with plain pip."""
+from setuptools import find_packages, setup
+
+package_name = "pa10_fidelity"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "tests", "tools"]),
+    package_data={package_name: ["data/*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools", "numpy", "scipy", "pyyaml"],
+    zip_safe=False,
+    maintainer="PA10 moving-base project",
+    maintainer_email="pa10@example.org",
+    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    license="Apache-2.0",
+    entry_points={"console_scripts": []},
+)
