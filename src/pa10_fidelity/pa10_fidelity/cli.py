@@ -1,0 +1,64 @@
+"""`pa10 fidelity RESULTS`: a campaign's results against the real arm's Appendix E (issue 12).
+
+    pa10 fidelity results/results.csv                       # summary on stdout
+    pa10 fidelity results/ --out fid/ --plot fid/fidelity.png --split heldout
+
+Wiring: the `pa10` command adds this module to its sub-command modules (``register(subparsers)``).
+Exit status 0, or 2 with one line on stderr for a bad input (never a traceback).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _fidelity(args: argparse.Namespace) -> int:
+    from .compare import compare
+    from .errors import FidelityError
+    from .report import to_markdown, write_report
+    from .results import read_results
+
+    try:
+        report = compare(read_results(args.results), exclude=tuple(args.exclude.split(",")) if args.exclude else ())
+        text = to_markdown(report, args.split)
+        written = write_report(report, args.out, args.split) if args.out else []
+        if args.plot:
+            from .plot import plot_fidelity
+
+            written.append(plot_fidelity(report, args.plot, args.split))
+    except (FidelityError, OSError) as error:
+        print(f"pa10 fidelity: {error}", file=sys.stderr)
+        return 2
+    if written:
+        m = report.summary(args.split).figures
+        mf = "n/a" if m.median_factor is None else f"{m.median_factor:.2f}"
+        print(f"fidelity ({args.split}): {m.cells} cells, {m.missing} missing, median factor {mf}; "
+              f"wrote {', '.join(str(p) for p in written)}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("fidelity", help="compare a campaign's results.csv with the real arm (Appendix E)")
+    parser.add_argument("results", help="results.csv of `pa10 campaign` (or its directory)")
+    parser.add_argument("--out", help="directory for fidelity.md and the CSV tables (default: print the summary)")
+    parser.add_argument("--plot", help="image file: simulated vs measured, log-log, one colour per family")
+    parser.add_argument("--split", choices=("train", "heldout", "all"), default="all",
+                        help="training tables E.1-E.6, held-out E.7-E.14, or all (both reported separately)")
+    parser.add_argument("--exclude", default="PA10_vel",
+                        help="comma-separated controllers left out (default PA10_vel; '' for none)")
+    parser.set_defaults(func=_fidelity)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry (`python -m pa10_fidelity.cli`) until the `pa10` command wires it in."""
+    parser = argparse.ArgumentParser(prog="pa10")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    register(subparsers)
+    args = parser.parse_args(["fidelity", *(sys.argv[1:] if argv is None else argv)])
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
