@@ -1,7 +1,10 @@
-"""Synthetic campaign results built from the real arm's own numbers (known answers)."""
+"""Fixtures of the pa10_fidelity tests: synthetic campaign results built from the real arm's own
+numbers (known answers)."""
 from __future__ import annotations
 
 from collections.abc import Callable
+
+import pytest
 
 from pa10_fidelity import Cell, load_real_arm
 
@@ -21,3 +24,9 @@ def synthetic_csv(scale: Callable[[Cell], float | None] = lambda c: 2.0, *,
         if factor is not None:
             lines.append(f"{cell.row},{cell.platform},{cell.arm},{cell.joint},{factor * cell.value:.6e},1.0e-2")
     return "\n".join(lines) + "\n"
+
+
+@pytest.fixture(scope="session")
+def make_csv() -> Callable[..., str]:
+    """synthetic_csv(scale, controllers=..., tables=...) -> results.csv text."""
+    return synthetic_csv

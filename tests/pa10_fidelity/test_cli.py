@@ -1,0 +1,86 @@
+"""`pa10 fidelity`: outputs and exit codes (one line, never a traceback, on bad input)."""
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+
+import pytest
+
+from pa10_fidelity.cli import main, register
+
+HEADER = "controller,platform,arm,joint,wmise,wmcnr"
+
+
+@pytest.fixture
+def results(tmp_path, make_csv):
+    path = tmp_path / "results.csv"
+    path.write_text(make_csv(lambda c: 2.0))
+    return path
+
+
+def test_register_adds_the_verb():
+    parser = argparse.ArgumentParser(prog="pa10")
+    register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["fidelity", "r.csv", "--split", "heldout", "--out", "d", "--plot", "p.png"])
+    assert (args.results, args.split, args.out, args.plot) == ("r.csv", "heldout", "d", "p.png")
+    assert callable(args.func)
+
+
+def test_summary_on_stdout(results, capsys):
+    assert main([str(results)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("# Fidelity:")
+    assert "| held-out (E.7-E.14" in out and "| 2.00 | 100 % | 100 % | +0.30 | 1.00 | 1.00 |" in out
+
+
+def test_out_dir_and_plot(results, tmp_path, capsys):
+    out = tmp_path / "fid"
+    plot = tmp_path / "fid" / "sim_vs_real.png"
+    assert main([str(results), "--out", str(out), "--plot", str(plot), "--split", "heldout"]) == 0
+    line = capsys.readouterr().out
+    assert "fidelity (heldout): 1824 cells, 0 missing, median factor 2.00" in line
+    assert {p.name for p in out.iterdir()} == {"fidelity.md", "fidelity_tables.csv", "fidelity_cells.csv",
+                                              "sim_vs_real.png"}
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len((out / "fidelity_cells.csv").read_text().splitlines()) == 1 + 1824
+    assert "| E.1 |" not in (out / "fidelity.md").read_text()
+
+
+def test_missing_cells_file(tmp_path, capsys, make_csv):
+    path = tmp_path / "results.csv"
+    path.write_text(make_csv(lambda c: None if c.table == "E.14" else 2.0))
+    assert main([str(path), "--out", str(tmp_path / "o")]) == 0
+    assert "228 missing" in capsys.readouterr().out
+    assert len((tmp_path / "o" / "fidelity_missing.csv").read_text().splitlines()) == 1 + 228
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    (None, "cannot read"),
+    ("", "empty file"),
+    (HEADER + "\nPD,zero,sine,S1,nan,1\n", "wmise is nan"),
+    (HEADER + "\nPD,zero,sine\n", "3 cells, expected 6"),
+])
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, content, message):
+    path = tmp_path / "results.csv"
+    if content is not None:
+        path.write_text(content)
+    assert main([str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pa10 fidelity: ") and message in lines[0]
+
+
+def test_unknown_exclude(results, capsys):
+    assert main([str(results), "--exclude", "nope"]) == 2
+    assert "unknown controller 'nope'" in capsys.readouterr().err
+
+
+def test_as_a_process_no_traceback(tmp_path):
+    bad = tmp_path / "results.csv"
+    bad.write_text("garbage\n")
+    proc = subprocess.run([sys.executable, "-m", "pa10_fidelity.cli", str(bad)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and len(proc.stderr.splitlines()) == 1
