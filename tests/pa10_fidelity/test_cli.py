@@ -84,3 +84,14 @@ def test_as_a_process_no_traceback(tmp_path):
                           text=True, timeout=120)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.splitlines()) == 1
+
+
+def test_bad_plot_format_and_unwritable_out(results, tmp_path, capsys):
+    assert main([str(results), "--plot", str(tmp_path / "p.nosuchformat")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "p.nosuchformat" in err[0]
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main([str(results), "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("pa10 fidelity: ")

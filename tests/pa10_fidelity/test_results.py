@@ -23,6 +23,11 @@ def test_thesis_spelling_is_canonicalised():
     assert results.runs == (("W-B_FULL", "zero", "sine"),)
 
 
+def test_byte_order_mark_and_crlf():
+    results = parse_results("\ufeff" + (HEADER + "\n" + RUN).replace("\n", "\r\n"))
+    assert len(results) == 6
+
+
 def test_wmcnr_column_optional():
     text = "controller,platform,arm,joint,wmise\n" + "".join(
         f"PD,zero,sine,{j},1.0e-5\n" for j in ("S1", "S2", "E1", "E2", "W1", "W2"))

@@ -26,8 +26,12 @@ def _fidelity(args: argparse.Namespace) -> int:
             from .plot import plot_fidelity
 
             written.append(plot_fidelity(report, args.plot, args.split))
-    except (FidelityError, OSError) as error:
+    except FidelityError as error:
         print(f"pa10 fidelity: {error}", file=sys.stderr)
+        return 2
+    except (ValueError, OSError) as error:  # writing the outputs: a bad --plot format, a read-only --out
+        print(f"pa10 fidelity: {args.out if isinstance(error, OSError) and args.out else args.plot}: {error}",
+              file=sys.stderr)
         return 2
     if written:
         m = report.summary(args.split).figures

@@ -83,6 +83,7 @@ def parse_results(text: str, source: str = "results") -> SimResults:
     """SimResults of a results table's text; ResultsFileError naming the first problem."""
     if not text.strip():
         raise ResultsFileError(f"{source}: empty file (expected the header {','.join(CSV_COLUMNS)})")
+    text = text.removeprefix("\ufeff")  # a spreadsheet's byte-order mark
     if "\x00" in text:
         raise ResultsFileError(f"{source}: binary data (NUL bytes): not a results CSV")
     reader = csv.reader(io.StringIO(text))
