@@ -176,3 +176,5 @@ def test_parser_reproduces_the_data_file():
     _, text = tool.build(SEED)
     assert text == DATA.read_text(), "the data file is stale: re-run tools/extract_thesis_tables.py"
     assert tool.main([str(SEED), "--out", str(DATA), "--check"]) == 0
+    counts = tool.validate(tool.build(SEED)[0])
+    assert counts["E.1"] == 234 and counts["7.12"] == 30 and counts["5.5"] == 60 and counts["8.2"] == 18

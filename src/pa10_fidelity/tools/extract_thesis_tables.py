@@ -379,6 +379,30 @@ def _render(data: dict, f_count: int) -> str:
     return "\n".join(header) + body
 
 
+EXPECTED_ROWS = {"E": 39, "7": 5, "5.5": 10, "5.6": 10, "5.7": 11, "5.8": 11, "5.9": 11, "5.10": 11, "8.2": 6}
+
+
+def validate(data: dict) -> dict[str, int]:
+    """Counts per table, no missing cell, every value positive and finite; {table: cells}."""
+    tables = data["tables"]
+    e_order = list(tables["E.1"]["rows"])
+    counts = {}
+    for number, table in tables.items():
+        want = EXPECTED_ROWS.get(number, EXPECTED_ROWS.get(number.split(".")[0]))
+        if len(table["rows"]) != want:
+            raise ExtractError(f"Table {number}: {len(table['rows'])} rows, expected {want}")
+        if number.startswith("E.") and list(table["rows"]) != e_order:
+            raise ExtractError(f"Table {number}: controller rows differ from E.1's")
+        for label, values in table["rows"].items():
+            width = len(table.get("columns", JOINTS))
+            if len(values) != width or not all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in values):
+                raise ExtractError(f"Table {number} {label}: {values} (expected {width} positive finite numbers)")
+        counts[number] = sum(len(v) for v in table["rows"].values())
+    if sum(c for k, c in counts.items() if k.startswith("E.")) != 3276:
+        raise ExtractError("Appendix E does not have 3276 cells")
+    return counts
+
+
 def _verify(text: str, data: dict) -> None:
     """Reload the YAML: every cell must come back as the float of its printed digits."""
     loaded = yaml.safe_load(text)
@@ -397,6 +421,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         data, text = build(args.seed)
+        counts = validate(data)
         _verify(text, data)
     except (OSError, UnicodeDecodeError, ExtractError) as error:
         print(f"extract_thesis_tables: {error}", file=sys.stderr)
@@ -406,7 +431,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.out}: {'up to date' if same else 'DIFFERS from the seed parse'}")
         return 0 if same else 1
     args.out.write_text(text)
-    counts = {k: sum(len(v) for v in t["rows"].values()) for k, t in data["tables"].items()}
     print(f"wrote {args.out}: " + ", ".join(f"{k} {c}" for k, c in counts.items()))
     return 0
 
