@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from pa10_fidelity import FAMILIES, UnknownNameError, compare, family_of, parse_results
+from pa10_fidelity import FAMILIES, JOINTS, UnknownNameError, compare, family_of, parse_results
 from pa10_fidelity.compare import figures, gravity_source_of, spearman
 from pa10_fidelity.report import cells_csv, tables_csv, to_markdown
 
@@ -147,3 +147,22 @@ def test_csv_outputs(twice):
     assert cells[1].startswith("E.1,zero,sine,train,PD,PD,constant,S1,2.200e-05,4.400000e-05,+0.3010")
     tables = tables_csv(twice).splitlines()
     assert len(tables) == 1 + 14 + 3 and tables[-1].startswith("all,,,all,3192,0,2,1,1,")
+
+
+def test_torque_tables_against_model_eval():
+    from pa10_fidelity import ResultsFileError, load_real_arm
+    from pa10_fidelity.torque import compare_torque, parse_model_eval
+
+    t = load_real_arm().table("7.1")
+    lines = ["arm,platform,variant,joint,torque_wmise"]
+    lines += [f"sine,sin_r2p0,{v},{j},{3 * t.value(v, j):.6e}" for v in t.row_names for j in JOINTS
+              if not (v == "no mPV" and j == "W2")]
+    stats = compare_torque(parse_model_eval("\n".join(lines) + "\n"))
+    assert [s.table for s in stats] == ["7.1"]
+    f = stats[0].figures
+    assert (f.cells, f.missing) == (29, 1) and f.median_factor == pytest.approx(3.0, rel=1e-6)
+    assert f.within_2x == 0.0 and f.within_3x == 1.0 and stats[0].split == "train"
+    with pytest.raises(ResultsFileError, match="expected the header"):
+        parse_model_eval("a,b\n")
+    with pytest.raises(ResultsFileError, match="must be finite and > 0"):
+        parse_model_eval("arm,platform,variant,joint,torque_wmise\nsine,zero,full,S1,nan\n")

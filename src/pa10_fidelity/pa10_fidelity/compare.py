@@ -24,7 +24,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -137,7 +137,12 @@ class Figures:
     bias: float | None
 
 
-def figures(cells: Sequence[CellComparison], missing: int = 0) -> Figures:
+class HasLogRatio(Protocol):
+    @property
+    def log_ratio(self) -> float: ...
+
+
+def figures(cells: Sequence[HasLogRatio], missing: int = 0) -> Figures:
     if not cells:
         return Figures(0, missing, None, None, None, None)
     r = np.array([c.log_ratio for c in cells])
