@@ -1,13 +1,13 @@
 """`pa10 fidelity`: outputs and exit codes (one line, never a traceback, on bad input)."""
 from __future__ import annotations
 
-import argparse
 import subprocess
 import sys
 
 import pytest
 
-from pa10_fidelity.cli import main, register
+from pa10_bringup.cli import build_parser
+from pa10_fidelity.cli import main
 
 HEADER = "controller,platform,arm,joint,wmise,wmcnr"
 
@@ -19,9 +19,8 @@ def results(tmp_path, make_csv):
     return path
 
 
-def test_register_adds_the_verb():
-    parser = argparse.ArgumentParser(prog="pa10")
-    register(parser.add_subparsers(dest="command"))
+def test_the_pa10_command_has_the_verb():
+    parser = build_parser("fidelity")
     args = parser.parse_args(["fidelity", "r.csv", "--split", "heldout", "--out", "d", "--plot", "p.png"])
     assert (args.results, args.split, args.out, args.plot) == ("r.csv", "heldout", "d", "p.png")
     assert callable(args.func)

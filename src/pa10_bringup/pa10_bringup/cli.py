@@ -22,6 +22,7 @@ VERBS = (
     ("identify", "pa10_bringup.verbs.identify", "identify friction, motor inertias; open-loop check"),
     ("model-eval", "pa10_bringup.verbs.model_eval", "torque WMISE of model variants against a PID experiment"),
     ("report", "pa10_bringup.verbs.report", "the thesis' conclusions beside this simulation's (REPORT.md)"),
+    ("fidelity", "pa10_fidelity.cli", "a campaign's results.csv against the real arm's Appendix E, cell by cell"),
 )
 
 

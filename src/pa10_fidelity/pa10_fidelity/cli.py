@@ -3,7 +3,7 @@
     pa10 fidelity results/results.csv                       # summary on stdout
     pa10 fidelity results/ --out fid/ --plot fid/fidelity.png --split heldout
 
-Wiring: the `pa10` command adds this module to its sub-command modules (``register(subparsers)``).
+Wiring: the `pa10` command's verb table (pa10_bringup.cli.VERBS) names this module; ``register(parser)``.
 Exit status 0, or 2 with one line on stderr for a bad input (never a traceback).
 """
 from __future__ import annotations
@@ -43,8 +43,8 @@ def _fidelity(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("fidelity", help="compare a campaign's results.csv with the real arm (Appendix E)")
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `pa10 fidelity` to its parser (the `pa10` command's verb table)."""
     parser.add_argument("results", help="results.csv of `pa10 campaign` (or its directory)")
     parser.add_argument("--out", help="directory for fidelity.md and the CSV tables (default: print the summary)")
     parser.add_argument("--plot", help="image file: simulated vs measured, log-log, one colour per family")
@@ -57,10 +57,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Stand-alone entry (`python -m pa10_fidelity.cli`) until the `pa10` command wires it in."""
-    parser = argparse.ArgumentParser(prog="pa10")
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    register(subparsers)
-    args = parser.parse_args(["fidelity", *(sys.argv[1:] if argv is None else argv)])
+    parser = argparse.ArgumentParser(prog="pa10 fidelity")
+    register(parser)
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     return int(args.func(args))
 
 

@@ -1,6 +1,6 @@
 """Read a campaign's results table (the `results.csv` that `pa10 campaign` writes) strictly.
 
-The format (pa10_experiments.analysis.rows_to_csv, kept by the layered packages): a header
+The format (pa10_analysis.tables.rows_to_csv): a header
 ``controller,platform,arm,joint,wmise,wmcnr`` and one row per run and joint. Every problem is
 refused with ONE ResultsFileError naming the file, the line and what is wrong: a missing or wrong
 header, a row with the wrong number of cells (a truncated file), an unknown controller or joint,

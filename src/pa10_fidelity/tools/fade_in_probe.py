@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import importlib
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -21,25 +20,15 @@ from pa10_fidelity import load_real_arm
 
 
 def _lab() -> Any:
-    for name in ("pa10_lab.lab", "pa10_lab", "pa10_experiments.lab"):
-        try:
-            module = importlib.import_module(name)
-        except ImportError:
-            continue
-        if hasattr(module, "run_in_process") and hasattr(module, "load_data"):
-            return module
-    raise SystemExit("fade_in_probe: no lab module with run_in_process (pa10_lab / pa10_experiments.lab)")
+    import pa10_lab.lab
+
+    return pa10_lab.lab
 
 
 def _analyze() -> Callable[[Any], list[Any]]:
-    for name in ("pa10_metrics", "pa10_analysis", "pa10_experiments.analysis"):
-        try:
-            module = importlib.import_module(name)
-        except ImportError:
-            continue
-        if hasattr(module, "analyze_run"):
-            return module.analyze_run  # type: ignore[no-any-return]
-    raise SystemExit("fade_in_probe: no analyze_run (pa10_metrics / pa10_experiments.analysis)")
+    from pa10_metrics import analyze_run
+
+    return analyze_run
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -43,6 +43,14 @@ def register(bag: argparse.ArgumentParser) -> None:
     recover.add_argument("bag", metavar="BAG")
     recover.set_defaults(func=run_recover)
 
+    render = commands.add_parser("render", help="draw a run headless: a strip of frames or a GIF")
+    render.add_argument("bag", metavar="BAG")
+    render.add_argument("--out", required=True, type=Path, metavar="FILE",
+                        help="output: .png/.svg/.pdf (strip of frames) or .gif (animation)")
+    render.add_argument("--frames", type=int, default=8, help="frames in a strip (default 8)")
+    render.add_argument("--fps", type=float, default=10.0, help="GIF frames per second of run time (default 10)")
+    render.set_defaults(func=run_render)
+
     record = commands.add_parser("record", help="record the graph's topics into a new bag")
     record.add_argument("bag", metavar="BAG")
     record.add_argument("--topics", nargs="+", metavar="TOPIC",
@@ -227,3 +235,9 @@ def run_play(args) -> int:
         return _fail(str(error))
     print(json.dumps({"bag": args.bag, "published": counts}))
     return 0
+
+
+def run_render(args: argparse.Namespace) -> int:
+    from pa10_analysis.bag_render import run_render as render  # matplotlib and the reader: when run
+
+    return render(args)

@@ -2,13 +2,13 @@
 the bag reader belongs to another package)."""
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 
-from pa10_description.bag_render import platform_poses_from_messages, poses_at, register, render_bag
+from pa10_analysis.bag_render import platform_poses_from_messages, poses_at, render_bag
+from pa10_bringup.cli import build_parser
 
 
 def _motion(t: float, z: float):
@@ -51,9 +51,7 @@ def test_render_bag_writes_a_strip_and_works_without_platform_motion(tmp_path: P
     assert out.exists()
 
 
-def test_register_adds_the_render_command() -> None:
-    parser = argparse.ArgumentParser(prog="pa10 bag")
-    register(parser.add_subparsers(dest="bag_command"))
-    args = parser.parse_args(["render", "bags/run", "--out", "run.gif", "--fps", "5"])
+def test_the_bag_verb_has_the_render_command() -> None:
+    args = build_parser("bag").parse_args(["bag", "render", "bags/run", "--out", "run.gif", "--fps", "5"])
     assert (args.bag, args.out, args.fps, args.frames) == ("bags/run", Path("run.gif"), 5.0, 8)
     assert args.func.__name__ == "run_render"

@@ -1,37 +1,30 @@
 """`pa10 bag render BAG --out FILE`: draw a recorded run headless (a strip of frames or a GIF).
 
-    from pa10_description.bag_render import register     # in the `pa10 bag` verb module:
-    register(bag_subparsers)                              # adds the `render` sub-command
-
-or, from Python, ``render_bag("bags/run", "run.png")``. The bag is read with the project's bag
-reader (``read_bag`` of ``pa10_bags``, or of ``pa10_experiments.bags`` before that package moved),
-imported when the command runs; `render_bag` also takes any ``reader(path)`` returning an object
+The `pa10 bag` verb module (pa10_bringup.verbs.bag) declares the sub-command and calls
+``run_render(args)``; from Python, ``render_bag("bags/run", "run.png")``. The bag is read with ``pa10_bags.read_bag``;
+`render_bag` also takes any ``reader(path)`` returning an object
 with ``joint_states(topic)`` (``.stamp_s``, ``.position``) and ``messages(topic)`` (rosbags or
 rclpy trajectory_msgs/MultiDOFJointTrajectory messages): this module never imports rclpy.
 """
 from __future__ import annotations
 
 import argparse
-import importlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .render import render_run
+from pa10_description.render import render_run
 
 JOINT_STATES_TOPIC = "/pa10/joint_states"
 PLATFORM_MOTION_TOPIC = "/platform/motion"
 
 
 def _default_reader() -> Callable[[Path], Any]:
-    for module in ("pa10_bags", "pa10_experiments.bags"):
-        try:
-            return importlib.import_module(module).read_bag
-        except ImportError:
-            continue
-    raise RuntimeError("pa10 bag render: no bag reader installed (pa10_bags or pa10_experiments)")
+    from pa10_bags import read_bag  # imported when the command runs (pa10 --help stays light)
+
+    return read_bag
 
 
 def platform_poses_from_messages(messages: list[Any]) -> tuple[np.ndarray, np.ndarray]:
@@ -69,18 +62,6 @@ def render_bag(bag_path: str | Path, out_path: str | Path, *, frames: int = 8, f
         np.zeros(0), np.zeros((0, 7)))
     return render_run(times, joints.position, poses_at(times, stamps, poses), out_path, frames=frames, fps=fps,
                       title=Path(bag_path).name)
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add `render` to the sub-commands of `pa10 bag`."""
-    render = subparsers.add_parser("render", help="draw a run headless: a strip of frames or a GIF",
-                                   description=__doc__.split("\n\n")[0])
-    render.add_argument("bag", metavar="BAG")
-    render.add_argument("--out", required=True, type=Path, metavar="FILE",
-                        help="output: .png/.svg/.pdf (strip of frames) or .gif (animation)")
-    render.add_argument("--frames", type=int, default=8, help="frames in a strip (default 8)")
-    render.add_argument("--fps", type=float, default=10.0, help="GIF frames per second of run time (default 10)")
-    render.set_defaults(func=run_render)
 
 
 def run_render(args: argparse.Namespace) -> int:
