@@ -3,12 +3,10 @@
 <package format="3">
   <name>pa10_ros</name>
   <version>0.1.0</version>
-  <description>Node-side helpers shared by the nodes of the PA10 moving-base workspace: a lean single-threaded executor, parameters declared from a schema and the one main() helper.</description>
+  <description>Node-side helpers shared by the nodes of the PA10 moving-base workspace: a lean single-threaded executor and the QoS of the recorded topics.</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>pa10_graph</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

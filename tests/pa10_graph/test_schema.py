@@ -118,3 +118,10 @@ def test_malformed_schemas_are_refused(tmp_path: Path, text: str, match: str) ->
 def test_missing_file_is_one_clear_error(tmp_path: Path) -> None:
     with pytest.raises(SchemaError, match="cannot read parameter schema"):
         ParameterSchema.load(tmp_path / "nope.yaml")
+
+
+def test_a_range_that_yaml_reads_as_text_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text("a: {x: {type: double, default_value: 1.0, range: [0.0, 1.0e6], description: d}}")
+    with pytest.raises(SchemaError, match="range must be"):  # PyYAML reads 1.0e6 as a string: write 1.0e+6
+        ParameterSchema.load(path)

@@ -73,7 +73,7 @@ def test_missing_platform_motion_fails_the_run(fakes):
                                         "platform_timeout": 0.05}, fake_platform=False)
     assert sim.finished and sim.exit_code == 1
     # the state t_0 goes out with /clock t_0, but no step is integrated without its platform motion
-    assert len(controller.states) <= 1 and sim.index == 0
+    assert len(controller.states) <= 1 and sim.loop.index == 0
 
 
 def test_a_platform_leading_by_one_cycle_gives_the_same_run(fakes):
@@ -129,7 +129,7 @@ def test_realtime_mode_runs_on_the_wall_clock_with_the_latest_command(fakes):
     assert len(controller.states) >= 95  # the last states may still be in flight at the end
     assert time.monotonic() - start > 0.2  # paced by the wall clock
     # every answered state's loop latency is measured; the counters add up
-    assert len(sim.loop_latencies_s) >= 95 and all(0.0 < x < 1.0 for x in sim.loop_latencies_s)
+    assert len(sim.loop.loop_latencies_s) >= 95 and all(0.0 < x < 1.0 for x in sim.loop.loop_latencies_s)
     assert 0 < sim.counters["loop_latency_p50_us"] <= sim.counters["loop_latency_p99_us"] <= sim.counters[
         "loop_latency_max_us"]
     assert sim.counters["deadline_misses"] == sim.counters["late_answers"] + sim.counters["overruns"]
@@ -140,8 +140,8 @@ def test_realtime_mode_steps_on_the_motion_of_each_tick(fakes):
     sim, _ = run_graph(fakes, {"mode": "realtime", "duration": 0.1, "plant.clean": True, "clock_every": 5},
                        platform_lead_ns=20_000_000)
     assert sim.exit_code == 0 and sim.counters["bad_motion"] == 0
-    assert sim._base_ns == sim.last_index * sim.period_ns   # the last tick stepped on its own motion
-    assert all(stamp > sim._base_ns for stamp in sim._motions)  # what is left is ahead
+    assert sim.loop._base_ns == sim.loop.last_index * sim.loop.period_ns   # the last tick stepped on its own motion
+    assert all(stamp > sim.loop._base_ns for stamp in sim.loop._motions)  # what is left is ahead
 
 
 def test_command_message_contract():

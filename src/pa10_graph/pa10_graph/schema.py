@@ -141,7 +141,8 @@ class ParameterSpec:
         if "default_value" not in entry or not entry.get("description"):
             raise SchemaError(name, "schema entry needs default_value and description")
         bounds = entry.get("range")
-        if bounds is not None and (len(bounds) != 2 or not bounds[0] <= bounds[1]):
+        if bounds is not None and (not isinstance(bounds, list) or len(bounds) != 2 or not all(
+                isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds) or not bounds[0] <= bounds[1]):
             raise SchemaError(name, f"range must be [low, high], got {bounds!r}")
         one_of = entry.get("one_of")
         spec = cls(name=name, type=kind, default=entry["default_value"], description=str(entry["description"]),
