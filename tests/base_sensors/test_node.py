@@ -98,7 +98,7 @@ def test_incomplete_motion_is_dropped_and_counted():
 
 def test_quaternion_of_roll_and_pitch_is_ry_rx():
     x, y, z, w = quaternion_from_roll_pitch(0.3, -0.2)
-    from cuesim_bridge.kinematics import rotation_from_quaternion
+    from pa10_graph import rotation_from_quaternion
     c, s = math.cos, math.sin
     ry = np.array([[c(-0.2), 0, s(-0.2)], [0, 1, 0], [-s(-0.2), 0, c(-0.2)]])
     rx = np.array([[1, 0, 0], [0, c(0.3), -s(0.3)], [0, s(0.3), c(0.3)]])
@@ -112,5 +112,21 @@ def test_bad_parameter_is_refused():
         with pytest.raises(rclpy.exceptions.InvalidParameterValueException):
             BaseSensorsNode(context=context,
                             parameter_overrides=[Parameter("moving_average_samples", value=0)])
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_schema_default_is_the_data_file_number():
+    from base_sensors.node import SCHEMA
+    assert SCHEMA["moving_average_samples"].default == SensorConfig.load().moving_average_samples
+
+
+def test_a_typo_in_a_parameter_name_is_refused():
+    from pa10_graph import SchemaError
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(SchemaError, match="moving_average_sample: unknown"):
+            BaseSensorsNode(context=context, parameter_overrides=[Parameter("moving_average_sample", value=8)])
     finally:
         rclpy.shutdown(context=context)

@@ -195,3 +195,37 @@ def test_bridge_holds_instead_of_sending_a_non_finite_pose(graph, free_ports):
 
 def rosgraph_clock(stamp_ns):
     return Clock(clock=rclpy.time.Time(nanoseconds=stamp_ns).to_msg())
+
+
+def test_the_schemas_match_the_library():
+    from cuesim_bridge import MotionQueueing, platform_trajectory_names
+    from cuesim_bridge.bridge_node import SCHEMA as BRIDGE
+    from cuesim_bridge.emulator_node import SCHEMA as EMULATOR
+    assert BRIDGE["trajectory"].one_of == platform_trajectory_names()
+    q = MotionQueueing.default()
+    assert (EMULATOR["transport_delay"].default, EMULATOR["natural_frequency"].default,
+            EMULATOR["damping_ratio"].default) == (q.transport_delay_s, q.natural_frequency_rad_s, q.damping_ratio)
+
+
+def test_default_ports_follow_the_ros_domain():
+    from cuesim_bridge.config import CueSimError, domain_udp_ports, udp_ports
+    assert udp_ports(0) == (47800, 47801) and udp_ports(7) == (47814, 47815)
+    assert domain_udp_ports({"ROS_DOMAIN_ID": "12"}) == udp_ports(12) and domain_udp_ports({}) == udp_ports(0)
+    for bad in ("233", "x", "-1"):
+        with pytest.raises(CueSimError, match="ROS_DOMAIN_ID"):
+            domain_udp_ports({"ROS_DOMAIN_ID": bad})
+
+
+def test_use_sim_time_is_read_only_at_run_time():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        emulator = CueSimEmulatorNode(context=context, parameter_overrides=[Parameter("port", value=0),
+                                                                           Parameter("use_sim_time", value=True)])
+        try:
+            assert not emulator.set_parameters([Parameter("use_sim_time", value=False)])[0].successful
+            assert emulator.get_parameter("use_sim_time").value is True
+        finally:
+            emulator.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)

@@ -70,10 +70,24 @@ def test_two_process_runs_same_seed_same_motion(free_ports, graph_factory):
     np.testing.assert_array_equal(first[0], second[0])
 
 
-def test_bad_configuration_exits_1_with_a_clear_message(tmp_path):
+def test_bad_configuration_exits_2_with_one_clear_line(tmp_path):
     bad_name = _start("cuesim_bridge_node", trajectory="nope", port=0)
     missing_bag = _start("cuesim_bridge_node", replay_bag=str(tmp_path / "missing"), port=0)
-    for process, text in ((bad_name, "valid names: zero, sin_r2p0"), (missing_bag, "does not exist")):
+    typo = _start("cuesim_emulator", prot=0)
+    for process, text in ((bad_name, "is not one of zero, sin_r2p0"), (missing_bag, "does not exist"),
+                          (typo, "prot: unknown parameter of cuesim_emulator")):
         output, _ = process.communicate(timeout=30)
-        assert process.returncode == 1, output
-        assert text in output and "Traceback" not in output
+        assert process.returncode == 2, output
+        assert text in output and "Traceback" not in output and len(output.strip().splitlines()) == 1, output
+
+
+def test_a_taken_port_is_refused_in_one_line(free_ports):
+    import socket
+    (port,) = free_ports(1)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", port))
+        process = _start("cuesim_emulator", port=port)
+        output, _ = process.communicate(timeout=30)
+    assert process.returncode == 2 and "Traceback" not in output, output
+    assert f"cannot bind UDP 127.0.0.1:{port}" in output and "ROS_DOMAIN_ID" in output
+    assert len(output.strip().splitlines()) == 1, output

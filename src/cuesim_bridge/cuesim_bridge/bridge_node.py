@@ -6,7 +6,11 @@
   platform cycle); the emulator needs a command only 0.27 s after its stamp, so the lockstep
   never waits for the bridge.
 - Every command passes ``EnvelopeLimiter`` (Table 6.1): nothing beyond the envelope or its rates is
-  ever sent; it logs when limiting starts and publishes the counts.
+  ever sent; it logs when limiting starts (at most once per ``limit_log_period`` s, rclpy's
+  ``throttle_duration_sec``), counts every episode (``limit_episodes``) and publishes the counts.
+- UDP ports: ``port`` / ``emulator_port`` -1 (default) = derived from ROS_DOMAIN_ID
+  (``config.udp_ports``), so graphs in different domains never collide; a port taken is refused
+  with one line.
 - Publishes (namespace /platform):
   ``state``: geometry_msgs/PoseStamped, the pose MEASURED by the platform, read back over UDP
   (frame "world", stamp = the platform cycle it was measured at; published on the next /clock tick);
@@ -15,59 +19,36 @@
 """
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+from typing import Any
+
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from pa10_ros import RECORDED_QOS_DEPTH
+from pa10_graph import CLOCK_SUBSCRIPTION_DEPTH, DIAGNOSTICS_QOS_DEPTH, RECORDED_QOS_DEPTH, ParameterSchema, stamp_to_ns
+from pa10_ros import declare_from_schema, run_node
 
 from .commander import PlatformCommander
-from .common_node import ParameterSpec, declare_parameters, diagnostics, pose_stamped, run_node, time_msg_to_ns
+from .common_node import diagnostics, pose_stamped, resolve_port
 from .config import AXES, NS_PER_S
 from .link import UdpLink
 from .protocol import TYPE_MEASURED, encode_command
-from .replay import TOPIC_MOTION, TOPIC_STATE, load_bag_trajectory
-from .trajectories import make_platform_trajectory, platform_trajectory_names
+from .replay import load_bag_trajectory
+from .trajectories import make_platform_trajectory
 
-
-def _trajectory_name(value):
-    names = platform_trajectory_names()
-    return None if value in names else f"unknown trajectory {value!r}; valid names: {', '.join(names)}"
-
-
-def _replay_topic(value):
-    return None if value in ("", TOPIC_MOTION, TOPIC_STATE) else f"must be '', {TOPIC_MOTION} or {TOPIC_STATE}"
-
-
-def _non_empty(value):
-    return None if value else "must not be empty"
+SCHEMA = ParameterSchema.load(Path(__file__).with_name("bridge_node.params.yaml"))
 
 
 class CueSimBridgeNode(Node):
     """See the module docstring. kwargs go to rclpy's Node (context, parameter_overrides, ...)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__("cuesim_bridge", **kwargs)
-        p = declare_parameters(self, {
-            "trajectory": ParameterSpec("zero", "platform trajectory: " + ", ".join(platform_trajectory_names()),
-                                        check=_trajectory_name),
-            "seed": ParameterSpec(0, "seed of the sea-state generator (sea_all_2)", "", (0, 2 ** 31 - 1)),
-            "duration": ParameterSpec(20.0, "trajectory length D: end ramp over [D - 1.35 s, D], zero after",
-                                      "s", (0.01, 1.0e6)),
-            "replay_bag": ParameterSpec("", "rosbag2 bag to replay instead of the trajectory ('' = none)"),
-            "replay_topic": ParameterSpec("", "topic replayed: /platform/motion, /platform/state, '' = motion if "
-                                          "present", check=_replay_topic),
-            "host": ParameterSpec("127.0.0.1", "local address of the bridge's UDP socket", check=_non_empty),
-            "port": ParameterSpec(47801, "local UDP port (0: ephemeral)", value_range=(0, 65535)),
-            "emulator_host": ParameterSpec("127.0.0.1", "platform (emulator) host", check=_non_empty),
-            "emulator_port": ParameterSpec(47800, "platform (emulator) UDP port", value_range=(1, 65535)),
-            "send_ahead": ParameterSpec(0.03, "how long before its stamp each command is sent (sim time)", "s",
-                                        (0.0, 1.0)),
-            "clock_topic": ParameterSpec("/clock", "sim-time clock topic", check=_non_empty),
-            "diagnostics_period": ParameterSpec(1.0, "sim-time period of /platform/diagnostics", "s", (0.01, 3600.0)),
-        })
+        p = declare_from_schema(self, SCHEMA)
         self.params = p
         if p["replay_bag"]:
             trajectory = load_bag_trajectory(p["replay_bag"], p["replay_topic"] or None)
@@ -75,17 +56,18 @@ class CueSimBridgeNode(Node):
             trajectory = make_platform_trajectory(p["trajectory"], duration=p["duration"], seed=p["seed"])
         self._ahead_ns = int(round(p["send_ahead"] * NS_PER_S))
         self.commander = PlatformCommander(trajectory)
-        self.link = UdpLink(p["host"], p["port"], p["emulator_host"], p["emulator_port"], TYPE_MEASURED)
-        self.counts = {"state_published": 0}
+        emulator_port = resolve_port(p["emulator_port"], 0)
+        self.link = UdpLink(p["host"], resolve_port(p["port"], 1), p["emulator_host"], emulator_port, TYPE_MEASURED)
+        self.counts = {"state_published": 0, "limit_episodes": 0}
         self._sequence = 0
         self._limiting = False
         self._next_diagnostics_ns = 0
         self.state_publisher = self.create_publisher(PoseStamped, "state", RECORDED_QOS_DEPTH)
         self.command_publisher = self.create_publisher(PoseStamped, "command", RECORDED_QOS_DEPTH)
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", DIAGNOSTICS_QOS_DEPTH)
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
-                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        self.get_logger().info(f"commanding {trajectory} to {p['emulator_host']}:{p['emulator_port']} "
+                                 QoSProfile(depth=CLOCK_SUBSCRIPTION_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
+        self.get_logger().info(f"commanding {trajectory} to {p['emulator_host']}:{emulator_port} "
                                f"from UDP {self.link.host}:{self.link.port}")
         # Nothing is sent before the first /clock tick: the emulator may start after the bridge,
         # and it needs the command stamped 0 only at t = 0.27 s (transport delay - one period).
@@ -97,11 +79,15 @@ class CueSimBridgeNode(Node):
         for command in self.commander.due(limit_ns):
             stamp_s, result = command.stamp_ns / NS_PER_S, command.result
             if command.rejected:
-                self.get_logger().error(f"t={stamp_s:.3f} s: trajectory pose not finite; holding the last pose")
+                self.get_logger().error(f"t={stamp_s:.3f} s: trajectory pose not finite; holding the last pose "
+                                        "(counted: rejected)", throttle_duration_sec=self.params["limit_log_period"])
             if result.limited and not self._limiting:
+                self.counts["limit_episodes"] += 1
                 axes = [a for a, c, r in zip(AXES, result.position_clamped, result.rate_limited) if c or r]
-                self.get_logger().warn(f"t={stamp_s:.3f} s: command limited to the Table 6.1 envelope on "
-                                       f"{', '.join(axes)} (counts so far: {self.limit_summary()})")
+                self.get_logger().warning(
+                    f"t={stamp_s:.3f} s: command limited to the Table 6.1 envelope on {', '.join(axes)} (episode "
+                    f"{self.counts['limit_episodes']}; counts so far: {self.limit_summary()}; at most one such "
+                    f"line per {self.params['limit_log_period']} s)", throttle_duration_sec=self.params["limit_log_period"])
             self._limiting = result.limited
             self.link.send(encode_command(self._sequence, command.stamp_ns, result.pose))
             self._sequence = (self._sequence + 1) & 0xFFFFFFFF
@@ -113,8 +99,11 @@ class CueSimBridgeNode(Node):
                  zip(AXES, counts.position_clamped, counts.rate_limited) if c or r]
         return f"{counts.limited_commands}/{counts.commands} limited" + (f" ({'; '.join(parts)})" if parts else "")
 
+    def stop_summary(self) -> str:
+        return f"limiter: {self.limit_summary()} in {self.counts['limit_episodes']} episodes; counts: {self.all_counts()}"
+
     def _on_clock(self, msg: Clock) -> None:
-        t_ns = time_msg_to_ns(msg.clock)
+        t_ns = stamp_to_ns(msg.clock)
         for packet in self.link.receive():        # decoded packets are finite (protocol checks)
             self.state_publisher.publish(pose_stamped(packet.stamp_ns, packet.pose))
             self.counts["state_published"] += 1
@@ -129,13 +118,17 @@ class CueSimBridgeNode(Node):
         counts.update({f"limiter_{k}": v for k, v in self.commander.limits.as_dict().items()})
         return counts
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
         self.link.close()
-        return super().destroy_node()
+        super().destroy_node()
 
 
 PROBLEMS = ("link_malformed", "link_foreign", "rejected", "limiter_limited_commands")
 
 
-def main(args=None) -> None:
-    run_node(CueSimBridgeNode, args)
+def main(args: list[str] | None = None) -> int:
+    return run_node(CueSimBridgeNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -97,3 +97,28 @@ def as_pose(name: str, value) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise CueSimError(f"{name} must be finite, got {array.tolist()}")
     return array
+
+
+# Default UDP ports: one pair per ROS domain, so graphs in different domains never collide.
+BASE_UDP_PORT = 47800
+MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID DDS maps to valid UDP ports on Linux
+
+
+def udp_ports(domain_id: int) -> tuple[int, int]:
+    """(emulator_port, bridge_port) of a ROS domain: 47800 + 2 d and 47801 + 2 d; CueSimError for a
+    domain outside 0..232."""
+    if isinstance(domain_id, bool) or not isinstance(domain_id, int) or not 0 <= domain_id <= MAX_DOMAIN_ID:
+        raise CueSimError(f"ROS_DOMAIN_ID must be an integer in 0..{MAX_DOMAIN_ID}, got {domain_id!r}")
+    return BASE_UDP_PORT + 2 * domain_id, BASE_UDP_PORT + 2 * domain_id + 1
+
+
+def domain_udp_ports(environ: dict[str, str] | None = None) -> tuple[int, int]:
+    """``udp_ports`` of the ROS_DOMAIN_ID in ``environ`` (default os.environ; unset or empty = 0)."""
+    import os
+
+    text = (os.environ if environ is None else environ).get("ROS_DOMAIN_ID", "").strip() or "0"
+    try:
+        domain = int(text)
+    except ValueError:
+        raise CueSimError(f"ROS_DOMAIN_ID must be an integer, got {text!r}") from None
+    return udp_ports(domain)

@@ -17,94 +17,82 @@
   (stamp < t - delay + T) and has not arrived, it waits for it (``command_timeout``, wall clock),
   counting waits and misses; after ``max_missed`` consecutive misses it stops waiting until the
   next command arrives (the bridge is gone).
+- A command lost on the link (a later one fed past its stamp) is counted ``missed``; a command
+  stamped more than ``max_ahead`` s ahead is dropped and counted ``far_future`` (the pending table
+  is bounded); repeated warnings are throttled (``throttle_duration_sec``), every case counted.
+- UDP ports: ``port`` / ``peer_port`` -1 (default) = derived from ROS_DOMAIN_ID (``config.udp_ports``).
 - ``diagnostics`` (/platform/diagnostics, diagnostic_msgs/DiagnosticArray): its counters.
 """
 from __future__ import annotations
 
+import sys
 import time
+from pathlib import Path
+from typing import Any
 
+from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Transform, Twist
+from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Header
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-from pa10_ros import RECORDED_QOS_DEPTH
+from pa10_graph import (
+    CLOCK_SUBSCRIPTION_DEPTH,
+    DIAGNOSTICS_QOS_DEPTH,
+    RECORDED_QOS_DEPTH,
+    MotionTypes,
+    ParameterSchema,
+    PlatformMotionSample,
+    encode_platform_motion,
+    stamp_to_ns,
+)
+from pa10_ros import declare_from_schema, run_node
 
-from .common_node import ParameterSpec, declare_parameters, diagnostics, ns_to_time_msg, run_node, time_msg_to_ns
+from .common_node import diagnostics, resolve_port
 from .config import NS_PER_S, LinkTiming, MotionQueueing
 from .errors import LateCommandError
 from .link import UdpLink
 from .platform import PlatformEmulator, PlatformMotion
 from .protocol import TYPE_COMMAND, encode_measured
 
+SCHEMA = ParameterSchema.load(Path(__file__).with_name("emulator_node.params.yaml"))
 _MAX_PENDING = 1000   # commands buffered ahead of the clock; more is a misbehaving peer
+MOTION_TYPES = MotionTypes(MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint, Transform, Twist, Vector3,
+                           Quaternion, Header, Time, Duration)
+LOG_THROTTLE_S = 5.0  # at most one line per this many wall seconds for each repeated warning
 
 
-def _non_empty(value):
-    return None if value else "must not be empty"
+def _xyz(v: Any) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 def motion_message(motion: PlatformMotion) -> MultiDOFJointTrajectory:
-    """PlatformMotion -> /platform/motion message (docs/ARCHITECTURE.md)."""
-    msg = MultiDOFJointTrajectory()
-    msg.header.stamp = ns_to_time_msg(motion.stamp_ns)
-    msg.header.frame_id = "world"
-    msg.joint_names = ["platform"]
-    transform = Transform()
-    t, q = transform.translation, transform.rotation
-    t.x, t.y, t.z = (float(v) for v in motion.position_platform_in_world)
-    q.x, q.y, q.z, q.w = (float(v) for v in motion.quaternion_xyzw)
-    velocity, acceleration = Twist(), Twist()
-    for twist, linear, angular in ((velocity, motion.linear_velocity_in_world, motion.angular_velocity_in_world),
-                                   (acceleration, motion.linear_acceleration_in_world,
-                                    motion.angular_acceleration_in_world)):
-        twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in linear)
-        twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in angular)
-    msg.points = [MultiDOFJointTrajectoryPoint(transforms=[transform], velocities=[velocity],
-                                               accelerations=[acceleration])]
-    return msg
+    """PlatformMotion -> /platform/motion message (pa10_graph.motion layout)."""
+    q = motion.quaternion_xyzw
+    return encode_platform_motion(PlatformMotionSample(
+        motion.stamp_ns, _xyz(motion.position_platform_in_world), (float(q[0]), float(q[1]), float(q[2]), float(q[3])),
+        _xyz(motion.linear_velocity_in_world), _xyz(motion.angular_velocity_in_world),
+        _xyz(motion.linear_acceleration_in_world), _xyz(motion.angular_acceleration_in_world)), MOTION_TYPES)
 
 
 class CueSimEmulatorNode(Node):
     """See the module docstring. kwargs go to rclpy's Node (context, parameter_overrides, ...)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__("cuesim_emulator", **kwargs)
-        defaults = MotionQueueing.default()
-        p = declare_parameters(self, {
-            "host": ParameterSpec("127.0.0.1", "local address the UDP server binds", check=_non_empty),
-            "port": ParameterSpec(47800, "UDP port of the server (0: ephemeral)", value_range=(0, 65535)),
-            "peer_host": ParameterSpec("127.0.0.1", "the only host commands are accepted from", check=_non_empty),
-            "peer_port": ParameterSpec(47801, "the only UDP port commands are accepted from; replies go there "
-                                       "(0: any port of peer_host, replies to the last sender)", value_range=(0, 65535)),
-            "clock_topic": ParameterSpec("/clock", "sim-time clock topic", check=_non_empty),
-            "lead": ParameterSpec(0.0, "publish the motion this far ahead of /clock (lockstep pipelining; "
-                                  "must stay below the bridge's send_ahead)", "s", (0.0, 0.025)),
-            "tick": ParameterSpec(0.002, "the /clock step of the sim: grid of the motions published ahead",
-                                  "s", (0.0001, 1.0)),
-            "require_commands": ParameterSpec(True, "expect the 33 Hz command stream from t = 0 (wait for it)"),
-            "command_timeout": ParameterSpec(1.0, "wall-clock wait for a needed command before counting it missed",
-                                             "s", (0.0, 60.0), read_only=False),
-            "max_missed": ParameterSpec(3, "consecutive missed commands after which waiting stops", "",
-                                        (1, 1000), read_only=False),
-            "transport_delay": ParameterSpec(defaults.transport_delay_s, "motion-queueing transport delay "
-                                             "(>= one command period)", "s", (0.03, 5.0)),
-            "natural_frequency": ParameterSpec(defaults.natural_frequency_rad_s, "actuator filter natural frequency",
-                                               "rad/s", (0.1, 1000.0)),
-            "damping_ratio": ParameterSpec(defaults.damping_ratio, "actuator filter damping ratio (>= 1)", "",
-                                           (1.0, 10.0)),
-            "diagnostics_period": ParameterSpec(1.0, "sim-time period of /platform/diagnostics", "s", (0.01, 3600.0)),
-        })
+        p = declare_from_schema(self, SCHEMA)
         self.params = p
         self.timing = LinkTiming.default()
         self._period_ns = self.timing.command_period_ns
         self.emulator = PlatformEmulator(MotionQueueing(p["transport_delay"], p["natural_frequency"],
                                                         p["damping_ratio"]), timing=self.timing)
-        self.link = UdpLink(p["host"], p["port"], p["peer_host"], p["peer_port"], TYPE_COMMAND)
-        self.pending: dict[int, object] = {}
-        self.counts = {"late": 0, "duplicate": 0, "overflow": 0, "waits": 0, "missed": 0,
+        peer_port = resolve_port(p["peer_port"], 1)
+        self.link = UdpLink(p["host"], resolve_port(p["port"], 0), p["peer_host"], peer_port, TYPE_COMMAND)
+        self.pending: dict[int, Any] = {}
+        self.counts = {"late": 0, "duplicate": 0, "overflow": 0, "far_future": 0, "waits": 0, "missed": 0,
                        "clock_backwards": 0, "measured_sent": 0}
         self._next_expected_ns = 0           # next scheduled stamp neither fed nor counted missed
         self._streaming = bool(p["require_commands"])
@@ -113,18 +101,25 @@ class CueSimEmulatorNode(Node):
         self._next_diagnostics_ns = 0
         self._lead_ns = round(p["lead"] * NS_PER_S)
         self._tick_ns = round(p["tick"] * NS_PER_S)
-        self._published_ns = None            # stamp of the last motion published
+        self._max_ahead_ns = round(p["max_ahead"] * NS_PER_S)
+        self._published_ns: int | None = None  # stamp of the last motion published
         self.motion_publisher = self.create_publisher(MultiDOFJointTrajectory, "motion", RECORDED_QOS_DEPTH)
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", DIAGNOSTICS_QOS_DEPTH)
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
-                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+                                 QoSProfile(depth=CLOCK_SUBSCRIPTION_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
         self.get_logger().info(f"CueSim emulator on UDP {self.link.host}:{self.link.port}, peer "
-                               f"{p['peer_host']}:{p['peer_port']}, lag model {self.emulator.queueing}")
+                               f"{p['peer_host']}:{peer_port}, lag model {self.emulator.queueing}")
 
     # -- receiving -----------------------------------------------------------------------------
     def _drain(self) -> None:
+        horizon_ns = max(self.emulator.time_ns, 0) + self._max_ahead_ns
         for packet in self.link.receive():
-            if packet.stamp_ns in self.pending:
+            if packet.stamp_ns > horizon_ns:
+                self.counts["far_future"] += 1
+                self.get_logger().warning(
+                    f"command stamped {packet.stamp_ns / NS_PER_S:.3f} s dropped: more than max_ahead = "
+                    f"{self.params['max_ahead']} s ahead (counted: far_future)", throttle_duration_sec=LOG_THROTTLE_S)
+            elif packet.stamp_ns in self.pending:
                 self.counts["duplicate"] += 1
             elif len(self.pending) >= _MAX_PENDING:
                 self.counts["overflow"] += 1
@@ -152,8 +147,9 @@ class CueSimEmulatorNode(Node):
                 continue
             self.counts["missed"] += 1
             self._consecutive_missed += 1
-            self.get_logger().warn(f"platform command for t={stamp / NS_PER_S:.3f} s missing "
-                                   f"(waited {self.get_parameter('command_timeout').value} s)")
+            self.get_logger().warning(f"platform command for t={stamp / NS_PER_S:.3f} s missing (waited "
+                                      f"{self.get_parameter('command_timeout').value} s; counted: missed)",
+                                      throttle_duration_sec=LOG_THROTTLE_S)
             self._next_expected_ns = stamp = stamp + self._period_ns
             if self._consecutive_missed >= self.get_parameter("max_missed").value:
                 self._streaming = False
@@ -166,15 +162,31 @@ class CueSimEmulatorNode(Node):
                 self.emulator.command(stamp / NS_PER_S, pose)
             except LateCommandError as error:
                 self.counts["late"] += 1
-                self.get_logger().warn(f"dropped late command: {error}")
+                self.get_logger().warning(f"dropped late command: {error} (counted: late)",
+                                          throttle_duration_sec=LOG_THROTTLE_S)
                 continue
+            self._count_skipped(stamp)
             self._next_expected_ns = max(self._next_expected_ns, stamp + self._period_ns)
             self._consecutive_missed = 0
             self._streaming = True
 
+    def _count_skipped(self, stamp_ns: int) -> None:
+        """Scheduled commands before ``stamp_ns`` that never came (lost on the link) are missed:
+        counted, once each, when a later command is fed past them."""
+        if not self._streaming or stamp_ns <= self._next_expected_ns:
+            return
+        skipped = (stamp_ns - self._next_expected_ns) // self._period_ns
+        if skipped > 0:
+            self.counts["missed"] += skipped
+            self.get_logger().warning(f"{skipped} platform command(s) before t={stamp_ns / NS_PER_S:.3f} s never "
+                                      "arrived (counted: missed)", throttle_duration_sec=LOG_THROTTLE_S)
+
+    def stop_summary(self) -> str:
+        return f"counts: {self.all_counts()}"
+
     # -- the cycle -----------------------------------------------------------------------------
     def _on_clock(self, msg: Clock) -> None:
-        t_ns = time_msg_to_ns(msg.clock)
+        t_ns = stamp_to_ns(msg.clock)
         targets = [t_ns + self._lead_ns]
         if self._lead_ns:
             # every tick up to t + lead not published yet (the first tick: t, t + tick, ...)
@@ -211,13 +223,18 @@ class CueSimEmulatorNode(Node):
         counts.update({f"platform_{k}": v for k, v in self.emulator.limits.as_dict().items()})
         return counts
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
         self.link.close()
-        return super().destroy_node()
+        super().destroy_node()
 
 
-PROBLEMS = ("link_malformed", "link_foreign", "late", "duplicate", "overflow", "missed", "platform_limited_commands")
+PROBLEMS = ("link_malformed", "link_foreign", "late", "duplicate", "overflow", "far_future", "missed",
+            "platform_limited_commands")
 
 
-def main(args=None) -> None:
-    run_node(CueSimEmulatorNode, args)
+def main(args: list[str] | None = None) -> int:
+    return run_node(CueSimEmulatorNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,5 +1,6 @@
 """Pose (x, y, z, roll, pitch, yaw) of the platform centre -> world-frame rotation, quaternion,
-angular velocity and angular acceleration.
+angular velocity and angular acceleration. (Reading a quaternion of /platform/motion back into a
+rotation: ``pa10_graph.rotation_from_quaternion``.)
 
 World frame: the platform centre at its neutral pose, z up. Orientation
 R = Rz(yaw) Ry(pitch) Rx(roll): the 6-DOF generalisation of eq. 7.33 (the same convention as
@@ -23,20 +24,6 @@ def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
         [-sp, cp * sr, cp * cr],
-    ])
-
-
-def rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
-    """(3, 3) rotation matrix of a quaternion (x, y, z, w), normalised here: how the consumers of
-    /platform/motion read its orientation. CueSimError if it is not a rotation (zero, NaN)."""
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    if not math.isfinite(norm) or norm < 1e-9:
-        raise CueSimError(f"quaternion ({x}, {y}, {z}, {w}) is not a rotation")
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
 
 

@@ -6,6 +6,7 @@ from the network. Wall-clock time is used only to bound a wait, never to compute
 """
 from __future__ import annotations
 
+import errno
 import select
 import socket
 import time
@@ -59,7 +60,9 @@ class UdpLink:
             self._socket.bind((host, port))
         except OSError as error:
             self._socket.close()
-            raise CueSimError(f"cannot bind UDP {host}:{port}: {error}") from error
+            hint = (" (another graph on this host? give each graph its own ROS_DOMAIN_ID, whose ports are"
+                    " 47800 + 2 d and 47801 + 2 d, or set the port parameters)" if error.errno == errno.EADDRINUSE else "")
+            raise CueSimError(f"cannot bind UDP {host}:{port}: {error.strerror or error}{hint}") from error
         self._socket.setblocking(False)
         self.host, self.port = self._socket.getsockname()
 
