@@ -229,3 +229,26 @@ def test_use_sim_time_is_read_only_at_run_time():
             emulator.destroy_node()
     finally:
         rclpy.shutdown(context=context)
+
+
+def test_a_lost_command_is_counted_missed_and_far_future_packets_are_dropped(graph):
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        peer.bind(("127.0.0.1", 0))
+        emulator = graph.add(CueSimEmulatorNode, port=0, peer_port=peer.getsockname()[1], command_timeout=5.0)
+        graph.connect(1)
+        target = ("127.0.0.1", emulator.link.port)
+        for n in range(30):
+            if n != 2:  # the command stamped 0.06 s is lost on the link
+                peer.sendto(encode_command(n, n * 30_000_000, np.zeros(6)), target)
+        for k in range(5):  # a misbehaving peer: far in the future
+            peer.sendto(encode_command(100 + k, (10**6 + k) * 1_000_000_000, np.zeros(6)), target)
+        time.sleep(0.05)
+        start = time.monotonic()
+        graph.run(200)
+        counts = emulator.all_counts()
+        assert counts["missed"] == 1 and counts["platform_commands"] == 13  # 0 .. 0.39 s but the lost one
+        assert time.monotonic() - start < 5.0  # counted when the next command was fed: no wait for it
+        assert counts["far_future"] == 5 and all(stamp < 10**15 for stamp in emulator.pending)
+    finally:
+        peer.close()

@@ -185,3 +185,33 @@ def test_console_script_exits_with_the_runs_status(platform, code):
          "-p", "platform_timeout:=0.1"], capture_output=True, text=True, timeout=30)
     assert result.returncode == code, result.stderr
     assert ("run complete" if code == 0 else "within platform_timeout") in result.stderr
+
+
+def test_use_sim_time_is_refused_at_run_time():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        sim = ArmSimNode(context=context, parameter_overrides=[Parameter("use_sim_time", value=True)])
+        try:
+            assert sim.get_parameter("use_sim_time").value is False  # the sim is the clock
+            assert not sim.set_parameters([Parameter("use_sim_time", value=True)])[0].successful
+            assert sim.set_parameters([Parameter("command_timeout_periods", value=5)])[0].successful
+            assert sim.loop.command_timeout_periods == 5
+            assert not sim.set_parameters([Parameter("command_timeout_periods", value=0)])[0].successful
+        finally:
+            sim.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+@pytest.mark.parametrize("args, text", [(["-p", "plaform:=false"], "plaform: unknown parameter of pa10_sim"),
+                                        (["-p", "seed:=-1"], "seed"),
+                                        (["-p", "startup_subscribers:=[joint_states]"], "TOPIC=COUNT")])
+def test_a_bad_parameter_is_one_line_and_exit_2(args, text):
+    import subprocess
+    import sys
+    script = "import sys; from pa10_sim.node import main; sys.exit(main())"
+    result = subprocess.run([sys.executable, "-c", script, "--ros-args", *args], capture_output=True, text=True,
+                            timeout=30)
+    assert result.returncode == 2, result.stderr
+    assert text in result.stderr and len(result.stderr.strip().splitlines()) == 1, result.stderr
