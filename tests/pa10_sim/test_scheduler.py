@@ -189,3 +189,29 @@ def test_config_refusals() -> None:
         with pytest.raises(PlantError):
             SimLoopConfig(**bad)  # type: ignore[arg-type]
     assert SimLoopConfig(duration_s=2.151).last_index == 1076 and SimLoopConfig().last_index is None
+
+
+def test_a_lab_driving_the_loop_per_cycle_gets_the_plant_loop_bit_for_bit() -> None:
+    """What the in-process lab does (plant.step per cycle on the tape's motion) through SimLoop."""
+    q0 = np.array([0.0, 0.6, 0.8, 0.0, 0.5, 0.0])
+    bases = [BaseMotion.from_roll_pitch(0.05 * np.sin(0.01 * k), 0.0, 0.005 * np.cos(0.01 * k)) for k in range(51)]
+    direct = ArmPlant(MODEL, PlantConfig.default(), np.random.default_rng(7))
+    direct.reset(q0)
+    expected = []
+    for k in range(51):
+        m = direct.measure()
+        expected.append(m.position.copy())
+        if k < 50:
+            direct.step(pd_gravity(m, np.zeros(6), np.zeros(6)), bases[k], 0.002)
+    plant = ArmPlant(MODEL, PlantConfig.default(), np.random.default_rng(7))
+    plant.reset(q0)
+    out = Outputs()
+    loop = SimLoop(plant, SimLoopConfig(duration_s=0.1), out)
+    loop.start()
+    while not loop.finished:
+        t_ns, m = out.states[-1]
+        loop.on_motion(t_ns, bases[loop.index], 0.0)
+        loop.on_command(t_ns, pd_gravity(m, np.zeros(6), np.zeros(6)), 0.0)
+    assert len(out.states) == 51
+    for (_, m), position in zip(out.states, expected):
+        assert np.array_equal(m.position, position)

@@ -24,8 +24,8 @@ each entry into the safe hold is counted (``safe_stops``) and the first one logg
 ``overruns`` (a tick a whole period late) are ``deadline_misses``; ``held_ticks`` counts ticks at
 which the previous state's answer was not there yet; loop latency p50/p99/max at the end.
 
-A lab drives it per cycle: ``tick(now)`` once to start, then for each cycle read ``t_ns`` and the
-state it published, call ``on_motion(t_ns, base, now)`` and ``on_command(t_ns, command, now)``
+A lab drives it per cycle: ``start(now)`` (no peer discovery), then for each cycle read ``t_ns``
+and the state it published, call ``on_motion(t_ns, base, now)`` and ``on_command(t_ns, command, now)``
 (lockstep), or ``tick(now)`` every period (real time); ``finished`` / ``exit_code`` say when it is
 over.
 """
@@ -185,6 +185,16 @@ class SimLoop:
     def _publish_clock(self) -> None:
         """/clock = the latest multiple of clock_every steps at or before t_k."""
         self.out.publish_clock((self.index - self.index % self.config.clock_every) * self.period_ns)
+
+    def start(self, now_s: float = 0.0) -> None:
+        """Start at once, without waiting for peers (an in-process lab): lockstep publishes the
+        state t_0 and waits for its command; real time runs from the next ``tick``."""
+        if self.state != "starting":
+            return
+        if self.config.mode == "lockstep":
+            self._begin_cycle(now_s)
+        else:
+            self.state = "running"
 
     def tick(self, now_s: float) -> None:
         """The watchdog (lockstep, ~every 20 ms) or the 2 ms timer (real time)."""
