@@ -37,7 +37,7 @@ EXIT_FAILED = 1
 EXIT_BAD_PARAMETERS = 2
 # spin granularity of the run loop: how soon a node's ``finished`` is noticed (s)
 SPIN_TIMEOUT_S = 0.1
-_SIGNALS = {signal.SIGINT: "SIGINT (Ctrl-C)", signal.SIGTERM: "SIGTERM"}
+_SIGNALS: dict[int, str] = {int(signal.SIGINT): "SIGINT (Ctrl-C)", int(signal.SIGTERM): "SIGTERM"}
 
 
 def _one_line(error: BaseException) -> str:
@@ -50,6 +50,10 @@ def _rcl_errors() -> tuple[type[BaseException], ...]:
         return (RCLError, RCLInvalidROSArgsError)
     except ImportError:  # pragma: no cover - rclpy layout changed
         return ()
+
+
+_RCL_ERRORS = _rcl_errors()
+_STARTUP_ERRORS: tuple[type[BaseException], ...] = (ParameterException, ValueError, OSError, *_RCL_ERRORS)
 
 
 def _params_file_problem(args: Sequence[str]) -> str | None:
@@ -90,13 +94,13 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
             return EXIT_BAD_PARAMETERS
         try:
             rclpy.init(args=list(args) if args is not None else None)
-        except _rcl_errors() as error:
+        except _RCL_ERRORS as error:
             print(f"{label}: bad ROS arguments or params file: {_one_line(error)}", file=sys.stderr)
             return EXIT_BAD_PARAMETERS
         executor = LeanExecutor()  # before the node: a signal from now on finds a whole executor
         try:
             node = node_factory()
-        except (ParameterException, ValueError, OSError, *_rcl_errors()) as error:
+        except _STARTUP_ERRORS as error:
             if received or not rclpy.ok():  # stopped while starting: not a configuration problem
                 return EXIT_OK
             print(f"{label}: {_one_line(error)}", file=sys.stderr)
