@@ -50,6 +50,7 @@ class CueSimBridgeNode(Node):
         super().__init__("cuesim_bridge", **kwargs)
         p = declare_from_schema(self, SCHEMA)
         self.params = p
+        trajectory: Any
         if p["replay_bag"]:
             trajectory = load_bag_trajectory(p["replay_bag"], p["replay_topic"] or None)
         else:

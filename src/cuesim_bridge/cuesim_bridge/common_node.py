@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
@@ -26,7 +27,7 @@ def ns_to_time_msg(stamp_ns: int) -> Time:
     return Time(sec=sec, nanosec=nanosec)
 
 
-def pose_stamped(stamp_ns: int, pose: Sequence[float], frame_id: str = "world") -> PoseStamped:
+def pose_stamped(stamp_ns: int, pose: Sequence[float] | np.ndarray, frame_id: str = "world") -> PoseStamped:
     """(x, y, z, roll, pitch, yaw) -> geometry_msgs/PoseStamped (quaternion of Rz Ry Rx)."""
     msg = PoseStamped()
     msg.header.stamp = ns_to_time_msg(stamp_ns)
