@@ -18,6 +18,7 @@ from pa10_graph import (
     check_experiment_seed,
     decode_platform_motion,
     encode_platform_motion,
+    fill_platform_motion,
     ns_to_sec_nanosec,
     rotation_from_quaternion,
     sensor_seed,
@@ -82,6 +83,8 @@ def test_motion_round_trip(make_types) -> None:
     msg = encode_platform_motion(SAMPLE, make_types())
     assert msg.header.frame_id == "world" and list(msg.joint_names) == ["platform"] and len(msg.points) == 1
     assert decode_platform_motion(msg) == SAMPLE
+    other = SAMPLE._replace(stamp_ns=5, position_in_world=(9.0, 8.0, 7.0), orientation_xyzw=(0.0, 0.0, 0.0, 1.0))
+    assert decode_platform_motion(fill_platform_motion(msg, other)) == other  # refilled in place
 
 
 def test_motion_refusals() -> None:

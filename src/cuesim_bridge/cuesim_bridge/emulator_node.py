@@ -47,6 +47,7 @@ from pa10_graph import (
     ParameterSchema,
     PlatformMotionSample,
     encode_platform_motion,
+    fill_platform_motion,
     stamp_to_ns,
 )
 from pa10_ros import declare_from_schema, run_node
@@ -69,13 +70,18 @@ def _xyz(v: Any) -> tuple[float, float, float]:
     return (float(v[0]), float(v[1]), float(v[2]))
 
 
-def motion_message(motion: PlatformMotion) -> MultiDOFJointTrajectory:
-    """PlatformMotion -> /platform/motion message (pa10_graph.motion layout)."""
+def motion_sample(motion: PlatformMotion) -> PlatformMotionSample:
+    """PlatformMotion -> the /platform/motion sample (pa10_graph.motion layout)."""
     q = motion.quaternion_xyzw
-    return encode_platform_motion(PlatformMotionSample(
+    return PlatformMotionSample(
         motion.stamp_ns, _xyz(motion.position_platform_in_world), (float(q[0]), float(q[1]), float(q[2]), float(q[3])),
         _xyz(motion.linear_velocity_in_world), _xyz(motion.angular_velocity_in_world),
-        _xyz(motion.linear_acceleration_in_world), _xyz(motion.angular_acceleration_in_world)), MOTION_TYPES)
+        _xyz(motion.linear_acceleration_in_world), _xyz(motion.angular_acceleration_in_world))
+
+
+def motion_message(motion: PlatformMotion) -> MultiDOFJointTrajectory:
+    """PlatformMotion -> a new /platform/motion message."""
+    return encode_platform_motion(motion_sample(motion), MOTION_TYPES)
 
 
 class CueSimEmulatorNode(Node):
@@ -103,6 +109,7 @@ class CueSimEmulatorNode(Node):
         self._tick_ns = round(p["tick"] * NS_PER_S)
         self._max_ahead_ns = round(p["max_ahead"] * NS_PER_S)
         self._published_ns: int | None = None  # stamp of the last motion published
+        self._motion_msg: MultiDOFJointTrajectory | None = None  # refilled for every publish
         self.motion_publisher = self.create_publisher(MultiDOFJointTrajectory, "motion", RECORDED_QOS_DEPTH)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", DIAGNOSTICS_QOS_DEPTH)
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
@@ -205,7 +212,11 @@ class CueSimEmulatorNode(Node):
         self._await_needed(t_ns)
         self._feed(t_ns)
         motion = self.emulator.motion(t_ns / NS_PER_S)
-        self.motion_publisher.publish(motion_message(motion))
+        if self._motion_msg is None:
+            self._motion_msg = motion_message(motion)
+        else:
+            fill_platform_motion(self._motion_msg, motion_sample(motion))
+        self.motion_publisher.publish(self._motion_msg)
         self._published_ns = t_ns
         if t_ns % self._period_ns == 0:
             if self.link.send(encode_measured(self._sequence, t_ns, motion.pose)):

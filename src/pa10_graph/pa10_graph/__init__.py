@@ -7,6 +7,7 @@ from .motion import (
     PlatformMotionSample,
     decode_platform_motion,
     encode_platform_motion,
+    fill_platform_motion,
     rotation_from_quaternion,
 )
 from .schema import ParameterSchema, ParameterSpec
@@ -38,7 +39,7 @@ __all__ = [
     "CLOCK_SUBSCRIPTION_DEPTH", "DIAGNOSTICS_QOS_DEPTH", "EXPERIMENT_SEED_MAX", "NS_PER_S", "PERIOD_NS",
     "PERIOD_S", "RECORDED_QOS_DEPTH", "SEED_MAX", "SEED_MIN", "SENSOR_SEED_OFFSET", "TOPICS", "GraphError",
     "MotionTypes", "ParameterSchema", "ParameterSpec", "PlatformMotionSample", "SchemaError", "Topic",
-    "check_experiment_seed", "decode_platform_motion", "encode_platform_motion", "ns_to_sec_nanosec",
+    "check_experiment_seed", "decode_platform_motion", "encode_platform_motion", "fill_platform_motion", "ns_to_sec_nanosec",
     "ns_to_seconds", "period_ns", "recorded_topics", "rotation_from_quaternion", "seconds_to_ns",
     "sensor_seed", "set_stamp", "stamp_to_ns", "step_count", "subscriber_count", "topic",
 ]

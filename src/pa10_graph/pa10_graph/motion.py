@@ -84,24 +84,36 @@ def decode_platform_motion(msg: Any, *, require_velocity: bool = True) -> Platfo
 
 
 def encode_platform_motion(sample: PlatformMotionSample, types: MotionTypes) -> Any:
-    """The /platform/motion message of ``sample``, built with ``types``' classes."""
-    def vector(v: Vector) -> Any:
-        return types.Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    """A new /platform/motion message of ``sample``, built with ``types``' classes."""
+    def vector() -> Any:
+        return types.Vector3(x=0.0, y=0.0, z=0.0)
 
-    def twist(linear: Vector, angular: Vector) -> Any:
-        return types.Twist(linear=vector(linear), angular=vector(angular))
+    def twist() -> Any:
+        return types.Twist(linear=vector(), angular=vector())
 
-    x, y, z, w = (float(c) for c in sample.orientation_xyzw)
-    sec, nanosec = ns_to_sec_nanosec(sample.stamp_ns)
     point = types.MultiDOFJointTrajectoryPoint(
-        transforms=[types.Transform(translation=vector(sample.position_in_world),
-                                    rotation=types.Quaternion(x=x, y=y, z=z, w=w))],
-        velocities=[twist(sample.linear_velocity_in_world, sample.angular_velocity_in_world)],
-        accelerations=[twist(sample.linear_acceleration_in_world, sample.angular_acceleration_in_world)],
-        time_from_start=types.Duration(sec=0, nanosec=0))
-    return types.MultiDOFJointTrajectory(header=types.Header(stamp=types.Time(sec=sec, nanosec=nanosec),
-                                                             frame_id=FRAME_ID),
-                                         joint_names=[JOINT_NAME], points=[point])
+        transforms=[types.Transform(translation=vector(), rotation=types.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))],
+        velocities=[twist()], accelerations=[twist()], time_from_start=types.Duration(sec=0, nanosec=0))
+    msg = types.MultiDOFJointTrajectory(header=types.Header(stamp=types.Time(sec=0, nanosec=0), frame_id=FRAME_ID),
+                                        joint_names=[JOINT_NAME], points=[point])
+    return fill_platform_motion(msg, sample)
+
+
+def fill_platform_motion(msg: Any, sample: PlatformMotionSample) -> Any:
+    """Write ``sample`` into ``msg``, a message of this layout (one made by
+    ``encode_platform_motion``, refilled for every publish: building one costs ~0.1 ms in rclpy)."""
+    point = msg.points[0]
+    pose, velocity, acceleration = point.transforms[0], point.velocities[0], point.accelerations[0]
+    msg.header.stamp.sec, msg.header.stamp.nanosec = ns_to_sec_nanosec(sample.stamp_ns)
+    for target, v in ((pose.translation, sample.position_in_world),
+                      (velocity.linear, sample.linear_velocity_in_world),
+                      (velocity.angular, sample.angular_velocity_in_world),
+                      (acceleration.linear, sample.linear_acceleration_in_world),
+                      (acceleration.angular, sample.angular_acceleration_in_world)):
+        target.x, target.y, target.z = float(v[0]), float(v[1]), float(v[2])
+    r, q = pose.rotation, sample.orientation_xyzw
+    r.x, r.y, r.z, r.w = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+    return msg
 
 
 def rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
