@@ -215,3 +215,24 @@ def test_a_bad_parameter_is_one_line_and_exit_2(args, text):
                             timeout=30)
     assert result.returncode == 2, result.stderr
     assert text in result.stderr and len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_ends_a_running_sim_with_status_0(sig):
+    import os
+    import signal
+    import subprocess
+    import sys
+    script = "import sys; from pa10_sim.node import main; sys.exit(main())"
+    process = subprocess.Popen(
+        [sys.executable, "-c", script, "--ros-args", "-p", "platform:=false", "-p", "startup_timeout:=0.0",
+         "-p", "command_timeout:=0.01"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env={**os.environ, "RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
+    line = ""
+    deadline = time.monotonic() + 20
+    while "no command for t" not in line and time.monotonic() < deadline:  # it runs (on safe commands)
+        line = process.stdout.readline()
+    process.send_signal(getattr(signal, sig))
+    output = process.communicate(timeout=20)[0]
+    assert process.returncode == 0, output
+    assert f"stopped by {sig}" in output and "counters" in output and "Traceback" not in output
