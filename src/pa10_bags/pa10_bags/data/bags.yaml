@@ -24,7 +24,7 @@ bags:
 recorder:
   # Subscription queue depth of every recorded topic: 20 s of a 500 Hz topic, so that a recorder
   # that falls behind for a moment never drops a sample (reliable QoS, keep_last; the publishers'
-  # depth, pa10_ros.RECORDED_QOS_DEPTH, is the same).
+  # depth, pa10_graph.RECORDED_QOS_DEPTH, is the same).
   queue_depth: 10000
   # Period of the spin loop's stop checks (signals, duration, count) [s].
   spin_timeout_s: 0.05
