@@ -36,7 +36,7 @@ def test_missing_metadata_points_to_recover(tmp_path):
     path = write_bag(tmp_path / "bag")
     os.remove(path / "metadata.yaml")
     with pytest.raises(BagError, match=r"bag .*bag: no metadata.yaml; the recording was interrupted: "
-                                       r"run `pa10 bag recover"):
+                                       r"`pa10 bag recover"):
         read_bag(path)
 
 

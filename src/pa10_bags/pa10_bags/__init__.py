@@ -8,8 +8,10 @@
 """
 from . import schema
 from .errors import BagError
+from .files import bag_problems, logs_dir, removable_files, remove_bag, write_text_atomically
 from .reader import Bag, ImuSeries, JointStateSeries, Vector3Series, load_metadata, read_bag
-from .recover import RecoverReport, recover_bag
+from .recover import RecoverReport, default_output, recover_bag
+from .scan import McapScan, scan_mcap
 from .schema import QosProfile
 from .settings import load_settings
 from .writer import METADATA_FILE, BagWriter, TopicRecord
@@ -32,14 +34,22 @@ __all__ = [
     "BagWriter",
     "ImuSeries",
     "JointStateSeries",
+    "McapScan",
     "QosProfile",
     "RecoverReport",
     "TopicRecord",
     "Vector3Series",
+    "bag_problems",
     "config_topic",
+    "default_output",
     "graph_topics",
     "load_metadata",
+    "logs_dir",
     "read_bag",
     "recover_bag",
+    "removable_files",
+    "remove_bag",
+    "scan_mcap",
     "schema",
+    "write_text_atomically",
 ]

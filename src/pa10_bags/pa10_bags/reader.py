@@ -329,7 +329,8 @@ def load_metadata(path: str | os.PathLike[str]) -> dict[str, Any]:
                        f"metadata.yaml and an .mcap file)")
     meta_path = path / METADATA_FILE
     if not meta_path.exists():
-        hint = (f"; the recording was interrupted: run `pa10 bag recover {path}`"
+        hint = (f"; the recording was interrupted: `pa10 bag recover {path}` writes what it "
+                f"holds to {path}.recovered"
                 if any(path.glob("*.mcap")) else "")
         raise BagError(f"bag {path}: no {METADATA_FILE}{hint}")
     try:
@@ -366,7 +367,7 @@ def read_bag(path: str | os.PathLike[str], topics: Iterable[str] | None = None) 
                 log_times[connection.topic].append(timestamp)
     except Exception as error:
         raise BagError(f"bag {path}: truncated or corrupt ({type(error).__name__}: {error}); "
-                       f"`pa10 bag recover {path}` may rebuild it from its intact chunks") from None
+                       f"`pa10 bag recover {path}` saves its intact chunks into {path}.recovered") from None
     if wanted is not None:
         for topic in wanted - set(raw):
             raw[topic], log_times[topic] = [], []

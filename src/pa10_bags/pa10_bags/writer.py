@@ -14,9 +14,9 @@ body raises: what was written before the exception stays a valid bag.
 """
 from __future__ import annotations
 
+import errno
 import json
 import os
-import shutil
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,10 +28,10 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
 from .errors import BagError
+from .files import METADATA_FILE, remove_bag, write_text_atomically
 from .schema import QosProfile, message_definition, qos_yaml, serialize, string
 from .settings import load_settings
 
-METADATA_FILE = "metadata.yaml"
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 
 
@@ -88,11 +88,6 @@ class _TimeSpan:
         self.end_ns = t_ns if self.end_ns is None else max(self.end_ns, t_ns)
 
 
-def is_bag_directory(path: Path) -> bool:
-    """True for a directory holding a metadata.yaml or an .mcap file."""
-    return path.is_dir() and ((path / METADATA_FILE).exists() or any(path.glob("*.mcap")))
-
-
 def build_metadata(file_name: str, topics: list[TopicRecord], start_ns: int | None,
                    end_ns: int | None, custom_data: Mapping[str, str]) -> dict[str, Any]:
     """The `rosbag2_bagfile_information` mapping of a one-file mcap bag (rosbag2 Jazzy, v9)."""
@@ -125,9 +120,7 @@ def write_metadata_file(bag_dir: Path, info: dict[str, Any]) -> None:
     """Write BAG/metadata.yaml atomically (temporary file, then rename)."""
     text = yaml.safe_dump({"rosbag2_bagfile_information": info}, default_flow_style=False,
                           sort_keys=False)
-    temporary = bag_dir / (METADATA_FILE + ".tmp")
-    temporary.write_text(text)
-    os.replace(temporary, bag_dir / METADATA_FILE)
+    write_text_atomically(bag_dir / METADATA_FILE, text)
 
 
 def serialized_metadata(info: dict[str, Any]) -> dict[str, str]:
@@ -160,15 +153,17 @@ class BagWriter:
         chunk_size = int(settings["chunk_size_bytes"] if chunk_size is None else chunk_size)
         if chunk_size <= 0:
             raise BagError(f"bag {self.path}: chunk_size must be > 0 bytes, got {chunk_size}")
-        if self.path.exists():
+        if self.path.exists() or self.path.is_symlink():
             if not overwrite:
                 raise BagError(f"bag {self.path} exists already (pass overwrite=True to replace it)")
-            if not is_bag_directory(self.path):
-                raise BagError(f"refusing to overwrite {self.path}: it is not a bag directory")
-            shutil.rmtree(self.path)
-        self.path.mkdir(parents=True)
+            remove_bag(self.path, logs=False)  # only an intact bag directory; BagError otherwise
         self.file_name = f"{self.path.name}_0.mcap"
-        self._file = _UnbufferedFile(self.path / self.file_name)
+        try:
+            self.path.mkdir(parents=True)
+            self._file = _UnbufferedFile(self.path / self.file_name)
+        except OSError as error:
+            raise BagError(f"bag {self.path}: cannot create it: {error.strerror}") from None
+        self._failed: str | None = None
         self._mcap = McapWriter(self._file, chunk_size=chunk_size,  # type: ignore[arg-type]  # a file-like with write()
                                 compression=_COMPRESSION[compression])
         self._mcap.start(profile="ros2", library="pa10_bags")
@@ -225,9 +220,12 @@ class BagWriter:
         if log_time_ns < 0 or publish_time_ns < 0:
             raise BagError(f"bag {self.path}: negative time on {topic} "
                            f"(log {log_time_ns} ns, publish {publish_time_ns} ns)")
-        self._mcap.add_message(channel_id=record.channel_id, log_time=log_time_ns,
-                               data=bytes(data), publish_time=publish_time_ns,
-                               sequence=record.message_count)
+        try:
+            self._mcap.add_message(channel_id=record.channel_id, log_time=log_time_ns,
+                                   data=bytes(data), publish_time=publish_time_ns,
+                                   sequence=record.message_count)
+        except OSError as error:
+            raise self._write_failed(error) from None
         record.message_count += 1
         self._span.add(log_time_ns)
 
@@ -256,7 +254,10 @@ class BagWriter:
         self.write_message(settings["config_topic"], string(text), log_time_ns)
         self._custom_data[settings["config_custom_data_key"]] = text
         self._config_written = True
-        self._mcap.flush()
+        try:
+            self._mcap.flush()
+        except OSError as error:
+            raise self._write_failed(error) from None
 
     def set_custom_data(self, key: str, value: str) -> None:
         """A metadata.yaml custom_data entry (strings only, as rosbag2 requires)."""
@@ -271,16 +272,30 @@ class BagWriter:
         if self._closed:
             return
         self._closed = True
+        if self._failed is not None:  # the file is cut short: what is on disk is for recover_bag
+            self._file.close()
+            return
         try:
             info = build_metadata(self.file_name, list(self._topics.values()), self._span.start_ns,
                                   self._span.end_ns, self._custom_data)
             self._mcap.add_metadata("rosbag2", serialized_metadata(info))
             self._mcap.finish()
-        finally:
             self._file.close()
-        write_metadata_file(self.path, info)
+            write_metadata_file(self.path, info)
+        except OSError as error:
+            self._file.close()
+            raise self._write_failed(error) from None
+
+    def _write_failed(self, error: OSError) -> BagError:
+        """The BagError of a failed write (a full disk); the bag is left for `recover_bag`."""
+        cause = errno.errorcode.get(error.errno or 0, "")
+        self._failed = f"{error.strerror or error}{f' ({cause})' if cause else ''}"
+        return BagError(f"bag {self.path}: writing failed: {self._failed}; the bag is cut short "
+                        f"there (`pa10 bag recover {self.path}` saves what was written)")
 
     def _check_open(self) -> None:
+        if self._failed is not None:
+            raise BagError(f"bag {self.path}: writing failed earlier: {self._failed}")
         if self._closed:
             raise BagError(f"bag {self.path} is closed")
 

@@ -2,7 +2,7 @@
 
     pa10 bag info BAG [--json]
     pa10 bag play BAG [--rate R] [--clock] [--loop] [--topics T ...] [--by-stamp] [--delay S]
-    pa10 bag recover BAG
+    pa10 bag recover BAG [--out DIR] [--overwrite]     (writes BAG.recovered, never BAG)
     pa10 bag record BAG [--topics T ...] [--all] [--config-json FILE] [--max-messages N]
                         [--duration S] [--ready-file FILE] [--overwrite]
 """
@@ -38,9 +38,12 @@ def register(bag: argparse.ArgumentParser) -> None:
                       help="seconds to wait for subscribers before playing (default 0.5)")
     play.set_defaults(func=run_play)
 
-    recover = commands.add_parser("recover", help="rebuild index and metadata.yaml of a cut-short "
-                                                  "bag (like ros2 bag reindex)")
+    recover = commands.add_parser("recover", help="save what can be saved of a damaged or cut-short "
+                                                  "bag into a new bag (BAG is only read)")
     recover.add_argument("bag", metavar="BAG")
+    recover.add_argument("--out", metavar="DIR", help="the new bag (default BAG.recovered)")
+    recover.add_argument("--overwrite", action="store_true",
+                         help="replace an existing (intact) bag at --out once the new one is complete")
     recover.set_defaults(func=run_recover)
 
     record = commands.add_parser("record", help="record the graph's topics into a new bag")
@@ -147,19 +150,32 @@ def run_recover(args) -> int:
     from pa10_bags import BagError, recover_bag
 
     try:
-        report = recover_bag(args.bag)
+        report = recover_bag(args.bag, args.out, overwrite=args.overwrite)
     except BagError as error:
         return _fail(str(error))
     print(f"Recovered {report.message_count} messages from {report.chunks_kept} chunks of "
-          f"{report.path}; metadata.yaml and the MCAP index rebuilt.")
-    if report.chunks_damaged:
-        print(f"  {report.chunks_damaged} damaged chunks skipped")
-    if report.messages_without_channel:
-        print(f"  {report.messages_without_channel} messages dropped: their channel was lost")
-    if report.truncated_tail:
-        print(f"  truncated tail discarded ({report.truncated_tail})")
+          f"{report.source} into the new bag {report.path} ({report.source} is unchanged).")
     for topic, count in sorted(report.message_counts.items()):
         print(f"  {topic}: {count}")
+    if report.complete:
+        print("Nothing was damaged: the new bag holds every message.")
+        return 0
+    print("Not recovered:")
+    if report.header_damaged:
+        print("  the MCAP header (magic) was damaged; the records after it were found by scanning")
+    for damaged in report.damaged:
+        print(f"  {damaged}")
+    if report.cut_short:
+        print("  the file was cut short (no MCAP footer): what was being written then is lost")
+    if report.chunks_damaged:
+        print(f"  {report.chunks_damaged} damaged chunks skipped")
+    for topic, count in sorted(report.lost_per_topic.items()):
+        print(f"  {topic}: {count} messages lost")
+    if report.messages_without_channel:
+        print(f"  ({report.messages_without_channel} of them intact but without a channel record)")
+    unknown = [d for d in report.damaged if "damaged chunk" not in d.reason]
+    if unknown or (report.chunks_damaged and not report.lost_per_topic):
+        print("  (a damaged range without an index may have held more messages than counted here)")
     return 0
 
 
