@@ -82,7 +82,8 @@ def test_play_publishes_every_message_in_order_with_clock(bag_path):
         thread.join(timeout=10)
         node.destroy_node()
         rclpy.shutdown(context=context)
-    assert counts == {"/pa10/joint_states": N}  # the recorded /clock is replaced by --clock
+    # the recorded /clock is replaced by --clock; the configuration is published once, latched
+    assert counts == {"/pa10/joint_states": N, "/experiment/config": 1}
     assert positions == [float(k) for k in range(N)]
     assert commands == []  # not selected
     # /clock with the messages' sim time, at 100 Hz of bag time: every 10 ms

@@ -171,7 +171,7 @@ class BagWriter:
         self._schema_ids: dict[str, int] = {}
         self._custom_data: dict[str, str] = {}
         self._span = _TimeSpan()
-        self._config_written = False
+        self._config: dict[str, Any] | None = None
         self._closed = False
 
     # --- topics and messages ---
@@ -244,20 +244,33 @@ class BagWriter:
         out at once, so that even a bag cut short by kill -9 keeps its configuration.
         """
         self._check_open()
-        if self._config_written:
+        if self._config is not None:
             raise BagError(f"bag {self.path}: the configuration was written already")
         try:
             text = json.dumps(dict(config), sort_keys=True, allow_nan=False)
         except (TypeError, ValueError) as error:
             raise BagError(f"bag {self.path}: configuration is not JSON-serializable: {error}") from None
         settings = load_settings()["bags"]
+        if settings["config_topic"] not in self._topics:
+            self.add_topic(settings["config_topic"], "std_msgs/msg/String",
+                           QosProfile(**settings["config_qos"]))
         self.write_message(settings["config_topic"], string(text), log_time_ns)
         self._custom_data[settings["config_custom_data_key"]] = text
-        self._config_written = True
+        self._config = json.loads(text)
         try:
             self._mcap.flush()
         except OSError as error:
             raise self._write_failed(error) from None
+
+    @property
+    def has_config(self) -> bool:
+        """True once `write_config` has stored the configuration."""
+        return self._config is not None
+
+    @property
+    def config(self) -> dict[str, Any] | None:
+        """The configuration stored by `write_config` (None before)."""
+        return None if self._config is None else dict(self._config)
 
     def set_custom_data(self, key: str, value: str) -> None:
         """A metadata.yaml custom_data entry (strings only, as rosbag2 requires)."""

@@ -10,13 +10,12 @@ one-screen summary is printed. A node that dies or never comes up fails the run 
 from __future__ import annotations
 
 import json
-import shutil
 import socket
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from pa10_bags import BagError
+from pa10_bags import BagError, logs_dir, remove_bag
 from pa10_bags.reader import load_metadata, read_bag
 from pa10_lab.lab import (
     CLOCK_EVERY,
@@ -149,14 +148,19 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     real time, run the sim and the controller SCHED_FIFO where the system permits it.
     """
     bag = Path(bag)
-    if bag.exists():
-        if not overwrite:
-            raise ExperimentError(f"bag {bag} exists; choose another name or pass --overwrite")
-        shutil.rmtree(bag)
-    log_dir = bag.parent / f"{bag.name}.logs"
-    shutil.rmtree(log_dir, ignore_errors=True)
-    log_dir.mkdir(parents=True)
-    (log_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=1))
+    log_dir = logs_dir(bag)
+    for existing in (bag, log_dir):
+        if (existing.exists() or existing.is_symlink()) and not overwrite:
+            raise ExperimentError(f"{existing} exists; choose another bag name or pass --overwrite")
+    try:
+        if overwrite:
+            remove_bag(bag)  # only a bag directory and its logs; refuses anything else
+        log_dir.mkdir(parents=True)
+        (log_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=1))
+    except BagError as error:
+        raise ExperimentError(str(error)) from None
+    except OSError as error:
+        raise ExperimentError(f"bag {bag}: cannot create {log_dir}: {error.strerror}") from None
     ready, status = log_dir / "recorder.ready", log_dir / "recorder.status.json"
     emulator_port, bridge_port = _free_udp_ports(2)
     nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,

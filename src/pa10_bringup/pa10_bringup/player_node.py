@@ -1,5 +1,11 @@
 """The bag player node (`pa10 bag play`): publishes a bag's messages (raw CDR) at their recorded
-timing, optionally with /clock from the messages' sim time (the `ros2 bag play` stand-in)."""
+timing, optionally with /clock from the messages' sim time (the `ros2 bag play` stand-in).
+
+The experiment's configuration is not replayed as a timed message: it is published once, before
+the first message, on the config topic (/experiment/config) latched (reliable, transient_local,
+depth 1: the `/robot_description` convention), and stays available to late subscribers while
+the player runs. `pa10 bag record` subscribes it so and makes it the new bag's configuration:
+record, play, record again keeps the experiment, and `pa10 analyze` gives the same numbers."""
 from __future__ import annotations
 
 import time
@@ -7,21 +13,24 @@ import time
 import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from pa10_bags import BagError, read_bag
+from pa10_bags import BagError, config_topic, load_settings, read_bag
 from pa10_bags.schema import clock as clock_msg
-from pa10_bags.schema import has_leading_stamp, leading_stamp_ns, serialize
+from pa10_bags.schema import has_leading_stamp, leading_stamp_ns, serialize, string
 
 from .recorder_node import message_class
 
 
 def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float = 100.0,
          loop: bool = False, topics=None, by_stamp: bool = False, delay_s: float = 0.5,
-         stop_event=None, context=None) -> dict[str, int]:
+         stop_event=None, context=None, min_subscribers: int = 0,
+         subscriber_timeout_s: float = 60.0) -> dict[str, int]:
     """Publish the bag's messages (raw CDR) at their recorded timing; returns counts per topic.
 
     Messages are timed by receive time (log_time, as `ros2 bag play`) or, with `by_stamp`, by
     their header stamp (sim time); `rate` scales the speed. `clock` publishes /clock with the
     sim time of the messages (at `clock_rate_hz` of bag time) instead of the recorded /clock.
+    `min_subscribers`: before the `delay_s`, wait (at most `subscriber_timeout_s`) until every
+    topic played has that many subscribers (a recorder, say), so that none of its messages is lost.
     """
     bag = read_bag(path)
     wanted = [t for t in bag.topic_types if bag.has_topic(t)] if not topics else list(topics)
@@ -31,6 +40,9 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
                            f"{', '.join(t for t in bag.topic_types if bag.has_topic(t))})")
     if clock:
         wanted = [t for t in wanted if t != "/clock"]
+    latched_topic = config_topic()
+    wanted = [t for t in wanted if t != latched_topic]
+    config_data = _config_message(bag)
     events = []  # (time key, sim stamp, topic, bytes)
     for topic in wanted:
         stamped = has_leading_stamp(bag.topic_types[topic])
@@ -47,10 +59,23 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
     node = rclpy.create_node("pa10_bag_player", context=context)
     counts = {topic: 0 for topic in wanted}
     try:
+        if config_data is not None:
+            latched = load_settings()["bags"]["config_qos"]
+            config_publisher = node.create_publisher(
+                message_class("std_msgs/msg/String"), latched_topic,
+                QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(latched["depth"]),
+                           reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            config_publisher.publish(config_data)
+            counts[latched_topic] = 1
         publishers = {t: node.create_publisher(message_class(bag.topic_types[t]), t, qos)
                       for t in wanted}
         clock_publisher = node.create_publisher(message_class("rosgraph_msgs/msg/Clock"),
                                                 "/clock", qos) if clock else None
+        give_up = time.monotonic() + subscriber_timeout_s
+        while (min_subscribers > 0 and time.monotonic() < give_up
+               and any(p.get_subscription_count() < min_subscribers for p in publishers.values())):
+            time.sleep(0.05)
         time.sleep(max(0.0, delay_s))  # discovery: let subscribers match before the first message
         while events:
             wall_start, key_start, last_clock = time.monotonic(), events[0][0], None
@@ -73,3 +98,15 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
         node.destroy_node()
         if own_context:
             rclpy.shutdown(context=context)
+
+
+def _config_message(bag) -> bytes | None:
+    """The CDR std_msgs/String of the bag's configuration: its recorded message, untouched,
+    else one built from metadata.yaml custom_data; None for a bag without configuration."""
+    topic = config_topic()
+    if bag.has_topic(topic):
+        return bytes(bag.raw(topic)[0])
+    if not bag.has_config:
+        return None
+    key = load_settings()["bags"]["config_custom_data_key"]
+    return serialize(string(bag.custom_data[key]))

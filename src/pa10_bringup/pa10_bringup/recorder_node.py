@@ -17,14 +17,21 @@ import signal
 import threading
 import time
 from collections.abc import Mapping
-from pathlib import Path
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from pa10_bags import BagError, BagWriter, QosProfile, graph_topics, load_settings
-from pa10_bags.schema import check_msgtype, has_leading_stamp, leading_stamp_ns
+from pa10_bags import (
+    BagError,
+    BagWriter,
+    QosProfile,
+    config_topic,
+    graph_topics,
+    load_settings,
+    write_text_atomically,
+)
+from pa10_bags.schema import check_msgtype, deserialize, has_leading_stamp, leading_stamp_ns
 from pa10_ros import LeanExecutor
 
 # Infrastructure topics that `ros2 bag record -a` also leaves out by default.
@@ -62,7 +69,8 @@ class RecorderNode(Node):
     """
 
     def __init__(self, writer: BagWriter, topics: Mapping[str, str] | None = None, *,
-                 discover: bool = False, discovery_period_s: float = 0.5, **node_kwargs):
+                 discover: bool = False, discovery_period_s: float = 0.5,
+                 config_from_topic: bool = True, **node_kwargs):
         super().__init__("pa10_recorder", **node_kwargs)
         self._writer = writer
         depth = int(load_settings()["recorder"]["queue_depth"])
@@ -73,6 +81,8 @@ class RecorderNode(Node):
         self._recorded = {}
         for topic, msgtype in dict(graph_topics() if topics is None else topics).items():
             self.subscribe(topic, msgtype)
+        if config_from_topic:
+            self._subscribe_config()
         if discover:
             self.create_timer(discovery_period_s, self._discover)
 
@@ -104,6 +114,43 @@ class RecorderNode(Node):
         self._recorded[topic] = self.create_subscription(
             message_class(msgtype), topic, on_message, qos, raw=True)
 
+    def _subscribe_config(self) -> None:
+        """The experiment's configuration, latched (transient_local) on the config topic by
+        `pa10 bag play` (and any node that describes the experiment): the first one received
+        becomes the bag's configuration (message + metadata custom_data); any later, different
+        one is kept as a message on the topic, with a warning."""
+        topic = config_topic()
+        settings = load_settings()["bags"]["config_qos"]
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(settings["depth"]),
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._recorded[topic] = None  # not discovered again
+
+        def on_config(data: bytes) -> None:
+            log_time_ns = time.time_ns()
+            self.received[topic] = self.received.get(topic, 0) + 1
+            text = deserialize(data, "std_msgs/msg/String").data
+            try:
+                config = json.loads(text)
+            except json.JSONDecodeError:
+                config = None
+            if self._writer.has_config:
+                if config != self._writer.config:
+                    self.get_logger().warning(f"a second, different configuration on {topic}: kept "
+                                              "as a message; the bag's configuration is the first")
+                    self._writer.write(topic, data, log_time_ns)
+                return
+            if not isinstance(config, dict):
+                self.get_logger().warning(f"{topic}: not a JSON object, kept as a message only")
+                self._writer.add_topic(topic, "std_msgs/msg/String")
+                self._writer.write(topic, data, log_time_ns)
+                return
+            self._writer.write_config(config, log_time_ns)
+            self.get_logger().info(f"configuration received on {topic}")
+
+        self._recorded[topic] = self.create_subscription(
+            message_class("std_msgs/msg/String"), topic, on_config, qos, raw=True)
+
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
             if topic in self._recorded or topic in _NOT_RECORDED or len(types) != 1:
@@ -121,12 +168,6 @@ class RecorderNode(Node):
     @property
     def total_received(self) -> int:
         return sum(self.received.values())
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    partial = path.with_name(path.name + ".partial")
-    partial.write_text(text)
-    partial.replace(path)
 
 
 def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | None = None,
@@ -167,7 +208,8 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
         with BagWriter(path, overwrite=overwrite) as writer:
             if config is not None:
                 writer.write_config(config, time.time_ns())
-            node = RecorderNode(writer, topics, discover=discover, context=context)
+            node = RecorderNode(writer, topics, discover=discover, context=context,
+                                config_from_topic=config is None)
             executor = LeanExecutor(context=context)  # drains every queue per wake (pa10_ros.executor)
             executor.add_node(node)
             if ready_file is not None:
@@ -176,14 +218,16 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
                 while waiting and time.monotonic() < give_up and not stop.is_set():
                     executor.spin_once(timeout_sec=spin_timeout)
                     waiting = {t for t in waiting if node.publisher_count(t) == 0}
-                Path(ready_file).write_text(json.dumps({"bag": str(path), "unmatched": sorted(waiting)}))
+                # atomic: a launcher that sees the file reads all of it
+                write_text_atomically(ready_file, json.dumps({"bag": str(path),
+                                                              "unmatched": sorted(waiting)}))
             started = time.monotonic()
             next_status = started
             try:
                 while not stop.is_set():
                     executor.spin_once(timeout_sec=spin_timeout)
                     if status_file is not None and time.monotonic() >= next_status:
-                        _write_atomically(Path(status_file), json.dumps(node.received))
+                        write_text_atomically(status_file, json.dumps(node.received))
                         next_status = time.monotonic() + status_period_s
                     if max_messages is not None and node.total_received >= max_messages:
                         reason["stopped_by"] = "max_messages"

@@ -20,6 +20,14 @@ bags:
   # this topic at the start of the bag, and the same JSON in metadata.yaml custom_data.
   config_topic: /experiment/config
   config_custom_data_key: pa10.config
+  # QoS of the config topic: latched, as /robot_description is (one message, kept for late
+  # subscribers). `pa10 bag play` publishes the configuration so, and `pa10 bag record` takes it
+  # as the new bag's configuration; `ros2 bag play` replays it latched from these offered QoS.
+  config_qos:
+    history: keep_last
+    depth: 1
+    reliability: reliable
+    durability: transient_local
 
 recorder:
   # Subscription queue depth of every recorded topic: 20 s of a 500 Hz topic, so that a recorder

@@ -2,6 +2,7 @@
 
     pa10 bag info BAG [--json]
     pa10 bag play BAG [--rate R] [--clock] [--loop] [--topics T ...] [--by-stamp] [--delay S]
+                      [--wait-for-subscribers N]     (the configuration is published latched)
     pa10 bag recover BAG [--out DIR] [--overwrite]     (writes BAG.recovered, never BAG)
     pa10 bag record BAG [--topics T ...] [--all] [--config-json FILE] [--max-messages N]
                         [--duration S] [--ready-file FILE] [--overwrite]
@@ -36,6 +37,9 @@ def register(bag: argparse.ArgumentParser) -> None:
                       help="time messages by their header stamp (sim time), not by receive time")
     play.add_argument("--delay", type=float, default=0.5,
                       help="seconds to wait for subscribers before playing (default 0.5)")
+    play.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
+                      help="first wait (up to 60 s) until every topic has N subscribers, e.g. 1 for "
+                           "a `pa10 bag record` started beside it")
     play.set_defaults(func=run_play)
 
     recover = commands.add_parser("recover", help="save what can be saved of a damaged or cut-short "
@@ -238,7 +242,7 @@ def run_play(args) -> int:
     try:
         counts = play(args.bag, rate=args.rate, clock=args.clock, clock_rate_hz=args.clock_rate,
                       loop=args.loop, topics=args.topics, by_stamp=args.by_stamp,
-                      delay_s=args.delay)
+                      delay_s=args.delay, min_subscribers=max(0, args.wait_for_subscribers))
     except BagError as error:
         return _fail(str(error))
     print(json.dumps({"bag": args.bag, "published": counts}))

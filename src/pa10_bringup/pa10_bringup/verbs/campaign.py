@@ -42,6 +42,26 @@ def _is_controller(name: str) -> bool:
         return False
 
 
+def _prepare_out(out: Path, bag_names: list[str], overwrite: bool) -> None:
+    """--out: a new or empty directory; a non-empty one only with --overwrite, which replaces the
+    campaign's own outputs and, with --bags, only intact bags (pa10_bags.remove_bag's rules,
+    checked here for every run before the first one starts). Other files are left alone."""
+    from pa10_bags import BagError, removable_files
+    from pa10_lab import ExperimentError
+
+    if out.exists() and not out.is_dir():
+        raise ExperimentError(f"--out {out}: it is a file, not a directory")
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        raise ExperimentError(f"--out {out} is not empty (an earlier campaign?): choose another "
+                              f"directory or pass --overwrite to replace its results")
+    for name in bag_names:
+        try:
+            removable_files(out / "bags" / name, logs=False)
+        except BagError as error:
+            raise ExperimentError(f"--bags: {error}") from None
+    out.mkdir(parents=True, exist_ok=True)
+
+
 def _campaign(args) -> int:
     from cuesim_bridge import platform_trajectory_names
     from pa10_analysis.tables import rows_to_csv, rows_to_markdown
@@ -58,7 +78,12 @@ def _campaign(args) -> int:
         print(f"pa10 campaign: {error}", file=sys.stderr)
         return 2
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        _prepare_out(out, [c.name for c in configs] if args.bags else [], args.overwrite)
+    except (ExperimentError, OSError) as error:
+        message = error if isinstance(error, ExperimentError) else f"--out {out}: {error.strerror}"
+        print(f"pa10 campaign: {message}", file=sys.stderr)
+        return 2
     bag_dir = str(out / "bags") if args.bags else None
     print(f"campaign: {len(configs)} runs of {args.duration:g} s ({len(controllers)} controllers x "
           f"{len(platforms)} platforms x {len(arms)} arms), "
@@ -72,17 +97,21 @@ def _campaign(args) -> int:
         return 2
     wall = time.monotonic() - start
     rows = rows_of(outcomes)
-    (out / "results.csv").write_text(rows_to_csv(rows))
-    (out / "tables.md").write_text(rows_to_markdown(rows))
     failed = [o for o in outcomes if o.error]
-    if failed:
-        (out / "errors.txt").write_text("".join(f"{o.config.name}: {o.error}\n" for o in failed))
-    if rows and not args.no_plots:
-        from pa10_analysis.plots import plot_bars
+    try:
+        (out / "results.csv").write_text(rows_to_csv(rows))
+        (out / "tables.md").write_text(rows_to_markdown(rows))
+        if failed:
+            (out / "errors.txt").write_text("".join(f"{o.config.name}: {o.error}\n" for o in failed))
+        if rows and not args.no_plots:
+            from pa10_analysis.plots import plot_bars
 
-        (out / "plots").mkdir(exist_ok=True)
-        for metric in ("wmise", "wmcnr"):
-            plot_bars(rows, out / "plots", metric)
+            (out / "plots").mkdir(exist_ok=True)
+            for metric in ("wmise", "wmcnr"):
+                plot_bars(rows, out / "plots", metric)
+    except OSError as error:
+        print(f"pa10 campaign: cannot write the results in {out}: {error.strerror}", file=sys.stderr)
+        return 2
     simulated = len(configs) * args.duration
     print(f"{len(configs) - len(failed)}/{len(configs)} runs in {wall:.1f} s: {60 * len(configs) / wall:.1f} runs/min, "
           f"{simulated / wall:.1f} simulated s per wall s; results in {out}")
@@ -103,6 +132,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cluster", help="Dask scheduler address (tcp://host:port) instead of local processes")
     parser.add_argument("--out", required=True, help="output directory")
     parser.add_argument("--bags", action="store_true", help="also write one bag per run (DIR/bags/)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the results (and, with --bags, the intact bags) of an earlier "
+                             "campaign in DIR; without it a non-empty DIR is refused")
     parser.add_argument("--no-plots", action="store_true")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=_campaign)

@@ -1,0 +1,80 @@
+"""Replay keeps the experiment: record, `pa10 bag play`, `pa10 bag record` again, `pa10 analyze`:
+the same configuration, every message, the same numbers (issue 14 item 7).
+
+The player publishes the bag's configuration latched (transient_local) on /experiment/config;
+the recorder, given no --config-json, subscribes it so and makes it the new bag's configuration.
+"""
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from pa10_bags import read_bag
+from pa10_bags.synthetic import synthetic_signals, write_synthetic_bag
+from pa10_bringup.cli import main
+from pa10_bringup.player_node import play
+
+CONFIG = {"controller": "PD", "platform": "zero", "arm": "sine", "seed": 3, "duration": 0.6}
+
+
+def replay(source, target, tmp_path):
+    """Play `source` into a `pa10 bag record target` process; returns the recorder's report."""
+    ready, status = tmp_path / f"{target.name}.ready", tmp_path / f"{target.name}.status"
+    recorder = subprocess.Popen(
+        [sys.executable, "-m", "pa10_bringup.cli", "bag", "record", str(target),
+         "--ready-file", str(ready), "--status-file", str(status)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not ready.exists():
+            if recorder.poll() is not None:
+                pytest.fail(f"recorder exited: {recorder.communicate()}")
+            assert time.monotonic() < deadline, "the recorder never became ready"
+            time.sleep(0.05)
+        published = play(source, rate=2.0, delay_s=0.5, min_subscribers=1)
+        deadline = time.monotonic() + 60
+        while True:  # reliable delivery: wait until the recorder has every message
+            try:
+                counts = json.loads(status.read_text())
+            except (OSError, ValueError):
+                counts = {}
+            if all(counts.get(t, 0) >= n for t, n in published.items()):
+                break
+            assert time.monotonic() < deadline, f"recorded {counts}, published {published}"
+            time.sleep(0.1)
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        out, err = recorder.communicate(timeout=60)
+    assert recorder.returncode == 0, err
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def analyze_csv(bag, capsys):
+    capsys.readouterr()
+    assert main(["analyze", str(bag), "--format", "csv"]) == 0
+    return capsys.readouterr().out
+
+
+def test_record_play_record_again_keeps_the_configuration_and_the_numbers(tmp_path, capsys):
+    first = tmp_path / "first"
+    write_synthetic_bag(first, synthetic_signals(CONFIG["duration"], CONFIG["seed"]), CONFIG)
+    second, third = tmp_path / "second", tmp_path / "third"
+    replay(first, second, tmp_path)
+    replay(second, third, tmp_path)  # the second bag's configuration came through the topic
+    expected = analyze_csv(first, capsys)
+    assert expected.count("\n") == 7  # header + six joints
+    for bag_path in (second, third):
+        bag = read_bag(bag_path)
+        assert bag.config == CONFIG
+        original = read_bag(first)
+        for topic, count in original.message_counts.items():
+            assert bag.message_counts[topic] == count, topic
+            assert bag.raw(topic) == original.raw(topic), topic  # byte for byte, in order
+        assert analyze_csv(bag_path, capsys) == expected
+        offered = next(t["topic_metadata"]["offered_qos_profiles"]
+                       for t in bag.metadata["topics_with_message_count"]
+                       if t["topic_metadata"]["name"] == "/experiment/config")
+        assert offered[0]["durability"] == "transient_local"
