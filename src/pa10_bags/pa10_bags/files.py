@@ -32,8 +32,10 @@ _LOG_ENTRIES = ("*.log", "*.params.yaml", "config.json", "recorder.ready", "reco
 
 
 def logs_dir(bag: str | os.PathLike[str]) -> Path:
-    """The log directory of a bag: BAG.logs beside BAG."""
+    """The log directory of a bag: BAG.logs beside BAG (BagError for `.`, `..`, `/`)."""
     bag = Path(bag)
+    if bag.name in ("", ".", ".."):
+        raise BagError(f"{bag} is not a bag name (a bag is a directory of its own: give its name)")
     return bag.with_name(bag.name + LOGS_SUFFIX)
 
 
@@ -127,8 +129,8 @@ def removable_files(path: str | os.PathLike[str], *, logs: bool = True) -> list[
                 raise BagError(f"refusing to remove {path}: the bag is damaged ({problems[0]}); "
                                f"`pa10 bag recover {path}` saves what can be saved into "
                                f"{path}.recovered; remove {path} yourself if it is not needed")
-    log_dir = logs_dir(path)
-    if logs and (log_dir.exists() or log_dir.is_symlink()):
+    log_dir = logs_dir(path) if logs else None
+    if log_dir is not None and (log_dir.exists() or log_dir.is_symlink()):
         _refuse_special(log_dir, "log directory")
         files.extend(_entries(log_dir, _LOG_ENTRIES, "log directory of a bag"))
     return files

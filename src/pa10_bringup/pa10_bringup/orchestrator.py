@@ -148,11 +148,11 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     real time, run the sim and the controller SCHED_FIFO where the system permits it.
     """
     bag = Path(bag)
-    log_dir = logs_dir(bag)
-    for existing in (bag, log_dir):
-        if (existing.exists() or existing.is_symlink()) and not overwrite:
-            raise ExperimentError(f"{existing} exists; choose another bag name or pass --overwrite")
     try:
+        log_dir = logs_dir(bag)
+        for existing in (bag, log_dir):
+            if (existing.exists() or existing.is_symlink()) and not overwrite:
+                raise ExperimentError(f"{existing} exists; choose another bag name or pass --overwrite")
         if overwrite:
             remove_bag(bag)  # only a bag directory and its logs; refuses anything else
         log_dir.mkdir(parents=True)

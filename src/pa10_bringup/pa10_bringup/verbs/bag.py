@@ -224,6 +224,8 @@ def run_record(args) -> int:
                         wait_for_publishers=args.wait_for_publishers, status_file=args.status_file)
     except BagError as error:
         return _fail(str(error))
+    except OSError as error:  # the ready or status file (a full disk, an unwritable directory)
+        return _fail(f"{error.filename or args.bag}: {error.strerror or error}")
     print(json.dumps(report), flush=True)
     return 0
 
