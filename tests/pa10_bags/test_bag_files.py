@@ -16,8 +16,8 @@ from pa10_bags import (
     logs_dir,
     read_bag,
     recover_bag,
-    remove_bag,
     removable_files,
+    remove_bag,
     schema,
     write_text_atomically,
 )
