@@ -192,3 +192,18 @@ def publish_joint_states(n):
     finally:
         node.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def test_demo_refuses_to_overwrite_a_damaged_bag_in_one_line(tmp_path, capsys):
+    name = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r0p2", duration_s=0.1).name
+    damaged_bag(tmp_path / name)
+    before = tree(tmp_path)
+    assert main(["demo", "--out", str(tmp_path), "--duration", "0.1"]) == 2
+    assert "the bag is damaged" in one_line_error(capsys)
+    assert tree(tmp_path) == before
+
+
+def test_bag_record_unwritable_path_is_one_line(tmp_path, capsys):
+    (tmp_path / "a_file").write_text("x")
+    assert main(["bag", "record", str(tmp_path / "a_file" / "bag"), "--duration", "0.1"]) == 1
+    assert "cannot create it" in one_line_error(capsys)

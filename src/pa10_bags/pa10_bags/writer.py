@@ -8,7 +8,10 @@ Layout, as `ros2 bag record -s mcap` writes it:
 
 Durability: the MCAP file is written without a user-space buffer, so every finished chunk is in
 the kernel as soon as it is complete; a kill -9 loses only the chunk in progress, and
-`recover_bag` rebuilds the summary, the indexes and metadata.yaml from the chunks on disk.
+`recover_bag` writes the chunks on disk into a new, complete bag (BAG.recovered).
+A failed write (a full disk) is a BagError naming the cause; the bag is then left as it is on
+disk, for `recover_bag`. `overwrite=True` removes the old bag through `files.remove_bag` (an
+intact bag directory only; never a damaged bag, never anything else).
 The context manager ALWAYS finalises the bag (MCAP summary and metadata.yaml), also when the
 body raises: what was written before the exception stays a valid bag.
 """

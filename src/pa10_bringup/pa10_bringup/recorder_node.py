@@ -79,9 +79,11 @@ class RecorderNode(Node):
                                durability=DurabilityPolicy.VOLATILE)
         self.received: dict[str, int] = {}
         self._recorded = {}
-        for topic, msgtype in dict(graph_topics() if topics is None else topics).items():
-            self.subscribe(topic, msgtype)
-        if config_from_topic:
+        wanted = dict(graph_topics() if topics is None else topics)
+        for topic, msgtype in wanted.items():
+            if topic != config_topic():
+                self.subscribe(topic, msgtype)
+        if config_from_topic or config_topic() in wanted:
             self._subscribe_config()
         if discover:
             self.create_timer(discovery_period_s, self._discover)

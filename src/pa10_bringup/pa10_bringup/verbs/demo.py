@@ -3,25 +3,35 @@ gravity compensation that knows the platform's tilt against the constant-gravity
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 
 def _demo(args) -> int:
     """A moving-base run that shows the point of the thesis: gravity compensation that knows the
     platform's tilt (accelerometer, eq. 8.3) against the constant-gravity model, same disturbance."""
+    from pa10_lab import ExperimentError
     from pa10_lab.lab import ExperimentConfig
     from pa10_metrics.run import analyze_run, run_data_from_bag
 
     from ..orchestrator import run_graph_experiment, summary
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        print(f"pa10 demo: --out {out}: {error.strerror}", file=sys.stderr)
+        return 2
     results = {}
     status = 0
     for controller in ("grv_frc_PD", "grv_frc_PD_s_acc"):
         config = ExperimentConfig(controller=controller, arm="sine", platform="sin_r0p2", duration_s=args.duration,
                                   seed=args.seed)
-        outcome = run_graph_experiment(config, out / config.name, overwrite=True)
+        try:  # overwrite: only the demo's own intact bags (pa10_bags.remove_bag), else one line
+            outcome = run_graph_experiment(config, out / config.name, overwrite=True)
+        except ExperimentError as error:
+            print(f"pa10 demo: {error}", file=sys.stderr)
+            return 2
         print(summary(config, outcome), flush=True)
         status |= 0 if outcome.ok else 1
         if outcome.ok:
