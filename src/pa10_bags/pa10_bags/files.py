@@ -17,6 +17,7 @@ from __future__ import annotations
 import fnmatch
 import os
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -89,6 +90,8 @@ def bag_problems(path: str | os.PathLike[str]) -> list[str]:
 
     path = Path(path)
     problems = []
+    expected: int | None = None
+    info: Any = None
     mcaps = sorted(path.glob("*.mcap"))
     meta = path / METADATA_FILE
     if not meta.exists():
@@ -103,6 +106,10 @@ def bag_problems(path: str | os.PathLike[str]) -> list[str]:
             for name in listed:
                 if not (path / name).is_file():
                     problems.append(f"{METADATA_FILE} lists {name}, which is missing")
+            try:
+                expected = int(info["message_count"])
+            except (KeyError, TypeError, ValueError):
+                expected = None
     for mcap in mcaps:
         try:
             scan = scan_mcap(mcap)
@@ -110,6 +117,19 @@ def bag_problems(path: str | os.PathLike[str]) -> list[str]:
             problems.append(f"{mcap.name}: cannot be read ({error.strerror})")
             continue
         problems.extend(f"{mcap.name}: {p}" for p in scan.problems())
+        # the "rosbag2" metadata record (not CRC-checked) holds what metadata.yaml holds
+        for record in scan.metadata:
+            if record.name == "rosbag2" and len(mcaps) == 1 and isinstance(info, dict):
+                try:
+                    stored = yaml.safe_load(record.metadata.get("serialized_metadata", ""))
+                except yaml.YAMLError:
+                    stored = None
+                if stored != info:
+                    problems.append(f"{mcap.name}: its rosbag2 metadata record differs from "
+                                    f"{METADATA_FILE}")
+        counted = scan.summary_message_count
+        if len(mcaps) == 1 and expected is not None and counted is not None and counted != expected:
+            problems.append(f"{METADATA_FILE} counts {expected} messages, {mcap.name} {counted}")
     return problems
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,7 +34,7 @@ from mcap.writer import Writer as McapWriter
 from .errors import BagError
 from .files import removable_files, remove_bag
 from .scan import DamagedRange, McapScan, scan_mcap
-from .schema import QosProfile, deserialize, message_definition
+from .schema import QosProfile, deserialize, message_definition, qos_yaml
 from .settings import load_settings
 from .writer import (
     METADATA_FILE,
@@ -46,6 +47,9 @@ from .writer import (
 )
 
 RECOVERED_SUFFIX = ".recovered"
+_TOPIC = re.compile(r"^/[A-Za-z0-9_~{}/]*$")
+_TYPE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*/msg/[A-Za-z][A-Za-z0-9_]*$")
+_HASH = re.compile(r"^RIHS01_[0-9a-f]{64}$")
 
 
 @dataclass
@@ -85,7 +89,7 @@ def _qos_from_channel(channel: Channel) -> tuple[QosProfile, ...]:
         return tuple(QosProfile(history=e["history"], depth=int(e["depth"]),
                                 reliability=e["reliability"], durability=e["durability"])
                      for e in entries)
-    except (yaml.YAMLError, KeyError, TypeError, ValueError, BagError):
+    except (yaml.YAMLError, KeyError, TypeError, ValueError, AttributeError, BagError):
         return (QosProfile.default(),)
 
 
@@ -109,18 +113,43 @@ def _old_topic_types(info: dict[str, Any]) -> dict[str, str]:
 
 
 def _schema_for(channel: Channel, scan: McapScan, old_types: dict[str, str]) -> Schema | None:
-    """The channel's schema record, or one rebuilt from the old metadata.yaml's type name."""
+    """The channel's schema: rebuilt from the typestore for its type name (that of its schema
+    record, else the one the old metadata.yaml names for the topic), so that a schema copy
+    damaged outside a CRC-checked chunk is never carried over; the record itself for a type the
+    typestore does not know; None when neither is usable."""
     schema = scan.schemas.get(channel.schema_id)
-    if schema is not None:
+    names = [schema.name] if schema is not None and _TYPE.match(schema.name) else []
+    names += [old_types[channel.topic]] if channel.topic in old_types else []
+    for msgtype in names:
+        try:
+            definition, _ = message_definition(msgtype)
+        except (BagError, KeyError, ValueError):
+            continue
+        return Schema(id=channel.schema_id, name=msgtype, encoding="ros2msg",
+                      data=definition.encode())
+    if schema is not None and names and schema.encoding == "ros2msg":
+        try:
+            schema.data.decode()
+        except UnicodeDecodeError:
+            return None
         return schema
-    msgtype = old_types.get(channel.topic)
-    if msgtype is None:
+    return None
+
+
+def _sane_channel(channel: Channel, schema: Schema) -> Channel | None:
+    """The channel with metadata that rosbag2 readers accept (offered QoS that parse, the type
+    hash of its schema), or None when its topic name or encoding is not one (a damaged copy)."""
+    if not _TOPIC.match(channel.topic) or channel.message_encoding != "cdr":
         return None
+    metadata = dict(channel.metadata)
+    metadata["offered_qos_profiles"] = qos_yaml(_qos_from_channel(channel))
     try:
-        definition, _ = message_definition(msgtype)
+        metadata["topic_type_hash"] = message_definition(schema.name)[1]
     except (BagError, KeyError, ValueError):
-        return None
-    return Schema(id=channel.schema_id, name=msgtype, encoding="ros2msg", data=definition.encode())
+        if not _HASH.match(metadata.get("topic_type_hash", "")):
+            metadata["topic_type_hash"] = ""
+    return Channel(id=channel.id, topic=channel.topic, message_encoding="cdr", metadata=metadata,
+                   schema_id=channel.schema_id)
 
 
 def default_output(path: str | os.PathLike[str]) -> Path:
@@ -166,8 +195,12 @@ def recover_bag(path: str | os.PathLike[str], out: str | os.PathLike[str] | None
     for channel_id, lost in scan.lost_per_channel.items():
         name = topics_of.get(channel_id, f"channel {channel_id} (unknown topic)")
         report.lost_per_topic[name] = report.lost_per_topic.get(name, 0) + lost
-    usable = {cid: (c, s) for cid, c in scan.channels.items()
-              if (s := _schema_for(c, scan, old_types)) is not None}
+    usable: dict[int, tuple[Channel, Schema]] = {}
+    for channel_id, channel in scan.channels.items():
+        schema = _schema_for(channel, scan, old_types)
+        sane = None if schema is None else _sane_channel(channel, schema)
+        if schema is not None and sane is not None:
+            usable[channel_id] = (sane, schema)
     kept = [m for m in scan.messages if m.channel_id in usable]
     for message in scan.messages:
         if message.channel_id not in usable:

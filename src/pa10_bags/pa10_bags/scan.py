@@ -145,8 +145,9 @@ def _decompress(compression: str, data: bytes, size: int, crc: int) -> bytes:
     return out
 
 
-def _inner_records(data: bytes) -> list[Schema | Channel | Message]:
-    records: list[Schema | Channel | Message] = []
+def _inner_records(data: bytes) -> list[tuple[int, Schema | Channel | Message]]:
+    """(offset in the uncompressed chunk, record) of the records of a chunk."""
+    records: list[tuple[int, Schema | Channel | Message]] = []
     at = 0
     while at < len(data):
         if at + 9 > len(data):
@@ -157,11 +158,11 @@ def _inner_records(data: bytes) -> list[Schema | Channel | Message]:
         if len(body) != length:
             raise _Bad("record cut short inside the chunk")
         if opcode == _SCHEMA:
-            records.append(_mcap_record(Schema, body))
+            records.append((at, _mcap_record(Schema, body)))
         elif opcode == _CHANNEL:
-            records.append(_mcap_record(Channel, body))
+            records.append((at, _mcap_record(Channel, body)))
         elif opcode == _MESSAGE:
-            records.append(_mcap_record(Message, body, length))
+            records.append((at, _mcap_record(Message, body, length)))
         at += 9 + length
     return records
 
@@ -180,8 +181,11 @@ class _Scanner:
         self.kept_chunks: set[int] = set()
         self.damaged_chunks: list[int] = []
         self.chunk_indexes: list[ChunkIndex] = []
+        self.summary_trusted = False  # its CRC checked: its chunk indexes count the lost messages
         self.message_indexes: dict[int, MessageIndex] = {}  # by file offset
         self.indexes_after: dict[int, list[int]] = {}  # chunk offset -> its message index offsets
+        # chunk offset -> {offset of a message in the chunk: (channel id, log time)}
+        self.chunk_messages: dict[int, dict[int, tuple[int, int]]] = {}
 
     def run(self) -> McapScan:
         data, scan = self.data, self.scan
@@ -213,7 +217,7 @@ class _Scanner:
         records that follow a damaged chunk in the data section."""
         scan = self.scan
         counted: set[int] = set()
-        for index in self.chunk_indexes:
+        for index in self.chunk_indexes if self.summary_trusted else []:
             start = int(index.chunk_start_offset)
             if start in self.kept_chunks:
                 continue
@@ -271,20 +275,33 @@ class _Scanner:
             scan.chunks_kept += 1
             self.kept_chunks.add(pos)
             self.last_chunk = pos
-            for item in inner:
+            self.chunk_messages[pos] = placed = {}
+            for offset, item in inner:
                 if isinstance(item, Schema):
                     scan.schemas.setdefault(item.id, item)
                 elif isinstance(item, Channel):
                     scan.channels.setdefault(item.id, item)
                 else:
                     scan.messages.append(item)
+                    placed[offset] = (item.channel_id, item.log_time)
             return end
         if opcode == _FOOTER:
             if length != 20 or data[end:end + 8] != MAGIC or end + 8 != len(data):
                 raise _Bad("footer")
             if not dry_run:
                 scan.footer_ok = True
+                summary_start, _, summary_crc = (int(v) for v in struct.unpack_from("<QQI", body))
+                # the CRC of the summary section and the footer up to the CRC field (MCAP spec)
+                if summary_crc and 0 < summary_start < pos and \
+                        zlib.crc32(data[summary_start:pos + 25]) != summary_crc:
+                    scan.damaged.append(DamagedRange(summary_start, end, "summary CRC mismatch"))
+                else:
+                    self.summary_trusted = summary_crc != 0 and 0 < summary_start < pos
             return end
+        if opcode == _DATA_END and length == 4 and not dry_run:
+            crc = int(struct.unpack_from("<I", body)[0])
+            if crc and zlib.crc32(data[:pos]) != crc:
+                scan.damaged.append(DamagedRange(0, pos, "data section CRC mismatch"))
         parsers: dict[int, tuple[type, tuple[int, ...]]] = {
             _SCHEMA: (Schema, ()), _CHANNEL: (Channel, ()), _METADATA: (Metadata, ()),
             _MESSAGE_INDEX: (MessageIndex, ()), _CHUNK_INDEX: (ChunkIndex, ()),
@@ -314,6 +331,12 @@ class _Scanner:
             self.message_indexes[pos] = record
             if self.last_chunk is not None:
                 self.indexes_after.setdefault(self.last_chunk, []).append(pos)
+                expected = self.chunk_messages.get(self.last_chunk)
+                # an index is not CRC-checked: it must name the messages of its intact chunk
+                if expected is not None and any(expected.get(offset) != (record.channel_id, log_time)
+                                              for log_time, offset in record.records):
+                    scan.damaged.append(DamagedRange(pos, end, "a message index that does not "
+                                                               "match its chunk"))
         elif isinstance(record, (ChunkIndex, Statistics)):
             scan.summary_seen = True
             if isinstance(record, ChunkIndex):
