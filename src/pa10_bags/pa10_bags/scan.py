@@ -41,6 +41,7 @@ _KNOWN = set(range(0x01, 0x10))
 # Records whose structure is checked strongly enough to resynchronise on after damage.
 _ANCHORS = re.compile(b"[\x02\x03\x04\x06\x07\x08\x0c]")
 _COMPRESSIONS = ("", "zstd", "lz4")
+_MESSAGE_HEAD = struct.Struct("<HIQQ")
 
 
 @dataclass(frozen=True)
@@ -161,8 +162,12 @@ def _inner_records(data: bytes) -> list[tuple[int, Schema | Channel | Message]]:
             records.append((at, _mcap_record(Schema, body)))
         elif opcode == _CHANNEL:
             records.append((at, _mcap_record(Channel, body)))
-        elif opcode == _MESSAGE:
-            records.append((at, _mcap_record(Message, body, length)))
+        elif opcode == _MESSAGE:  # channel u16, sequence u32, log_time u64, publish_time u64, data
+            if length < 22:
+                raise _Bad("message record too short")
+            channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(body)
+            records.append((at, Message(channel_id=channel_id, sequence=sequence, log_time=log_time,
+                                        publish_time=publish_time, data=body[22:])))
         at += 9 + length
     return records
 
@@ -304,13 +309,19 @@ class _Scanner:
                 scan.damaged.append(DamagedRange(0, pos, "data section CRC mismatch"))
         parsers: dict[int, tuple[type, tuple[int, ...]]] = {
             _SCHEMA: (Schema, ()), _CHANNEL: (Channel, ()), _METADATA: (Metadata, ()),
-            _MESSAGE_INDEX: (MessageIndex, ()), _CHUNK_INDEX: (ChunkIndex, ()),
+            _CHUNK_INDEX: (ChunkIndex, ()),
             _STATISTICS: (Statistics, ()), _MESSAGE: (Message, (length,))}
-        if opcode in parsers:
+        record: object | None
+        if opcode == _MESSAGE_INDEX:  # channel u16, entries length u32, (log_time u64, offset u64)...
+            if length < 6:
+                raise _Bad("message index too short")
+            channel_id, entries = struct.unpack_from("<HI", body)
+            if entries % 16 or 6 + entries != length:
+                raise _Bad("message index lengths do not add up")
+            record = MessageIndex(channel_id, list(struct.iter_unpack("<QQ", body[6:])))
+        elif opcode in parsers:
             kind, args = parsers[opcode]
-            record: object | None = _parse(kind, body, *args)
-            if anchored and opcode == _MESSAGE_INDEX and (length - 6) % 16:
-                raise _Bad("message index")
+            record = _parse(kind, body, *args)
         else:  # header, attachments, indexes of them, summary offsets, data end: length only
             if anchored:
                 raise _Bad("not an anchor")
