@@ -37,9 +37,9 @@ def replay(source, target, tmp_path):
         published = play(source, rate=2.0, delay_s=0.5, min_subscribers=1)
         deadline = time.monotonic() + 60
         while True:  # reliable delivery: wait until the recorder has every message
-            try:
+            try:  # written atomically: a status file that exists is whole JSON, always
                 counts = json.loads(status.read_text())
-            except (OSError, ValueError):
+            except FileNotFoundError:
                 counts = {}
             if all(counts.get(t, 0) >= n for t, n in published.items()):
                 break
