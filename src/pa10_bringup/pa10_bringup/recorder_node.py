@@ -7,7 +7,13 @@ and publish_time = its header stamp (sim time) when it has one. Messages receive
 per topic and reported at the end.
 
 `record()` runs the node until SIGINT/SIGTERM, a message count or a wall duration, and ALWAYS
-finalises the bag (MCAP summary and metadata.yaml) on the way out.
+finalises the bag (MCAP summary and metadata.yaml) on the way out; a failed write (a full disk)
+ends it with one BagError naming the cause (`pa10 bag record` prints it as one line, exit 1).
+
+Without a configuration of its own (`config`), the recorder subscribes /experiment/config latched
+(reliable, transient_local) and makes the first configuration received the bag's: what
+`pa10 bag play` publishes, so that a replayed experiment recorded again still describes itself.
+The ready and status files are written atomically (pa10_bags.write_text_atomically).
 """
 from __future__ import annotations
 

@@ -32,7 +32,8 @@ def register(bag: argparse.ArgumentParser) -> None:
     play.add_argument("--clock-rate", type=float, default=100.0,
                       help="/clock messages per second of bag time with --clock (default 100 Hz)")
     play.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
-    play.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
+    play.add_argument("--topics", nargs="+", metavar="TOPIC",
+                      help="play only these topics (the configuration is always published, latched)")
     play.add_argument("--by-stamp", action="store_true",
                       help="time messages by their header stamp (sim time), not by receive time")
     play.add_argument("--delay", type=float, default=0.5,
@@ -58,7 +59,8 @@ def register(bag: argparse.ArgumentParser) -> None:
     record.add_argument("--all", action="store_true",
                         help="also record every topic that appears (not /rosout, /parameter_events)")
     record.add_argument("--config-json", type=Path, metavar="FILE",
-                        help="the experiment's configuration (JSON object) to store in the bag")
+                        help="the experiment's configuration (JSON object) to store in the bag "
+                             "(default: the one latched on /experiment/config, e.g. by pa10 bag play)")
     record.add_argument("--max-messages", type=int, help="stop after this many messages in total")
     record.add_argument("--duration", type=float, help="stop after this many wall seconds")
     record.add_argument("--wait-for-publishers", nargs="+", default=(), metavar="TOPIC",
