@@ -6,7 +6,8 @@
 
 Writes DIR/results.csv (controller,platform,arm,joint,wmise,wmcnr), DIR/tables.md (Appendix E and
 F layout), DIR/plots/ (bar charts ordered by S1+S2+E1), DIR/errors.txt for runs that failed, and
-with --bags one bag per run in DIR/bags/.
+with --bags one bag per run in DIR/bags/. A non-empty DIR is refused unless --overwrite, which
+replaces these outputs (and only intact bags: pa10_bags.remove_bag) and leaves other files alone.
 """
 from __future__ import annotations
 
@@ -103,6 +104,8 @@ def _campaign(args) -> int:
         (out / "tables.md").write_text(rows_to_markdown(rows))
         if failed:
             (out / "errors.txt").write_text("".join(f"{o.config.name}: {o.error}\n" for o in failed))
+        else:  # an earlier campaign's (--overwrite): stale, not this one's
+            (out / "errors.txt").unlink(missing_ok=True)
         if rows and not args.no_plots:
             from pa10_analysis.plots import plot_bars
 
