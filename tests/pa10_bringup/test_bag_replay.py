@@ -78,3 +78,42 @@ def test_record_play_record_again_keeps_the_configuration_and_the_numbers(tmp_pa
                        for t in bag.metadata["topics_with_message_count"]
                        if t["topic_metadata"]["name"] == "/experiment/config")
         assert offered[0]["durability"] == "transient_local"
+
+
+def test_a_recorder_started_after_the_configuration_was_latched_still_gets_it(tmp_path):
+    import threading
+
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from pa10_bringup.recorder_node import record
+
+    latched = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("config_latcher", context=context)
+    stop, reports = threading.Event(), []
+    try:
+        first = node.create_publisher(String, "/experiment/config", latched)
+        first.publish(String(data=json.dumps(CONFIG, sort_keys=True)))  # before any recorder exists
+        thread = threading.Thread(target=lambda: reports.append(record(
+            tmp_path / "bag", {}, stop_event=stop, ready_file=tmp_path / "ready")))
+        thread.start()
+        deadline = time.monotonic() + 30
+        while first.get_subscription_count() < 1:
+            assert time.monotonic() < deadline, "the recorder never subscribed the config topic"
+            time.sleep(0.05)
+        other = node.create_publisher(String, "/experiment/config", latched)
+        other.publish(String(data=json.dumps({**CONFIG, "seed": 99})))  # a second, different one
+        time.sleep(1.0)
+    finally:
+        stop.set()
+        thread.join(timeout=30)
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    assert reports[0]["message_counts"] == {"/experiment/config": 2}
+    bag = read_bag(tmp_path / "bag")
+    assert bag.config == CONFIG  # the first one describes the bag
+    assert [json.loads(m.data)["seed"] for m in bag.messages("/experiment/config")] == [3, 99]  # none lost
