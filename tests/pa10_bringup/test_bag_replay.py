@@ -98,8 +98,9 @@ def test_a_recorder_started_after_the_configuration_was_latched_still_gets_it(tm
     try:
         first = node.create_publisher(String, "/experiment/config", latched)
         first.publish(String(data=json.dumps(CONFIG, sort_keys=True)))  # before any recorder exists
+        status = tmp_path / "status.json"
         thread = threading.Thread(target=lambda: reports.append(record(
-            tmp_path / "bag", {}, stop_event=stop, ready_file=tmp_path / "ready")))
+            tmp_path / "bag", {}, stop_event=stop, status_file=status, status_period_s=0.05)))
         thread.start()
         deadline = time.monotonic() + 30
         while first.get_subscription_count() < 1:
@@ -107,7 +108,10 @@ def test_a_recorder_started_after_the_configuration_was_latched_still_gets_it(tm
             time.sleep(0.05)
         other = node.create_publisher(String, "/experiment/config", latched)
         other.publish(String(data=json.dumps({**CONFIG, "seed": 99})))  # a second, different one
-        time.sleep(1.0)
+        deadline = time.monotonic() + 30
+        while not (status.exists() and json.loads(status.read_text()).get("/experiment/config") == 2):
+            assert time.monotonic() < deadline, "the second configuration never arrived"
+            time.sleep(0.05)
     finally:
         stop.set()
         thread.join(timeout=30)
