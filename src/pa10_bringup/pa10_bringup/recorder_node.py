@@ -128,8 +128,9 @@ class RecorderNode(Node):
         becomes the bag's configuration (message + metadata custom_data); any later, different
         one is kept as a message on the topic, with a warning."""
         topic = config_topic()
-        settings = load_settings()["bags"]["config_qos"]
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(settings["depth"]),
+        # the publishers keep one message (data file: config_qos); this queue is the recorder's
+        # deep one, so that two configurations arriving at once are both recorded
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self._qos.depth,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._recorded[topic] = None  # not discovered again
