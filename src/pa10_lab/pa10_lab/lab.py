@@ -126,7 +126,8 @@ class ExperimentConfig:
         object.__setattr__(self, "controller_params", params)
         if params:
             try:
-                make_controller(self.controller, **dict(params))
+                law_params: dict[str, Any] = dict(params)
+                make_controller(self.controller, **law_params)
             except (TypeError, ValueError) as error:
                 raise ExperimentError(f"controller_params {dict(params)}: {error}") from error
         if not self.name:
