@@ -5,6 +5,12 @@ the anti-windup, IMU gravity) and the outputs of each law over it.
 `python tests/pa10_controllers/golden.py` writes data/golden_laws.npz with the code checked out;
 it was written with the code before the laws were split into terms (commit 4666117), and
 test_golden.py asserts that the code of today reproduces it.
+
+Regenerated once since, on purpose, when the reference's gentle start became a time warp
+(pa10_controllers/trajectories.py; issue 12: the blend fade-in drove the sine above Table 8.2's
+velocities). The inputs and the laws sample the reference, so every reference-dependent array
+moved; the laws did not: the new code with the old trajectory module reproduced the old fixture
+to 1e-12 (all 329 arrays), and the old fixture's recorded references were the old trajectory's.
 """
 from __future__ import annotations
 
@@ -17,7 +23,7 @@ import pa10_controllers as pc
 
 CYCLES = 240
 DT = 0.002
-T0 = 0.5                      # inside the trajectory's 1 s fade-in, then past it
+T0 = 0.5                      # t = 0.5 .. 0.978 s: inside the reference's 1 s gentle start (time warp)
 FIXTURE = pathlib.Path(__file__).parent / "data" / "golden_laws.npz"
 CONFIGS: dict[str, dict[str, Any]] = {
     "default": {},

@@ -128,7 +128,8 @@ def test_blended_switch_has_no_torque_step(model, target):
     q, qd = np.zeros(6), np.zeros(6)
     torques = []
     for k in range(60):
-        t = 1.0 + 0.002 * k
+        # eq. 5.25 at phase 1.0 s (t - lag: the reference's gentle start delays it by lag_s)
+        t = 1.0 + traj.lag_s + 0.002 * k
         q_d, qd_d, _ = traj.sample(t)
         q, qd = q_d + 0.001, qd_d                 # a state close to the reference
         if k == 20:

@@ -133,13 +133,17 @@ def test_roll_pitch_and_accelerometer_gravity_sources(model):
 @pytest.mark.parametrize("name", ["W-B_FULL_adap", "S-L_FULL_adap"])
 def test_adaptive_estimate_converges_from_the_wrong_start(model, simulate, name):
     start = pc.load_data()["adaptive_gravity"]["wrong_start_example_mps2"]       # (5.66, -5.66, -5.66)
-    law = pc.make_controller(name, model, pc.make_trajectory("sine"), adaptation_start_mps2=start)
-    times, _, _, g = simulate(law, model, np.zeros(6), 2.4, record=lambda r: r.gravity_base_mps2)
+    traj = pc.make_trajectory("sine")
+    law = pc.make_controller(name, model, traj, adaptation_start_mps2=start)
+    times, _, _, g = simulate(law, model, np.zeros(6), 2.4 + traj.lag_s, record=lambda r: r.gravity_base_mps2)
     error = np.linalg.norm(np.array(g) - LEVEL, axis=1)
     assert error[0] > 8.0
-    reached = times[np.argmax(error < 1.0)]
-    assert 0.8 < reached < 1.8                               # the thesis: within 1.5 s (sine)
-    assert error[times >= 2.0].max() < 0.2
+    # the estimate converges with the motion, so on the reference's own clock (t - lag_s: the
+    # gentle start delays eq. 5.25 by lag_s = 0.5 s): 1.39 s, as with the pure equations
+    # (ramp_time_s = 0: 1.39 s); 1.89 s from t = 0. The thesis (from its motion's start): within 1.5 s.
+    reached = times[np.argmax(error < 1.0)] - traj.lag_s
+    assert 1.2 < reached < 1.6
+    assert error[times >= 2.0 + traj.lag_s].max() < 0.2
 
 
 def test_adaptive_gravity_friction_pd_moves_close_to_gravity(model, simulate):

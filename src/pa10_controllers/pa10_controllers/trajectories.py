@@ -2,10 +2,24 @@
 
 Every trajectory has `sample(t) -> (q_d, qd_d, qdd_d)`: desired joint position [rad], velocity
 [rad/s] and acceleration [rad/s^2], analytic, t in seconds since the trajectory started.
-For t < 0 the trajectory holds its start. The gentle start (project choice, data file
-`ramp_time_s`) fades the motion in: q_d = q0 + b(t) f(t) with the quintic blend b
-(b = b' = b'' = 0 at t = 0, b = 1 from ramp_time_s on), so the commanded torque does not step
-at t = 0; ramp_time_s = 0 gives the pure thesis equations.
+For t < 0 the trajectory holds its start.
+
+Gentle start (project choice, data file `ramp_time_s` = T): the thesis' equation q = q0 + f(t)
+is run on a warped clock tau(t) whose rate rises smoothly from 0 to 1 over T:
+
+    q_d(t) = q0 + f(tau(t)),   tau' = b(s),  b(s) = 10 s^3 - 15 s^4 + 6 s^5,  s = t / T,
+    tau(t) = T (5/2 s^4 - 3 s^5 + s^6)  for 0 <= t < T,   tau(t) = t - T/2  for t >= T,
+    qd_d = f'(tau) b(s),   qdd_d = f''(tau) b(s)^2 + f'(tau) b'(s) / T.
+
+Since 0 <= b <= 1, |qd_d| never exceeds the equation's peak |R_i| omega_i (Table 8.2), and the
+peak acceleration stays within about 6 % of R_i omega_i^2; q_d = q0 and qd_d = qdd_d = 0 at
+t = 0 (b = b' = 0: no torque step), qd_d and qdd_d are continuous at t = T (b = 1, b' = 0).
+From t = T on the reference is the thesis' equation exactly, delayed by the constant lag T/2
+(`Trajectory.lag_s`); the steps of eqs. 5.26-5.28 are on the same clock, so they happen at
+Delta_i + T/2, at the same phase of the other joints' sines as in the thesis. (The fade-in
+before this one multiplied the motion by b, q = q0 + b f, which added b' f to the velocity:
+peaks 8-41 % above Table 8.2 and about twice the acceleration.) ramp_time_s = 0 gives the
+pure thesis equations, tau = t.
 """
 from __future__ import annotations
 
@@ -37,8 +51,9 @@ def _joint_index(joint: object) -> int:
 class Trajectory:
     """Cosine / step trajectory family of eqs. 5.24-5.28 (one shape for all of them).
 
-    Joint i follows R_i (cos(omega_i t) - 1) when it is a sine joint, R_i 1(t - Delta_i) when it
-    is a step joint; every joint is offset by q0_i [rad].
+    Joint i follows R_i (cos(omega_i tau) - 1) when it is a sine joint, R_i 1(tau - Delta_i) when
+    it is a step joint; every joint is offset by q0_i [rad]. tau is the gentle start's warped
+    clock (module docstring; `clock`), tau = t when ramp_time_s = 0.
     """
 
     def __init__(self, name: str, range_rad: Vec, omega_radps: Vec, delay_s: Vec, step_mask: npt.NDArray[np.bool_],
@@ -50,11 +65,12 @@ class Trajectory:
         self.step_mask = step_mask
         self.q0_rad = q0_rad
         self.ramp_time_s = ramp_time_s
+        self.lag_s = 0.5 * ramp_time_s  # from t = ramp_time_s on: q_d(t) = q0 + f(t - lag_s)
         for array in (range_rad, omega_radps, delay_s, step_mask, q0_rad):
             array.setflags(write=False)
         sine = np.where(step_mask, 0.0, range_rad)
-        # One cosine call per sample: cos(omega t + (0, -pi/2, 0)) gives (cos, sin, cos) and
-        # (q, qd, qdd) = coefficient * that + offset, stacked as the rows of a (3, 6) array.
+        # One cosine call per sample: cos(omega tau + (0, -pi/2, 0)) gives (cos, sin, cos) and
+        # (f, f', f'') = coefficient * that + offset, stacked as the rows of a (3, 6) array.
         self._omega3 = np.array([omega_radps] * 3)
         self._shift3 = np.array([np.zeros(6), np.full(6, -0.5 * math.pi), np.zeros(6)])
         self._coef3 = np.array([sine, -sine * omega_radps, -sine * omega_radps ** 2])
@@ -64,32 +80,46 @@ class Trajectory:
         self._step_range = np.where(step_mask, range_rad, 0.0)
         self._zero = np.zeros(6)
 
+    def clock(self, t: float) -> tuple[float, float, float]:
+        """The warped clock at t >= 0 [s]: (tau [s], tau' = b(s) [-], tau'' = b'(s) / T [1/s]).
+
+        tau = T (5/2 s^4 - 3 s^5 + s^6), s = t / T, below T = ramp_time_s; tau = t - T/2 from T
+        on; tau = t when T = 0.
+        """
+        ramp = self.ramp_time_s
+        if ramp <= 0.0:
+            return t, 1.0, 0.0
+        if t >= ramp:
+            return t - self.lag_s, 1.0, 0.0
+        s = t / ramp
+        s3 = s * s * s
+        tau = ramp * s3 * s * (2.5 - 3.0 * s + s * s)
+        rate = s3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        rate_dot = 30.0 * s * s * (1.0 - s) ** 2 / ramp
+        return tau, rate, rate_dot
+
     def sample(self, t: float) -> tuple[Vec, Vec, Vec]:
-        """(q_d [rad], qd_d [rad/s], qdd_d [rad/s^2]) at time t [s] (eqs. 5.24-5.28)."""
+        """(q_d [rad], qd_d [rad/s], qdd_d [rad/s^2]) at time t [s] (eqs. 5.24-5.28 at tau(t))."""
         t = float(t)
         if not math.isfinite(t):
             raise ControllerError(f"t: must be finite, got {t}")
         if t <= 0.0 or not self._moving:
             return self.q0_rad.copy(), self._zero.copy(), self._zero.copy()
+        tau, rate, rate_dot = self.clock(t)
         # in place on the one fresh array (the same operations; no temporaries)
-        out = self._omega3 * t
+        out = self._omega3 * tau
         out += self._shift3
         np.cos(out, out=out)
         out *= self._coef3
         out += self._offset3
         q, qd, qdd = out[0], out[1], out[2]
         if self._has_steps:
-            q = q + np.where(t >= self.delay_s, self._step_range, 0.0)
-        ramp = self.ramp_time_s
-        if ramp > 0.0 and t < ramp:
-            # quintic blend b(s), s = t / ramp, of the motion f = q - q0: q = q0 + b f, and qd,
-            # qdd follow by the product rule
-            f = q - self.q0_rad
-            s = t / ramp
-            b = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-            bd = 30.0 * s * s * (1.0 - s) ** 2 / ramp
-            bdd = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (ramp * ramp)
-            return self.q0_rad + b * f, bd * f + b * qd, bdd * f + 2.0 * bd * qd + b * qdd
+            q = q + np.where(tau >= self.delay_s, self._step_range, 0.0)
+        if rate_dot != 0.0 or rate != 1.0:
+            # inside the gentle start: chain rule through tau(t); qdd first, it needs f'(tau)
+            qdd *= rate * rate
+            qdd += rate_dot * qd
+            qd *= rate
         return q, qd, qdd
 
 
@@ -123,8 +153,9 @@ def make_trajectory(name: str, *, joint: object = None, q0_rad: Any = None, ramp
     """Build a reference trajectory by name (see `trajectory_names()`).
 
     joint: stepping joint of asinestep (name 'S1'..'W2' or index 0..5; default from the data
-    file, E1). q0_rad: (6,) offset / hold position [rad], default zeros. ramp_time_s: gentle
-    start [s] (default data file, 0 = none). range_rad, period_s, delay_s: Table 5.3 overrides.
+    file, E1). q0_rad: (6,) offset / hold position [rad], default zeros. ramp_time_s: T of the
+    gentle start's time warp [s] (default data file; 0 = none, the pure equations; lag T/2).
+    range_rad, period_s, delay_s: Table 5.3 overrides.
     """
     if name not in _DESCRIPTIONS:
         raise ControllerError(f"unknown trajectory {name!r}; valid: {', '.join(_DESCRIPTIONS)}")

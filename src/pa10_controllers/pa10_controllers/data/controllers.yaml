@@ -66,9 +66,12 @@ trajectories:
   period_s: [5.0, 4.5, 4.0, 4.2, 3.0, 4.1]               # omega_i = 2 pi / period_i
   delay_s: [2.0, 2.1, 2.2, 2.3, 2.4, 2.5]                # Delta_i
   asinestep_joint: E1            # section 5.2.2 analyses joint E1 (footnote 5)
-  # Gentle start (project choice, not thesis): the motion is faded in by a quintic blend over
-  # ramp_time_s so desired velocity and acceleration start at zero (no torque step at t = 0);
-  # 0 disables it (pure eqs. 5.24-5.28). Steps (Delta >= 2 s) are unaffected.
+  # Gentle start (project choice, not thesis): the equations run on a warped clock tau(t),
+  # tau' = b(t/T) the quintic 10 s^3 - 15 s^4 + 6 s^5 over T = ramp_time_s, so q_d, its velocity
+  # and acceleration start at rest (no torque step at t = 0), |qd_d| never exceeds the
+  # equations' peaks (Table 8.2) and qdd_d stays within ~5 % of R omega^2; from T on the
+  # reference is eqs. 5.24-5.28 delayed by T/2 (steps at Delta_i + T/2). 0 disables it (tau = t,
+  # the pure equations). See pa10_controllers/trajectories.py.
   ramp_time_s: 1.0
 
 # Law switching: the outgoing and incoming laws both run for blend_time_s and their torques are
