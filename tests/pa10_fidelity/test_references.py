@@ -1,12 +1,13 @@
 """Issue 12's first check: the sine reference against eqs. 5.24-5.25, Table 5.3 and Table 8.2."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from pa10_fidelity.references import check_table_8_2, equation_peaks, peak_velocities
+from pa10_fidelity.references import check_table_8_2, equation_peaks, mismatches, peak_velocities
 
 R = np.array([-1.0, -0.7, 0.7, -1.2, -1.0, 1.2])        # Table 5.3
 OMEGA = 2.0 * math.pi / np.array([5.0, 4.5, 4.0, 4.2, 3.0, 4.1])
@@ -63,9 +64,38 @@ def test_the_time_warp_keeps_table_8_2():
     assert _warp_peaks(1.0) == pytest.approx(np.abs(R) * OMEGA, rel=1e-4)
 
 
-def test_the_project_trajectory_with_a_1s_fade_in():
-    """Whatever fade-in pa10_controllers applies, it cannot go below the equations' peaks; the
-    README records what the default gave when this was written (the blend: 136 %, 113 %, 68 %)."""
+def test_the_project_trajectory_with_its_default_gentle_start_matches_table_8_2():
+    """Since pa10_controllers' gentle start is a time warp, the default reference peaks at Table
+    8.2's velocities (within 1 %; E1 by its 55 %, the printed 1.010 being the digit swap); with
+    the former blend they were 136/113/68/35/47/36 % of rated (the test above)."""
+    rows = check_table_8_2(step_s=1e-3)
+    assert not mismatches(rows), [(r.joint, r.peak_radps, r.thesis_value_radps) for r in rows]
+    for row, eq in zip(rows, np.abs(R) * OMEGA):
+        assert row.peak_radps == pytest.approx(eq, rel=1e-5)
+        assert abs(row.percent - row.thesis_percent) <= 0.5, row
+    assert rows[2].thesis_value_radps == pytest.approx(1.10) and rows[2].thesis_peak_radps == 1.010
     peaks, _, ramp = peak_velocities("sine", 1.0, step_s=1e-3)
-    assert ramp == 1.0
-    assert np.all(peaks >= np.abs(R) * OMEGA * (1 - 1e-4))
+    assert ramp == 1.0 and peaks == pytest.approx(np.abs(R) * OMEGA, rel=1e-5)
+
+
+def test_mismatches_names_the_joints_off_table_8_2():
+    """The blend's peaks (1 s) would not pass the check: every joint is 8-41 % above."""
+    rows = check_table_8_2(step_s=1e-3)
+    blend = tuple(dataclasses.replace(row, peak_radps=float(p)) for row, p in zip(rows, _blend_peaks(1.0)))
+    assert [row.joint for row in mismatches(blend)] == ["S1", "S2", "E1", "E2", "W1", "W2"]
+    assert not mismatches(blend, rel=0.5)
+
+
+def test_the_project_warp_is_the_analysed_one():
+    """pa10_controllers' reference is the time warp analysed above (independent formula)."""
+    from pa10_controllers import make_trajectory
+
+    trajectory = make_trajectory("sine", ramp_time_s=1.0)
+    t = np.arange(0.0, 6.0, 0.01)
+    s = np.clip(t / 1.0, 0.0, 1.0)[:, None]
+    tau = np.where(t[:, None] < 1.0, 2.5 * s ** 4 - 3 * s ** 5 + s ** 6, t[:, None] - 0.5)
+    b = s ** 3 * (10 - 15 * s + 6 * s * s)
+    q = np.array([trajectory.sample(x)[0] for x in t])
+    qd = np.array([trajectory.sample(x)[1] for x in t])
+    np.testing.assert_allclose(q, R * (np.cos(OMEGA * tau) - 1), atol=1e-12)
+    np.testing.assert_allclose(qd, -R * OMEGA * np.sin(OMEGA * tau) * b, atol=1e-12)

@@ -1,12 +1,21 @@
 """Issue 12's first check: the project's reference trajectories against eqs. 5.24-5.28, Table 5.3 and
 Table 8.2 (peak |q_d-dot| of the sine reference and its fraction of the rated velocities).
 
-    from pa10_fidelity.references import check_table_8_2
-    for row in check_table_8_2():          # default fade-in of pa10_controllers' data file
-        print(row.joint, row.peak_radps, row.percent, row.thesis_percent)
+    from pa10_fidelity.references import check_table_8_2, mismatches
+    rows = check_table_8_2()               # the gentle start of pa10_controllers' data file
+    for row in rows:
+        print(row.joint, row.peak_radps, row.percent, row.thesis_percent, row.matches())
+    assert not mismatches(rows)            # every joint's peak within 1 % of Table 8.2
 
 The peaks are sampled on a fine grid (default 0.1 ms over 2 periods of the slowest joint plus the
-fade-in), using pa10_controllers.make_trajectory, so they include whatever gentle start it applies.
+gentle start), using pa10_controllers.make_trajectory, so they include whatever gentle start it
+applies. Since the start became a time warp (q = q0 + f(tau(t)), tau' <= 1) they are Table 8.2's;
+with the former blend (q = q0 + b(t) f(t)) they were 8-41 % above it.
+
+Table 8.2's E1 prints 1.010 rad/s, a digit swap of eq. 5.25's 1.0996 (its own 55 % of 2.00 rad/s
+agrees; erratum `table-8.2-e1` of the data file): `thesis_value_radps` is the table's value with
+that erratum applied, the rated velocity times the printed percentage for E1, the printed peak
+for the other joints.
 """
 from __future__ import annotations
 
@@ -30,6 +39,19 @@ class PeakRow:
     thesis_peak_radps: float   # Table 8.2 as printed
     thesis_percent: float      # Table 8.2 as printed
     equation_peak_radps: float  # |R_i| omega_i of eq. 5.25 / 5.24 with Table 5.3
+    thesis_value_radps: float  # Table 8.2 with its E1 erratum applied (rated x percent for E1)
+
+    def matches(self, rel: float = 0.01) -> bool:
+        """The project's peak within `rel` of Table 8.2 (erratum applied)."""
+        return abs(self.peak_radps - self.thesis_value_radps) <= rel * self.thesis_value_radps
+
+
+E1_ERRATUM = "table-8.2-e1"
+
+
+def mismatches(rows: tuple[PeakRow, ...], rel: float = 0.01) -> tuple[PeakRow, ...]:
+    """The rows whose peak is not within `rel` of Table 8.2 (empty: the references match)."""
+    return tuple(row for row in rows if not row.matches(rel))
 
 
 def peak_velocities(arm: str = "sine", ramp_time_s: float | None = None, *, step_s: float = 1e-4,
@@ -58,13 +80,16 @@ def equation_peaks(arm: str = "sine") -> np.ndarray:
 
 def check_table_8_2(ramp_time_s: float | None = None, *, step_s: float = 1e-4) -> tuple[PeakRow, ...]:
     """The sine reference's peaks against Table 8.2 (ramp_time_s None: the data file's fade-in)."""
-    table = load_real_arm().table("8.2")
+    data = load_real_arm()
+    table = data.table("8.2")
+    erratum = any(e.id == E1_ERRATUM for e in data.errata)
     peaks, at, _ = peak_velocities("sine", ramp_time_s, step_s=step_s)
     eq = equation_peaks("sine")
     rows = []
     for j, joint in enumerate(JOINTS):
         rated = table.value(joint, "rated_radps")
+        printed, percent = table.value(joint, "max_abs_qd_radps"), table.value(joint, "percent_of_rated")
+        thesis = rated * percent / 100.0 if joint == "E1" and erratum else printed
         rows.append(PeakRow(joint, float(peaks[j]), float(at[j]), float(100.0 * peaks[j] / rated),
-                            table.value(joint, "max_abs_qd_radps"), table.value(joint, "percent_of_rated"),
-                            float(eq[j])))
+                            printed, percent, float(eq[j]), float(thesis)))
     return tuple(rows)
