@@ -150,7 +150,7 @@ def run_and_kill(kill_s: float, after_s: float = 0.5, **settings: object) -> tup
 def test_a_dead_controller_stops_the_arm_within_0_01_rad() -> None:
     """Killed mid-run with the joints at ~0.3 rad/s: on the safe hold 3 periods (6 ms) later,
     moved < 0.01 rad in all, then held."""
-    loop, out, speed, after = run_and_kill(0.3)
+    loop, out, speed, after = run_and_kill(0.6)  # the sine's time-warp start: ~0.37 rad/s at 0.6 s
     assert 0.2 < speed < 0.6  # it was moving
     assert np.abs(after - after[0]).max() < 0.01
     assert np.abs(out.states[-1][1].velocity).max() < 0.05  # held
