@@ -1,5 +1,6 @@
 """Every law's numbers are those of the code before the laws became composed terms: the outputs of
-tests/pa10_controllers/golden.py, recorded in data/golden_laws.npz, reproduced to 1e-12."""
+tests/pa10_controllers/golden.py, recorded in data/golden_laws.npz, reproduced to 1e-12 (the
+fixture was regenerated once, for the time-warp reference only; see golden.py)."""
 from __future__ import annotations
 
 import numpy as np
