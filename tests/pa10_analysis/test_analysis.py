@@ -142,7 +142,8 @@ def test_tables_csv_json_markdown(signals):
     rows = analyze_run(run_from(signals)) + analyze_run(
         run_from(signals, config={**CONFIG, "controller": "PD"}))
     parsed = list(csv.DictReader(io.StringIO(rows_to_csv(rows))))
-    assert list(parsed[0]) == ["controller", "platform", "arm", "joint", "wmise", "wmcnr"]
+    assert list(parsed[0]) == ["controller", "platform", "arm", "joint", "wmise", "wmcnr", "samples",
+                               "expected_samples", "complete"]
     assert len(parsed) == 12 and float(parsed[0]["wmise"]) == pytest.approx(rows[0].wmise, rel=1e-6)
     assert json.loads(rows_to_json(rows))[6]["controller"] == "PD"
     markdown = rows_to_markdown(rows)

@@ -12,17 +12,21 @@ from pa10_bags import BagError
 from pa10_metrics.errors import AnalysisError
 from pa10_metrics.run import ResultRow, RunData, analyze_run, run_data_from_bag
 
-CSV_COLUMNS = ("controller", "platform", "arm", "joint", "wmise", "wmcnr")
+CSV_COLUMNS = ("controller", "platform", "arm", "joint", "wmise", "wmcnr", "samples", "expected_samples",
+               "complete")
 
 
 def rows_to_csv(rows: Iterable[ResultRow]) -> str:
-    """CSV with the columns controller,platform,arm,joint,wmise,wmcnr (one row per run and joint)."""
+    """CSV with the columns controller,platform,arm,joint,wmise,wmcnr (one row per run and joint),
+    then samples (matched states used), expected_samples (states t_0..t_N of the configured
+    duration, 0 unknown) and complete (true/false): a number is never shown without its basis."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)
     for row in rows:
         writer.writerow([row.controller, row.platform, row.arm, row.joint,
-                         f"{row.wmise:.6e}", f"{row.wmcnr:.6e}"])
+                         f"{row.wmise:.6e}", f"{row.wmcnr:.6e}", row.samples, row.expected_samples,
+                         "true" if row.complete else "false"])
     return out.getvalue()
 
 
@@ -62,7 +66,26 @@ def rows_to_markdown(rows: Sequence[ResultRow]) -> str:
                 lines.append(f"| {label} | " + " | ".join(
                     _thesis_number(values[j]) if j in values else "" for j in joints) + " |")
             sections.append("\n".join(lines) + "\n")
+    sections.append(_samples_section(rows))
     return "\n".join(sections)
+
+
+def _samples_section(rows: Sequence[ResultRow]) -> str:
+    """The basis of every number above: per run, samples used of expected, complete or not, and
+    what the guards left out (pa10_metrics.run module docstring)."""
+    lines = ["## Samples\n", "| run | controller | samples | expected | complete | left out |", "|---|---|---|---|---|---|"]
+    seen: dict[str, ResultRow] = {}
+    for row in rows:
+        seen.setdefault(row.run, row)
+    for row in seen.values():
+        left_out = []
+        if row.rejected_stamps:
+            left_out.append(f"{row.rejected_stamps} stamped outside the span or out of order")
+        if row.velocity_commands:
+            left_out.append(f"{row.velocity_commands} velocity-mode commands (WMCNR over the torque part)")
+        lines.append(f"| {row.run} | {row.controller} | {row.samples} | {row.expected_samples or '?'} | "
+                     f"{'yes' if row.complete else 'NO'} | {'; '.join(left_out) or '-'} |")
+    return "\n".join(lines) + "\n"
 
 
 @dataclass

@@ -10,9 +10,27 @@ goes to a bag of the graph and back (`write_run_bag`, `run_data_from_bag`).
   no torque (PA10_vel: a velocity command), the applied torque the arm reports (joint_states
   effort). A gap in the command stamps is filled by linear interpolation onto the 2 ms grid
   (counted in the row), so that the zero-phase filter sees a uniform signal.
+
+Guards (issue 14 item 5): only stamps inside the run's span are used. The span is
+[0, duration] of the configuration (sim time starts at 0; half a period of tolerance), or the
+first to the last joint-state stamp when the configuration has no duration. A message stamped
+outside it (an hour late, wall clock) or before an earlier message of its topic (out of order)
+is left out and counted (`rejected_stamps`); it never sizes an array. Every row says how many
+samples were used of how many the duration implies (`samples`, `expected_samples`) and whether
+the run was complete (every state of t_0 .. t_N matched by its reference).
+
+Mixed commands (issue 14 item 6): after a switch through PA10_vel the command topic holds torque
+commands (effort) and velocity commands (effort empty). WMISE covers the whole run (tracking does
+not depend on the mode). WMCNR is eq. 5.23 over the torque part only: each contiguous stretch of
+torque commands is filtered on its own (the zero-phase filter never runs across a mode switch)
+and the sums of eq. 5.23 are taken over all of them; the velocity commands are counted in
+`velocity_commands` and left out (their torque is the arm's servo's, not the law's). A stretch
+too short for the filter is left out and counted there too. `torque_source` is then
+"command (torque part)".
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -23,6 +41,7 @@ import numpy.typing as npt
 
 from pa10_bags import Bag, BagError, read_bag
 from pa10_bags.settings import load_settings
+from pa10_graph.stamps import NS_PER_S, step_count
 
 from . import metrics
 from .errors import AnalysisError
@@ -65,6 +84,9 @@ class RunData:
     gravity_estimate: np.ndarray | None = None
     imu_stamp_s: np.ndarray | None = None
     imu_acceleration: np.ndarray | None = None
+    # mixed commands (a switch through PA10_vel): True where the command is a velocity command
+    # (its command_torque row is NaN); None when every command has the same mode
+    command_velocity_mode: np.ndarray | None = None
 
     def label(self, key: str) -> str:
         return str(self.config.get(key, "?"))
@@ -87,6 +109,10 @@ class ResultRow:
     unmatched_references: int = 0
     duplicate_messages: int = 0
     filled_command_gaps: int = 0
+    expected_samples: int = 0         # states t_0 .. t_N of the configured duration (0: unknown)
+    complete: bool = True             # every state of the span matched by its reference
+    rejected_stamps: int = 0          # messages stamped outside the run's span or out of order
+    velocity_commands: int = 0        # mixed run: velocity-mode commands left out of WMCNR
 
 
 def _check_shape(run: RunData, name: str, array: np.ndarray, stamps: np.ndarray,
@@ -115,12 +141,114 @@ def _uniform_command(run: RunData, stamp_s: np.ndarray, torque: np.ndarray
     return grid, u_grid, filled
 
 
+@dataclass(frozen=True)
+class RunSpan:
+    """The stamps a run may hold [integer ns]: [start_ns, end_ns] (tolerance included), and the
+    number of states t_0 .. t_N of its configured duration (0 when the configuration has none)."""
+
+    start_ns: int
+    end_ns: int
+    expected_samples: int
+
+
+def _configured_duration_s(config: Mapping[str, Any]) -> float | None:
+    value = config.get("duration", config.get("duration_s"))
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    return float(value) if np.isfinite(value) and value > 0 else None
+
+
+def run_span(run: RunData) -> RunSpan:
+    """The run's span (module docstring): [0, duration] with half a period of tolerance, or the
+    joint states' first to last stamp when the configuration has no duration."""
+    period_ns = int(round(NS_PER_S / metrics.settings()["sample_rate_hz"]))
+    duration_s = _configured_duration_s(run.config)
+    if duration_s is not None:
+        steps = step_count(duration_s, period_ns)
+        return RunSpan(-period_ns // 2, steps * period_ns + period_ns // 2, steps + 1)
+    stamps = _ns(run.state_stamp_s)
+    if stamps.size == 0:
+        raise AnalysisError(f"run {run.name}: no joint states")
+    return RunSpan(int(stamps.min()), int(stamps.max()), 0)
+
+
+def _kept(stamp_ns: np.ndarray, span: RunSpan) -> np.ndarray:
+    """Mask of the messages to use: inside the span and not before an earlier kept message of
+    the topic (arrival order; a repeated stamp is kept here and counted as a duplicate later)."""
+    keep = (stamp_ns >= span.start_ns) & (stamp_ns <= span.end_ns)
+    if keep.any():
+        inside = stamp_ns[keep]
+        in_order = inside >= np.maximum.accumulate(inside)
+        keep[np.flatnonzero(keep)[~in_order]] = False
+    return keep
+
+
+def guarded(run: RunData) -> tuple[RunData, RunSpan, int]:
+    """`run` without the messages stamped outside its span or out of order, the span, and the
+    number of messages left out (module docstring)."""
+    span = run_span(run)
+    masks = {name: _kept(_ns(getattr(run, f"{name}_stamp_s")), span)
+             for name in ("state", "reference", "command")}
+    rejected = sum(int((~mask).sum()) for mask in masks.values())
+    if not rejected:
+        return run, span, 0
+    state, reference, command = masks["state"], masks["reference"], masks["command"]
+    changes: dict[str, Any] = dict(
+        state_stamp_s=run.state_stamp_s[state], position=run.position[state], velocity=run.velocity[state],
+        applied_torque=run.applied_torque[state], reference_stamp_s=run.reference_stamp_s[reference],
+        reference_position=run.reference_position[reference],
+        reference_velocity=run.reference_velocity[reference], command_stamp_s=run.command_stamp_s[command],
+        command_torque=run.command_torque[command])
+    if run.command_velocity_mode is not None:
+        changes["command_velocity_mode"] = run.command_velocity_mode[command]
+    return dataclasses.replace(run, **changes), span, rejected
+
+
+def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) index ranges of the maximal runs of True in `mask`."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()))
+
+
+def _mixed_wmcnr(run: RunData) -> tuple[np.ndarray, int, int]:
+    """WMCNR over the torque part of a mixed run (module docstring): (per joint, filled samples,
+    commands left out: velocity mode or stretches too short for the filter)."""
+    assert run.command_velocity_mode is not None
+    order = np.argsort(_ns(run.command_stamp_s), kind="stable")
+    torque_mode = ~run.command_velocity_mode[order]
+    stamps, torque = run.command_stamp_s[order], run.command_torque[order]
+    pad = 3 * (2 * len(metrics.torque_filter_sos()) + 1)
+    error = np.zeros(len(run.joint_names))
+    energy = np.zeros(len(run.joint_names))
+    filled = used = 0
+    for start, stop in _segments(torque_mode):
+        t, u, gaps = _uniform_command(run, stamps[start:stop], torque[start:stop])
+        if t.size <= pad:
+            continue
+        weights = metrics.sample_weights(t)[:, None]
+        u_f = metrics.filter_torque(u)
+        error += np.sum((u_f - u) ** 2 * weights, axis=0)
+        energy += np.sum(u_f ** 2 * weights, axis=0)
+        filled, used = filled + gaps, used + (stop - start)
+    if not used:
+        raise AnalysisError(f"run {run.name}: no stretch of torque commands long enough for the WMCNR "
+                            f"filter (more than {pad} samples) between the velocity commands")
+    if np.any(energy == 0.0):
+        raise AnalysisError(f"run {run.name}: the filtered torque of the torque part is identically zero")
+    return error / energy, filled, int(torque_mode.size - used)
+
+
 def analyze_run(run: RunData) -> list[ResultRow]:
     """Angle WMISE and WMCNR per joint of one run (see the module docstring)."""
     _check_shape(run, "position", run.position, run.state_stamp_s)
     _check_shape(run, "applied_torque", run.applied_torque, run.state_stamp_s, allow_empty=True)
     _check_shape(run, "reference_position", run.reference_position, run.reference_stamp_s)
     _check_shape(run, "command_torque", run.command_torque, run.command_stamp_s, allow_empty=True)
+    if run.command_velocity_mode is not None and run.command_velocity_mode.shape != run.command_stamp_s.shape:
+        raise AnalysisError(f"run {run.name}: command_velocity_mode has shape {run.command_velocity_mode.shape}, "
+                            f"expected {run.command_stamp_s.shape}")
+    run, span, rejected = guarded(run)
+    velocity_commands = 0
     try:
         match = metrics.match_by_stamp(_ns(run.reference_stamp_s), _ns(run.state_stamp_s))
         if match.index_a.size < 2:
@@ -128,25 +256,82 @@ def analyze_run(run: RunData) -> list[ResultRow]:
                                 f"state stamp")
         t = run.state_stamp_s[match.index_b]
         angle = np.asarray(metrics.wmise(run.reference_position[match.index_a], run.position[match.index_b], t))
-        if run.command_torque.shape[1]:
-            source, u_t, u = "command", run.command_stamp_s, run.command_torque
-        elif run.applied_torque.shape[1]:
-            source, u_t, u = "applied", run.state_stamp_s, run.applied_torque
+        if run.command_velocity_mode is not None and run.command_velocity_mode.any():
+            source = "command (torque part)"
+            noise, filled, velocity_commands = _mixed_wmcnr(run)
         else:
-            raise AnalysisError(f"run {run.name}: neither the command nor the joint states carry "
-                                f"a torque (effort) for WMCNR")
-        u_t, u, filled = _uniform_command(run, u_t, u)
-        noise = np.asarray(metrics.wmcnr(u, u_t))
+            if run.command_torque.shape[1]:
+                source, u_t, u = "command", run.command_stamp_s, run.command_torque
+            elif run.applied_torque.shape[1]:
+                source, u_t, u = "applied", run.state_stamp_s, run.applied_torque
+            else:
+                raise AnalysisError(f"run {run.name}: neither the command nor the joint states carry "
+                                    f"a torque (effort) for WMCNR")
+            if u_t.size < 2:
+                raise AnalysisError(f"run {run.name}: fewer than 2 torque samples inside the run's span")
+            u_t, u, filled = _uniform_command(run, u_t, u)
+            noise = np.asarray(metrics.wmcnr(u, u_t))
     except metrics.MetricsError as error:
         raise AnalysisError(f"run {run.name}: {error}") from None
+    samples = int(match.index_a.size)
+    complete = samples == span.expected_samples if span.expected_samples else (
+        match.unmatched_a == 0 and match.unmatched_b == 0)
     return [ResultRow(controller=run.label("controller"), platform=run.label("platform"),
                       arm=run.label("arm"), joint=joint, wmise=float(angle[j]),
-                      wmcnr=float(noise[j]), run=run.name, samples=int(match.index_a.size),
+                      wmcnr=float(noise[j]), run=run.name, samples=samples,
                       torque_source=source, unmatched_states=match.unmatched_b,
                       unmatched_references=match.unmatched_a,
                       duplicate_messages=match.duplicates_a + match.duplicates_b,
-                      filled_command_gaps=int(filled))
+                      filled_command_gaps=int(filled), expected_samples=span.expected_samples,
+                      complete=bool(complete), rejected_stamps=rejected, velocity_commands=velocity_commands)
             for j, joint in enumerate(run.joint_names)]
+
+
+def completeness(rows: list[ResultRow]) -> str:
+    """One line of a run's rows: samples used of expected, complete or not, what was left out."""
+    if not rows:
+        return "no rows"
+    row = rows[0]
+    of = f" of {row.expected_samples}" if row.expected_samples else ""
+    parts = [f"{row.samples}{of} samples", "complete" if row.complete else "INCOMPLETE"]
+    if row.rejected_stamps:
+        parts.append(f"{row.rejected_stamps} messages stamped outside the run's span or out of order left out")
+    if row.velocity_commands:
+        parts.append(f"WMCNR over the torque part: {row.velocity_commands} velocity-mode commands left out")
+    return ", ".join(parts)
+
+
+def _commands(bag: Bag) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], np.ndarray | None]:
+    """/pa10/command as (stamps s, torque (K, joints) or (K, 0), joint names, velocity-mode mask).
+
+    A bag of one mode reads as one series (mask None). A bag of both (a switch through PA10_vel:
+    torque commands with effort, velocity commands with effort empty) reads message by message:
+    torque rows NaN where the command is a velocity command, and the mask says which."""
+    try:
+        command = bag.joint_states(COMMAND_TOPIC)
+        return command.stamp_s, command.effort, command.names, None
+    except BagError as error:
+        first_error = error
+    messages = bag.messages(COMMAND_TOPIC)
+    names = tuple(messages[0].name)
+    width = len(names)
+    sizes = {(len(m.name), len(m.effort), len(m.velocity)) for m in messages}
+    # torque commands carry an effort per joint; velocity commands none (a velocity, or nothing
+    # in a bag written from a RunData, which keeps no commanded velocity)
+    layouts = {(width, width, 0), (width, width, width), (width, 0, width), (width, 0, 0)}
+    if not sizes <= layouts or len({effort for _, effort, _ in sizes}) < 2 or any(
+            tuple(m.name) != names for m in messages):
+        raise first_error
+    stamp_ns = np.array([int(m.header.stamp.sec) * NS_PER_S + int(m.header.stamp.nanosec) for m in messages],
+                        dtype=np.int64)
+    if np.any(np.diff(stamp_ns) < 0):
+        raise first_error
+    velocity_mode = np.array([len(m.effort) == 0 for m in messages])
+    torque = np.full((len(messages), width), np.nan)
+    for k, m in enumerate(messages):
+        if len(m.effort):
+            torque[k] = m.effort
+    return stamp_ns * 1e-9, torque, names, velocity_mode
 
 
 def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
@@ -160,10 +345,10 @@ def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
     config = bag.config
     state = bag.joint_states(STATE_TOPIC)
     reference = bag.joint_states(REFERENCE_TOPIC)
-    command = bag.joint_states(COMMAND_TOPIC)
-    for series in (reference, command):
-        if series.names != state.names:
-            raise BagError(f"bag {bag.path}: {series.topic} joints {list(series.names)} differ "
+    command_stamp_s, command_torque, command_names, velocity_mode = _commands(bag)
+    for topic, names in ((REFERENCE_TOPIC, reference.names), (COMMAND_TOPIC, command_names)):
+        if names != state.names:
+            raise BagError(f"bag {bag.path}: {topic} joints {list(names)} differ "
                            f"from {STATE_TOPIC} joints {list(state.names)}")
     gravity = bag.vector3_stamped(GRAVITY_TOPIC) if bag.has_topic(GRAVITY_TOPIC) else None
     imu = bag.imu(IMU_TOPIC) if bag.has_topic(IMU_TOPIC) else None
@@ -172,7 +357,7 @@ def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
         state_stamp_s=state.stamp_s, position=state.position, velocity=state.velocity,
         applied_torque=state.effort, reference_stamp_s=reference.stamp_s,
         reference_position=reference.position, reference_velocity=reference.velocity,
-        command_stamp_s=command.stamp_s, command_torque=command.effort,
+        command_stamp_s=command_stamp_s, command_torque=command_torque, command_velocity_mode=velocity_mode,
         gravity_stamp_s=None if gravity is None else gravity.stamp_s,
         gravity_estimate=None if gravity is None else gravity.vector,
         imu_stamp_s=None if imu is None else imu.stamp_s,
@@ -199,8 +384,12 @@ def write_run_bag(path: str | os.PathLike[str], run: RunData, *, overwrite: bool
     streams.append((reference_ns, 3, REFERENCE_TOPIC, schema.joint_state_batch(
         reference_ns, names, run.reference_position, run.reference_velocity)))
     command_ns = _ns(run.command_stamp_s)
-    streams.append((command_ns, 4, COMMAND_TOPIC, schema.joint_state_batch(
-        command_ns, names, effort=run.command_torque)))
+    if run.command_velocity_mode is None:
+        commands = schema.joint_state_batch(command_ns, names, effort=run.command_torque)
+    else:  # a mixed run: a velocity command carries no effort
+        commands = [schema.serialize(schema.joint_state(t, names, effort=() if velocity else u))
+                    for t, u, velocity in zip(command_ns.tolist(), run.command_torque, run.command_velocity_mode)]
+    streams.append((command_ns, 4, COMMAND_TOPIC, commands))
     if run.gravity_estimate is not None and run.gravity_stamp_s is not None:
         gravity_ns = _ns(run.gravity_stamp_s)
         streams.append((gravity_ns, 5, GRAVITY_TOPIC, [

@@ -25,25 +25,46 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(func=run_analyze)
 
 
+def _fail(message: str) -> int:
+    print(f"pa10 analyze: error: {message}", file=sys.stderr)
+    return 1
+
+
 def run_analyze(args) -> int:
     from pa10_analysis import tables
+    from pa10_metrics.run import completeness
 
+    from .arguments import writable_directory, writable_file
+
+    problem = (writable_file(args.output, "--output") if args.output else None) or (
+        writable_directory(args.plots, "--plots") if args.plots else None)
+    if problem:
+        return _fail(problem)
     formats = {"md": tables.rows_to_markdown, "csv": tables.rows_to_csv, "json": tables.rows_to_json}
     outcomes = tables.analyze_bags(args.bags, sensors=args.plots is not None)
     rows = [row for outcome in outcomes for row in outcome.rows]
     for outcome in outcomes:
         if outcome.error:
             print(f"pa10 analyze: error: {outcome.error}", file=sys.stderr)
+        elif outcome.rows and (not outcome.rows[0].complete or outcome.rows[0].rejected_stamps
+                               or outcome.rows[0].velocity_commands):
+            print(f"pa10 analyze: warning: {outcome.path}: {completeness(outcome.rows)}", file=sys.stderr)
     if rows:
         text = formats[args.format](rows)
         if args.output:
-            args.output.write_text(text)
+            try:
+                args.output.write_text(text)
+            except OSError as error:
+                return _fail(f"--output {args.output}: {error.strerror or error}")
         else:
             sys.stdout.write(text)
         if args.plots:
             from pa10_analysis.plots import plot_all  # matplotlib only when plots are asked for
 
-            written = plot_all([o.run for o in outcomes if o.run is not None], rows, args.plots)
+            try:
+                written = plot_all([o.run for o in outcomes if o.run is not None], rows, args.plots)
+            except OSError as error:
+                return _fail(f"--plots {args.plots}: {error.strerror or error}")
             print(f"pa10 analyze: {len(written)} plots in {args.plots}", file=sys.stderr)
     failed = sum(1 for o in outcomes if o.error)
     if failed:

@@ -1,0 +1,127 @@
+"""Analysis guards (issue 14 items 5, 6): stamps outside the run's span or out of order are left
+out and counted, never used to size arrays; samples used and completeness in every format; mixed
+torque/velocity commands analysed per mode."""
+import csv
+import io
+import json
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from pa10_analysis.tables import rows_to_csv, rows_to_json, rows_to_markdown
+from pa10_bags.synthetic import synthetic_signals
+from pa10_bringup.cli import main
+from pa10_metrics.errors import AnalysisError
+from pa10_metrics.run import RunData, analyze_run, completeness, run_data_from_bag, write_run_bag
+
+CONFIG = {"controller": "grv_frc_PD", "platform": "sin_r2p0", "arm": "sine", "seed": 4, "duration": 1.998}  # synthetic: t_0 .. t_999
+
+
+@pytest.fixture(scope="module")
+def signals():
+    return synthetic_signals(2.0, seed=4)
+
+
+def run_from(signals, config=CONFIG, **changes) -> RunData:
+    t = signals.stamp_ns * 1e-9
+    fields = dict(name="memory", config=config, joint_names=signals.joint_names,
+                  state_stamp_s=t, position=signals.position, velocity=signals.velocity,
+                  applied_torque=signals.command_torque, reference_stamp_s=t,
+                  reference_position=signals.reference_position,
+                  reference_velocity=signals.reference_velocity, command_stamp_s=t,
+                  command_torque=signals.command_torque)
+    fields.update(changes)
+    return RunData(**fields)
+
+
+def with_extra_command(run: RunData, stamp_s: float) -> RunData:
+    return run.__class__(**{**run.__dict__, "command_stamp_s": np.append(run.command_stamp_s, stamp_s),
+                            "command_torque": np.vstack([run.command_torque, run.command_torque[-1:] * 3.0])})
+
+
+def test_a_clean_run_is_complete_and_unchanged(signals):
+    rows = analyze_run(run_from(signals))
+    assert all(r.complete and r.samples == r.expected_samples == 1000 and r.rejected_stamps == 0 for r in rows)
+    assert completeness(rows) == "1000 of 1000 samples, complete"
+
+
+@pytest.mark.parametrize("late_s", [3600.0 + 2.0, 1.7e9])  # an hour late; wall-clock time
+def test_a_command_stamped_outside_the_span_is_left_out_and_counted(signals, late_s):
+    clean = analyze_run(run_from(signals))
+    tracemalloc.start()
+    rows = analyze_run(with_extra_command(run_from(signals), late_s))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 200e6  # never sized by the stamp (a wall-clock stamp would need 6.5 TiB)
+    assert [r.wmcnr for r in rows] == [r.wmcnr for r in clean]
+    assert [r.wmise for r in rows] == [r.wmise for r in clean]
+    assert all(r.rejected_stamps == 1 for r in rows)
+    assert "1 messages stamped outside the run's span or out of order left out" in completeness(rows)
+
+
+def test_out_of_order_messages_are_left_out(signals):
+    run = run_from(signals)
+    stamps = run.reference_stamp_s.copy()
+    stamps[500] = 0.2  # a reference stamped back in time
+    rows = analyze_run(run.__class__(**{**run.__dict__, "reference_stamp_s": stamps}))
+    assert rows[0].rejected_stamps == 1 and rows[0].samples == 999 and not rows[0].complete
+
+
+def test_without_a_duration_the_span_is_the_joint_states(signals):
+    config = {k: v for k, v in CONFIG.items() if k != "duration"}
+    rows = analyze_run(with_extra_command(run_from(signals, config), 1.7e9))
+    assert rows[0].rejected_stamps == 1 and rows[0].expected_samples == 0 and rows[0].complete
+
+
+def test_a_killed_run_says_so_in_every_format(signals):
+    n = 762
+    run = run_from(signals)
+    cut = {name: getattr(run, name)[:n] for name in (
+        "state_stamp_s", "position", "velocity", "applied_torque", "reference_stamp_s", "reference_position",
+        "reference_velocity", "command_stamp_s", "command_torque")}
+    rows = analyze_run(run.__class__(**{**run.__dict__, **cut}))
+    assert rows[0].samples == 762 and rows[0].expected_samples == 1000 and not rows[0].complete
+    parsed = list(csv.DictReader(io.StringIO(rows_to_csv(rows))))
+    assert parsed[0]["samples"] == "762" and parsed[0]["expected_samples"] == "1000" and parsed[0]["complete"] == "false"
+    assert json.loads(rows_to_json(rows))[0]["complete"] is False
+    assert "| memory | grv_frc_PD | 762 | 1000 | NO |" in rows_to_markdown(rows)
+
+
+def mixed(signals, velocity_from: int, velocity_to: int) -> RunData:
+    run = run_from(signals)
+    mask = np.zeros(run.command_stamp_s.size, dtype=bool)
+    mask[velocity_from:velocity_to] = True
+    torque = run.command_torque.copy()
+    torque[mask] = np.nan
+    return run.__class__(**{**run.__dict__, "command_torque": torque, "command_velocity_mode": mask})
+
+
+def test_mixed_commands_wmcnr_over_the_torque_part(signals):
+    rows = analyze_run(mixed(signals, 400, 600))
+    assert rows[0].torque_source == "command (torque part)" and rows[0].velocity_commands == 200
+    assert all(np.isfinite(r.wmcnr) and r.wmcnr > 0 for r in rows)
+    assert rows[0].samples == 1000 and rows[0].complete  # WMISE covers the whole run
+    # no velocity command: the same number as a plain torque run
+    assert [r.wmcnr for r in analyze_run(mixed(signals, 0, 0))] == [r.wmcnr for r in analyze_run(run_from(signals))]
+    # a torque part of one stretch: WMCNR of that stretch alone
+    head = analyze_run(mixed(signals, 700, 1000))
+    run = run_from(signals)
+    alone = analyze_run(run.__class__(**{**run.__dict__, "command_stamp_s": run.command_stamp_s[:700],
+                                         "command_torque": run.command_torque[:700]}))
+    assert [r.wmcnr for r in head] == pytest.approx([r.wmcnr for r in alone], rel=1e-12)
+
+
+def test_mixed_commands_with_no_usable_torque_part_are_refused(signals):
+    with pytest.raises(AnalysisError, match="no stretch of torque commands long enough"):
+        analyze_run(mixed(signals, 10, 995))
+
+
+def test_a_mixed_bag_is_analysed_not_ragged(signals, tmp_path, capsys):
+    write_run_bag(tmp_path / "mixed", mixed(signals, 400, 600))
+    run = run_data_from_bag(tmp_path / "mixed")
+    assert run.command_velocity_mode is not None and int(run.command_velocity_mode.sum()) == 200
+    assert main(["analyze", str(tmp_path / "mixed"), "--format", "csv"]) == 0
+    out, err = capsys.readouterr()
+    assert "200 velocity-mode commands left out" in err and "Traceback" not in err
+    assert len(list(csv.DictReader(io.StringIO(out)))) == 6
