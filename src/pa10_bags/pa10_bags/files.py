@@ -27,7 +27,7 @@ LOGS_SUFFIX = ".logs"
 # Entries of a bag directory: rosbag2's metadata and storage files, our temporaries.
 _BAG_ENTRIES = (METADATA_FILE, "*.mcap", METADATA_FILE + ".tmp", "*.mcap.recovering", ".*.tmp-*")
 # Entries of BAG.logs: what pa10_bringup's launcher and orchestrator write there.
-_LOG_ENTRIES = ("*.log", "*.params.yaml", "config.json", "recorder.ready", "recorder.status.json",
+_LOG_ENTRIES = ("*.log", "*.params.yaml", "config.json", "recorder.ready", "recorder.status.json", "publishers.json",
                 "*.partial", ".*.tmp-*")
 
 

@@ -6,17 +6,28 @@ the base sensors, the platform emulator and bridge, and last the arm simulator, 
 source and ends the run after `--duration` simulated seconds. Everything is then stopped with
 SIGINT (Ctrl-C), the bag is closed and checked (every state answered, nothing dropped), and a
 one-screen summary is printed. A node that dies or never comes up fails the run (exit status 1).
+
+Isolation (issue 14 item 1): the graph runs in a ROS domain of its own, chosen free and locked
+(pa10_bringup.domains), said in the summary and stored in the bag's configuration
+(`graph.ros_domain_id`, `graph.isolated`); `ros_domain_id=N` chooses it instead. Whatever the
+domain, a graph watch (pa10_bringup.graph_watch_node) lists every publisher of the run's topics,
+and at the end every topic must have had exactly its one publisher of this run, and the bag one
+message per state with strictly increasing stamps; otherwise the run fails naming the intruder.
 """
 from __future__ import annotations
 
 import json
 import socket
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from pa10_bags import BagError, logs_dir, remove_bag
 from pa10_bags.reader import load_metadata, read_bag
+from pa10_bags.schema import leading_stamp_ns
+from pa10_graph.stamps import step_count
+from pa10_graph.topics import recorded_topics
 from pa10_lab.lab import (
     CLOCK_EVERY,
     EMULATOR_LEAD_PERIODS,
@@ -29,9 +40,10 @@ from pa10_lab.lab import (
     ExperimentConfig,
     ExperimentError,
 )
-from pa10_metrics.run import analyze_run, run_data_from_bag
+from pa10_metrics.run import analyze_run, completeness, run_data_from_bag
 from pa10_sim import EFFECTS
 
+from .domains import DomainError, DomainLease, acquire_domain
 from .launcher import NodeSpec, ProcessGroup, wait_until
 
 # Topics whose message counts a lockstep run fixes exactly: one per state t_0..t_N.
@@ -99,6 +111,9 @@ class ExperimentOutcome:
     expected: int
     wall_s: float
     problems: list
+    ros_domain_id: int | None = None
+    isolated: bool = False
+    publishers: dict = field(default_factory=dict)  # topic -> endpoints seen by the graph watch
 
     @property
     def ok(self) -> bool:
@@ -140,14 +155,32 @@ def _drain(status: Path, expected: dict | None, quiet_s: float = 1.5, timeout_s:
 
 def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool = False, overwrite: bool = False,
                          log=print, startup_timeout_s: float = 60.0, on_running=None,
-                         loop_priority: bool = True) -> ExperimentOutcome:
+                         loop_priority: bool = True, ros_domain_id: int | None = None) -> ExperimentOutcome:
     """Run one experiment as a graph of processes and record it to `bag` (a rosbag2 directory).
 
     on_running: called as on_running(group, seconds since the clock source started) while the
-    run goes on (tests use it to switch a controller or kill a node mid-run). loop_priority: in
-    real time, run the sim and the controller SCHED_FIFO where the system permits it.
+    run goes on (tests use it to switch a controller or kill a node mid-run; `group.env` holds
+    the run's ROS_DOMAIN_ID). loop_priority: in real time, run the sim and the controller
+    SCHED_FIFO where the system permits it. ros_domain_id: None = a free domain of its own
+    (isolated), N = that domain.
     """
-    bag = Path(bag)
+    if config.steps != step_count(config.duration_s):
+        raise ExperimentError(f"duration {config.duration_s!r} s counts {config.steps} steps in the lab and "
+                              f"{step_count(config.duration_s)} in the graph: give a whole number of 2 ms periods")
+    try:
+        lease = acquire_domain(ros_domain_id)
+    except DomainError as error:
+        raise ExperimentError(str(error)) from None
+    try:
+        return _run_in_domain(config, Path(bag), lease, realtime=realtime, overwrite=overwrite, log=log,
+                              startup_timeout_s=startup_timeout_s, on_running=on_running,
+                              loop_priority=loop_priority)
+    finally:
+        lease.release()
+
+
+def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, realtime: bool, overwrite: bool,
+                   log, startup_timeout_s: float, on_running, loop_priority: bool) -> ExperimentOutcome:
     try:
         log_dir = logs_dir(bag)
         for existing in (bag, log_dir):
@@ -156,7 +189,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         if overwrite:
             remove_bag(bag)  # only a bag directory and its logs; refuses anything else
         log_dir.mkdir(parents=True)
-        (log_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=1))
+        stored = {**config.to_dict(), "graph": {"ros_domain_id": lease.domain_id, "isolated": lease.isolated}}
+        (log_dir / "config.json").write_text(json.dumps(stored, indent=1))
     except BagError as error:
         raise ExperimentError(str(error)) from None
     except OSError as error:
@@ -181,11 +215,15 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         "/platform/motion=3",                   # sim, base sensors, recorder
         "/base/imu=2",                          # controller, recorder
     ]
-    group = ProcessGroup([recorder, *nodes], log_dir)
+    watch_file = log_dir / WATCH_FILE
+    watch = NodeSpec("graph_watch", "pa10_bringup.graph_watch_node:main", ros=False,
+                     extra_args=["--out", str(watch_file), *WATCHED_TOPICS], nice=RECORDER_NICE)
+    group = ProcessGroup([recorder, watch, *nodes], log_dir, env=lease.environment())
     problems = []
     start = time.monotonic()
     try:
         group.start(recorder)
+        group.start(watch)
         for spec in peers:
             group.start(spec)
         if not wait_until(lambda: ready.exists() or group.dead(), startup_timeout_s) or not ready.exists():
@@ -199,7 +237,7 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         group.start(sim)
         sim_started = time.monotonic()
         log(f"running {config.name}: {config.duration_s} s simulated, {'real time' if realtime else 'lockstep'}, "
-            f"logs in {log_dir}")
+            f"{lease.describe()}, logs in {log_dir}")
         if group.fifo_denied:
             log(f"warning: SCHED_FIFO not permitted here for {', '.join(group.fifo_denied)} (needs root, "
                 "CAP_SYS_NICE or an rtprio limit): the normal scheduler runs the loop, expect more late cycles")
@@ -226,7 +264,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     except KeyboardInterrupt:
         problems.append("interrupted (Ctrl-C): the bag holds what was recorded until then")
     finally:
-        order = ["pa10_sim", "cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_controller", "recorder"]
+        order = ["pa10_sim", "cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_controller", "graph_watch",
+                 "recorder"]
         codes = group.stop_all(order)
     wall = time.monotonic() - start
     if codes.get("pa10_sim") not in (0, None) and not problems:
@@ -244,7 +283,97 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         for topic, count in expected_counts(config).items():
             if counts.get(topic, 0) < count:
                 problems.append(f"{topic}: {counts.get(topic, 0)} messages recorded, {count} expected")
-    return ExperimentOutcome(bag, codes, counts, expected, wall, problems)
+    publishers = _read_watch(watch_file)
+    intruders = publisher_problems(publishers, {s.fully_qualified_name: group.processes[s.name].pid
+                                                for s in nodes if s.name in group.processes}, lease)
+    if publishers is None:
+        intruders = [f"the graph watch wrote no list of publishers ({watch_file}):\n{group.log_tail('graph_watch')}"]
+    problems.extend(intruders)
+    if counts:
+        problems.extend(stamp_problems(bag, config, realtime))
+    return ExperimentOutcome(bag, codes, counts, expected, wall, problems, lease.domain_id, lease.isolated,
+                             publishers or {})
+
+
+# -- the end-of-run check: the run's own publishers only, one message per state --------------------------
+WATCH_FILE = "publishers.json"
+WATCHED_TOPICS = tuple(t.name for t in recorded_topics())
+_PUBLISHER_OF = {t.name: t.publisher for t in recorded_topics()}
+
+
+def _read_watch(path: Path) -> dict | None:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _process_of(pid16: int, ours: set[int]) -> str:
+    """A host process whose pid ends in `pid16` (not one of ours), with the run it belongs to when
+    its command line names a params file (BAG.logs/NODE.params.yaml)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit() and int(entry.name) & 0xFFFF == pid16 and int(entry.name) not in ours:
+            try:
+                argv = (entry / "cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            params = [argv[argv.index(b"--params-file") + 1].decode(errors="replace")] if b"--params-file" in argv else []
+            found.append(f"pid {entry.name}" + (f", params {params[0]}" if params else ""))
+    return "; ".join(found) if found else f"a process of pid 0x....{pid16:04x} (not on this host or gone)"
+
+
+def publisher_problems(publishers: dict[str, Any] | None, our_pids: dict[str, int], lease: DomainLease) -> list[str]:
+    """Every watched topic must have had exactly one publisher, its publisher node of this run
+    (by name and, where the gid carries it, by process); anything else is named as an intruder."""
+    if publishers is None:
+        return []
+    problems = []
+    ours = set(our_pids.values())
+    for topic, endpoints in publishers.items():
+        owner = _PUBLISHER_OF.get(topic)
+        if owner is None or not isinstance(endpoints, list):
+            continue
+        own_pid = our_pids.get(owner)
+        mine = [e for e in endpoints if (
+            e.get("node") == owner and (e.get("pid16") is None or own_pid is None or e["pid16"] == own_pid & 0xFFFF))
+            or ("_NODE_NAME_UNKNOWN_" in str(e.get("node")) and own_pid is not None
+                and e.get("pid16") == own_pid & 0xFFFF)]
+        others = [e for e in endpoints if e not in mine[:1]]
+        for endpoint in others:
+            pid16 = endpoint.get("pid16")
+            where = "" if pid16 is None else f" ({_process_of(int(pid16), ours)})"
+            problems.append(f"intruder on {topic}: a publisher of node {endpoint.get('node')}{where} that this run "
+                            f"did not start, in {lease.describe()}")
+    return problems
+
+
+def stamp_problems(bag: Path, config: ExperimentConfig, realtime: bool) -> list[str]:
+    """One message per state with strictly increasing stamps on every per-state topic; in
+    lockstep at most the states t_0..t_N (the platform side: and its lead)."""
+    try:
+        recorded = read_bag(bag, topics=list(PER_STATE_TOPICS))
+    except BagError as error:
+        return [f"the bag is not readable: {error}"]
+    problems = []
+    for topic in PER_STATE_TOPICS:
+        if not recorded.has_topic(topic):
+            continue
+        try:
+            stamps = [leading_stamp_ns(raw) for raw in recorded.raw(topic)]
+        except BagError as error:
+            problems.append(f"{topic}: {error}")
+            continue
+        bad = next((i for i in range(1, len(stamps)) if stamps[i] <= stamps[i - 1]), None)
+        if bad is not None:
+            problems.append(f"{topic}: message {bad} stamped {stamps[bad] * 1e-9:.6f} s after "
+                            f"{stamps[bad - 1] * 1e-9:.6f} s: not one message per state with strictly increasing "
+                            "stamps (a second publisher?)")
+        most = config.steps + 1 + (EMULATOR_LEAD_PERIODS if topic in ("/base/imu", "/platform/motion") else 0)
+        if not realtime and len(stamps) > most:
+            problems.append(f"{topic}: {len(stamps)} messages recorded, at most {most} expected (a second publisher?)")
+    return problems
 
 
 def _run_phase(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
@@ -266,6 +395,9 @@ def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
              f"  controller {config.controller}, arm {config.arm}, platform {config.platform}, seed {config.seed}",
              f"  {config.duration_s:g} s simulated in {outcome.wall_s:.1f} s wall{_run_phase(config, outcome)}, "
              f"bag {outcome.bag}"]
+    if outcome.ros_domain_id is not None:
+        lines.append(f"  graph: {'isolated, ' if outcome.isolated else ''}ROS domain {outcome.ros_domain_id}"
+                     + ("" if outcome.isolated else " (given with --ros-domain-id)"))
     if outcome.counts:
         shown = ", ".join(f"{t} {outcome.counts[t]}" for t in sorted(outcome.counts))
         lines.append(f"  messages: {shown}")
@@ -274,6 +406,7 @@ def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
         lines.append("  joint      " + "  ".join(f"{r.joint:>9}" for r in rows))
         lines.append("  WMISE      " + "  ".join(f"{r.wmise:9.2e}" for r in rows))
         lines.append("  WMCNR      " + "  ".join(f"{r.wmcnr:9.2e}" for r in rows))
+        lines.append(f"  samples    {completeness(rows)}")
     except ValueError as error:
         lines.append(f"  no metrics: {error}")
     lines.append("  result: OK" if outcome.ok else "  result: FAILED\n    " + "\n    ".join(outcome.problems))

@@ -4,12 +4,18 @@ The recorder starts first, then the controller, the base sensors, the platform e
 bridge, and last the arm simulator (the clock source), which ends the run after `--duration`
 simulated seconds (pa10_bringup.orchestrator). A node that dies or never comes up fails the run
 (exit status 1); a bad configuration exits 2.
+
+The graph runs in a ROS domain of its own, chosen free (pa10_bringup.domains), said in the
+summary and stored in the bag; `--ros-domain-id N` runs it in N instead. A publisher of the run's
+topics that the run did not start fails it, named.
 """
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
+
+from .arguments import duration, experiment_seed, ros_domain_id
 
 
 def _config_from_args(args):
@@ -26,12 +32,16 @@ def _experiment(args) -> int:
     from pa10_lab import ExperimentError
 
     from ..orchestrator import run_graph_experiment, summary
+    from .arguments import writable_directory
 
     try:
         config = _config_from_args(args)
         bag = Path(args.bag) if args.bag else Path("bags") / config.name
+        problem = writable_directory(bag.parent, "--bag")
+        if problem:
+            raise ExperimentError(problem)
         outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite,
-                                       loop_priority=not args.no_loop_priority)
+                                       loop_priority=not args.no_loop_priority, ros_domain_id=args.ros_domain_id)
     except ExperimentError as error:
         print(f"pa10 experiment: {error}", file=sys.stderr)
         return 2
@@ -45,8 +55,9 @@ def _add_config_arguments(parser) -> None:
                         help="arm reference trajectory (ssine, sine, sstep, dstep, asinestep, hold)")
     parser.add_argument("--arm-joint", default="E1", help="stepping joint of asinestep")
     parser.add_argument("--platform", default="zero", help="platform disturbance trajectory")
-    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
-    parser.add_argument("--seed", type=int, default=0, help="seed of every noise")
+    parser.add_argument("--duration", type=duration, default=20.0,
+                        help="simulated seconds, a whole number of 2 ms periods")
+    parser.add_argument("--seed", type=experiment_seed, default=0, help="seed of every noise")
     parser.add_argument("--clean", action="store_true", help="switch every plant effect off")
 
 
@@ -57,4 +68,6 @@ def register(experiment: argparse.ArgumentParser) -> None:
     experiment.add_argument("--no-loop-priority", action="store_true",
                             help="real time: do not ask SCHED_FIFO for the sim and the controller")
     experiment.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    experiment.add_argument("--ros-domain-id", type=ros_domain_id, default=None, metavar="N",
+                            help="run the graph in ROS domain N (default: a free domain of its own, isolated)")
     experiment.set_defaults(func=_experiment)
