@@ -1,0 +1,69 @@
+"""Isolation of experiments (issue 14 item 1): two `pa10 experiment` runs started together.
+
+In one ROS domain (isolation off: --ros-domain-id N for both) each graph joins the other: the
+runs fail, naming the intruding publisher. With isolation on (the default) each run takes a
+free domain of its own and both pass."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from pa10_bags import read_bag
+from pa10_bringup.domains import DomainError, acquire_domain, domain_in_use
+
+ARGS = ["experiment", "--controller", "PD", "--platform", "zero", "--duration", "0.6"]
+
+
+def _pair(tmp_path, extra):
+    procs = [subprocess.Popen([sys.executable, "-m", "pa10_bringup.cli", *ARGS, "--seed", str(i),
+                               "--bag", str(tmp_path / f"run{i}"), *extra],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in (1, 2)]
+    outputs = [p.communicate(timeout=240) for p in procs]
+    return [(p.returncode, *out) for p, out in zip(procs, outputs)]
+
+
+def test_two_experiments_in_one_domain_detect_each_other(tmp_path):
+    with acquire_domain() as free:  # a domain no one else uses, then both runs are put in it
+        domain = free.domain_id
+    results = _pair(tmp_path, ["--ros-domain-id", str(domain)])
+    failed = [out for code, out, err in results if "result: FAILED" in out]
+    assert failed, [r[1] + r[2] for r in results]
+    assert any("intruder on /pa10/" in out for out in failed), failed
+    for code, out, err in results:
+        assert "Traceback" not in out + err
+        assert f"ROS domain {domain}" in out
+    assert all(code == 1 for code, out, err in results if "result: FAILED" in out)
+
+
+def test_two_isolated_experiments_both_pass(tmp_path):
+    results = _pair(tmp_path, [])
+    domains = set()
+    for i, (code, out, err) in enumerate(results, 1):
+        assert "result: OK" in out, out + err
+        config = read_bag(tmp_path / f"run{i}").config
+        assert config["graph"]["isolated"] is True
+        domains.add(config["graph"]["ros_domain_id"])
+        assert f"isolated, ROS domain {config['graph']['ros_domain_id']}" in out
+    assert len(domains) == 2
+
+
+def test_a_domain_in_use_is_skipped_and_a_lock_is_exclusive():
+    with acquire_domain() as first, acquire_domain() as second:
+        assert first.isolated and second.isolated and first.domain_id != second.domain_id
+    env = {**os.environ, "ROS_DOMAIN_ID": str(first.domain_id), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    code = ("import rclpy, sys, time; rclpy.init(); n = rclpy.create_node('squatter'); "
+            "print('up', flush=True); time.sleep(30)")
+    squatter = subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        assert squatter.stdout.readline().strip() == "up"
+        assert domain_in_use(first.domain_id)
+        with acquire_domain() as lease:
+            assert lease.domain_id != first.domain_id
+    finally:
+        squatter.kill()
+        squatter.wait()
+    with pytest.raises(DomainError, match=r"\[0, 232\]"):
+        acquire_domain(233)
+    assert json.dumps(acquire_domain(7).isolated) == "false"
