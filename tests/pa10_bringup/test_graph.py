@@ -45,10 +45,11 @@ class AfterFirstState:
             self.action(group)
 
 
-def param_set(name, value):
-    """`pa10 param set` on the running controller, as a user would type it."""
+def param_set(name, value, group):
+    """`pa10 param set` on the running controller, as a user would type it (in the run's own
+    ROS domain: the group's environment)."""
     return subprocess.run([sys.executable, "-m", "pa10_bringup.cli", "param", "set", "/pa10/pa10_controller",
-                           name, value], capture_output=True, text=True, timeout=60)
+                           name, value], capture_output=True, text=True, timeout=60, env=group.env)
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +100,7 @@ def test_a_campaign_run_gives_the_numbers_of_the_graph_run(two_runs):
 def test_the_controller_switches_through_its_parameter_during_a_run(tmp_path):
     switched = {}
 
-    switch = AfterFirstState(lambda group: switched.update(result=param_set("controller", "W-B_FULL_adap")), 0.5)
+    switch = AfterFirstState(lambda group: switched.update(result=param_set("controller", "W-B_FULL_adap", group)), 0.5)
 
     config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=10.0, seed=1)
     outcome = run_graph_experiment(config, tmp_path / "switch", log=lambda *_: None, on_running=switch)
@@ -121,7 +122,7 @@ def test_the_controller_switches_through_its_parameter_during_a_run(tmp_path):
 def test_a_refused_parameter_leaves_the_running_law(tmp_path):
     answers = {}
 
-    refuse = AfterFirstState(lambda group: answers.update(bad=param_set("controller", "no_such_law")), 0.5)
+    refuse = AfterFirstState(lambda group: answers.update(bad=param_set("controller", "no_such_law", group)), 0.5)
 
     config = ExperimentConfig(controller="PD", arm="sine", platform="zero", duration_s=6.0, seed=2)
     outcome = run_graph_experiment(config, tmp_path / "refuse", log=lambda *_: None, on_running=refuse)

@@ -30,7 +30,8 @@ def test_two_experiments_in_one_domain_detect_each_other(tmp_path):
     results = _pair(tmp_path, ["--ros-domain-id", str(domain)])
     failed = [out for code, out, err in results if "result: FAILED" in out]
     assert failed, [r[1] + r[2] for r in results]
-    assert any("intruder on /pa10/" in out for out in failed), failed
+    assert any("intruder on /pa10/command: a publisher of node /pa10/pa10_controller (pid " in out
+               and ".logs/pa10_controller.params.yaml) that this run did not start" in out for out in failed), failed
     for code, out, err in results:
         assert "Traceback" not in out + err
         assert f"ROS domain {domain}" in out

@@ -4,10 +4,10 @@
 
 Polls `get_publishers_info_by_topic` of every TOPIC every `--period` seconds until SIGINT or
 SIGTERM and writes, atomically, each time something new appears and at the end, the JSON
-{topic: [{"node": "/ns/name", "gid": hex, "pid16": n}, ...]}: every publisher endpoint seen
-during the run (an endpoint that came and went included). `pid16` is the low 16 bits of the
-publishing process id where the RMW's endpoint gid carries it (Fast DDS: gid bytes 4-5), else
-null. The orchestrator compares the file with the graph it started and names any intruder.
+{topic: [{"node": "/ns/name", "gid": hex, "pid16": n, "processes": [...]}, ...]}: every publisher
+endpoint seen during the run (an endpoint that came and went included). `pid16` is the low 16
+bits of the publishing process id where the RMW's endpoint gid carries it (Fast DDS: gid bytes
+4-5), else null; `processes` the processes of this host it may be (looked up when first seen). The orchestrator compares the file with the graph it started and names any intruder.
 """
 from __future__ import annotations
 
@@ -28,11 +28,29 @@ FASTDDS_VENDOR = bytes((0x01, 0x0F))
 UNKNOWN = "_NODE_NAME_UNKNOWN_"  # rmw's name of an endpoint whose node is not discovered yet
 
 
+def host_processes(pid16: int) -> list[str]:
+    """Processes of this host whose pid ends in `pid16`: "pid N" and, when the command line names
+    a params file (BAG.logs/NODE.params.yaml of another run), that file."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not (entry.name.isdigit() and int(entry.name) & 0xFFFF == pid16):
+            continue
+        try:
+            argv = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        params = argv[argv.index(b"--params-file") + 1].decode(errors="replace") if (
+            b"--params-file" in argv[:-1]) else ""
+        found.append(f"pid {entry.name}" + (f", params {params}" if params else ""))
+    return found
+
+
 def _endpoint(info: Any) -> dict[str, Any]:
     gid = bytes(getattr(info, "endpoint_gid", b""))
     namespace = info.node_namespace.rstrip("/")
     pid16 = int.from_bytes(gid[4:6], "little") if gid[:2] == FASTDDS_VENDOR else None
-    return {"node": f"{namespace}/{info.node_name}", "gid": gid.hex(), "pid16": pid16}
+    return {"node": f"{namespace}/{info.node_name}", "gid": gid.hex(), "pid16": pid16,
+            "processes": [] if pid16 is None else host_processes(pid16)}
 
 
 def watch(out: Path, topics: list[str], period_s: float, stop: threading.Event) -> dict[str, list[dict[str, Any]]]:

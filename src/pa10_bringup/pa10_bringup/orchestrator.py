@@ -309,21 +309,6 @@ def _read_watch(path: Path) -> dict | None:
     return data if isinstance(data, dict) else None
 
 
-def _process_of(pid16: int, ours: set[int]) -> str:
-    """A host process whose pid ends in `pid16` (not one of ours), with the run it belongs to when
-    its command line names a params file (BAG.logs/NODE.params.yaml)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit() and int(entry.name) & 0xFFFF == pid16 and int(entry.name) not in ours:
-            try:
-                argv = (entry / "cmdline").read_bytes().split(b"\0")
-            except OSError:
-                continue
-            params = [argv[argv.index(b"--params-file") + 1].decode(errors="replace")] if b"--params-file" in argv else []
-            found.append(f"pid {entry.name}" + (f", params {params[0]}" if params else ""))
-    return "; ".join(found) if found else f"a process of pid 0x....{pid16:04x} (not on this host or gone)"
-
-
 def publisher_problems(publishers: dict[str, Any] | None, our_pids: dict[str, int], lease: DomainLease) -> list[str]:
     """Every watched topic must have had exactly one publisher, its publisher node of this run
     (by name and, where the gid carries it, by process); anything else is named as an intruder."""
@@ -343,7 +328,9 @@ def publisher_problems(publishers: dict[str, Any] | None, our_pids: dict[str, in
         others = [e for e in endpoints if e not in mine[:1]]
         for endpoint in others:
             pid16 = endpoint.get("pid16")
-            where = "" if pid16 is None else f" ({_process_of(int(pid16), ours)})"
+            candidates = [p for p in endpoint.get("processes") or [] if int(p.split(",")[0].split()[1]) not in ours]
+            where = f" ({'; '.join(candidates)})" if candidates else (
+                "" if pid16 is None else f" (pid ending 0x{int(pid16):04x}: not on this host, or gone)")
             problems.append(f"intruder on {topic}: a publisher of node {endpoint.get('node')}{where} that this run "
                             f"did not start, in {lease.describe()}")
     return problems
