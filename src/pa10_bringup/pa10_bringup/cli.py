@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from typing import NoReturn
 
 # (verb, module, one-line help): the one table of the command's verbs, in the order of `--help`.
 VERBS = (
@@ -31,10 +32,18 @@ def _chosen_verb(argv: list[str]) -> str | None:
     return next((arg for arg in argv if not arg.startswith("-")), None)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument error is ONE line on stderr (`pa10 VERB: error: ...; see pa10 VERB --help`)
+    and exit status 2, not the usage block: every bad input of the command is one line."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(verb: str | None = "*") -> argparse.ArgumentParser:
     """The parser with every verb's full arguments (verb "*"), or with only `verb`'s (the other
     verbs listed with their help; None: the top level only, for `pa10 --help`)."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="pa10",
         description="PA10-6CE on a moving base: experiments, bags, analysis, campaigns.",
     )

@@ -17,6 +17,8 @@ message per state with strictly increasing stamps; otherwise the run fails namin
 from __future__ import annotations
 
 import json
+import re
+import shutil
 import socket
 import time
 from dataclasses import dataclass, field
@@ -181,6 +183,9 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
 
 def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, realtime: bool, overwrite: bool,
                    log, startup_timeout_s: float, on_running, loop_priority: bool) -> ExperimentOutcome:
+    space = space_problem(bag, config)
+    if space:
+        raise ExperimentError(space)
     try:
         log_dir = logs_dir(bag)
         for existing in (bag, log_dir):
@@ -250,7 +255,8 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
             others = {name: code for name, code in dead.items() if name != "pa10_sim"}
             if others:
                 for name in others:
-                    problems.append(f"node {name} died (exit {others[name]}):\n{group.log_tail(name)}")
+                    problems.append(f"node {name} died (exit {others[name]}){death_cause(group.log_tail(name, 60))}:\n"
+                                    f"{group.log_tail(name)}")
                 # let the arm take its safe command (the sim's command timeout) before stopping
                 wait_until(lambda: "pa10_sim" in group.dead(), SAFE_COMMAND_GRACE_S)
                 break
@@ -271,7 +277,8 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     if codes.get("pa10_sim") not in (0, None) and not problems:
         problems.append(f"pa10_sim exited with {codes['pa10_sim']}:\n{group.log_tail('pa10_sim')}")
     if codes.get("recorder") not in (0, None):
-        problems.append(f"the recorder exited with {codes['recorder']}:\n{group.log_tail('recorder')}")
+        problems.append(f"the recorder exited with {codes['recorder']}{death_cause(group.log_tail('recorder', 60))}:\n"
+                        f"{group.log_tail('recorder')}")
     counts = {}
     try:
         counts = {t["topic_metadata"]["name"]: t["message_count"]
@@ -293,6 +300,38 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
         problems.extend(stamp_problems(bag, config, realtime))
     return ExperimentOutcome(bag, codes, counts, expected, wall, problems, lease.domain_id, lease.isolated,
                              publishers or {})
+
+
+# -- a full disk: refused up front, named when it happens during the run ------------------------------
+# Bytes a lockstep run writes per state: the bag (~620 B measured: every per-state topic, the
+# platform state, /clock) and the node logs, with a margin; plus a fixed amount for the logs.
+BYTES_PER_STATE = 1500
+FIXED_BYTES = 4_000_000
+_CAUSES = re.compile(r"No space left on device|ENOSPC|Disk quota exceeded|Read-only file system|"
+                     r"Permission denied|OSError|Errno \d+|error:", re.IGNORECASE)
+
+
+def space_problem(bag: Path, config: ExperimentConfig) -> str | None:
+    """A one-line refusal when the bag's file system has less room than the run will write."""
+    base = Path(bag).absolute().parent
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    try:
+        free = shutil.disk_usage(base).free
+    except OSError:
+        return None
+    need = FIXED_BYTES + BYTES_PER_STATE * (config.steps + 1)
+    if free < need:
+        return (f"not enough space for the bag on {base}'s file system: {free / 1e6:.1f} MB free, the run "
+                f"writes about {need / 1e6:.1f} MB ({config.duration_s:g} s); free some or choose another --bag")
+    return None
+
+
+def death_cause(log_tail: str) -> str:
+    """': <the line of a node's log that says why it stopped>' (a full disk, an OSError, an
+    error line), or '' when the log names no cause."""
+    lines = [line.strip() for line in log_tail.splitlines() if _CAUSES.search(line)]
+    return f": {lines[-1]}" if lines else ""
 
 
 # -- the end-of-run check: the run's own publishers only, one message per state --------------------------

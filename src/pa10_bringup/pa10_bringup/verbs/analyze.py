@@ -67,7 +67,7 @@ def run_analyze(args) -> int:
                 return _fail(f"--plots {args.plots}: {error.strerror or error}")
             print(f"pa10 analyze: {len(written)} plots in {args.plots}", file=sys.stderr)
     failed = sum(1 for o in outcomes if o.error)
-    if failed:
+    if failed and len(outcomes) > 1:  # one bag: its error line says it all
         print(f"pa10 analyze: {failed} of {len(outcomes)} bags could not be analysed",
               file=sys.stderr)
     return 1 if failed else 0

@@ -8,7 +8,11 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 from pathlib import Path
+
+# A Dask scheduler address: [scheme://]host:port (scheme of distributed's comm backends).
+_CLUSTER = re.compile(r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.-]*):(\d{1,5})$")
 
 
 def _number(text: str, kind: type) -> float | int:
@@ -94,8 +98,19 @@ def writable_file(path: str | os.PathLike[str], option: str) -> str | None:
         return f"{option} {path}: is a directory"
     if path.exists():
         return None if os.access(path, os.W_OK) else f"{option} {path}: not writable"
-    if not path.absolute().parent.is_dir():
+    base = _nearest_existing(path.absolute().parent)
+    if not base.is_dir():
+        return f"{option} {path}: {base} is not a directory"
+    if base != path.absolute().parent:
         return f"{option} {path}: directory {path.absolute().parent} does not exist"
     if not os.access(path.absolute().parent, os.W_OK | os.X_OK):
         return f"{option} {path}: directory {path.absolute().parent} is not writable"
     return None
+
+
+def cluster_address(text: str) -> str:
+    """A Dask scheduler address, e.g. tcp://scheduler:8786 (checked here, not by a traceback)."""
+    match = _CLUSTER.match(text.strip())
+    if not match or not 0 < int(match.group(1)) < 65536:
+        raise argparse.ArgumentTypeError(f"not a Dask scheduler address (tcp://host:port): {text!r}")
+    return text.strip()

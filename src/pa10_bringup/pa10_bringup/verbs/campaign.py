@@ -15,6 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+from .arguments import cluster_address, duration, experiment_seed, positive_int
+
 
 def _names(text: str, all_names, kind: str, valid) -> list[str]:
     """A comma-separated list, or 'all'; unknown names refused up front, listing the valid ones."""
@@ -92,7 +94,7 @@ def _campaign(args) -> int:
     try:
         outcomes = run_campaign(configs, jobs=args.jobs, cluster=args.cluster, bag_dir=bag_dir,
                                 progress=not args.no_progress)
-    except ExperimentError as error:
+    except (ExperimentError, ValueError, OSError, TimeoutError) as error:  # e.g. a scheduler that refuses
         print(f"pa10 campaign: {error}", file=sys.stderr)
         return 2
     wall = time.monotonic() - start
@@ -126,10 +128,12 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--platforms", default="all",
                         help="comma-separated platform trajectories, or 'all' (Appendix E)")
     parser.add_argument("--arms", default="all", help="comma-separated arm trajectories, or 'all' (sine, ssine)")
-    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--jobs", type=int, default=2, help="local worker processes")
-    parser.add_argument("--cluster", help="Dask scheduler address (tcp://host:port) instead of local processes")
+    parser.add_argument("--duration", type=duration, default=20.0,
+                        help="simulated seconds per run, a whole number of 2 ms periods")
+    parser.add_argument("--seed", type=experiment_seed, default=0)
+    parser.add_argument("--jobs", type=positive_int, default=2, help="local worker processes (>= 1)")
+    parser.add_argument("--cluster", type=cluster_address,
+                        help="Dask scheduler address (tcp://host:port) instead of local processes")
     parser.add_argument("--out", required=True, help="output directory")
     parser.add_argument("--bags", action="store_true", help="also write one bag per run (DIR/bags/)")
     parser.add_argument("--overwrite", action="store_true",

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from .arguments import duration, experiment_seed
+
 
 def _demo(args) -> int:
     """A moving-base run that shows the point of the thesis: gravity compensation that knows the
@@ -49,7 +51,8 @@ def _demo(args) -> int:
 
 
 def register(demo: argparse.ArgumentParser) -> None:
-    demo.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
-    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--duration", type=duration, default=10.0,
+                      help="simulated seconds per run, a whole number of 2 ms periods")
+    demo.add_argument("--seed", type=experiment_seed, default=0)
     demo.add_argument("--out", default="bags/demo", help="where the demo's bags go")
     demo.set_defaults(func=_demo)

@@ -14,6 +14,8 @@ import json
 import sys
 from pathlib import Path
 
+from .arguments import experiment_seed, positive_float
+
 PROG = "pa10 identify"
 
 
@@ -44,7 +46,7 @@ def _plant_options(parser) -> None:
                        help="the simulated arm's true k^2 I_m, YAML S1: ... W2: [kg m^2] (default Table 4.9)")
     group.add_argument("--plant-without", metavar="EFFECT,...", type=_effects, default=(),
                        help=f"switch plant effects off (of {', '.join(EFFECTS)}; default: all on)")
-    group.add_argument("--seed", type=int, default=0, help="seed of the plant's noise (default 0)")
+    group.add_argument("--seed", type=experiment_seed, default=0, help="seed of the plant's noise (default 0)")
 
 
 def register(top: argparse.ArgumentParser) -> None:
@@ -97,7 +99,7 @@ def register(top: argparse.ArgumentParser) -> None:
     p.add_argument("--simulate", action="store_true", help="drive the simulated arm (required)")
     p.add_argument("--friction", metavar="FILE", type=Path, help="the model's friction table (default shipped)")
     p.add_argument("--motor-inertia", metavar="FILE", type=Path, help="the model's k^2 I_m YAML (default Table 4.9)")
-    p.add_argument("--duration", type=float, help="seconds (default 10)")
+    p.add_argument("--duration", type=positive_float, help="seconds (default 10)")
     p.add_argument("--plot", metavar="FILE", type=Path, help="Fig. 4.16 plot (PNG)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON, not Markdown")
     _plant_options(p)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .arguments import positive_float, positive_int
+from .arguments import experiment_seed, positive_float, positive_int
 
 
 def _valid(kind: str, name: str, names) -> str | None:
@@ -47,7 +47,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--arm", default="sine", help="PA10 trajectory (default sine)")
     parser.add_argument("--platform", default="sin_r2p0", help="platform trajectory (default sin_r2p0 = roll sin)")
     parser.add_argument("--duration", type=positive_float, default=20.0, help="simulated seconds (default 20)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=experiment_seed, default=0)
     parser.add_argument("--variants", default=None,
                         help="fixed (Fig. 5.4) or moving (Tables 7.1-7.12); default: fixed on zero, else moving")
     parser.add_argument("--jobs", type=positive_int, default=2, help="worker processes (default 2)")

@@ -16,6 +16,7 @@ import argparse
 
 def register(parser: argparse.ArgumentParser) -> None:
     from ..param_client_node import DEFAULT_TIMEOUT_S  # rclpy is imported by its methods only
+    from .arguments import positive_float
 
     parser.description = __doc__
     commands = parser.add_subparsers(dest="param_command", metavar="PARAM_COMMAND", required=True)
@@ -31,7 +32,7 @@ def register(parser: argparse.ArgumentParser) -> None:
             command.add_argument("value", metavar="VALUE")
         # DDS discovery of a new participant in a busy 500 Hz graph takes 3-6 s here (FastDDS
         # announces a participant 5 times at once, then every few seconds): 5 s was too tight
-        command.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
+        command.add_argument("--timeout", type=positive_float, default=DEFAULT_TIMEOUT_S,
                              help=f"seconds to wait for the node (default {DEFAULT_TIMEOUT_S:g})")
         command.set_defaults(func=run_param)
 

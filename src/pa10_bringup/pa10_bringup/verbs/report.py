@@ -12,17 +12,21 @@ import argparse
 import sys
 import time
 
-from .arguments import positive_float, positive_int
+from .arguments import experiment_seed, positive_float, positive_int, writable_directory
 
 
 def _report(args) -> int:
     from pa10_analysis.report import ReportError, write_report
 
+    problem = writable_directory(args.out, "--out")
+    if problem:
+        print(f"pa10 report: {problem}", file=sys.stderr)
+        return 2
     start = time.monotonic()
     try:
         path = write_report(args.out, duration_s=args.duration, quick=args.quick, jobs=args.jobs, seed=args.seed,
                             progress=not args.no_progress)
-    except (ReportError, ValueError) as error:
+    except (ReportError, ValueError, OSError) as error:
         print(f"pa10 report: {error}", file=sys.stderr)
         return 2
     print(f"pa10 report: {path} written in {time.monotonic() - start:.0f} s")
@@ -35,7 +39,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=positive_float, default=None,
                         help="simulated seconds per run (default 20, --quick 0.6)")
     parser.add_argument("--jobs", type=positive_int, default=2, help="worker processes (default 2)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=experiment_seed, default=0)
     parser.add_argument("--quick", action="store_true", help="short runs (a smoke test of the whole report)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=_report)
