@@ -48,7 +48,7 @@ def run(args: list[str]) -> Outcome:
             status = code if isinstance(code, int) else (0 if code is None else 1)
             if isinstance(code, str):
                 print(code, file=sys.stderr)
-        except BaseException:  # noqa: BLE001 - the suite records it as a traceback
+        except BaseException:  # the suite records it as a traceback
             import traceback
 
             traceback.print_exc(file=err)

@@ -9,6 +9,7 @@ rclpy trajectory_msgs/MultiDOFJointTrajectory messages): this module never impor
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -69,7 +70,7 @@ def run_render(args: argparse.Namespace) -> int:
     try:
         out = render_bag(args.bag, args.out, frames=args.frames, fps=args.fps)
     except (ValueError, OSError, KeyError, RuntimeError) as error:  # BagError is a ValueError
-        print(f"pa10 bag render: {args.bag}: {error}")
+        print(f"pa10 bag render: {args.bag}: {error}", file=sys.stderr)
         return 1
     print(f"pa10 bag render: wrote {out}")
     return 0

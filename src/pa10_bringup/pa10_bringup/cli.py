@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from typing import NoReturn
+from typing import Any, NoReturn
 
 # (verb, module, one-line help): the one table of the command's verbs, in the order of `--help`.
 VERBS = (
@@ -38,6 +38,13 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> Any:
+        # argparse drops a value "--" (`--frames=--`) and hands the option an empty list
+        values = super()._get_values(action, arg_strings)
+        if action.option_strings and action.nargs is None and isinstance(values, list):
+            self.error(f"argument {'/'.join(action.option_strings)}: expected one value, got {arg_strings!r}")
+        return values
 
 
 def build_parser(verb: str | None = "*") -> argparse.ArgumentParser:

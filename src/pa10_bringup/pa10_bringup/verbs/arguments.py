@@ -36,12 +36,17 @@ def positive_int(text: str) -> int:
     return value
 
 
+MAX_DURATION_S = 1e6  # 11.6 days of simulated time: beyond it a run is a typo, not an experiment
+
+
 def duration(text: str) -> float:
     """A run's duration [s]: finite, > 0 and a whole number of 2 ms control periods, so the
     launcher, the sim node and the in-process lab count the same steps (pa10_graph.stamps)."""
     from pa10_graph.stamps import PERIOD_NS, seconds_to_ns
 
     value = positive_float(text)
+    if value > MAX_DURATION_S:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_DURATION_S:g} s, got {text}")
     ns = seconds_to_ns(value)
     if ns % PERIOD_NS:
         below = ns // PERIOD_NS * PERIOD_NS

@@ -160,7 +160,7 @@ def run_friction(args) -> int:
         from pa10_identify.plots import plot_friction  # matplotlib only when it is needed
 
         plot = plot_friction(args.plot or args.out.with_suffix(".png"), table, joints, points, reference)
-    except (IdentifyError, BagError, DynamicsError) as error:
+    except (IdentifyError, BagError, DynamicsError, ValueError) as error:  # every package error is a ValueError
         return _fail(str(error))
     flagged = sum(1 for p in points if not p.accepted)
     print(f"{PROG} friction: {len(points) - flagged} of {len(points)} runs in {args.out} "
@@ -190,7 +190,7 @@ def run_motor_inertia(args) -> int:
 
             for sign, name in ((1.0, "motor_inertia_positive_steps.png"), (-1.0, "motor_inertia_negative_steps.png")):
                 plot_steps(args.plots / name, runs, model, values, sign)
-    except (IdentifyError, BagError, DynamicsError) as error:
+    except (IdentifyError, BagError, DynamicsError, ValueError) as error:  # every package error is a ValueError
         return _fail(str(error))
     print("\n".join(motor_id.summary_lines(fits)))
     truth = plant.true_model.params.motor_inertia
@@ -216,7 +216,7 @@ def run_check_command(args) -> int:
             from pa10_identify.plots import plot_check
 
             plot_check(args.plot, result)
-    except (IdentifyError, BagError, DynamicsError) as error:
+    except (IdentifyError, BagError, DynamicsError, ValueError) as error:  # every package error is a ValueError
         return _fail(str(error))
     sys.stdout.write(json.dumps(result.summary, indent=2) + "\n" if args.json else check_id.summary_table(result))
     return 0
