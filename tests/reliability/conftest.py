@@ -30,10 +30,10 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
     terminalreporter.write_line(
         f"reliability: {totals['tried']} cases tried, {totals['refused']} refused (one line, exit != 0), "
         f"{totals['survived']} survived (a right or flagged result), {totals['failed']} failed")
-    categories = sorted({key.split(":")[0] for key in harness.COUNTS if ":" in key})
+    categories = sorted({key.split("|")[0] for key in harness.COUNTS if "|" in key})
     for category in categories:
-        parts = [f"{verdict.lower()} {harness.COUNTS[f'{category}:{verdict}']}"
-                 for verdict in ("REFUSED", "SURVIVED", "FAILED") if harness.COUNTS[f"{category}:{verdict}"]]
+        parts = [f"{verdict.lower()} {harness.COUNTS[f'{category}|{verdict}']}"
+                 for verdict in ("REFUSED", "SURVIVED", "FAILED") if harness.COUNTS[f"{category}|{verdict}"]]
         terminalreporter.write_line(f"  {category}: " + ", ".join(parts))
     for failure in harness.FAILURES[:20]:
         terminalreporter.write_line("  FAILED " + failure.splitlines()[0])

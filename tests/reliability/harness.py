@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import signal
 import sys
 from collections import Counter
 from dataclasses import dataclass
@@ -36,10 +37,21 @@ class Outcome:
         return [line for line in self.err.splitlines() if line.strip()]
 
 
-def run(args: list[str]) -> Outcome:
+class CaseTimeout(Exception):
+    """A case ran longer than its bound (a hang is a failure, as a traceback is)."""
+
+
+def _alarm(signum: int, frame: object) -> None:
+    raise CaseTimeout("the case did not finish within its time bound")
+
+
+def run(args: list[str], timeout_s: float = 30.0) -> Outcome:
     """`pa10 ARGS` in this process: exit status, stdout, stderr (an escaping exception becomes a
-    traceback in stderr, as the console script would print it)."""
+    traceback in stderr, as the console script would print it; so does a case that outlives
+    `timeout_s`)."""
     out, err = io.StringIO(), io.StringIO()
+    previous = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, timeout_s)
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
             status = main(list(args))
@@ -53,6 +65,9 @@ def run(args: list[str]) -> Outcome:
 
             traceback.print_exc(file=err)
             status = 1
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
     return Outcome(list(args), int(status or 0), out.getvalue(), err.getvalue())
 
 
@@ -73,7 +88,7 @@ def judge(category: str, outcome: Outcome, *, may_succeed: bool = False, check_s
         verdict, why = "SURVIVED", ""
     else:
         why = "exit 0 for bad input" if not may_succeed else "exit 0 with a wrong or unflagged result"
-    COUNTS[f"{category}:{verdict}"] += 1
+    COUNTS[f"{category}|{verdict}"] += 1
     COUNTS[verdict] += 1
     if verdict == "FAILED":
         FAILURES.append(f"[{category}] pa10 {' '.join(outcome.args)}: {why}\n{outcome.err[-2000:]}")

@@ -81,6 +81,8 @@ def _samples_section(rows: Sequence[ResultRow]) -> str:
         left_out = []
         if row.rejected_stamps:
             left_out.append(f"{row.rejected_stamps} stamped outside the span or out of order")
+        if row.duplicate_messages:
+            left_out.append(f"{row.duplicate_messages} repeating a stamp")
         if row.velocity_commands:
             left_out.append(f"{row.velocity_commands} velocity-mode commands (WMCNR over the torque part)")
         lines.append(f"| {row.run} | {row.controller} | {row.samples} | {row.expected_samples or '?'} | "

@@ -248,7 +248,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
         raise AnalysisError(f"run {run.name}: command_velocity_mode has shape {run.command_velocity_mode.shape}, "
                             f"expected {run.command_stamp_s.shape}")
     run, span, rejected = guarded(run)
-    velocity_commands = 0
+    velocity_commands = command_duplicates = 0
     try:
         match = metrics.match_by_stamp(_ns(run.reference_stamp_s), _ns(run.state_stamp_s))
         if match.index_a.size < 2:
@@ -259,6 +259,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
         if run.command_velocity_mode is not None and run.command_velocity_mode.any():
             source = "command (torque part)"
             noise, filled, velocity_commands = _mixed_wmcnr(run)
+            command_duplicates = int(run.command_stamp_s.size - np.unique(_ns(run.command_stamp_s)).size)
         else:
             if run.command_torque.shape[1]:
                 source, u_t, u = "command", run.command_stamp_s, run.command_torque
@@ -269,6 +270,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
                                     f"a torque (effort) for WMCNR")
             if u_t.size < 2:
                 raise AnalysisError(f"run {run.name}: fewer than 2 torque samples inside the run's span")
+            command_duplicates = int(u_t.size - np.unique(_ns(u_t)).size)
             u_t, u, filled = _uniform_command(run, u_t, u)
             noise = np.asarray(metrics.wmcnr(u, u_t))
     except metrics.MetricsError as error:
@@ -281,7 +283,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
                       wmcnr=float(noise[j]), run=run.name, samples=samples,
                       torque_source=source, unmatched_states=match.unmatched_b,
                       unmatched_references=match.unmatched_a,
-                      duplicate_messages=match.duplicates_a + match.duplicates_b,
+                      duplicate_messages=match.duplicates_a + match.duplicates_b + command_duplicates,
                       filled_command_gaps=int(filled), expected_samples=span.expected_samples,
                       complete=bool(complete), rejected_stamps=rejected, velocity_commands=velocity_commands)
             for j, joint in enumerate(run.joint_names)]
@@ -296,9 +298,17 @@ def completeness(rows: list[ResultRow]) -> str:
     parts = [f"{row.samples}{of} samples", "complete" if row.complete else "INCOMPLETE"]
     if row.rejected_stamps:
         parts.append(f"{row.rejected_stamps} messages stamped outside the run's span or out of order left out")
+    if row.duplicate_messages:
+        parts.append(f"{row.duplicate_messages} messages repeating a stamp left out (a second publisher?)")
     if row.velocity_commands:
         parts.append(f"WMCNR over the torque part: {row.velocity_commands} velocity-mode commands left out")
     return ", ".join(parts)
+
+
+def flagged(rows: list[ResultRow]) -> bool:
+    """True when the rows rest on less than a whole, clean run (completeness() says what)."""
+    return bool(rows) and (not rows[0].complete or bool(rows[0].rejected_stamps or rows[0].duplicate_messages
+                                                        or rows[0].velocity_commands))
 
 
 def _commands(bag: Bag) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], np.ndarray | None]:

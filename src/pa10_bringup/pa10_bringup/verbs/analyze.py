@@ -32,7 +32,7 @@ def _fail(message: str) -> int:
 
 def run_analyze(args) -> int:
     from pa10_analysis import tables
-    from pa10_metrics.run import completeness
+    from pa10_metrics.run import completeness, flagged
 
     from .arguments import writable_directory, writable_file
 
@@ -46,8 +46,7 @@ def run_analyze(args) -> int:
     for outcome in outcomes:
         if outcome.error:
             print(f"pa10 analyze: error: {outcome.error}", file=sys.stderr)
-        elif outcome.rows and (not outcome.rows[0].complete or outcome.rows[0].rejected_stamps
-                               or outcome.rows[0].velocity_commands):
+        elif flagged(outcome.rows):
             print(f"pa10 analyze: warning: {outcome.path}: {completeness(outcome.rows)}", file=sys.stderr)
     if rows:
         text = formats[args.format](rows)
