@@ -55,7 +55,7 @@ def test_a_campaign_writes_results_tables_plots_and_bags_that_analyze_to_the_sam
     assert status == 0
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == ["controller", "platform", "arm", "joint", "wmise", "wmcnr"]
+    assert list(rows[0])[:6] == ["controller", "platform", "arm", "joint", "wmise", "wmcnr"]  # then the basis
     assert len(rows) == 2 * 2 * 6
     assert "| PD |" in (out / "tables.md").read_text()
     assert list((out / "plots").glob("bars_wmise_*.png"))

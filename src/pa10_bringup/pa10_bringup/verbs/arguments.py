@@ -84,32 +84,34 @@ def _nearest_existing(path: Path) -> Path:
 
 
 def writable_directory(path: str | os.PathLike[str], option: str) -> str | None:
-    """None if `path` is (or can be created as) a writable directory, else the one-line reason."""
+    """None if `path` is (or can be created as) a writable directory, else the one-line reason.
+    (Root passes every permission check: a path under a file is what root cannot create.)"""
     path = Path(path)
     if path.exists() and not path.is_dir():
-        return f"{option} {path}: exists and is not a directory"
+        return f"{option} {path}: cannot create it: it is a file, not a directory"
     base = _nearest_existing(path)
     if not base.is_dir():
-        return f"{option} {path}: {base} is not a directory"
+        return f"{option} {path}: cannot create it: {base} is a file, not a directory"
     if not os.access(base, os.W_OK | os.X_OK):
-        return f"{option} {path}: {base} is not writable"
+        return f"{option} {path}: cannot create it: {base} is not writable"
     return None
 
 
 def writable_file(path: str | os.PathLike[str], option: str) -> str | None:
-    """None if the file `path` can be written (its directory exists and is writable), else why."""
+    """None if the file (or bag directory) `path` can be created in its directory, else why."""
     path = Path(path)
-    if path.is_dir():
+    if path.is_dir() and option == "--output":
         return f"{option} {path}: is a directory"
-    if path.exists():
-        return None if os.access(path, os.W_OK) else f"{option} {path}: not writable"
-    base = _nearest_existing(path.absolute().parent)
+    if path.exists() and not os.access(path, os.W_OK):
+        return f"{option} {path}: not writable"
+    parent = path.absolute().parent
+    base = _nearest_existing(parent)
     if not base.is_dir():
-        return f"{option} {path}: {base} is not a directory"
-    if base != path.absolute().parent:
-        return f"{option} {path}: directory {path.absolute().parent} does not exist"
-    if not os.access(path.absolute().parent, os.W_OK | os.X_OK):
-        return f"{option} {path}: directory {path.absolute().parent} is not writable"
+        return f"{option} {path}: cannot create it: {base} is a file, not a directory"
+    if base != parent and option == "--output":
+        return f"{option} {path}: cannot create it: directory {parent} does not exist"
+    if not os.access(base, os.W_OK | os.X_OK):
+        return f"{option} {path}: cannot create it: {base} is not writable"
     return None
 
 

@@ -32,12 +32,12 @@ def _experiment(args) -> int:
     from pa10_lab import ExperimentError
 
     from ..orchestrator import run_graph_experiment, summary
-    from .arguments import writable_directory
+    from .arguments import writable_file
 
     try:
         config = _config_from_args(args)
         bag = Path(args.bag) if args.bag else Path("bags") / config.name
-        problem = writable_directory(bag.parent, "--bag")
+        problem = writable_file(bag, "--bag")  # a bag directory created in bag.parent
         if problem:
             raise ExperimentError(problem)
         outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite,
