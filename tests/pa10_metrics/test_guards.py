@@ -125,3 +125,15 @@ def test_a_mixed_bag_is_analysed_not_ragged(signals, tmp_path, capsys):
     out, err = capsys.readouterr()
     assert "200 velocity-mode commands left out" in err and "Traceback" not in err
     assert len(list(csv.DictReader(io.StringIO(out)))) == 6
+
+
+def test_the_experiment_summary_states_what_was_left_out(signals, tmp_path):
+    from pa10_bringup.orchestrator import ExperimentOutcome, summary
+    from pa10_lab.lab import ExperimentConfig
+
+    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=1.998, seed=4)
+    run = with_extra_command(run_from(signals, config.to_dict()), 1.7e9)  # a wall-clock stamped command
+    write_run_bag(tmp_path / "late", run)
+    text = summary(config, ExperimentOutcome(tmp_path / "late", {}, {}, config.steps + 1, 1.0, []))
+    assert "samples    1000 of 1000 samples, complete, 1 messages stamped outside the run's span" in text
+    assert "WMCNR" in text and "no metrics" not in text
