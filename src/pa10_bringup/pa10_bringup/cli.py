@@ -41,10 +41,10 @@ class OneLineParser(argparse.ArgumentParser):
 
     def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> Any:
         # argparse drops a value "--" (`--frames=--`) and hands the option an empty list
-        values = super()._get_values(action, arg_strings)
-        if action.option_strings and action.nargs is None and isinstance(values, list):
-            self.error(f"argument {'/'.join(action.option_strings)}: expected one value, got {arg_strings!r}")
-        return values
+        given = list(arg_strings)
+        if action.option_strings and action.nargs is None and given == ["--"]:
+            self.error(f"argument {'/'.join(action.option_strings)}: expected one value, got '--'")
+        return super()._get_values(action, arg_strings)
 
 
 def build_parser(verb: str | None = "*") -> argparse.ArgumentParser:
