@@ -1,4 +1,5 @@
-"""Analysis guards (issue 14 items 5, 6): stamps outside the run's span or out of order are left
+"""Analysis guards of pa10_metrics, end to end (RunData, the md/csv/json tables, `pa10 analyze`, the
+experiment summary; here because it uses the top layer) (issue 14 items 5, 6): stamps outside the run's span or out of order are left
 out and counted, never used to size arrays; samples used and completeness in every format; mixed
 torque/velocity commands analysed per mode."""
 import csv
