@@ -14,6 +14,8 @@ import json
 import sys
 from pathlib import Path
 
+from .arguments import experiment_seed, positive_float
+
 PROG = "pa10 identify"
 
 
@@ -44,7 +46,7 @@ def _plant_options(parser) -> None:
                        help="the simulated arm's true k^2 I_m, YAML S1: ... W2: [kg m^2] (default Table 4.9)")
     group.add_argument("--plant-without", metavar="EFFECT,...", type=_effects, default=(),
                        help=f"switch plant effects off (of {', '.join(EFFECTS)}; default: all on)")
-    group.add_argument("--seed", type=int, default=0, help="seed of the plant's noise (default 0)")
+    group.add_argument("--seed", type=experiment_seed, default=0, help="seed of the plant's noise (default 0)")
 
 
 def register(top: argparse.ArgumentParser) -> None:
@@ -97,7 +99,7 @@ def register(top: argparse.ArgumentParser) -> None:
     p.add_argument("--simulate", action="store_true", help="drive the simulated arm (required)")
     p.add_argument("--friction", metavar="FILE", type=Path, help="the model's friction table (default shipped)")
     p.add_argument("--motor-inertia", metavar="FILE", type=Path, help="the model's k^2 I_m YAML (default Table 4.9)")
-    p.add_argument("--duration", type=float, help="seconds (default 10)")
+    p.add_argument("--duration", type=positive_float, help="seconds (default 10)")
     p.add_argument("--plot", metavar="FILE", type=Path, help="Fig. 4.16 plot (PNG)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON, not Markdown")
     _plant_options(p)
@@ -158,7 +160,7 @@ def run_friction(args) -> int:
         from pa10_identify.plots import plot_friction  # matplotlib only when it is needed
 
         plot = plot_friction(args.plot or args.out.with_suffix(".png"), table, joints, points, reference)
-    except (IdentifyError, BagError, DynamicsError) as error:
+    except (IdentifyError, BagError, DynamicsError, ValueError) as error:  # every package error is a ValueError
         return _fail(str(error))
     flagged = sum(1 for p in points if not p.accepted)
     print(f"{PROG} friction: {len(points) - flagged} of {len(points)} runs in {args.out} "
@@ -188,7 +190,7 @@ def run_motor_inertia(args) -> int:
 
             for sign, name in ((1.0, "motor_inertia_positive_steps.png"), (-1.0, "motor_inertia_negative_steps.png")):
                 plot_steps(args.plots / name, runs, model, values, sign)
-    except (IdentifyError, BagError, DynamicsError) as error:
+    except (IdentifyError, BagError, DynamicsError, ValueError) as error:  # every package error is a ValueError
         return _fail(str(error))
     print("\n".join(motor_id.summary_lines(fits)))
     truth = plant.true_model.params.motor_inertia
@@ -214,7 +216,7 @@ def run_check_command(args) -> int:
             from pa10_identify.plots import plot_check
 
             plot_check(args.plot, result)
-    except (IdentifyError, BagError, DynamicsError) as error:
+    except (IdentifyError, BagError, DynamicsError, ValueError) as error:  # every package error is a ValueError
         return _fail(str(error))
     sys.stdout.write(json.dumps(result.summary, indent=2) + "\n" if args.json else check_id.summary_table(result))
     return 0
