@@ -195,3 +195,60 @@ def test_bridge_holds_instead_of_sending_a_non_finite_pose(graph, free_ports):
 
 def rosgraph_clock(stamp_ns):
     return Clock(clock=rclpy.time.Time(nanoseconds=stamp_ns).to_msg())
+
+
+def test_the_schemas_match_the_library():
+    from cuesim_bridge import MotionQueueing, platform_trajectory_names
+    from cuesim_bridge.bridge_node import SCHEMA as BRIDGE
+    from cuesim_bridge.emulator_node import SCHEMA as EMULATOR
+    assert BRIDGE["trajectory"].one_of == platform_trajectory_names()
+    q = MotionQueueing.default()
+    assert (EMULATOR["transport_delay"].default, EMULATOR["natural_frequency"].default,
+            EMULATOR["damping_ratio"].default) == (q.transport_delay_s, q.natural_frequency_rad_s, q.damping_ratio)
+
+
+def test_default_ports_follow_the_ros_domain():
+    from cuesim_bridge.config import CueSimError, domain_udp_ports, udp_ports
+    assert udp_ports(0) == (47800, 47801) and udp_ports(7) == (47814, 47815)
+    assert domain_udp_ports({"ROS_DOMAIN_ID": "12"}) == udp_ports(12) and domain_udp_ports({}) == udp_ports(0)
+    for bad in ("233", "x", "-1"):
+        with pytest.raises(CueSimError, match="ROS_DOMAIN_ID"):
+            domain_udp_ports({"ROS_DOMAIN_ID": bad})
+
+
+def test_use_sim_time_is_read_only_at_run_time():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        emulator = CueSimEmulatorNode(context=context, parameter_overrides=[Parameter("port", value=0),
+                                                                           Parameter("use_sim_time", value=True)])
+        try:
+            assert not emulator.set_parameters([Parameter("use_sim_time", value=False)])[0].successful
+            assert emulator.get_parameter("use_sim_time").value is True
+        finally:
+            emulator.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_a_lost_command_is_counted_missed_and_far_future_packets_are_dropped(graph):
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        peer.bind(("127.0.0.1", 0))
+        emulator = graph.add(CueSimEmulatorNode, port=0, peer_port=peer.getsockname()[1], command_timeout=5.0)
+        graph.connect(1)
+        target = ("127.0.0.1", emulator.link.port)
+        for n in range(30):
+            if n != 2:  # the command stamped 0.06 s is lost on the link
+                peer.sendto(encode_command(n, n * 30_000_000, np.zeros(6)), target)
+        for k in range(5):  # a misbehaving peer: far in the future
+            peer.sendto(encode_command(100 + k, (10**6 + k) * 1_000_000_000, np.zeros(6)), target)
+        time.sleep(0.05)
+        start = time.monotonic()
+        graph.run(200)
+        counts = emulator.all_counts()
+        assert counts["missed"] == 1 and counts["platform_commands"] == 13  # 0 .. 0.39 s but the lost one
+        assert time.monotonic() - start < 5.0  # counted when the next command was fed: no wait for it
+        assert counts["far_future"] == 5 and all(stamp < 10**15 for stamp in emulator.pending)
+    finally:
+        peer.close()
