@@ -2,7 +2,7 @@
 import pytest
 
 from pa10_bringup.orchestrator import graph_nodes
-from pa10_lab.lab import ExperimentConfig, ExperimentError
+from pa10_lab.lab import ExperimentConfig, ExperimentError, controller_parameters, sim_loop_config, sim_parameters
 
 WRONG_START = (5.66, -5.66, -5.66)
 
@@ -24,3 +24,19 @@ def test_aliases_are_stored_canonical_and_unknown_names_list_the_valid_ones():
         ExperimentConfig(platform="sin_r9p9")
     with pytest.raises(ExperimentError, match="unknown controller parameter.*kp_motr"):
         ExperimentConfig(controller="PD", controller_params=(("kp_motr", 1.0),))
+
+
+def test_a_controller_parameter_the_node_refuses_is_refused_by_the_configuration():
+    with pytest.raises(ExperimentError, match="adaptation_gain_motor.*outside"):
+        ExperimentConfig(controller="W-B_FULL_adap", controller_params=(("adaptation_gain_motor", (1e300,) * 3),))
+
+
+def test_the_lab_builds_its_loops_from_the_parameters_the_graph_gives_the_nodes():
+    config = ExperimentConfig(controller="W-B_FULL_adap", platform="sin_r2p0", arm="asinestep", arm_joint="W1",
+                              controller_params=(("adaptation_start_mps2", WRONG_START),), seed=4)
+    nodes = {n.name: n for n in graph_nodes(config)}
+    assert nodes["pa10_controller"].parameters == controller_parameters(config)
+    sim = nodes["pa10_sim"].parameters
+    assert sim == {**sim, **sim_parameters(config)}
+    loop = sim_loop_config(config)
+    assert (loop.mode, loop.duration_s, loop.clock_every, loop.platform) == ("lockstep", 20.0, sim["clock_every"], True)

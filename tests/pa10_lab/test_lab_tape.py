@@ -4,58 +4,18 @@ import hashlib
 import numpy as np
 import pytest
 
-from pa10_controllers import spec
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_lab import campaign
 from pa10_lab.lab import (
-    NS_PER_S,
-    PERIOD_NS,
     ExperimentConfig,
     ExperimentError,
-    build_parts,
     platform_side,
     run_in_process,
+    run_interleaved,
 )
-from pa10_sim import ArmCommand
 
 FIELDS = ("position", "velocity", "applied_torque", "reference_position", "reference_velocity", "command_torque",
           "gravity_estimate", "imu_acceleration")
-
-
-def interleaved_run(config):
-    """The lockstep cycle with the platform side interleaved, every object of build_parts stepped
-    in the order of docs/ARCHITECTURE.md (what run_in_process did before the tape)."""
-    parts = build_parts(config)
-    velocity_mode = spec(config.controller).command == "velocity"
-    rows = {name: [] for name in FIELDS}
-    for k in range(config.steps + 1):
-        t_ns = k * PERIOD_NS
-        for command in parts.commander.due(t_ns + parts.send_ahead_ns):
-            parts.emulator.command(command.stamp_ns / NS_PER_S, command.result.pose)
-        motion = parts.emulator.motion(t_ns / NS_PER_S)
-        parts.sensors.source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world,
-                                     motion.linear_acceleration_in_world)
-        reading = parts.sensors.read(t_ns / NS_PER_S)
-        base = BaseMotion.from_platform(motion.rotation_platform_in_world, motion.position_platform_in_world,
-                                        motion.linear_velocity_in_world, motion.angular_velocity_in_world,
-                                        motion.linear_acceleration_in_world, motion.angular_acceleration_in_world,
-                                        offset_x=parts.model.params.offset_x)
-        m = parts.plant.measure()
-        result = parts.law.compute(t_ns / NS_PER_S, m.position, m.velocity, reading.specific_force_platform,
-                                   np.array([reading.roll_rad, reading.pitch_rad]))
-        for name, value in zip(FIELDS, (m.position, m.velocity, m.effort, result.q_desired_rad,
-                                        result.qd_desired_radps, result.torque_nm, result.gravity_base_mps2,
-                                        reading.specific_force_platform)):
-            rows[name].append(np.array(value))
-        if k == config.steps:
-            break
-        command = (ArmCommand.velocity(result.velocity_command_radps) if velocity_mode
-                   else ArmCommand.torque(result.torque_nm))
-        parts.plant.step(command, base, PERIOD_NS / NS_PER_S)
-    out = {name: np.array(values) for name, values in rows.items()}
-    if velocity_mode:
-        out["command_torque"] = np.empty((config.steps + 1, 0))
-    return out
 
 
 def assert_same_run(run, expected):
@@ -85,7 +45,8 @@ def digest(tape):
 ])
 def test_a_run_on_the_tape_is_bit_identical_to_the_interleaved_lockstep_cycle(controller, platform, arm):
     config = ExperimentConfig(controller=controller, platform=platform, arm=arm, duration_s=0.6, seed=3)
-    assert_same_run(run_in_process(config), interleaved_run(config))
+    interleaved = run_interleaved(config)   # the platform side stepped in every cycle, as the graph does
+    assert_same_run(run_in_process(config), {name: getattr(interleaved, name) for name in FIELDS})
 
 
 def test_one_tape_shared_by_several_runs_gives_each_its_own_numbers_and_stays_unchanged():

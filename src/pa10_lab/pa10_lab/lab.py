@@ -6,49 +6,49 @@ parameters of the same experiment for ``pa10 experiment`` (in pa10_bringup.graph
 library calls in the order of docs/ARCHITECTURE.md, so a campaign run and a graph run of one
 configuration give the same numbers (tests/pa10_bringup/test_graph.py).
 
-One cycle k, t_k = k * 2 ms:
+One cycle k, t_k = k * 2 ms, written once: ``PlatformSide.step`` (steps 1-3) and ``ArmSide.cycle``
+(steps 4-6), on the objects of the nodes, built from the parameters the graph gives the nodes:
   1. the bridge's commands stamped <= t_k + send-ahead go to the platform emulator (33 Hz);
   2. the emulator gives the true platform-centre motion at t_k;
   3. the base sensors sample it (1 kHz ADC, moving average) and serve the IMU reading of t_k;
-  4. the arm's measurement at t_k (encoder, velocity, torque noise);
-  5. the controller answers state t_k with the IMU reading of t_k;
-  6. the plant integrates t_k -> t_k+1 under that command, on the base motion of t_k.
+  4. the sim's ``SimLoop`` has published the arm's measurement at t_k (encoder, velocity, torque noise);
+  5. the controller's ``ControlLoop`` answers state t_k with the IMU reading of t_k: the law's
+     command, or the node's safe command (a law error, a non-finite or absurd input or command);
+  6. the ``SimLoop`` integrates t_k -> t_k+1 under that command, on the base motion of t_k.
 
 Steps 1-3 (and the arm-base motion built from step 2) are open loop: they depend on (platform,
 duration_s, seed) and the arm base's offset on the platform, never on the controller or the arm.
-``platform_side(config)`` runs them alone, with the same objects in the same order, into a
-read-only ``PlatformTape``; ``run_in_process`` then steps 4-6 on it. A campaign worker runs every
-configuration of one platform motion on one tape (campaign.worker_tape); the numbers are the same
-bit for bit as the interleaved cycle (tests/pa10_lab/test_lab_tape.py).
+``platform_side(config)`` runs them alone into a read-only ``PlatformTape``; ``run_in_process``
+then steps 4-6 on it. A campaign worker runs every configuration of one platform motion on one
+tape (campaign.worker_tape); the numbers are the same bit for bit as the interleaved cycle
+(``run_interleaved``; tests/pa10_lab/test_lab_tape.py).
 """
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from importlib import resources
 from typing import Any
 
 import numpy as np
 
-from base_sensors import BaseSensorFilter, SensorConfig, SimulatedAdcSource
-from cuesim_bridge import PlatformEmulator, make_platform_trajectory, platform_trajectory_names
+from base_sensors import BaseSensorFilter, BaseSensorReading, SensorConfig, SimulatedAdcSource
+from cuesim_bridge import PlatformEmulator, PlatformMotion, make_platform_trajectory, platform_trajectory_names
 from cuesim_bridge.commander import PlatformCommander
 from cuesim_bridge.config import LinkTiming
-from pa10_controllers import (
-    LawSwitch,
-    canonical_name,
-    controller_names,
-    load_data,
-    make_controller,
-    make_trajectory,
-    trajectory_names,
-)
+from pa10_controllers import canonical_name, controller_names, make_controller, trajectory_names
 from pa10_controllers import spec as law_spec
+from pa10_controllers.loop import Command, ControlLoop
+from pa10_controllers.parameters import settings as controller_settings
 from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model, PA10Parameters
+from pa10_graph import ParameterSchema, SchemaError, period_ns
 from pa10_metrics.run import RunData
-from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig
+from pa10_sim import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig
+from pa10_sim.scheduler import SimLoop, SimLoopConfig
 
 from .errors import ExperimentError
 
@@ -127,6 +127,8 @@ class ExperimentConfig:
         if params:
             try:
                 make_controller(self.controller, **dict(params))
+                # and as the controller node takes them: its schema's ranges, limits on the model
+                controller_settings(controller_parameters(self))
             except (TypeError, ValueError) as error:
                 raise ExperimentError(f"controller_params {dict(params)}: {error}") from error
         if not self.name:
@@ -162,50 +164,53 @@ class ExperimentConfig:
                    controller_params=tuple(d.get("controller_params", {}).items()))
 
 
-@dataclass
-class LabParts:
-    """The library objects of one experiment, built exactly as the nodes build them."""
+# -- the platform side: steps 1-3 of a cycle and the arm-base motion (open loop) -------------
+class PlatformSide:
+    """Steps 1-3 of every cycle with the objects of the bridge, emulator and base-sensor nodes,
+    built as those nodes build them, and the arm-base motion of the cycle (``offset_x``: the arm
+    base's offset rX on the platform [m]). ``step()`` is one cycle; ``platform_side`` runs it
+    into a tape, ``run_interleaved`` next to the arm side."""
 
-    model: PA10Model
-    plant: ArmPlant
-    commander: PlatformCommander
-    emulator: PlatformEmulator
-    sensors: BaseSensorFilter
-    law: LawSwitch
-    send_ahead_ns: int
-    extra: dict[str, Any] = field(default_factory=dict)
+    def __init__(self, config: ExperimentConfig, offset_x: float) -> None:
+        trajectory = make_platform_trajectory(config.platform, duration=config.duration_s, seed=config.seed)
+        self.commander = PlatformCommander(trajectory, timing=LinkTiming.default())
+        self.emulator = PlatformEmulator()
+        sensor_config = SensorConfig.load()
+        self.source = SimulatedAdcSource(np.random.default_rng(config.seed + SENSOR_SEED_OFFSET), sensor_config)
+        self.sensors = BaseSensorFilter(self.source)
+        self.sensors.calibrate(-sensor_config.sample_period_s)  # zero reference before t = 0, as the node does
+        self.send_ahead_ns = round(SEND_AHEAD_S * NS_PER_S)
+        self.offset_x = float(offset_x)
+        self.index = 0
 
+    def motion(self, t_ns: int) -> PlatformMotion:
+        """Steps 1-2: the bridge's commands due by t_k + send-ahead to the emulator; the true
+        platform-centre motion at t_k."""
+        for command in self.commander.due(t_ns + self.send_ahead_ns):
+            self.emulator.command(command.stamp_ns / NS_PER_S, command.result.pose)
+        return self.emulator.motion(t_ns / NS_PER_S)
 
-def _platform_parts(config: ExperimentConfig) -> tuple[PlatformCommander, PlatformEmulator, BaseSensorFilter]:
-    """The platform side's objects, built exactly as the bridge, emulator and base-sensor nodes
-    build them: (commander, emulator, calibrated sensors)."""
-    trajectory = make_platform_trajectory(config.platform, duration=config.duration_s, seed=config.seed)
-    timing = LinkTiming.default()
-    commander, emulator = PlatformCommander(trajectory, timing=timing), PlatformEmulator()
-    sensor_config = SensorConfig.load()
-    source = SimulatedAdcSource(np.random.default_rng(config.seed + SENSOR_SEED_OFFSET), sensor_config)
-    sensors = BaseSensorFilter(source)
-    sensors.calibrate(-sensor_config.sample_period_s)  # zero reference before t = 0, as the node does
-    return commander, emulator, sensors
+    def reading(self, t_ns: int, motion: PlatformMotion) -> BaseSensorReading:
+        """Step 3: the base sensors sample the motion and serve the IMU reading of t_k."""
+        self.source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world, motion.linear_acceleration_in_world)
+        return self.sensors.read(t_ns / NS_PER_S)
 
+    def base(self, motion: PlatformMotion) -> BaseMotion:
+        """The arm base's motion (frame 0 in the world) of a platform-centre motion."""
+        return BaseMotion.from_platform(
+            motion.rotation_platform_in_world, motion.position_platform_in_world,
+            motion.linear_velocity_in_world, motion.angular_velocity_in_world,
+            motion.linear_acceleration_in_world, motion.angular_acceleration_in_world, offset_x=self.offset_x)
 
-def _arm_parts(config: ExperimentConfig, model: PA10Model) -> tuple[ArmPlant, LawSwitch]:
-    """The arm side's objects, built as the sim and controller nodes build them: (plant, law)."""
-    plant = ArmPlant(model, config.plant_config(), np.random.default_rng(config.seed))
-    plant.reset(np.zeros(6))
-    data = load_data()
-    reference = make_trajectory(config.arm, joint=config.arm_joint, q0_rad=plant.measure().position,
-                                ramp_time_s=float(data["trajectories"]["ramp_time_s"]))
-    law = LawSwitch(make_controller(config.controller, model, reference, **dict(config.controller_params)),
-                    float(data["switching"]["blend_time_s"]))
-    return plant, law
-
-
-def build_parts(config: ExperimentConfig, model: PA10Model | None = None) -> LabParts:
-    model = model or PA10Model()
-    plant, law = _arm_parts(config, model)
-    commander, emulator, sensors = _platform_parts(config)
-    return LabParts(model, plant, commander, emulator, sensors, law, round(SEND_AHEAD_S * NS_PER_S))
+    def step(self) -> tuple[BaseMotion, np.ndarray, np.ndarray]:
+        """The platform side of the next cycle k (t_k = k * 2 ms): (arm-base motion, specific
+        force (3,) m/s^2 platform frame, (roll, pitch) rad)."""
+        t_ns = self.index * PERIOD_NS
+        self.index += 1
+        motion = self.motion(t_ns)
+        reading = self.reading(t_ns, motion)
+        return (self.base(motion), reading.specific_force_platform,
+                np.array([reading.roll_rad, reading.pitch_rad]))
 
 
 # -- the platform side: open loop, computed once per platform motion --------------------------
@@ -247,40 +252,162 @@ def tape_key(config: ExperimentConfig, offset_x: float) -> tuple[str, float, int
 
 
 def platform_side(config: ExperimentConfig, offset_x: float | None = None) -> PlatformTape:
-    """Run the platform side of ``config`` alone: steps 1-3 of every cycle (module docstring) and
-    the arm-base motion of the cycle, with the very objects and calls of the nodes, in their
-    order. ``offset_x``: the arm base's offset rX on the platform [m] (default: the data file's,
-    what ``PA10Model()`` uses)."""
+    """Run the platform side of ``config`` alone: ``PlatformSide.step`` of every cycle, into a
+    read-only tape. ``offset_x``: the arm base's offset rX on the platform [m] (default: the
+    data file's, what ``PA10Model()`` uses)."""
     if offset_x is None:
         offset_x = PA10Parameters.default().offset_x
-    offset_x = float(offset_x)
-    commander, emulator, sensors = _platform_parts(config)
-    send_ahead_ns = round(SEND_AHEAD_S * NS_PER_S)
+    side = PlatformSide(config, float(offset_x))
     n = config.steps + 1
     bases = []
-    readings = np.empty((n, 5))
-    source = sensors.source
-    assert isinstance(source, SimulatedAdcSource)  # the lab's sensors read the true motion
+    specific_force, roll_pitch = np.empty((n, 3)), np.empty((n, 2))
     for k in range(n):
-        t_ns = k * PERIOD_NS
-        for command in commander.due(t_ns + send_ahead_ns):
-            emulator.command(command.stamp_ns / NS_PER_S, command.result.pose)
-        motion = emulator.motion(t_ns / NS_PER_S)
-        source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world,
-                       motion.linear_acceleration_in_world)
-        reading = sensors.read(t_ns / NS_PER_S)
-        bases.append(BaseMotion.from_platform(
-            motion.rotation_platform_in_world, motion.position_platform_in_world,
-            motion.linear_velocity_in_world, motion.angular_velocity_in_world,
-            motion.linear_acceleration_in_world, motion.angular_acceleration_in_world,
-            offset_x=offset_x).freeze())
-        readings[k, :3] = reading.specific_force_platform
-        readings[k, 3], readings[k, 4] = reading.roll_rad, reading.pitch_rad
-    specific_force, roll_pitch = readings[:, :3].copy(), readings[:, 3:].copy()
+        base, specific_force[k], roll_pitch[k] = side.step()
+        bases.append(base.freeze())
     specific_force.setflags(write=False)
     roll_pitch.setflags(write=False)
-    return PlatformTape(config.platform, float(config.duration_s), config.seed, offset_x, tuple(bases),
+    return PlatformTape(config.platform, float(config.duration_s), config.seed, side.offset_x, tuple(bases),
                         specific_force, roll_pitch)
+
+
+# -- the arm side: steps 4-6, the sim's and the controller's loops ------------------------------
+def controller_parameters(config: ExperimentConfig, *, realtime: bool = False) -> dict[str, Any]:
+    """The parameters of the controller node for ``config`` (what the graph passes it)."""
+    return {"use_sim_time": True, "controller": config.controller, "trajectory": config.arm,
+            "trajectory_joint": config.arm_joint, "imu_pairing": "latest" if realtime else "stamp",
+            **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}}
+
+
+def sim_parameters(config: ExperimentConfig, *, realtime: bool = False) -> dict[str, Any]:
+    """The parameters of the arm simulator node for ``config`` (what the graph passes it)."""
+    effects = set(config.plant_config().active_effects())
+    return {"mode": "realtime" if realtime else "lockstep", "platform": True, "seed": config.seed,
+            "clock_every": CLOCK_EVERY, "duration": float(config.duration_s),
+            **{f"plant.{effect}": effect in effects for effect in EFFECTS}}
+
+
+@functools.lru_cache(maxsize=1)
+def _sim_schema() -> ParameterSchema:
+    return ParameterSchema.load(str(resources.files("pa10_sim").joinpath("node.params.yaml")))
+
+
+def sim_loop_config(config: ExperimentConfig) -> SimLoopConfig:
+    """The sim node's SimLoopConfig for ``config``: its parameters checked against the node's
+    schema (defaults filled in) and mapped as the node maps them."""
+    try:
+        p = _sim_schema().validate(sim_parameters(config))
+    except SchemaError as error:
+        raise ExperimentError(f"pa10_sim parameters: {error}") from error
+    return SimLoopConfig(
+        mode=p["mode"], period_ns=period_ns(p["period"]), duration_s=p["duration"], clock_every=p["clock_every"],
+        platform=p["platform"], command_timeout_s=p["command_timeout"],
+        command_timeout_periods=p["command_timeout_periods"], startup_timeout_s=p["startup_timeout"],
+        platform_timeout_s=p["platform_timeout"], safe_command=p["safe_command"])
+
+
+class ArmSide:
+    """Steps 4-6 of every cycle: the sim node's ``SimLoop`` on the plant and the controller node's
+    ``ControlLoop``, built from the parameters the graph gives those nodes, driven one lockstep
+    cycle per ``cycle()`` call; keeps what a bag of the run holds (``run_data``).
+
+    The sim publishes the state t_k (``publish_state``: this object is its ``SimOutputs``), the
+    controller answers it with the IMU reading of t_k (a safe command when the law fails or its
+    input or output is not plausible, as the node does), the sim integrates t_k -> t_k+1 on the
+    base motion of t_k and publishes t_k+1. Time is simulated: no timeout can fire."""
+
+    def __init__(self, config: ExperimentConfig, model: PA10Model) -> None:
+        self.config = config
+        self.logs: list[tuple[str, str]] = []
+        try:
+            settings = controller_settings(controller_parameters(config), model)
+        except ValueError as error:
+            raise ExperimentError(f"controller parameters: {error}") from error
+        self.control = ControlLoop(settings, model, self.log)
+        plant = ArmPlant(model, config.plant_config(), np.random.default_rng(config.seed))
+        plant.reset(np.zeros(6))
+        self.sim = SimLoop(plant, sim_loop_config(config), self)
+        self.velocity_mode = law_spec(config.controller).command == "velocity"
+        n = config.steps + 1
+        self.position, self.velocity, self.effort = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+        self.q_ref, self.qd_ref, self.torque = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+        self.gravity = np.empty((n, 3))
+        self.answered = np.ones(n, dtype=bool)   # False: a safe command (no reference published)
+        self.safe_reasons: dict[int, str] = {}   # cycle -> why the controller gave the safe command
+        self._state: ArmMeasurement | None = None
+        self.sim.start(0.0)
+
+    # SimOutputs: where the sim's messages go
+    def publish_state(self, t_ns: int, measurement: ArmMeasurement) -> None:
+        self._state = measurement
+
+    def publish_clock(self, t_ns: int) -> None:
+        return None
+
+    def log(self, level: str, text: str) -> None:
+        self.logs.append((level, text))
+
+    @property
+    def finished(self) -> bool:
+        return self.sim.finished
+
+    def cycle(self, base: BaseMotion, specific_force: np.ndarray, roll_pitch: np.ndarray) -> None:
+        """Steps 4-6 of the current cycle k on the platform side's (base motion, IMU reading) of t_k."""
+        k, state = self.sim.index, self._state
+        if state is None or self.sim.finished:
+            raise ExperimentError(f"cycle {k}: the run is over ({self.sim.finish_reason})")
+        command = self.answer(k, state, specific_force, roll_pitch)
+        self.record(k, state, command)
+        self.advance(k, base, command)
+
+    def answer(self, k: int, state: ArmMeasurement, specific_force: np.ndarray, roll_pitch: np.ndarray) -> Command:
+        """Step 5: the controller's answer to the state t_k (its node's ControlLoop.step)."""
+        command = self.control.step(k * PERIOD_NS, state.position, state.velocity, state.effort,
+                                    specific_force, roll_pitch)
+        if command is None:
+            raise ExperimentError(f"cycle {k}: the controller did not answer the state")
+        return command
+
+    def record(self, k: int, state: ArmMeasurement, command: Command) -> None:
+        """What the recorder would get of cycle k: the state, the command, the reference and gravity."""
+        self.position[k], self.velocity[k], self.effort[k] = state.position, state.velocity, state.effort
+        result = command.result
+        if result is None:   # the safe command: the node publishes the command only
+            self.answered[k] = False
+            self.safe_reasons[k] = str(command.safe_reason)
+        else:
+            self.q_ref[k], self.qd_ref[k] = result.q_desired_rad, result.qd_desired_radps
+            self.gravity[k] = result.gravity_base_mps2
+        if command.torque_nm is not None:
+            self.torque[k] = command.torque_nm
+
+    def advance(self, k: int, base: BaseMotion, command: Command) -> None:
+        """Steps 6 and 4 of the next cycle: the sim gets the motion and the command of t_k (as
+        its node converts them), integrates and publishes the state t_k+1."""
+        arm_command = (ArmCommand.velocity(command.velocity_radps) if command.velocity_radps is not None
+                       else ArmCommand.torque(command.torque_nm))
+        t_ns = k * PERIOD_NS
+        self.sim.on_motion(t_ns, base, 0.0)
+        self.sim.on_command(t_ns, arm_command, 0.0)
+
+    def run_data(self, imu_acceleration: np.ndarray) -> RunData:
+        """The run as a bag of the graph would hold it (``imu_acceleration``: the /base/imu
+        specific force per cycle)."""
+        config = self.config
+        if not self.sim.finished:
+            raise ExperimentError(f"run {config.name}: stopped at cycle {self.sim.index} of {config.steps}")
+        n = config.steps + 1
+        t_s = np.arange(n) * (PERIOD_NS / NS_PER_S)
+        answered = self.answered
+        full = bool(answered.all())
+        ref_t = t_s if full else t_s[answered]
+        return RunData(
+            name=config.name, config=config.to_dict(), joint_names=tuple(JOINT_NAMES),
+            state_stamp_s=t_s, position=self.position, velocity=self.velocity, applied_torque=self.effort,
+            reference_stamp_s=ref_t, reference_position=self.q_ref if full else self.q_ref[answered],
+            reference_velocity=self.qd_ref if full else self.qd_ref[answered],
+            command_stamp_s=t_s, command_torque=np.empty((n, 0)) if self.velocity_mode else self.torque,
+            gravity_stamp_s=ref_t, gravity_estimate=self.gravity if full else self.gravity[answered],
+            imu_stamp_s=t_s, imu_acceleration=np.array(imu_acceleration, dtype=float))
 
 
 def run_in_process(config: ExperimentConfig, model: PA10Model | None = None,
@@ -289,7 +416,8 @@ def run_in_process(config: ExperimentConfig, model: PA10Model | None = None,
 
     ``tape``: the platform side of the run, ``platform_side(config, model.params.offset_x)``
     (computed here when not given; a campaign worker reuses it for every configuration of the
-    same platform motion). The numbers are the same bit for bit either way."""
+    same platform motion). The numbers are the same bit for bit either way, and the same as
+    ``run_interleaved``."""
     model = model or PA10Model()
     offset_x = model.params.offset_x
     if tape is None:
@@ -297,35 +425,22 @@ def run_in_process(config: ExperimentConfig, model: PA10Model | None = None,
     elif tape.key != tape_key(config, offset_x) or tape.steps != config.steps:
         raise ExperimentError(f"platform tape {tape.key} ({tape.steps} steps) does not belong to "
                               f"{tape_key(config, offset_x)} ({config.steps} steps)")
-    plant, law = _arm_parts(config, model)
-    n = config.steps + 1
-    t_s = np.arange(n) * (PERIOD_NS / NS_PER_S)
-    position, velocity, effort = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
-    q_ref, qd_ref = np.empty((n, 6)), np.empty((n, 6))
-    torque = np.empty((n, 6))
-    gravity = np.empty((n, 3))
-    velocity_mode = law_spec(config.controller).command == "velocity"
-    bases, specific_force, roll_pitch = tape.base, tape.specific_force_platform, tape.roll_pitch_rad
-    for k in range(n):
-        t_ns = k * PERIOD_NS
-        m = plant.measure()
-        # steps 1-3 of the cycle are the tape's row k; 4-6 as the sim and controller nodes do them
-        result = law.compute(t_ns / NS_PER_S, m.position, m.velocity, specific_force[k], roll_pitch[k])
-        position[k], velocity[k], effort[k] = m.position, m.velocity, m.effort
-        q_ref[k], qd_ref[k], torque[k] = result.q_desired_rad, result.qd_desired_radps, result.torque_nm
-        gravity[k] = result.gravity_base_mps2
-        if k == n - 1:
-            break  # the last state is answered but not integrated (the sim stops at t_N)
-        command = (ArmCommand.velocity(result.velocity_command_radps) if velocity_mode
-                   else ArmCommand.torque(result.torque_nm))
-        plant.step(command, bases[k], PERIOD_NS / NS_PER_S)
-    return RunData(
-        name=config.name, config=config.to_dict(), joint_names=tuple(JOINT_NAMES),
-        state_stamp_s=t_s, position=position, velocity=velocity, applied_torque=effort,
-        reference_stamp_s=t_s, reference_position=q_ref, reference_velocity=qd_ref,
-        command_stamp_s=t_s, command_torque=np.empty((n, 0)) if velocity_mode else torque,
-        gravity_stamp_s=t_s, gravity_estimate=gravity, imu_stamp_s=t_s, imu_acceleration=specific_force.copy(),
-    )
+    arm = ArmSide(config, model)
+    for base, specific_force, roll_pitch in zip(tape.base, tape.specific_force_platform, tape.roll_pitch_rad):
+        arm.cycle(base, specific_force, roll_pitch)
+    return arm.run_data(tape.specific_force_platform)
+
+
+def run_interleaved(config: ExperimentConfig, model: PA10Model | None = None) -> RunData:
+    """``run_in_process`` with the platform side stepped in every cycle instead of from a tape
+    (the lockstep cycle of docs/ARCHITECTURE.md as the graph runs it); the same numbers."""
+    model = model or PA10Model()
+    platform, arm = PlatformSide(config, model.params.offset_x), ArmSide(config, model)
+    imu = np.empty((config.steps + 1, 3))
+    for k in range(config.steps + 1):
+        base, imu[k], roll_pitch = platform.step()
+        arm.cycle(base, imu[k], roll_pitch)
+    return arm.run_data(imu)
 
 
 def config_json(config: ExperimentConfig, parameters: dict[str, Any] | None = None) -> str:
@@ -335,5 +450,6 @@ def config_json(config: ExperimentConfig, parameters: dict[str, Any] | None = No
     return json.dumps(d, sort_keys=True)
 
 
-__all__ = ["ExperimentConfig", "ExperimentError", "LabParts", "PlatformTape", "build_parts", "config_json",
-           "controller_names", "platform_side", "run_in_process", "tape_key"]
+__all__ = ["ArmSide", "ExperimentConfig", "ExperimentError", "PlatformSide", "PlatformTape", "config_json",
+           "controller_names", "controller_parameters", "platform_side", "run_in_process", "run_interleaved",
+           "sim_loop_config", "sim_parameters", "tape_key"]
