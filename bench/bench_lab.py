@@ -2,8 +2,9 @@
 platform tape, and a campaign throughput sample extrapolated to the thesis matrix.
 
 1. One lockstep cycle of grv_frc_PD_s_acc on sin_r0p2 (default plant), the median over the cycles
-   of each stage: interleaved (every object stepped every cycle, what each run paid before the
-   tape) next to the run on a platform tape (``lab.platform_side``, computed once, shared by every
+   of each stage of the lab's one cycle (``PlatformSide.step``, ``ArmSide.cycle``: the nodes'
+   ControlLoop and SimLoop), timed by subclasses of its stage methods: interleaved (every object
+   stepped every cycle, what each run paid before the tape) next to the run on a platform tape (``lab.platform_side``, computed once, shared by every
    configuration of the same platform motion). The tape's own cost per cycle next to it.
 2. A campaign sample: 7 platforms x 4 controllers x 2 arms (56 runs) of --duration s (default 20),
    on 2 processes without the tape (baseline: every run computes its platform side), then with the
@@ -24,78 +25,90 @@ from pathlib import Path
 
 import numpy as np
 
-from pa10_controllers import spec
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_lab import campaign
-from pa10_lab.lab import NS_PER_S, PERIOD_NS, ExperimentConfig, build_parts, platform_side, run_in_process
+from pa10_lab.lab import ArmSide, ExperimentConfig, PlatformSide, platform_side, run_in_process
 from pa10_metrics.run import analyze_run
-from pa10_sim import ArmCommand
 
 RESULTS = Path(__file__).parent / "results" / "lab.md"
 STAGE_CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r0p2", duration_s=2.0)
 SAMPLE_CONTROLLERS = ("PD", "grv_frc_PD_s_acc", "W-B_FULL_adap", "S-L_FULL_s_rp")
 THESIS_RUNS, THESIS_DURATION_S = 546, 20.0
+STAGE_NAMES = ("platform commander + emulator", "base sensors observe + read", "BaseMotion.from_platform",
+               "recording of the cycle", "controller (ControlLoop.step)",
+               "sim (SimLoop: plant.step + state t_k+1)", "all of one cycle")
+
+
+class _Timed:
+    """Seconds per stage of the cycles stepped so far: the lab's own cycle (PlatformSide.step,
+    ArmSide.cycle), each stage method timed by a subclass that calls it."""
+
+    def __init__(self) -> None:
+        self.row = [0.0] * len(STAGE_NAMES)
+
+    def timed(self, column: int, function, *args):
+        start = time.perf_counter()
+        result = function(*args)
+        self.row[column] = time.perf_counter() - start
+        return result
+
+
+class TimedPlatform(PlatformSide):
+    def __init__(self, config: ExperimentConfig, offset_x: float, clock: _Timed) -> None:
+        super().__init__(config, offset_x)
+        self.clock = clock
+
+    def motion(self, t_ns):
+        return self.clock.timed(0, super().motion, t_ns)
+
+    def reading(self, t_ns, motion):
+        return self.clock.timed(1, super().reading, t_ns, motion)
+
+    def base(self, motion) -> BaseMotion:
+        return self.clock.timed(2, super().base, motion)
+
+
+class TimedArm(ArmSide):
+    def __init__(self, config: ExperimentConfig, model: PA10Model, clock: _Timed) -> None:
+        super().__init__(config, model)
+        self.clock = clock
+
+    def record(self, k, state, command):
+        return self.clock.timed(3, super().record, k, state, command)
+
+    def answer(self, k, state, specific_force, roll_pitch):
+        return self.clock.timed(4, super().answer, k, state, specific_force, roll_pitch)
+
+    def advance(self, k, base, command):
+        return self.clock.timed(5, super().advance, k, base, command)
 
 
 def interleaved_stages(config: ExperimentConfig) -> np.ndarray:
-    """(cycles, 7) seconds per stage of the interleaved cycle: commander + emulator, sensors
-    observe + read, BaseMotion.from_platform, plant.measure, law.compute, plant.step, all."""
-    parts = build_parts(config)
-    clock = time.perf_counter
-    velocity_mode = spec(config.controller).command == "velocity"
-    offset_x = parts.model.params.offset_x
+    """(cycles, 7) seconds per stage of the interleaved cycle (lab.run_interleaved's):
+    commander + emulator, sensors observe + read, BaseMotion.from_platform, recording,
+    controller, sim, all."""
+    clock, model = _Timed(), PA10Model()
+    platform, arm = TimedPlatform(config, model.params.offset_x, clock), TimedArm(config, model, clock)
     samples = []
-    for k in range(config.steps):
-        t_ns = k * PERIOD_NS
-        t0 = clock()
-        for command in parts.commander.due(t_ns + parts.send_ahead_ns):
-            parts.emulator.command(command.stamp_ns / NS_PER_S, command.result.pose)
-        motion = parts.emulator.motion(t_ns / NS_PER_S)
-        t1 = clock()
-        parts.sensors.source.observe(t_ns / NS_PER_S, motion.rotation_platform_in_world,
-                                     motion.linear_acceleration_in_world)
-        reading = parts.sensors.read(t_ns / NS_PER_S)
-        t2 = clock()
-        base = BaseMotion.from_platform(motion.rotation_platform_in_world, motion.position_platform_in_world,
-                                        motion.linear_velocity_in_world, motion.angular_velocity_in_world,
-                                        motion.linear_acceleration_in_world, motion.angular_acceleration_in_world,
-                                        offset_x=offset_x)
-        t3 = clock()
-        m = parts.plant.measure()
-        t4 = clock()
-        result = parts.law.compute(t_ns / NS_PER_S, m.position, m.velocity, reading.specific_force_platform,
-                                   np.array([reading.roll_rad, reading.pitch_rad]))
-        t5 = clock()
-        command = (ArmCommand.velocity(result.velocity_command_radps) if velocity_mode
-                   else ArmCommand.torque(result.torque_nm))
-        parts.plant.step(command, base, PERIOD_NS / NS_PER_S)
-        t6 = clock()
-        samples.append((t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5, t6 - t0))
+    for _ in range(config.steps):
+        start = time.perf_counter()
+        arm.cycle(*platform.step())
+        clock.row[6] = time.perf_counter() - start
+        samples.append(list(clock.row))
     return np.array(samples)
 
 
 def tape_stages(config: ExperimentConfig, tape) -> np.ndarray:
-    """(cycles, 5) seconds per stage of the cycle on a tape (run_in_process' loop): tape row +
-    plant.measure, law.compute, plant.step (on the tape's frozen base), all."""
-    parts = build_parts(config, PA10Model())
-    plant, law = parts.plant, parts.law
-    clock = time.perf_counter
-    velocity_mode = spec(config.controller).command == "velocity"
-    bases, force, roll_pitch = tape.base, tape.specific_force_platform, tape.roll_pitch_rad
+    """(cycles, 4) seconds per stage of the cycle on a tape (lab.run_in_process' loop):
+    recording, controller, sim (on the tape's frozen base), all."""
+    clock = _Timed()
+    arm = TimedArm(config, PA10Model(), clock)
     samples = []
-    for k in range(config.steps):
-        t_ns = k * PERIOD_NS
-        t0 = clock()
-        base, f, rp = bases[k], force[k], roll_pitch[k]
-        m = plant.measure()
-        t1 = clock()
-        result = law.compute(t_ns / NS_PER_S, m.position, m.velocity, f, rp)
-        t2 = clock()
-        command = (ArmCommand.velocity(result.velocity_command_radps) if velocity_mode
-                   else ArmCommand.torque(result.torque_nm))
-        plant.step(command, base, PERIOD_NS / NS_PER_S)
-        t3 = clock()
-        samples.append((t1 - t0, t2 - t1, t3 - t2, t3 - t0))
+    for base, force, roll_pitch, _ in zip(tape.base, tape.specific_force_platform, tape.roll_pitch_rad,
+                                          range(config.steps)):
+        start = time.perf_counter()
+        arm.cycle(base, force, roll_pitch)
+        samples.append((*clock.row[3:6], time.perf_counter() - start))
     return np.array(samples)
 
 
@@ -109,10 +122,8 @@ def stage_rows() -> list:
     interleaved = np.median(interleaved_stages(config), axis=0) * 1e6
     tape_stages(config, tape)                     # first run on the tape: fills its midpoint memo
     on_tape = np.median(tape_stages(config, tape), axis=0) * 1e6
-    names = ("platform commander + emulator", "base sensors observe + read", "BaseMotion.from_platform",
-             "plant.measure (+ tape row)", "controller (LawSwitch.compute)", "plant.step", "all of one cycle")
     rows = []
-    for i, name in enumerate(names):
+    for i, name in enumerate(STAGE_NAMES):
         if i < 3:
             rows.append((name, f"{interleaved[i]:.1f}", "(in the tape)"))
         else:

@@ -116,15 +116,13 @@ def lab_cycle_rows(seconds: float = 2.0) -> list:
     """One in-process lab cycle (pa10_lab.lab order, grv_frc_PD_s_acc on sin_r0p2, default
     plant), timed by phase (bench_lab.interleaved_stages): the median over the cycles of each phase
     (robust to a shared machine)."""
-    from bench_lab import interleaved_stages
+    from bench_lab import STAGE_NAMES, interleaved_stages
 
     from pa10_lab.lab import ExperimentConfig
 
     config = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r0p2", duration_s=seconds)
     median = np.median(interleaved_stages(config), axis=0) * 1e6
-    names = ("platform commander + emulator", "base sensors observe + read", "BaseMotion.from_platform",
-             "plant.measure", "controller (LawSwitch.compute)", "plant.step (command, midpoint base, 2 sub-steps)",
-             "all of one cycle")
+    names = STAGE_NAMES
     return [(f"lab cycle, median: {name}", us) for name, us in zip(names, median)]
 
 
