@@ -39,7 +39,7 @@ import yaml
 
 from pa10_dynamics import JOINT_NAMES, ModelTerms, PA10Model
 from pa10_lab.lab import ExperimentConfig, ExperimentError, run_in_process
-from pa10_metrics import metrics
+from pa10_metrics import MetricsError, metrics
 from pa10_metrics.run import RunData
 
 from .errors import ModelEvalError
@@ -79,7 +79,7 @@ def torque_wmise(experiment: RunData, simulation: RunData) -> np.ndarray:
         metrics.check_uniform(experiment.command_stamp_s)
         filtered = metrics.filter_torque(experiment.command_torque)
         return np.asarray(metrics.wmise(filtered, simulation.command_torque, experiment.command_stamp_s))
-    except metrics.MetricsError as error:
+    except MetricsError as error:
         raise ModelEvalError(f"torque WMISE of {simulation.name}: {error}") from None
 
 

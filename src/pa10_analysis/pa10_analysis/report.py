@@ -345,7 +345,7 @@ def _ordering(r: _Results):
     for case in (_FAST, _SLOW):
         result = r.model_eval(*case)
         sums = {v: sum(result.value(v, j) for j in BASE_JOINTS) for v in expected}
-        order = sorted(expected, key=sums.get)
+        order = sorted(expected, key=lambda variant: sums[variant])
         hits += sum(sums[a] < sums[b] for a, b in itertools.pairwise(expected))
         total += len(expected) - 1
         parts.append(f"{case[1]}/{case[0]}: " + " < ".join(order))
@@ -597,6 +597,7 @@ def _convergence(r: _Results):
                                   seed=r.inputs.seed,
                                   controller_params=(("adaptation_start_mps2", tuple(c["wrong_start_mps2"])),))
         run = run_in_process(config)
+        assert run.gravity_estimate is not None and run.gravity_stamp_s is not None   # the lab records them
         inside = np.linalg.norm(run.gravity_estimate - g_true, axis=1) < float(c["tolerance_mps2"])
         times[arm] = float(run.gravity_stamp_s[np.argmax(inside)]) if inside.any() else math.inf
         parts.append(f"{arm} {times[arm]:.2f} s" if inside.any() else f"{arm} not within {duration:g} s")

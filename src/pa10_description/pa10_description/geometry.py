@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -114,7 +115,7 @@ def _cylinder(ns: str, marker_id: int, start: NDArray[np.float64], end: NDArray[
                       _t(matrix_to_quaternion(rotation)), (2 * radius, 2 * radius, length), color)
 
 
-def _t(values: ArrayLike) -> tuple:
+def _t(values: ArrayLike) -> tuple[Any, ...]:  # the caller's fixed length
     return tuple(float(v) for v in np.asarray(values).ravel())
 
 

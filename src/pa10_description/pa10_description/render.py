@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -48,10 +49,11 @@ def _platform_corners(pose: np.ndarray) -> np.ndarray:
     corners = np.array([[cx - sx / 2, cy - sy / 2, 0.0], [cx + sx / 2, cy - sy / 2, 0.0],
                         [cx + sx / 2, cy + sy / 2, 0.0], [cx - sx / 2, cy + sy / 2, 0.0],
                         [cx - sx / 2, cy - sy / 2, 0.0]])
-    return corners @ pose[:3, :3].T + pose[:3, 3]
+    top: np.ndarray = corners @ pose[:3, :3].T + pose[:3, 3]
+    return top
 
 
-def _draw(ax, params: PA10Parameters, t: float, q: np.ndarray, pose: np.ndarray, limits: np.ndarray) -> None:
+def _draw(ax: Any, params: PA10Parameters, t: float, q: np.ndarray, pose: np.ndarray, limits: np.ndarray) -> None:
     frames = arm_frames(params, q, pose)
     origins = np.array([f[:3, 3] for f in frames[1:]])
     face = _platform_corners(frames[0])
@@ -125,7 +127,7 @@ def render_run(times: ArrayLike, q: ArrayLike, platform_poses: np.ndarray | Sequ
     figure = plt.figure(figsize=(4.0, 4.0))
     ax = figure.add_subplot(1, 1, 1, projection="3d")
 
-    def frame(j: int) -> list:
+    def frame(j: int) -> list[Any]:
         ax.cla()
         k = picks[j]
         _draw(ax, params, float(times[k]), q[k], poses[k], limits)

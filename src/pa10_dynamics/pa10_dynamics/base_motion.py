@@ -153,10 +153,10 @@ class BaseMotion:
         self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world = a, dw
         # Derived on first use: a motion that is only extrapolated (the simulator's input sample)
         # or only read never pays for them.
-        self._free_flyer = None
-        self._is_fixed = None
+        self._free_flyer: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._is_fixed: bool | None = None
         self._frozen = False
-        self._extrapolated = None  # (dt, motion): memo of a frozen motion's last extrapolation
+        self._extrapolated: tuple[float, BaseMotion] | None = None  # memo of a frozen motion's last extrapolation
 
     def freeze(self) -> BaseMotion:
         """Make this motion immutable and shareable; returns it.

@@ -110,7 +110,7 @@ class CellComparison:
     @property
     def factor(self) -> float:
         """10 ** |log_ratio| (>= 1)."""
-        return 10.0 ** abs(self.log_ratio)
+        return float(10.0 ** abs(self.log_ratio))
 
 
 @dataclass(frozen=True)

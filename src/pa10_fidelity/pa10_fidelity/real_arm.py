@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 from types import MappingProxyType
+from typing import Any
 
 import yaml
 
@@ -192,7 +193,7 @@ class RealArmData:
                     yield Cell(t.number, t.platform, t.arm, row, joint, value)
 
 
-def _table(number: str, raw: Mapping) -> Table:
+def _table(number: str, raw: Mapping[str, Any]) -> Table:
     columns = tuple(raw.get("columns", JOINTS))
     rows = {}
     for name, values in raw["rows"].items():

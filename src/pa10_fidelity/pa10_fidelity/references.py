@@ -53,7 +53,8 @@ def equation_peaks(arm: str = "sine") -> np.ndarray:
     data = load_data()["trajectories"]
     r = np.abs(np.array(data["range_rad"], dtype=float))
     omega = 2.0 * math.pi / np.array(data["period_s"], dtype=float)
-    return r * (omega if arm == "sine" else np.full(6, omega[0]))
+    peak: np.ndarray = r * (omega if arm == "sine" else np.full(6, omega[0]))
+    return peak
 
 
 def check_table_8_2(ramp_time_s: float | None = None, *, step_s: float = 1e-4) -> tuple[PeakRow, ...]:

@@ -126,7 +126,8 @@ class ExperimentConfig:
         object.__setattr__(self, "controller_params", params)
         if params:
             try:
-                make_controller(self.controller, **dict(params))
+                law_params: dict[str, Any] = dict(params)
+                make_controller(self.controller, **law_params)
                 # and as the controller node takes them: its schema's ranges, limits on the model
                 controller_settings(controller_parameters(self))
             except (TypeError, ValueError) as error:
@@ -295,7 +296,7 @@ def sim_loop_config(config: ExperimentConfig) -> SimLoopConfig:
     """The sim node's SimLoopConfig for ``config``: its parameters checked against the node's
     schema (defaults filled in) and mapped as the node maps them."""
     try:
-        p = _sim_schema().validate(sim_parameters(config))
+        p: dict[str, Any] = dict(_sim_schema().validate(sim_parameters(config)))
     except SchemaError as error:
         raise ExperimentError(f"pa10_sim parameters: {error}") from error
     return SimLoopConfig(

@@ -25,7 +25,7 @@ from pa10_bags import Bag, BagError, read_bag
 from pa10_bags.settings import load_settings
 
 from . import metrics
-from .errors import AnalysisError
+from .errors import AnalysisError, MetricsError
 
 STATE_TOPIC = "/pa10/joint_states"
 COMMAND_TOPIC = "/pa10/command"
@@ -137,7 +137,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
                                 f"a torque (effort) for WMCNR")
         u_t, u, filled = _uniform_command(run, u_t, u)
         noise = np.asarray(metrics.wmcnr(u, u_t))
-    except metrics.MetricsError as error:
+    except MetricsError as error:
         raise AnalysisError(f"run {run.name}: {error}") from None
     return [ResultRow(controller=run.label("controller"), platform=run.label("platform"),
                       arm=run.label("arm"), joint=joint, wmise=float(angle[j]),
@@ -149,7 +149,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
             for j, joint in enumerate(run.joint_names)]
 
 
-def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
+def run_data_from_bag(bag: Bag | str | os.PathLike[str], *, sensors: bool = True) -> RunData:
     """RunData of a bag (BagError naming the bag and the problem: missing topic, no config, ...).
 
     sensors=False leaves out the gravity estimate and the IMU (only the plots need them).
