@@ -38,7 +38,7 @@ def main() -> None:
         return run_protocol(plant, ["S1"], {"S1": [0.1]}, warmup_s=0.0, max_run_s=10.0)[0]
 
     t_sim, run = timed(friction_run, repeats=1)
-    seconds = run.stamp_s[-1] - run.stamp_s[0]
+    seconds = run.state_stamp_s[-1] - run.state_stamp_s[0]
     t_est, point = timed(lambda: estimate_point(run, model))
     rows.append(["baseline: simulated friction run (ArmPlant, velocity mode), incl. positioning",
                  f"{t_sim / seconds * 1e3:.1f}", f"{seconds:.1f} s run"])
@@ -47,9 +47,9 @@ def main() -> None:
 
     plant = simulated_plant(seed=0, without=("payload", "parameter_errors"))
     t_steps, runs = timed(lambda: run_steps(plant, model, ["E2"]), repeats=1)
-    step_seconds = sum(r.stamp_s[-1] - r.stamp_s[0] for r in runs)
+    step_seconds = sum(r.state_stamp_s[-1] - r.state_stamp_s[0] for r in runs)
     t_eq45, _ = timed(lambda: simulate_eq_4_5(runs[0], model, 0.06))
-    one = runs[0].stamp_s[-1] - runs[0].stamp_s[0]
+    one = runs[0].state_stamp_s[-1] - runs[0].state_stamp_s[0]
     rows.append(["baseline: torque-step run (ArmPlant, torque mode + hold law)",
                  f"{t_steps / step_seconds * 1e3:.1f}", f"{len(runs)} runs of {one:.1f} s"])
     rows.append(["eq. 4.5 simulation of one fit evaluation (simulate_eq_4_5)", f"{t_eq45 / one * 1e3:.1f}",

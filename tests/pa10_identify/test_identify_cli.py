@@ -5,7 +5,7 @@ import numpy as np
 
 from pa10_bringup.cli import main
 from pa10_dynamics import FrictionTable
-from pa10_identify import FrictionRun, write_bag
+from pa10_identify import friction_run, write_bag
 
 
 def test_friction_needs_exactly_one_source(tmp_path, capsys):
@@ -34,7 +34,7 @@ def test_friction_refuses_a_bag_that_never_reaches_a_constant_velocity(tmp_path,
     t = np.arange(1000) * 0.002
     velocity = np.zeros((1000, 6))
     velocity[:, 0] = np.linspace(0.0, 0.5, 1000)  # a ramp
-    run = FrictionRun("ramp", "S1", 0.25, t, np.zeros((1000, 6)), velocity, np.full((1000, 6), 10.0))
+    run = friction_run("ramp", "S1", 0.25, t, np.zeros((1000, 6)), velocity, np.full((1000, 6), 10.0))
     write_bag(tmp_path / "ramp", run)
     assert main(["identify", "friction", str(tmp_path / "ramp"), "--out", str(tmp_path / "f.yaml")]) == 1
     assert "run ramp: joint S1 never reaches a constant velocity" in capsys.readouterr().err

@@ -1,18 +1,23 @@
 """Friction identification (thesis 4.3.2): steps 3-9 on synthetic runs, the round trip on the
 simulated arm (its other plant effects on), bags in and out, and the refusals."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from pa10_bags import BagError, BagWriter, schema
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 from pa10_identify import (
-    FrictionRun,
     IdentifyError,
+    commanded_velocity,
     constant_velocity_part,
     estimate_or_flag,
     estimate_point,
+    friction_run,
     friction_table,
+    joint_command_velocity,
     run_from_bag,
+    run_joint,
     run_protocol,
     save_table,
     simulated_plant,
@@ -51,8 +56,8 @@ def synthetic_run(joint="S1", command=0.2, reached=None, n=2000, torque=5.0, noi
     applied[moving, j] += torque + noise * rng.standard_normal(n - 200)
     cmd = np.zeros(n)
     cmd[moving] = command
-    return FrictionRun("synthetic", joint, command, t, position, velocity, applied,
-                       cmd if with_command else None)
+    return friction_run("synthetic", joint, command, t, position, velocity, applied,
+                        cmd if with_command else None)
 
 
 # --- steps 3-9 on synthetic runs -------------------------------------------------------------
@@ -84,7 +89,7 @@ def test_steps_3_to_9_recover_a_known_torque_under_gravity():
 def test_constant_part_skips_rest_and_the_commanded_phase_bounds_it():
     run = synthetic_run(command=0.2)
     part = constant_velocity_part(run)
-    assert part.start >= 100 and part.stop <= run.stamp_s.size - 100
+    assert part.start >= 100 and part.stop <= run.state_stamp_s.size - 100
     assert part.stop - part.start > 1700
 
 
@@ -113,13 +118,12 @@ def test_runs_without_a_constant_velocity_are_refused(kwargs, message):
 
 def test_bad_arrays_are_refused():
     run = synthetic_run()
-    broken = FrictionRun(run.name, run.joint, run.commanded_velocity_rad_s, run.stamp_s, run.position,
-                         np.where(np.arange(run.stamp_s.size)[:, None] == 5, np.nan, run.velocity),
-                         run.applied_torque, run.command_velocity)
+    broken = dataclasses.replace(run, velocity=np.where(np.arange(run.state_stamp_s.size)[:, None] == 5, np.nan,
+                                                         run.velocity))
     with pytest.raises(IdentifyError, match="velocity must be finite"):
         estimate_point(broken, MODEL)
-    standing = FrictionRun(run.name, run.joint, 0.0, run.stamp_s, run.position, run.velocity,
-                           run.applied_torque, None)
+    standing = friction_run(run.name, run_joint(run), 0.0, run.state_stamp_s, run.position, run.velocity,
+                            run.applied_torque, None)
     with pytest.raises(IdentifyError, match="commanded velocity must be finite and nonzero, got 0.0"):
         estimate_point(standing, MODEL)
 
@@ -191,8 +195,8 @@ def test_bags_round_trip_to_the_same_point(protocol, tmp_path):
     _, runs, _points = protocol
     write_bag(tmp_path / "run", runs[2], {"seed": 3})
     back = run_from_bag(tmp_path / "run")
-    assert back.joint == runs[2].joint and back.commanded_velocity_rad_s == runs[2].commanded_velocity_rad_s
-    assert np.allclose(back.command_velocity, runs[2].command_velocity)
+    assert run_joint(back) == run_joint(runs[2]) and commanded_velocity(back) == commanded_velocity(runs[2])
+    assert np.allclose(joint_command_velocity(back), joint_command_velocity(runs[2]))
     assert estimate_point(back, MODEL) == estimate_point(runs[2], MODEL)
 
 
@@ -200,7 +204,7 @@ def test_bags_round_trip_to_the_same_point(protocol, tmp_path):
 
 def _bag(path, *, effort=True, command=True, config=None):
     run = synthetic_run("E1", 0.2)
-    stamps = np.round(run.stamp_s * 1e9).astype(np.int64)
+    stamps = np.round(run.state_stamp_s * 1e9).astype(np.int64)
     with BagWriter(path) as bag:
         if config is not None:
             bag.write_config(config, 0)
@@ -209,7 +213,7 @@ def _bag(path, *, effort=True, command=True, config=None):
         states = schema.joint_state_batch(stamps, JOINT_NAMES, run.position, run.velocity,
                                           run.applied_torque if effort else None)
         cmd = np.zeros((stamps.size, 6))
-        cmd[:, 2] = run.command_velocity
+        cmd[:, 2] = joint_command_velocity(run)
         commands = schema.joint_state_batch(stamps, JOINT_NAMES, effort=cmd) if not command else \
             schema.joint_state_batch(stamps, JOINT_NAMES, velocity=cmd)
         for k, t in enumerate(stamps.tolist()):
@@ -220,13 +224,13 @@ def _bag(path, *, effort=True, command=True, config=None):
 
 def test_a_bag_with_only_the_command_velocity_is_read(tmp_path):
     run = run_from_bag(_bag(tmp_path / "b"))
-    assert run.joint == "E1" and run.commanded_velocity_rad_s == 0.2
+    assert run_joint(run) == "E1" and commanded_velocity(run) == 0.2
     assert estimate_point(run, MODEL).torque_nm == pytest.approx(5.0, abs=1e-6)
 
 
 def test_a_bag_with_the_velocity_in_its_configuration_is_read(tmp_path):
     run = run_from_bag(_bag(tmp_path / "b", command=False, config={"joint": "E1", "velocity_rad_s": 0.2}))
-    assert run.command_velocity is None and run.commanded_velocity_rad_s == 0.2
+    assert run.command_velocity is None and commanded_velocity(run) == 0.2
     assert estimate_point(run, MODEL).accepted
 
 

@@ -1,16 +1,19 @@
 """Motor inertias from torque steps (thesis 4.3.3.4): Table 4.8 steps, the eq. 4.5 fit per joint
 class, the YAML file, and the refusals."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from pa10_dynamics import JOINT_NAMES
-from pa10_identify import IdentifyError, load_motor_inertia, model_with, simulated_plant
+from pa10_identify import IdentifyError, load_motor_inertia, model_with, run_joint, simulated_plant
 from pa10_identify.motor_inertia import (
     fit_classes,
     motor_inertias,
     run_steps,
     save_motor_inertias,
     simulate_eq_4_5,
+    step_torque,
     step_torques,
 )
 
@@ -36,11 +39,11 @@ def test_steps_move_one_joint_and_hold_the_others(steps):
     _, runs = steps
     assert [r.name for r in runs[:2]] == ["step_S1_p", "step_S1_n"] and len(runs) == 12
     for run in runs:
-        j = JOINT_NAMES.index(run.joint)
+        j = JOINT_NAMES.index(run_joint(run))
         others = np.delete(run.position - run.position[0], j, axis=1)
         assert np.abs(others).max() < 2e-3
         travel = run.position[-1, j] - run.position[0, j]
-        assert np.sign(travel) == np.sign(run.step_torque_nm) and abs(travel) > 0.3
+        assert np.sign(travel) == np.sign(step_torque(run)) and abs(travel) > 0.3
         assert run.velocity[-1, j] == pytest.approx(0.0, abs=0.02)  # coasted to rest
 
 
@@ -59,7 +62,7 @@ def test_fit_recovers_the_known_motor_inertias_within_10_percent(steps, tmp_path
 
 def test_classes_without_runs_keep_the_prior(steps):
     _, runs = steps
-    fits = fit_classes([r for r in runs if r.joint == "E2"], MODEL)
+    fits = fit_classes([r for r in runs if run_joint(r) == "E2"], MODEL)
     values = motor_inertias(fits, MODEL.params.motor_inertia)
     assert values[3] == pytest.approx(KNOWN[3], rel=0.10)
     assert np.array_equal(np.delete(values, 3), np.delete(MODEL.params.motor_inertia, 3))
@@ -77,10 +80,10 @@ def test_eq_4_5_simulation_with_the_true_inertia_follows_the_run(steps):
 
 def test_a_fit_on_the_search_bound_is_refused(steps):
     _, runs = steps
-    frozen = [r for r in runs if r.joint == "W2"]
+    frozen = [r for r in runs if run_joint(r) == "W2"]
     # a run in which the joint never moves says nothing about its inertia
-    still = [type(r)(r.name, r.joint, r.step_torque_nm, r.stamp_s, np.zeros_like(r.position),
-                     np.zeros_like(r.velocity), r.applied_torque, r.command_torque) for r in frozen]
+    still = [dataclasses.replace(r, position=np.zeros_like(r.position), velocity=np.zeros_like(r.velocity))
+             for r in frozen]
     with pytest.raises(IdentifyError,
                        match=r"class \['W1', 'W2'\]: the fitted motor inertia .* lies on the search bound"):
         fit_classes(still, MODEL)

@@ -9,14 +9,25 @@ YAML for ``PA10Parameters.load(motor_inertia=...)``).
     from pa10_identify.motor_inertia import run_steps, fit_classes, motor_inertias
     from pa10_identify.check import run_check
 """
-from .common import IdentifyError, load_motor_inertia, model_with, parse_joints, settings, simulated_plant
+from .common import (
+    IdentifyError,
+    identification_run,
+    load_motor_inertia,
+    model_with,
+    parse_joints,
+    run_joint,
+    settings,
+    simulated_plant,
+)
 from .friction import (
                        FrictionPoint,
-                       FrictionRun,
+                       commanded_velocity,
                        constant_velocity_part,
                        estimate_or_flag,
                        estimate_point,
+                       friction_run,
                        friction_table,
+                       joint_command_velocity,
                        run_from_bag,
                        run_protocol,
                        save_table,
@@ -24,7 +35,7 @@ from .friction import (
                        write_bag,
 )
 
-__all__ = ["FrictionPoint", "FrictionRun", "IdentifyError", "constant_velocity_part", "estimate_or_flag",
-           "estimate_point", "friction_table", "load_motor_inertia", "model_with", "parse_joints",
-           "run_from_bag", "run_protocol", "save_table", "settings", "simulated_plant", "thesis_grid",
-           "write_bag"]
+__all__ = ["FrictionPoint", "IdentifyError", "commanded_velocity", "constant_velocity_part", "estimate_or_flag",
+           "estimate_point", "friction_run", "friction_table", "identification_run", "joint_command_velocity",
+           "load_motor_inertia", "model_with", "parse_joints", "run_from_bag", "run_joint", "run_protocol",
+           "save_table", "settings", "simulated_plant", "thesis_grid", "write_bag"]

@@ -17,9 +17,10 @@ import numpy as np
 
 from pa10_dynamics import JOINT_NAMES, PA10Model
 from pa10_metrics import metrics
+from pa10_metrics.run import RunData
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig
 
-from .common import PERIOD_S, JointHold, Record, Recorder, settings
+from .common import PERIOD_S, JointHold, Recorder, settings
 
 
 @dataclass(frozen=True)
@@ -28,8 +29,8 @@ class CheckResult:
     with a sine (Table 4.8 tau_s > 0); ``summary`` one dict per driven joint."""
 
     driven: tuple
-    run: Record
-    prediction: Record
+    run: RunData
+    prediction: RunData
     summary: list
 
 
@@ -41,7 +42,7 @@ def sine_torques(model: PA10Model, t_s: float) -> np.ndarray:
     return amplitude * np.sin(omega * t_s)
 
 
-def _drive(plant: ArmPlant, model: PA10Model, driven: np.ndarray, steps: int) -> Record:
+def _drive(plant: ArmPlant, model: PA10Model, driven: np.ndarray, steps: int, name: str) -> RunData:
     s = settings()["check"]
     posture = np.asarray(s["posture_rad"], dtype=float)
     hold = JointHold(model, posture)
@@ -52,7 +53,7 @@ def _drive(plant: ArmPlant, model: PA10Model, driven: np.ndarray, steps: int) ->
         m = plant.measure()
         u = np.where(driven, sine_torques(model, k * PERIOD_S), hold.torque(m.position, m.velocity))
         recorder.step(ArmCommand.torque(u))
-    return recorder.stop()
+    return recorder.stop(name, {"experiment": "identify_check", "name": name})
 
 
 def run_check(plant: ArmPlant, model: PA10Model, duration_s: float | None = None,
@@ -63,16 +64,16 @@ def run_check(plant: ArmPlant, model: PA10Model, duration_s: float | None = None
     duration_s = float(s["duration_s"] if duration_s is None else duration_s)
     steps = int(round(duration_s / PERIOD_S))
     driven = np.asarray(s["sine_amplitude_motor_nm"], dtype=float) > 0.0
-    run = _drive(plant, model, driven, steps)
+    run = _drive(plant, model, driven, steps, "check_run")
     prediction = _drive(ArmPlant(model, PlantConfig.clean(), np.random.default_rng(seed)), model,
-                        driven, steps)
+                        driven, steps, "check_prediction")
     summary = []
     for j in np.flatnonzero(driven):
         q_run, q_model = run.position[:, j] - run.position[0, j], prediction.position[:, j] - prediction.position[0, j]
         summary.append({
             "joint": JOINT_NAMES[j],
-            "angle_wmise": float(metrics.wmise(q_run, q_model, run.stamp_s)),
-            "velocity_wmise": float(metrics.wmise(run.velocity[:, j], prediction.velocity[:, j], run.stamp_s)),
+            "angle_wmise": float(metrics.wmise(q_run, q_model, run.state_stamp_s)),
+            "velocity_wmise": float(metrics.wmise(run.velocity[:, j], prediction.velocity[:, j], run.state_stamp_s)),
             "angle_rms_error_rad": float(np.sqrt(np.mean((q_run - q_model) ** 2))),
             "angle_peak_run_rad": float(np.max(np.abs(q_run))),
             "angle_peak_model_rad": float(np.max(np.abs(q_model))),

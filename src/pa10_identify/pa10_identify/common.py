@@ -1,20 +1,23 @@
 """What the identification experiments share: the error, the data file, the simulated arm, the
-joint-holding law and the recorder of one run.
+joint-holding law and the recorder of one run (a ``pa10_metrics.RunData``, the one run type).
 
 Units: joint side, rad, rad/s, N m; time s (sim time, 2 ms control period).
 """
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
+from collections.abc import Mapping
+from dataclasses import replace
 from importlib import resources
+from typing import Any
 
 import numpy as np
 import yaml
 
 from pa10_controllers import load_data as controller_data
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model, PA10Parameters
-from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig
+from pa10_metrics.run import RunData
+from pa10_sim import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig
 
 PERIOD_S = 0.002  # 500 Hz control (thesis section 5.2), the rate every run is recorded at
 
@@ -117,34 +120,40 @@ class JointHold:
                 - self.kd * velocity_rad_s)
 
 
-@dataclass(frozen=True)
-class Record:
-    """One recorded run at the 500 Hz control rate: the state x_k at t_k and the command that
-    answered it (stamped t_k, as on /pa10/command). Arrays (N, 6) in JOINT_NAMES order:
-    command_velocity [rad/s] of a velocity-mode run (else None), command_torque [N m] of a
-    torque-mode run (else None)."""
+def identification_run(name: str, config: Mapping[str, Any], stamp_s: np.ndarray, position: np.ndarray,
+                       velocity: np.ndarray, applied_torque: np.ndarray, *, command_torque: np.ndarray | None = None,
+                       command_velocity: np.ndarray | None = None) -> RunData:
+    """An identification run as the one run type: the state x_k at t_k (arrays (N, 6) in
+    JOINT_NAMES order: rad, rad/s, N m) and the command that answered it (stamped t_k, as on
+    /pa10/command): command_torque (N, 6) N m of a torque-mode run, or command_velocity (N, 6)
+    rad/s of a velocity-mode run (then command_torque is empty (N, 0)). No reference (empty)."""
+    n = len(stamp_s)
+    return RunData(
+        name=name, config=dict(config), joint_names=tuple(JOINT_NAMES), state_stamp_s=stamp_s,
+        position=position, velocity=velocity, applied_torque=applied_torque,
+        reference_stamp_s=np.empty(0), reference_position=np.empty((0, 6)), reference_velocity=np.empty((0, 6)),
+        command_stamp_s=stamp_s, command_torque=np.empty((n, 0)) if command_torque is None else command_torque,
+        command_velocity=command_velocity)
 
-    stamp_s: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    applied_torque: np.ndarray
-    command_velocity: np.ndarray | None
-    command_torque: np.ndarray | None
+
+def run_joint(run: RunData) -> str:
+    """The joint an identification run tests (its configuration's ``joint``)."""
+    return str(run.config["joint"])
 
 
 class Recorder:
     """Steps an ArmPlant one 2 ms cycle at a time and keeps what a bag of the run would hold."""
 
-    def __init__(self, plant: ArmPlant):
+    def __init__(self, plant: ArmPlant) -> None:
         self.plant = plant
-        self._rows: list[tuple] = []
+        self._rows: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, ArmCommand]] = []
         self.recording = False
 
     def start(self) -> None:
         self._rows = []
         self.recording = True
 
-    def step(self, command: ArmCommand):
+    def step(self, command: ArmCommand) -> ArmMeasurement:
         """Answer the current state with ``command`` and integrate one period; returns the new
         measurement."""
         if self.recording:
@@ -152,8 +161,9 @@ class Recorder:
             self._rows.append((self.plant.time, m.position, m.velocity, m.effort, command))
         return self.plant.step(command, None, PERIOD_S)
 
-    def stop(self) -> Record:
-        """End the recording: the last state is stored too (answered by a zero command)."""
+    def stop(self, name: str = "", config: Mapping[str, Any] | None = None) -> RunData:
+        """End the recording: the run (``identification_run``), the last state stored too
+        (answered by a zero command)."""
         m = self.plant.measure()
         mode = self._rows[0][4].mode if self._rows else "velocity"
         last = ArmCommand(mode, np.zeros(6))
@@ -162,11 +172,7 @@ class Recorder:
         self._rows = []
         values = np.array([row[4].value for row in rows])
         velocity_mode = mode == "velocity"
-        return Record(
-            stamp_s=np.array([row[0] for row in rows]),
-            position=np.array([row[1] for row in rows]),
-            velocity=np.array([row[2] for row in rows]),
-            applied_torque=np.array([row[3] for row in rows]),
-            command_velocity=values if velocity_mode else None,
-            command_torque=None if velocity_mode else values,
-        )
+        return identification_run(
+            name, config or {}, np.array([row[0] for row in rows]), np.array([row[1] for row in rows]),
+            np.array([row[2] for row in rows]), np.array([row[3] for row in rows]),
+            command_torque=None if velocity_mode else values, command_velocity=values if velocity_mode else None)

@@ -20,6 +20,7 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -27,9 +28,10 @@ import yaml
 from pa10_bags import BagError, BagWriter, config_topic, graph_topics, load_metadata, read_bag, schema
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 from pa10_dynamics.friction import JointFriction
+from pa10_metrics.run import RunData
 from pa10_sim import ArmCommand, ArmPlant
 
-from .common import PERIOD_S, IdentifyError, Recorder, joint_index, settings
+from .common import PERIOD_S, IdentifyError, Recorder, identification_run, joint_index, run_joint, settings
 
 STATE_TOPIC = "/pa10/joint_states"
 COMMAND_TOPIC = "/pa10/command"
@@ -48,20 +50,36 @@ def thesis_grid(joint: str) -> np.ndarray:
     return np.array(sorted(set(values)))
 
 
-@dataclass(frozen=True)
-class FrictionRun:
-    """One constant-velocity run of one joint: stamps (N,) s; position, velocity, applied_torque
-    (N, 6) in JOINT_NAMES order (rad, rad/s, N m); command_velocity (N,) rad/s, the tested
-    joint's command in force at each sample (None when only the configuration gives it)."""
+def friction_run(name: str, joint: str, commanded_velocity_rad_s: float, stamp_s: np.ndarray, position: np.ndarray,
+                 velocity: np.ndarray, applied_torque: np.ndarray,
+                 command_velocity: np.ndarray | None = None) -> RunData:
+    """One constant-velocity run of one joint as a RunData: stamps (N,) s; position, velocity,
+    applied_torque (N, 6) in JOINT_NAMES order (rad, rad/s, N m); command_velocity (N,) rad/s,
+    the tested joint's command in force at each sample (the other joints' 0; None when only the
+    configuration gives it). The configuration: experiment, name, joint, velocity_rad_s."""
+    j = joint_index(joint)
+    command = None
+    if command_velocity is not None:
+        command = np.zeros((len(stamp_s), 6))
+        command[:, j] = command_velocity
+    return identification_run(name, _run_config(name, joint, commanded_velocity_rad_s), stamp_s, position, velocity,
+                              applied_torque, command_velocity=command)
 
-    name: str
-    joint: str
-    commanded_velocity_rad_s: float
-    stamp_s: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    applied_torque: np.ndarray
-    command_velocity: np.ndarray | None = None
+
+def _run_config(name: str, joint: str, velocity_rad_s: float) -> dict[str, Any]:
+    return {"experiment": EXPERIMENT, "name": name, "joint": joint, "velocity_rad_s": float(velocity_rad_s)}
+
+
+def commanded_velocity(run: RunData) -> float:
+    """The commanded velocity [rad/s] of a friction run (its configuration's ``velocity_rad_s``)."""
+    return float(run.config["velocity_rad_s"])
+
+
+def joint_command_velocity(run: RunData) -> np.ndarray | None:
+    """(N,) rad/s: the tested joint's velocity command in force at each state, or None."""
+    if run.command_velocity is None:
+        return None
+    return run.command_velocity[:, joint_index(run_joint(run))]
 
 
 @dataclass(frozen=True)
@@ -93,34 +111,35 @@ def _moving_average(x: np.ndarray, length: int) -> np.ndarray:
     return np.convolve(x, np.full(length, 1.0 / length), mode="same")
 
 
-def _period(run: FrictionRun) -> float:
-    steps = np.diff(run.stamp_s)
+def _period(run: RunData) -> float:
+    steps = np.diff(run.state_stamp_s)
     if steps.size == 0 or not np.all(steps > 0.0):
-        raise IdentifyError(f"run {run.name}: stamps must increase strictly (got {run.stamp_s.size} samples)")
+        raise IdentifyError(f"run {run.name}: stamps must increase strictly (got {run.state_stamp_s.size} samples)")
     return float(np.median(steps))
 
 
-def constant_velocity_part(run: FrictionRun) -> slice:
+def constant_velocity_part(run: RunData) -> slice:
     """Step 3: the samples where the joint moved at a constant velocity (see data/identify.yaml,
     friction.constant_velocity). IdentifyError when it never does in the commanded direction."""
     c = settings()["friction"]["constant_velocity"]
-    j = joint_index(run.joint)
-    command = run.commanded_velocity_rad_s
+    j = joint_index(run_joint(run))
+    command = commanded_velocity(run)
     if not (math.isfinite(command) and command != 0.0):
         raise IdentifyError(f"run {run.name}: the commanded velocity must be finite and nonzero, got {command}")
-    if run.command_velocity is not None:
-        phase = np.flatnonzero(np.isclose(run.command_velocity, command, rtol=0.0, atol=1e-9))
+    joint_command = joint_command_velocity(run)
+    if joint_command is not None:
+        phase = np.flatnonzero(np.isclose(joint_command, command, rtol=0.0, atol=1e-9))
         if phase.size == 0:
-            raise IdentifyError(f"run {run.name}: joint {run.joint} is never commanded "
+            raise IdentifyError(f"run {run.name}: joint {run_joint(run)} is never commanded "
                                 f"{command} rad/s")
         begin, end = int(phase[0]), int(phase[-1]) + 1
     else:
-        begin, end = 0, run.stamp_s.size
+        begin, end = 0, run.state_stamp_s.size
     period = _period(run)
     width = max(1, int(round(c["smoothing_s"] / period)) | 1)
     velocity = run.velocity[begin:end, j]
     if velocity.size < width:
-        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+        raise IdentifyError(f"run {run.name}: joint {run_joint(run)} never reaches a constant velocity: "
                             f"the commanded phase lasts only {velocity.size} samples")
     smooth = np.convolve(velocity, np.full(width, 1.0 / width), mode="valid")
     offset = width // 2  # smooth[i] is centred on velocity[i + offset]
@@ -128,36 +147,36 @@ def constant_velocity_part(run: FrictionRun) -> slice:
     plateau = float(np.median(smooth[smooth.size // 2:]))
     band = max(c["band_abs_rad_s"], c["band_rel"] * abs(plateau))
     if plateau * command <= 0.0 or abs(plateau) < c["band_abs_rad_s"]:
-        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity in "
+        raise IdentifyError(f"run {run.name}: joint {run_joint(run)} never reaches a constant velocity in "
                             f"the commanded direction (median {plateau:.4f} rad/s for a command of "
                             f"{command} rad/s)")
     inside = np.flatnonzero(np.abs(smooth - plateau) <= band)
     first, last = int(inside[0]) + offset, int(inside[-1]) + offset + 1
     minimum = int(math.ceil(c["min_duration_s"] / period))
     if last - first < minimum:
-        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+        raise IdentifyError(f"run {run.name}: joint {run_joint(run)} never reaches a constant velocity: "
                             f"it stays within {band:.4f} rad/s of {plateau:.4f} rad/s for "
                             f"{(last - first) * period:.3f} s, less than {c['min_duration_s']} s")
     segment = velocity[first:last]
     t = np.arange(segment.size) * period
     drift = float(np.polyfit(t, segment, 1)[0] * t[-1])
     if abs(drift) > band:
-        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+        raise IdentifyError(f"run {run.name}: joint {run_joint(run)} never reaches a constant velocity: "
                             f"it drifts by {drift:.4f} rad/s over the selected {t[-1]:.2f} s "
                             f"(band {band:.4f} rad/s)")
     return slice(begin + first, begin + last)
 
 
-def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
+def estimate_point(run: RunData, model: PA10Model) -> FrictionPoint:
     """Steps 3-9 of section 4.3.2 on one run; the gravity of step 7 is ``model.gravity`` at the
     measured angles (joint side N m)."""
     s = settings()["friction"]
-    j = joint_index(run.joint)
+    j = joint_index(run_joint(run))
     for name in ("position", "velocity", "applied_torque"):
         array = getattr(run, name)
-        if array.shape != (run.stamp_s.size, 6) or not np.all(np.isfinite(array)):
+        if array.shape != (run.state_stamp_s.size, 6) or not np.all(np.isfinite(array)):
             raise IdentifyError(f"run {run.name}: {name} must be finite with shape "
-                                f"({run.stamp_s.size}, 6), got {array.shape}")
+                                f"({run.state_stamp_s.size}, 6), got {array.shape}")
     part = constant_velocity_part(run)                                   # step 3
     reached = float(np.mean(run.velocity[part, j]))                      # steps 4 and 9
     torque = run.applied_torque[part, j]
@@ -172,7 +191,7 @@ def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
     gravity = np.array([model.gravity(q)[j] for q in positions])        # step 7
     residual = smoothed[kept] - gravity
     estimate = float(np.mean(residual))                                  # steps 8-9
-    command = run.commanded_velocity_rad_s
+    command = commanded_velocity(run)
     tolerance = s["velocity_tolerance_rad_s"]
     accepted, reason = True, ""
     if abs(reached - command) > tolerance:                               # step 4
@@ -182,22 +201,23 @@ def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
     elif estimate * reached <= 0.0:
         accepted = False
         reason = f"friction torque {estimate:.4f} N m does not oppose the motion"
-    return FrictionPoint(run.name, run.joint, float(command), reached, estimate, int(residual.size),
+    return FrictionPoint(run.name, run_joint(run), float(command), reached, estimate, int(residual.size),
                          accepted, reason)
 
 
-def estimate_or_flag(run: FrictionRun, model: PA10Model) -> FrictionPoint:
+def estimate_or_flag(run: RunData, model: PA10Model) -> FrictionPoint:
     """``estimate_point``, or for a run without a constant-velocity part a flagged point (reason:
     the refusal; reached = mean velocity of the commanded phase, torque NaN, 0 samples): the
     protocol's runs at velocities the arm cannot hold are reported, not fatal."""
     try:
         return estimate_point(run, model)
     except IdentifyError as error:
-        j = joint_index(run.joint)
-        phase = (np.ones(run.stamp_s.size, dtype=bool) if run.command_velocity is None
-                 else run.command_velocity == run.commanded_velocity_rad_s)
+        j = joint_index(run_joint(run))
+        joint_command = joint_command_velocity(run)
+        phase = (np.ones(run.state_stamp_s.size, dtype=bool) if joint_command is None
+                 else joint_command == commanded_velocity(run))
         reached = float(np.mean(run.velocity[phase, j])) if phase.any() else 0.0
-        return FrictionPoint(run.name, run.joint, float(run.commanded_velocity_rad_s), reached, math.nan, 0,
+        return FrictionPoint(run.name, run_joint(run), float(commanded_velocity(run)), reached, math.nan, 0,
                              False, str(error))
 
 
@@ -239,7 +259,7 @@ def friction_table(points: Iterable[FrictionPoint], prior: FrictionTable) -> Fri
     return FrictionTable(curves, prior.stick_velocity)
 
 
-def identify(runs: Iterable[FrictionRun], model: PA10Model) -> list[FrictionPoint]:
+def identify(runs: Iterable[RunData], model: PA10Model) -> list[FrictionPoint]:
     """``estimate_point`` of every run (IdentifyError of the first unusable run)."""
     return [estimate_point(run, model) for run in runs]
 
@@ -299,7 +319,7 @@ def _window(joint: str) -> tuple[float, float]:
 
 def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: dict | None = None,
                  warmup_s: float | None = None, max_run_s: float | None = None,
-                 on_run: Callable[[FrictionRun], None] | None = None) -> list[FrictionRun]:
+                 on_run: Callable[[RunData], None] | None = None) -> list[RunData]:
     """Steps 1-2 on ``plant`` for each joint: the warm-up (``warmup_s``, default the thesis' 10
     minutes), then per velocity magnitude of ``velocities[joint]`` (default ``thesis_grid``) a run
     at +v and one at -v, centred on the safe window's middle, covering the window (less the
@@ -346,7 +366,7 @@ def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: dict | None
     return runs
 
 
-def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, travel: float) -> FrictionRun:
+def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, travel: float) -> RunData:
     s = settings()["friction"]
     j = joint_index(joint)
     plant = recorder.plant
@@ -362,28 +382,26 @@ def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, trav
             break
         recorder.step(ArmCommand.velocity(command))
     _hold(recorder, s["rest_after_s"])
-    record = recorder.stop()
     name = f"friction_{joint}_{'p' if velocity > 0 else 'n'}{abs(velocity):.3f}"
-    return FrictionRun(name, joint, float(velocity), record.stamp_s, record.position, record.velocity,
-                       record.applied_torque, record.command_velocity[:, j].copy())
+    return recorder.stop(name, _run_config(name, joint, velocity))
 
 
 # --- bags -------------------------------------------------------------------------------------
 
-def write_bag(path, run: FrictionRun, config: dict | None = None, *, overwrite: bool = False) -> None:
+def write_bag(path, run: RunData, config: dict | None = None, *, overwrite: bool = False) -> None:
     """The run as a bag of the graph: the configuration (experiment, joint, velocity_rad_s, ...),
     /clock, /pa10/joint_states (position, velocity, effort = applied torque) and /pa10/command
     (velocity = the commanded joint velocities, stamped like the state it answers)."""
-    stamps = np.round(run.stamp_s * 1e9).astype(np.int64)
+    stamps = np.round(run.state_stamp_s * 1e9).astype(np.int64)
     command = np.zeros((stamps.size, 6))
-    j = joint_index(run.joint)
-    command[:, j] = (run.command_velocity if run.command_velocity is not None
-                     else run.commanded_velocity_rad_s)
+    j = joint_index(run_joint(run))
+    joint_command = joint_command_velocity(run)
+    command[:, j] = joint_command if joint_command is not None else commanded_velocity(run)
     types = graph_topics()
     states = schema.joint_state_batch(stamps, JOINT_NAMES, run.position, run.velocity, run.applied_torque)
     commands = schema.joint_state_batch(stamps, JOINT_NAMES, velocity=command)
-    document = {"experiment": EXPERIMENT, "name": run.name, "joint": run.joint,
-                "velocity_rad_s": run.commanded_velocity_rad_s, **(config or {})}
+    document = {"experiment": EXPERIMENT, "name": run.name, "joint": run_joint(run),
+                "velocity_rad_s": commanded_velocity(run), **(config or {})}
     with BagWriter(path, overwrite=overwrite) as bag:
         bag.write_config(document, log_time_ns=int(stamps[0]))
         for topic in ("/clock", STATE_TOPIC, COMMAND_TOPIC):
@@ -402,8 +420,8 @@ def _columns(names: tuple, array: np.ndarray, path, topic: str) -> np.ndarray:
     return array[:, [names.index(n) for n in JOINT_NAMES]]
 
 
-def run_from_bag(path) -> FrictionRun:
-    """A FrictionRun from a bag: the applied torque = effort of /pa10/joint_states; the commanded
+def run_from_bag(path) -> RunData:
+    """A RunData from a bag: the applied torque = effort of /pa10/joint_states; the commanded
     velocity from the velocity field of /pa10/command (the command in force at each state), or
     from the configuration (``joint``, ``velocity_rad_s``). IdentifyError / BagError naming the
     bag and what is missing."""
@@ -452,6 +470,6 @@ def run_from_bag(path) -> FrictionRun:
         if values.size == 0:
             raise IdentifyError(f"bag {path}: joint {joint} is never commanded a nonzero velocity")
         commanded = float(values[np.argmax(counts)])
-    return FrictionRun(str(config.get("name", Path(path).name)), str(joint), float(commanded),
+    return friction_run(str(config.get("name", Path(path).name)), str(joint), float(commanded),
                        state.stamp_s, position, velocity, effort,
                        None if command is None else command[:, j].copy())

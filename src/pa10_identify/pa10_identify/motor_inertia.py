@@ -29,24 +29,18 @@ import yaml
 from scipy.optimize import minimize_scalar
 
 from pa10_dynamics import JOINT_NAMES, PA10Model
+from pa10_metrics.run import RunData
 from pa10_sim import ArmCommand, ArmPlant
 
-from .common import PERIOD_S, IdentifyError, JointHold, Recorder, joint_index, settings
+from .common import PERIOD_S, IdentifyError, JointHold, Recorder, joint_index, run_joint, settings
+
+EXPERIMENT = "identify_motor_inertia"
 
 
-@dataclass(frozen=True)
-class StepRun:
-    """One torque-step run of one joint: stamps (N,) s, arrays (N, 6) in JOINT_NAMES order;
-    step_torque_nm the signed step level tau_1 (joint side)."""
-
-    name: str
-    joint: str
-    step_torque_nm: float
-    stamp_s: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    applied_torque: np.ndarray
-    command_torque: np.ndarray
+def step_torque(run: RunData) -> float:
+    """The signed step level tau_1 [N m, joint side] of a torque-step run (its configuration's
+    ``step_torque_nm``; ``joint`` names the stepped joint)."""
+    return float(run.config["step_torque_nm"])
 
 
 @dataclass(frozen=True)
@@ -69,7 +63,7 @@ def step_torques(model: PA10Model) -> np.ndarray:
 
 
 def run_steps(plant: ArmPlant, model: PA10Model, joints: Sequence[str],
-              signs: Sequence[float] = (1.0, -1.0)) -> list[StepRun]:
+              signs: Sequence[float] = (1.0, -1.0)) -> list[RunData]:
     """Step 1 of 4.3.3.4 on ``plant`` for each joint and sign; ``model`` gives the gravity
     compensation (eq. 4.6) and holds the other joints. Each run starts at rest at the posture."""
     s = settings()["motor_inertia"]
@@ -85,6 +79,7 @@ def run_steps(plant: ArmPlant, model: PA10Model, joints: Sequence[str],
             plant.reset(posture)
             recorder = Recorder(plant)
             recorder.start()
+            name = f"step_{joint}_{'p' if sign > 0 else 'n'}"
             for k in range(steps):
                 t = k * PERIOD_S
                 m = plant.measure()
@@ -93,10 +88,8 @@ def run_steps(plant: ArmPlant, model: PA10Model, joints: Sequence[str],
                 if s["step_on_s"] <= t < s["step_off_s"]:
                     u[j] += sign * levels[j]
                 recorder.step(ArmCommand.torque(u))
-            record = recorder.stop()
-            runs.append(StepRun(f"step_{joint}_{'p' if sign > 0 else 'n'}", joint, float(sign * levels[j]),
-                                record.stamp_s, record.position, record.velocity,
-                                record.applied_torque, record.command_torque))
+            runs.append(recorder.stop(name, {"experiment": EXPERIMENT, "name": name, "joint": joint,
+                                             "step_torque_nm": float(sign * levels[j])}))
     return runs
 
 
@@ -123,16 +116,16 @@ class _JointFriction:
         return self.f[k] + self.slope[k] * (x - self.v[k])
 
 
-def simulate_eq_4_5(run: StepRun, model: PA10Model, motor_inertia_kg_m2: float) -> tuple[np.ndarray, np.ndarray]:
-    """Angle (N,) rad and velocity (N,) rad/s of joint ``run.joint`` by eq. 4.5 under the run's
+def simulate_eq_4_5(run: RunData, model: PA10Model, motor_inertia_kg_m2: float) -> tuple[np.ndarray, np.ndarray]:
+    """Angle (N,) rad and velocity (N,) rad/s of joint ``run_joint(run)`` by eq. 4.5 under the run's
     measured applied torque (held over each 2 ms sample), from the run's first angle at rest."""
-    j = joint_index(run.joint)
+    j = joint_index(run_joint(run))
     substeps = int(settings()["motor_inertia"]["substeps"])
     q0 = run.position[0].copy()
     link = model.with_terms(motor_inertia=False).mass_matrix(q0)[j, j]
     inertia = link + motor_inertia_kg_m2
     if not inertia > 0.0:
-        raise IdentifyError(f"joint {run.joint}: total inertia {inertia} kg m^2 must be > 0")
+        raise IdentifyError(f"joint {run_joint(run)}: total inertia {inertia} kg m^2 must be > 0")
     # g_i along the joint's own motion (the others are held): tabulated, interpolated per sample
     span = np.linspace(run.position[:, j].min() - 0.5, run.position[:, j].max() + 0.5, 201)
     posture = np.tile(q0, (span.size, 1))
@@ -140,7 +133,7 @@ def simulate_eq_4_5(run: StepRun, model: PA10Model, motor_inertia_kg_m2: float) 
     gravity = np.array([model.gravity(q)[j] for q in posture])
     friction = _JointFriction(model, j)
     torque = run.applied_torque[:, j].tolist()
-    h = (float(np.median(np.diff(run.stamp_s))) if run.stamp_s.size > 1 else PERIOD_S) / substeps
+    h = (float(np.median(np.diff(run.state_stamp_s))) if run.state_stamp_s.size > 1 else PERIOD_S) / substeps
     n = len(torque)
     q_out, v_out = np.empty(n), np.empty(n)
     q, v = float(q0[j]), 0.0
@@ -160,10 +153,10 @@ def simulate_eq_4_5(run: StepRun, model: PA10Model, motor_inertia_kg_m2: float) 
     return q_out, v_out
 
 
-def _cost(runs: Sequence[StepRun], model: PA10Model, motor_inertia: float) -> float:
+def _cost(runs: Sequence[RunData], model: PA10Model, motor_inertia: float) -> float:
     total = 0.0
     for run in runs:
-        j = joint_index(run.joint)
+        j = joint_index(run_joint(run))
         q, v = simulate_eq_4_5(run, model, motor_inertia)
         angle = run.position[:, j] - run.position[0, j]
         total += (np.mean((run.position[:, j] - q) ** 2) / max(np.mean(angle ** 2), 1e-12)
@@ -171,14 +164,14 @@ def _cost(runs: Sequence[StepRun], model: PA10Model, motor_inertia: float) -> fl
     return float(total)
 
 
-def fit_classes(runs: Sequence[StepRun], model: PA10Model) -> list[ClassFit]:
+def fit_classes(runs: Sequence[RunData], model: PA10Model) -> list[ClassFit]:
     """Steps 2-3: one k^2 I_m per joint class that has runs, by bounded scalar minimisation of
     the angle + velocity MSE (search interval: data/identify.yaml search_scale x Table 4.9)."""
     s = settings()["motor_inertia"]
     reference = model.params.motor_inertia  # Table 4.9 (pa10_dynamics data), the search's scale
     fits = []
     for joints in s["classes"]:
-        members = [r for r in runs if r.joint in joints]
+        members = [r for r in runs if run_joint(r) in joints]
         if not members:
             continue
         scale = float(max(reference[joint_index(joints[0])], 1e-6))
@@ -191,7 +184,7 @@ def fit_classes(runs: Sequence[StepRun], model: PA10Model) -> list[ClassFit]:
         if value <= lo * 1.01 or value >= hi * 0.99:
             raise IdentifyError(f"class {joints}: the fitted motor inertia {value:.4g} kg m^2 lies on "
                                 f"the search bound [{lo:.4g}, {hi:.4g}]: the runs do not determine it")
-        fits.append(ClassFit(tuple(r for r in joints if any(m.joint == r for m in members)), value,
+        fits.append(ClassFit(tuple(r for r in joints if any(run_joint(m) == r for m in members)), value,
                              float(result.fun), _cost(members, model, 0.0), int(result.nfev)))
     return fits
 
@@ -223,5 +216,5 @@ def summary_lines(fits: Sequence[ClassFit]) -> list[str]:
             f"(with I_m = 0: {f.cost_without_motor:.4g}), {f.evaluations} simulations" for f in fits]
 
 
-__all__ = ["ClassFit", "StepRun", "fit_classes", "motor_inertias", "run_steps", "save_motor_inertias",
-           "simulate_eq_4_5", "step_torques", "summary_lines"]
+__all__ = ["EXPERIMENT", "ClassFit", "fit_classes", "motor_inertias", "run_steps", "save_motor_inertias",
+           "simulate_eq_4_5", "step_torque", "step_torques", "summary_lines"]

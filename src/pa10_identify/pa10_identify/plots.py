@@ -19,11 +19,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from pa10_dynamics import JOINT_NAMES, FrictionTable
+from pa10_metrics.run import RunData
 
 from .check import CheckResult
-from .common import joint_index
+from .common import joint_index, run_joint
 from .friction import FrictionPoint
-from .motor_inertia import StepRun, simulate_eq_4_5
+from .motor_inertia import simulate_eq_4_5, step_torque
 
 
 def _save(figure, path: Path) -> Path:
@@ -71,16 +72,16 @@ def plot_friction(path, table: FrictionTable, joints: Sequence[str], points: Seq
     return _save(figure, path)
 
 
-def plot_steps(path, runs: Sequence[StepRun], model, motor_inertia: np.ndarray, sign: float) -> Path:
+def plot_steps(path, runs: Sequence[RunData], model, motor_inertia: np.ndarray, sign: float) -> Path:
     """Figs. 4.12-4.15 layout for the runs of one step sign: rows torque (motor scale) / velocity /
     angle (TVA), columns joints; experiment, simulation 1 (I_m = 0), simulation 2 (fitted I_m)."""
-    chosen = [r for r in runs if np.sign(r.step_torque_nm) == np.sign(sign)]
+    chosen = [r for r in runs if np.sign(step_torque(r)) == np.sign(sign)]
     figure, axes = plt.subplots(3, max(len(chosen), 1), figsize=(3.3 * max(len(chosen), 1), 7.5),
                                 squeeze=False, sharex=True)
     ratio = model.params.gear_ratio
     for col, run in enumerate(chosen):
-        j = joint_index(run.joint)
-        t = run.stamp_s - run.stamp_s[0]
+        j = joint_index(run_joint(run))
+        t = run.state_stamp_s - run.state_stamp_s[0]
         sim1 = simulate_eq_4_5(run, model, 0.0)
         sim2 = simulate_eq_4_5(run, model, float(motor_inertia[j]))
         axes[0, col].plot(t, run.applied_torque[:, j] / ratio, lw=0.7, label="experiment")
@@ -90,7 +91,7 @@ def plot_steps(path, runs: Sequence[StepRun], model, motor_inertia: np.ndarray, 
             axes[row, col].plot(t, sim1[index], "--", lw=0.8, label="simulation 1 (I_m = 0)")
             axes[row, col].plot(t, sim2[index], ":", lw=1.2,
                                 label=f"simulation 2 (k^2 I_m = {motor_inertia[j]:.3g})")
-        axes[0, col].set_title(run.joint)
+        axes[0, col].set_title(run_joint(run))
         axes[2, col].set_xlabel("t [s]")
     axes[0, 0].set_ylabel("motor torque [N m]")
     axes[1, 0].set_ylabel("velocity [rad/s]")
@@ -107,7 +108,7 @@ def plot_check(path, result: CheckResult) -> Path:
     figure, axes = plt.subplots(3, len(driven), figsize=(3.5 * len(driven), 7.5), squeeze=False, sharex=True)
     run, model = result.run, result.prediction
     for col, j in enumerate(driven):
-        t = run.stamp_s - run.stamp_s[0]
+        t = run.state_stamp_s - run.state_stamp_s[0]
         for row, (a, b) in enumerate(((run.position[:, j], model.position[:, j]),
                                       (run.velocity[:, j], model.velocity[:, j]),
                                       (run.applied_torque[:, j], model.applied_torque[:, j]))):

@@ -46,7 +46,9 @@ class RunData:
     reference_*: /pa10/reference (desired position rad, velocity rad/s);
     command_*: /pa10/command (torque N m; empty (K, 0) for a velocity command such as PA10_vel);
     gravity_* / imu_*: optional (plots): gravity estimate (base frame, m/s^2) and accelerometer
-    specific force (platform frame, m/s^2).
+    specific force (platform frame, m/s^2); command_velocity: optional, the velocity commands
+    (K, joints) rad/s of a velocity-mode run stamped command_stamp_s (identification, PA10_vel).
+    A run without a reference (an identification run) has empty reference arrays (0, joints).
     """
 
     name: str
@@ -65,6 +67,7 @@ class RunData:
     gravity_estimate: np.ndarray | None = None
     imu_stamp_s: np.ndarray | None = None
     imu_acceleration: np.ndarray | None = None
+    command_velocity: np.ndarray | None = None
 
     def label(self, key: str) -> str:
         return str(self.config.get(key, "?"))
