@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -28,10 +29,10 @@ class CheckResult:
     """The run and the model's prediction under the same sine torques; ``driven`` the joints
     with a sine (Table 4.8 tau_s > 0); ``summary`` one dict per driven joint."""
 
-    driven: tuple
+    driven: tuple[str, ...]
     run: RunData
     prediction: RunData
-    summary: list
+    summary: list[dict[str, Any]]
 
 
 def sine_torques(model: PA10Model, t_s: float) -> np.ndarray:

@@ -6,12 +6,14 @@ Units: joint side, rad, rad/s, N m; time s (sim time, 2 ms control period).
 from __future__ import annotations
 
 import functools
-from collections.abc import Mapping
+import os
+from collections.abc import Iterable, Mapping
 from dataclasses import replace
 from importlib import resources
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import yaml
 
 from pa10_controllers import load_data as controller_data
@@ -27,10 +29,11 @@ class IdentifyError(ValueError):
 
 
 @functools.cache
-def settings() -> dict:
+def settings() -> dict[str, Any]:
     """The parsed data/identify.yaml (sections friction, motor_inertia, check)."""
     text = resources.files("pa10_identify").joinpath("data/identify.yaml").read_text()
-    return yaml.safe_load(text)
+    document: dict[str, Any] = yaml.safe_load(text)
+    return document
 
 
 def joint_index(name: str) -> int:
@@ -50,7 +53,7 @@ def parse_joints(text: str) -> tuple[str, ...]:
     return tuple(name for name in JOINT_NAMES if name in names)
 
 
-def load_motor_inertia(path) -> np.ndarray:
+def load_motor_inertia(path: str | os.PathLike[str]) -> np.ndarray:
     """(6,) k^2 I_m [kg m^2, joint side] from a YAML file ``S1: 2.5`` ... (all six joints)."""
     try:
         with open(path, encoding="utf-8") as stream:
@@ -85,7 +88,7 @@ def model_with(friction: FrictionTable | None = None,
 
 
 def simulated_plant(seed: int = 0, friction: FrictionTable | None = None,
-                    motor_inertia: np.ndarray | None = None, without=()) -> ArmPlant:
+                    motor_inertia: np.ndarray | None = None, without: Iterable[str] = ()) -> ArmPlant:
     """The simulated arm of ``--simulate``: the documented default plant (data/plant.yaml of
     pa10_sim, every effect on) whose friction is exactly ``friction`` (default: the shipped
     table) and whose motor inertias are ``motor_inertia`` (default: Table 4.9).
@@ -106,7 +109,7 @@ class JointHold:
     angle error about the posture plus the modelled gravity, Table 5.1 gains (pa10_controllers
     data, motor scale x gear ratio: joint side N m/rad and N m s/rad)."""
 
-    def __init__(self, model: PA10Model, posture_rad):
+    def __init__(self, model: PA10Model, posture_rad: npt.ArrayLike) -> None:
         gains = controller_data()["pid"]
         ratio = model.params.gear_ratio
         self.model = model
@@ -116,8 +119,9 @@ class JointHold:
 
     def torque(self, position_rad: np.ndarray, velocity_rad_s: np.ndarray) -> np.ndarray:
         """(6,) joint torque [N m] that holds every joint at the posture."""
-        return (self.model.gravity(position_rad) + self.kp * (self.posture_rad - position_rad)
-                - self.kd * velocity_rad_s)
+        torque: np.ndarray = (self.model.gravity(position_rad) + self.kp * (self.posture_rad - position_rad)
+                              - self.kd * velocity_rad_s)
+        return torque
 
 
 def identification_run(name: str, config: Mapping[str, Any], stamp_s: np.ndarray, position: np.ndarray,

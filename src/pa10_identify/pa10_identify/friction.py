@@ -17,7 +17,8 @@ Units: rad, rad/s, N m joint side, s.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,7 +44,7 @@ def thesis_grid(joint: str) -> np.ndarray:
     increasing; the protocol runs each with both signs."""
     s = settings()["friction"]
     ranges = [*s["grid_common_rad_s"], s["grid_high_rad_s"][JOINT_NAMES[joint_index(joint)]]]
-    values = []
+    values: list[float] = []
     for first, last, step in ranges:
         count = int(round((last - first) / step)) + 1
         values.extend(round(first + k * step, 6) for k in range(count))
@@ -97,7 +98,7 @@ class FrictionPoint:
     accepted: bool
     reason: str = ""
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"run": self.run, "joint": self.joint, "commanded_rad_s": self.commanded_rad_s,
                 "reached_rad_s": round(self.reached_rad_s, 6), "torque_nm": round(self.torque_nm, 6),
                 "samples": self.samples, "accepted": self.accepted, "reason": self.reason}
@@ -264,7 +265,7 @@ def identify(runs: Iterable[RunData], model: PA10Model) -> list[FrictionPoint]:
     return [estimate_point(run, model) for run in runs]
 
 
-def save_table(path, table: FrictionTable, points: Sequence[FrictionPoint]) -> Path:
+def save_table(path: str | os.PathLike[str], table: FrictionTable, points: Sequence[FrictionPoint]) -> Path:
     """Write the table (FrictionTable.save) with a header listing every run's outcome, and the
     per-run report next to it (``<path stem>.report.yaml``); returns the report's path."""
     flagged = [p for p in points if not p.accepted]
@@ -273,9 +274,9 @@ def save_table(path, table: FrictionTable, points: Sequence[FrictionPoint]) -> P
              "the other joints are copied from the prior table.",
              f"{len(points) - len(flagged)} of {len(points)} runs accepted; flagged (not in the table):"]
     lines += [f"  {p.joint} {p.commanded_rad_s:+.3f} rad/s: {p.reason}" for p in flagged] or ["  none"]
-    path = Path(path)
-    table.save(path, header="\n".join(lines))
-    report = path.with_name(path.stem + ".report.yaml")
+    target = Path(path)
+    table.save(target, header="\n".join(lines))
+    report = target.with_name(target.stem + ".report.yaml")
     report.write_text(yaml.safe_dump({"runs": [p.to_dict() for p in points]}, sort_keys=False))
     return report
 
@@ -317,7 +318,7 @@ def _window(joint: str) -> tuple[float, float]:
     return lo, hi
 
 
-def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: dict | None = None,
+def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: Mapping[str, Sequence[float]] | None = None,
                  warmup_s: float | None = None, max_run_s: float | None = None,
                  on_run: Callable[[RunData], None] | None = None) -> list[RunData]:
     """Steps 1-2 on ``plant`` for each joint: the warm-up (``warmup_s``, default the thesis' 10
@@ -388,7 +389,7 @@ def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, trav
 
 # --- bags -------------------------------------------------------------------------------------
 
-def write_bag(path, run: RunData, config: dict | None = None, *, overwrite: bool = False) -> None:
+def write_bag(path: str | os.PathLike[str], run: RunData, config: Mapping[str, Any] | None = None, *, overwrite: bool = False) -> None:
     """The run as a bag of the graph: the configuration (experiment, joint, velocity_rad_s, ...),
     /clock, /pa10/joint_states (position, velocity, effort = applied torque) and /pa10/command
     (velocity = the commanded joint velocities, stamped like the state it answers)."""
@@ -412,7 +413,7 @@ def write_bag(path, run: RunData, config: dict | None = None, *, overwrite: bool
             bag.write(COMMAND_TOPIC, commands[k], t, t)
 
 
-def _columns(names: tuple, array: np.ndarray, path, topic: str) -> np.ndarray:
+def _columns(names: tuple[str, ...], array: np.ndarray, path: object, topic: str) -> np.ndarray:
     """``array`` (N, len(names)) with its columns in JOINT_NAMES order."""
     missing = [n for n in JOINT_NAMES if n not in names]
     if missing:
@@ -420,7 +421,7 @@ def _columns(names: tuple, array: np.ndarray, path, topic: str) -> np.ndarray:
     return array[:, [names.index(n) for n in JOINT_NAMES]]
 
 
-def run_from_bag(path) -> RunData:
+def run_from_bag(path: str | os.PathLike[str]) -> RunData:
     """A RunData from a bag: the applied torque = effort of /pa10/joint_states; the commanded
     velocity from the velocity field of /pa10/command (the command in force at each state), or
     from the configuration (``joint``, ``velocity_rad_s``). IdentifyError / BagError naming the
@@ -445,10 +446,10 @@ def run_from_bag(path) -> RunData:
     if bag.has_topic(COMMAND_TOPIC):
         series = bag.joint_states(COMMAND_TOPIC)
         if series.velocity.shape[1]:
-            commanded = _columns(series.names, series.velocity, path, COMMAND_TOPIC)
+            series_velocity = _columns(series.names, series.velocity, path, COMMAND_TOPIC)
             # the command in force at each state: the latest one stamped at or before it
             index = np.searchsorted(series.stamp_ns, state.stamp_ns, side="right") - 1
-            command = np.where(index[:, None] >= 0, commanded[np.clip(index, 0, None)], 0.0)
+            command = np.where(index[:, None] >= 0, series_velocity[np.clip(index, 0, None)], 0.0)
     joint = config.get("joint")
     if joint is None and command is not None:
         moving = [JOINT_NAMES[i] for i in range(6) if np.any(command[:, i] != 0.0)]

@@ -19,6 +19,7 @@ Units: kg m^2 joint side, N m, rad, rad/s, s.
 """
 from __future__ import annotations
 
+import os
 from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -49,7 +50,7 @@ class ClassFit:
     angle and velocity MSEs, each over the run's mean square, summed over the runs), also at
     k^2 I_m = 0 (the thesis' "simulation 1")."""
 
-    joints: tuple
+    joints: tuple[str, ...]
     motor_inertia_kg_m2: float
     cost: float
     cost_without_motor: float
@@ -59,7 +60,8 @@ class ClassFit:
 def step_torques(model: PA10Model) -> np.ndarray:
     """(6,) tau_1 of Table 4.8 at the joint [N m]: rated motor torque / denominator x k."""
     denominators = np.asarray(settings()["motor_inertia"]["step_denominators"], dtype=float)
-    return model.params.rated_torque_motor / denominators * model.params.gear_ratio
+    torques: np.ndarray = model.params.rated_torque_motor / denominators * model.params.gear_ratio
+    return torques
 
 
 def run_steps(plant: ArmPlant, model: PA10Model, joints: Sequence[str],
@@ -113,7 +115,7 @@ class _JointFriction:
         if not self.on:
             return 0.0
         k = min(max(bisect_right(self.v, x) - 1, 0), len(self.slope) - 1)
-        return self.f[k] + self.slope[k] * (x - self.v[k])
+        return float(self.f[k] + self.slope[k] * (x - self.v[k]))
 
 
 def simulate_eq_4_5(run: RunData, model: PA10Model, motor_inertia_kg_m2: float) -> tuple[np.ndarray, np.ndarray]:
@@ -202,7 +204,7 @@ def motor_inertias(fits: Sequence[ClassFit], prior: np.ndarray) -> np.ndarray:
     return values
 
 
-def save_motor_inertias(path, values: np.ndarray, fits: Sequence[ClassFit]) -> None:
+def save_motor_inertias(path: str | os.PathLike[str], values: np.ndarray, fits: Sequence[ClassFit]) -> None:
     """YAML ``S1: 2.5`` ... (k^2 I_m, kg m^2, joint side) with a header naming what was fitted."""
     fitted = ", ".join("(" + ", ".join(f.joints) + f") {f.motor_inertia_kg_m2:.4g}" for f in fits) or "none"
     header = ("# Reflected motor inertias k^2 I_m [kg m^2], joint side (thesis 4.3.3.4, eq. 4.5, Table 4.9),\n"

@@ -9,8 +9,10 @@
 """
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -18,7 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from pa10_dynamics import JOINT_NAMES, FrictionTable
+from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 from pa10_metrics.run import RunData
 
 from .check import CheckResult
@@ -27,7 +29,7 @@ from .friction import FrictionPoint
 from .motor_inertia import simulate_eq_4_5, step_torque
 
 
-def _save(figure, path: Path) -> Path:
+def _save(figure: Any, path: str | os.PathLike[str]) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.tight_layout()
@@ -36,7 +38,7 @@ def _save(figure, path: Path) -> Path:
     return path
 
 
-def plot_friction(path, table: FrictionTable, joints: Sequence[str], points: Sequence[FrictionPoint] = (),
+def plot_friction(path: str | os.PathLike[str], table: FrictionTable, joints: Sequence[str], points: Sequence[FrictionPoint] = (),
                   reference: FrictionTable | None = None) -> Path:
     """Fig. 4.4 layout: per joint, |F| [N m] over |v| [rad/s], positive and negative velocities;
     flagged runs as crosses at their reached velocity; ``reference`` (e.g. the simulated arm's
@@ -72,7 +74,7 @@ def plot_friction(path, table: FrictionTable, joints: Sequence[str], points: Seq
     return _save(figure, path)
 
 
-def plot_steps(path, runs: Sequence[RunData], model, motor_inertia: np.ndarray, sign: float) -> Path:
+def plot_steps(path: str | os.PathLike[str], runs: Sequence[RunData], model: PA10Model, motor_inertia: np.ndarray, sign: float) -> Path:
     """Figs. 4.12-4.15 layout for the runs of one step sign: rows torque (motor scale) / velocity /
     angle (TVA), columns joints; experiment, simulation 1 (I_m = 0), simulation 2 (fitted I_m)."""
     chosen = [r for r in runs if np.sign(step_torque(r)) == np.sign(sign)]
@@ -102,7 +104,7 @@ def plot_steps(path, runs: Sequence[RunData], model, motor_inertia: np.ndarray, 
     return _save(figure, path)
 
 
-def plot_check(path, result: CheckResult) -> Path:
+def plot_check(path: str | os.PathLike[str], result: CheckResult) -> Path:
     """Fig. 4.16 layout: angle, velocity, torque of each driven joint, run against the model."""
     driven = [joint_index(name) for name in result.driven]
     figure, axes = plt.subplots(3, len(driven), figsize=(3.5 * len(driven), 7.5), squeeze=False, sharex=True)
