@@ -19,7 +19,7 @@ from pathlib import Path
 
 from common import write_table
 
-from pa10_bags.synthetic import synthetic_signals, write_synthetic_bag
+from pa10_metrics.synthetic import synthetic_run, write_synthetic_bag
 
 DURATION_S = 60.0
 REPEAT = 5
@@ -40,7 +40,7 @@ def main() -> None:
     root = Path(tempfile.mkdtemp(prefix="bench_cli_"))
     try:
         bag = root / "bag60"
-        write_synthetic_bag(bag, synthetic_signals(DURATION_S, seed=1),
+        write_synthetic_bag(bag, synthetic_run(DURATION_S, seed=1),
                             {"controller": "PD", "platform": "sin_r2p0", "arm": "sine", "seed": 1,
                              "duration": DURATION_S})
         floor = wall_s([sys.executable, "-c", "pass"])

@@ -2,7 +2,7 @@
 the same bag, and bag writing throughput (per-message BagWriter vs the batched run writer).
 
 The bag: 60 s at 500 Hz of /clock, /base/imu, /pa10/joint_states, /pa10/reference, /pa10/command,
-/pa10/gravity_estimate (180 001 messages), synthetic but shaped like a run (bags/synthetic.py).
+/pa10/gravity_estimate (180 001 messages), synthetic but shaped like a run (pa10_metrics/synthetic.py).
 """
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from pathlib import Path
 from common import write_table
 from rosbags.highlevel import AnyReader
 
-from pa10_bags.synthetic import synthetic_signals, write_synthetic_bag
-from pa10_metrics.run import RunData, analyze_run, run_data_from_bag, write_run_bag
+from pa10_metrics.run import analyze_run, run_data_from_bag, write_run_bag
+from pa10_metrics.synthetic import synthetic_run, write_synthetic_bag
 
 DURATION_S = 60.0
 REPEAT = 3
@@ -53,21 +53,16 @@ def bare_rosbags_iterate(path: Path) -> int:
 def main() -> None:
     root = Path(tempfile.mkdtemp(prefix="bench_bags_"))
     try:
-        signals = synthetic_signals(DURATION_S, seed=1)
         config = {"controller": "PD", "platform": "sin_r2p0", "arm": "sine", "seed": 1,
                   "duration": DURATION_S}
+        run = synthetic_run(DURATION_S, seed=1, name="bench", config=config)
         bag = root / "bag60"
         start = time.perf_counter()
-        write_synthetic_bag(bag, signals, config)
+        write_synthetic_bag(bag, run, config)
         per_message_write_s = time.perf_counter() - start
-        messages = 6 * signals.stamp_ns.size + 1
+        messages = 6 * run.state_stamp_s.size + 1
         size_mb = sum(p.stat().st_size for p in bag.iterdir()) / 1e6
 
-        t = signals.stamp_ns * 1e-9
-        run = RunData("bench", config, signals.joint_names, t, signals.position, signals.velocity,
-                      signals.command_torque, t, signals.reference_position,
-                      signals.reference_velocity, t, signals.command_torque, t,
-                      signals.gravity_estimate, t, signals.imu_acceleration)
         batched_write_s, _, _ = timed(lambda: write_run_bag(root / "batched", run, overwrite=True), 1)
 
         iterate_min, iterate_med, n_iter = timed(lambda: bare_rosbags_iterate(bag))
@@ -75,7 +70,7 @@ def main() -> None:
         analyse_min, analyse_med, rows = timed(
             lambda: analyze_run(run_data_from_bag(str(bag), sensors=False)))
         sensors_min, sensors_med, _ = timed(lambda: analyze_run(run_data_from_bag(str(bag))))
-        assert n_iter == n_read == 4 * signals.stamp_ns.size and len(rows) == 6
+        assert n_iter == n_read == 4 * run.state_stamp_s.size and len(rows) == 6
         metrics_min, metrics_med, _ = timed(lambda: analyze_run(run))
 
         table = [

@@ -1,5 +1,6 @@
 """analyze_run on arrays and on bags, the tables, and `pa10 analyze` on good and bad bags."""
 import csv
+import dataclasses
 import io
 import json
 
@@ -9,30 +10,30 @@ import pytest
 from pa10_analysis.plots import bar_order
 from pa10_analysis.tables import rows_to_csv, rows_to_json, rows_to_markdown
 from pa10_bags import BagWriter, schema
-from pa10_bags.synthetic import synthetic_signals, write_synthetic_bag
 from pa10_bringup.cli import main
 from pa10_metrics import metrics
 from pa10_metrics.errors import AnalysisError
-from pa10_metrics.run import RunData, analyze_run, run_data_from_bag, write_run_bag
+from pa10_metrics.run import analyze_run, run_data_from_bag, write_run_bag
+from pa10_metrics.synthetic import synthetic_run, write_synthetic_bag
 
 CONFIG = {"controller": "grv_frc_PD", "platform": "sin_r2p0", "arm": "sine", "seed": 4}
 
 
 @pytest.fixture(scope="module")
 def signals():
-    return synthetic_signals(3.0, seed=4)
+    return synthetic_run(3.0, seed=4)
+
+
+def stamps_ns(run):
+    return np.round(run.state_stamp_s * 1e9).astype(np.int64)
 
 
 def run_from(signals, config=CONFIG, **changes):
-    t = signals.stamp_ns * 1e-9
-    fields = dict(name="memory", config=config, joint_names=signals.joint_names,
-                  state_stamp_s=t, position=signals.position, velocity=signals.velocity,
-                  applied_torque=signals.command_torque, reference_stamp_s=t,
-                  reference_position=signals.reference_position,
-                  reference_velocity=signals.reference_velocity, command_stamp_s=t,
-                  command_torque=signals.command_torque)
+    """The synthetic run without its IMU and gravity estimate, named "memory", with `changes`."""
+    fields = dict(name="memory", config=config, gravity_stamp_s=None, gravity_estimate=None, imu_stamp_s=None,
+                  imu_acceleration=None)
     fields.update(changes)
-    return RunData(**fields)
+    return dataclasses.replace(signals, **fields)
 
 
 @pytest.fixture(scope="module")
@@ -42,16 +43,16 @@ def bags(tmp_path_factory, signals):
     write_synthetic_bag(root / "noconfig", signals, None)
     with BagWriter(root / "nocommand") as bag:  # /pa10/command missing
         bag.write_config(CONFIG, 0)
-        for k, ns in enumerate(signals.stamp_ns[:100].tolist()):
+        for k, ns in enumerate(stamps_ns(signals)[:100].tolist()):
             bag.write_message("/pa10/joint_states", schema.joint_state(
                 ns, signals.joint_names, signals.position[k]), ns)
             bag.write_message("/pa10/reference", schema.joint_state(
                 ns, signals.joint_names, signals.reference_position[k]), ns)
-    stamps = signals.stamp_ns.copy()
+    stamps = stamps_ns(signals).copy()
     stamps[[50, 51]] = stamps[[51, 50]]  # two reference messages out of order
     with BagWriter(root / "backwards") as bag:
         bag.write_config(CONFIG, 0)
-        for k, ns in enumerate(signals.stamp_ns.tolist()):
+        for k, ns in enumerate(stamps_ns(signals).tolist()):
             bag.write_message("/pa10/joint_states", schema.joint_state(
                 ns, signals.joint_names, signals.position[k], (), signals.command_torque[k]), ns)
             bag.write_message("/pa10/reference", schema.joint_state(
@@ -68,7 +69,7 @@ def bags(tmp_path_factory, signals):
 
 def test_analyze_run_equals_the_metrics_on_the_arrays(signals):
     rows = analyze_run(run_from(signals))
-    t = signals.stamp_ns * 1e-9
+    t = signals.state_stamp_s
     expected_wmise = metrics.wmise(signals.reference_position, signals.position, t)
     expected_wmcnr = metrics.wmcnr(signals.command_torque, t)
     assert [r.joint for r in rows] == list(signals.joint_names)
@@ -79,7 +80,7 @@ def test_analyze_run_equals_the_metrics_on_the_arrays(signals):
 
 
 def test_stamp_matching_with_dropped_and_duplicated_messages(signals):
-    t = signals.stamp_ns * 1e-9
+    t = signals.state_stamp_s
     keep_states = np.setdiff1d(np.arange(t.size), [10, 11, 700])          # states dropped
     reference_index = np.sort(np.concatenate([np.arange(t.size), [5, 300]]))  # duplicated
     reference_index = reference_index[reference_index != 1200]            # a reference dropped
@@ -99,7 +100,7 @@ def test_stamp_matching_with_dropped_and_duplicated_messages(signals):
 
 
 def test_command_gap_is_filled_on_the_grid(signals):
-    t = signals.stamp_ns * 1e-9
+    t = signals.state_stamp_s
     keep = np.setdiff1d(np.arange(t.size), [400])
     rows = analyze_run(run_from(signals, command_stamp_s=t[keep],
                                 command_torque=signals.command_torque[keep]))
@@ -109,7 +110,7 @@ def test_command_gap_is_filled_on_the_grid(signals):
 
 
 def test_velocity_command_uses_the_applied_torque(signals):
-    t = signals.stamp_ns * 1e-9
+    t = signals.state_stamp_s
     rows = analyze_run(run_from(signals, command_torque=np.empty((t.size, 0))))
     assert rows[0].torque_source == "applied"
     np.testing.assert_allclose([r.wmcnr for r in rows], metrics.wmcnr(signals.command_torque, t))
@@ -121,15 +122,15 @@ def test_velocity_command_uses_the_applied_torque(signals):
 def test_bad_run_shapes_are_refused(signals):
     with pytest.raises(AnalysisError, match=r"run memory: position has shape \(10, 6\)"):
         analyze_run(run_from(signals, position=signals.position[:10]))
-    t = signals.stamp_ns * 1e-9
+    t = signals.state_stamp_s
     with pytest.raises(AnalysisError, match="fewer than 2 reference stamps match"):
         analyze_run(run_from(signals, reference_stamp_s=t + 1e-3))  # half a cycle off: no pair
 
 
 def test_bag_and_arrays_give_the_same_numbers(tmp_path, signals):
-    run = run_from(signals, gravity_stamp_s=signals.stamp_ns * 1e-9,
+    run = run_from(signals, gravity_stamp_s=signals.state_stamp_s,
                    gravity_estimate=signals.gravity_estimate,
-                   imu_stamp_s=signals.stamp_ns * 1e-9, imu_acceleration=signals.imu_acceleration)
+                   imu_stamp_s=signals.state_stamp_s, imu_acceleration=signals.imu_acceleration)
     write_run_bag(tmp_path / "run", run)
     from_bag = run_data_from_bag(str(tmp_path / "run"))
     assert from_bag.config == CONFIG

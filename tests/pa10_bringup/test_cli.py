@@ -25,10 +25,10 @@ def test_help_imports_nothing_heavy():
 
 
 def test_analyze_imports_neither_pinocchio_nor_rclpy_nor_matplotlib_nor_scipy_signal(tmp_path):
-    from pa10_bags.synthetic import synthetic_signals, write_synthetic_bag
+    from pa10_metrics.synthetic import synthetic_run, write_synthetic_bag
 
     bag = tmp_path / "bag"
-    write_synthetic_bag(bag, synthetic_signals(1.0, seed=0), {"controller": "PD", "platform": "zero", "arm": "sine"})
+    write_synthetic_bag(bag, synthetic_run(1.0, seed=0), {"controller": "PD", "platform": "zero", "arm": "sine"})
     code = ("import sys\nfrom pa10_bringup.cli import main\n"
             f"status = main(['analyze', {str(bag)!r}])\n"
             "print(status, *(m for m in ('pinocchio', 'rclpy', 'matplotlib', 'scipy.signal', 'dask') "
