@@ -73,6 +73,12 @@ LOOP_FIFO_PRIORITY = 10
 EMULATOR_LEAD_PERIODS = 10
 
 
+@functools.lru_cache(maxsize=1)
+def _default_plant() -> PlantConfig:
+    """pa10_sim's documented default plant (data/plant.yaml), read once per process (frozen)."""
+    return PlantConfig.default()
+
+
 def _choose(kind: str, name: str, valid: Iterable[str]) -> str:
     valid = list(valid)
     if name not in valid:
@@ -142,8 +148,8 @@ class ExperimentConfig:
 
     def plant_config(self) -> PlantConfig:
         if self.plant_effects is None:
-            return PlantConfig.default()
-        return PlantConfig.default().without(*[e for e in EFFECTS if e not in self.plant_effects])
+            return _default_plant()
+        return _default_plant().without(*[e for e in EFFECTS if e not in self.plant_effects])
 
     def to_dict(self) -> dict[str, Any]:
         """The configuration a bag stores (`/experiment/config`), JSON-friendly."""
