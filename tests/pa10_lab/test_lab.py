@@ -1,8 +1,17 @@
 """ExperimentConfig: one description for the in-process lab and the graph."""
+import numpy as np
 import pytest
 
 from pa10_bringup.orchestrator import graph_nodes
-from pa10_lab.lab import ExperimentConfig, ExperimentError, controller_parameters, sim_loop_config, sim_parameters
+from pa10_lab.lab import (
+    ExperimentConfig,
+    ExperimentError,
+    controller_parameters,
+    run_in_process,
+    sim_loop_config,
+    sim_parameters,
+)
+from pa10_metrics.run import analyze_run, run_data_from_bag, write_run_bag
 
 WRONG_START = (5.66, -5.66, -5.66)
 
@@ -40,3 +49,14 @@ def test_the_lab_builds_its_loops_from_the_parameters_the_graph_gives_the_nodes(
     assert sim == {**sim, **sim_parameters(config)}
     loop = sim_loop_config(config)
     assert (loop.mode, loop.duration_s, loop.clock_every, loop.platform) == ("lockstep", 20.0, sim["clock_every"], True)
+
+
+def test_a_velocity_mode_run_keeps_its_velocity_commands_through_a_bag(tmp_path):
+    config = ExperimentConfig(controller="PA10_vel", platform="sin_r2p0", duration_s=0.2, seed=1)
+    run = run_in_process(config)
+    assert run.command_torque.shape == (config.steps + 1, 0)
+    assert run.command_velocity is not None and np.isfinite(run.command_velocity).all()
+    write_run_bag(tmp_path / "vel", run)
+    back = run_data_from_bag(str(tmp_path / "vel"))
+    assert np.array_equal(back.command_velocity, run.command_velocity)
+    assert [r.wmise for r in analyze_run(back)] == pytest.approx([r.wmise for r in analyze_run(run)], rel=1e-12)

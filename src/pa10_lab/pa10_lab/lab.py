@@ -338,6 +338,8 @@ class ArmSide:
         self.position, self.velocity, self.effort = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
         self.q_ref, self.qd_ref, self.torque = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
         self.gravity = np.empty((n, 3))
+        # PA10_vel: the velocity commands (NaN at a safe command, which is a torque)
+        self.velocity_command = np.full((n, 6), np.nan) if self.velocity_mode else None
         self.answered = np.ones(n, dtype=bool)   # False: a safe command (no reference published)
         self.safe_reasons: dict[int, str] = {}   # cycle -> why the controller gave the safe command
         self._state: ArmMeasurement | None = None
@@ -386,6 +388,8 @@ class ArmSide:
             self.gravity[k] = result.gravity_base_mps2
         if command.torque_nm is not None:
             self.torque[k] = command.torque_nm
+        if command.velocity_radps is not None and self.velocity_command is not None:
+            self.velocity_command[k] = command.velocity_radps
 
     def advance(self, k: int, base: BaseMotion, command: Command) -> None:
         """Steps 6 and 4 of the next cycle: the sim gets the motion and the command of t_k (as
@@ -414,7 +418,8 @@ class ArmSide:
             reference_velocity=self.qd_ref if full else self.qd_ref[answered],
             command_stamp_s=t_s, command_torque=np.empty((n, 0)) if self.velocity_mode else self.torque,
             gravity_stamp_s=ref_t, gravity_estimate=self.gravity if full else self.gravity[answered],
-            imu_stamp_s=t_s, imu_acceleration=np.array(imu_acceleration, dtype=float))
+            imu_stamp_s=t_s, imu_acceleration=np.array(imu_acceleration, dtype=float),
+            command_velocity=self.velocity_command)
 
 
 def run_in_process(config: ExperimentConfig, model: PA10Model | None = None,

@@ -176,6 +176,7 @@ def run_data_from_bag(bag: Bag | str | os.PathLike[str], *, sensors: bool = True
         applied_torque=state.effort, reference_stamp_s=reference.stamp_s,
         reference_position=reference.position, reference_velocity=reference.velocity,
         command_stamp_s=command.stamp_s, command_torque=command.effort,
+        command_velocity=command.velocity if command.velocity.shape[1] else None,
         gravity_stamp_s=None if gravity is None else gravity.stamp_s,
         gravity_estimate=None if gravity is None else gravity.vector,
         imu_stamp_s=None if imu is None else imu.stamp_s,
@@ -203,7 +204,7 @@ def write_run_bag(path: str | os.PathLike[str], run: RunData, *, overwrite: bool
         reference_ns, names, run.reference_position, run.reference_velocity)))
     command_ns = _ns(run.command_stamp_s)
     streams.append((command_ns, 4, COMMAND_TOPIC, schema.joint_state_batch(
-        command_ns, names, effort=run.command_torque)))
+        command_ns, names, velocity=run.command_velocity, effort=run.command_torque)))
     if run.gravity_estimate is not None and run.gravity_stamp_s is not None:
         gravity_ns = _ns(run.gravity_stamp_s)
         streams.append((gravity_ns, 5, GRAVITY_TOPIC, [
