@@ -17,6 +17,7 @@ readers acknowledged the last messages) and ``stop_summary() -> str`` (appended 
 """
 from __future__ import annotations
 
+import itertools
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -60,7 +61,7 @@ def _params_file_problem(args: Sequence[str]) -> str | None:
     """Why a ``--params-file`` among the ROS arguments cannot be used (missing, unreadable, not a
     YAML mapping), checked before rcl parses it (rcl logs its own multi-line error); None if fine."""
     tokens = list(args)
-    for flag, path in zip(tokens, tokens[1:]):
+    for flag, path in itertools.pairwise(tokens):
         if flag != "--params-file":
             continue
         try:
