@@ -22,9 +22,11 @@ Units: SI; accelerometer channels carry the specific force f = R^T (a - g) in th
 from __future__ import annotations
 
 import abc
+import dataclasses
 import math
 from dataclasses import dataclass
 from importlib import resources
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import yaml
@@ -91,9 +93,13 @@ class SensorConfig:
     moving_average_samples: int
     zero_reference_duration_s: float
     clinometer_time_constant_s: float
-    channels: tuple
+    channels: tuple[AdcChannel, ...]
+    if TYPE_CHECKING:  # per-channel arrays set in __post_init__ (not fields)
+        _minimum: np.ndarray = dataclasses.field(init=False)
+        _step: np.ndarray = dataclasses.field(init=False)
+        _noise_std: np.ndarray = dataclasses.field(init=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.adc_bits < 1 or self.adc_bits > 31:
             raise SensorError(f"adc_bits must be in 1..31, got {self.adc_bits}")
         if not self.sample_rate_hz > 0.0:
@@ -123,7 +129,7 @@ class SensorConfig:
             with open(path, encoding="utf-8") as stream:
                 text = stream.read()
         data = yaml.safe_load(text)
-        fields = dict(
+        fields: dict[str, Any] = dict(
             gravity_m_s2=float(data["gravity_m_s2"]),
             adc_bits=int(data["adc"]["bits"]),
             sample_rate_hz=float(data["adc"]["sample_rate_hz"]),
@@ -131,8 +137,8 @@ class SensorConfig:
             zero_reference_duration_s=float(data["zero_reference_duration_s"]),
             clinometer_time_constant_s=float(data["clinometer_time_constant_s"]),
             channels=tuple(
-                AdcChannel(**{key: (value if key in ("name", "unit") else float(value))
-                              for key, value in channel.items()})
+                AdcChannel(**cast("dict[str, Any]", {key: (value if key in ("name", "unit") else float(value))
+                                                     for key, value in channel.items()}))
                 for channel in data["channels"]),
         )
         unknown = set(overrides) - set(fields)
@@ -281,8 +287,8 @@ class SimulatedAdcSource(AdcSource):
         self._gravity_in_world = np.array([0.0, 0.0, -g])
         self._gravity_list = self._gravity_in_world.tolist()
         # Truth samples (t, values): the last two observations bracket the sampling instants.
-        self._previous = (-math.inf, self._level_truth)
-        self._latest = None
+        self._previous: tuple[float, list[float]] = (-math.inf, self._level_truth)
+        self._latest: tuple[float, list[float]] | None = None
         self._lag_state = [0.0, 0.0]  # clinometer output (roll, pitch), starts level
         tau = self.config.clinometer_time_constant_s
         self._lag_gain = 1.0 if tau == 0.0 else 1.0 - math.exp(-self._period / tau)
@@ -454,16 +460,16 @@ class BaseSensorFilter:
         # Running sums in slot order, _sums[i] = rows[0] + ... + rows[i] summed left to right (the
         # order np.add.reduce sums a buffer array along axis 0): a new sample in slot j only
         # changes the sums from j on (_stale: the first slot whose sum is out of date).
-        self._sums = [row[:] for row in self._rows]
+        self._sums: list[Any] = [row[:] for row in self._rows]
         self._stale = 0
         self._filled = 0
         self._next_row = 0
-        self._last_index = None
-        self.offset = None  # (5,) added to decoded samples; set by calibrate()
+        self._last_index: Any = None   # int once calibrated
+        self.offset: np.ndarray | None = None  # (5,) added to decoded samples; set by calibrate()
         # decode + zero reference per channel, Python floats: minimum + (code + 0.5) step + offset
         self._minimum_list = self.config._minimum.tolist()
         self._step_list = self.config._step.tolist()
-        self._offset_list = None
+        self._offset_list: list[float] | None = None
         self._period = self.config.sample_period_s
 
     @property

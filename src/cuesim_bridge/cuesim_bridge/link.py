@@ -89,7 +89,7 @@ class UdpLink:
 
     def receive(self) -> list[Packet]:
         """Every valid packet waiting in the socket, in arrival order (never blocks)."""
-        packets = []
+        packets: list[Packet] = []
         while True:
             try:
                 data, address = self._socket.recvfrom(_MAX_DATAGRAM)

@@ -141,7 +141,8 @@ class PlatformEmulator:
                             [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
         self._phi_cache: dict[int, np.ndarray] = {}
         self._zero6 = np.zeros(6)
-        self._slope_key, self._slope = None, None  # (start, end) ns of the segment whose slope is cached
+        self._slope_key: tuple[int, int] | None = None  # (start, end) ns of the segment whose slope is cached
+        self._slope: np.ndarray = self._zero6
 
     @property
     def limits(self):

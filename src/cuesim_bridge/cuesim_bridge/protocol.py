@@ -70,7 +70,7 @@ def decode_packet(data: bytes, expected_type: int | None = None) -> Packet:
     """Decode one datagram; ProtocolError names the first malformed field."""
     if len(data) != PACKET_SIZE:
         raise ProtocolError(f"packet size must be {PACKET_SIZE} bytes, got {len(data)}")
-    magic, version, packet_type, reserved, sequence, stamp_ns, *pose = _FORMAT.unpack(data)
+    magic, version, packet_type, reserved, sequence, stamp_ns, *values = _FORMAT.unpack(data)
     if magic != MAGIC:
         raise ProtocolError(f"bad magic {magic!r}, expected {MAGIC!r}")
     if version != VERSION:
@@ -83,7 +83,7 @@ def decode_packet(data: bytes, expected_type: int | None = None) -> Packet:
         raise ProtocolError(f"reserved field must be 0, got {reserved}")
     if stamp_ns < 0:
         raise ProtocolError(f"stamp_ns must be >= 0, got {stamp_ns}")
-    pose = np.array(pose)
+    pose = np.array(values)
     if not np.all(np.isfinite(pose)):
         raise ProtocolError(f"pose must be finite, got {pose.tolist()}")
     return Packet(packet_type, sequence, stamp_ns, pose)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -98,7 +99,7 @@ def load_bag_trajectory(path, topic: str | None = None) -> RecordedTrajectory:
                 raise CueSimError(f"bag {str(path)!r} has no {chosen} (topics: {sorted(available)})")
             stamps, poses = [], []
             for connection, _, raw in reader.messages(connections=connections):
-                message = reader.deserialize(raw, connection.msgtype)
+                message: Any = reader.deserialize(raw, connection.msgtype)
                 stamps.append(message.header.stamp.sec * NS_PER_S + message.header.stamp.nanosec)
                 poses.append(_pose_of(chosen, message))
     except CueSimError:

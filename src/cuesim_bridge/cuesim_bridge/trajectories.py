@@ -75,7 +75,8 @@ class PlatformTrajectory:
     @amplitude.setter
     def amplitude(self, value) -> None:
         self._amplitude = np.asarray(value, dtype=float)
-        self._derived = None        # scalar-path coefficients, rebuilt on the next sample()
+        # scalar-path coefficients, rebuilt on the next sample()
+        self._derived: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def __repr__(self) -> str:
         return f"PlatformTrajectory({self.name!r}, duration_s={self.duration_s}, components={self.axis.size})"

@@ -73,7 +73,7 @@ class LeanExecutor(SingleThreadedExecutor):
         self.housekeeping_period_s = float(housekeeping_period_s)
         self._next_housekeeping = 0.0
         self.messages_taken = 0  # by the fast path, for tests and diagnostics
-        self._plan = None
+        self._plan: _Entities | None = None
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         """Wait up to ``timeout_sec`` (None: forever) for work, then do all of it that is ready."""

@@ -58,8 +58,9 @@ def base_motion_from_message(msg: Any, offset_x: float) -> BaseMotion:
     field is missing or not finite."""
     try:
         sample = decode_platform_motion(msg)
-        return BaseMotion.from_platform(rotation_from_quaternion(*sample.orientation_xyzw), *sample.vectors(),
-                                        offset_x=offset_x)
+        position, velocity, angular_velocity, acceleration, angular_acceleration = sample.vectors()
+        return BaseMotion.from_platform(rotation_from_quaternion(*sample.orientation_xyzw), position, velocity,
+                                        angular_velocity, acceleration, angular_acceleration, offset_x=offset_x)
     except GraphError as error:
         raise PlantError(str(error)) from error
     except ValueError as error:  # DynamicsError

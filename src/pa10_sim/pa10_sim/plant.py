@@ -32,6 +32,7 @@ import math
 from bisect import bisect_right
 from dataclasses import dataclass, replace
 from importlib import resources
+from typing import Any
 
 import numpy as np
 import yaml
@@ -162,7 +163,7 @@ class PlantConfig:
         unknown = sorted(set(effects) - set(EFFECTS))
         if unknown:
             raise PlantError(f"unknown plant effect(s) {unknown}; valid: {list(EFFECTS)}")
-        changes = {}
+        changes: dict[str, Any] = {}
         if "payload" in effects:
             changes.update(payload_mass=0.0)
         if "parameter_errors" in effects:
@@ -284,9 +285,10 @@ class ArmPlant:
             link = np.diag(self._link_model.mass_matrix(np.zeros(6)))
             reduced = self._motor_inertia * link / (self._motor_inertia + link)
             self._damping = 2.0 * c.damping_ratio * np.sqrt(self._stiffness * reduced)
-            self._compliant_cache = {}  # sub-step length h -> _compliant_constants(h)
+            self._compliant_cache: dict[float, Any] = {}  # sub-step length h -> _compliant_constants(h)
             self._stiffness_list, self._damping_list = self._stiffness.tolist(), self._damping.tolist()
-        self._solve_key, self._solve_inverse = None, None  # _solve's cached inverse
+        self._solve_key: Any = None  # _solve's cached inverse, and the key it belongs to
+        self._solve_inverse: Any = None
         self.stats = PlantStats()
         self.time = 0.0
         self.reset(np.zeros(6))
@@ -294,7 +296,7 @@ class ArmPlant:
     def _build_true_model(self) -> PA10Model:
         c, nominal = self.config, self.model
         params, friction = nominal.params, nominal.friction_table
-        overrides = {}
+        overrides: dict[str, Any] = {}
         if c.payload_mass > 0.0:
             overrides.update(payload_mass=c.payload_mass, payload_com=np.array(c.payload_com),
                              payload_inertia=c.payload_inertia)
