@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Sequence
 
 import yaml
 
@@ -62,7 +63,7 @@ class ParameterClient:
         result = self._wait(self._client.list_parameters(), "list_parameters")
         return sorted(result.result.names)
 
-    def get(self, names: list[str]) -> dict:
+    def get(self, names: Sequence[str]) -> dict:
         """{name: Python value} of the given parameters; ParameterError for an unknown one."""
         from rcl_interfaces.msg import ParameterType
         from rclpy.parameter import parameter_value_to_python
