@@ -7,6 +7,7 @@
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>pa10_dynamics</exec_depend>
+  <exec_depend>pa10_graph</exec_depend>
   <exec_depend>pa10_controllers</exec_depend>
   <exec_depend>pa10_sim</exec_depend>
   <exec_depend>cuesim_bridge</exec_depend>

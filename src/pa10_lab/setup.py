@@ -12,7 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=['setuptools', 'numpy', 'tqdm', 'pa10_dynamics', 'pa10_controllers', 'pa10_sim',
+    install_requires=['setuptools', 'numpy', 'tqdm', 'pa10_dynamics', 'pa10_graph', 'pa10_controllers', 'pa10_sim',
                       'cuesim_bridge', 'base_sensors', 'pa10_bags', 'pa10_metrics'],
     zip_safe=False,
     maintainer="PA10 moving-base project",

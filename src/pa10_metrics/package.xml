@@ -6,6 +6,7 @@
   <description>The thesis' metrics (WMISE eq. 5.22, WMCNR eq. 5.23) and the one run type RunData, pure Python.</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
+  <exec_depend>pa10_dynamics</exec_depend>
   <exec_depend>pa10_bags</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

@@ -12,7 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'pa10_bags'],
+    install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'pa10_dynamics', 'pa10_bags'],
     zip_safe=False,
     maintainer="PA10 moving-base project",
     maintainer_email="pa10@example.org",
