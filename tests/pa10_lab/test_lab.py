@@ -1,8 +1,17 @@
 """ExperimentConfig: one description for the in-process lab and the graph."""
+import numpy as np
 import pytest
 
 from pa10_bringup.orchestrator import graph_nodes
-from pa10_lab.lab import ExperimentConfig, ExperimentError
+from pa10_lab.lab import (
+    ExperimentConfig,
+    ExperimentError,
+    controller_parameters,
+    run_in_process,
+    sim_loop_config,
+    sim_parameters,
+)
+from pa10_metrics.run import analyze_run, run_data_from_bag, write_run_bag
 
 WRONG_START = (5.66, -5.66, -5.66)
 
@@ -24,3 +33,30 @@ def test_aliases_are_stored_canonical_and_unknown_names_list_the_valid_ones():
         ExperimentConfig(platform="sin_r9p9")
     with pytest.raises(ExperimentError, match="unknown controller parameter.*kp_motr"):
         ExperimentConfig(controller="PD", controller_params=(("kp_motr", 1.0),))
+
+
+def test_a_controller_parameter_the_node_refuses_is_refused_by_the_configuration():
+    with pytest.raises(ExperimentError, match="adaptation_gain_motor.*outside"):
+        ExperimentConfig(controller="W-B_FULL_adap", controller_params=(("adaptation_gain_motor", (1e300,) * 3),))
+
+
+def test_the_lab_builds_its_loops_from_the_parameters_the_graph_gives_the_nodes():
+    config = ExperimentConfig(controller="W-B_FULL_adap", platform="sin_r2p0", arm="asinestep", arm_joint="W1",
+                              controller_params=(("adaptation_start_mps2", WRONG_START),), seed=4)
+    nodes = {n.name: n for n in graph_nodes(config)}
+    assert nodes["pa10_controller"].parameters == controller_parameters(config)
+    sim = nodes["pa10_sim"].parameters
+    assert sim == {**sim, **sim_parameters(config)}
+    loop = sim_loop_config(config)
+    assert (loop.mode, loop.duration_s, loop.clock_every, loop.platform) == ("lockstep", 20.0, sim["clock_every"], True)
+
+
+def test_a_velocity_mode_run_keeps_its_velocity_commands_through_a_bag(tmp_path):
+    config = ExperimentConfig(controller="PA10_vel", platform="sin_r2p0", duration_s=0.2, seed=1)
+    run = run_in_process(config)
+    assert run.command_torque.shape == (config.steps + 1, 0)
+    assert run.command_velocity is not None and np.isfinite(run.command_velocity).all()
+    write_run_bag(tmp_path / "vel", run)
+    back = run_data_from_bag(str(tmp_path / "vel"))
+    assert np.array_equal(back.command_velocity, run.command_velocity)
+    assert [r.wmise for r in analyze_run(back)] == pytest.approx([r.wmise for r in analyze_run(run)], rel=1e-12)

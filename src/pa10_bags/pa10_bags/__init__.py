@@ -8,13 +8,13 @@
 """
 from . import schema
 from .errors import BagError
-from .files import bag_problems, logs_dir, removable_files, remove_bag, write_text_atomically
+from .files import METADATA_FILE, bag_problems, logs_dir, removable_files, remove_bag, write_text_atomically
 from .reader import Bag, ImuSeries, JointStateSeries, Vector3Series, load_metadata, read_bag
 from .recover import RecoverReport, default_output, recover_bag
 from .scan import McapScan, scan_mcap
 from .schema import QosProfile
 from .settings import load_settings
-from .writer import METADATA_FILE, BagWriter, TopicRecord
+from .writer import BagWriter, TopicRecord
 
 
 def graph_topics() -> dict[str, str]:

@@ -23,9 +23,9 @@ import yaml
 from rosbags.highlevel import AnyReader
 
 from .errors import BagError
+from .files import METADATA_FILE
 from .schema import deserialize, joint_state_layout, typestore
 from .settings import load_settings
-from .writer import METADATA_FILE
 
 _T = TypeVar("_T")
 

@@ -32,12 +32,11 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
 from .errors import BagError
-from .files import removable_files, remove_bag
+from .files import METADATA_FILE, removable_files, remove_bag
 from .scan import DamagedRange, McapScan, scan_mcap
 from .schema import QosProfile, deserialize, message_definition, qos_yaml
 from .settings import load_settings
 from .writer import (
-    METADATA_FILE,
     TopicRecord,
     _TimeSpan,
     _UnbufferedFile,

@@ -13,9 +13,10 @@ import time
 import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from pa10_bags import BagError, config_topic, load_settings, read_bag
+from pa10_bags import BagError, config_topic, read_bag
 from pa10_bags.schema import clock as clock_msg
 from pa10_bags.schema import has_leading_stamp, leading_stamp_ns, serialize, string
+from pa10_bags.settings import load_settings
 
 from .recorder_node import message_class
 

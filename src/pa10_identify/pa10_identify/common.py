@@ -1,20 +1,25 @@
 """What the identification experiments share: the error, the data file, the simulated arm, the
-joint-holding law and the recorder of one run.
+joint-holding law and the recorder of one run (a ``pa10_metrics.RunData``, the one run type).
 
 Units: joint side, rad, rad/s, N m; time s (sim time, 2 ms control period).
 """
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
+import os
+from collections.abc import Iterable, Mapping
+from dataclasses import replace
 from importlib import resources
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import yaml
 
 from pa10_controllers import load_data as controller_data
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model, PA10Parameters
-from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig
+from pa10_metrics.run import RunData
+from pa10_sim import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig
 
 PERIOD_S = 0.002  # 500 Hz control (thesis section 5.2), the rate every run is recorded at
 
@@ -24,10 +29,11 @@ class IdentifyError(ValueError):
 
 
 @functools.cache
-def settings() -> dict:
+def settings() -> dict[str, Any]:
     """The parsed data/identify.yaml (sections friction, motor_inertia, check)."""
     text = resources.files("pa10_identify").joinpath("data/identify.yaml").read_text()
-    return yaml.safe_load(text)
+    document: dict[str, Any] = yaml.safe_load(text)
+    return document
 
 
 def joint_index(name: str) -> int:
@@ -47,7 +53,7 @@ def parse_joints(text: str) -> tuple[str, ...]:
     return tuple(name for name in JOINT_NAMES if name in names)
 
 
-def load_motor_inertia(path) -> np.ndarray:
+def load_motor_inertia(path: str | os.PathLike[str]) -> np.ndarray:
     """(6,) k^2 I_m [kg m^2, joint side] from a YAML file ``S1: 2.5`` ... (all six joints)."""
     try:
         with open(path, encoding="utf-8") as stream:
@@ -82,7 +88,7 @@ def model_with(friction: FrictionTable | None = None,
 
 
 def simulated_plant(seed: int = 0, friction: FrictionTable | None = None,
-                    motor_inertia: np.ndarray | None = None, without=()) -> ArmPlant:
+                    motor_inertia: np.ndarray | None = None, without: Iterable[str] = ()) -> ArmPlant:
     """The simulated arm of ``--simulate``: the documented default plant (data/plant.yaml of
     pa10_sim, every effect on) whose friction is exactly ``friction`` (default: the shipped
     table) and whose motor inertias are ``motor_inertia`` (default: Table 4.9).
@@ -103,7 +109,7 @@ class JointHold:
     angle error about the posture plus the modelled gravity, Table 5.1 gains (pa10_controllers
     data, motor scale x gear ratio: joint side N m/rad and N m s/rad)."""
 
-    def __init__(self, model: PA10Model, posture_rad):
+    def __init__(self, model: PA10Model, posture_rad: npt.ArrayLike) -> None:
         gains = controller_data()["pid"]
         ratio = model.params.gear_ratio
         self.model = model
@@ -113,38 +119,45 @@ class JointHold:
 
     def torque(self, position_rad: np.ndarray, velocity_rad_s: np.ndarray) -> np.ndarray:
         """(6,) joint torque [N m] that holds every joint at the posture."""
-        return (self.model.gravity(position_rad) + self.kp * (self.posture_rad - position_rad)
-                - self.kd * velocity_rad_s)
+        torque: np.ndarray = (self.model.gravity(position_rad) + self.kp * (self.posture_rad - position_rad)
+                              - self.kd * velocity_rad_s)
+        return torque
 
 
-@dataclass(frozen=True)
-class Record:
-    """One recorded run at the 500 Hz control rate: the state x_k at t_k and the command that
-    answered it (stamped t_k, as on /pa10/command). Arrays (N, 6) in JOINT_NAMES order:
-    command_velocity [rad/s] of a velocity-mode run (else None), command_torque [N m] of a
-    torque-mode run (else None)."""
+def identification_run(name: str, config: Mapping[str, Any], stamp_s: np.ndarray, position: np.ndarray,
+                       velocity: np.ndarray, applied_torque: np.ndarray, *, command_torque: np.ndarray | None = None,
+                       command_velocity: np.ndarray | None = None) -> RunData:
+    """An identification run as the one run type: the state x_k at t_k (arrays (N, 6) in
+    JOINT_NAMES order: rad, rad/s, N m) and the command that answered it (stamped t_k, as on
+    /pa10/command): command_torque (N, 6) N m of a torque-mode run, or command_velocity (N, 6)
+    rad/s of a velocity-mode run (then command_torque is empty (N, 0)). No reference (empty)."""
+    n = len(stamp_s)
+    return RunData(
+        name=name, config=dict(config), joint_names=tuple(JOINT_NAMES), state_stamp_s=stamp_s,
+        position=position, velocity=velocity, applied_torque=applied_torque,
+        reference_stamp_s=np.empty(0), reference_position=np.empty((0, 6)), reference_velocity=np.empty((0, 6)),
+        command_stamp_s=stamp_s, command_torque=np.empty((n, 0)) if command_torque is None else command_torque,
+        command_velocity=command_velocity)
 
-    stamp_s: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    applied_torque: np.ndarray
-    command_velocity: np.ndarray | None
-    command_torque: np.ndarray | None
+
+def run_joint(run: RunData) -> str:
+    """The joint an identification run tests (its configuration's ``joint``)."""
+    return str(run.config["joint"])
 
 
 class Recorder:
     """Steps an ArmPlant one 2 ms cycle at a time and keeps what a bag of the run would hold."""
 
-    def __init__(self, plant: ArmPlant):
+    def __init__(self, plant: ArmPlant) -> None:
         self.plant = plant
-        self._rows: list[tuple] = []
+        self._rows: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, ArmCommand]] = []
         self.recording = False
 
     def start(self) -> None:
         self._rows = []
         self.recording = True
 
-    def step(self, command: ArmCommand):
+    def step(self, command: ArmCommand) -> ArmMeasurement:
         """Answer the current state with ``command`` and integrate one period; returns the new
         measurement."""
         if self.recording:
@@ -152,8 +165,9 @@ class Recorder:
             self._rows.append((self.plant.time, m.position, m.velocity, m.effort, command))
         return self.plant.step(command, None, PERIOD_S)
 
-    def stop(self) -> Record:
-        """End the recording: the last state is stored too (answered by a zero command)."""
+    def stop(self, name: str = "", config: Mapping[str, Any] | None = None) -> RunData:
+        """End the recording: the run (``identification_run``), the last state stored too
+        (answered by a zero command)."""
         m = self.plant.measure()
         mode = self._rows[0][4].mode if self._rows else "velocity"
         last = ArmCommand(mode, np.zeros(6))
@@ -162,11 +176,7 @@ class Recorder:
         self._rows = []
         values = np.array([row[4].value for row in rows])
         velocity_mode = mode == "velocity"
-        return Record(
-            stamp_s=np.array([row[0] for row in rows]),
-            position=np.array([row[1] for row in rows]),
-            velocity=np.array([row[2] for row in rows]),
-            applied_torque=np.array([row[3] for row in rows]),
-            command_velocity=values if velocity_mode else None,
-            command_torque=None if velocity_mode else values,
-        )
+        return identification_run(
+            name, config or {}, np.array([row[0] for row in rows]), np.array([row[1] for row in rows]),
+            np.array([row[2] for row in rows]), np.array([row[3] for row in rows]),
+            command_torque=None if velocity_mode else values, command_velocity=values if velocity_mode else None)

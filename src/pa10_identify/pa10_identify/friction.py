@@ -17,9 +17,11 @@ Units: rad, rad/s, N m joint side, s.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -27,9 +29,10 @@ import yaml
 from pa10_bags import BagError, BagWriter, config_topic, graph_topics, load_metadata, read_bag, schema
 from pa10_dynamics import JOINT_NAMES, FrictionTable, PA10Model
 from pa10_dynamics.friction import JointFriction
+from pa10_metrics.run import RunData
 from pa10_sim import ArmCommand, ArmPlant
 
-from .common import PERIOD_S, IdentifyError, Recorder, joint_index, settings
+from .common import PERIOD_S, IdentifyError, Recorder, identification_run, joint_index, run_joint, settings
 
 STATE_TOPIC = "/pa10/joint_states"
 COMMAND_TOPIC = "/pa10/command"
@@ -41,27 +44,43 @@ def thesis_grid(joint: str) -> np.ndarray:
     increasing; the protocol runs each with both signs."""
     s = settings()["friction"]
     ranges = [*s["grid_common_rad_s"], s["grid_high_rad_s"][JOINT_NAMES[joint_index(joint)]]]
-    values = []
+    values: list[float] = []
     for first, last, step in ranges:
         count = int(round((last - first) / step)) + 1
         values.extend(round(first + k * step, 6) for k in range(count))
     return np.array(sorted(set(values)))
 
 
-@dataclass(frozen=True)
-class FrictionRun:
-    """One constant-velocity run of one joint: stamps (N,) s; position, velocity, applied_torque
-    (N, 6) in JOINT_NAMES order (rad, rad/s, N m); command_velocity (N,) rad/s, the tested
-    joint's command in force at each sample (None when only the configuration gives it)."""
+def friction_run(name: str, joint: str, commanded_velocity_rad_s: float, stamp_s: np.ndarray, position: np.ndarray,
+                 velocity: np.ndarray, applied_torque: np.ndarray,
+                 command_velocity: np.ndarray | None = None) -> RunData:
+    """One constant-velocity run of one joint as a RunData: stamps (N,) s; position, velocity,
+    applied_torque (N, 6) in JOINT_NAMES order (rad, rad/s, N m); command_velocity (N,) rad/s,
+    the tested joint's command in force at each sample (the other joints' 0; None when only the
+    configuration gives it). The configuration: experiment, name, joint, velocity_rad_s."""
+    j = joint_index(joint)
+    command = None
+    if command_velocity is not None:
+        command = np.zeros((len(stamp_s), 6))
+        command[:, j] = command_velocity
+    return identification_run(name, _run_config(name, joint, commanded_velocity_rad_s), stamp_s, position, velocity,
+                              applied_torque, command_velocity=command)
 
-    name: str
-    joint: str
-    commanded_velocity_rad_s: float
-    stamp_s: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    applied_torque: np.ndarray
-    command_velocity: np.ndarray | None = None
+
+def _run_config(name: str, joint: str, velocity_rad_s: float) -> dict[str, Any]:
+    return {"experiment": EXPERIMENT, "name": name, "joint": joint, "velocity_rad_s": float(velocity_rad_s)}
+
+
+def commanded_velocity(run: RunData) -> float:
+    """The commanded velocity [rad/s] of a friction run (its configuration's ``velocity_rad_s``)."""
+    return float(run.config["velocity_rad_s"])
+
+
+def joint_command_velocity(run: RunData) -> np.ndarray | None:
+    """(N,) rad/s: the tested joint's velocity command in force at each state, or None."""
+    if run.command_velocity is None:
+        return None
+    return run.command_velocity[:, joint_index(run_joint(run))]
 
 
 @dataclass(frozen=True)
@@ -79,7 +98,7 @@ class FrictionPoint:
     accepted: bool
     reason: str = ""
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"run": self.run, "joint": self.joint, "commanded_rad_s": self.commanded_rad_s,
                 "reached_rad_s": round(self.reached_rad_s, 6), "torque_nm": round(self.torque_nm, 6),
                 "samples": self.samples, "accepted": self.accepted, "reason": self.reason}
@@ -93,34 +112,35 @@ def _moving_average(x: np.ndarray, length: int) -> np.ndarray:
     return np.convolve(x, np.full(length, 1.0 / length), mode="same")
 
 
-def _period(run: FrictionRun) -> float:
-    steps = np.diff(run.stamp_s)
+def _period(run: RunData) -> float:
+    steps = np.diff(run.state_stamp_s)
     if steps.size == 0 or not np.all(steps > 0.0):
-        raise IdentifyError(f"run {run.name}: stamps must increase strictly (got {run.stamp_s.size} samples)")
+        raise IdentifyError(f"run {run.name}: stamps must increase strictly (got {run.state_stamp_s.size} samples)")
     return float(np.median(steps))
 
 
-def constant_velocity_part(run: FrictionRun) -> slice:
+def constant_velocity_part(run: RunData) -> slice:
     """Step 3: the samples where the joint moved at a constant velocity (see data/identify.yaml,
     friction.constant_velocity). IdentifyError when it never does in the commanded direction."""
     c = settings()["friction"]["constant_velocity"]
-    j = joint_index(run.joint)
-    command = run.commanded_velocity_rad_s
+    j = joint_index(run_joint(run))
+    command = commanded_velocity(run)
     if not (math.isfinite(command) and command != 0.0):
         raise IdentifyError(f"run {run.name}: the commanded velocity must be finite and nonzero, got {command}")
-    if run.command_velocity is not None:
-        phase = np.flatnonzero(np.isclose(run.command_velocity, command, rtol=0.0, atol=1e-9))
+    joint_command = joint_command_velocity(run)
+    if joint_command is not None:
+        phase = np.flatnonzero(np.isclose(joint_command, command, rtol=0.0, atol=1e-9))
         if phase.size == 0:
-            raise IdentifyError(f"run {run.name}: joint {run.joint} is never commanded "
+            raise IdentifyError(f"run {run.name}: joint {run_joint(run)} is never commanded "
                                 f"{command} rad/s")
         begin, end = int(phase[0]), int(phase[-1]) + 1
     else:
-        begin, end = 0, run.stamp_s.size
+        begin, end = 0, run.state_stamp_s.size
     period = _period(run)
     width = max(1, int(round(c["smoothing_s"] / period)) | 1)
     velocity = run.velocity[begin:end, j]
     if velocity.size < width:
-        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+        raise IdentifyError(f"run {run.name}: joint {run_joint(run)} never reaches a constant velocity: "
                             f"the commanded phase lasts only {velocity.size} samples")
     smooth = np.convolve(velocity, np.full(width, 1.0 / width), mode="valid")
     offset = width // 2  # smooth[i] is centred on velocity[i + offset]
@@ -128,36 +148,36 @@ def constant_velocity_part(run: FrictionRun) -> slice:
     plateau = float(np.median(smooth[smooth.size // 2:]))
     band = max(c["band_abs_rad_s"], c["band_rel"] * abs(plateau))
     if plateau * command <= 0.0 or abs(plateau) < c["band_abs_rad_s"]:
-        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity in "
+        raise IdentifyError(f"run {run.name}: joint {run_joint(run)} never reaches a constant velocity in "
                             f"the commanded direction (median {plateau:.4f} rad/s for a command of "
                             f"{command} rad/s)")
     inside = np.flatnonzero(np.abs(smooth - plateau) <= band)
     first, last = int(inside[0]) + offset, int(inside[-1]) + offset + 1
     minimum = int(math.ceil(c["min_duration_s"] / period))
     if last - first < minimum:
-        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+        raise IdentifyError(f"run {run.name}: joint {run_joint(run)} never reaches a constant velocity: "
                             f"it stays within {band:.4f} rad/s of {plateau:.4f} rad/s for "
                             f"{(last - first) * period:.3f} s, less than {c['min_duration_s']} s")
     segment = velocity[first:last]
     t = np.arange(segment.size) * period
     drift = float(np.polyfit(t, segment, 1)[0] * t[-1])
     if abs(drift) > band:
-        raise IdentifyError(f"run {run.name}: joint {run.joint} never reaches a constant velocity: "
+        raise IdentifyError(f"run {run.name}: joint {run_joint(run)} never reaches a constant velocity: "
                             f"it drifts by {drift:.4f} rad/s over the selected {t[-1]:.2f} s "
                             f"(band {band:.4f} rad/s)")
     return slice(begin + first, begin + last)
 
 
-def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
+def estimate_point(run: RunData, model: PA10Model) -> FrictionPoint:
     """Steps 3-9 of section 4.3.2 on one run; the gravity of step 7 is ``model.gravity`` at the
     measured angles (joint side N m)."""
     s = settings()["friction"]
-    j = joint_index(run.joint)
+    j = joint_index(run_joint(run))
     for name in ("position", "velocity", "applied_torque"):
         array = getattr(run, name)
-        if array.shape != (run.stamp_s.size, 6) or not np.all(np.isfinite(array)):
+        if array.shape != (run.state_stamp_s.size, 6) or not np.all(np.isfinite(array)):
             raise IdentifyError(f"run {run.name}: {name} must be finite with shape "
-                                f"({run.stamp_s.size}, 6), got {array.shape}")
+                                f"({run.state_stamp_s.size}, 6), got {array.shape}")
     part = constant_velocity_part(run)                                   # step 3
     reached = float(np.mean(run.velocity[part, j]))                      # steps 4 and 9
     torque = run.applied_torque[part, j]
@@ -172,7 +192,7 @@ def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
     gravity = np.array([model.gravity(q)[j] for q in positions])        # step 7
     residual = smoothed[kept] - gravity
     estimate = float(np.mean(residual))                                  # steps 8-9
-    command = run.commanded_velocity_rad_s
+    command = commanded_velocity(run)
     tolerance = s["velocity_tolerance_rad_s"]
     accepted, reason = True, ""
     if abs(reached - command) > tolerance:                               # step 4
@@ -182,22 +202,23 @@ def estimate_point(run: FrictionRun, model: PA10Model) -> FrictionPoint:
     elif estimate * reached <= 0.0:
         accepted = False
         reason = f"friction torque {estimate:.4f} N m does not oppose the motion"
-    return FrictionPoint(run.name, run.joint, float(command), reached, estimate, int(residual.size),
+    return FrictionPoint(run.name, run_joint(run), float(command), reached, estimate, int(residual.size),
                          accepted, reason)
 
 
-def estimate_or_flag(run: FrictionRun, model: PA10Model) -> FrictionPoint:
+def estimate_or_flag(run: RunData, model: PA10Model) -> FrictionPoint:
     """``estimate_point``, or for a run without a constant-velocity part a flagged point (reason:
     the refusal; reached = mean velocity of the commanded phase, torque NaN, 0 samples): the
     protocol's runs at velocities the arm cannot hold are reported, not fatal."""
     try:
         return estimate_point(run, model)
     except IdentifyError as error:
-        j = joint_index(run.joint)
-        phase = (np.ones(run.stamp_s.size, dtype=bool) if run.command_velocity is None
-                 else run.command_velocity == run.commanded_velocity_rad_s)
+        j = joint_index(run_joint(run))
+        joint_command = joint_command_velocity(run)
+        phase = (np.ones(run.state_stamp_s.size, dtype=bool) if joint_command is None
+                 else joint_command == commanded_velocity(run))
         reached = float(np.mean(run.velocity[phase, j])) if phase.any() else 0.0
-        return FrictionPoint(run.name, run.joint, float(run.commanded_velocity_rad_s), reached, math.nan, 0,
+        return FrictionPoint(run.name, run_joint(run), float(commanded_velocity(run)), reached, math.nan, 0,
                              False, str(error))
 
 
@@ -239,12 +260,12 @@ def friction_table(points: Iterable[FrictionPoint], prior: FrictionTable) -> Fri
     return FrictionTable(curves, prior.stick_velocity)
 
 
-def identify(runs: Iterable[FrictionRun], model: PA10Model) -> list[FrictionPoint]:
+def identify(runs: Iterable[RunData], model: PA10Model) -> list[FrictionPoint]:
     """``estimate_point`` of every run (IdentifyError of the first unusable run)."""
     return [estimate_point(run, model) for run in runs]
 
 
-def save_table(path, table: FrictionTable, points: Sequence[FrictionPoint]) -> Path:
+def save_table(path: str | os.PathLike[str], table: FrictionTable, points: Sequence[FrictionPoint]) -> Path:
     """Write the table (FrictionTable.save) with a header listing every run's outcome, and the
     per-run report next to it (``<path stem>.report.yaml``); returns the report's path."""
     flagged = [p for p in points if not p.accepted]
@@ -253,9 +274,9 @@ def save_table(path, table: FrictionTable, points: Sequence[FrictionPoint]) -> P
              "the other joints are copied from the prior table.",
              f"{len(points) - len(flagged)} of {len(points)} runs accepted; flagged (not in the table):"]
     lines += [f"  {p.joint} {p.commanded_rad_s:+.3f} rad/s: {p.reason}" for p in flagged] or ["  none"]
-    path = Path(path)
-    table.save(path, header="\n".join(lines))
-    report = path.with_name(path.stem + ".report.yaml")
+    target = Path(path)
+    table.save(target, header="\n".join(lines))
+    report = target.with_name(target.stem + ".report.yaml")
     report.write_text(yaml.safe_dump({"runs": [p.to_dict() for p in points]}, sort_keys=False))
     return report
 
@@ -297,9 +318,9 @@ def _window(joint: str) -> tuple[float, float]:
     return lo, hi
 
 
-def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: dict | None = None,
+def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: Mapping[str, Sequence[float]] | None = None,
                  warmup_s: float | None = None, max_run_s: float | None = None,
-                 on_run: Callable[[FrictionRun], None] | None = None) -> list[FrictionRun]:
+                 on_run: Callable[[RunData], None] | None = None) -> list[RunData]:
     """Steps 1-2 on ``plant`` for each joint: the warm-up (``warmup_s``, default the thesis' 10
     minutes), then per velocity magnitude of ``velocities[joint]`` (default ``thesis_grid``) a run
     at +v and one at -v, centred on the safe window's middle, covering the window (less the
@@ -346,7 +367,7 @@ def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: dict | None
     return runs
 
 
-def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, travel: float) -> FrictionRun:
+def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, travel: float) -> RunData:
     s = settings()["friction"]
     j = joint_index(joint)
     plant = recorder.plant
@@ -362,28 +383,26 @@ def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, trav
             break
         recorder.step(ArmCommand.velocity(command))
     _hold(recorder, s["rest_after_s"])
-    record = recorder.stop()
     name = f"friction_{joint}_{'p' if velocity > 0 else 'n'}{abs(velocity):.3f}"
-    return FrictionRun(name, joint, float(velocity), record.stamp_s, record.position, record.velocity,
-                       record.applied_torque, record.command_velocity[:, j].copy())
+    return recorder.stop(name, _run_config(name, joint, velocity))
 
 
 # --- bags -------------------------------------------------------------------------------------
 
-def write_bag(path, run: FrictionRun, config: dict | None = None, *, overwrite: bool = False) -> None:
+def write_bag(path: str | os.PathLike[str], run: RunData, config: Mapping[str, Any] | None = None, *, overwrite: bool = False) -> None:
     """The run as a bag of the graph: the configuration (experiment, joint, velocity_rad_s, ...),
     /clock, /pa10/joint_states (position, velocity, effort = applied torque) and /pa10/command
     (velocity = the commanded joint velocities, stamped like the state it answers)."""
-    stamps = np.round(run.stamp_s * 1e9).astype(np.int64)
+    stamps = np.round(run.state_stamp_s * 1e9).astype(np.int64)
     command = np.zeros((stamps.size, 6))
-    j = joint_index(run.joint)
-    command[:, j] = (run.command_velocity if run.command_velocity is not None
-                     else run.commanded_velocity_rad_s)
+    j = joint_index(run_joint(run))
+    joint_command = joint_command_velocity(run)
+    command[:, j] = joint_command if joint_command is not None else commanded_velocity(run)
     types = graph_topics()
     states = schema.joint_state_batch(stamps, JOINT_NAMES, run.position, run.velocity, run.applied_torque)
     commands = schema.joint_state_batch(stamps, JOINT_NAMES, velocity=command)
-    document = {"experiment": EXPERIMENT, "name": run.name, "joint": run.joint,
-                "velocity_rad_s": run.commanded_velocity_rad_s, **(config or {})}
+    document = {"experiment": EXPERIMENT, "name": run.name, "joint": run_joint(run),
+                "velocity_rad_s": commanded_velocity(run), **(config or {})}
     with BagWriter(path, overwrite=overwrite) as bag:
         bag.write_config(document, log_time_ns=int(stamps[0]))
         for topic in ("/clock", STATE_TOPIC, COMMAND_TOPIC):
@@ -394,7 +413,7 @@ def write_bag(path, run: FrictionRun, config: dict | None = None, *, overwrite: 
             bag.write(COMMAND_TOPIC, commands[k], t, t)
 
 
-def _columns(names: tuple, array: np.ndarray, path, topic: str) -> np.ndarray:
+def _columns(names: tuple[str, ...], array: np.ndarray, path: object, topic: str) -> np.ndarray:
     """``array`` (N, len(names)) with its columns in JOINT_NAMES order."""
     missing = [n for n in JOINT_NAMES if n not in names]
     if missing:
@@ -402,8 +421,8 @@ def _columns(names: tuple, array: np.ndarray, path, topic: str) -> np.ndarray:
     return array[:, [names.index(n) for n in JOINT_NAMES]]
 
 
-def run_from_bag(path) -> FrictionRun:
-    """A FrictionRun from a bag: the applied torque = effort of /pa10/joint_states; the commanded
+def run_from_bag(path: str | os.PathLike[str]) -> RunData:
+    """A RunData from a bag: the applied torque = effort of /pa10/joint_states; the commanded
     velocity from the velocity field of /pa10/command (the command in force at each state), or
     from the configuration (``joint``, ``velocity_rad_s``). IdentifyError / BagError naming the
     bag and what is missing."""
@@ -427,10 +446,10 @@ def run_from_bag(path) -> FrictionRun:
     if bag.has_topic(COMMAND_TOPIC):
         series = bag.joint_states(COMMAND_TOPIC)
         if series.velocity.shape[1]:
-            commanded = _columns(series.names, series.velocity, path, COMMAND_TOPIC)
+            series_velocity = _columns(series.names, series.velocity, path, COMMAND_TOPIC)
             # the command in force at each state: the latest one stamped at or before it
             index = np.searchsorted(series.stamp_ns, state.stamp_ns, side="right") - 1
-            command = np.where(index[:, None] >= 0, commanded[np.clip(index, 0, None)], 0.0)
+            command = np.where(index[:, None] >= 0, series_velocity[np.clip(index, 0, None)], 0.0)
     joint = config.get("joint")
     if joint is None and command is not None:
         moving = [JOINT_NAMES[i] for i in range(6) if np.any(command[:, i] != 0.0)]
@@ -452,6 +471,6 @@ def run_from_bag(path) -> FrictionRun:
         if values.size == 0:
             raise IdentifyError(f"bag {path}: joint {joint} is never commanded a nonzero velocity")
         commanded = float(values[np.argmax(counts)])
-    return FrictionRun(str(config.get("name", Path(path).name)), str(joint), float(commanded),
+    return friction_run(str(config.get("name", Path(path).name)), str(joint), float(commanded),
                        state.stamp_s, position, velocity, effort,
                        None if command is None else command[:, j].copy())

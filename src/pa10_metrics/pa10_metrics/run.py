@@ -44,7 +44,7 @@ from pa10_bags.settings import load_settings
 from pa10_graph.stamps import NS_PER_S, step_count
 
 from . import metrics
-from .errors import AnalysisError
+from .errors import AnalysisError, MetricsError
 
 STATE_TOPIC = "/pa10/joint_states"
 COMMAND_TOPIC = "/pa10/command"
@@ -65,7 +65,9 @@ class RunData:
     reference_*: /pa10/reference (desired position rad, velocity rad/s);
     command_*: /pa10/command (torque N m; empty (K, 0) for a velocity command such as PA10_vel);
     gravity_* / imu_*: optional (plots): gravity estimate (base frame, m/s^2) and accelerometer
-    specific force (platform frame, m/s^2).
+    specific force (platform frame, m/s^2); command_velocity: optional, the velocity commands
+    (K, joints) rad/s of a velocity-mode run stamped command_stamp_s (identification, PA10_vel).
+    A run without a reference (an identification run) has empty reference arrays (0, joints).
     """
 
     name: str
@@ -87,6 +89,7 @@ class RunData:
     # mixed commands (a switch through PA10_vel): True where the command is a velocity command
     # (its command_torque row is NaN); None when every command has the same mode
     command_velocity_mode: np.ndarray | None = None
+    command_velocity: np.ndarray | None = None
 
     def label(self, key: str) -> str:
         return str(self.config.get(key, "?"))
@@ -273,7 +276,7 @@ def analyze_run(run: RunData) -> list[ResultRow]:
             command_duplicates = int(u_t.size - np.unique(_ns(u_t)).size)
             u_t, u, filled = _uniform_command(run, u_t, u)
             noise = np.asarray(metrics.wmcnr(u, u_t))
-    except metrics.MetricsError as error:
+    except MetricsError as error:
         raise AnalysisError(f"run {run.name}: {error}") from None
     samples = int(match.index_a.size)
     complete = samples == span.expected_samples if span.expected_samples else (
@@ -311,15 +314,17 @@ def flagged(rows: list[ResultRow]) -> bool:
                                                         or rows[0].velocity_commands))
 
 
-def _commands(bag: Bag) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], np.ndarray | None]:
-    """/pa10/command as (stamps s, torque (K, joints) or (K, 0), joint names, velocity-mode mask).
+def _commands(bag: Bag) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], np.ndarray | None, np.ndarray | None]:
+    """/pa10/command as (stamps s, torque (K, joints) or (K, 0), joint names, velocity-mode mask,
+    commanded velocities (K, joints) rad/s or None when no command carries one).
 
     A bag of one mode reads as one series (mask None). A bag of both (a switch through PA10_vel:
     torque commands with effort, velocity commands with effort empty) reads message by message:
     torque rows NaN where the command is a velocity command, and the mask says which."""
     try:
         command = bag.joint_states(COMMAND_TOPIC)
-        return command.stamp_s, command.effort, command.names, None
+        velocity = command.velocity if command.velocity.shape[1] else None
+        return command.stamp_s, command.effort, command.names, None, velocity
     except BagError as error:
         first_error = error
     messages = bag.messages(COMMAND_TOPIC)
@@ -338,13 +343,17 @@ def _commands(bag: Bag) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], np.nda
         raise first_error
     velocity_mode = np.array([len(m.effort) == 0 for m in messages])
     torque = np.full((len(messages), width), np.nan)
+    velocity = np.full((len(messages), width), np.nan)
     for k, m in enumerate(messages):
         if len(m.effort):
             torque[k] = m.effort
-    return stamp_ns * 1e-9, torque, names, velocity_mode
+        if len(m.velocity):
+            velocity[k] = m.velocity
+    has_velocity = bool(np.isfinite(velocity).any())
+    return stamp_ns * 1e-9, torque, names, velocity_mode, velocity if has_velocity else None
 
 
-def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
+def run_data_from_bag(bag: Bag | str | os.PathLike[str], *, sensors: bool = True) -> RunData:
     """RunData of a bag (BagError naming the bag and the problem: missing topic, no config, ...).
 
     sensors=False leaves out the gravity estimate and the IMU (only the plots need them).
@@ -355,7 +364,7 @@ def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
     config = bag.config
     state = bag.joint_states(STATE_TOPIC)
     reference = bag.joint_states(REFERENCE_TOPIC)
-    command_stamp_s, command_torque, command_names, velocity_mode = _commands(bag)
+    command_stamp_s, command_torque, command_names, velocity_mode, command_velocity = _commands(bag)
     for topic, names in ((REFERENCE_TOPIC, reference.names), (COMMAND_TOPIC, command_names)):
         if names != state.names:
             raise BagError(f"bag {bag.path}: {topic} joints {list(names)} differ "
@@ -368,6 +377,7 @@ def run_data_from_bag(bag: Bag | str, *, sensors: bool = True) -> RunData:
         applied_torque=state.effort, reference_stamp_s=reference.stamp_s,
         reference_position=reference.position, reference_velocity=reference.velocity,
         command_stamp_s=command_stamp_s, command_torque=command_torque, command_velocity_mode=velocity_mode,
+        command_velocity=command_velocity,
         gravity_stamp_s=None if gravity is None else gravity.stamp_s,
         gravity_estimate=None if gravity is None else gravity.vector,
         imu_stamp_s=None if imu is None else imu.stamp_s,
@@ -395,7 +405,8 @@ def write_run_bag(path: str | os.PathLike[str], run: RunData, *, overwrite: bool
         reference_ns, names, run.reference_position, run.reference_velocity)))
     command_ns = _ns(run.command_stamp_s)
     if run.command_velocity_mode is None:
-        commands = schema.joint_state_batch(command_ns, names, effort=run.command_torque)
+        commands = schema.joint_state_batch(command_ns, names, velocity=run.command_velocity,
+                                            effort=run.command_torque)
     else:  # a mixed run: a velocity command carries no effort
         commands = [schema.serialize(schema.joint_state(t, names, effort=() if velocity else u))
                     for t, u, velocity in zip(command_ns.tolist(), run.command_torque, run.command_velocity_mode)]
