@@ -3,6 +3,7 @@ experiment summary; here because it uses the top layer) (issue 14 items 5, 6): s
 out and counted, never used to size arrays; samples used and completeness in every format; mixed
 torque/velocity commands analysed per mode."""
 import csv
+import dataclasses
 import io
 import json
 import tracemalloc
@@ -11,29 +12,23 @@ import numpy as np
 import pytest
 
 from pa10_analysis.tables import rows_to_csv, rows_to_json, rows_to_markdown
-from pa10_bags.synthetic import synthetic_signals
 from pa10_bringup.cli import main
 from pa10_metrics.errors import AnalysisError
 from pa10_metrics.run import RunData, analyze_run, completeness, run_data_from_bag, write_run_bag
+from pa10_metrics.synthetic import synthetic_run
 
 CONFIG = {"controller": "grv_frc_PD", "platform": "sin_r2p0", "arm": "sine", "seed": 4, "duration": 1.998}  # synthetic: t_0 .. t_999
 
 
 @pytest.fixture(scope="module")
 def signals():
-    return synthetic_signals(2.0, seed=4)
+    return synthetic_run(2.0, seed=4)
 
 
-def run_from(signals, config=CONFIG, **changes) -> RunData:
-    t = signals.stamp_ns * 1e-9
-    fields = dict(name="memory", config=config, joint_names=signals.joint_names,
-                  state_stamp_s=t, position=signals.position, velocity=signals.velocity,
-                  applied_torque=signals.command_torque, reference_stamp_s=t,
-                  reference_position=signals.reference_position,
-                  reference_velocity=signals.reference_velocity, command_stamp_s=t,
-                  command_torque=signals.command_torque)
-    fields.update(changes)
-    return RunData(**fields)
+def run_from(signals: RunData, config=CONFIG, **changes) -> RunData:
+    """The synthetic run under `config`, without the sensor streams, with `changes` applied."""
+    return dataclasses.replace(signals, name="memory", config=config, gravity_stamp_s=None, gravity_estimate=None,
+                               imu_stamp_s=None, imu_acceleration=None, **changes)
 
 
 def with_extra_command(run: RunData, stamp_s: float) -> RunData:

@@ -13,9 +13,9 @@ import time
 import pytest
 
 from pa10_bags import read_bag
-from pa10_bags.synthetic import synthetic_signals, write_synthetic_bag
 from pa10_bringup.cli import main
 from pa10_bringup.player_node import play
+from pa10_metrics.synthetic import synthetic_run, write_synthetic_bag
 
 CONFIG = {"controller": "PD", "platform": "zero", "arm": "sine", "seed": 3, "duration": 0.6}
 
@@ -60,7 +60,7 @@ def analyze_csv(bag, capsys):
 
 def test_record_play_record_again_keeps_the_configuration_and_the_numbers(tmp_path, capsys):
     first = tmp_path / "first"
-    write_synthetic_bag(first, synthetic_signals(CONFIG["duration"], CONFIG["seed"]), CONFIG)
+    write_synthetic_bag(first, synthetic_run(CONFIG["duration"], CONFIG["seed"]), CONFIG)
     second, third = tmp_path / "second", tmp_path / "third"
     replay(first, second, tmp_path)
     replay(second, third, tmp_path)  # the second bag's configuration came through the topic

@@ -8,6 +8,7 @@ stderr; never a traceback, never a silently wrong number. `pa10 bag info` may de
 bag (exit 0) but never with a traceback."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import random
 import shutil
@@ -17,8 +18,8 @@ import numpy as np
 import pytest
 import yaml
 
-from pa10_bags.synthetic import synthetic_signals
 from pa10_metrics.run import RunData, write_run_bag
+from pa10_metrics.synthetic import synthetic_run
 
 from .harness import judge, run
 
@@ -29,13 +30,10 @@ BIT_FLIPS = 40
 GARBAGE_RANGES = 8
 
 
-def _run(signals) -> RunData:
-    t = signals.stamp_ns * 1e-9
-    return RunData(name="clean", config=CONFIG, joint_names=signals.joint_names, state_stamp_s=t,
-                   position=signals.position, velocity=signals.velocity, applied_torque=signals.command_torque,
-                   reference_stamp_s=t, reference_position=signals.reference_position,
-                   reference_velocity=signals.reference_velocity, command_stamp_s=t,
-                   command_torque=signals.command_torque)
+def _run(run: RunData) -> RunData:
+    """The synthetic run under CONFIG, without the sensor streams (a clean, complete run)."""
+    return dataclasses.replace(run, name="clean", config=CONFIG, gravity_stamp_s=None, gravity_estimate=None,
+                               imu_stamp_s=None, imu_acceleration=None)
 
 
 def _changed(run: RunData, **changes) -> RunData:
@@ -70,7 +68,7 @@ def _semantic_runs(clean: RunData) -> dict[str, RunData]:
 @pytest.fixture(scope="module")
 def bags(tmp_path_factory):
     root = tmp_path_factory.mktemp("corrupt")
-    clean = _run(synthetic_signals(1.0, seed=3))
+    clean = _run(synthetic_run(1.0, seed=3))
     write_run_bag(root / "clean", clean)
     rng = random.Random(SEED)
     mcap = next((root / "clean").glob("*.mcap"))
