@@ -9,13 +9,13 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test", "tests"]),
-    package_data={package_name: ["data/*.yaml"]},
+    package_data={package_name: ["data/*.yaml", "*.params.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "pa10_dynamics", "cuesim_bridge", "pa10_ros"],
+    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "pa10_dynamics", "pa10_graph", "pa10_ros"],
     extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",

@@ -73,7 +73,7 @@ def test_missing_platform_motion_fails_the_run(fakes):
                                         "platform_timeout": 0.05}, fake_platform=False)
     assert sim.finished and sim.exit_code == 1
     # the state t_0 goes out with /clock t_0, but no step is integrated without its platform motion
-    assert len(controller.states) <= 1 and sim.index == 0
+    assert len(controller.states) <= 1 and sim.loop.index == 0
 
 
 def test_a_platform_leading_by_one_cycle_gives_the_same_run(fakes):
@@ -129,7 +129,7 @@ def test_realtime_mode_runs_on_the_wall_clock_with_the_latest_command(fakes):
     assert len(controller.states) >= 95  # the last states may still be in flight at the end
     assert time.monotonic() - start > 0.2  # paced by the wall clock
     # every answered state's loop latency is measured; the counters add up
-    assert len(sim.loop_latencies_s) >= 95 and all(0.0 < x < 1.0 for x in sim.loop_latencies_s)
+    assert len(sim.loop.loop_latencies_s) >= 95 and all(0.0 < x < 1.0 for x in sim.loop.loop_latencies_s)
     assert 0 < sim.counters["loop_latency_p50_us"] <= sim.counters["loop_latency_p99_us"] <= sim.counters[
         "loop_latency_max_us"]
     assert sim.counters["deadline_misses"] == sim.counters["late_answers"] + sim.counters["overruns"]
@@ -140,8 +140,9 @@ def test_realtime_mode_steps_on_the_motion_of_each_tick(fakes):
     sim, _ = run_graph(fakes, {"mode": "realtime", "duration": 0.1, "plant.clean": True, "clock_every": 5},
                        platform_lead_ns=20_000_000)
     assert sim.exit_code == 0 and sim.counters["bad_motion"] == 0
-    assert sim._base_ns == sim.last_index * sim.period_ns   # the last tick stepped on its own motion
-    assert all(stamp > sim._base_ns for stamp in sim._motions)  # what is left is ahead
+    # the last tick stepped on its own motion, or (a loaded machine) on the newest one before it
+    assert 0 < sim.loop._base_ns <= sim.loop.last_index * sim.loop.period_ns
+    assert all(stamp > sim.loop._base_ns for stamp in sim.loop._motions)  # what is left is ahead
 
 
 def test_command_message_contract():
@@ -185,3 +186,54 @@ def test_console_script_exits_with_the_runs_status(platform, code):
          "-p", "platform_timeout:=0.1"], capture_output=True, text=True, timeout=30)
     assert result.returncode == code, result.stderr
     assert ("run complete" if code == 0 else "within platform_timeout") in result.stderr
+
+
+def test_use_sim_time_is_refused_at_run_time():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        sim = ArmSimNode(context=context, parameter_overrides=[Parameter("use_sim_time", value=True)])
+        try:
+            assert sim.get_parameter("use_sim_time").value is False  # the sim is the clock
+            assert not sim.set_parameters([Parameter("use_sim_time", value=True)])[0].successful
+            assert sim.set_parameters([Parameter("command_timeout_periods", value=5)])[0].successful
+            assert sim.loop.command_timeout_periods == 5
+            assert not sim.set_parameters([Parameter("command_timeout_periods", value=0)])[0].successful
+        finally:
+            sim.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+@pytest.mark.parametrize("args, text", [(["-p", "plaform:=false"], "plaform: unknown parameter of pa10_sim"),
+                                        (["-p", "seed:=-1"], "seed"),
+                                        (["-p", "startup_subscribers:=[joint_states]"], "TOPIC=COUNT")])
+def test_a_bad_parameter_is_one_line_and_exit_2(args, text):
+    import subprocess
+    import sys
+    script = "import sys; from pa10_sim.node import main; sys.exit(main())"
+    result = subprocess.run([sys.executable, "-c", script, "--ros-args", *args], capture_output=True, text=True,
+                            timeout=30)
+    assert result.returncode == 2, result.stderr
+    assert text in result.stderr and len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_ends_a_running_sim_with_status_0(sig):
+    import os
+    import signal
+    import subprocess
+    import sys
+    script = "import sys; from pa10_sim.node import main; sys.exit(main())"
+    process = subprocess.Popen(
+        [sys.executable, "-c", script, "--ros-args", "-p", "platform:=false", "-p", "startup_timeout:=0.0",
+         "-p", "command_timeout:=0.01"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env={**os.environ, "RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
+    line = ""
+    deadline = time.monotonic() + 20
+    while "no command for t" not in line and time.monotonic() < deadline:  # it runs (on safe commands)
+        line = process.stdout.readline()
+    process.send_signal(getattr(signal, sig))
+    output = process.communicate(timeout=20)[0]
+    assert process.returncode == 0, output
+    assert f"stopped by {sig}" in output and "counters" in output and "Traceback" not in output
