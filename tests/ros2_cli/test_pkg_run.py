@@ -14,9 +14,6 @@ from ros2_cli_support import TRACEBACK, VENV, node_executables, project_packages
 
 pytestmark = pytest.mark.timeout(180)
 
-CLEAN_EXIT_ISSUE = ("issue 13 (clean shutdown: every node exits 0 on SIGINT, SIGTERM and launch shutdown, no traceback), being fixed on "
-                    "branch `nodes` (pa10_ros.run_node)")
-
 
 def _free_udp_ports(count: int) -> list[int]:
     sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(count)]
@@ -31,10 +28,11 @@ def _free_udp_ports(count: int) -> list[int]:
 
 def _node_arguments(executable: str) -> list[str]:
     """Parameters a node needs to start beside other graphs on this host: free UDP ports for the
-    platform link (the defaults are fixed ports, issue 13). Parameters a node does not declare are
-    ignored by rclpy, so this stays right when the nodes learn to pick their own ports."""
+    platform link, only for the nodes whose schema has them (a node refuses an unknown parameter)."""
     first, second = _free_udp_ports(2)
-    return ["-p", f"port:={first}", "-p", f"peer_port:={second}", "-p", f"emulator_port:={second}"]
+    ports = {"cuesim_emulator": {"port": first, "peer_port": second},
+             "cuesim_bridge_node": {"port": second, "emulator_port": first}}
+    return [arg for name, value in ports.get(executable, {}).items() for arg in ("-p", f"{name}:={value}")]
 
 
 def test_pkg_list_shows_every_project_package(ros2: str, ros_env: dict[str, str]) -> None:
@@ -104,9 +102,9 @@ def test_ros2_run_starts_the_node_and_a_signal_stops_it(start, probe, package: s
     output = process.output()
     assert status is not None, f"{executable} still running 20 s after {STOPS[stop]}:\n{output[-3000:]}"
     assert not process.running
-    if status != 0 or TRACEBACK.search(output):
-        pytest.xfail(f"{CLEAN_EXIT_ISSUE}: `ros2 run {package} {executable}` exited {status} on {STOPS[stop]}"
-                     + (" with a traceback" if TRACEBACK.search(output) else ""))
+    assert status == 0, f"`ros2 run {package} {executable}` exited {status} on {STOPS[stop]}:\n{output[-3000:]}"
+    assert not TRACEBACK.search(output), f"{executable} printed a traceback on {STOPS[stop]}:\n{output[-3000:]}"
+    assert "stopped by" in output, f"{executable} did not log why it stopped:\n{output[-3000:]}"
 
 
 def test_sourcing_venv_setup_sh_is_all_a_user_needs(ros2: str, ros_env: dict[str, str]) -> None:

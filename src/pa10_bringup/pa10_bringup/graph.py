@@ -1,0 +1,314 @@
+"""The lab graph, described once: which nodes, from which package and executable, in which
+namespace, with which parameters, remappings and scheduling; and how they group into processes.
+
+`pa10 experiment` (pa10_bringup.orchestrator) and the launch files (pa10_bringup/launch/*.launch.py)
+both build from `lab_graph(config, ...)`; nothing else states a node's parameters. This module is
+pure: no rclpy, no launch; it validates every parameter it passes against the node's schema YAML
+(pa10_graph.ParameterSchema), so a renamed or mistyped parameter fails here, before any process
+starts (GraphDescriptionError naming the node and the key).
+
+Processes (`processes(nodes, compose)`):
+- compose "none": one process per node (the console script of each node, as `ros2 run` starts it);
+- compose "arm": the sim and the controller in one process (`pa10_composed`, one executor), every
+  other node alone;
+- compose "all": every node of the graph in one process.
+The clock source (pa10_sim) is in the last process; its process starts last (separate processes)
+or holds the sim back until the recorder is ready (a composed process: `start_after`).
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pa10_graph import ParameterSchema, SchemaError
+from pa10_lab.lab import (
+    CLOCK_EVERY,
+    EMULATOR_LEAD_PERIODS,
+    LOOP_FIFO_PRIORITY,
+    NS_PER_S,
+    PERIOD_NS,
+    PLATFORM_SIDE_NICE,
+    SEND_AHEAD_S,
+    SENSOR_SEED_OFFSET,
+    ExperimentConfig,
+)
+from pa10_sim import EFFECTS
+
+from .errors import BringupError
+
+COMPOSE_MODES = ("none", "arm", "all")
+# The nodes the "arm" composition puts in one process (the control loop's critical path).
+ARM_NODES = ("pa10_controller", "pa10_sim")
+CLOCK_NODE = "pa10_sim"
+COMPOSED_EXECUTABLE = "pa10_composed"
+COMPOSED_PACKAGE = "pa10_bringup"
+# The viz node's marker rate in simulated time (Hz): a MarkerArray of every 20th state at 500 Hz.
+MARKER_RATE_HZ = 25.0
+
+# Topics of the nodes started before the clock source, that the recorder must match first.
+PEER_TOPICS = ("/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/base/imu", "/platform/motion",
+               "/platform/state", "/robot_description", "/pa10/markers")
+# Topics whose message counts a lockstep run fixes exactly: one per state t_0..t_N.
+PER_STATE_TOPICS = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/pa10/gravity_estimate",
+                    "/base/imu", "/platform/motion")
+
+
+class GraphDescriptionError(BringupError):
+    """A node of the graph description is given a parameter its schema refuses (or does not have)."""
+
+
+@dataclass(frozen=True)
+class NodeKind:
+    """What a node IS: its package, console script (``ros2 run PACKAGE EXECUTABLE``), the
+    ``module:function`` that script calls, the ``module:Class`` a composed process constructs,
+    and where its parameter schema lives (package, resource path)."""
+
+    package: str
+    executable: str
+    entry_point: str
+    factory: str
+    schema_package: str
+    schema_resource: str
+
+    def schema(self) -> ParameterSchema:
+        return _schema(self.schema_package, self.schema_resource)
+
+
+@cache
+def _schema(package: str, resource: str) -> ParameterSchema:
+    return ParameterSchema.load(Path(str(resources.files(package).joinpath(resource))))
+
+
+KINDS: dict[str, NodeKind] = {
+    "pa10_controller": NodeKind("pa10_controllers", "pa10_controller_node", "pa10_controllers.node:main",
+                                "pa10_controllers.node:ControllerNode", "pa10_controllers",
+                                "data/pa10_controller.yaml"),
+    "base_sensors": NodeKind("base_sensors", "base_sensors_node", "base_sensors.node:main",
+                             "base_sensors.node:BaseSensorsNode", "base_sensors", "node.params.yaml"),
+    "cuesim_emulator": NodeKind("cuesim_bridge", "cuesim_emulator", "cuesim_bridge.emulator_node:main",
+                                "cuesim_bridge.emulator_node:EmulatorNode", "cuesim_bridge",
+                                "emulator_node.params.yaml"),
+    "cuesim_bridge": NodeKind("cuesim_bridge", "cuesim_bridge_node", "cuesim_bridge.bridge_node:main",
+                              "cuesim_bridge.bridge_node:BridgeNode", "cuesim_bridge", "bridge_node.params.yaml"),
+    "pa10_viz": NodeKind("pa10_description", "pa10_viz_node", "pa10_description.viz_node:main",
+                         "pa10_description.viz_node:VizNode", "pa10_description", "viz_node.params.yaml"),
+    "pa10_sim": NodeKind("pa10_sim", "pa10_sim_node", "pa10_sim.node:main", "pa10_sim.node:ArmSimNode",
+                         "pa10_sim", "node.params.yaml"),
+}
+
+
+@dataclass(frozen=True)
+class GraphNode:
+    """One node of the graph: its kind (``KINDS``), name, namespace, validated parameters,
+    remappings and scheduling (niceness added; SCHED_FIFO priority asked, 0 = none)."""
+
+    name: str
+    namespace: str
+    parameters: dict[str, Any] = field(default_factory=dict)
+    remappings: dict[str, str] = field(default_factory=dict)
+    nice: int = 0
+    fifo_priority: int = 0
+    kind: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.kind:
+            object.__setattr__(self, "kind", self.name)
+        if self.kind not in KINDS:
+            raise GraphDescriptionError(f"unknown node kind {self.kind!r}; known: {', '.join(KINDS)}")
+
+    @property
+    def spec(self) -> NodeKind:
+        return KINDS[self.kind]
+
+    @property
+    def fully_qualified_name(self) -> str:
+        return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
+
+    def validated(self) -> GraphNode:
+        """This node with its parameters checked and typed by its schema; GraphDescriptionError
+        naming the node and the key otherwise."""
+        try:
+            values = self.spec.schema().validate(self.parameters)
+        except SchemaError as error:
+            raise GraphDescriptionError(f"{self.fully_qualified_name}: {error}") from None
+        return replace(self, parameters={k: values[k] for k in self.parameters})
+
+    def params_document(self) -> dict[str, Any]:
+        """The node's params file (rcl's YAML form: {fully qualified name: {ros__parameters: ...}})."""
+        return {self.fully_qualified_name: {"ros__parameters": dict(self.parameters)}}
+
+    def ros_arguments(self, params_file: Path | str | None) -> list[str]:
+        """``--ros-args`` of this node as ``ros2 run`` takes them (name, namespace, remaps, params)."""
+        args = ["--ros-args", "-r", f"__node:={self.name}", "-r", f"__ns:={self.namespace}"]
+        for source, target in self.remappings.items():
+            args += ["-r", f"{source}:={target}"]
+        if params_file is not None:
+            args += ["--params-file", str(params_file)]
+        return args
+
+
+def write_params_file(node: GraphNode, directory: Path) -> Path:
+    """Write ``node``'s params file into ``directory`` (``<name>.params.yaml``); its path."""
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / f"{node.name}.params.yaml"
+    path.write_text(yaml.safe_dump(node.params_document()))
+    return path
+
+
+def _startup_subscribers(nodes: Iterable[GraphNode], recorder: bool) -> list[str]:
+    """The sim's TOPIC=COUNT wait before t = 0: every subscriber of the graph of ``nodes`` (and the
+    recorder) that must see the first messages."""
+    names = {n.name for n in nodes}
+    rec = 1 if recorder else 0
+    sim_time_peers = sum(1 for n in nodes if n.parameters.get("use_sim_time") and n.name != CLOCK_NODE)
+    clock_readers = sim_time_peers + sum(1 for n in ("cuesim_emulator", "cuesim_bridge") if n in names) + rec
+    entries = [f"joint_states={1 + ('pa10_viz' in names) + rec}"]  # controller, viz, recorder
+    if clock_readers:
+        # the TimeSource of every use_sim_time peer, the emulator's and the bridge's own clock
+        # subscriptions, the recorder
+        entries.append(f"/clock={clock_readers}")
+    if "cuesim_emulator" in names:
+        motion = 1 + ("base_sensors" in names) + ("pa10_viz" in names) + rec  # sim, sensors, viz, recorder
+        entries.append(f"/platform/motion={motion}")
+    if "base_sensors" in names:
+        entries.append(f"/base/imu={1 + rec}")  # controller, recorder
+    return entries
+
+
+def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
+              bridge_port: int = -1, loop_priority: bool = True, side: str = "all", viz: bool = True,
+              recorder: bool = True) -> list[GraphNode]:
+    """The nodes of one experiment (namespaces /pa10, /platform, /base), the clock source (pa10_sim)
+    last, parameters validated. The parameters come from the configuration, with the seeds of
+    pa10_lab.run_in_process, so the graph gives the in-process numbers.
+
+    side: "all" (the lab), "arm" (sim, controller, viz: the arm on a fixed base, no /platform/motion
+    nor IMU; the controller pairs no IMU sample) or "platform" (bridge, emulator, base sensors: the
+    platform side alone, driven by its own clock source, see `platform_clock`). Ports: -1 lets the
+    nodes derive them from ROS_DOMAIN_ID. loop_priority: in real time, the sim and the controller
+    ask for SCHED_FIFO. viz: include the pa10_viz node. recorder: count the recorder among the
+    subscribers the sim waits for.
+    """
+    if side not in ("all", "arm", "platform"):
+        raise GraphDescriptionError(f"side must be all, arm or platform, got {side!r}")
+    sim_time = {"use_sim_time": True}
+    platform = side == "all"
+    effects = set(config.plant_config().active_effects())
+    plant = {f"plant.{effect}": effect in effects for effect in EFFECTS}
+    fifo = LOOP_FIFO_PRIORITY if realtime and loop_priority else 0
+    law_params = {k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}
+    controller = GraphNode("pa10_controller", "/pa10", {
+        **sim_time, "controller": config.controller, "trajectory": config.arm, "trajectory_joint": config.arm_joint,
+        "imu_pairing": "latest" if realtime or not platform else "stamp", **law_params}, fifo_priority=fifo)
+    sensors = GraphNode("base_sensors", "/base", {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET},
+                        nice=PLATFORM_SIDE_NICE)
+    emulator = GraphNode("cuesim_emulator", "/platform", {
+        **sim_time, "port": emulator_port, "peer_port": bridge_port,
+        # the platform side of cycles k+1.. runs while the arm answers cycle k
+        "lead": EMULATOR_LEAD_PERIODS * PERIOD_NS / NS_PER_S, "tick": PERIOD_NS / NS_PER_S}, nice=PLATFORM_SIDE_NICE)
+    bridge = GraphNode("cuesim_bridge", "/platform", {
+        **sim_time, "trajectory": config.platform, "seed": config.seed, "duration": float(config.duration_s),
+        "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S}, nice=PLATFORM_SIDE_NICE)
+    viz_node = GraphNode("pa10_viz", "/pa10", {**sim_time, "platform": platform, "rate": MARKER_RATE_HZ},
+                         nice=PLATFORM_SIDE_NICE)
+    sim = GraphNode("pa10_sim", "/pa10", {
+        "mode": "realtime" if realtime else "lockstep", "platform": platform, "seed": config.seed,
+        "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), **plant}, fifo_priority=fifo)
+    if side == "platform":
+        nodes = [sensors, emulator, bridge]
+        return [n.validated() for n in nodes]
+    nodes = [controller] + ([sensors, emulator, bridge] if platform else []) + ([viz_node] if viz else [])
+    startup = _startup_subscribers([*nodes, sim], recorder)
+    nodes.append(replace(sim, parameters={**sim.parameters, "startup_subscribers": startup}))
+    return [n.validated() for n in nodes]
+
+
+def expected_counts(config: ExperimentConfig, nodes: Iterable[GraphNode] | None = None) -> dict[str, int]:
+    """Messages a complete lockstep run records at least: one per state t_0..t_N on every
+    per-state topic of the graph (the platform side may hold a few more: its lead), /clock every
+    CLOCK_EVERY, the viz node's markers every 1 / MARKER_RATE_HZ of simulated time and its one
+    /robot_description."""
+    names = {n.name for n in nodes} if nodes is not None else set(KINDS)
+    topics = [t for t in PER_STATE_TOPICS
+              if "cuesim_emulator" in names or t not in ("/base/imu", "/platform/motion")]
+    counts = {topic: config.steps + 1 for topic in topics}
+    counts["/clock"] = config.steps // CLOCK_EVERY + 1
+    if "pa10_viz" in names:
+        counts["/pa10/markers"] = config.steps // marker_every() + 1
+        counts["/robot_description"] = 1
+    return counts
+
+
+def marker_every() -> int:
+    """States per MarkerArray (500 Hz / MARKER_RATE_HZ)."""
+    return round(NS_PER_S / (MARKER_RATE_HZ * PERIOD_NS))
+
+
+def peer_topics(nodes: Iterable[GraphNode]) -> list[str]:
+    """PEER_TOPICS that the given (already started) nodes publish."""
+    publishers = {"/pa10/command": "pa10_controller", "/pa10/reference": "pa10_controller",
+                  "/pa10/gravity_estimate": "pa10_controller", "/base/imu": "base_sensors",
+                  "/platform/motion": "cuesim_emulator", "/platform/state": "cuesim_bridge",
+                  "/robot_description": "pa10_viz", "/pa10/markers": "pa10_viz"}
+    names = {n.name for n in nodes}
+    return [t for t in PEER_TOPICS if publishers[t] in names]
+
+
+# -- processes ------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GraphProcess:
+    """One OS process of the graph: one node (its console script) or several (``pa10_composed``)."""
+
+    name: str
+    nodes: tuple[GraphNode, ...]
+
+    @property
+    def composed(self) -> bool:
+        return len(self.nodes) > 1
+
+    @property
+    def has_clock(self) -> bool:
+        return any(n.name == CLOCK_NODE for n in self.nodes)
+
+    @property
+    def nice(self) -> int:
+        return min(n.nice for n in self.nodes)
+
+    @property
+    def fifo_priority(self) -> int:
+        return max(n.fifo_priority for n in self.nodes)
+
+
+def processes(nodes: list[GraphNode], compose: str = "none") -> list[GraphProcess]:
+    """The processes that run ``nodes`` (module docstring), the clock source's last."""
+    if compose not in COMPOSE_MODES:
+        raise GraphDescriptionError(f"compose must be one of {', '.join(COMPOSE_MODES)}, got {compose!r}")
+    if compose == "all" and len(nodes) > 1:
+        return [GraphProcess("pa10_lab", tuple(nodes))]
+    if compose == "arm":
+        arm = tuple(n for n in nodes if n.name in ARM_NODES)
+        if len(arm) > 1:
+            rest = [GraphProcess(n.name, (n,)) for n in nodes if n.name not in ARM_NODES]
+            return [*rest, GraphProcess("pa10_arm", arm)]
+    return [GraphProcess(n.name, (n,)) for n in nodes]
+
+
+def composition_document(process: GraphProcess, params_files: Mapping[str, Path | str],
+                         start_after: Path | str | None = None) -> dict[str, Any]:
+    """The YAML document `pa10_composed` reads: its nodes in construction order, each with its
+    factory, ROS arguments and, for the clock source, the file to wait for (the recorder's ready
+    file) before it is constructed."""
+    entries = []
+    for node in process.nodes:
+        entry: dict[str, Any] = {"name": node.fully_qualified_name, "factory": node.spec.factory,
+                                 "ros_args": node.ros_arguments(params_files.get(node.name))}
+        if node.name == CLOCK_NODE and start_after is not None:
+            entry["start_after"] = str(start_after)
+        entries.append(entry)
+    return {"process": process.name, "nodes": entries}
