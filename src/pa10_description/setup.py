@@ -9,17 +9,19 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test", "tests"]),
+    package_data={package_name: ["*.params.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools", "numpy", "matplotlib", "pillow", "pa10_dynamics"],
+    install_requires=["setuptools", "numpy", "matplotlib", "pillow", "pa10_dynamics", "pa10_graph", "pa10_ros"],
     extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",
     maintainer_email="pa10@example.org",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
-    entry_points={"console_scripts": ["pa10_urdf = pa10_description.urdf:main"]},
+    entry_points={"console_scripts": ["pa10_urdf = pa10_description.urdf:main",
+                                      "pa10_viz_node = pa10_description.viz_node:main"]},
 )

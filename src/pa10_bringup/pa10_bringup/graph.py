@@ -182,23 +182,26 @@ def _startup_subscribers(nodes: Iterable[GraphNode], recorder: bool) -> list[str
 
 
 def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
-              bridge_port: int = -1, loop_priority: bool = True, side: str = "all", viz: bool = True,
-              recorder: bool = True) -> list[GraphNode]:
+              bridge_port: int = -1, loop_priority: bool = True, side: str = "all", fixed_base: bool = False,
+              viz: bool = True, recorder: bool = True) -> list[GraphNode]:
     """The nodes of one experiment (namespaces /pa10, /platform, /base), the clock source (pa10_sim)
     last, parameters validated. The parameters come from the configuration, with the seeds of
     pa10_lab.run_in_process, so the graph gives the in-process numbers.
 
-    side: "all" (the lab), "arm" (sim, controller, viz: the arm on a fixed base, no /platform/motion
-    nor IMU; the controller pairs no IMU sample) or "platform" (bridge, emulator, base sensors: the
-    platform side alone, driven by its own clock source, see `platform_clock`). Ports: -1 lets the
-    nodes derive them from ROS_DOMAIN_ID. loop_priority: in real time, the sim and the controller
-    ask for SCHED_FIFO. viz: include the pa10_viz node. recorder: count the recorder among the
-    subscribers the sim waits for.
+    side: "all" (the lab), "arm" (controller, viz, sim) or "platform" (base sensors, emulator,
+    bridge): the two halves of the lab, with the parameters of the whole, to start apart (two
+    launch files, two terminals or hosts); the arm's sim waits for the platform side as in the lab.
+    fixed_base: the arm on a fixed level base instead, alone (no /platform/motion, no IMU: the
+    controller pairs none; its law should be sensorless). Ports: -1 lets the nodes derive them from
+    ROS_DOMAIN_ID. loop_priority: in real time, the sim and the controller ask for SCHED_FIFO.
+    viz: include the pa10_viz node. recorder: count a recorder among the subscribers the sim waits for.
     """
     if side not in ("all", "arm", "platform"):
         raise GraphDescriptionError(f"side must be all, arm or platform, got {side!r}")
+    if fixed_base and side == "platform":
+        raise GraphDescriptionError("fixed_base is an arm-side option")
     sim_time = {"use_sim_time": True}
-    platform = side == "all"
+    platform = not fixed_base
     effects = set(config.plant_config().active_effects())
     plant = {f"plant.{effect}": effect in effects for effect in EFFECTS}
     fifo = LOOP_FIFO_PRIORITY if realtime and loop_priority else 0
@@ -215,17 +218,19 @@ def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port
     bridge = GraphNode("cuesim_bridge", "/platform", {
         **sim_time, "trajectory": config.platform, "seed": config.seed, "duration": float(config.duration_s),
         "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S}, nice=PLATFORM_SIDE_NICE)
-    viz_node = GraphNode("pa10_viz", "/pa10", {**sim_time, "platform": platform, "rate": MARKER_RATE_HZ},
+    viz_node = GraphNode("pa10_viz", "/pa10", {"platform": platform, "rate": MARKER_RATE_HZ},
                          nice=PLATFORM_SIDE_NICE)
     sim = GraphNode("pa10_sim", "/pa10", {
         "mode": "realtime" if realtime else "lockstep", "platform": platform, "seed": config.seed,
         "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), **plant}, fifo_priority=fifo)
-    if side == "platform":
-        nodes = [sensors, emulator, bridge]
-        return [n.validated() for n in nodes]
     nodes = [controller] + ([sensors, emulator, bridge] if platform else []) + ([viz_node] if viz else [])
     startup = _startup_subscribers([*nodes, sim], recorder)
     nodes.append(replace(sim, parameters={**sim.parameters, "startup_subscribers": startup}))
+    platform_side = ("base_sensors", "cuesim_emulator", "cuesim_bridge")
+    if side == "platform":
+        nodes = [n for n in nodes if n.name in platform_side]
+    elif side == "arm":
+        nodes = [n for n in nodes if n.name not in platform_side]
     return [n.validated() for n in nodes]
 
 

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import yaml
 
+from .graph import GraphProcess, composition_document, write_params_file
+
 
 def _die_with_the_launcher() -> None:
     """In the child, before exec: get SIGTERM when the launcher dies, even by SIGKILL (Linux), so
@@ -81,6 +83,24 @@ class NodeSpec:
     @property
     def fully_qualified_name(self) -> str:
         return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
+
+
+COMPOSED_ENTRY_POINT = "pa10_bringup.composed_node:main"
+
+
+def process_spec(process: GraphProcess, log_dir: Path, start_after: Path | None = None) -> NodeSpec:
+    """The NodeSpec of one process of the graph description: a node's console-script function
+    with its ROS arguments, or `pa10_composed` with a composition file (written into ``log_dir``
+    with the nodes' params files) whose clock source waits for ``start_after``."""
+    if not process.composed:
+        node = process.nodes[0]
+        return NodeSpec(node.name, node.spec.entry_point, node.namespace, dict(node.parameters),
+                        dict(node.remappings), nice=node.nice, fifo_priority=node.fifo_priority)
+    files = {node.name: write_params_file(node, Path(log_dir)) for node in process.nodes}
+    path = Path(log_dir) / f"{process.name}.composition.yaml"
+    path.write_text(yaml.safe_dump(composition_document(process, files, start_after), sort_keys=False))
+    return NodeSpec(process.name, COMPOSED_ENTRY_POINT, extra_args=[str(path)], ros=False, nice=process.nice,
+                    fifo_priority=process.fifo_priority)
 
 
 class ProcessGroup:

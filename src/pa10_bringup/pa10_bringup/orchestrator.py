@@ -18,78 +18,34 @@ from pathlib import Path
 
 from pa10_bags import BagError
 from pa10_bags.reader import load_metadata, read_bag
-from pa10_lab.lab import (
-    CLOCK_EVERY,
-    EMULATOR_LEAD_PERIODS,
-    LOOP_FIFO_PRIORITY,
-    NS_PER_S,
-    PERIOD_NS,
-    PLATFORM_SIDE_NICE,
-    SEND_AHEAD_S,
-    SENSOR_SEED_OFFSET,
-    ExperimentConfig,
-    ExperimentError,
-)
+from pa10_lab.lab import ExperimentConfig, ExperimentError
 from pa10_metrics.run import analyze_run, run_data_from_bag
-from pa10_sim import EFFECTS
 
-from .launcher import NodeSpec, ProcessGroup, wait_until
+from .graph import (  # noqa: F401  re-exported: the graph description lives in pa10_bringup.graph
+    CLOCK_NODE,
+    PEER_TOPICS,
+    PER_STATE_TOPICS,
+    expected_counts,
+    lab_graph,
+    peer_topics,
+    processes,
+)
+from .launcher import NodeSpec, ProcessGroup, process_spec, wait_until
 
-# Topics whose message counts a lockstep run fixes exactly: one per state t_0..t_N.
 # After a node dies, how long the run goes on so the bag shows the arm on its safe command
 # (longer than pa10_sim's command_timeout of 1 s).
 SAFE_COMMAND_GRACE_S = 3.0
 # After the clock source ends the run, how long the recorder may take to receive the last messages
 # of the nodes that lag behind the control loop (the base sensors of a law that does not wait for them).
 DRAIN_TIMEOUT_S = 30.0
-# Topics of the nodes started before the clock source, that the recorder must match first.
-PEER_TOPICS = ("/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/base/imu", "/platform/motion",
-               "/platform/state")
 RECORDER_NICE = 10
-PER_STATE_TOPICS = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/pa10/gravity_estimate",
-                    "/base/imu", "/platform/motion")
 
 
-# -- one experiment as a ROS graph ------------------------------------------------------------
-def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = 47800,
-                bridge_port: int = 47801, loop_priority: bool = True):
-    """NodeSpecs of the experiment's graph (namespaces /pa10, /platform, /base), the clock source
-    (pa10_sim) last. Parameters come from the configuration, with the seeds of run_in_process.
-    loop_priority: in real time, the sim and the controller ask for SCHED_FIFO."""
-    sim_time = {"use_sim_time": True}
-    effects = set(config.plant_config().active_effects())
-    plant = {f"plant.{effect}": effect in effects for effect in EFFECTS}
-    return [
-        NodeSpec("pa10_controller", "pa10_controllers.node:main", "/pa10",
-                 {**sim_time, "controller": config.controller, "trajectory": config.arm,
-                  "trajectory_joint": config.arm_joint, "imu_pairing": "latest" if realtime else "stamp",
-                  **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}},
-                 fifo_priority=LOOP_FIFO_PRIORITY if realtime and loop_priority else 0),
-        NodeSpec("base_sensors", "base_sensors.node:main", "/base",
-                 {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET}, nice=PLATFORM_SIDE_NICE),
-        NodeSpec("cuesim_emulator", "cuesim_bridge.emulator_node:main", "/platform",
-                 {**sim_time, "port": emulator_port, "peer_port": bridge_port,
-                  # the platform side of cycles k+1.. runs while the arm answers cycle k
-                  "lead": EMULATOR_LEAD_PERIODS * PERIOD_NS / NS_PER_S,
-                  "tick": PERIOD_NS / NS_PER_S}, nice=PLATFORM_SIDE_NICE),
-        NodeSpec("cuesim_bridge", "cuesim_bridge.bridge_node:main", "/platform",
-                 {**sim_time, "trajectory": config.platform, "seed": config.seed, "duration": float(config.duration_s),
-                  "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S},
-                 nice=PLATFORM_SIDE_NICE),
-        NodeSpec("pa10_sim", "pa10_sim.node:main", "/pa10",
-                 {"mode": "realtime" if realtime else "lockstep", "platform": True, "seed": config.seed,
-                  "clock_every": CLOCK_EVERY,
-                  "duration": float(config.duration_s), **plant},
-                 fifo_priority=LOOP_FIFO_PRIORITY if realtime and loop_priority else 0),
-    ]
-
-
-def expected_counts(config: ExperimentConfig) -> dict[str, int]:
-    """Messages a complete lockstep run records at least: one per state t_0..t_N on every
-    per-state topic (the platform side may hold a few more: its lead), /clock every CLOCK_EVERY."""
-    counts = {topic: config.steps + 1 for topic in PER_STATE_TOPICS}
-    counts["/clock"] = config.steps // CLOCK_EVERY + 1
-    return counts
+def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
+                bridge_port: int = -1, loop_priority: bool = True):
+    """The experiment's nodes (pa10_bringup.graph.lab_graph), the clock source last."""
+    return lab_graph(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
+                     loop_priority=loop_priority)
 
 
 @dataclass
@@ -141,12 +97,14 @@ def _drain(status: Path, expected: dict | None, quiet_s: float = 1.5, timeout_s:
 
 def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool = False, overwrite: bool = False,
                          log=print, startup_timeout_s: float = 60.0, on_running=None,
-                         loop_priority: bool = True) -> ExperimentOutcome:
+                         loop_priority: bool = True, compose: str = "none") -> ExperimentOutcome:
     """Run one experiment as a graph of processes and record it to `bag` (a rosbag2 directory).
 
     on_running: called as on_running(group, seconds since the clock source started) while the
     run goes on (tests use it to switch a controller or kill a node mid-run). loop_priority: in
-    real time, run the sim and the controller SCHED_FIFO where the system permits it.
+    real time, run the sim and the controller SCHED_FIFO where the system permits it. compose:
+    "none" (a process per node), "arm" (sim and controller in one process) or "all" (one process),
+    pa10_bringup.graph.processes.
     """
     bag = Path(bag)
     if bag.exists():
@@ -161,29 +119,29 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     emulator_port, bridge_port = _free_udp_ports(2)
     nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
                         loop_priority=loop_priority)
-    *peers, sim = nodes
+    # the clock source's process last (pa10_bringup.graph.processes); composed, it holds the
+    # clock source back until the recorder is ready, separate, it is started then
+    *peer_processes, clock_process = processes(nodes, compose)
+    clock = clock_process.name
+    peers = [process_spec(p, log_dir) for p in peer_processes]
+    sim = process_spec(clock_process, log_dir, start_after=ready if clock_process.composed else None)
     # The clock source starts last, once the recorder has matched every other publisher and the
     # sim has discovered every subscriber of its own topics: no message of the run can be missed.
     recorder = NodeSpec("recorder", "pa10_bringup.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
                                     "--ready-file", str(ready), "--status-file", str(status),
-                                    "--wait-for-publishers", *PEER_TOPICS],
+                                    # the nodes constructed before the clock source
+                                    "--wait-for-publishers", *peer_topics(n for n in nodes if n.name != CLOCK_NODE)],
                         nice=RECORDER_NICE)  # its queues are deep: it may lag, the loop may not
-    sim.parameters["startup_subscribers"] = [
-        "joint_states=2",                       # controller, recorder
-        # /clock readers: the TimeSource of every use_sim_time peer, the emulator's and the
-        # bridge's own clock subscriptions, the recorder
-        f"/clock={len(peers) + 2 + 1}",
-        "/platform/motion=3",                   # sim, base sensors, recorder
-        "/base/imu=2",                          # controller, recorder
-    ]
-    group = ProcessGroup([recorder, *nodes], log_dir)
+    group = ProcessGroup([recorder, *peers, sim], log_dir)
     problems = []
     start = time.monotonic()
     try:
         group.start(recorder)
         for spec in peers:
             group.start(spec)
+        if clock_process.composed:
+            group.start(sim)
         if not wait_until(lambda: ready.exists() or group.dead(), startup_timeout_s) or not ready.exists():
             dead = group.dead()
             raise ExperimentError(f"the graph did not come up within {startup_timeout_s} s"
@@ -192,7 +150,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         unmatched = json.loads(ready.read_text()).get("unmatched")
         if unmatched:
             problems.append(f"the recorder never saw a publisher of {unmatched}")
-        group.start(sim)
+        if not clock_process.composed:
+            group.start(sim)
         sim_started = time.monotonic()
         log(f"running {config.name}: {config.duration_s} s simulated, {'real time' if realtime else 'lockstep'}, "
             f"logs in {log_dir}")
@@ -203,14 +162,14 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         deadline = start + startup_timeout_s + 30.0 + 20.0 * config.duration_s
         while True:
             dead = group.dead()
-            if "pa10_sim" in dead:
+            if clock in dead:
                 break
-            others = {name: code for name, code in dead.items() if name != "pa10_sim"}
+            others = {name: code for name, code in dead.items() if name != clock}
             if others:
                 for name in others:
                     problems.append(f"node {name} died (exit {others[name]}):\n{group.log_tail(name)}")
                 # let the arm take its safe command (the sim's command timeout) before stopping
-                wait_until(lambda: "pa10_sim" in group.dead(), SAFE_COMMAND_GRACE_S)
+                wait_until(lambda: clock in group.dead(), SAFE_COMMAND_GRACE_S)
                 break
             if time.monotonic() > deadline:
                 problems.append(f"the run did not finish within {deadline - start:.0f} s")
@@ -218,15 +177,16 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
             if on_running is not None:
                 on_running(group, time.monotonic() - sim_started)
             time.sleep(0.1)
-        _drain(status, expected_counts(config) if not (realtime or problems) else None)
+        _drain(status, expected_counts(config, nodes) if not (realtime or problems) else None)
     except KeyboardInterrupt:
         problems.append("interrupted (Ctrl-C): the bag holds what was recorded until then")
     finally:
-        order = ["pa10_sim", "cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_controller", "recorder"]
+        order = [clock, "cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_viz", "pa10_controller",
+                 "recorder"]
         codes = group.stop_all(order)
     wall = time.monotonic() - start
-    if codes.get("pa10_sim") not in (0, None) and not problems:
-        problems.append(f"pa10_sim exited with {codes['pa10_sim']}:\n{group.log_tail('pa10_sim')}")
+    if codes.get(clock) not in (0, None) and not problems:
+        problems.append(f"{clock} exited with {codes[clock]}:\n{group.log_tail(clock)}")
     if codes.get("recorder") not in (0, None):
         problems.append(f"the recorder exited with {codes['recorder']}:\n{group.log_tail('recorder')}")
     counts = {}
@@ -237,7 +197,7 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         problems.append(f"the bag is not readable: {error}")
     expected = config.steps + 1
     if not realtime and counts:
-        for topic, count in expected_counts(config).items():
+        for topic, count in expected_counts(config, nodes).items():
             if counts.get(topic, 0) < count:
                 problems.append(f"{topic}: {counts.get(topic, 0)} messages recorded, {count} expected")
     return ExperimentOutcome(bag, codes, counts, expected, wall, problems)

@@ -71,6 +71,7 @@ class RecorderNode(Node):
                                durability=DurabilityPolicy.VOLATILE)
         self.received: dict[str, int] = {}
         self._recorded = {}
+        self._latched = set(load_settings()["recorder"].get("latched_topics", ()))
         for topic, msgtype in dict(graph_topics() if topics is None else topics).items():
             self.subscribe(topic, msgtype)
         if discover:
@@ -90,7 +91,7 @@ class RecorderNode(Node):
                          reliability=self._qos.reliability, durability=self._qos.durability)
         if offered and all(q.reliability == "best_effort" for q in offered):
             qos.reliability = ReliabilityPolicy.BEST_EFFORT
-        if offered and all(q.durability == "transient_local" for q in offered):
+        if (offered and all(q.durability == "transient_local" for q in offered)) or topic in self._latched:
             qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
         stamped = has_leading_stamp(msgtype)
         self.received[topic] = 0

@@ -25,6 +25,7 @@ CONTROLLER = "/pa10/pa10_controller"
 SENSORS = "/base/base_sensors"
 EMULATOR = "/platform/cuesim_emulator"
 BRIDGE = "/platform/cuesim_bridge"
+VIZ = "/pa10/pa10_viz"
 RECORDER = "recorder"
 
 
@@ -39,6 +40,8 @@ class Topic:
     subscribers: tuple[str, ...]
     meaning: str
     recorded: bool = True
+    # transient-local ("latched"): a reader that joins later still gets the last message
+    latched: bool = False
 
     @property
     def relative_name(self) -> str:
@@ -50,7 +53,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic("/clock", "rosgraph_msgs/msg/Clock", RECORDED_QOS_DEPTH, SIM,
           (CONTROLLER, SENSORS, EMULATOR, BRIDGE, RECORDER),
           "simulated time, 2 ms steps, every clock_every steps (the sim IS the clock)"),
-    Topic("/pa10/joint_states", "sensor_msgs/msg/JointState", RECORDED_QOS_DEPTH, SIM, (CONTROLLER, RECORDER),
+    Topic("/pa10/joint_states", "sensor_msgs/msg/JointState", RECORDED_QOS_DEPTH, SIM, (CONTROLLER, VIZ, RECORDER),
           "names S1 S2 E1 E2 W1 W2; position rad, velocity rad/s, effort = applied joint torque N m"),
     Topic("/pa10/command", "sensor_msgs/msg/JointState", RECORDED_QOS_DEPTH, CONTROLLER, (SIM, RECORDER),
           "effort = commanded joint torque N m (or, effort empty, velocity rad/s for PA10_vel); "
@@ -60,7 +63,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic("/pa10/gravity_estimate", "geometry_msgs/msg/Vector3Stamped", RECORDED_QOS_DEPTH, CONTROLLER,
           (RECORDER,), "gravity vector in use, arm base frame, m/s^2"),
     Topic("/platform/motion", "trajectory_msgs/msg/MultiDOFJointTrajectory", RECORDED_QOS_DEPTH, EMULATOR,
-          (SIM, SENSORS, RECORDER),
+          (SIM, SENSORS, VIZ, RECORDER),
           "TRUE platform-centre motion, world frame: one point, joint 'platform'; transforms[0] = pose, "
           "velocities[0] = (linear, angular) velocity, accelerations[0] likewise; stamp = sim time "
           "(pa10_graph.motion)"),
@@ -73,6 +76,12 @@ TOPICS: tuple[Topic, ...] = (
     Topic("/base/imu", "sensor_msgs/msg/Imu", RECORDED_QOS_DEPTH, SENSORS, (CONTROLLER, RECORDER),
           "linear_acceleration = accelerometer specific force (platform frame, m/s^2), orientation = "
           "clinometer roll and pitch (yaw 0), covariances filled"),
+    Topic("/robot_description", "std_msgs/msg/String", 1, VIZ, (RECORDER,),
+          "the URDF of the PA10-6CE on the platform (pa10_description.robot_description), published once, "
+          "transient-local (latched) depth 1, as robot_state_publisher offers it", latched=True),
+    Topic("/pa10/markers", "visualization_msgs/msg/MarkerArray", RECORDED_QOS_DEPTH, VIZ, (RECORDER,),
+          "the arm on the platform in frame 'world' (platform box, joint spheres, link cylinders, tool), "
+          "every state whose stamp is a multiple of 40 ms (25 Hz), each marker stamped with that state's stamp"),
 )
 
 _BY_NAME = {t.name: t for t in TOPICS}

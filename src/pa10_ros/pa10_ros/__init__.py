@@ -1,11 +1,11 @@
 """Node-side helpers shared by the nodes of this workspace (these modules import rclpy; the
 libraries pa10_dynamics, pa10_graph, pa10_controllers, pa10_sim, cuesim_bridge and base_sensors never
-do): ``LeanExecutor`` / ``spin``, ``declare_from_schema`` and ``run_node``."""
+do): ``LeanExecutor`` / ``spin``, ``declare_from_schema`` and ``run_node`` / ``run_nodes`` (composition)."""
 from pa10_graph import RECORDED_QOS_DEPTH  # noqa: F401  TEMPORARY: pa10_controllers/node.py (branch controllers) moves to pa10_graph
 
 from .executor import LeanExecutor, spin
 from .params import declare_from_schema, descriptor
-from .run import EXIT_BAD_PARAMETERS, EXIT_FAILED, EXIT_OK, run_node
+from .run import EXIT_BAD_PARAMETERS, EXIT_FAILED, EXIT_OK, run_node, run_nodes
 
 __all__ = ["EXIT_BAD_PARAMETERS", "EXIT_FAILED", "EXIT_OK", "LeanExecutor", "declare_from_schema", "descriptor",
-           "run_node", "spin"]
+           "run_node", "run_nodes", "spin"]

@@ -17,8 +17,10 @@ readers acknowledged the last messages) and ``stop_summary() -> str`` (appended 
 """
 from __future__ import annotations
 
+import itertools
 import signal
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
@@ -26,6 +28,7 @@ from typing import Any
 
 import rclpy
 import yaml
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -37,6 +40,9 @@ EXIT_FAILED = 1
 EXIT_BAD_PARAMETERS = 2
 # spin granularity of the run loop: how soon a node's ``finished`` is noticed (s)
 SPIN_TIMEOUT_S = 0.1
+# composition: after the finishing node, how long the others may drain their queues (s, wall)
+SETTLE_QUIET_S = 0.3
+SETTLE_TIMEOUT_S = 5.0
 _SIGNALS: dict[int, str] = {int(signal.SIGINT): "SIGINT (Ctrl-C)", int(signal.SIGTERM): "SIGTERM"}
 
 
@@ -60,7 +66,7 @@ def _params_file_problem(args: Sequence[str]) -> str | None:
     """Why a ``--params-file`` among the ROS arguments cannot be used (missing, unreadable, not a
     YAML mapping), checked before rcl parses it (rcl logs its own multi-line error); None if fine."""
     tokens = list(args)
-    for flag, path in zip(tokens, tokens[1:]):
+    for flag, path in itertools.pairwise(tokens):
         if flag != "--params-file":
             continue
         try:
@@ -76,7 +82,18 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
              name: str | None = None) -> int:
     """Run one node to its end (module docstring); returns the exit status. ``name`` names the
     node in a start-up refusal (default: the factory's name)."""
-    label = name or getattr(node_factory, "__name__", "node")
+    return run_nodes([node_factory], args, name=name or getattr(node_factory, "__name__", "node"))
+
+
+def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None, *,
+              name: str = "nodes", before_each: Callable[[int, LeanExecutor], bool] | None = None) -> int:
+    """Run several nodes in this one process on ONE ``LeanExecutor`` (composition), constructed in
+    order, until one of them is finished (its ``exit_code`` is the status; the others are then
+    stopped) or a signal or an external shutdown stops them all; exit status and logging as for
+    one node (module docstring). ``before_each(i, executor)``, if given, is called before factory
+    ``i`` is constructed and may spin the executor (the nodes built so far) while it waits for
+    something; it returns False to stop the process (exit 0)."""
+    label = name
     received: list[int] = []
 
     def note(signum: int, _frame: FrameType | None) -> None:
@@ -85,8 +102,8 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
         received.append(signum)
 
     previous = {sig: signal.signal(sig, note) for sig in _SIGNALS}
-    node: Any = None
-    stop_message = ""
+    nodes: list[Any] = []
+    stop_messages: list[str] = []
     try:
         problem = _params_file_problem(sys.argv if args is None else args)
         if problem:
@@ -98,33 +115,65 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
             print(f"{label}: bad ROS arguments or params file: {_one_line(error)}", file=sys.stderr)
             return EXIT_BAD_PARAMETERS
         executor = LeanExecutor()  # before the node: a signal from now on finds a whole executor
-        try:
-            node = node_factory()
-        except _STARTUP_ERRORS as error:
-            if received or not rclpy.ok():  # stopped while starting: not a configuration problem
+        for index, factory in enumerate(node_factories):
+            try:
+                if before_each is not None and not before_each(index, executor):
+                    return EXIT_OK
+                node = factory()
+            except (KeyboardInterrupt, ExternalShutdownException):
                 return EXIT_OK
-            print(f"{label}: {_one_line(error)}", file=sys.stderr)
-            return EXIT_FAILED if isinstance(error, OSError) else EXIT_BAD_PARAMETERS
-        code, stop_message = _spin(executor, node, received)
+            except _STARTUP_ERRORS as error:
+                if received or not rclpy.ok():  # stopped while starting: not a configuration problem
+                    return EXIT_OK
+                who = label if len(node_factories) == 1 else f"{label}: {getattr(factory, '__name__', 'node')}"
+                print(f"{who}: {_one_line(error)}", file=sys.stderr)
+                return EXIT_FAILED if isinstance(error, OSError) else EXIT_BAD_PARAMETERS
+            nodes.append(node)
+            executor.add_node(node)
+        code, stop_messages = _spin(executor, nodes, received)
         return code
     except KeyboardInterrupt:  # a signal before rclpy's handlers were in place
         return EXIT_OK
     finally:
-        if node is not None:
-            logger = node.get_logger()
+        loggers = [node.get_logger() for node in nodes]
+        for node in reversed(nodes):
             node.destroy_node()
-            if stop_message:  # after destroy_node: nothing is published to /rosout any more
-                logger.info(stop_message)
+        for logger, message in zip(loggers, stop_messages):
+            if message:  # after destroy_node: nothing is published to /rosout any more
+                logger.info(message)
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 
 
-def _spin(executor: LeanExecutor, node: Any, received: list[int]) -> tuple[int, str]:
-    """Spin until the node finished or the context is shut down: (exit status, stop message)."""
+def _settle(executor: LeanExecutor, others: list[Any], done: Any) -> None:
+    """Composition: once ``done`` finished, let the other nodes of the process answer what is
+    still queued for them (until nothing arrives for SETTLE_QUIET_S, at most SETTLE_TIMEOUT_S), then
+    wait until their readers acknowledged everything they published: as separate processes
+    they would have gone on running until stopped, so a recorder misses none of their messages."""
     try:
-        executor.add_node(node)
-        while rclpy.ok() and not getattr(node, "finished", False):
+        executor.remove_node(done)
+        deadline, quiet_since, taken = time.monotonic() + SETTLE_TIMEOUT_S, time.monotonic(), executor.messages_taken
+        while rclpy.ok() and time.monotonic() < deadline and time.monotonic() - quiet_since < SETTLE_QUIET_S:
+            executor.spin_once(timeout_sec=SETTLE_QUIET_S / 4)
+            if executor.messages_taken != taken:
+                quiet_since, taken = time.monotonic(), executor.messages_taken
+        timeout = Duration(nanoseconds=int(SETTLE_TIMEOUT_S * 1e9))
+        for node in others:
+            for publisher in node.publishers:
+                publisher.wait_for_all_acked(timeout)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+def _spin(executor: LeanExecutor, nodes: list[Any], received: list[int]) -> tuple[int, list[str]]:
+    """Spin until a node finished or the context is shut down: (exit status, stop message per node)."""
+
+    def finished() -> Any:
+        return next((node for node in nodes if getattr(node, "finished", False)), None)
+
+    try:
+        while rclpy.ok() and finished() is None:
             executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -132,10 +181,19 @@ def _spin(executor: LeanExecutor, node: Any, received: list[int]) -> tuple[int, 
         if not (received or not rclpy.ok()):
             raise  # a real failure of the node: its traceback is the information
         # the context went down under the executor (a signal between two calls): a stop
-    if getattr(node, "finished", False) and not received:
-        if hasattr(node, "before_exit"):
-            node.before_exit()
-        return int(getattr(node, "exit_code", EXIT_OK)), ""
+    done = finished()
+    if done is not None and not received:
+        if hasattr(done, "before_exit"):
+            done.before_exit()
+        if len(nodes) > 1:
+            _settle(executor, [node for node in nodes if node is not done], done)
+        others = "" if len(nodes) == 1 else f"stopped: {done.get_name()} finished"
+        return int(getattr(done, "exit_code", EXIT_OK)), [
+            "" if node is done else others + (f"; {node.stop_summary()}" if hasattr(node, "stop_summary") else "")
+            for node in nodes]
     reason = ", ".join(_SIGNALS.get(s, str(s)) for s in dict.fromkeys(received)) or "external shutdown (launch)"
-    summary = node.stop_summary() if hasattr(node, "stop_summary") else ""
-    return EXIT_OK, f"stopped by {reason}" + (f"; {summary}" if summary else "")
+    messages = []
+    for node in nodes:
+        summary = node.stop_summary() if hasattr(node, "stop_summary") else ""
+        messages.append(f"stopped by {reason}" + (f"; {summary}" if summary else ""))
+    return EXIT_OK, messages

@@ -38,3 +38,8 @@ recorder:
     /platform/motion: trajectory_msgs/msg/MultiDOFJointTrajectory
     /platform/state: geometry_msgs/msg/PoseStamped
     /base/imu: sensor_msgs/msg/Imu
+    /robot_description: std_msgs/msg/String
+    /pa10/markers: visualization_msgs/msg/MarkerArray
+  # Topics published transient-local (latched): the recorder reads them transient-local too, so
+  # it gets the one message even when it subscribes after it was published.
+  latched_topics: [/robot_description]

@@ -1,0 +1,98 @@
+"""`pa10_composed COMPOSITION.yaml`: several nodes of the lab graph in ONE process on ONE executor.
+
+What ROS 2 composition does with components, as a plain executable (composable nodes cannot be
+loaded with the shared ROS 2 command line here: composition_interfaces has no wheel). The
+composition file (pa10_bringup.graph.composition_document, written by `pa10 experiment --compose`
+and by the launch files) lists the nodes in construction order:
+
+    process: pa10_arm
+    nodes:
+      - name: /pa10/pa10_controller
+        factory: pa10_controllers.node:ControllerNode      # the node class its console script runs
+        ros_args: [--ros-args, -r, __node:=pa10_controller, -r, __ns:=/pa10, --params-file, ...]
+      - name: /pa10/pa10_sim
+        factory: pa10_sim.node:ArmSimNode
+        ros_args: [...]
+        start_after: /path/recorder.ready                  # optional: spin the others until it exists
+
+Each node gets only its own ROS arguments (``use_global_arguments=False``), so its name,
+namespace, remappings and params file are exactly those of its own process in the separate-process
+graph: the same nodes, the same parameters, the same numbers. Exit status and stop logging are
+pa10_ros.run_nodes': 0 on SIGINT, SIGTERM or launch shutdown; the status of the node that finished
+(the sim) otherwise; 2 for a bad composition file or parameter.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from collections.abc import Callable, Sequence
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import rclpy
+import yaml
+from rclpy.node import Node
+
+from pa10_ros import EXIT_BAD_PARAMETERS, LeanExecutor, run_nodes
+
+# How long a held-back node waits for its start_after file (wall s) before it starts anyway.
+START_AFTER_TIMEOUT_S = 120.0
+
+
+def _construct(factory: str, ros_args: list[str]) -> Node:
+    module, _, cls = factory.partition(":")
+    node_class = getattr(importlib.import_module(module), cls)
+    return node_class(cli_args=list(ros_args), use_global_arguments=False)
+
+
+def load_composition(path: Path | str) -> dict[str, Any]:
+    """The composition document of ``path``; ValueError naming what is wrong."""
+    try:
+        document = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as error:
+        raise ValueError(f"cannot read composition file {path}: {' '.join(str(error).split())}") from None
+    nodes = document.get("nodes") if isinstance(document, dict) else None
+    if not nodes or not all(isinstance(n, dict) and {"factory", "ros_args"} <= set(n) for n in nodes):
+        raise ValueError(f"composition file {path}: needs `nodes:` entries with factory and ros_args")
+    return document
+
+
+def _wait_for_file(path: Path, executor: LeanExecutor, timeout_s: float = START_AFTER_TIMEOUT_S) -> bool:
+    """Spin the nodes built so far until ``path`` exists (True), or the context ends (False)."""
+    deadline = time.monotonic() + timeout_s
+    while not path.exists() and time.monotonic() < deadline:
+        if not rclpy.ok():
+            return False
+        executor.spin_once(timeout_sec=0.05)
+    return rclpy.ok()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv if argv is None else argv)
+    plain = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if len(plain) != 1 or plain[0] in ("-h", "--help"):
+        print(__doc__.split("\n\n")[0] + "\n\nusage: pa10_composed COMPOSITION.yaml [--ros-args ...]", file=sys.stderr)
+        return EXIT_BAD_PARAMETERS
+    try:
+        document = load_composition(plain[0])
+    except ValueError as error:
+        print(f"pa10_composed: {error}", file=sys.stderr)
+        return EXIT_BAD_PARAMETERS
+    entries = document["nodes"]
+    factories: list[Callable[[], Node]] = []
+    for entry in entries:
+        factory = partial(_construct, str(entry["factory"]), [str(a) for a in entry["ros_args"]])
+        factory.__name__ = str(entry.get("name", entry["factory"]))  # type: ignore[attr-defined]
+        factories.append(factory)
+
+    def before_each(index: int, executor: LeanExecutor) -> bool:
+        start_after = entries[index].get("start_after")
+        return True if not start_after else _wait_for_file(Path(start_after), executor)
+
+    return run_nodes(factories, argv, name=str(document.get("process", "pa10_composed")), before_each=before_each)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
