@@ -1,4 +1,6 @@
 """ament_python package pa10_bringup: builds with colcon on ROS 2 Jazzy and installs with plain pip."""
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "pa10_bringup"
@@ -10,14 +12,17 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=['setuptools', 'numpy', 'pyyaml', 'pa10_dynamics', 'pa10_controllers', 'pa10_sim', 'cuesim_bridge',
                       'base_sensors', 'pa10_ros', 'pa10_bags', 'pa10_metrics', 'pa10_lab', 'pa10_analysis',
-                      'pa10_identify'],
+                      'pa10_identify', 'pa10_graph', 'pa10_description'],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",
     maintainer_email="pa10@example.org",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
-    entry_points={"console_scripts": ['pa10 = pa10_bringup.cli:main']},
+    entry_points={"console_scripts": ['pa10 = pa10_bringup.cli:main',
+                                      'pa10_composed = pa10_bringup.composed_node:main']},
 )

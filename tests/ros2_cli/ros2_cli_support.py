@@ -25,6 +25,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 VENV = Path(sys.prefix)
 COMMAND_TIMEOUT_S = 60.0
+# node executables that need a file argument to start (not started bare by test_pkg_run)
+NEEDS_A_FILE = {"pa10_composed"}
 INSTALL_HINT = "bash ../shared/ros2-cli/install.sh .venv (or source a ROS 2 Jazzy install)"
 
 
@@ -48,10 +50,13 @@ class ProjectPackage:
 
     def nodes(self) -> list[str]:
         """The executables that are ROS nodes: their entry point is a node module (`node.py`,
-        `*_node.py`, docs/ARCHITECTURE.md); the others (`pa10`, `pa10_urdf`) are plain programs."""
+        `*_node.py`, docs/ARCHITECTURE.md); the others (`pa10`, `pa10_urdf`) are plain programs.
+        `pa10_composed` runs the nodes of a composition file (tests/ros2_cli/test_launch.py)."""
         found = []
         for exe, target in sorted(self.console_scripts.items()):
             module = target.split(":")[0].rsplit(".", 1)[-1]
+            if exe in NEEDS_A_FILE:
+                continue
             if module == "node" or module.endswith("_node"):
                 found.append(exe)
         return found

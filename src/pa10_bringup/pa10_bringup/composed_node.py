@@ -41,10 +41,20 @@ from pa10_ros import EXIT_BAD_PARAMETERS, LeanExecutor, run_nodes
 START_AFTER_TIMEOUT_S = 120.0
 
 
-def _construct(factory: str, ros_args: list[str]) -> Node:
-    module, _, cls = factory.partition(":")
-    node_class = getattr(importlib.import_module(module), cls)
-    return node_class(cli_args=list(ros_args), use_global_arguments=False)
+def node_class(factory: str) -> type[Node]:
+    """The class of ``module:Class``; ValueError naming it when it cannot be imported."""
+    module, _, name = factory.partition(":")
+    try:
+        found = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"factory {factory!r}: {error}") from None
+    if not (isinstance(found, type) and issubclass(found, Node)):
+        raise ValueError(f"factory {factory!r} is not an rclpy Node class")
+    return found
+
+
+def _construct(node_type: type[Node], ros_args: list[str]) -> Node:
+    return node_type(cli_args=list(ros_args), use_global_arguments=False)
 
 
 def load_composition(path: Path | str) -> dict[str, Any]:
@@ -83,7 +93,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     entries = document["nodes"]
     factories: list[Callable[[], Node]] = []
     for entry in entries:
-        factory = partial(_construct, str(entry["factory"]), [str(a) for a in entry["ros_args"]])
+        try:
+            node_type = node_class(str(entry["factory"]))
+        except ValueError as error:
+            print(f"pa10_composed: {plain[0]}: {error}", file=sys.stderr)
+            return EXIT_BAD_PARAMETERS
+        factory = partial(_construct, node_type, [str(a) for a in entry["ros_args"]])
         factory.__name__ = str(entry.get("name", entry["factory"]))  # type: ignore[attr-defined]
         factories.append(factory)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -83,6 +84,18 @@ class NodeSpec:
     @property
     def fully_qualified_name(self) -> str:
         return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
+
+
+def free_udp_ports(count: int) -> list[int]:
+    """``count`` distinct UDP ports free on 127.0.0.1 now (for the emulator and the bridge)."""
+    sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(count)]
+    try:
+        for s in sockets:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in sockets]
+    finally:
+        for s in sockets:
+            s.close()
 
 
 COMPOSED_ENTRY_POINT = "pa10_bringup.composed_node:main"
