@@ -6,7 +6,7 @@ functions included) and:
 
 - a library module imports only its own package and packages of LOWER layers, never rclpy or a ROS
   message/interface package;
-- a node module (``node.py``, ``*_node.py``) may also import rclpy, ROS message packages,
+- a node module (``node.py``, ``*_node.py``; a launch module ``*_launch.py`` likewise) may also import rclpy, ROS message packages,
   ``pa10_ros``, ``pa10_graph`` and packages of its own layer (``pa10_sim.node`` reads
   ``cuesim_bridge.kinematics``), never a package of a higher layer;
 - ``pa10_ros`` is the node-side helper package: it may import rclpy everywhere;
@@ -45,7 +45,9 @@ def is_ros_module(top: str) -> bool:
 
 
 def is_node_module(path: Path) -> bool:
-    return path.name == "node.py" or path.name.endswith("_node.py")
+    """A node module (``node.py``, ``*_node.py``) or a launch module (``*_launch.py``: it builds
+    ``ros2 launch`` descriptions of node processes, so it imports launch and launch_ros)."""
+    return path.name == "node.py" or path.name.endswith(("_node.py", "_launch.py"))
 
 
 def imported_tops(tree: ast.AST) -> set[str]:
@@ -112,4 +114,4 @@ def test_the_checker_sees_an_upward_import_and_rclpy_in_a_library(tmp_path):
     assert imported_tops(tree) == {"numpy", "pa10_lab", "rclpy"}
     assert is_ros_module("rclpy") and is_ros_module("sensor_msgs") and not is_ros_module("rosbags")
     assert is_node_module(Path("x/node.py")) and is_node_module(Path("x/recorder_node.py"))
-    assert not is_node_module(Path("x/nodes.py"))
+    assert is_node_module(Path("x/lab_launch.py")) and not is_node_module(Path("x/nodes.py"))

@@ -160,3 +160,33 @@ def test_a_real_time_run_tracks_as_the_lockstep_run_does(tmp_path):
     lockstep = analyze_run(run_in_process(config))
     for g, c in zip(graph, lockstep):
         assert c.wmise / 3 < g.wmise < 3 * c.wmise, g.joint
+
+
+@pytest.mark.parametrize("compose", ["arm", "all"])
+def test_a_composed_graph_records_the_messages_of_separate_processes(two_runs, tmp_path, compose):
+    """--compose arm|all: the same nodes in one process (one executor): the same messages, so the
+    numbers of the campaign (pa10_bringup.graph.processes)."""
+    outcome = run_graph_experiment(CONFIG, tmp_path / compose, log=lambda *_: None, compose=compose)
+    assert outcome.ok, outcome.problems
+    assert (tmp_path / f"{compose}.logs" / f"{'pa10_arm' if compose == 'arm' else 'pa10_lab'}.composition.yaml").exists()
+    for topic in PER_STATE_TOPICS:
+        assert outcome.counts[topic] == expected_count(topic), topic
+    separate, composed = read_bag(two_runs[0].bag), read_bag(outcome.bag)
+    for topic in COMPARED:
+        assert _by_stamp(composed, topic) == _by_stamp(separate, topic), f"{topic} differs when composed"
+    assert list(composed.raw("/pa10/markers")) == list(separate.raw("/pa10/markers"))
+    assert composed.message_counts["/pa10/markers"] == CONFIG.steps // 20 + 1
+
+
+def test_the_viz_node_draws_every_20th_state_and_publishes_the_urdf_once(two_runs):
+    from pa10_bags.schema import deserialize
+
+    bag = read_bag(two_runs[0].bag)
+    assert bag.message_counts["/pa10/markers"] == CONFIG.steps // 20 + 1
+    (description,) = list(bag.raw("/robot_description"))
+    assert "<robot " in deserialize(description, "std_msgs/msg/String").data
+    first = deserialize(next(iter(bag.raw("/pa10/markers"))), "visualization_msgs/msg/MarkerArray")
+    from pa10_description import arm_markers
+
+    assert {m.header.frame_id for m in first.markers} == {"world"}
+    assert len(first.markers) == len(arm_markers([0.0] * 6))

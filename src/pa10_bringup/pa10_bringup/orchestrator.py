@@ -42,10 +42,10 @@ RECORDER_NICE = 10
 
 
 def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
-                bridge_port: int = -1, loop_priority: bool = True):
+                bridge_port: int = -1, loop_priority: bool = True, viz: bool = True):
     """The experiment's nodes (pa10_bringup.graph.lab_graph), the clock source last."""
     return lab_graph(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
-                     loop_priority=loop_priority)
+                     loop_priority=loop_priority, viz=viz)
 
 
 @dataclass
@@ -97,14 +97,14 @@ def _drain(status: Path, expected: dict | None, quiet_s: float = 1.5, timeout_s:
 
 def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool = False, overwrite: bool = False,
                          log=print, startup_timeout_s: float = 60.0, on_running=None,
-                         loop_priority: bool = True, compose: str = "none") -> ExperimentOutcome:
+                         loop_priority: bool = True, compose: str = "none", viz: bool = True) -> ExperimentOutcome:
     """Run one experiment as a graph of processes and record it to `bag` (a rosbag2 directory).
 
     on_running: called as on_running(group, seconds since the clock source started) while the
     run goes on (tests use it to switch a controller or kill a node mid-run). loop_priority: in
     real time, run the sim and the controller SCHED_FIFO where the system permits it. compose:
     "none" (a process per node), "arm" (sim and controller in one process) or "all" (one process),
-    pa10_bringup.graph.processes.
+    pa10_bringup.graph.processes. viz: run the pa10_viz node (/robot_description, /pa10/markers).
     """
     bag = Path(bag)
     if bag.exists():
@@ -118,7 +118,7 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     ready, status = log_dir / "recorder.ready", log_dir / "recorder.status.json"
     emulator_port, bridge_port = _free_udp_ports(2)
     nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
-                        loop_priority=loop_priority)
+                        loop_priority=loop_priority, viz=viz)
     # the clock source's process last (pa10_bringup.graph.processes); composed, it holds the
     # clock source back until the recorder is ready, separate, it is started then
     *peer_processes, clock_process = processes(nodes, compose)

@@ -31,7 +31,7 @@ def _experiment(args) -> int:
         config = _config_from_args(args)
         bag = Path(args.bag) if args.bag else Path("bags") / config.name
         outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite,
-                                       loop_priority=not args.no_loop_priority)
+                                       loop_priority=not args.no_loop_priority, compose=args.compose, viz=not args.no_viz)
     except ExperimentError as error:
         print(f"pa10 experiment: {error}", file=sys.stderr)
         return 2
@@ -56,5 +56,10 @@ def register(experiment: argparse.ArgumentParser) -> None:
     experiment.add_argument("--realtime", action="store_true", help="wall-clock 500 Hz instead of lockstep")
     experiment.add_argument("--no-loop-priority", action="store_true",
                             help="real time: do not ask SCHED_FIFO for the sim and the controller")
+    experiment.add_argument("--compose", choices=("none", "arm", "all"), default="none",
+                            help="none: a process per node; arm: the sim and the controller in one process "
+                                 "(one executor); all: every node in one process (pa10_bringup.graph)")
+    experiment.add_argument("--no-viz", action="store_true",
+                            help="do not run pa10_viz (/robot_description and the arm's markers)")
     experiment.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     experiment.set_defaults(func=_experiment)

@@ -1,0 +1,123 @@
+"""pa10_bringup.graph: the one description of the lab graph (no DDS here)."""
+from __future__ import annotations
+
+import importlib
+import subprocess
+import sys
+from dataclasses import replace
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pa10_bags import graph_topics
+from pa10_bringup.graph import (
+    KINDS,
+    GraphDescriptionError,
+    GraphNode,
+    composition_document,
+    expected_counts,
+    lab_graph,
+    marker_every,
+    peer_topics,
+    processes,
+)
+from pa10_graph import recorded_topics
+from pa10_lab.lab import ExperimentConfig
+
+CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=2.0, seed=3)
+
+
+def test_every_node_kind_names_its_package_console_script_and_class():
+    scripts = {ep.name: ep.value for ep in metadata.entry_points(group="console_scripts")}
+    for name, kind in KINDS.items():
+        assert scripts.get(kind.executable) == kind.entry_point, name
+        assert metadata.distribution(kind.package), name
+        module, cls = kind.factory.split(":")
+        assert isinstance(getattr(importlib.import_module(module), cls), type), name
+        assert kind.schema().node == name
+
+
+def test_the_lab_graph_is_validated_against_the_node_schemas():
+    nodes = lab_graph(CONFIG)
+    assert [n.name for n in nodes] == ["pa10_controller", "base_sensors", "cuesim_emulator", "cuesim_bridge",
+                                       "pa10_viz", "pa10_sim"]
+    for node in nodes:
+        assert node.spec.schema().validate(node.parameters)  # typed and complete
+    sim = nodes[-1].parameters
+    assert sim["seed"] == 3 and sim["duration"] == 2.0 and sim["clock_every"] == 5
+    # the sim waits for the controller, the viz node and the recorder on its states, and so on
+    assert sim["startup_subscribers"] == ["joint_states=3", "/clock=7", "/platform/motion=4", "/base/imu=2"]
+
+
+def test_a_renamed_parameter_fails_before_any_process_starts():
+    node = lab_graph(CONFIG)[0]
+    renamed = replace(node, parameters={**node.parameters, "controler": "PD"})
+    with pytest.raises(GraphDescriptionError, match="pa10_controller.*controler"):
+        renamed.validated()
+    with pytest.raises(GraphDescriptionError, match="seed"):
+        GraphNode("pa10_sim", "/pa10", {"seed": -1}).validated()
+    with pytest.raises(GraphDescriptionError, match="unknown node kind"):
+        GraphNode("no_such_node", "/")
+
+
+def test_processes_of_each_composition():
+    nodes = lab_graph(CONFIG)
+    separate = processes(nodes, "none")
+    assert [p.name for p in separate] == [n.name for n in nodes] and not any(p.composed for p in separate)
+    arm = processes(nodes, "arm")
+    assert arm[-1].name == "pa10_arm" and [n.name for n in arm[-1].nodes] == ["pa10_controller", "pa10_sim"]
+    assert arm[-1].has_clock and arm[-1].fifo_priority == 0 and arm[-1].nice == 0
+    (whole,) = processes(nodes, "all")
+    assert whole.nodes == tuple(nodes) and whole.nice == 0
+    with pytest.raises(GraphDescriptionError, match="compose"):
+        processes(nodes, "some")
+
+
+def test_the_composition_file_holds_each_nodes_own_ros_arguments(tmp_path: Path):
+    process = processes(lab_graph(CONFIG), "arm")[-1]
+    document = composition_document(process, {"pa10_sim": tmp_path / "s.yaml"}, start_after=tmp_path / "ready")
+    controller, sim = document["nodes"]
+    assert controller["factory"] == "pa10_controllers.node:ControllerNode" and "start_after" not in controller
+    assert sim["ros_args"] == ["--ros-args", "-r", "__node:=pa10_sim", "-r", "__ns:=/pa10",
+                               "--params-file", str(tmp_path / "s.yaml")]
+    assert sim["start_after"] == str(tmp_path / "ready")
+
+
+def test_expected_counts_and_the_recorders_wait():
+    nodes = lab_graph(CONFIG)
+    counts = expected_counts(CONFIG, nodes)
+    assert counts["/pa10/joint_states"] == CONFIG.steps + 1 == 1001
+    assert counts["/pa10/markers"] == CONFIG.steps // marker_every() + 1 == 51 and counts["/robot_description"] == 1
+    assert "/pa10/markers" in peer_topics(nodes[:-1])
+    arm = lab_graph(CONFIG, side="arm", fixed_base=True)
+    assert [n.name for n in arm] == ["pa10_controller", "pa10_viz", "pa10_sim"]
+    assert not arm[-1].parameters["platform"] and arm[0].parameters["imu_pairing"] == "latest"
+    assert "/platform/motion" not in expected_counts(CONFIG, arm)
+    assert [n.name for n in lab_graph(CONFIG, side="platform")] == ["base_sensors", "cuesim_emulator",
+                                                                     "cuesim_bridge"]
+
+
+def test_the_recorder_records_the_topic_tables_topics():
+    assert graph_topics() == {t.name: t.type for t in recorded_topics()}
+
+
+def test_the_launch_arguments_are_the_options_of_pa10_experiment():
+    from pa10_bringup.lab_launch import LAB_ARGUMENTS
+
+    help_text = subprocess.run([sys.executable, "-m", "pa10_bringup.cli", "experiment", "--help"],
+                               capture_output=True, text=True, timeout=60, check=True).stdout
+    for name in LAB_ARGUMENTS:
+        option = {"loop_priority": "--no-loop-priority", "viz": "--no-viz", "log_dir": None}.get(
+            name, "--" + name.replace("_", "-"))
+        assert option is None or option in help_text, name
+
+
+def test_a_bad_composition_file_is_refused_in_one_line(tmp_path: Path):
+    bad = tmp_path / "c.yaml"
+    bad.write_text(yaml.safe_dump({"nodes": [{"factory": "no.such:Node", "ros_args": ["--ros-args"]}]}))
+    result = subprocess.run([sys.executable, "-m", "pa10_bringup.composed_node", str(bad)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and "no.such:Node" in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
