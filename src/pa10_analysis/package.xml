@@ -6,11 +6,19 @@
   <description>Results as the thesis shows them: tables, plots, model evaluation and the reproduction report.</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
+  <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
+       rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
   <exec_depend>pa10_dynamics</exec_depend>
   <exec_depend>pa10_bags</exec_depend>
   <exec_depend>pa10_metrics</exec_depend>
   <exec_depend>pa10_lab</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>pa10_description</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>pa10_bringup</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

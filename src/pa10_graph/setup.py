@@ -1,4 +1,6 @@
 """ament_python package pa10_graph: builds with colcon on ROS 2 Jazzy and installs with plain pip."""
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "pa10_graph"
@@ -10,8 +12,10 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools", "pyyaml"],
+    install_requires=["setuptools", "pyyaml", "numpy"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",
     maintainer_email="pa10@example.org",

@@ -1,4 +1,6 @@
 """ament_python package pa10_identify: builds with colcon on ROS 2 Jazzy and installs with plain pip."""
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "pa10_identify"
@@ -11,9 +13,11 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'matplotlib', 'pa10_dynamics',
                       'pa10_controllers', 'pa10_sim', 'pa10_bags', 'pa10_metrics'],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",
     maintainer_email="pa10@example.org",

@@ -6,6 +6,8 @@
   <description>The lab in one process: ExperimentConfig, the one lockstep cycle, the platform tape, campaigns.</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
+  <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
+       rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
   <exec_depend>pa10_dynamics</exec_depend>
   <exec_depend>pa10_controllers</exec_depend>
   <exec_depend>pa10_sim</exec_depend>
@@ -13,8 +15,14 @@
   <exec_depend>base_sensors</exec_depend>
   <exec_depend>pa10_bags</exec_depend>
   <exec_depend>pa10_metrics</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- no rosdep key: dask and distributed (only `pa10 campaign` with a cluster; pip requirements of
+       requirements.txt, docs/ROS2.md) -->
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>pa10_analysis</test_depend>
+  <test_depend>pa10_bringup</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

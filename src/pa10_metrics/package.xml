@@ -6,8 +6,14 @@
   <description>The thesis' metrics (WMISE eq. 5.22, WMCNR eq. 5.23) and the one run type RunData, pure Python.</description>
   <maintainer email="pa10@example.org">PA10 moving-base project</maintainer>
   <license>Apache-2.0</license>
+  <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
+       rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
   <exec_depend>pa10_bags</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -9,6 +9,9 @@
   <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
        rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>pa10_graph</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>rcl_interfaces</test_depend>

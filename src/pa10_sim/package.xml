@@ -19,9 +19,11 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>pa10_graph</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>geometry_msgs</test_depend>
+  <test_depend>pa10_controllers</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

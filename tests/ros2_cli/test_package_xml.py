@@ -141,3 +141,39 @@ def test_colcon_installs_package_xml_marker_and_launch_files(package: str) -> No
     if any((package_dir / "launch").glob("*.launch.py")):
         assert re.search(r"glob\(\s*['\"]launch/\*\.launch\.py['\"]\s*\)", setup_py), (
             f'{package}/setup.py: add ("share/" + package_name + "/launch", glob("launch/*.launch.py")) to data_files')
+
+
+@pytest.mark.parametrize("package", sorted(PACKAGES))
+def test_colcon_test_runs_the_packages_tests_with_pytest(package: str) -> None:
+    """What `colcon test` needs (docs/ROS2.md): setup.py's test extra names pytest (colcon's pytest
+    step), and setup.cfg's [tool:pytest] points at the package's tests in tests/<pkg>."""
+    package_dir = PACKAGES[package]
+    setup_py = (package_dir / "setup.py").read_text()
+    assert re.search(r"extras_require=\{\s*['\"]test['\"]:\s*\[\s*['\"]pytest['\"]", setup_py), (
+        f'{package}/setup.py: add extras_require={{"test": ["pytest"]}}')
+    if (ROOT / "tests" / package).is_dir():
+        setup_cfg = (package_dir / "setup.cfg").read_text()
+        assert "[tool:pytest]" in setup_cfg and f"testpaths = ../../tests/{package}" in setup_cfg, (
+            f"{package}/setup.cfg: add [tool:pytest] testpaths = ../../tests/{package}")
+
+
+PIP_NAMES = {"yaml": "pyyaml", "PIL": "pillow"}
+
+
+@pytest.mark.parametrize("package", sorted(PACKAGES))
+def test_setup_py_requires_what_the_package_imports(package: str) -> None:
+    """pip (and `make`) installs what the package imports: every project package and every
+    third-party module with a PyPI distribution is in install_requires (ROS packages come from
+    the rclpy wheels or the ROS install; dask and distributed are optional, requirements.txt)."""
+    package_dir = PACKAGES[package]
+    setup_py = (package_dir / "setup.py").read_text()
+    required = set(re.findall(r"['\"]([A-Za-z0-9_.-]+)['\"]",
+                              re.search(r"install_requires=\[(.*?)\]", setup_py, re.S).group(1)))
+    missing = []
+    for module in sorted(_imports(package_dir / package)):
+        if module == package or module in ROS_PACKAGES or module in ("dask", "distributed", "pinocchio"):
+            continue
+        name = module if module in PACKAGES else PIP_NAMES.get(module, module if module in MODULE_KEYS else None)
+        if name is not None and name not in required:
+            missing.append(name)
+    assert not missing, f"{package}/setup.py: add {missing} to install_requires"
