@@ -20,11 +20,19 @@ bags:
   # this topic at the start of the bag, and the same JSON in metadata.yaml custom_data.
   config_topic: /experiment/config
   config_custom_data_key: pa10.config
+  # QoS of the config topic: latched, as /robot_description is (one message, kept for late
+  # subscribers). `pa10 bag play` publishes the configuration so, and `pa10 bag record` takes it
+  # as the new bag's configuration; `ros2 bag play` replays it latched from these offered QoS.
+  config_qos:
+    history: keep_last
+    depth: 1
+    reliability: reliable
+    durability: transient_local
 
 recorder:
   # Subscription queue depth of every recorded topic: 20 s of a 500 Hz topic, so that a recorder
   # that falls behind for a moment never drops a sample (reliable QoS, keep_last; the publishers'
-  # depth, pa10_ros.RECORDED_QOS_DEPTH, is the same).
+  # depth, pa10_graph.RECORDED_QOS_DEPTH, is the same).
   queue_depth: 10000
   # Period of the spin loop's stop checks (signals, duration, count) [s].
   spin_timeout_s: 0.05

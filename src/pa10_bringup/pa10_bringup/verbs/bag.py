@@ -2,7 +2,8 @@
 
     pa10 bag info BAG [--json]
     pa10 bag play BAG [--rate R] [--clock] [--loop] [--topics T ...] [--by-stamp] [--delay S]
-    pa10 bag recover BAG
+                      [--wait-for-subscribers N]     (the configuration is published latched)
+    pa10 bag recover BAG [--out DIR] [--overwrite]     (writes BAG.recovered, never BAG)
     pa10 bag record BAG [--topics T ...] [--all] [--config-json FILE] [--max-messages N]
                         [--duration S] [--ready-file FILE] [--overwrite]
 """
@@ -31,16 +32,23 @@ def register(bag: argparse.ArgumentParser) -> None:
     play.add_argument("--clock-rate", type=float, default=100.0,
                       help="/clock messages per second of bag time with --clock (default 100 Hz)")
     play.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
-    play.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
+    play.add_argument("--topics", nargs="+", metavar="TOPIC",
+                      help="play only these topics (the configuration is always published, latched)")
     play.add_argument("--by-stamp", action="store_true",
                       help="time messages by their header stamp (sim time), not by receive time")
     play.add_argument("--delay", type=float, default=0.5,
                       help="seconds to wait for subscribers before playing (default 0.5)")
+    play.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
+                      help="first wait (up to 60 s) until every topic has N subscribers, e.g. 1 for "
+                           "a `pa10 bag record` started beside it")
     play.set_defaults(func=run_play)
 
-    recover = commands.add_parser("recover", help="rebuild index and metadata.yaml of a cut-short "
-                                                  "bag (like ros2 bag reindex)")
+    recover = commands.add_parser("recover", help="save what can be saved of a damaged or cut-short "
+                                                  "bag into a new bag (BAG is only read)")
     recover.add_argument("bag", metavar="BAG")
+    recover.add_argument("--out", metavar="DIR", help="the new bag (default BAG.recovered)")
+    recover.add_argument("--overwrite", action="store_true",
+                         help="replace an existing (intact) bag at --out once the new one is complete")
     recover.set_defaults(func=run_recover)
 
     render = commands.add_parser("render", help="draw a run headless: a strip of frames or a GIF")
@@ -59,7 +67,8 @@ def register(bag: argparse.ArgumentParser) -> None:
     record.add_argument("--all", action="store_true",
                         help="also record every topic that appears (not /rosout, /parameter_events)")
     record.add_argument("--config-json", type=Path, metavar="FILE",
-                        help="the experiment's configuration (JSON object) to store in the bag")
+                        help="the experiment's configuration (JSON object) to store in the bag "
+                             "(default: the one latched on /experiment/config, e.g. by pa10 bag play)")
     record.add_argument("--max-messages", type=int, help="stop after this many messages in total")
     record.add_argument("--duration", type=float, help="stop after this many wall seconds")
     record.add_argument("--wait-for-publishers", nargs="+", default=(), metavar="TOPIC",
@@ -155,19 +164,32 @@ def run_recover(args) -> int:
     from pa10_bags import BagError, recover_bag
 
     try:
-        report = recover_bag(args.bag)
+        report = recover_bag(args.bag, args.out, overwrite=args.overwrite)
     except BagError as error:
         return _fail(str(error))
     print(f"Recovered {report.message_count} messages from {report.chunks_kept} chunks of "
-          f"{report.path}; metadata.yaml and the MCAP index rebuilt.")
-    if report.chunks_damaged:
-        print(f"  {report.chunks_damaged} damaged chunks skipped")
-    if report.messages_without_channel:
-        print(f"  {report.messages_without_channel} messages dropped: their channel was lost")
-    if report.truncated_tail:
-        print(f"  truncated tail discarded ({report.truncated_tail})")
+          f"{report.source} into the new bag {report.path} ({report.source} is unchanged).")
     for topic, count in sorted(report.message_counts.items()):
         print(f"  {topic}: {count}")
+    if report.complete:
+        print("Nothing was damaged: the new bag holds every message.")
+        return 0
+    print("Not recovered:")
+    if report.header_damaged:
+        print("  the MCAP header (magic) was damaged; the records after it were found by scanning")
+    for damaged in report.damaged:
+        print(f"  {damaged}")
+    if report.cut_short:
+        print("  the file was cut short (no MCAP footer): what was being written then is lost")
+    if report.chunks_damaged:
+        print(f"  {report.chunks_damaged} damaged chunks skipped")
+    for topic, count in sorted(report.lost_per_topic.items()):
+        print(f"  {topic}: {count} messages lost")
+    if report.messages_without_channel:
+        print(f"  ({report.messages_without_channel} of them intact but without a channel record)")
+    unknown = [d for d in report.damaged if "damaged chunk" not in d.reason]
+    if unknown or (report.chunks_damaged and not report.lost_per_topic):
+        print("  (a damaged range without an index may have held more messages than counted here)")
     return 0
 
 
@@ -212,6 +234,8 @@ def run_record(args) -> int:
                         wait_for_publishers=args.wait_for_publishers, status_file=args.status_file)
     except BagError as error:
         return _fail(str(error))
+    except OSError as error:  # the ready or status file (a full disk, an unwritable directory)
+        return _fail(f"{error.filename or args.bag}: {error.strerror or error}")
     print(json.dumps(report), flush=True)
     return 0
 
@@ -230,7 +254,7 @@ def run_play(args) -> int:
     try:
         counts = play(args.bag, rate=args.rate, clock=args.clock, clock_rate_hz=args.clock_rate,
                       loop=args.loop, topics=args.topics, by_stamp=args.by_stamp,
-                      delay_s=args.delay)
+                      delay_s=args.delay, min_subscribers=max(0, args.wait_for_subscribers))
     except BagError as error:
         return _fail(str(error))
     print(json.dumps({"bag": args.bag, "published": counts}))
