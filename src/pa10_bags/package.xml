@@ -12,7 +12,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- no rosdep key: mcap (the MCAP writer; pip requirement of setup.py, docs/ROS2.md) -->
+  <!-- no rosdep key: mcap (the MCAP writer), zstandard and lz4 (the chunk compressions; mcap and
+       rosbags need them too): pip requirements of setup.py, docs/ROS2.md -->
   <test_depend>python3-pytest</test_depend>
   <test_depend>pa10_bringup</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>

@@ -33,6 +33,8 @@ MODULE_KEYS: dict[str, str | None] = {
     "rosbags": "python3-rosbags-pip",    # a pip key of rosdep/python.yaml
     "mcap_ros2": "mcap-ros2-support",    # a pip key of rosdep/python.yaml
     "mcap": NO_KEY,
+    "lz4": NO_KEY,
+    "zstandard": NO_KEY,                 # zstd chunks of MCAP (pa10_bags.scan)                       # only to read lz4-compressed MCAP chunks (pa10_bags.scan)
     "dask": NO_KEY,
     "distributed": NO_KEY,
 }

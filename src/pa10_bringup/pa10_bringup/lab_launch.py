@@ -45,6 +45,7 @@ from launch.events.process import ProcessExited
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from pa10_bags import logs_dir, remove_bag
 from pa10_lab.lab import ExperimentConfig
 
 from .graph import (
@@ -147,12 +148,13 @@ def _actions(context: LaunchContext, side: str) -> list[Any]:
     realtime = _flag(values["realtime"], "realtime")
     bag = Path(values["bag"]) if values.get("bag") else None
     compose = values.get("compose", "none")
+    if bag is not None:  # as `pa10 experiment`: never over an existing bag unless asked; only a bag is removed
+        for existing in (bag, logs_dir(bag)):
+            if (existing.exists() or existing.is_symlink()) and not _flag(values["overwrite"], "overwrite"):
+                raise RuntimeError(f"{existing} exists; choose another bag name or pass overwrite:=true")
+        remove_bag(bag)
     log_dir = Path(values["log_dir"]) if values.get("log_dir") else (
-        bag.parent / f"{bag.name}.logs" if bag is not None else Path(tempfile.mkdtemp(prefix="pa10_launch_")))
-    if bag is not None and bag.exists():
-        if not _flag(values["overwrite"], "overwrite"):
-            raise RuntimeError(f"bag {bag} exists; choose another name or pass overwrite:=true")
-        shutil.rmtree(bag)
+        logs_dir(bag) if bag is not None else Path(tempfile.mkdtemp(prefix="pa10_launch_")))
     log_dir.mkdir(parents=True, exist_ok=True)
     emulator_port, bridge_port = free_udp_ports(2)
     nodes = lab_graph(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
