@@ -1,4 +1,5 @@
-"""The whole graph (six processes over DDS), next to its baselines, in one run.
+"""The whole graph (six processes over DDS, or composed: pa10 experiment --compose arm|all), next to
+its baselines, in one run.
 
 - lockstep speed: simulated seconds per wall second of the run phase (first to last recorded
   state), target >= 1x; baseline: the same experiment in one process (lab.run_in_process);
@@ -77,17 +78,32 @@ def ping_pong(n=2000):
     return round_trip / 2.0  # one way
 
 
-def graph_run(realtime: bool, out: Path, loop_priority: bool = True):
-    outcome = run_graph_experiment(CONFIG, out / ("realtime" if realtime else "lockstep"), realtime=realtime,
-                                   overwrite=True, log=lambda *_: None, loop_priority=loop_priority)
+CLOCK_LOG = {"none": "pa10_sim", "arm": "pa10_arm", "all": "pa10_lab"}  # the clock source's process log
+
+
+def graph_run(realtime: bool, out: Path, loop_priority: bool = True, compose: str = "none"):
+    outcome = run_graph_experiment(CONFIG, out / (("realtime" if realtime else "lockstep") + f"_{compose}"),
+                                   realtime=realtime, overwrite=True, log=lambda *_: None,
+                                   loop_priority=loop_priority, compose=compose)
     if not outcome.ok:
         raise SystemExit(f"graph run failed: {outcome.problems}")
     state_t = read_bag(outcome.bag, topics=["/pa10/joint_states"]).log_time_ns("/pa10/joint_states")
     phase = (state_t[-1] - state_t[0]) * 1e-9
-    log = (outcome.bag.parent / f"{outcome.bag.name}.logs" / "pa10_sim.log").read_text()
-    counters = re.findall(r"counters: (\{.*\})", log)
+    log = (outcome.bag.parent / f"{outcome.bag.name}.logs" / f"{CLOCK_LOG[compose]}.log").read_text()
+    counters = re.findall(r"counters: (\{.*?\})", log)
     counters = json.loads(counters[-1].replace("'", '"')) if counters else {}
     return phase, counters, None, len(state_t)
+
+
+def speed_cell(runs) -> str:
+    speeds = sorted(DURATION / phase for phase, *_ in runs)
+    return f"{speeds[len(speeds) // 2]:.2f}x real time (median of {len(runs)}; {speeds[0]:.2f}-{speeds[-1]:.2f})"
+
+
+def lateness_cell(run) -> str:
+    misses, cycles = run[1].get("deadline_misses", 0), run[3]
+    return (f"{misses} of {cycles} ({100 * misses / max(cycles, 1):.2f} %); loop p50 / p99 "
+            f"{run[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {run[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms")
 
 
 def main():
@@ -99,22 +115,31 @@ def main():
     realtime = [graph_run(True, out) for _ in range(REPEATS)]
     plain = graph_run(True, out, loop_priority=False)   # baseline: the normal scheduler
     plain_misses, plain_cycles = plain[1].get("deadline_misses", 0), plain[3]
+    # composition (pa10 experiment --compose): the same nodes, several in one process, one executor
+    composed_lockstep = {c: [graph_run(False, out, compose=c) for _ in range(REPEATS)] for c in ("arm", "all")}
+    composed_plain = {c: graph_run(True, out, loop_priority=False, compose=c) for c in ("arm", "all")}
     one_way = ping_pong()
-    speeds = sorted(DURATION / phase for phase, *_ in lockstep)
     cycles = sum(run[3] for run in realtime)
     misses = [run[1].get("deadline_misses", 0) for run in realtime]
     held = sum(run[1].get("held_ticks", 0) for run in realtime)
     loop = [(run[1].get("loop_latency_p50_us", 0), run[1].get("loop_latency_p99_us", 0)) for run in realtime]
     rows = [
-        ["lockstep graph, 6 processes", f"{speeds[len(speeds) // 2]:.2f}x real time (median of {REPEATS}; "
-         f"{speeds[0]:.2f}-{speeds[-1]:.2f})", "in-process lab, same run", f"{DURATION / in_process:.2f}x real time",
-         ">= 1x"],
+        ["lockstep graph, a process per node", speed_cell(lockstep), "in-process lab, same run",
+         f"{DURATION / in_process:.2f}x real time", ">= 1x"],
         ["real-time mode: cycles that missed their 2 ms deadline",
          f"{sum(misses)} of {cycles} ({100 * sum(misses) / max(cycles, 1):.2f} %; per run {misses})", "", "", "< 1 %"],
         ["real-time mode without SCHED_FIFO (--no-loop-priority): missed deadlines",
          f"{plain_misses} of {plain_cycles} ({100 * plain_misses / max(plain_cycles, 1):.2f} %); loop p50 / p99 "
          f"{plain[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {plain[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms",
          "", "", ""],
+        ["lockstep graph, sim and controller in one process (--compose arm)", speed_cell(composed_lockstep["arm"]),
+         "lockstep graph, a process per node", speed_cell(lockstep), ">= 2x"],
+        ["lockstep graph, every node in one process (--compose all)", speed_cell(composed_lockstep["all"]),
+         "lockstep graph, a process per node", speed_cell(lockstep), ">= 2x"],
+        ["real-time mode without SCHED_FIFO, --compose arm: missed deadlines", lateness_cell(composed_plain["arm"]),
+         "a process per node, without SCHED_FIFO", lateness_cell(plain), "< 1 %"],
+        ["real-time mode without SCHED_FIFO, --compose all: missed deadlines", lateness_cell(composed_plain["all"]),
+         "a process per node, without SCHED_FIFO", lateness_cell(plain), "< 1 %"],
         ["real-time mode: ticks that held the older command (answer not there yet)",
          f"{held} of {cycles} ({100 * held / max(cycles, 1):.2f} %)", "", "", ""],
         ["state-to-command latency p50 / p99 (real time, measured by the sim: state out -> command in), per run",
@@ -126,7 +151,9 @@ def main():
                 ["measure", "value", "baseline", "baseline value", "target"], rows,
                 f"{CONFIG.name}, {DURATION:g} s per run, {REPEATS} runs per mode. In real time `pa10 experiment` runs "
                 "the sim and the controller SCHED_FIFO (priority 10) where permitted (here: root). "
-                "The real-time rows come from "
+                "Composition rows: `--compose arm` runs pa10_sim and pa10_controller in one `pa10_composed` "
+                "process (one LeanExecutor), `--compose all` every node but the recorder; the same nodes and "
+                "numbers (tests/pa10_bringup/test_graph.py). The real-time rows come from "
                 "pa10_sim's counters (its log): deadline_misses = late_answers (a state answered more than one "
                 "period after it went out, or never) + overruns (a tick a whole period late).")
 
