@@ -33,14 +33,17 @@ def test_the_section_is_found_and_uses_the_launch_files():
 
 
 def test_every_step_of_the_readme_runs_as_written(ros_env: dict[str, str]):
-    steps = readme_steps()
-    if "../shared/ros2-cli" in steps and not SHARED_CLI.is_dir():
-        pytest.skip(f"the README's steps use ../shared/ros2-cli, not here ({SHARED_CLI})")
+    lines = [line for line in readme_steps().splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    if not SHARED_CLI.is_dir():
+        # a checkout without ../shared beside it (a git worktree elsewhere): the install step is
+        # the one that cannot run as written; it is only needed where no ros2 is installed
+        if not (ROOT / ".venv" / "bin" / "ros2").exists():
+            pytest.skip(f"the README's steps use ../shared/ros2-cli, not here ({SHARED_CLI}), and .venv has no ros2")
+        lines = [line for line in lines if "../shared/ros2-cli/install.sh" not in line]
     env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "AMENT_PREFIX_PATH")}
     env["ROS_DOMAIN_ID"] = ros_env["ROS_DOMAIN_ID"]
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    script = "set -euo pipefail\n" + "".join(f"echo '+ {line}'\n{line}\n" for line in steps.splitlines()
-                                                if line.strip() and not line.lstrip().startswith("#"))
+    script = "set -euo pipefail\n" + "".join(f"echo '+ {line}'\n{line}\n" for line in lines)
     result = subprocess.run(["bash", "-c", script], cwd=ROOT, env=env, capture_output=True, text=True,
                             timeout=1100, check=False)
     output = result.stdout + result.stderr
