@@ -24,10 +24,11 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>pa10_graph</exec_depend>
+  <!-- pa10_bringup.graph reads the viz node's schema from pa10_description and starts pa10_viz_node -->
+  <exec_depend>pa10_description</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>pa10_description</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>std_msgs</test_depend>

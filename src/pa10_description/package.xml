@@ -23,7 +23,6 @@
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>pinocchio</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
-  <test_depend>visualization_msgs</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -56,3 +56,9 @@ def test_every_step_of_the_readme_runs_as_written(ros_env: dict[str, str]):
         assert counts["/robot_description"] == 1 and counts["/pa10/markers"] == config.steps // 20 + 1, name
     assert (ROOT / "bags" / "pa10.urdf").read_text().startswith("<?xml")
     assert (ROOT / "bags" / "ros2_lab.png").stat().st_size > 0
+
+
+def test_docs_ros2_md_gives_the_same_steps():
+    doc = (ROOT / "docs" / "ROS2.md").read_text().split("## On a ROS 2 machine", 1)[1]
+    match = re.search(r"```\n(.*?)```", doc, re.S)
+    assert match and match.group(1) == readme_steps(), "docs/ROS2.md and README.md differ in the ROS 2 steps"
