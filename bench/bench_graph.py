@@ -78,7 +78,8 @@ def ping_pong(n=2000):
     return round_trip / 2.0  # one way
 
 
-CLOCK_LOG = {"none": "pa10_sim", "arm": "pa10_arm", "all": "pa10_lab"}  # the clock source's process log
+COMPOSED = ("arm", "sides", "all")
+CLOCK_LOG = {"none": "pa10_sim", "arm": "pa10_arm", "sides": "pa10_arm", "all": "pa10_lab"}  # the clock source's process log
 
 
 def graph_run(realtime: bool, out: Path, loop_priority: bool = True, compose: str = "none"):
@@ -116,8 +117,8 @@ def main():
     plain = graph_run(True, out, loop_priority=False)   # baseline: the normal scheduler
     plain_misses, plain_cycles = plain[1].get("deadline_misses", 0), plain[3]
     # composition (pa10 experiment --compose): the same nodes, several in one process, one executor
-    composed_lockstep = {c: [graph_run(False, out, compose=c) for _ in range(REPEATS)] for c in ("arm", "all")}
-    composed_plain = {c: graph_run(True, out, loop_priority=False, compose=c) for c in ("arm", "all")}
+    composed_lockstep = {c: [graph_run(False, out, compose=c) for _ in range(REPEATS)] for c in COMPOSED}
+    composed_plain = {c: graph_run(True, out, loop_priority=False, compose=c) for c in COMPOSED}
     one_way = ping_pong()
     cycles = sum(run[3] for run in realtime)
     misses = [run[1].get("deadline_misses", 0) for run in realtime]
@@ -134,10 +135,15 @@ def main():
          "", "", ""],
         ["lockstep graph, sim and controller in one process (--compose arm)", speed_cell(composed_lockstep["arm"]),
          "lockstep graph, a process per node", speed_cell(lockstep), ">= 2x"],
+        ["lockstep graph, arm in one process, platform side and viz in another (--compose sides)",
+         speed_cell(composed_lockstep["sides"]), "lockstep graph, a process per node", speed_cell(lockstep), ">= 2x"],
         ["lockstep graph, every node in one process (--compose all)", speed_cell(composed_lockstep["all"]),
          "lockstep graph, a process per node", speed_cell(lockstep), ">= 2x"],
         ["real-time mode without SCHED_FIFO, --compose arm: missed deadlines", lateness_cell(composed_plain["arm"]),
          "a process per node, without SCHED_FIFO", lateness_cell(plain), "< 1 %"],
+        ["real-time mode without SCHED_FIFO, --compose sides: missed deadlines",
+         lateness_cell(composed_plain["sides"]), "a process per node, without SCHED_FIFO", lateness_cell(plain),
+         "< 1 %"],
         ["real-time mode without SCHED_FIFO, --compose all: missed deadlines", lateness_cell(composed_plain["all"]),
          "a process per node, without SCHED_FIFO", lateness_cell(plain), "< 1 %"],
         ["real-time mode: ticks that held the older command (answer not there yet)",
@@ -152,7 +158,7 @@ def main():
                 f"{CONFIG.name}, {DURATION:g} s per run, {REPEATS} runs per mode. In real time `pa10 experiment` runs "
                 "the sim and the controller SCHED_FIFO (priority 10) where permitted (here: root). "
                 "Composition rows: `--compose arm` runs pa10_sim and pa10_controller in one `pa10_composed` "
-                "process (one LeanExecutor), `--compose all` every node but the recorder; the same nodes and "
+                "process (one LeanExecutor), `--compose sides` also the platform side and the viz node in a second one, `--compose all` every node but the recorder; the same nodes and "
                 "numbers (tests/pa10_bringup/test_graph.py). The real-time rows come from "
                 "pa10_sim's counters (its log): deadline_misses = late_answers (a state answered more than one "
                 "period after it went out, or never) + overruns (a tick a whole period late).")

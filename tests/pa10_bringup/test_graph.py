@@ -162,13 +162,14 @@ def test_a_real_time_run_tracks_as_the_lockstep_run_does(tmp_path):
         assert c.wmise / 3 < g.wmise < 3 * c.wmise, g.joint
 
 
-@pytest.mark.parametrize("compose", ["arm", "all"])
+@pytest.mark.parametrize("compose", ["arm", "sides", "all"])
 def test_a_composed_graph_records_the_messages_of_separate_processes(two_runs, tmp_path, compose):
     """--compose arm|all: the same nodes in one process (one executor): the same messages, so the
     numbers of the campaign (pa10_bringup.graph.processes)."""
     outcome = run_graph_experiment(CONFIG, tmp_path / compose, log=lambda *_: None, compose=compose)
     assert outcome.ok, outcome.problems
-    assert (tmp_path / f"{compose}.logs" / f"{'pa10_arm' if compose == 'arm' else 'pa10_lab'}.composition.yaml").exists()
+    process = {"arm": "pa10_arm", "sides": "pa10_arm", "all": "pa10_lab"}[compose]
+    assert (tmp_path / f"{compose}.logs" / f"{process}.composition.yaml").exists()
     for topic in PER_STATE_TOPICS:
         assert outcome.counts[topic] == expected_count(topic), topic
     separate, composed = read_bag(two_runs[0].bag), read_bag(outcome.bag)

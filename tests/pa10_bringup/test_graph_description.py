@@ -69,6 +69,9 @@ def test_processes_of_each_composition():
     arm = processes(nodes, "arm")
     assert arm[-1].name == "pa10_arm" and [n.name for n in arm[-1].nodes] == ["pa10_controller", "pa10_sim"]
     assert arm[-1].has_clock and arm[-1].fifo_priority == 0 and arm[-1].nice == 0
+    platform, arm_side = processes(nodes, "sides")
+    assert [n.name for n in platform.nodes] == ["base_sensors", "cuesim_emulator", "cuesim_bridge", "pa10_viz"]
+    assert platform.nice == 5 and not platform.has_clock and arm_side.nodes == arm[-1].nodes
     (whole,) = processes(nodes, "all")
     assert whole.nodes == tuple(nodes) and whole.nice == 0
     with pytest.raises(GraphDescriptionError, match="compose"):

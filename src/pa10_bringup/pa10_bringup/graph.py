@@ -11,6 +11,8 @@ Processes (`processes(nodes, compose)`):
 - compose "none": one process per node (the console script of each node, as `ros2 run` starts it);
 - compose "arm": the sim and the controller in one process (`pa10_composed`, one executor), every
   other node alone;
+- compose "sides": two processes, the arm (sim, controller) and the platform side with the viz node
+  (base sensors, emulator, bridge, viz);
 - compose "all": every node of the graph in one process.
 The clock source (pa10_sim) is in the last process; its process starts last (separate processes)
 or holds the sim back until the recorder is ready (a composed process: `start_after`).
@@ -42,7 +44,7 @@ from pa10_sim import EFFECTS
 
 from .errors import BringupError
 
-COMPOSE_MODES = ("none", "arm", "all")
+COMPOSE_MODES = ("none", "arm", "sides", "all")
 # The nodes the "arm" composition puts in one process (the control loop's critical path).
 ARM_NODES = ("pa10_controller", "pa10_sim")
 CLOCK_NODE = "pa10_sim"
@@ -296,11 +298,13 @@ def processes(nodes: list[GraphNode], compose: str = "none") -> list[GraphProces
         raise GraphDescriptionError(f"compose must be one of {', '.join(COMPOSE_MODES)}, got {compose!r}")
     if compose == "all" and len(nodes) > 1:
         return [GraphProcess("pa10_lab", tuple(nodes))]
-    if compose == "arm":
+    if compose in ("arm", "sides"):
         arm = tuple(n for n in nodes if n.name in ARM_NODES)
+        rest = [n for n in nodes if n.name not in ARM_NODES]
         if len(arm) > 1:
-            rest = [GraphProcess(n.name, (n,)) for n in nodes if n.name not in ARM_NODES]
-            return [*rest, GraphProcess("pa10_arm", arm)]
+            if compose == "sides" and len(rest) > 1:
+                return [GraphProcess("pa10_platform", tuple(rest)), GraphProcess("pa10_arm", arm)]
+            return [*(GraphProcess(n.name, (n,)) for n in rest), GraphProcess("pa10_arm", arm)]
     return [GraphProcess(n.name, (n,)) for n in nodes]
 
 

@@ -75,7 +75,8 @@ LAB_ARGUMENTS: dict[str, tuple[str, str]] = {
     "loop_priority": ("true", "real time: ask SCHED_FIFO for the sim and the controller where permitted"),
     "bag": ("", "record the run into this bag directory (empty: no recorder)"),
     "overwrite": ("false", "replace an existing bag"),
-    "compose": ("none", "none: a process per node; arm: sim and controller in one process; all: one process"),
+    "compose": ("none", "none: a process per node; arm: sim and controller in one process; sides: that and "
+                        "the platform side (with viz) in another; all: one process"),
     "viz": ("true", "run pa10_viz (/robot_description and the arm's markers)"),
     "log_dir": ("", "params, composition and status files (default: BAG.logs, or a new temporary folder)"),
 }

@@ -102,8 +102,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     on_running: called as on_running(group, seconds since the clock source started) while the
     run goes on (tests use it to switch a controller or kill a node mid-run). loop_priority: in
     real time, run the sim and the controller SCHED_FIFO where the system permits it. compose:
-    "none" (a process per node), "arm" (sim and controller in one process) or "all" (one process),
-    pa10_bringup.graph.processes. viz: run the pa10_viz node (/robot_description, /pa10/markers).
+    "none" (a process per node), "arm" (sim and controller in one process), "sides" (that and the
+    platform side in another) or "all" (one process), pa10_bringup.graph.processes. viz: run the pa10_viz node (/robot_description, /pa10/markers).
     """
     bag = Path(bag)
     try:
@@ -185,8 +185,8 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
     except KeyboardInterrupt:
         problems.append("interrupted (Ctrl-C): the bag holds what was recorded until then")
     finally:
-        order = [clock, "cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_viz", "pa10_controller",
-                 "recorder"]
+        order = [clock, "cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_viz", "pa10_platform",
+                 "pa10_controller", "recorder"]
         codes = group.stop_all(order)
     wall = time.monotonic() - start
     if codes.get(clock) not in (0, None) and not problems:

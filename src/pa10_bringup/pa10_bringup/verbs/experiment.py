@@ -56,9 +56,10 @@ def register(experiment: argparse.ArgumentParser) -> None:
     experiment.add_argument("--realtime", action="store_true", help="wall-clock 500 Hz instead of lockstep")
     experiment.add_argument("--no-loop-priority", action="store_true",
                             help="real time: do not ask SCHED_FIFO for the sim and the controller")
-    experiment.add_argument("--compose", choices=("none", "arm", "all"), default="none",
+    experiment.add_argument("--compose", choices=("none", "arm", "sides", "all"), default="none",
                             help="none: a process per node; arm: the sim and the controller in one process "
-                                 "(one executor); all: every node in one process (pa10_bringup.graph)")
+                                 "(one executor); sides: that and the platform side with the viz node in "
+                                 "another; all: every node in one process (pa10_bringup.graph)")
     experiment.add_argument("--no-viz", action="store_true",
                             help="do not run pa10_viz (/robot_description and the arm's markers)")
     experiment.add_argument("--overwrite", action="store_true", help="replace an existing bag")
