@@ -8,7 +8,7 @@ the ONE function through which every `--overwrite` of the project removes a bag.
 - the bag must be intact (metadata.yaml readable, every MCAP file with its header, footer and
   summary, every chunk's CRC right): a damaged bag is never removed, `pa10 bag recover` first;
 - BAG.logs, when it exists, must hold only the files this project writes there (node logs,
-  parameter files, the recorder's ready/status files, config.json).
+  parameter files, composition files, the recorder's ready/status files, config.json).
 Everything is checked before the first file is removed; a refusal is a BagError naming the
 first offending entry and changes nothing.
 """
@@ -28,8 +28,8 @@ LOGS_SUFFIX = ".logs"
 # Entries of a bag directory: rosbag2's metadata and storage files, our temporaries.
 _BAG_ENTRIES = (METADATA_FILE, "*.mcap", METADATA_FILE + ".tmp", "*.mcap.recovering", ".*.tmp-*")
 # Entries of BAG.logs: what pa10_bringup's launcher and orchestrator write there.
-_LOG_ENTRIES = ("*.log", "*.params.yaml", "config.json", "recorder.ready", "recorder.status.json",
-                "*.partial", ".*.tmp-*")
+_LOG_ENTRIES = ("*.log", "*.params.yaml", "*.composition.yaml", "config.json", "recorder.ready",
+                "recorder.status.json", "*.partial", ".*.tmp-*")
 
 
 def logs_dir(bag: str | os.PathLike[str]) -> Path:
