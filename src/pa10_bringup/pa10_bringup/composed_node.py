@@ -41,7 +41,7 @@ from pa10_ros import EXIT_BAD_PARAMETERS, LeanExecutor, run_nodes
 START_AFTER_TIMEOUT_S = 120.0
 
 
-def node_class(factory: str) -> type[Node]:
+def node_class(factory: str) -> Callable[..., Node]:
     """The class of ``module:Class``; ValueError naming it when it cannot be imported."""
     module, _, name = factory.partition(":")
     try:
@@ -53,7 +53,7 @@ def node_class(factory: str) -> type[Node]:
     return found
 
 
-def _construct(node_type: type[Node], ros_args: list[str]) -> Node:
+def _construct(node_type: Callable[..., Node], ros_args: list[str]) -> Node:
     return node_type(cli_args=list(ros_args), use_global_arguments=False)
 
 

@@ -82,7 +82,7 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
              name: str | None = None) -> int:
     """Run one node to its end (module docstring); returns the exit status. ``name`` names the
     node in a start-up refusal (default: the factory's name)."""
-    return run_nodes([node_factory], args, name=name or getattr(node_factory, "__name__", "node"))
+    return run_nodes([node_factory], args, name=str(name or getattr(node_factory, "__name__", "node")))
 
 
 def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None, *,
