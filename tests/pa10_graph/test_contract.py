@@ -39,7 +39,7 @@ def test_topic_table() -> None:
     assert topic("/pa10/command").type == "sensor_msgs/msg/JointState"
     assert topic("/pa10/command").relative_name == "command" and topic("/clock").relative_name == "/clock"
     assert topic("/platform/motion").depth == RECORDED_QOS_DEPTH == 10000
-    assert subscriber_count("/platform/motion") == 3 and subscriber_count("/base/imu", recorder=False) == 1
+    assert subscriber_count("/platform/motion") == 4 and subscriber_count("/base/imu", recorder=False) == 1
     with pytest.raises(GraphError, match="known"):
         topic("/pa10/comand")
 
