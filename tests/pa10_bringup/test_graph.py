@@ -177,10 +177,11 @@ def test_a_composed_graph_records_the_messages_of_separate_processes(two_runs, t
         assert _by_stamp(composed, topic) == _by_stamp(separate, topic), f"{topic} differs when composed"
     assert list(composed.raw("/pa10/markers")) == list(separate.raw("/pa10/markers"))
     assert composed.message_counts["/pa10/markers"] == CONFIG.steps // 20 + 1
-    # --overwrite replaces a composed run's bag and its logs too (pa10_bags.remove_bag)
-    again = run_graph_experiment(CONFIG, outcome.bag, log=lambda *_: None, compose=compose, overwrite=True,
-                                 viz=False) if compose == "arm" else None
-    assert again is None or again.ok, again and again.problems
+    # --overwrite may replace a composed run's bag and its logs (composition files included)
+    from pa10_bags import remove_bag
+
+    assert remove_bag(outcome.bag) and not outcome.bag.exists()
+    assert not (tmp_path / f"{compose}.logs").exists()
 
 
 def test_the_viz_node_draws_every_20th_state_and_publishes_the_urdf_once(two_runs):
