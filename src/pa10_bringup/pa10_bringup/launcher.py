@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -16,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+
+from .graph import GraphProcess, composition_document, write_params_file
 
 
 def _die_with_the_launcher() -> None:
@@ -81,6 +84,36 @@ class NodeSpec:
     @property
     def fully_qualified_name(self) -> str:
         return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
+
+
+def free_udp_ports(count: int) -> list[int]:
+    """``count`` distinct UDP ports free on 127.0.0.1 now (for the emulator and the bridge)."""
+    sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(count)]
+    try:
+        for s in sockets:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in sockets]
+    finally:
+        for s in sockets:
+            s.close()
+
+
+COMPOSED_ENTRY_POINT = "pa10_bringup.composed_node:main"
+
+
+def process_spec(process: GraphProcess, log_dir: Path, start_after: Path | None = None) -> NodeSpec:
+    """The NodeSpec of one process of the graph description: a node's console-script function
+    with its ROS arguments, or `pa10_composed` with a composition file (written into ``log_dir``
+    with the nodes' params files) whose clock source waits for ``start_after``."""
+    if not process.composed:
+        node = process.nodes[0]
+        return NodeSpec(node.name, node.spec.entry_point, node.namespace, dict(node.parameters),
+                        dict(node.remappings), nice=node.nice, fifo_priority=node.fifo_priority)
+    files = {node.name: write_params_file(node, Path(log_dir)) for node in process.nodes}
+    path = Path(log_dir) / f"{process.name}.composition.yaml"
+    path.write_text(yaml.safe_dump(composition_document(process, files, start_after), sort_keys=False))
+    return NodeSpec(process.name, COMPOSED_ENTRY_POINT, extra_args=[str(path)], ros=False, nice=process.nice,
+                    fifo_priority=process.fifo_priority)
 
 
 class ProcessGroup:

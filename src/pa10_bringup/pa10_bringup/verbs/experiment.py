@@ -41,7 +41,8 @@ def _experiment(args) -> int:
         if problem:
             raise ExperimentError(problem)
         outcome = run_graph_experiment(config, bag, realtime=args.realtime, overwrite=args.overwrite,
-                                       loop_priority=not args.no_loop_priority, ros_domain_id=args.ros_domain_id)
+                                       loop_priority=not args.no_loop_priority, ros_domain_id=args.ros_domain_id,
+                                       compose=args.compose, viz=not args.no_viz)
     except ExperimentError as error:
         print(f"pa10 experiment: {error}", file=sys.stderr)
         return 2
@@ -67,6 +68,12 @@ def register(experiment: argparse.ArgumentParser) -> None:
     experiment.add_argument("--realtime", action="store_true", help="wall-clock 500 Hz instead of lockstep")
     experiment.add_argument("--no-loop-priority", action="store_true",
                             help="real time: do not ask SCHED_FIFO for the sim and the controller")
+    experiment.add_argument("--compose", choices=("none", "arm", "sides", "all"), default="none",
+                            help="none: a process per node; arm: the sim and the controller in one process "
+                                 "(one executor); sides: that and the platform side with the viz node in "
+                                 "another; all: every node in one process (pa10_bringup.graph)")
+    experiment.add_argument("--no-viz", action="store_true",
+                            help="do not run pa10_viz (/robot_description and the arm's markers)")
     experiment.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     experiment.add_argument("--ros-domain-id", type=ros_domain_id, default=None, metavar="N",
                             help="run the graph in ROS domain N (default: a free domain of its own, isolated)")
