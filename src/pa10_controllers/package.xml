@@ -20,6 +20,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>python3-scipy</test_depend>
+  <test_depend>pa10_fidelity</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

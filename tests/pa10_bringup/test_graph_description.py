@@ -107,6 +107,7 @@ def test_the_recorder_records_the_topic_tables_topics():
 
 
 def test_the_launch_arguments_are_the_options_of_pa10_experiment():
+    pytest.importorskip("launch", reason="ros2 launch is not installed here (bash ../shared/ros2-cli/install.sh .venv)")
     from pa10_bringup.lab_launch import LAB_ARGUMENTS
 
     help_text = subprocess.run([sys.executable, "-m", "pa10_bringup.cli", "experiment", "--help"],
