@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import time
 from pathlib import Path
@@ -12,24 +11,15 @@ from pathlib import Path
 import pytest
 from ros2_cli_support import TRACEBACK, VENV, node_executables, project_packages, run_ros2
 
+from pa10_bringup.launcher import free_udp_ports
+
 pytestmark = pytest.mark.timeout(180)
-
-
-def _free_udp_ports(count: int) -> list[int]:
-    sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(count)]
-    try:
-        for s in sockets:
-            s.bind(("127.0.0.1", 0))
-        return [s.getsockname()[1] for s in sockets]
-    finally:
-        for s in sockets:
-            s.close()
 
 
 def _node_arguments(executable: str) -> list[str]:
     """Parameters a node needs to start beside other graphs on this host: free UDP ports for the
     platform link, only for the nodes whose schema has them (a node refuses an unknown parameter)."""
-    first, second = _free_udp_ports(2)
+    first, second = free_udp_ports(2)
     ports = {"cuesim_emulator": {"port": first, "peer_port": second},
              "cuesim_bridge_node": {"port": second, "emulator_port": first}}
     return [arg for name, value in ports.get(executable, {}).items() for arg in ("-p", f"{name}:={value}")]

@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import re
 import shutil
-import socket
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,7 +42,7 @@ from .graph import (  # noqa: F401  re-exported: the graph description lives in 
     peer_topics,
     processes,
 )
-from .launcher import NodeSpec, ProcessGroup, process_spec, wait_until
+from .launcher import NodeSpec, ProcessGroup, free_udp_ports, process_spec, wait_until
 
 # After a node dies, how long the run goes on so the bag shows the arm on its safe command
 # (longer than pa10_sim's command_timeout of 1 s).
@@ -76,17 +75,6 @@ class ExperimentOutcome:
     @property
     def ok(self) -> bool:
         return not self.problems
-
-
-def _free_udp_ports(n: int) -> list[int]:
-    sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
-    try:
-        for s in sockets:
-            s.bind(("127.0.0.1", 0))
-        return [s.getsockname()[1] for s in sockets]
-    finally:
-        for s in sockets:
-            s.close()
 
 
 def _recorded_counts(status: Path) -> dict:
@@ -161,7 +149,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     except OSError as error:
         raise ExperimentError(f"bag {bag}: cannot create {log_dir}: {error.strerror}") from None
     ready, status = log_dir / "recorder.ready", log_dir / "recorder.status.json"
-    emulator_port, bridge_port = _free_udp_ports(2)
+    emulator_port, bridge_port = free_udp_ports(2)
     nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
                         loop_priority=loop_priority, viz=viz)
     # the clock source's process last (pa10_bringup.graph.processes); composed, it holds the
