@@ -51,6 +51,21 @@ def test_the_lab_graph_is_validated_against_the_node_schemas():
     assert sim["startup_subscribers"] == ["joint_states=3", "/clock=7", "/platform/motion=4", "/base/imu=2"]
 
 
+def test_every_peer_holds_its_first_messages_until_the_graph_subscribers_matched():
+    gates = {n.name: n.parameters.get("startup_subscribers") for n in lab_graph(CONFIG)[:-1]}
+    assert gates == {
+        "pa10_controller": ["/pa10/command=2", "/pa10/reference=1", "/pa10/gravity_estimate=1"],  # sim, recorder
+        "base_sensors": ["/base/imu=2"],                 # controller, recorder
+        "cuesim_emulator": ["/platform/motion=4"],      # sim, base sensors, viz, recorder
+        "cuesim_bridge": ["/platform/state=1"],
+        "pa10_viz": ["/pa10/markers=1"]}
+    # launched without a recorder: only the graph's own readers; none at all: no key (rcl's YAML
+    # parser refuses an empty list)
+    bare = {n.name: n.parameters.get("startup_subscribers") for n in lab_graph(CONFIG, recorder=False, viz=False)}
+    assert bare["pa10_controller"] == ["/pa10/command=1"] and bare["cuesim_emulator"] == ["/platform/motion=2"]
+    assert bare["cuesim_bridge"] is None
+
+
 def test_a_renamed_parameter_fails_before_any_process_starts():
     node = lab_graph(CONFIG)[0]
     renamed = replace(node, parameters={**node.parameters, "controler": "PD"})

@@ -27,3 +27,10 @@ base_sensors:
     default_value: platform
     not_empty: true
     description: "frame_id of the published Imu: the platform-centre frame"
+  startup_subscribers:
+    type: string_array
+    default_value: []
+    description: "TOPIC=COUNT entries (absolute names of topics this node publishes): messages are held
+      until each topic's publisher has MATCHED that many subscribers (pa10_ros.StartupGate), so that no
+      reader misses the first messages; [] = no wait (the graph description fills it)"
+    source: issue 13 (start-up race of the lockstep graph)

@@ -19,7 +19,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from base_sensors.sensors import BaseSensorFilter, BaseSensorReading, SensorConfig, SensorError, SimulatedAdcSource
 from pa10_graph import RECORDED_QOS_DEPTH, GraphError, ParameterSchema, decode_platform_motion, rotation_from_quaternion
-from pa10_ros import declare_from_schema, run_node
+from pa10_ros import StartupGate, declare_from_schema, run_node
 
 SCHEMA = ParameterSchema.load(Path(__file__).with_name("node.params.yaml"))
 # Variance of a yaw angle nobody measured: a uniform distribution over [-pi, pi).
@@ -86,6 +86,7 @@ class BaseSensorsNode(Node):
         self.rejected = 0
         self._imu = Imu()
         self._publisher = self.create_publisher(Imu, "imu", RECORDED_QOS_DEPTH)
+        self._gate = StartupGate(self, p["startup_subscribers"], [self._publisher])
         self.create_subscription(MultiDOFJointTrajectory, p["platform_motion_topic"],
                                  self._on_motion, RECORDED_QOS_DEPTH)  # not gated by lockstep: may lag
 
@@ -103,8 +104,8 @@ class BaseSensorsNode(Node):
             self.get_logger().warning(f"platform motion sample dropped ({error}); further drops are counted",
                                       once=True)
             return
-        self._publisher.publish(imu_message(reading, self._variance, msg.header.stamp,
-                                            self._frame_id, self._imu))
+        self._gate.publish(self._publisher, imu_message(reading, self._variance, msg.header.stamp,
+                                                        self._frame_id, self._imu))
         self.published += 1
 
 

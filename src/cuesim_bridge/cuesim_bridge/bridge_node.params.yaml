@@ -76,3 +76,10 @@ cuesim_bridge:
     range: [0.0, 3600.0]
     description: "at most one 'command limited' warning per this period (rclpy throttle_duration_sec);
       every limiting episode is counted in the diagnostics (limit_episodes) and the stop summary"
+  startup_subscribers:
+    type: string_array
+    default_value: []
+    description: "TOPIC=COUNT entries (absolute names of topics this node publishes): messages are held
+      until each topic's publisher has MATCHED that many subscribers (pa10_ros.StartupGate), so that no
+      reader misses the first messages; [] = no wait (the graph description fills it)"
+    source: issue 13 (start-up race of the lockstep graph)

@@ -30,7 +30,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from pa10_graph import CLOCK_SUBSCRIPTION_DEPTH, DIAGNOSTICS_QOS_DEPTH, RECORDED_QOS_DEPTH, ParameterSchema, stamp_to_ns
-from pa10_ros import declare_from_schema, run_node
+from pa10_ros import StartupGate, declare_from_schema, run_node
 
 from .commander import PlatformCommander
 from .common_node import diagnostics, pose_stamped, resolve_port
@@ -66,6 +66,7 @@ class CueSimBridgeNode(Node):
         self.state_publisher = self.create_publisher(PoseStamped, "state", RECORDED_QOS_DEPTH)
         self.command_publisher = self.create_publisher(PoseStamped, "command", RECORDED_QOS_DEPTH)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", DIAGNOSTICS_QOS_DEPTH)
+        self._gate = StartupGate(self, p["startup_subscribers"], [self.state_publisher, self.command_publisher])
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
                                  QoSProfile(depth=CLOCK_SUBSCRIPTION_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
         self.get_logger().info(f"commanding {trajectory} to {p['emulator_host']}:{emulator_port} "
@@ -92,7 +93,7 @@ class CueSimBridgeNode(Node):
             self._limiting = result.limited
             self.link.send(encode_command(self._sequence, command.stamp_ns, result.pose))
             self._sequence = (self._sequence + 1) & 0xFFFFFFFF
-            self.command_publisher.publish(pose_stamped(command.stamp_ns, result.pose))
+            self._gate.publish(self.command_publisher, pose_stamped(command.stamp_ns, result.pose))
 
     def limit_summary(self) -> str:
         counts = self.commander.limits
@@ -106,7 +107,7 @@ class CueSimBridgeNode(Node):
     def _on_clock(self, msg: Clock) -> None:
         t_ns = stamp_to_ns(msg.clock)
         for packet in self.link.receive():        # decoded packets are finite (protocol checks)
-            self.state_publisher.publish(pose_stamped(packet.stamp_ns, packet.pose))
+            self._gate.publish(self.state_publisher, pose_stamped(packet.stamp_ns, packet.pose))
             self.counts["state_published"] += 1
         self._send_until(t_ns + self._ahead_ns)
         if t_ns >= self._next_diagnostics_ns:

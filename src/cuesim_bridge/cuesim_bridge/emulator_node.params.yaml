@@ -91,3 +91,10 @@ cuesim_emulator:
     unit: s
     range: [0.01, 3600.0]
     description: sim-time period of /platform/diagnostics
+  startup_subscribers:
+    type: string_array
+    default_value: []
+    description: "TOPIC=COUNT entries (absolute names of topics this node publishes): messages are held
+      until each topic's publisher has MATCHED that many subscribers (pa10_ros.StartupGate), so that no
+      reader misses the first messages; [] = no wait (the graph description fills it)"
+    source: issue 13 (start-up race of the lockstep graph)

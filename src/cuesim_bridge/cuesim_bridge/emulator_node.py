@@ -41,7 +41,7 @@ from pa10_graph import (
     fill_platform_motion,
     stamp_to_ns,
 )
-from pa10_ros import declare_from_schema, run_node
+from pa10_ros import StartupGate, declare_from_schema, run_node
 
 from .common_node import diagnostics, resolve_port
 from .config import NS_PER_S, LinkTiming, MotionQueueing
@@ -95,6 +95,7 @@ class CueSimEmulatorNode(Node):
         self._motion_msg: MultiDOFJointTrajectory | None = None  # refilled for every publish
         self.motion_publisher = self.create_publisher(MultiDOFJointTrajectory, "motion", RECORDED_QOS_DEPTH)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", DIAGNOSTICS_QOS_DEPTH)
+        self._gate = StartupGate(self, p["startup_subscribers"], [self.motion_publisher])
         self.create_subscription(Clock, p["clock_topic"], self._on_clock,
                                  QoSProfile(depth=CLOCK_SUBSCRIPTION_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
         self.get_logger().info(f"CueSim emulator on UDP {self.link.host}:{self.link.port}, peer "
@@ -129,7 +130,7 @@ class CueSimEmulatorNode(Node):
                 self._motion_msg = motion_message(motion)
             else:
                 fill_platform_motion(self._motion_msg, motion_sample(motion))
-            self.motion_publisher.publish(self._motion_msg)
+            self._gate.publish(self.motion_publisher, self._motion_msg)
             t_ns = motion.stamp_ns
             if t_ns >= self._next_diagnostics_ns:
                 self._next_diagnostics_ns = t_ns + int(self.params["diagnostics_period"] * NS_PER_S)

@@ -28,7 +28,8 @@ from typing import Any
 
 import yaml
 
-from pa10_graph import ParameterSchema, SchemaError
+from pa10_graph import TOPICS, ParameterSchema, SchemaError
+from pa10_graph.topics import RECORDER
 from pa10_lab.lab import (
     CLOCK_EVERY,
     EMULATOR_LEAD_PERIODS,
@@ -183,6 +184,21 @@ def _startup_subscribers(nodes: Iterable[GraphNode], recorder: bool) -> list[str
     return entries
 
 
+def _gate_entries(node: GraphNode, present: set[str], recorder: bool) -> list[str]:
+    """A peer node's ``startup_subscribers`` (pa10_ros.StartupGate): for each recorded, not latched
+    topic it publishes (the one topic table), the subscribers of the graph (``present``: fully
+    qualified node names) and the recorder that must have matched its publisher before its first
+    message goes out."""
+    entries = []
+    for row in TOPICS:
+        if row.publisher != node.fully_qualified_name or row.latched or not row.recorded:
+            continue
+        count = sum(1 for s in row.subscribers if s in present or (recorder and s == RECORDER))
+        if count:
+            entries.append(f"{row.name}={count}")
+    return entries
+
+
 def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
               bridge_port: int = -1, loop_priority: bool = True, side: str = "all", fixed_base: bool = False,
               viz: bool = True, recorder: bool = True) -> list[GraphNode]:
@@ -227,6 +243,10 @@ def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port
         "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), **plant}, fifo_priority=fifo)
     nodes = [controller] + ([sensors, emulator, bridge] if platform else []) + ([viz_node] if viz else [])
     startup = _startup_subscribers([*nodes, sim], recorder)
+    present = {n.fully_qualified_name for n in [*nodes, sim]}
+    # (no key for an empty list: rcl's YAML parser refuses empty sequences)
+    nodes = [replace(n, parameters={**n.parameters, "startup_subscribers": gate}) if (gate := _gate_entries(
+        n, present, recorder)) else n for n in nodes]
     nodes.append(replace(sim, parameters={**sim.parameters, "startup_subscribers": startup}))
     platform_side = ("base_sensors", "cuesim_emulator", "cuesim_bridge")
     if side == "platform":

@@ -33,7 +33,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from pa10_dynamics import JOINT_NAMES
 from pa10_graph import RECORDED_QOS_DEPTH, SchemaError, set_stamp, stamp_to_ns
-from pa10_ros import declare_from_schema, run_node
+from pa10_ros import StartupGate, declare_from_schema, run_node
 
 from . import parameters
 from .errors import ControllerError
@@ -101,6 +101,8 @@ class ControllerNode(Node):
         self._command_pub = self.create_publisher(JointState, "command", RECORDED_QOS_DEPTH)
         self._reference_pub = self.create_publisher(JointState, "reference", RECORDED_QOS_DEPTH)
         self._gravity_pub = self.create_publisher(Vector3Stamped, "gravity_estimate", RECORDED_QOS_DEPTH)
+        self._gate = StartupGate(self, self._values["startup_subscribers"],
+                                 [self._command_pub, self._reference_pub, self._gravity_pub])
         self.create_subscription(JointState, "joint_states", self._on_joint_state, 10)
         # a sensorless law does not wait for the IMU: its queue must hold a lagging sensor stream
         self.create_subscription(Imu, self._values["imu_topic"], self._on_imu, RECORDED_QOS_DEPTH)
@@ -162,7 +164,7 @@ class ControllerNode(Node):
 
     def _publish(self, commands: list[Command]) -> None:
         for command in commands:
-            self._command_pub.publish(command_message(command))
+            self._gate.publish(self._command_pub, command_message(command))
             result = command.result
             if result is None:
                 continue
@@ -171,12 +173,12 @@ class ControllerNode(Node):
             reference.name = list(JOINT_NAMES)
             reference.position = result.q_desired_rad.tolist()
             reference.velocity = result.qd_desired_radps.tolist()
-            self._reference_pub.publish(reference)
+            self._gate.publish(self._reference_pub, reference)
             gravity = Vector3Stamped()
             set_stamp(gravity.header.stamp, command.stamp_ns)
             gravity.header.frame_id = GRAVITY_FRAME_ID
             gravity.vector.x, gravity.vector.y, gravity.vector.z = result.gravity_base_mps2.tolist()
-            self._gravity_pub.publish(gravity)
+            self._gate.publish(self._gravity_pub, gravity)
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -30,3 +30,10 @@ pa10_viz:
     range: [1.0e-4, 0.1]
     description: control period of the states (the sim's period)
     source: thesis 5.2 (500 Hz)
+  startup_subscribers:
+    type: string_array
+    default_value: []
+    description: "TOPIC=COUNT entries (absolute names of topics this node publishes): messages are held
+      until each topic's publisher has MATCHED that many subscribers (pa10_ros.StartupGate), so that no
+      reader misses the first messages; [] = no wait (the graph description fills it)"
+    source: issue 13 (start-up race of the lockstep graph)

@@ -32,7 +32,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from pa10_dynamics import JOINT_NAMES
 from pa10_graph import NS_PER_S, RECORDED_QOS_DEPTH, GraphError, ParameterSchema, decode_platform_motion, set_stamp
-from pa10_ros import declare_from_schema, run_node
+from pa10_ros import StartupGate, declare_from_schema, run_node
 
 from .geometry import MarkerSpec, arm_markers
 from .urdf import robot_description
@@ -93,6 +93,7 @@ class VizNode(Node):
         self._description_pub = self.create_publisher(String, ROBOT_DESCRIPTION_TOPIC, latched_qos())
         self._description_pub.publish(String(data=robot_description()))
         self._markers_pub = self.create_publisher(MarkerArray, "markers", RECORDED_QOS_DEPTH)
+        self._gate = StartupGate(self, p["startup_subscribers"], [self._markers_pub])
         reliable = QoSProfile(depth=RECORDED_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(JointState, "joint_states", self._on_state, reliable, raw=True)
         if p["platform"]:
@@ -131,7 +132,7 @@ class VizNode(Node):
 
     def _publish(self, frames: list[Frame]) -> None:
         for frame in frames:
-            self._markers_pub.publish(marker_array(arm_markers(frame.q, frame.platform_pose), frame.stamp_ns))
+            self._gate.publish(self._markers_pub, marker_array(arm_markers(frame.q, frame.platform_pose), frame.stamp_ns))
             self.published += 1
 
 

@@ -30,6 +30,7 @@ from .topics import (
     RECORDED_QOS_DEPTH,
     TOPICS,
     Topic,
+    parse_subscriber_counts,
     recorded_topics,
     subscriber_count,
     topic,
@@ -40,6 +41,6 @@ __all__ = [
     "PERIOD_S", "RECORDED_QOS_DEPTH", "SEED_MAX", "SEED_MIN", "SENSOR_SEED_OFFSET", "TOPICS", "GraphError",
     "MotionTypes", "ParameterSchema", "ParameterSpec", "PlatformMotionSample", "SchemaError", "Topic",
     "check_experiment_seed", "decode_platform_motion", "encode_platform_motion", "fill_platform_motion", "ns_to_sec_nanosec",
-    "ns_to_seconds", "period_ns", "recorded_topics", "rotation_from_quaternion", "seconds_to_ns",
+    "ns_to_seconds", "parse_subscriber_counts", "period_ns", "recorded_topics", "rotation_from_quaternion", "seconds_to_ns",
     "sensor_seed", "set_stamp", "stamp_to_ns", "step_count", "subscriber_count", "topic",
 ]

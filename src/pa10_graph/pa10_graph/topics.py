@@ -8,9 +8,10 @@ table's absolute name is what a reader outside the namespace subscribes to.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
-from .errors import GraphError
+from .errors import GraphError, SchemaError
 
 # History depth of every publisher the recorder records (reliable, keep-last): a recorder that
 # falls behind by up to 20 s of 500 Hz data loses nothing. The recorder reads with the same depth.
@@ -103,3 +104,19 @@ def recorded_topics() -> tuple[Topic, ...]:
 def subscriber_count(name: str, *, recorder: bool = True) -> int:
     """How many subscriptions the table gives ``name`` (the recorder's one counted or not)."""
     return sum(1 for s in topic(name).subscribers if recorder or s != RECORDER)
+
+
+def parse_subscriber_counts(entries: Iterable[str], *, key: str = "startup_subscribers",
+                            known: tuple[str, ...] | None = None) -> list[tuple[str, int]]:
+    """[(topic, count)] of ``TOPIC=COUNT`` entries (a node's start-up wait: pa10_sim's discovery
+    wait, pa10_ros.StartupGate); SchemaError naming ``key`` and the malformed entry, or a topic not
+    in ``known`` (the topics the node publishes) when given."""
+    parsed = []
+    for entry in entries:
+        name, _, count = entry.partition("=")
+        if not name or not count.isdigit():
+            raise SchemaError(key, f"{entry!r} is not TOPIC=COUNT")
+        if known is not None and name not in known:
+            raise SchemaError(key, f"{entry!r}: this node publishes no {name!r}; it publishes {', '.join(known)}")
+        parsed.append((name, int(count)))
+    return parsed

@@ -3,8 +3,9 @@ libraries pa10_dynamics, pa10_graph, pa10_controllers, pa10_sim, cuesim_bridge a
 do): ``LeanExecutor`` / ``spin``, ``declare_from_schema`` and ``run_node`` / ``run_nodes`` (composition)."""
 
 from .executor import LeanExecutor, spin
+from .gate import StartupGate
 from .params import declare_from_schema, descriptor
 from .run import EXIT_BAD_PARAMETERS, EXIT_FAILED, EXIT_OK, run_node, run_nodes
 
-__all__ = ["EXIT_BAD_PARAMETERS", "EXIT_FAILED", "EXIT_OK", "LeanExecutor", "declare_from_schema", "descriptor",
+__all__ = ["EXIT_BAD_PARAMETERS", "EXIT_FAILED", "EXIT_OK", "LeanExecutor", "StartupGate", "declare_from_schema", "descriptor",
            "run_node", "run_nodes", "spin"]

@@ -17,6 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -87,10 +88,23 @@ def declare_from_schema(node: Node, schema: ParameterSchema) -> dict[str, Any]:
             except SchemaError as error:
                 raise SchemaError(spec.name, f"refused at start-up: {error}") from None
             continue
-        node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        if isinstance(spec.default, list) and not spec.default:
+            # rclpy infers BYTE_ARRAY from []: declare the schema's array type instead (statically
+            # typed; not set unless overridden, read back as the schema's default)
+            node.declare_parameter(spec.name, Parameter.Type(_ROS_TYPES[spec.type]), descriptor(spec))
+        else:
+            node.declare_parameter(spec.name, spec.default, descriptor(spec))
     unknown = [name for name in node._parameter_overrides
                if name not in schema and name not in _ROS_OWN and not name.startswith(_ROS_OWN_PREFIXES)]
     if unknown:
         raise schema.unknown(sorted(unknown)[0])
     guard.started = True
-    return {spec.name: spec.check(node.get_parameter(spec.name).value) for spec in schema}
+    return {spec.name: spec.check(_value_or_default(node, spec)) for spec in schema}
+
+
+def _value_or_default(node: Node, spec: ParameterSpec) -> Any:
+    try:
+        value = node.get_parameter(spec.name).value
+    except ParameterUninitializedException:   # an empty-array default, not overridden
+        return spec.default
+    return spec.default if value is None else value

@@ -35,6 +35,7 @@ from pa10_graph import (
     GraphError,
     ParameterSchema,
     decode_platform_motion,
+    parse_subscriber_counts,
     period_ns,
     rotation_from_quaternion,
     set_stamp,
@@ -82,17 +83,6 @@ def command_from_message(msg: Any) -> ArmCommand:
     return ArmCommand(mode, np.array(values, dtype=float))  # ArmCommand rejects NaN/Inf
 
 
-def parse_subscribers(entries: list[str]) -> list[tuple[str, int]]:
-    """[(topic, count)] of 'TOPIC=COUNT' entries; PlantError naming a malformed one."""
-    parsed = []
-    for entry in entries:
-        topic, _, count = entry.partition("=")
-        if not topic or not count.isdigit():
-            raise PlantError(f"startup_subscribers: {entry!r} is not TOPIC=COUNT")
-        parsed.append((topic, int(count)))
-    return parsed
-
-
 class ArmSimNode(Node):
     """The arm simulator node: parameters, message conversion and publishing around a SimLoop."""
 
@@ -104,7 +94,7 @@ class ArmSimNode(Node):
             self.set_parameters([Parameter("use_sim_time", value=False)])
             self.get_logger().info("use_sim_time ignored: pa10_sim publishes /clock itself")
         p = declare_from_schema(self, SCHEMA)
-        self._startup_subscribers = parse_subscribers(p["startup_subscribers"])
+        self._startup_subscribers = parse_subscriber_counts(p["startup_subscribers"])
         self.platform = p["platform"]
         self._motion_topic = p["platform_motion_topic"]
         config = PlantConfig.clean() if p["plant.clean"] else PlantConfig.default().without(

@@ -246,3 +246,10 @@ pa10_controller:
     read_only: false
     description: PA10_vel command limit
     source: section 5.3
+  startup_subscribers:
+    type: string_array
+    default_value: []
+    description: "TOPIC=COUNT entries (absolute names of topics this node publishes): messages are held
+      until each topic's publisher has MATCHED that many subscribers (pa10_ros.StartupGate), so that no
+      reader misses the first messages; [] = no wait (the graph description fills it)"
+    source: issue 13 (start-up race of the lockstep graph)
