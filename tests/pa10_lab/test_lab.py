@@ -44,7 +44,11 @@ def test_the_lab_builds_its_loops_from_the_parameters_the_graph_gives_the_nodes(
     config = ExperimentConfig(controller="W-B_FULL_adap", platform="sin_r2p0", arm="asinestep", arm_joint="W1",
                               controller_params=(("adaptation_start_mps2", WRONG_START),), seed=4)
     nodes = {n.name: n for n in graph_nodes(config)}
-    assert nodes["pa10_controller"].parameters == controller_parameters(config)
+    # the graph adds only its start-up wiring (pa10_ros.StartupGate), which the lab has no use for
+    wiring = {"startup_subscribers"}
+    controller = nodes["pa10_controller"].parameters
+    assert {k: v for k, v in controller.items() if k not in wiring} == controller_parameters(config)
+    assert set(controller) - set(controller_parameters(config)) == wiring
     sim = nodes["pa10_sim"].parameters
     assert sim == {**sim, **sim_parameters(config)}
     loop = sim_loop_config(config)

@@ -70,31 +70,37 @@ STOPS = {
 
 
 @pytest.mark.parametrize("stop", list(STOPS))
-@pytest.mark.parametrize(("package", "executable"), node_executables())
-def test_ros2_run_starts_the_node_and_a_signal_stops_it(start, probe, package: str, executable: str,
-                                                          stop: str) -> None:
-    namespace = f"/ros2_cli_{executable}"
-    process = start(executable, "run", package, executable, "--ros-args", "-r", f"__ns:={namespace}",
-                    *_node_arguments(executable))
-    deadline = time.monotonic() + 45.0
-    appeared = None
-    while time.monotonic() < deadline and process.running and appeared is None:
-        appeared = next((n for n in probe.node_names() if n.startswith(namespace + "/")), None)
+def test_ros2_run_starts_every_node_and_a_signal_stops_it(start, probe, stop: str) -> None:
+    """Every node executable under `ros2 run`, all at once (each in a namespace of its own, so they
+    do not talk), each stopped by ``stop``: exit 0, the reason logged, no traceback."""
+    runs = {}
+    for package, executable in node_executables():
+        namespace = f"/ros2_cli_{executable}"
+        runs[(package, executable)] = (namespace, start(executable, "run", package, executable, "--ros-args", "-r",
+                                                        f"__ns:={namespace}", *_node_arguments(executable)))
+    deadline = time.monotonic() + 60.0
+    waiting = dict(runs)
+    while waiting and time.monotonic() < deadline and all(p.running for _, p in waiting.values()):
+        names = probe.node_names()
+        waiting = {k: v for k, v in waiting.items() if not any(n.startswith(v[0] + "/") for n in names)}
         time.sleep(0.1)
-    assert appeared is not None, (f"`ros2 run {package} {executable}` started no node in {namespace} "
-                                  f"(exit {process.process.poll()}):\n{process.output()[-3000:]}")
-    time.sleep(1.0)  # let it spin
-    assert process.running, f"{executable} stopped by itself:\n{process.output()[-3000:]}"
-    if stop == "ctrl-c":
-        status = process.interrupt(timeout=20.0)
-    else:
-        status = process.signal_child(signal.SIGINT if stop == "sigint" else signal.SIGTERM, timeout=20.0)
-    output = process.output()
-    assert status is not None, f"{executable} still running 20 s after {STOPS[stop]}:\n{output[-3000:]}"
-    assert not process.running
-    assert status == 0, f"`ros2 run {package} {executable}` exited {status} on {STOPS[stop]}:\n{output[-3000:]}"
-    assert not TRACEBACK.search(output), f"{executable} printed a traceback on {STOPS[stop]}:\n{output[-3000:]}"
-    assert "stopped by" in output, f"{executable} did not log why it stopped:\n{output[-3000:]}"
+    for (package, executable), (namespace, process) in waiting.items():
+        pytest.fail(f"`ros2 run {package} {executable}` started no node in {namespace} "
+                    f"(exit {process.process.poll()}):\n{process.output()[-3000:]}")
+    time.sleep(1.0)  # let them spin
+    for (package, executable), (_, process) in runs.items():
+        assert process.running, f"{executable} stopped by itself:\n{process.output()[-3000:]}"
+    for (package, executable), (_, process) in runs.items():
+        if stop == "ctrl-c":
+            status = process.interrupt(timeout=20.0)
+        else:
+            status = process.signal_child(signal.SIGINT if stop == "sigint" else signal.SIGTERM, timeout=20.0)
+        output = process.output()
+        assert status is not None, f"{executable} still running 20 s after {STOPS[stop]}:\n{output[-3000:]}"
+        assert not process.running
+        assert status == 0, f"`ros2 run {package} {executable}` exited {status} on {STOPS[stop]}:\n{output[-3000:]}"
+        assert not TRACEBACK.search(output), f"{executable} printed a traceback on {STOPS[stop]}:\n{output[-3000:]}"
+        assert "stopped by" in output, f"{executable} did not log why it stopped:\n{output[-3000:]}"
 
 
 def test_sourcing_venv_setup_sh_is_all_a_user_needs(ros2: str, ros_env: dict[str, str]) -> None:

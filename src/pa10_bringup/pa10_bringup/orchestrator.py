@@ -206,8 +206,11 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
                 for name in others:
                     problems.append(f"node {name} died (exit {others[name]}){death_cause(group.log_tail(name, 60))}:\n"
                                     f"{group.log_tail(name)}")
-                # let the arm take its safe command (the sim's command timeout) before stopping
+                # let the arm take its safe command (the sim's command timeout) before stopping,
+                # then stop the clock source: the bag ends on the safe hold, and the recorder's drain
+                # below need not wait out a sim that goes on at one state per command timeout
                 wait_until(lambda: clock in group.dead(), SAFE_COMMAND_GRACE_S)
+                group.stop(clock)
                 break
             if time.monotonic() > deadline:
                 problems.append(f"the run did not finish within {deadline - start:.0f} s")
