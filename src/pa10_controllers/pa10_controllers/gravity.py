@@ -54,8 +54,14 @@ class RollPitchGravity:
         # Python floats: g * (each element), the operations of g * np.array([...]) without two
         # numpy calls on 3 elements
         roll, pitch = roll_pitch.tolist() if type(roll_pitch) is np.ndarray else (roll_pitch[0], roll_pitch[1])
-        g, cos_p = self.g, math.cos(pitch)
-        return np.array([g * math.sin(pitch), g * (-math.sin(roll) * cos_p), g * (-math.cos(roll) * cos_p)])
+        return np.array(roll_pitch_gravity(self.g, roll, pitch, math.sin, math.cos))
+
+
+def roll_pitch_gravity(g: Any, roll: Any, pitch: Any, sin: Any, cos: Any) -> tuple[Any, Any, Any]:
+    """Eq. 8.2 component by component, g (sin b, -sin a cos b, -cos a cos b), on floats (sin, cos
+    = math's) or on (N,) arrays of a batch (numpy's): one formula for both paths."""
+    cos_p = cos(pitch)
+    return g * sin(pitch), g * (-sin(roll) * cos_p), g * (-cos(roll) * cos_p)
 
 
 class AccelerometerGravity:
@@ -85,7 +91,7 @@ class AdaptiveGravity:
     def __init__(self, start_mps2: Any, gain_motor: Any, gear_ratio: float):
         self.start: Vec = np.array(start_mps2, dtype=float)
         self.estimate: Vec = self.start.copy()
-        self._gain_joint: Vec = np.asarray(gain_motor, dtype=float) / gear_ratio
+        self.gain_joint: Vec = np.asarray(gain_motor, dtype=float) / gear_ratio
 
     def reset(self, start_mps2: Any = None) -> None:
         self.estimate = (self.start if start_mps2 is None else np.asarray(start_mps2, float)).copy()
@@ -95,10 +101,22 @@ class AdaptiveGravity:
 
     def update(self, gravity_matrix: Vec, adaptation_error: Vec, dt_s: float) -> None:
         """One update step; gravity_matrix (6, 3) joint N m per m/s^2, error (6,), dt [s]."""
-        estimate = self.estimate - (self._gain_joint * dt_s) * (gravity_matrix.T @ adaptation_error)
+        estimate = adaptation_step(self.estimate, self.gain_joint, dt_s, gravity_matrix, adaptation_error)
         if not math.isfinite(sum(estimate.tolist())):   # keep the last good estimate
             raise ControllerError(f"adaptive gravity: update diverged to {estimate.tolist()}")
         self.estimate = estimate
+
+
+def adaptation_step(estimate: Vec, gain_joint: Vec, dt_s: Any, gravity_matrix: Vec, error: Vec) -> Vec:
+    """The Appendix D update g_hat - Gamma/k dt G(q)^T err [m/s^2] of one run (estimate (3,),
+    G (6, 3), err (6,), dt a float) or of a batch, a row per run (estimate (N, 3), gain (N, 3),
+    G (N, 6, 3), err (N, 6), dt (N, 1))."""
+    if gravity_matrix.ndim == 2:
+        correlation = gravity_matrix.T @ error
+    else:
+        correlation = np.einsum("nij,ni->nj", gravity_matrix, error)
+    result: Vec = estimate - (gain_joint * dt_s) * correlation
+    return result
 
 
 GRAVITY_SOURCES: tuple[GravityKind, ...] = ("constant", "roll_pitch", "accelerometer", "adaptive")

@@ -12,24 +12,25 @@ strings. Conventions of every term:
   G(q) the (6, 3) gravity matrix of eq. 8.1 (joint N m per m/s^2), so the gravity torque is G g.
 
 Shapes: the feedback terms (`pd`, `pid`, `sat_sliding`, `sliding`, `linearised_pd`), the
-adaptation errors, `clip_torque` and the `velocity_limiter` command are elementwise with (6,) gains, so they
-take a state (6,) or a batch (N, 6) alike. The model terms call pa10_dynamics (pinocchio) on one
-state (6,). The saturation, push-back and anti-windup decisions of the per-cycle path are taken on
+adaptation errors, `clip_torque` and the `velocity_limiter` command are elementwise, so with (6,)
+gains they take a state (6,) or a batch (N, 6) alike, and with (N, 6) gains (one row per run) a
+batch (N, 6). The model terms call a `RigidBodyModel`: a pa10_dynamics.PA10Model on one state
+(6,), or `pa10_controllers.batch_model.ModelRows` on (N, 6) states (the same names, a row per
+run). The saturation, push-back and anti-windup decisions of the per-cycle path are taken on
 Python floats of one (6,) state (a numpy call costs 0.6-1 us on 6 elements, the budget of a
-model-free law is 20 us); `clip_torque` is their array form for a batch.
+model-free law is 20 us); when one of them acts, it calls the array form the batch path calls
+for every cycle (`clip_torque`, `push_back_torque`, `anti_windup_step`,
+`sat_sliding_left_boundary`), so both paths share one formula.
 """
 from __future__ import annotations
 
 import math
 import operator
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
-
-if TYPE_CHECKING:
-    from pa10_dynamics import PA10Model
 
 Vec = npt.NDArray[np.float64]
 Flags = npt.NDArray[np.bool_]
@@ -51,6 +52,39 @@ PushBack = Callable[[Vec, Vec, Flags], "tuple[Vec, Flags] | None"]
 """(q, u, flags) -> (u, flags) with the limit torques, or None when every joint is in range."""
 Integrator = Callable[[Vec, Vec, Vec, float, Flags, bool], Vec]
 """(int e dt, e, qd, dt, flags, any clipped) -> the next int e dt [rad s]."""
+
+
+class RigidBodyModel(Protocol):
+    """What the model terms call: PA10Model on a state (6,), or `batch_model.ModelRows` on
+    states (N, 6) (G (N, 6, 3), torques (N, 6)).
+
+    gravity_matrix(q) -> G(q) of eq. 8.1; friction(qd) -> F(qd) of eq. 3.19; inverse_dynamics(q,
+    qd, qdd) -> eq. 3.9 (level base, friction excluded)."""
+
+    def gravity_matrix(self, q: Any) -> Any: ...
+
+    def friction(self, qd: Any) -> Any: ...
+
+    def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> Any: ...
+
+
+def _matvec(model: RigidBodyModel) -> Callable[[Vec, Vec], Vec]:
+    """G g for the model's shapes: (6, 3) @ (3,) for PA10Model, a row-wise product for a batch."""
+    matvec: Callable[[Vec, Vec], Vec] = getattr(model, "matvec", operator.matmul)
+    return matvec
+
+
+def _coriolis_times(model: RigidBodyModel) -> Callable[[Vec, Vec, Vec], Vec]:
+    """C(q, v) w (the Christoffel form of PA10Model.coriolis_matrix) for the model's shapes."""
+    rows: Callable[[Vec, Vec, Vec], Vec] | None = getattr(model, "coriolis_times", None)
+    if rows is not None:
+        return rows
+    coriolis_matrix = model.coriolis_matrix  # type: ignore[attr-defined]
+
+    def coriolis_times(q: Vec, v: Vec, w: Vec) -> Vec:
+        result: Vec = coriolis_matrix(q, v) @ w
+        return result
+    return coriolis_times
 
 
 class Feedforward(Protocol):
@@ -139,6 +173,14 @@ def sat_sliding_adaptation(lam: Vec, phi: Vec) -> AdaptationError:
     return sat_sliding_adaptation_error
 
 
+def sat_sliding_left_boundary(error: Vec) -> Flags:
+    """The rows (N,) of a batch whose sliding variable left its boundary layer: some joint of
+    the sat(s / phi) adaptation error of `sat_sliding_adaptation` at +-1 (|s / phi| >= 1; the
+    clip makes >= 1 and == +-1 the same test). Array form of the scalar path's flag."""
+    left: Flags = np.abs(error).max(axis=-1) >= 1.0
+    return left
+
+
 def sliding_adaptation(lam: Vec) -> AdaptationError:
     """Eqs. 8.11, 8.14: the adaptation error of Slotine-Li sliding, s = e' + Lambda e [rad/s]."""
     def sliding_adaptation_error(e: Vec, ed: Vec) -> tuple[Vec, bool]:
@@ -147,47 +189,51 @@ def sliding_adaptation(lam: Vec) -> AdaptationError:
 
 
 # -- model feedforward (eqs. 5.9, 5.10, 5.14, 5.17, 5.21) -------------------------------------------
-def linearisation_inertia(model: PA10Model, full: bool, g_level: Vec | None) -> InertiaTerm:
+def linearisation_inertia(model: RigidBodyModel, full: bool, g_level: Vec | None) -> InertiaTerm:
     """Eqs. 5.11, 5.14: Q(q) v + C(q, qd_m) qd_m [N m] with v = c the outer loop's acceleration
     (`linearised_pd`); `full` False drops C (no C+C). Q a + C v is inverse_dynamics(q, v, a) minus
     its level-base gravity torque G(q) g_level (eq. 3.9); g_level None: the model has no gravity."""
     zero6 = np.zeros(6)
+    matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
 
     def linearisation_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                    c: Vec) -> Vec:
-        term = model.inverse_dynamics(qm, vm if full else zero6, c)
-        return term if g_level is None else term - G @ g_level
+        term: Vec = inverse_dynamics(qm, vm if full else zero6, c)
+        return term if g_level is None else term - matvec(G, g_level)
     return linearisation_inertia_term
 
 
-def wen_bayard_inertia(model: PA10Model, full: bool, g_level: Vec | None) -> InertiaTerm:
+def wen_bayard_inertia(model: RigidBodyModel, full: bool, g_level: Vec | None) -> InertiaTerm:
     """Eq. 5.17: Q(q_d) qdd_d + C(q_d, qd_d) qd_d [N m], the model along the reference (q_m = q_d,
     v_m = qd_d); `full` False drops C. Inverse dynamics minus G g_level as `linearisation_inertia`."""
     zero6 = np.zeros(6)
+    matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
 
     def wen_bayard_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                 c: Vec) -> Vec:
-        term = model.inverse_dynamics(qm, vm if full else zero6, qdd_d)
-        return term if g_level is None else term - G @ g_level
+        term: Vec = inverse_dynamics(qm, vm if full else zero6, qdd_d)
+        return term if g_level is None else term - matvec(G, g_level)
     return wen_bayard_inertia_term
 
 
-def slotine_li_inertia(model: PA10Model, coriolis: bool, lam: Vec, g_level: Vec | None) -> InertiaTerm:
+def slotine_li_inertia(model: RigidBodyModel, coriolis: bool, lam: Vec, g_level: Vec | None) -> InertiaTerm:
     """Eqs. 5.19-5.21: Q(q) qdd_r + C(q, qd_m) qd_r [N m] with the reference velocity
     qd_r = qd_d - Lambda e and qdd_r = qdd_d - Lambda e'; `coriolis` False drops C (no C+C, or a
     model without Coriolis terms). Q(q) qdd_r is inverse_dynamics(q, 0, qdd_r) - G(q) g_level."""
     zero6 = np.zeros(6)
+    matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
+    coriolis_times = _coriolis_times(model) if coriolis else None
 
     def slotine_li_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                 c: Vec) -> Vec:
-        term = model.inverse_dynamics(qm, zero6, qdd_d - lam * ed)
-        if coriolis:
-            term = term + model.coriolis_matrix(qm, vm) @ (qd_d - lam * e)
-        return term if g_level is None else term - G @ g_level
+        term: Vec = inverse_dynamics(qm, zero6, qdd_d - lam * ed)
+        if coriolis_times is not None:
+            term = term + coriolis_times(qm, vm, qd_d - lam * e)
+        return term if g_level is None else term - matvec(G, g_level)
     return slotine_li_inertia_term
 
 
-def model_feedforward(model: PA10Model, *, reference: bool, gravity: bool, friction: bool,
+def model_feedforward(model: RigidBodyModel, *, reference: bool, gravity: bool, friction: bool,
                       inertia: InertiaTerm | None, add_feedback: bool) -> Feedforward:
     """The model terms of a law summed in the thesis' order, u = G(q_m) g [+ F(v_m)] [+ inertia]
     [+ c] [N m] (eqs. 5.9, 5.10, 5.14, 5.17, 5.21):
@@ -202,13 +248,13 @@ def model_feedforward(model: PA10Model, *, reference: bool, gravity: bool, frict
     - c: the feedback torque, unless the law is the linearisation (its c is inside Q(q) c).
     """
     zero6 = np.zeros(6)
-    gravity_matrix, friction_table = model.gravity_matrix, model.friction
+    gravity_matrix, friction_table, matvec = model.gravity_matrix, model.friction, _matvec(model)
 
     def feedforward(q: Vec, qd_model: Vec, q_d: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec, c: Vec,
                     g: Vec) -> tuple[Vec, Vec]:
         qm, vm = (q_d, qd_d) if reference else (q, qd_model)
-        G = gravity_matrix(qm)
-        u = G @ g if gravity else zero6
+        G: Vec = gravity_matrix(qm)
+        u: Vec = matvec(G, g) if gravity else zero6
         if friction:
             u = u + friction_table(vm)
         if inertia is not None:
@@ -233,16 +279,14 @@ def torque_saturation(limit: Vec) -> Saturation:
     The usual cycle clips nothing: that is decided on Python floats (NaN fails the test and takes
     the numpy path), where u itself is the clipped command and the flags are the shared all-False
     NOT_SATURATED; otherwise `clip_torque`."""
-    neg_limit = -limit
-    limit_list, neg_limit_list = limit.tolist(), neg_limit.tolist()
+    limit_list, neg_limit_list = limit.tolist(), (-limit).tolist()
     le = operator.le
 
     def saturate(u: Vec) -> tuple[Vec, Flags, bool]:
         u_list = u.tolist()
         if all(map(le, neg_limit_list, u_list)) and all(map(le, u_list, limit_list)):
             return u, NOT_SATURATED, False
-        clipped = np.minimum(np.maximum(u, neg_limit), limit)
-        saturated = clipped != u
+        clipped, saturated = clip_torque(u, limit)
         return clipped, saturated, any(saturated.tolist())
     return saturate
 
@@ -250,7 +294,6 @@ def torque_saturation(limit: Vec) -> Saturation:
 def joint_limit_push_back(lower: Vec, upper: Vec, limit: Vec) -> PushBack:
     """Appendix D angle-limit control: a joint at or beyond its limit (lower, upper [rad]) gets the
     full limit torque [N m] back towards its range, and is flagged as saturated."""
-    neg_limit = -limit
     lower_list, upper_list = lower.tolist(), upper.tolist()
     lt = operator.lt
 
@@ -258,10 +301,17 @@ def joint_limit_push_back(lower: Vec, upper: Vec, limit: Vec) -> PushBack:
         q_list = q.tolist()
         if all(map(lt, lower_list, q_list)) and all(map(lt, q_list, upper_list)):
             return None
-        above = q >= upper
-        below = q <= lower
-        return np.where(above, neg_limit, np.where(below, limit, u)), saturated | above | below
+        return push_back_torque(q, u, saturated, lower, upper, limit)
     return push_back
+
+
+def push_back_torque(q: Vec, u: Vec, saturated: Flags, lower: Vec, upper: Vec,
+                     limit: Vec) -> tuple[Vec, Flags]:
+    """Appendix D angle-limit control in array form ((6,) or (N, 6), bounds alike): joints at or
+    beyond lower / upper [rad] get -+limit [N m] and are flagged; the others keep u."""
+    above = q >= upper
+    below = q <= lower
+    return np.where(above, -limit, np.where(below, limit, u)), saturated | above | below
 
 
 def anti_windup_integrator(windup_speed: Vec) -> Integrator:
@@ -273,9 +323,16 @@ def anti_windup_integrator(windup_speed: Vec) -> Integrator:
     def integrate(integral: Vec, e: Vec, qd: Vec, dt: float, saturated: Flags, any_saturated: bool) -> Vec:
         if not any_saturated and all(map(le, map(abs, qd.tolist()), speed_list)):
             return integral + e * dt
-        hold = saturated | (np.abs(qd) > windup_speed)
-        return np.where(hold, integral, integral + e * dt)
+        return anti_windup_step(integral, e, qd, dt, saturated, windup_speed)
     return integrate
+
+
+def anti_windup_step(integral: Vec, e: Vec, qd: Vec, dt: Any, saturated: Flags, windup_speed: Vec) -> Vec:
+    """Eq. 5.6 in array form ((6,) or (N, 6); dt [s] a float or (N, 1)): int(e) dt + e dt,
+    held on the joints that saturated or move faster than windup_speed [rad/s]."""
+    hold = saturated | (np.abs(qd) > windup_speed)
+    result: Vec = np.where(hold, integral, integral + e * dt)
+    return result
 
 
 def plain_integrator(integral: Vec, e: Vec, qd: Vec, dt: float, saturated: Flags, any_saturated: bool) -> Vec:

@@ -91,12 +91,7 @@ class Trajectory:
             return t, 1.0, 0.0
         if t >= ramp:
             return t - self.lag_s, 1.0, 0.0
-        s = t / ramp
-        s3 = s * s * s
-        tau = ramp * s3 * s * (2.5 - 3.0 * s + s * s)
-        rate = s3 * (10.0 - 15.0 * s + 6.0 * s * s)
-        rate_dot = 30.0 * s * s * (1.0 - s) ** 2 / ramp
-        return tau, rate, rate_dot
+        return ramp_clock(t / ramp, ramp)
 
     def sample(self, t: float) -> tuple[Vec, Vec, Vec]:
         """(q_d [rad], qd_d [rad/s], qdd_d [rad/s^2]) at time t [s] (eqs. 5.24-5.28 at tau(t))."""
@@ -120,6 +115,75 @@ class Trajectory:
             qdd *= rate * rate
             qdd += rate_dot * qd
             qd *= rate
+        return q, qd, qdd
+
+
+def ramp_clock(s: Any, ramp: Any) -> tuple[Any, Any, Any]:
+    """The warped clock inside the gentle start, s = t / T in [0, 1), T = ramp [s]: (tau [s],
+    b(s), b'(s) / T [1/s]) (module docstring); floats, or arrays of a batch elementwise."""
+    s3 = s * s * s
+    tau = ramp * s3 * s * (2.5 - 3.0 * s + s * s)
+    rate = s3 * (10.0 - 15.0 * s + 6.0 * s * s)
+    rate_dot = 30.0 * s * s * (1.0 - s) ** 2 / ramp
+    return tau, rate, rate_dot
+
+
+class TrajectoryRows:
+    """The trajectories of a batch of runs, one row each (any mix of names, origins, ramps):
+    `sample(t)` with t (N,) [s] -> (q_d, qd_d, qdd_d) (N, 6), row i what trajectories[i].sample
+    gives at t[i] (the same operations elementwise: `Trajectory.sample`, `ramp_clock`)."""
+
+    def __init__(self, trajectories: list[Trajectory]):
+        if not trajectories:
+            raise ControllerError("TrajectoryRows: no trajectory")
+        self.trajectories = list(trajectories)
+        rows = self.trajectories
+        self._omega3 = np.stack([tr._omega3 for tr in rows])
+        self._shift3 = np.stack([tr._shift3 for tr in rows])
+        self._coef3 = np.stack([tr._coef3 for tr in rows])
+        self._offset3 = np.stack([tr._offset3 for tr in rows])
+        self._q0 = np.stack([tr.q0_rad for tr in rows])
+        self._step_range = np.stack([tr._step_range for tr in rows])
+        self._delay = np.stack([tr.delay_s for tr in rows])
+        self._has_steps = np.array([tr._has_steps for tr in rows])
+        self._moving = np.array([tr._moving for tr in rows])
+        self._ramp = np.array([tr.ramp_time_s for tr in rows])
+        self._lag = np.array([tr.lag_s for tr in rows])
+        self._ramped = self._ramp > 0.0
+        self._safe_ramp = np.where(self._ramped, self._ramp, 1.0)   # no 0/0 on unramped rows
+
+    def sample(self, t: Vec, rows: Any = slice(None)) -> tuple[Vec, Vec, Vec]:
+        """(q_d [rad], qd_d [rad/s], qdd_d [rad/s^2]) (n, 6) of the rows `rows` (an index array
+        or slice) at their times t (n,) [s] (eqs. 5.24-5.28 at tau(t))."""
+        t = np.asarray(t, dtype=float)
+        ramp, ramped, lag = self._ramp[rows], self._ramped[rows], self._lag[rows]
+        inside = ramped & (t < ramp)
+        s_tau, s_rate, s_rate_dot = ramp_clock(t / self._safe_ramp[rows], ramp)
+        tau = np.where(inside, s_tau, np.where(ramped, t - lag, t))
+        rate = np.where(inside, s_rate, 1.0)
+        rate_dot = np.where(inside, s_rate_dot, 0.0)
+        out = self._omega3[rows] * tau[:, None, None]
+        out += self._shift3[rows]
+        np.cos(out, out=out)
+        out *= self._coef3[rows]
+        out += self._offset3[rows]
+        q, qd, qdd = out[:, 0], out[:, 1], out[:, 2]
+        has_steps = self._has_steps[rows]
+        if has_steps.any():
+            stepped = q + np.where(tau[:, None] >= self._delay[rows], self._step_range[rows], 0.0)
+            q = np.where(has_steps[:, None], stepped, q)
+        warped = (rate_dot != 0.0) | (rate != 1.0)
+        if warped.any():
+            # inside the gentle start: chain rule through tau(t), as Trajectory.sample
+            r, rd = rate[:, None], rate_dot[:, None]
+            qdd = np.where(warped[:, None], qdd * (r * r) + rd * qd, qdd)
+            qd = np.where(warped[:, None], qd * r, qd)
+        held = (t <= 0.0) | ~self._moving[rows]
+        if held.any():
+            h = held[:, None]
+            q = np.where(h, self._q0[rows], q)
+            qd = np.where(h, 0.0, qd)
+            qdd = np.where(h, 0.0, qdd)
         return q, qd, qdd
 
 

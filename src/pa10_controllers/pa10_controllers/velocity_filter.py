@@ -66,13 +66,20 @@ class VelocityFilter:
         else:
             self._buffer[self._count % self.length] = qd_radps
         self._count += 1
-        if self.kind == "mean":
-            mean: Vec = self._buffer.mean(axis=0)
-            return mean
-        ordered = np.sort(self._buffer, axis=0)
-        half = self.length // 2
-        median: Vec = ordered[half] if self.length % 2 else 0.5 * (ordered[half - 1] + ordered[half])
-        if self.kind == "median":
-            return median
-        both: Vec = 0.5 * (self._buffer.mean(axis=0) + median)
-        return both
+        return filtered(self._buffer, self.kind, 0)
+
+
+def filtered(buffer: Vec, kind: str, axis: int) -> Vec:
+    """The filtered velocity [rad/s] of the samples along `axis` of `buffer`: (length, 6) of one
+    run (axis 0), or (N, length, 6) of a batch (axis 1); kind 'mean', 'median' or 'mean_median'."""
+    if kind == "mean":
+        mean: Vec = buffer.mean(axis=axis)
+        return mean
+    length = buffer.shape[axis]
+    ordered = np.moveaxis(np.sort(buffer, axis=axis), axis, 0)
+    half = length // 2
+    median: Vec = ordered[half] if length % 2 else 0.5 * (ordered[half - 1] + ordered[half])
+    if kind == "median":
+        return median
+    both: Vec = 0.5 * (buffer.mean(axis=axis) + median)
+    return both

@@ -82,6 +82,9 @@ class FrictionTable:
         slope = np.diff(f, axis=1) / np.diff(v, axis=1)
         # plain lists: bisect on six short curves beats any vectorised numpy form at this size
         self._curves = [(list(v[i]), list(f[i]), list(slope[i]), v.shape[1] - 1) for i in range(6)]
+        # the same curves as arrays, for evaluate_rows: breakpoints v[1:last] searched, (v, f, slope)
+        self._curve_arrays = [(v[i, 1:v.shape[1] - 1].copy(), v[i].copy(), f[i].copy(), slope[i].copy())
+                              for i in range(6)]
 
     def __call__(self, qd) -> np.ndarray:
         """Friction torque (6,) N m at joint velocities qd (6,) rad/s (eq. 3.19)."""
@@ -97,6 +100,16 @@ class FrictionTable:
         for x, (v, f, slope, last) in zip(qd, self._curves):
             k = bisect_right(v, x, 1, last) - 1  # segment [v_k, v_k+1] holding x; the padded ends extrapolate
             out.append(f[k] + slope[k] * (x - v[k]))
+        return out
+
+    def evaluate_rows(self, qd: np.ndarray) -> np.ndarray:
+        """``evaluate`` on a batch: qd (N, 6) rad/s -> (N, 6) N m, row i what ``evaluate`` gives for
+        row i (the same segment search and the same float operations per element), unchecked."""
+        out = np.empty(qd.shape)
+        for i, (inner, v, f, slope) in enumerate(self._curve_arrays):
+            x = qd[:, i]
+            k = np.searchsorted(inner, x, side="right")  # = bisect_right(v, x, 1, last) - 1
+            out[:, i] = f[k] + slope[k] * (x - v[k])
         return out
 
     def scaled(self, factor) -> FrictionTable:
