@@ -100,7 +100,8 @@ def run_both(model: Any, settings: list[LoopSettings], inputs: Inputs, cycles: i
 def test_every_row_equals_its_control_loop(model: Any, moving: bool) -> None:
     settings = [LoopSettings.defaults(controller=name, trajectory=trajectory, sim_time=True, ramp_time_s=0.02)
                 for name in controller_names() for trajectory in ("sine", "ssine")]
-    run_both(model, settings, Inputs(len(settings), moving), cycles=25)
+    batch, _, _ = run_both(model, settings, Inputs(len(settings), moving), cycles=25)
+    assert len(batch.groups) == 15       # the law families: the gravity source is chosen per row
 
 
 def test_a_bad_row_gets_the_safe_command_of_its_loop_and_leaves_the_others_untouched(model: Any) -> None:
@@ -134,7 +135,7 @@ def test_runs_of_one_law_with_different_parameters_share_a_group(model: Any) -> 
                 for trajectory in ("sine", "asinestep")]
     batch, _, _ = run_both(model, settings, Inputs(len(settings), moving=True, seed=3), cycles=30)
     assert len(batch.groups) < len(settings)
-    assert ("PID", 8) in batch.groups                     # defaults, kp, limit, gains, push-back
+    assert (("PID",), 8) in batch.groups                  # defaults, kp, torque limit, push-back range
 
 
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")  # the estimate overflows on purpose

@@ -31,6 +31,7 @@ out of PA10_vel in ControlLoop, so the batch accepts and ignores it.
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -97,8 +98,10 @@ def _stack_gains(gains: list[_Gains]) -> _Gains:
 
 
 def _group_key(law: LawSpec, config: ControllerConfig) -> tuple[Any, ...]:
+    """What runs of one group share: the law's family (feedback x model x model state; the
+    gravity source is per row) and the structural options; the numbers are per row."""
     filtering = config.velocity_filter != "none" and config.velocity_filter_length > 1
-    return (law.name, config.velocity_filter if filtering else "none",
+    return (law.feedback, law.model, law.model_state, config.velocity_filter if filtering else "none",
             config.velocity_filter_length if filtering else 1, config.anti_windup, config.pushback,
             config.skip_adaptation_when_saturated)
 
@@ -112,14 +115,15 @@ class _Terms(NamedTuple):
 
 
 class _Group:
-    """The runs of one composition: the law evaluated once per cycle on its rows."""
+    """The runs of one law family: its terms evaluated once per cycle on all its rows, the
+    gravity source (constant, roll-pitch, accelerometer, adaptive) chosen per row."""
 
-    def __init__(self, law: LawSpec, rows: list[int], settings: list[LoopSettings],
+    def __init__(self, laws: list[LawSpec], rows: list[int], settings: list[LoopSettings],
                  configs: list[ControllerConfig], model: PA10Model, model_rows: ModelRows):
+        law = laws[0]
         self.spec = law
-        self.name = law.name
+        self.names = [spec.name for spec in laws]
         self.rows = np.array(rows, dtype=np.intp)
-        self.settings = settings
         n = len(rows)
         p = model.params
         k = float(p.gear_ratio)
@@ -128,20 +132,26 @@ class _Group:
         self._g_level = np.array([0.0, 0.0, -float(p.gravity)])
         self._g = float(p.gravity)
         # per-row numbers, from the scalar Controller of each row (its checks and conversions)
-        laws = [make_controller(law.name, model, None, **dict(s.law_params)) for s in settings]
+        controllers = [make_controller(spec.name, model, None, **dict(s.law_params))
+                       for spec, s in zip(laws, settings)]
         self.gains = _stack_gains([_Gains.of(c, k) for c in configs])
-        self.torque_limit = np.stack([law_.torque_limit_nm for law_ in laws])
-        self.velocity_limit = np.stack([law_.velocity_limit_radps for law_ in laws])
+        self.torque_limit = np.stack([c.torque_limit_nm for c in controllers])
+        self.velocity_limit = np.stack([c.velocity_limit_radps for c in controllers])
         self.velocity_limit_lists = [row.tolist() for row in self.velocity_limit]
         self.period = np.array([c.control_period_s for c in configs])
         rated_velocity = np.asarray(p.rated_velocity, dtype=float)
         self.windup_speed = np.stack([rated_velocity * c.antiwindup_velocity_zone for c in configs])
         self.lower = np.stack([c.pushback_lower_rad for c in configs])
         self.upper = np.stack([c.pushback_upper_rad for c in configs])
-        self.adaptive = law.gravity == "adaptive"
-        sources = [law_._adaptive_gravity for law_ in laws]
+        sources = [c._adaptive_gravity for c in controllers]
         self.gain_joint = np.stack([s.gain_joint if s is not None else np.zeros(3) for s in sources])
         self.gravity_start = np.stack([s.start if s is not None else self._g_level for s in sources])
+        kinds = np.array([spec.gravity for spec in laws])
+        self.adaptive = kinds == "adaptive"
+        self.roll_pitch = kinds == "roll_pitch"
+        self.accelerometer = kinds == "accelerometer"
+        self.any_adaptive = bool(self.adaptive.any())
+        self.all_adaptive = bool(self.adaptive.all())
         self.velocity_mode = law.command == "velocity"
         self.pid = law.feedback == "pid"
         self.anti_windup = bool(config.anti_windup)
@@ -150,13 +160,11 @@ class _Group:
         self.filter_kind = config.velocity_filter
         self.filter_length = int(config.velocity_filter_length)
         self.filtering = self.filter_kind != "none" and self.filter_length > 1
-        self.needs_roll_pitch = law.needs == "roll_pitch"
-        self.needs_specific_force = law.needs == "specific_force"
         self.left_boundary = law.feedback == "sat_sliding"
+        # the adaptation error of the family's adaptive law (its rows only use it)
+        self._adaptive_spec = dataclasses.replace(law, gravity="adaptive") if self.any_adaptive else None
         self._all_terms = self._bind(slice(None))
         # per-row state (ControllerState of each row's law)
-        self.trajectories: list[Trajectory | None] = [None] * n
-        self._trajectory_rows: TrajectoryRows | None = None
         self.has_prev = np.zeros(n, dtype=bool)
         self.t_prev = np.zeros(n)
         self.integral = np.zeros((n, 6))
@@ -167,15 +175,14 @@ class _Group:
 
     def _bind(self, rows: Any) -> _Terms:
         gains = _Gains(*(field[rows] for field in self.gains))
+        adaptation = None if self._adaptive_spec is None else _adaptation_error(self._adaptive_spec, gains)
         return _Terms(_feedback_term(self.spec, gains),
                       _feedforward(self.spec, self._model_rows, gains, self._g_level),  # type: ignore[arg-type]
-                      _adaptation_error(self.spec, gains))
+                      adaptation)
 
     # -- state --------------------------------------------------------------------------------
-    def start(self, i: int, trajectory: Trajectory) -> None:
-        """Row i's law built afresh (Controller.reset) on its trajectory."""
-        self.trajectories[i] = trajectory
-        self._trajectory_rows = None
+    def start(self, i: int) -> None:
+        """Row i's law built afresh (Controller.reset)."""
         self.has_prev[i] = False
         self.integral[i] = 0.0
         self.estimate[i] = self.gravity_start[i]
@@ -184,40 +191,44 @@ class _Group:
 
     def gravity_estimate(self, i: int) -> Vec:
         """Controller.gravity_estimate_mps2 of row i."""
-        return (self.estimate[i] if self.adaptive else self.last_gravity[i]).copy()
+        value: Vec = (self.estimate[i] if self.adaptive[i] else self.last_gravity[i]).copy()
+        return value
 
     # -- one cycle ----------------------------------------------------------------------------
-    def compute(self, local: Vec, t: Vec, q: Vec, qd: Vec, specific_force: Vec,
-                roll_pitch: Vec) -> tuple[Vec, Vec, Vec, Vec, Vec, dict[int, str]]:
+    def compute(self, local: Any, t: Any, q: Vec, qd: Vec, specific_force: Vec, roll_pitch: Vec,
+                reference: tuple[Vec, Vec, Vec]) -> tuple[Any, Vec, Vec, Vec, Vec, dict[int, str]]:
         """Controller.compute on the group rows `local` (their states q, qd (n, 6), t (n,) s, the
-        IMU samples): (rows computed, command (torque or velocity) (m, 6), q_d, qd_d (m, 6),
-        g (m, 3), errors {group row: reason})."""
+        IMU samples, the references (q_d, qd_d, qdd_d) (n, 6)): (rows computed, command (torque
+        or velocity) (m, 6), q_d, qd_d (m, 6), g (m, 3), errors {group row: reason})."""
         errors: dict[int, str] = {}
-        if self.needs_roll_pitch or self.needs_specific_force:
-            # Controller's sensor check: a non-finite sample raises before any state changes
-            name, sample = (("roll_pitch", roll_pitch) if self.needs_roll_pitch
-                            else ("specific_force", specific_force))
-            finite = np.isfinite(sample).all(axis=1)
-            if not finite.all():
-                for j in np.flatnonzero(~finite).tolist():
-                    errors[int(local[j])] = f"{name}: non-finite value in {sample[j].tolist()}"
-                local, t, q, qd = local[finite], t[finite], q[finite], qd[finite]
-                specific_force, roll_pitch = specific_force[finite], roll_pitch[finite]
-        everything = len(local) == len(self.rows)
-        bound = self._all_terms if everything else self._bind(local)
-        rows: Any = slice(None) if everything else local
+        index = np.asarray(local, dtype=np.intp)       # the group rows computed
+        everything = len(index) == len(self.rows)      # all of them, in order: index by slice
+        rows: Any = slice(None) if everything else index
+        q_d, qd_d, qdd_d = reference
+        # Controller's sensor check: a non-finite sample raises before any state changes
+        needs_rp, needs_force = self.roll_pitch[rows], self.accelerometer[rows]
+        if needs_rp.any() or needs_force.any():
+            bad = ((needs_rp & ~np.all(np.isfinite(roll_pitch), axis=1))
+                   | (needs_force & ~np.all(np.isfinite(specific_force), axis=1)))
+            if bad.any():
+                for j in np.flatnonzero(bad).tolist():
+                    name, sample = (("roll_pitch", roll_pitch[j]) if needs_rp[j]
+                                    else ("specific_force", specific_force[j]))
+                    errors[int(index[j])] = f"{name}: non-finite value in {sample.tolist()}"
+                keep = ~bad
+                index = index[keep]
+                everything, rows = False, index
+                t, q, qd = t[keep], q[keep], qd[keep]
+                specific_force, roll_pitch = specific_force[keep], roll_pitch[keep]
+                q_d, qd_d, qdd_d = q_d[keep], qd_d[keep], qdd_d[keep]
+        bound = self._all_terms if everything else self._bind(rows)
         dt = np.where(self.has_prev[rows], t - self.t_prev[rows], self.period[rows])
-        if self._trajectory_rows is None:
-            # rows not started yet hold a placeholder (never sampled: only started rows compute)
-            hold = make_trajectory("hold", ramp_time_s=0.0)
-            self._trajectory_rows = TrajectoryRows([hold if tr is None else tr for tr in self.trajectories])
-        q_d, qd_d, qdd_d = self._trajectory_rows.sample(t, rows)
-        qd_model = self._filter(rows, local, qd)
+        qd_model = self._filter(rows, qd)
         g = self._gravity(rows, specific_force, roll_pitch)
         if self.velocity_mode:
             command, _ = terms.velocity_limiter(self.velocity_limit[rows])(qd_d)
             self._commit(rows, t, g)
-            return local, command, q_d, qd_d, g.copy(), errors
+            return index, command, q_d, qd_d, g, errors
         e = q - q_d
         ed = qd - qd_d
         integral = self.integral[rows]
@@ -228,38 +239,51 @@ class _Group:
             u, G = bound.model_terms(q, qd_model, q_d, qd_d, qdd_d, e, ed, c, g)
         limit = self.torque_limit[rows]
         u, saturated = terms.clip_torque(u, limit)
-        good = np.ones(len(local), dtype=bool)
+        m = len(u)
+        good: Flags = np.ones(m, dtype=bool)
         if bound.adaptation is not None and G is not None:
             error, _ = bound.adaptation(e, ed)
-            update = np.ones(len(local), dtype=bool)
+            update: Flags = self.adaptive[rows]
             if self.skip_when_saturated:
-                left = terms.sat_sliding_left_boundary(error) if self.left_boundary else False
-                update = ~(left | saturated.any(axis=1))
+                stopped: Flags = np.any(saturated, axis=1)
+                if self.left_boundary:
+                    stopped = stopped | terms.sat_sliding_left_boundary(error)
+                update = update & ~stopped
             if update.any():
                 at = np.flatnonzero(update)
-                estimate = adaptation_step(self.estimate[rows][at], self.gain_joint[rows][at], dt[at, None],
-                                           G[at], error[at])
+                updated = index[at]
+                estimate = adaptation_step(self.estimate[updated], self.gain_joint[updated], dt[at, None], G[at],
+                                           error[at])
                 diverged = ~np.isfinite(estimate.sum(axis=1))
-                for j, value in zip(at[diverged].tolist(), estimate[diverged]):
-                    errors[int(local[j])] = f"adaptive gravity: update diverged to {value.tolist()}"
-                    good[j] = False
-                kept = at[~diverged]
-                self.estimate[local[kept]] = estimate[~diverged]
+                if diverged.any():
+                    for j, value in zip(at[diverged].tolist(), estimate[diverged]):
+                        errors[int(index[j])] = f"adaptive gravity: update diverged to {value.tolist()}"
+                        good[j] = False
+                self.estimate[updated[~diverged]] = estimate[~diverged]
         if self.pushback:
             u, saturated = terms.push_back_torque(q, u, saturated, self.lower[rows], self.upper[rows], limit)
-        finite = np.isfinite(u).all(axis=1)
-        for j in np.flatnonzero(good & ~finite).tolist():
-            errors[int(local[j])] = f"{self.name}: non-finite command {u[j].tolist()} (gravity {g[j].tolist()})"
-            good[j] = False
+        finite: Flags = np.all(np.isfinite(u), axis=1)
+        if not finite.all():
+            for j in np.flatnonzero(good & ~finite).tolist():
+                errors[int(index[j])] = (f"{self.names[int(index[j])]}: non-finite command {u[j].tolist()} "
+                                         f"(gravity {g[j].tolist()})")
+                good[j] = False
         if self.pid:
             if self.anti_windup:
                 new_integral = terms.anti_windup_step(integral, e, qd, dt[:, None], saturated,
                                                       self.windup_speed[rows])
             else:
                 new_integral = integral + e * dt[:, None]
-            self.integral[local[good]] = new_integral[good]
-        self._commit(local[good], t[good], g[good])
-        return local[good], u[good], q_d[good], qd_d[good], g[good].copy(), errors
+        if good.all():
+            if self.pid:
+                self.integral[rows] = new_integral
+            self._commit(rows, t, g)
+            return index, u, q_d, qd_d, g, errors
+        done = index[good]
+        if self.pid:
+            self.integral[done] = new_integral[good]
+        self._commit(done, t[good], g[good])
+        return done, u[good], q_d[good], qd_d[good], g[good], errors
 
     def _commit(self, rows: Any, t: Vec, g: Vec) -> None:
         """The end of a cycle that answered: its clock and the gravity it used."""
@@ -267,32 +291,35 @@ class _Group:
         self.has_prev[rows] = True
         self.last_gravity[rows] = g
 
-    def _filter(self, rows: Any, local: Vec, qd: Vec) -> Vec:
+    def _filter(self, rows: Any, qd: Vec) -> Vec:
         """VelocityFilter.push on the rows: the filtered velocity [rad/s] of the model terms."""
         if not self.filtering:
             return qd
-        count = self.count[rows]
+        index = np.arange(len(self.rows))[rows]     # (a fancy index: the writes below must land)
+        count = self.count[index]
         first = count == 0
         if first.any():
-            self.buffer[local[first]] = qd[first][:, None, :]
+            self.buffer[index[first]] = qd[first][:, None, :]
         later = ~first
         if later.any():
-            self.buffer[local[later], count[later] % self.filter_length] = qd[later]
-        self.count[rows] = count + 1
-        return filtered(self.buffer[rows], self.filter_kind, 1)
+            self.buffer[index[later], count[later] % self.filter_length] = qd[later]
+        self.count[index] = count + 1
+        return filtered(self.buffer[index], self.filter_kind, 1)
 
     def _gravity(self, rows: Any, specific_force: Vec, roll_pitch: Vec) -> Vec:
-        """The gravity source's value per row (gravity.py), (m, 3) m/s^2 base frame."""
-        kind = self.spec.gravity
-        if kind == "adaptive":
-            return self.estimate[rows].copy()
-        if kind == "accelerometer":
-            result: Vec = -specific_force
-            return result
-        if kind == "roll_pitch":
-            return np.stack(roll_pitch_gravity(self._g, roll_pitch[:, 0], roll_pitch[:, 1], np.sin, np.cos),
-                            axis=1)
-        return np.tile(self._g_level, (len(specific_force), 1))
+        """The gravity source's value per row (gravity.py), (m, 3) m/s^2 base frame: a fresh array."""
+        g = np.tile(self._g_level, (len(specific_force), 1))
+        accelerometer = self.accelerometer[rows]
+        if accelerometer.any():
+            g[accelerometer] = -specific_force[accelerometer]
+        clinometer = self.roll_pitch[rows]
+        if clinometer.any():
+            rp = roll_pitch[clinometer]
+            g[clinometer] = np.stack(roll_pitch_gravity(self._g, rp[:, 0], rp[:, 1], np.sin, np.cos), axis=1)
+        if self.any_adaptive:
+            adaptive = self.adaptive[rows]
+            g[adaptive] = self.estimate[rows][adaptive]
+        return g
 
 
 def _batch(name: str, value: Any, n: int, width: int) -> Vec:
@@ -307,8 +334,9 @@ def _batch(name: str, value: Any, n: int, width: int) -> Vec:
 
 def _plausible_rows(values: Vec, bound: float) -> Flags:
     """Rows of finite values within +-bound (ControlLoop's _plausible is None exactly there)."""
-    ok: Flags = np.isfinite(values).all(axis=1) & (np.abs(values) <= bound).all(axis=1)
-    return ok
+    finite: Flags = np.all(np.isfinite(values), axis=1)
+    within: Flags = np.all(np.abs(values) <= bound, axis=1)
+    return finite & within
 
 
 class BatchControlLoop:
@@ -333,13 +361,18 @@ class BatchControlLoop:
         self._group_of = np.zeros(self.n, dtype=np.intp)
         self._local_of = np.zeros(self.n, dtype=np.intp)
         for rows in by_key.values():
-            group = _Group(law_spec(self.settings[rows[0]].controller), rows, [self.settings[i] for i in rows],
-                           [configs[i] for i in rows], self.model, self._model_rows)
+            group = _Group([law_spec(self.settings[i].controller) for i in rows], rows,
+                           [self.settings[i] for i in rows], [configs[i] for i in rows], self.model,
+                           self._model_rows)
             self._group_of[rows] = len(self._groups)
             self._local_of[rows] = np.arange(len(rows))
             self._groups.append(group)
         self._needs_force = np.array([law_spec(s.controller).needs == "specific_force" for s in self.settings])
         self._velocity_law = np.array([law_spec(s.controller).command == "velocity" for s in self.settings])
+        # the references, a row per run (rows not started yet hold a placeholder, never sampled)
+        hold = make_trajectory("hold", ramp_time_s=0.0)
+        self._trajectories: list[Trajectory] = [hold] * self.n
+        self._trajectory_rows: TrajectoryRows | None = None
         # per-row loop state (ControlLoop's)
         self._started = np.zeros(self.n, dtype=bool)
         self._t0_ns = np.zeros(self.n, dtype=np.int64)
@@ -356,9 +389,9 @@ class BatchControlLoop:
         self._cmd_reason: list[str | None] = [None] * self.n
 
     @property
-    def groups(self) -> list[tuple[str, int]]:
-        """(law name, number of runs) of each group, in evaluation order."""
-        return [(g.name, len(g.rows)) for g in self._groups]
+    def groups(self) -> list[tuple[tuple[str, ...], int]]:
+        """(the law names, the number of runs) of each group, in evaluation order."""
+        return [(tuple(sorted(set(g.names))), len(g.rows)) for g in self._groups]
 
     def request_switch(self, name: str, params: Mapping[str, Any] | None = None) -> None:
         """Refused: run-time switching (a blend of two laws) is ControlLoop's only."""
@@ -418,13 +451,23 @@ class BatchControlLoop:
             self._safe(i, stamp, str(reason), out)
         run = proceed & ~bad
         t_all = (stamp - self._t0_ns) * 1e-9
+        if self._trajectory_rows is None:
+            self._trajectory_rows = TrajectoryRows(self._trajectories)
+        running = np.flatnonzero(run)
+        if len(running) == n:
+            reference = self._trajectory_rows.sample(t_all)
+        else:
+            reference = (np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6)))
+            for whole, part in zip(reference, self._trajectory_rows.sample(t_all[running], running)):
+                whole[running] = part
         for group in self._groups:
             rows = group.rows[run[group.rows]]
             if len(rows) == 0:
                 continue
             local = self._local_of[rows]
-            done, command, q_d, qd_d, g, errors = group.compute(local, t_all[rows], q[rows], qd[rows],
-                                                                   force[rows], rp[rows])
+            done, command, q_d, qd_d, g, errors = group.compute(
+                local, t_all[rows], q[rows], qd[rows], force[rows], rp[rows],
+                (reference[0][rows], reference[1][rows], reference[2][rows]))
             for j, reason in errors.items():
                 self._safe(int(group.rows[j]), stamp, reason, out)
             if len(done) == 0:
@@ -461,7 +504,9 @@ class BatchControlLoop:
         origin = q.copy() if (s.trajectory_origin == "start" or s.trajectory == "hold") else np.zeros(6)
         trajectory = make_trajectory(s.trajectory, joint=s.trajectory_joint, q0_rad=origin,
                                      ramp_time_s=s.ramp_time_s)
-        self._groups[self._group_of[i]].start(int(self._local_of[i]), trajectory)
+        self._trajectories[i] = trajectory
+        self._trajectory_rows = None
+        self._groups[self._group_of[i]].start(int(self._local_of[i]))
         self._started[i] = True
         self._t0_ns[i] = stamp_ns
         self._log(i, "info", f"running {s.controller} on trajectory {s.trajectory}")
@@ -472,8 +517,8 @@ class BatchControlLoop:
         self._cmd_torque[rows] = torque[rows]
         self._cmd_velocity[rows] = velocity[rows]
         self._cmd_velocity_mode[rows] = velocity_mode[rows]
-        for i in np.asarray(rows).reshape(-1).tolist():
-            self._cmd_reason[i] = reason
+        for i in np.asarray(rows, dtype=np.intp).reshape(-1).tolist():
+            self._cmd_reason[int(i)] = reason
 
     def _safe(self, i: int, stamp: int, reason: str,
               out: tuple[Vec, Vec, Flags, list[str | None]]) -> None:
