@@ -114,21 +114,74 @@ class _Terms(NamedTuple):
     adaptation: terms.AdaptationError | None
 
 
+class _SharedTerms:
+    """G(q) and F(qd) of every row of a cycle (the groups' measured states, in group order),
+    computed once at the first group that asks: the families share them."""
+
+    def __init__(self, rows: ModelRows):
+        self.rows = rows
+        self.q: Vec = np.zeros((0, 6))
+        self.qd: Vec = np.zeros((0, 6))
+        self._gravity: Vec | None = None
+        self._friction: Vec | None = None
+
+    def begin(self, q: Vec, qd: Vec) -> None:
+        self.q, self.qd = q, qd
+        self._gravity = self._friction = None
+
+    def gravity_matrix(self) -> Vec:
+        if self._gravity is None:
+            self._gravity = self.rows.gravity_matrix(self.q)
+        return self._gravity
+
+    def friction(self) -> Vec:
+        if self._friction is None:
+            self._friction = self.rows.friction(self.qd)
+        return self._friction
+
+
+class _GroupModel:
+    """ModelRows for one group (`terms.RigidBodyModel`): G and F asked at the group's own view of
+    the cycle's q and qd are slices of the shared values; anything else is computed."""
+
+    def __init__(self, shared: _SharedTerms, span: slice):
+        rows = shared.rows
+        self.terms = rows.terms
+        self.inverse_dynamics = rows.inverse_dynamics
+        self.coriolis_times = rows.coriolis_times
+        self.matvec = rows.matvec
+        self._rows, self._shared, self._span = rows, shared, span
+        self.q_view: Vec | None = None      # the group's q and qd of this cycle when they are views
+        self.qd_view: Vec | None = None
+
+    def gravity_matrix(self, q: Vec) -> Vec:
+        if q is self.q_view:
+            return self._shared.gravity_matrix()[self._span]
+        return self._rows.gravity_matrix(q)
+
+    def friction(self, qd: Vec) -> Vec:
+        if qd is self.qd_view:
+            return self._shared.friction()[self._span]
+        return self._rows.friction(qd)
+
+
 class _Group:
     """The runs of one law family: its terms evaluated once per cycle on all its rows, the
     gravity source (constant, roll-pitch, accelerometer, adaptive) chosen per row."""
 
     def __init__(self, laws: list[LawSpec], rows: list[int], settings: list[LoopSettings],
-                 configs: list[ControllerConfig], model: PA10Model, model_rows: ModelRows):
+                 configs: list[ControllerConfig], model: PA10Model, shared: _SharedTerms, span: slice):
         law = laws[0]
         self.spec = law
         self.names = [spec.name for spec in laws]
-        self.rows = np.array(rows, dtype=np.intp)
+        self.rows = np.array(rows, dtype=np.intp)       # the runs (batch rows), in group order
+        self.span = span                                # where they are in the cycle's group order
         n = len(rows)
+        self.every_row = np.arange(n)
         p = model.params
         k = float(p.gear_ratio)
         config = configs[0]
-        self._model_rows = model_rows
+        self._model = _GroupModel(shared, span)
         self._g_level = np.array([0.0, 0.0, -float(p.gravity)])
         self._g = float(p.gravity)
         # per-row numbers, from the scalar Controller of each row (its checks and conversions)
@@ -177,7 +230,7 @@ class _Group:
         gains = _Gains(*(field[rows] for field in self.gains))
         adaptation = None if self._adaptive_spec is None else _adaptation_error(self._adaptive_spec, gains)
         return _Terms(_feedback_term(self.spec, gains),
-                      _feedforward(self.spec, self._model_rows, gains, self._g_level),  # type: ignore[arg-type]
+                      _feedforward(self.spec, self._model, gains, self._g_level),  # type: ignore[arg-type]
                       adaptation)
 
     # -- state --------------------------------------------------------------------------------
@@ -222,6 +275,7 @@ class _Group:
                 specific_force, roll_pitch = specific_force[keep], roll_pitch[keep]
                 q_d, qd_d, qdd_d = q_d[keep], qd_d[keep], qdd_d[keep]
         bound = self._all_terms if everything else self._bind(rows)
+        self._model.q_view, self._model.qd_view = (q, qd) if everything else (None, None)
         dt = np.where(self.has_prev[rows], t - self.t_prev[rows], self.period[rows])
         qd_model = self._filter(rows, qd)
         g = self._gravity(rows, specific_force, roll_pitch)
@@ -308,18 +362,18 @@ class _Group:
 
     def _gravity(self, rows: Any, specific_force: Vec, roll_pitch: Vec) -> Vec:
         """The gravity source's value per row (gravity.py), (m, 3) m/s^2 base frame: a fresh array."""
-        g = np.tile(self._g_level, (len(specific_force), 1))
+        g: Vec = np.broadcast_to(self._g_level, specific_force.shape)
         accelerometer = self.accelerometer[rows]
         if accelerometer.any():
-            g[accelerometer] = -specific_force[accelerometer]
+            g = np.where(accelerometer[:, None], -specific_force, g)
         clinometer = self.roll_pitch[rows]
         if clinometer.any():
-            rp = roll_pitch[clinometer]
-            g[clinometer] = np.stack(roll_pitch_gravity(self._g, rp[:, 0], rp[:, 1], np.sin, np.cos), axis=1)
+            sensed = np.stack(roll_pitch_gravity(self._g, roll_pitch[:, 0], roll_pitch[:, 1], np.sin, np.cos),
+                              axis=1)
+            g = np.where(clinometer[:, None], sensed, g)
         if self.any_adaptive:
-            adaptive = self.adaptive[rows]
-            g[adaptive] = self.estimate[rows][adaptive]
-        return g
+            g = np.where(self.adaptive[rows][:, None], self.estimate[rows], g)
+        return g.copy() if g.base is not None else g
 
 
 def _batch(name: str, value: Any, n: int, width: int) -> Vec:
@@ -360,13 +414,23 @@ class BatchControlLoop:
         self._groups: list[_Group] = []
         self._group_of = np.zeros(self.n, dtype=np.intp)
         self._local_of = np.zeros(self.n, dtype=np.intp)
+        self._shared = _SharedTerms(self._model_rows)
+        # group order: the rows of each group contiguous, so a group's inputs are views
+        self._order = np.array([i for rows in by_key.values() for i in rows], dtype=np.intp)
+        start = 0
         for rows in by_key.values():
+            span = slice(start, start + len(rows))
+            start += len(rows)
             group = _Group([law_spec(self.settings[i].controller) for i in rows], rows,
                            [self.settings[i] for i in rows], [configs[i] for i in rows], self.model,
-                           self._model_rows)
+                           self._shared, span)
             self._group_of[rows] = len(self._groups)
             self._local_of[rows] = np.arange(len(rows))
             self._groups.append(group)
+        self._velocity_limit = np.zeros((self.n, 6))
+        for group in self._groups:
+            self._velocity_limit[group.rows] = group.velocity_limit
+        self._faulty = np.zeros(self.n, dtype=bool)      # fault[i] is not None
         self._needs_force = np.array([law_spec(s.controller).needs == "specific_force" for s in self.settings])
         self._velocity_law = np.array([law_spec(s.controller).command == "velocity" for s in self.settings])
         # the references, a row per run (rows not started yet hold a placeholder, never sampled)
@@ -386,7 +450,8 @@ class BatchControlLoop:
         self._cmd_torque = np.full((self.n, 6), np.nan)
         self._cmd_velocity = np.full((self.n, 6), np.nan)
         self._cmd_velocity_mode = np.zeros(self.n, dtype=bool)
-        self._cmd_reason: list[str | None] = [None] * self.n
+        self._cmd_reason: list[str | None] = [None] * self.n     # valid where _cmd_safe
+        self._cmd_safe = np.zeros(self.n, dtype=bool)
 
     @property
     def groups(self) -> list[tuple[tuple[str, ...], int]]:
@@ -432,7 +497,8 @@ class BatchControlLoop:
         resent = started & ~backwards & self._has_last & (stamp == self._last_stamp)
         for i in np.flatnonzero(resent & (self._cmd_stamp == stamp)).tolist():
             torque[i], velocity[i] = self._cmd_torque[i], self._cmd_velocity[i]
-            velocity_mode[i], reasons[i] = self._cmd_velocity_mode[i], self._cmd_reason[i]
+            velocity_mode[i] = self._cmd_velocity_mode[i]
+            reasons[i] = self._cmd_reason[i] if self._cmd_safe[i] else None
         starting = act & ~self._started
         for i in np.flatnonzero(starting).tolist():
             if not q_ok[i]:
@@ -450,51 +516,67 @@ class BatchControlLoop:
                       or _plausible("specific_force", force[i], MAX_SPECIFIC_FORCE_MPS2))
             self._safe(i, stamp, str(reason), out)
         run = proceed & ~bad
-        t_all = (stamp - self._t0_ns) * 1e-9
+        t_all: Vec = np.asarray((stamp - self._t0_ns) * 1e-9, dtype=float)   # as ControlLoop: int ns * 1e-9
+        # the laws, group by group, on the cycle's inputs in group order (rows that do not run
+        # are zeroed: they are computed by no group, and stay finite in the shared terms)
+        order = self._order
+        run_g = run[order]
+        live = run_g[:, None]
+        q_g, qd_g = np.where(live, q[order], 0.0), np.where(live, qd[order], 0.0)
+        force_g, rp_g, t_g = np.where(live, force[order], 0.0), np.where(live, rp[order], 0.0), t_all[order]
         if self._trajectory_rows is None:
-            self._trajectory_rows = TrajectoryRows(self._trajectories)
-        running = np.flatnonzero(run)
-        if len(running) == n:
-            reference = self._trajectory_rows.sample(t_all)
-        else:
-            reference = (np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6)))
-            for whole, part in zip(reference, self._trajectory_rows.sample(t_all[running], running)):
-                whole[running] = part
+            self._trajectory_rows = TrajectoryRows([self._trajectories[i] for i in order])
+        reference = self._trajectory_rows.sample(t_g)
+        self._shared.begin(q_g, qd_g)
+        command_g, q_d_g, qd_d_g = np.full((n, 6), np.nan), np.full((n, 6), np.nan), np.full((n, 6), np.nan)
+        gravity_g, done_g = np.full((n, 3), np.nan), np.zeros(n, dtype=bool)
         for group in self._groups:
-            rows = group.rows[run[group.rows]]
-            if len(rows) == 0:
-                continue
-            local = self._local_of[rows]
-            done, command, q_d, qd_d, g, errors = group.compute(
-                local, t_all[rows], q[rows], qd[rows], force[rows], rp[rows],
-                (reference[0][rows], reference[1][rows], reference[2][rows]))
+            span = group.span
+            mask = run_g[span]
+            if mask.all():
+                local = group.every_row
+                inputs = (t_g[span], q_g[span], qd_g[span], force_g[span], rp_g[span])
+                refs = (reference[0][span], reference[1][span], reference[2][span])
+            else:
+                local = np.flatnonzero(mask)
+                if len(local) == 0:
+                    continue
+                inputs = (t_g[span][local], q_g[span][local], qd_g[span][local], force_g[span][local],
+                          rp_g[span][local])
+                refs = (reference[0][span][local], reference[1][span][local], reference[2][span][local])
+            done, command, q_d, qd_d, g, errors = group.compute(local, *inputs, refs)
             for j, reason in errors.items():
                 self._safe(int(group.rows[j]), stamp, reason, out)
-            if len(done) == 0:
-                continue
-            rows = group.rows[done]
-            q_des[rows], qd_des[rows], gravity[rows] = q_d, qd_d, g
-            if group.velocity_mode:
-                within = (np.abs(command) <= group.velocity_limit[done]).all(axis=1)
-                velocity[rows], torque[rows], velocity_mode[rows] = command, 0.0, True
-                name, limits = "velocity", [group.velocity_limit_lists[j] for j in done.tolist()]
-            else:
-                within = (np.abs(command) <= self._rated).all(axis=1)
-                torque[rows] = command
-                name, limits = "torque", [self._rated_list] * len(rows)
-            for j in np.flatnonzero(~within).tolist():
-                i = int(rows[j])
-                reason = _out_of_limits(name, command[j], limits[j])
-                q_des[i], qd_des[i], gravity[i] = np.nan, np.nan, np.nan
-                velocity[i], velocity_mode[i] = np.nan, False
-                self._safe(i, stamp, str(reason), out)
-            ok_rows = rows[within]
-            answered[ok_rows] = True
-            for i in ok_rows.tolist():
-                if self.fault[i] is not None:
-                    self._log(i, "info", f"recovered from: {self.fault[i]}")
-                    self.fault[i] = None
-            self._remember(ok_rows, stamp, torque, velocity, velocity_mode, None)
+            at = done + span.start
+            command_g[at], q_d_g[at], qd_d_g[at], gravity_g[at], done_g[at] = command, q_d, qd_d, g, True
+        # back to batch order; the loop's output checks (ControlLoop._answer)
+        done = np.zeros(n, dtype=bool)
+        done[order] = done_g
+        command_b = np.empty((n, 6))
+        command_b[order] = command_g
+        q_des[order], qd_des[order], gravity[order] = q_d_g, qd_d_g, gravity_g
+        velocity_rows = done & self._velocity_law
+        torque_rows = done & ~self._velocity_law
+        within = np.where(self._velocity_law[:, None], np.abs(command_b) <= self._velocity_limit,
+                          np.abs(command_b) <= self._rated).all(axis=1)
+        velocity[velocity_rows] = command_b[velocity_rows]
+        torque[velocity_rows] = 0.0
+        velocity_mode[velocity_rows] = True
+        torque[torque_rows] = command_b[torque_rows]
+        for i in np.flatnonzero(done & ~within).tolist():
+            name, limit = (("velocity", self._velocity_limit[i].tolist()) if self._velocity_law[i]
+                           else ("torque", self._rated_list))
+            reason = _out_of_limits(name, command_b[i], limit)
+            q_des[i], qd_des[i], gravity[i] = np.nan, np.nan, np.nan
+            velocity[i], velocity_mode[i] = np.nan, False
+            self._safe(i, stamp, str(reason), out)
+        ok = done & within
+        answered[ok] = True
+        for i in np.flatnonzero(ok & self._faulty).tolist():
+            self._log(i, "info", f"recovered from: {self.fault[i]}")
+            self.fault[i] = None
+        self._faulty[ok] = False
+        self._remember(ok, stamp, torque, velocity, velocity_mode, None)
         return BatchCommand(torque, velocity, velocity_mode, q_des, qd_des, gravity, answered, reasons)
 
     # -- rows -------------------------------------------------------------------------------------
@@ -511,14 +593,17 @@ class BatchControlLoop:
         self._t0_ns[i] = stamp_ns
         self._log(i, "info", f"running {s.controller} on trajectory {s.trajectory}")
 
-    def _remember(self, rows: Vec, stamp: int, torque: Vec, velocity: Vec, velocity_mode: Flags,
+    def _remember(self, rows: Any, stamp: int, torque: Vec, velocity: Vec, velocity_mode: Flags,
                   reason: str | None) -> None:
+        """The last command of the rows (a mask, or one row with its reason): what a re-sent
+        stamp repeats."""
         self._cmd_stamp[rows] = stamp
         self._cmd_torque[rows] = torque[rows]
         self._cmd_velocity[rows] = velocity[rows]
         self._cmd_velocity_mode[rows] = velocity_mode[rows]
-        for i in np.asarray(rows, dtype=np.intp).reshape(-1).tolist():
-            self._cmd_reason[int(i)] = reason
+        self._cmd_safe[rows] = reason is not None
+        if reason is not None:
+            self._cmd_reason[int(rows)] = reason
 
     def _safe(self, i: int, stamp: int, reason: str,
               out: tuple[Vec, Vec, Flags, list[str | None]]) -> None:
@@ -533,7 +618,8 @@ class BatchControlLoop:
         held = self._last_plausible_q[i] if self._has_plausible[i] else None
         torque[i] = safe_torque(s.safe_command, self.model, held, gravity)
         velocity[i], velocity_mode[i], reasons[i] = np.nan, False, reason
-        self._remember(np.array([i]), stamp, torque, velocity, velocity_mode, reason)
+        self._faulty[i] = True
+        self._remember(i, stamp, torque, velocity, velocity_mode, reason)
 
 
 def settings_of(controllers: Sequence[str], **common: Any) -> list[LoopSettings]:

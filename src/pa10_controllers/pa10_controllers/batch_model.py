@@ -68,8 +68,10 @@ class ModelRows:
         # centres of mass of the same Pinocchio model
         self._placements = [(arm.jointPlacements[j].rotation.copy(), arm.jointPlacements[j].translation.copy())
                             for j in range(1, arm.njoints)]
-        self._masses = [float(arm.inertias[j].mass) for j in range(1, arm.njoints)]
-        self._levers = [arm.inertias[j].lever.copy() for j in range(1, arm.njoints)]
+        self._placement_rotations = np.array([rotation for rotation, _ in self._placements])
+        self._placement_translations = np.array([translation for _, translation in self._placements])
+        self._masses = np.array([float(arm.inertias[j].mass) for j in range(1, arm.njoints)])
+        self._levers = np.array([arm.inertias[j].lever.copy() for j in range(1, arm.njoints)])
         self._tail_mass = np.cumsum(self._masses[::-1])[::-1].copy()
         if len(self._placements) != 6 or arm.nq != 6:
             raise ControllerError(f"ModelRows: expected the 6-joint arm, got {arm.njoints - 1} joints")
@@ -84,24 +86,29 @@ class ModelRows:
         q = _rows("q", q)
         n = q.shape[0]
         cos, sin = np.cos(q), np.sin(q)
-        rotation: Vec = np.broadcast_to(np.eye(3), (n, 3, 3))
-        origin = np.zeros((n, 3))
-        axes, origins, moments = [], [], []
-        for j, (placement_rotation, placement_translation) in enumerate(self._placements):
-            origin = origin + rotation @ placement_translation
-            turned = rotation @ placement_rotation           # joint frame before its rotation Rz(q_j)
-            c, s = cos[:, j, None], sin[:, j, None]
-            x = turned[:, :, 0] * c + turned[:, :, 1] * s
-            y = turned[:, :, 1] * c - turned[:, :, 0] * s
-            z = turned[:, :, 2]
-            rotation = np.stack([x, y, z], axis=2)
-            lever = self._levers[j]
-            axes.append(z)
-            origins.append(origin)
-            moments.append(self._masses[j] * (origin + x * lever[0] + y * lever[1] + z * lever[2]))
-        tail_moment = np.cumsum(np.stack(moments[::-1]), axis=0)[::-1]       # (6, N, 3): S_j
-        arm = tail_moment - self._tail_mass[:, None, None] * np.stack(origins)
-        gravity_rows: Vec = -np.cross(np.stack(axes), arm).transpose(1, 0, 2)
+        # every joint's placement rotation times Rz(q_j), (N, 6, 3, 3): its columns
+        # (P_x c + P_y s, P_y c - P_x s, P_z)
+        c, s = cos[:, :, None], sin[:, :, None]
+        px, py = self._placement_rotations[:, :, 0], self._placement_rotations[:, :, 1]
+        links = np.empty((n, 6, 3, 3))
+        links[..., 0] = px * c + py * s
+        links[..., 1] = py * c - px * s
+        links[..., 2] = self._placement_rotations[:, :, 2]
+        rotation: Vec = links[:, 0]
+        origin = np.broadcast_to(self._placement_translations[0], (n, 3))
+        axes, origins = np.empty((6, n, 3)), np.empty((6, n, 3))
+        centres = np.empty((6, n, 3))
+        for j in range(6):
+            if j:
+                origin = origin + rotation @ self._placement_translations[j]
+                rotation = rotation @ links[:, j]
+            axes[j] = rotation[:, :, 2]
+            origins[j] = origin
+            centres[j] = origin + rotation @ self._levers[j]
+        moments = centres * self._masses[:, None, None]
+        tail_moment = np.cumsum(moments[::-1], axis=0)[::-1]          # (6, N, 3): S_j
+        arm = tail_moment - self._tail_mass[:, None, None] * origins
+        gravity_rows: Vec = -np.cross(axes, arm).transpose(1, 0, 2)
         return gravity_rows
 
     def friction(self, qd: Vec) -> Vec:

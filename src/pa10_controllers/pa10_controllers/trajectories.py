@@ -158,7 +158,8 @@ class TrajectoryRows:
         t = np.asarray(t, dtype=float)
         ramp, ramped, lag = self._ramp[rows], self._ramped[rows], self._lag[rows]
         inside = ramped & (t < ramp)
-        s_tau, s_rate, s_rate_dot = ramp_clock(t / self._safe_ramp[rows], ramp)
+        safe_ramp = self._safe_ramp[rows]
+        s_tau, s_rate, s_rate_dot = ramp_clock(t / safe_ramp, safe_ramp)
         tau = np.where(inside, s_tau, np.where(ramped, t - lag, t))
         rate = np.where(inside, s_rate, 1.0)
         rate_dot = np.where(inside, s_rate_dot, 0.0)
