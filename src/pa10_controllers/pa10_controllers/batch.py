@@ -223,6 +223,7 @@ class _Group:
         self.integral = np.zeros((n, 6))
         self.estimate = self.gravity_start.copy()
         self.last_gravity = np.tile(self._g_level, (n, 1))
+        self._g_level_rows = np.tile(self._g_level, (n, 1))
         self.buffer = np.zeros((n, self.filter_length, 6))
         self.count = np.zeros(n, dtype=np.intp)
 
@@ -258,22 +259,6 @@ class _Group:
         everything = len(index) == len(self.rows)      # all of them, in order: index by slice
         rows: Any = slice(None) if everything else index
         q_d, qd_d, qdd_d = reference
-        # Controller's sensor check: a non-finite sample raises before any state changes
-        needs_rp, needs_force = self.roll_pitch[rows], self.accelerometer[rows]
-        if needs_rp.any() or needs_force.any():
-            bad = ((needs_rp & ~np.all(np.isfinite(roll_pitch), axis=1))
-                   | (needs_force & ~np.all(np.isfinite(specific_force), axis=1)))
-            if bad.any():
-                for j in np.flatnonzero(bad).tolist():
-                    name, sample = (("roll_pitch", roll_pitch[j]) if needs_rp[j]
-                                    else ("specific_force", specific_force[j]))
-                    errors[int(index[j])] = f"{name}: non-finite value in {sample.tolist()}"
-                keep = ~bad
-                index = index[keep]
-                everything, rows = False, index
-                t, q, qd = t[keep], q[keep], qd[keep]
-                specific_force, roll_pitch = specific_force[keep], roll_pitch[keep]
-                q_d, qd_d, qdd_d = q_d[keep], qd_d[keep], qdd_d[keep]
         bound = self._all_terms if everything else self._bind(rows)
         self._model.q_view, self._model.qd_view = (q, qd) if everything else (None, None)
         dt = np.where(self.has_prev[rows], t - self.t_prev[rows], self.period[rows])
@@ -362,7 +347,7 @@ class _Group:
 
     def _gravity(self, rows: Any, specific_force: Vec, roll_pitch: Vec) -> Vec:
         """The gravity source's value per row (gravity.py), (m, 3) m/s^2 base frame: a fresh array."""
-        g: Vec = np.broadcast_to(self._g_level, specific_force.shape)
+        g: Vec = self._g_level_rows[rows]
         accelerometer = self.accelerometer[rows]
         if accelerometer.any():
             g = np.where(accelerometer[:, None], -specific_force, g)
@@ -373,7 +358,7 @@ class _Group:
             g = np.where(clinometer[:, None], sensed, g)
         if self.any_adaptive:
             g = np.where(self.adaptive[rows][:, None], self.estimate[rows], g)
-        return g.copy() if g.base is not None else g
+        return g.copy() if g.base is not None else g      # a fresh array (a slice is a view)
 
 
 def _batch(name: str, value: Any, n: int, width: int) -> Vec:
@@ -431,6 +416,7 @@ class BatchControlLoop:
         for group in self._groups:
             self._velocity_limit[group.rows] = group.velocity_limit
         self._faulty = np.zeros(self.n, dtype=bool)      # fault[i] is not None
+        self._needs_roll_pitch = np.array([law_spec(s.controller).needs == "roll_pitch" for s in self.settings])
         self._needs_force = np.array([law_spec(s.controller).needs == "specific_force" for s in self.settings])
         self._velocity_law = np.array([law_spec(s.controller).command == "velocity" for s in self.settings])
         # the references, a row per run (rows not started yet hold a placeholder, never sampled)
@@ -516,6 +502,15 @@ class BatchControlLoop:
                       or _plausible("specific_force", force[i], MAX_SPECIFIC_FORCE_MPS2))
             self._safe(i, stamp, str(reason), out)
         run = proceed & ~bad
+        # Controller.compute's sensor check: a non-finite sample the law needs raises before any
+        # state changes (ControlLoop answers the law error with the safe command)
+        sensor_bad = run & ((self._needs_roll_pitch & ~np.all(np.isfinite(rp), axis=1))
+                            | (self._needs_force & ~np.all(np.isfinite(force), axis=1)))
+        if sensor_bad.any():
+            for i in np.flatnonzero(sensor_bad).tolist():
+                name, sample = ("roll_pitch", rp[i]) if self._needs_roll_pitch[i] else ("specific_force", force[i])
+                self._safe(i, stamp, f"{name}: non-finite value in {sample.tolist()}", out)
+            run = run & ~sensor_bad
         t_all: Vec = np.asarray((stamp - self._t0_ns) * 1e-9, dtype=float)   # as ControlLoop: int ns * 1e-9
         # the laws, group by group, on the cycle's inputs in group order (rows that do not run
         # are zeroed: they are computed by no group, and stay finite in the shared terms)

@@ -122,7 +122,10 @@ class ModelRows:
     def inverse_dynamics(self, q: Vec, qd: Vec, qdd: Vec) -> Vec:
         """Eq. 3.9 on the level base, friction excluded, (N, 6) N m (qd may be a (6,) zero)."""
         q = _rows("q", q)
-        qd, qdd = np.broadcast_to(qd, q.shape), np.broadcast_to(qdd, q.shape)
+        if qd.shape != q.shape:
+            qd = np.zeros(q.shape) + qd
+        if qdd.shape != q.shape:
+            qdd = np.zeros(q.shape) + qdd
         if self._full:
             return self._level(q, qd, qdd)
         return np.array([self.model.inverse_dynamics(*row) for row in zip(q, qd, qdd)])
@@ -146,6 +149,8 @@ class ModelRows:
 
 
 def _rows(name: str, value: Any) -> Vec:
+    if type(value) is np.ndarray and value.ndim == 2 and value.shape[1] == 6:
+        return value     # the per-cycle case
     array: Vec = np.asarray(value, dtype=float)
     if array.ndim != 2 or array.shape[1] != 6:
         raise ControllerError(f"{name}: expected (N, 6) joint rows, got shape {array.shape}")
