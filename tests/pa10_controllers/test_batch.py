@@ -138,6 +138,16 @@ def test_runs_of_one_law_with_different_parameters_share_a_group(model: Any) -> 
     assert (("PID",), 8) in batch.groups                  # defaults, kp, torque limit, push-back range
 
 
+def test_every_trajectory_and_origin_shares_one_batch(model: Any) -> None:
+    settings = [LoopSettings.defaults(controller=name, trajectory=trajectory, trajectory_origin=origin,
+                                      trajectory_joint=joint, ramp_time_s=ramp, sim_time=True)
+                for name in ("grv_PD", "lin_noCC_s_rp", "PA10_vel")
+                for trajectory, origin, joint, ramp in (("hold", "start", "E1", 1.0), ("sstep", "zero", "E1", 0.0),
+                                                        ("dstep", "start", "E1", 0.01), ("asinestep", "zero", "W1", 0.0),
+                                                        ("ssine", "zero", "E1", 0.0), ("sine", "start", "S2", 0.5))]
+    run_both(model, settings, Inputs(len(settings), moving=True, seed=11), cycles=40)
+
+
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")  # the estimate overflows on purpose
 def test_a_diverging_adaptive_estimate_is_a_law_error_of_its_row_only(model: Any) -> None:
     wild = {"adaptation_gain_motor": [1.7e308] * 3, "skip_adaptation_when_saturated": False}
@@ -183,6 +193,10 @@ def test_the_batch_refuses_run_time_switching_and_bad_shapes(model: Any) -> None
     with pytest.raises(ControllerError, match="switching"):
         batch.request_switch("PID")
     with pytest.raises(ControllerError, match=r"q: expected shape \(3, 6\)"):
-        batch.step(0, np.zeros((2, 6)), np.zeros((3, 6)))
+        batch.step(0, np.zeros((2, 6)), np.zeros((3, 6)), None, np.zeros((3, 3)), np.zeros((3, 2)))
+    with pytest.raises(ControllerError, match=r"roll_pitch: expected shape \(3, 2\)"):
+        batch.step(0, np.zeros((3, 6)), np.zeros((3, 6)), None, np.zeros((3, 3)), np.zeros(3))
+    with pytest.raises(ControllerError, match=r"active: expected shape \(3,\)"):
+        batch.step(0, np.zeros((3, 6)), np.zeros((3, 6)), None, np.zeros((3, 3)), np.zeros((3, 2)), [True])
     with pytest.raises(ControllerError, match="no run"):
         BatchControlLoop([], model)

@@ -449,19 +449,21 @@ class BatchControlLoop:
         raise ControllerError("BatchControlLoop: run-time law switching is not batched; "
                               "use ControlLoop.request_switch for a run that switches")
 
-    def step(self, stamp_ns: int, q: Any, qd: Any, tau: Any = None, specific_force: Any = None,
-             roll_pitch: Any = None, active: Any = None) -> BatchCommand:
+    def step(self, stamp_ns: int, q: Any, qd: Any, tau: Any, specific_force: Any, roll_pitch: Any,
+             active: Any = None) -> BatchCommand:
         """One lockstep cycle of every active row: ControlLoop.step(stamp_ns, q[i], qd[i], tau[i],
         specific_force[i], roll_pitch[i]) per row (module docstring). q rad, qd rad/s (N, 6);
-        specific_force (N, 3) m/s^2 platform frame; roll_pitch (N, 2) rad (None: zeros, for
-        laws that need neither); tau ignored (see module docstring); active (N,) bool (None:
-        all): inactive rows are not stepped."""
+        specific_force (N, 3) m/s^2 platform frame and roll_pitch (N, 2) rad: the IMU sample of
+        the state (every cycle, as the lab's lockstep); tau (N, 6) N m or None, not used (module
+        docstring); active (N,) bool (None: all): inactive rows are not stepped. A wrong shape
+        raises ControllerError (the caller's bug, not a run's fault)."""
         n = self.n
         stamp = int(stamp_ns)
         q, qd = _batch("q", q, n, 6), _batch("qd", qd, n, 6)
-        force = np.zeros((n, 3)) if specific_force is None else _batch("specific_force", specific_force, n, 3)
-        rp = np.zeros((n, 2)) if roll_pitch is None else _batch("roll_pitch", roll_pitch, n, 2)
-        act = np.ones(n, dtype=bool) if active is None else np.asarray(active, dtype=bool).reshape(n)
+        force, rp = _batch("specific_force", specific_force, n, 3), _batch("roll_pitch", roll_pitch, n, 2)
+        act = np.ones(n, dtype=bool) if active is None else np.asarray(active, dtype=bool)
+        if act.shape != (n,):
+            raise ControllerError(f"active: expected shape ({n},), got {act.shape}")
         torque, velocity = np.full((n, 6), np.nan), np.full((n, 6), np.nan)
         velocity_mode, answered = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
         q_des, qd_des, gravity = np.full((n, 6), np.nan), np.full((n, 6), np.nan), np.full((n, 3), np.nan)
