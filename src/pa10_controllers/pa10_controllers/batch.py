@@ -115,53 +115,73 @@ class _Terms(NamedTuple):
 
 
 class _SharedTerms:
-    """G(q) and F(qd) of every row of a cycle (the groups' measured states, in group order),
-    computed once at the first group that asks: the families share them."""
+    """G and F of every row of a cycle, computed once, at the first group that asks: at the
+    measured state (q, qd) of every row (group order) and at the reference (q_d, qd_d) of the
+    rows whose law evaluates its model along the reference (Wen-Bayard), stacked in one call."""
 
-    def __init__(self, rows: ModelRows):
+    def __init__(self, rows: ModelRows, reference_rows: Vec):
         self.rows = rows
-        self.q: Vec = np.zeros((0, 6))
-        self.qd: Vec = np.zeros((0, 6))
+        self.reference_rows = reference_rows      # group-order rows of the reference laws
+        self._states: tuple[Vec, Vec, Vec, Vec] | None = None
         self._gravity: Vec | None = None
         self._friction: Vec | None = None
 
-    def begin(self, q: Vec, qd: Vec) -> None:
-        self.q, self.qd = q, qd
+    def begin(self, q: Vec, qd: Vec, q_d: Vec, qd_d: Vec) -> None:
+        self._states = (q, qd, q_d, qd_d)
         self._gravity = self._friction = None
 
+    def _stacked(self, measured: Vec, reference: Vec) -> Vec:
+        if len(self.reference_rows) == 0:
+            return measured
+        return np.concatenate([measured, reference[self.reference_rows]])
+
     def gravity_matrix(self) -> Vec:
+        """G (N + n_ref, 6, 3): the rows' G(q), then G(q_d) of the reference rows."""
         if self._gravity is None:
-            self._gravity = self.rows.gravity_matrix(self.q)
+            assert self._states is not None
+            self._gravity = self.rows.gravity_matrix(self._stacked(self._states[0], self._states[2]))
         return self._gravity
 
     def friction(self) -> Vec:
+        """F (N + n_ref, 6): the rows' F(qd), then F(qd_d) of the reference rows."""
         if self._friction is None:
-            self._friction = self.rows.friction(self.qd)
+            assert self._states is not None
+            self._friction = self.rows.friction(self._stacked(self._states[1], self._states[3]))
         return self._friction
 
 
 class _GroupModel:
-    """ModelRows for one group (`terms.RigidBodyModel`): G and F asked at the group's own view of
-    the cycle's q and qd are slices of the shared values; anything else is computed."""
+    """ModelRows for one group (`terms.RigidBodyModel`): G and F asked at the group's own views of
+    the cycle's states (q, qd, or the reference q_d, qd_d) are slices of the shared values;
+    anything else is computed."""
 
-    def __init__(self, shared: _SharedTerms, span: slice):
+    def __init__(self, shared: _SharedTerms, span: slice, reference_span: slice | None):
         rows = shared.rows
         self.terms = rows.terms
         self.inverse_dynamics = rows.inverse_dynamics
         self.coriolis_times = rows.coriolis_times
         self.matvec = rows.matvec
         self._rows, self._shared, self._span = rows, shared, span
-        self.q_view: Vec | None = None      # the group's q and qd of this cycle when they are views
-        self.qd_view: Vec | None = None
+        self._reference_span = reference_span   # where its reference rows are in the shared values
+        # this cycle's q, qd, q_d, qd_d of the group when they are views of the cycle's arrays
+        self.views: tuple[Vec, Vec, Vec, Vec] | None = None
 
     def gravity_matrix(self, q: Vec) -> Vec:
-        if q is self.q_view:
-            return self._shared.gravity_matrix()[self._span]
+        views = self.views
+        if views is not None:
+            if q is views[0]:
+                return self._shared.gravity_matrix()[self._span]
+            if q is views[2] and self._reference_span is not None:
+                return self._shared.gravity_matrix()[self._reference_span]
         return self._rows.gravity_matrix(q)
 
     def friction(self, qd: Vec) -> Vec:
-        if qd is self.qd_view:
-            return self._shared.friction()[self._span]
+        views = self.views
+        if views is not None:
+            if qd is views[1]:
+                return self._shared.friction()[self._span]
+            if qd is views[3] and self._reference_span is not None:
+                return self._shared.friction()[self._reference_span]
         return self._rows.friction(qd)
 
 
@@ -170,7 +190,8 @@ class _Group:
     gravity source (constant, roll-pitch, accelerometer, adaptive) chosen per row."""
 
     def __init__(self, laws: list[LawSpec], rows: list[int], settings: list[LoopSettings],
-                 configs: list[ControllerConfig], model: PA10Model, shared: _SharedTerms, span: slice):
+                 configs: list[ControllerConfig], model: PA10Model, shared: _SharedTerms, span: slice,
+                 reference_span: slice | None):
         law = laws[0]
         self.spec = law
         self.names = [spec.name for spec in laws]
@@ -181,7 +202,7 @@ class _Group:
         p = model.params
         k = float(p.gear_ratio)
         config = configs[0]
-        self._model = _GroupModel(shared, span)
+        self._model = _GroupModel(shared, span, reference_span)
         self._g_level = np.array([0.0, 0.0, -float(p.gravity)])
         self._g = float(p.gravity)
         # per-row numbers, from the scalar Controller of each row (its checks and conversions)
@@ -260,7 +281,7 @@ class _Group:
         rows: Any = slice(None) if everything else index
         q_d, qd_d, qdd_d = reference
         bound = self._all_terms if everything else self._bind(rows)
-        self._model.q_view, self._model.qd_view = (q, qd) if everything else (None, None)
+        self._model.views = (q, qd, q_d, qd_d) if everything else None
         dt = np.where(self.has_prev[rows], t - self.t_prev[rows], self.period[rows])
         qd_model = self._filter(rows, qd)
         g = self._gravity(rows, specific_force, roll_pitch)
@@ -399,16 +420,28 @@ class BatchControlLoop:
         self._groups: list[_Group] = []
         self._group_of = np.zeros(self.n, dtype=np.intp)
         self._local_of = np.zeros(self.n, dtype=np.intp)
-        self._shared = _SharedTerms(self._model_rows)
         # group order: the rows of each group contiguous, so a group's inputs are views
         self._order = np.array([i for rows in by_key.values() for i in rows], dtype=np.intp)
+        along_reference = [law_spec(self.settings[rows[0]].controller).model_state == "reference"
+                           for rows in by_key.values()]
+        reference_rows: list[int] = []
         start = 0
-        for rows in by_key.values():
+        for rows, reference in zip(by_key.values(), along_reference):
+            if reference:
+                reference_rows += range(start, start + len(rows))
+            start += len(rows)
+        self._shared = _SharedTerms(self._model_rows, np.array(reference_rows, dtype=np.intp))
+        start, reference_start = 0, self.n
+        for rows, reference in zip(by_key.values(), along_reference):
             span = slice(start, start + len(rows))
             start += len(rows)
+            reference_span = None
+            if reference:
+                reference_span = slice(reference_start, reference_start + len(rows))
+                reference_start += len(rows)
             group = _Group([law_spec(self.settings[i].controller) for i in rows], rows,
                            [self.settings[i] for i in rows], [configs[i] for i in rows], self.model,
-                           self._shared, span)
+                           self._shared, span, reference_span)
             self._group_of[rows] = len(self._groups)
             self._local_of[rows] = np.arange(len(rows))
             self._groups.append(group)
@@ -524,7 +557,7 @@ class BatchControlLoop:
         if self._trajectory_rows is None:
             self._trajectory_rows = TrajectoryRows([self._trajectories[i] for i in order])
         reference = self._trajectory_rows.sample(t_g)
-        self._shared.begin(q_g, qd_g)
+        self._shared.begin(q_g, qd_g, reference[0], reference[1])
         command_g, q_d_g, qd_d_g = np.full((n, 6), np.nan), np.full((n, 6), np.nan), np.full((n, 6), np.nan)
         gravity_g, done_g = np.full((n, 3), np.nan), np.zeros(n, dtype=bool)
         for group in self._groups:
