@@ -394,9 +394,8 @@ def _batch(name: str, value: Any, n: int, width: int) -> Vec:
 
 def _plausible_rows(values: Vec, bound: float) -> Flags:
     """Rows of finite values within +-bound (ControlLoop's _plausible is None exactly there)."""
-    finite: Flags = np.all(np.isfinite(values), axis=1)
-    within: Flags = np.all(np.abs(values) <= bound, axis=1)
-    return finite & within
+    within: Flags = (np.abs(values) <= bound).all(axis=1)   # False for NaN and +-Inf too
+    return within
 
 
 class BatchControlLoop:

@@ -146,6 +146,7 @@ class TrajectoryRows:
         self._step_range = np.stack([tr._step_range for tr in rows])
         self._delay = np.stack([tr.delay_s for tr in rows])
         self._has_steps = np.array([tr._has_steps for tr in rows])
+        self._any_steps = bool(self._has_steps.any())
         self._moving = np.array([tr._moving for tr in rows])
         self._ramp = np.array([tr.ramp_time_s for tr in rows])
         self._lag = np.array([tr.lag_s for tr in rows])
@@ -156,29 +157,32 @@ class TrajectoryRows:
         """(q_d [rad], qd_d [rad/s], qdd_d [rad/s^2]) (n, 6) of the rows `rows` (an index array
         or slice) at their times t (n,) [s] (eqs. 5.24-5.28 at tau(t))."""
         t = np.asarray(t, dtype=float)
-        ramp, ramped, lag = self._ramp[rows], self._ramped[rows], self._lag[rows]
-        inside = ramped & (t < ramp)
-        safe_ramp = self._safe_ramp[rows]
-        s_tau, s_rate, s_rate_dot = ramp_clock(t / safe_ramp, safe_ramp)
-        tau = np.where(inside, s_tau, np.where(ramped, t - lag, t))
-        rate = np.where(inside, s_rate, 1.0)
-        rate_dot = np.where(inside, s_rate_dot, 0.0)
+        ramp, lag = self._ramp[rows], self._lag[rows]
+        # after the gentle start tau = t - T/2, and T = 0 gives tau = t (lag 0)
+        tau = t - lag
+        inside = self._ramped[rows] & (t < ramp)
+        warped = inside.any()
+        if warped:
+            safe_ramp = self._safe_ramp[rows]
+            s_tau, s_rate, s_rate_dot = ramp_clock(t / safe_ramp, safe_ramp)
+            tau = np.where(inside, s_tau, tau)
+            rate = np.where(inside, s_rate, 1.0)
+            rate_dot = np.where(inside, s_rate_dot, 0.0)
         out = self._omega3[rows] * tau[:, None, None]
         out += self._shift3[rows]
         np.cos(out, out=out)
         out *= self._coef3[rows]
         out += self._offset3[rows]
         q, qd, qdd = out[:, 0], out[:, 1], out[:, 2]
-        has_steps = self._has_steps[rows]
-        if has_steps.any():
+        if self._any_steps:
+            has_steps = self._has_steps[rows]
             stepped = q + np.where(tau[:, None] >= self._delay[rows], self._step_range[rows], 0.0)
             q = np.where(has_steps[:, None], stepped, q)
-        warped = (rate_dot != 0.0) | (rate != 1.0)
-        if warped.any():
+        if warped:
             # inside the gentle start: chain rule through tau(t), as Trajectory.sample
-            r, rd = rate[:, None], rate_dot[:, None]
-            qdd = np.where(warped[:, None], qdd * (r * r) + rd * qd, qdd)
-            qd = np.where(warped[:, None], qd * r, qd)
+            r, rd, h = rate[:, None], rate_dot[:, None], inside[:, None]
+            qdd = np.where(h, qdd * (r * r) + rd * qd, qdd)
+            qd = np.where(h, qd * r, qd)
         held = (t <= 0.0) | ~self._moving[rows]
         if held.any():
             h = held[:, None]
