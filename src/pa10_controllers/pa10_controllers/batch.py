@@ -394,7 +394,7 @@ def _batch(name: str, value: Any, n: int, width: int) -> Vec:
 
 def _plausible_rows(values: Vec, bound: float) -> Flags:
     """Rows of finite values within +-bound (ControlLoop's _plausible is None exactly there)."""
-    within: Flags = (np.abs(values) <= bound).all(axis=1)   # False for NaN and +-Inf too
+    within: Flags = np.logical_and.reduce(np.abs(values) <= bound, axis=1)   # False for NaN, +-Inf too
     return within
 
 
