@@ -54,6 +54,8 @@ def assert_row_equals(batch: BatchCommand, i: int, expected: Command | None) -> 
         np.testing.assert_allclose(batch.torque_nm[i], expected.torque_nm, rtol=TOL, atol=TOL)
     result = expected.result
     assert batch.answered[i] == (result is not None), i
+    if result is None:
+        assert np.isnan(batch.q_desired_rad[i]).all() and np.isnan(batch.gravity_base_mps2[i]).all()
     if result is not None:
         np.testing.assert_allclose(batch.q_desired_rad[i], result.q_desired_rad, rtol=TOL, atol=TOL)
         np.testing.assert_allclose(batch.qd_desired_radps[i], result.qd_desired_radps, rtol=TOL, atol=TOL)

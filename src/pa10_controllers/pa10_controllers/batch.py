@@ -106,12 +106,13 @@ def _group_key(law: LawSpec, config: ControllerConfig) -> tuple[Any, ...]:
             config.skip_adaptation_when_saturated)
 
 
-class _Terms(NamedTuple):
-    """A group's terms bound to the gains of some of its rows."""
+GRAVITY_ORDER = ("constant", "accelerometer", "roll_pitch", "adaptive")   # rows of a group, by source
 
-    feedback: terms.FeedbackTerm | None
-    model_terms: terms.Feedforward | None
-    adaptation: terms.AdaptationError | None
+
+def _span_of(kinds: list[str], kind: str) -> slice | None:
+    """The slice of the (sorted) rows whose gravity source is `kind`, None if there is none."""
+    where = [i for i, k in enumerate(kinds) if k == kind]
+    return slice(where[0], where[-1] + 1) if where else None
 
 
 class _SharedTerms:
@@ -220,12 +221,14 @@ class _Group:
         sources = [c._adaptive_gravity for c in controllers]
         self.gain_joint = np.stack([s.gain_joint if s is not None else np.zeros(3) for s in sources])
         self.gravity_start = np.stack([s.start if s is not None else self._g_level for s in sources])
-        kinds = np.array([spec.gravity for spec in laws])
-        self.adaptive = kinds == "adaptive"
-        self.roll_pitch = kinds == "roll_pitch"
-        self.accelerometer = kinds == "accelerometer"
-        self.any_adaptive = bool(self.adaptive.any())
-        self.all_adaptive = bool(self.adaptive.all())
+        kinds: list[str] = [spec.gravity for spec in laws]
+        if kinds != sorted(kinds, key=GRAVITY_ORDER.index):
+            raise ControllerError(f"_Group: rows not ordered by gravity source: {kinds}")
+        self.adaptive = np.array(kinds) == "adaptive"
+        self._accelerometer_rows = _span_of(kinds, "accelerometer")
+        self._roll_pitch_rows = _span_of(kinds, "roll_pitch")
+        self._adaptive_rows = _span_of(kinds, "adaptive")
+        self.any_adaptive = self._adaptive_rows is not None
         self.velocity_mode = law.command == "velocity"
         self.pid = law.feedback == "pid"
         self.anti_windup = bool(config.anti_windup)
@@ -235,9 +238,13 @@ class _Group:
         self.filter_length = int(config.velocity_filter_length)
         self.filtering = self.filter_kind != "none" and self.filter_length > 1
         self.left_boundary = law.feedback == "sat_sliding"
-        # the adaptation error of the family's adaptive law (its rows only use it)
-        self._adaptive_spec = dataclasses.replace(law, gravity="adaptive") if self.any_adaptive else None
-        self._all_terms = self._bind(slice(None))
+        # the adaptation error of the family's adaptive law, on its adaptive rows
+        self._feedback = _feedback_term(law, self.gains)
+        self._model_terms = _feedforward(law, self._model, self.gains, self._g_level)  # type: ignore[arg-type]
+        self._adaptation = (None if self._adaptive_rows is None else
+                            _adaptation_error(dataclasses.replace(law, gravity="adaptive"),
+                                              _Gains(*(field[self._adaptive_rows] for field in self.gains))))
+        self._velocity_command = terms.velocity_limiter(self.velocity_limit)
         # per-row state (ControllerState of each row's law)
         self.has_prev = np.zeros(n, dtype=bool)
         self.t_prev = np.zeros(n)
@@ -247,13 +254,6 @@ class _Group:
         self._g_level_rows = np.tile(self._g_level, (n, 1))
         self.buffer = np.zeros((n, self.filter_length, 6))
         self.count = np.zeros(n, dtype=np.intp)
-
-    def _bind(self, rows: Any) -> _Terms:
-        gains = _Gains(*(field[rows] for field in self.gains))
-        adaptation = None if self._adaptive_spec is None else _adaptation_error(self._adaptive_spec, gains)
-        return _Terms(_feedback_term(self.spec, gains),
-                      _feedforward(self.spec, self._model, gains, self._g_level),  # type: ignore[arg-type]
-                      adaptation)
 
     # -- state --------------------------------------------------------------------------------
     def start(self, i: int) -> None:
@@ -270,116 +270,108 @@ class _Group:
         return value
 
     # -- one cycle ----------------------------------------------------------------------------
-    def compute(self, local: Any, t: Any, q: Vec, qd: Vec, specific_force: Vec, roll_pitch: Vec,
-                reference: tuple[Vec, Vec, Vec]) -> tuple[Any, Vec, Vec, Vec, Vec, dict[int, str]]:
-        """Controller.compute on the group rows `local` (their states q, qd (n, 6), t (n,) s, the
-        IMU samples, the references (q_d, qd_d, qdd_d) (n, 6)): (rows computed, command (torque
-        or velocity) (m, 6), q_d, qd_d (m, 6), g (m, 3), errors {group row: reason})."""
+    def compute(self, running: Flags, t: Vec, q: Vec, qd: Vec, specific_force: Vec, roll_pitch: Vec,
+                reference: tuple[Vec, Vec, Vec]) -> tuple[Vec, Vec, Vec, Vec, Flags, dict[int, str]]:
+        """Controller.compute on every row of the group (views of the cycle's arrays, group
+        order: t (n,) s, q, qd (n, 6), the IMU samples, the references (q_d, qd_d, qdd_d)); the
+        state of the rows `running` (n,) only changes (the others' inputs are zeros: computed,
+        never used). Returns (command (torque or velocity) (n, 6), q_d, qd_d (n, 6), g (n, 3),
+        answered (n,): running without a law error, errors {group row: reason})."""
         errors: dict[int, str] = {}
-        index = np.asarray(local, dtype=np.intp)       # the group rows computed
-        everything = len(index) == len(self.rows)      # all of them, in order: index by slice
-        rows: Any = slice(None) if everything else index
+        every = bool(running.all())
         q_d, qd_d, qdd_d = reference
-        bound = self._all_terms if everything else self._bind(rows)
-        self._model.views = (q, qd, q_d, qd_d) if everything else None
-        dt = np.where(self.has_prev[rows], t - self.t_prev[rows], self.period[rows])
-        qd_model = self._filter(rows, qd)
-        g = self._gravity(rows, specific_force, roll_pitch)
+        self._model.views = (q, qd, q_d, qd_d)
+        dt = np.where(self.has_prev, t - self.t_prev, self.period)
+        qd_model = self._filter(running, every, qd)
+        g = self._gravity(specific_force, roll_pitch)
         if self.velocity_mode:
-            command, _ = terms.velocity_limiter(self.velocity_limit[rows])(qd_d)
-            self._commit(rows, t, g)
-            return index, command, q_d, qd_d, g, errors
+            command, _ = self._velocity_command(qd_d)
+            self._commit(running, every, t, g)
+            return command, q_d, qd_d, g, running, errors
         e = q - q_d
         ed = qd - qd_d
-        integral = self.integral[rows]
-        c = bound.feedback(e, ed, qdd_d, integral)  # type: ignore[misc]  # torque laws have one
-        if bound.model_terms is None:
+        integral = self.integral
+        c = self._feedback(e, ed, qdd_d, integral)  # type: ignore[misc]  # torque laws have one
+        if self._model_terms is None:
             u, G = c, None
         else:
-            u, G = bound.model_terms(q, qd_model, q_d, qd_d, qdd_d, e, ed, c, g)
-        limit = self.torque_limit[rows]
-        u, saturated = terms.clip_torque(u, limit)
-        m = len(u)
-        good: Flags = np.ones(m, dtype=bool)
-        if bound.adaptation is not None and G is not None:
-            error, _ = bound.adaptation(e, ed)
-            update: Flags = self.adaptive[rows]
+            u, G = self._model_terms(q, qd_model, q_d, qd_d, qdd_d, e, ed, c, g)
+        u, saturated = terms.clip_torque(u, self.torque_limit)
+        good: Flags = running.copy()
+        a = self._adaptive_rows
+        if a is not None and self._adaptation is not None and G is not None:
+            error, _ = self._adaptation(e[a], ed[a])
+            update: Flags = running[a]
             if self.skip_when_saturated:
-                stopped: Flags = np.any(saturated, axis=1)
+                stopped: Flags = np.logical_or.reduce(saturated[a], axis=1)
                 if self.left_boundary:
                     stopped = stopped | terms.sat_sliding_left_boundary(error)
                 update = update & ~stopped
-            if update.any():
-                at = np.flatnonzero(update)
-                updated = index[at]
-                estimate = adaptation_step(self.estimate[updated], self.gain_joint[updated], dt[at, None], G[at],
-                                           error[at])
-                diverged = ~np.isfinite(estimate.sum(axis=1))
-                if diverged.any():
-                    for j, value in zip(at[diverged].tolist(), estimate[diverged]):
-                        errors[int(index[j])] = f"adaptive gravity: update diverged to {value.tolist()}"
-                        good[j] = False
-                self.estimate[updated[~diverged]] = estimate[~diverged]
+            estimate = adaptation_step(self.estimate[a], self.gain_joint[a], dt[a, None], G[a], error)
+            diverged = update & ~np.isfinite(estimate.sum(axis=1))
+            if diverged.any():
+                for j in np.flatnonzero(diverged).tolist():
+                    errors[a.start + j] = f"adaptive gravity: update diverged to {estimate[j].tolist()}"
+                good[a] &= ~diverged
+                update = update & ~diverged
+            self.estimate[a] = np.where(update[:, None], estimate, self.estimate[a])
         if self.pushback:
-            u, saturated = terms.push_back_torque(q, u, saturated, self.lower[rows], self.upper[rows], limit)
-        finite: Flags = np.all(np.isfinite(u), axis=1)
-        if not finite.all():
-            for j in np.flatnonzero(good & ~finite).tolist():
-                errors[int(index[j])] = (f"{self.names[int(index[j])]}: non-finite command {u[j].tolist()} "
-                                         f"(gravity {g[j].tolist()})")
-                good[j] = False
+            u, saturated = terms.push_back_torque(q, u, saturated, self.lower, self.upper, self.torque_limit)
+        bad = good & ~np.logical_and.reduce(np.isfinite(u), axis=1)
+        if bad.any():
+            for j in np.flatnonzero(bad).tolist():
+                errors[j] = f"{self.names[j]}: non-finite command {u[j].tolist()} (gravity {g[j].tolist()})"
+            good &= ~bad
+            every = False
         if self.pid:
             if self.anti_windup:
-                new_integral = terms.anti_windup_step(integral, e, qd, dt[:, None], saturated,
-                                                      self.windup_speed[rows])
+                new_integral = terms.anti_windup_step(integral, e, qd, dt[:, None], saturated, self.windup_speed)
             else:
                 new_integral = integral + e * dt[:, None]
-        if good.all():
-            if self.pid:
-                self.integral[rows] = new_integral
-            self._commit(rows, t, g)
-            return index, u, q_d, qd_d, g, errors
-        done = index[good]
-        if self.pid:
-            self.integral[done] = new_integral[good]
-        self._commit(done, t[good], g[good])
-        return done, u[good], q_d[good], qd_d[good], g[good], errors
+            self.integral = new_integral if every else np.where(good[:, None], new_integral, integral)
+        self._commit(good, every, t, g)
+        return u, q_d, qd_d, g, good, errors
 
-    def _commit(self, rows: Any, t: Vec, g: Vec) -> None:
-        """The end of a cycle that answered: its clock and the gravity it used."""
-        self.t_prev[rows] = t
-        self.has_prev[rows] = True
-        self.last_gravity[rows] = g
+    def _commit(self, rows: Flags, every: bool, t: Vec, g: Vec) -> None:
+        """The end of a cycle that answered (the rows `rows`): its clock and the gravity it used."""
+        if every:
+            self.t_prev, self.last_gravity = t.copy(), g.copy()
+            self.has_prev[:] = True
+            return
+        self.t_prev = np.where(rows, t, self.t_prev)
+        self.has_prev |= rows
+        self.last_gravity = np.where(rows[:, None], g, self.last_gravity)
 
-    def _filter(self, rows: Any, qd: Vec) -> Vec:
-        """VelocityFilter.push on the rows: the filtered velocity [rad/s] of the model terms."""
+    def _filter(self, running: Flags, every: bool, qd: Vec) -> Vec:
+        """VelocityFilter.push on the running rows: the filtered velocity [rad/s] of the model
+        terms (the other rows' filters unchanged)."""
         if not self.filtering:
             return qd
-        index = np.arange(len(self.rows))[rows]     # (a fancy index: the writes below must land)
+        index = self.every_row if every else np.flatnonzero(running)
         count = self.count[index]
         first = count == 0
         if first.any():
-            self.buffer[index[first]] = qd[first][:, None, :]
+            self.buffer[index[first]] = qd[index[first]][:, None, :]
         later = ~first
         if later.any():
-            self.buffer[index[later], count[later] % self.filter_length] = qd[later]
+            self.buffer[index[later], count[later] % self.filter_length] = qd[index[later]]
         self.count[index] = count + 1
-        return filtered(self.buffer[index], self.filter_kind, 1)
+        return filtered(self.buffer, self.filter_kind, 1)
 
-    def _gravity(self, rows: Any, specific_force: Vec, roll_pitch: Vec) -> Vec:
-        """The gravity source's value per row (gravity.py), (m, 3) m/s^2 base frame: a fresh array."""
-        g: Vec = self._g_level_rows[rows]
-        accelerometer = self.accelerometer[rows]
-        if accelerometer.any():
-            g = np.where(accelerometer[:, None], -specific_force, g)
-        clinometer = self.roll_pitch[rows]
-        if clinometer.any():
-            sensed = np.stack(roll_pitch_gravity(self._g, roll_pitch[:, 0], roll_pitch[:, 1], np.sin, np.cos),
-                              axis=1)
-            g = np.where(clinometer[:, None], sensed, g)
-        if self.any_adaptive:
-            g = np.where(self.adaptive[rows][:, None], self.estimate[rows], g)
-        return g.copy() if g.base is not None else g      # a fresh array (a slice is a view)
+    def _gravity(self, specific_force: Vec, roll_pitch: Vec) -> Vec:
+        """The gravity source's value per row (gravity.py), (n, 3) m/s^2 base frame, a fresh
+        array: the rows are ordered by source (constant, accelerometer, roll-pitch, adaptive)."""
+        g = self._g_level_rows.copy()
+        sensed = self._accelerometer_rows
+        if sensed is not None:
+            g[sensed] = -specific_force[sensed]
+        sensed = self._roll_pitch_rows
+        if sensed is not None:
+            rp = roll_pitch[sensed]
+            g[sensed] = np.stack(roll_pitch_gravity(self._g, rp[:, 0], rp[:, 1], np.sin, np.cos), axis=1)
+        if self._adaptive_rows is not None:
+            g[self._adaptive_rows] = self.estimate[self._adaptive_rows]
+        return g
 
 
 def _batch(name: str, value: Any, n: int, width: int) -> Vec:
@@ -416,6 +408,8 @@ class BatchControlLoop:
         by_key: dict[tuple[Any, ...], list[int]] = {}
         for i, (s, config) in enumerate(zip(self.settings, configs)):
             by_key.setdefault(_group_key(law_spec(s.controller), config), []).append(i)
+        for rows in by_key.values():     # each group's rows by gravity source: one slice per source
+            rows.sort(key=lambda i: GRAVITY_ORDER.index(law_spec(self.settings[i].controller).gravity))
         self._groups: list[_Group] = []
         self._group_of = np.zeros(self.n, dtype=np.intp)
         self._local_of = np.zeros(self.n, dtype=np.intp)
@@ -561,23 +555,15 @@ class BatchControlLoop:
         gravity_g, done_g = np.full((n, 3), np.nan), np.zeros(n, dtype=bool)
         for group in self._groups:
             span = group.span
-            mask = run_g[span]
-            if mask.all():
-                local = group.every_row
-                inputs = (t_g[span], q_g[span], qd_g[span], force_g[span], rp_g[span])
-                refs = (reference[0][span], reference[1][span], reference[2][span])
-            else:
-                local = np.flatnonzero(mask)
-                if len(local) == 0:
-                    continue
-                inputs = (t_g[span][local], q_g[span][local], qd_g[span][local], force_g[span][local],
-                          rp_g[span][local])
-                refs = (reference[0][span][local], reference[1][span][local], reference[2][span][local])
-            done, command, q_d, qd_d, g, errors = group.compute(local, *inputs, refs)
+            running = run_g[span]
+            if not running.any():
+                continue
+            command, q_d, qd_d, g, done, errors = group.compute(
+                running, t_g[span], q_g[span], qd_g[span], force_g[span], rp_g[span],
+                (reference[0][span], reference[1][span], reference[2][span]))
             for j, reason in errors.items():
                 self._safe(int(group.rows[j]), stamp, reason, out)
-            at = done + span.start
-            command_g[at], q_d_g[at], qd_d_g[at], gravity_g[at], done_g[at] = command, q_d, qd_d, g, True
+            command_g[span], q_d_g[span], qd_d_g[span], gravity_g[span], done_g[span] = command, q_d, qd_d, g, done
         # back to batch order; the loop's output checks (ControlLoop._answer)
         done = np.zeros(n, dtype=bool)
         done[order] = done_g
@@ -596,11 +582,12 @@ class BatchControlLoop:
             name, limit = (("velocity", self._velocity_limit[i].tolist()) if self._velocity_law[i]
                            else ("torque", self._rated_list))
             reason = _out_of_limits(name, command_b[i], limit)
-            q_des[i], qd_des[i], gravity[i] = np.nan, np.nan, np.nan
             velocity[i], velocity_mode[i] = np.nan, False
             self._safe(i, stamp, str(reason), out)
         ok = done & within
         answered[ok] = True
+        unanswered = ~ok
+        q_des[unanswered], qd_des[unanswered], gravity[unanswered] = np.nan, np.nan, np.nan
         for i in np.flatnonzero(ok & self._faulty).tolist():
             self._log(i, "info", f"recovered from: {self.fault[i]}")
             self.fault[i] = None
