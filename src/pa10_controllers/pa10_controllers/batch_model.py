@@ -94,21 +94,23 @@ class ModelRows:
         links[..., 0] = px * c + py * s
         links[..., 1] = py * c - px * s
         links[..., 2] = self._placement_rotations[:, :, 2]
-        rotation: Vec = links[:, 0]
-        origin = np.broadcast_to(self._placement_translations[0], (n, 3))
-        axes, origins = np.empty((6, n, 3)), np.empty((6, n, 3))
-        centres = np.empty((6, n, 3))
-        for j in range(6):
-            if j:
-                origin = origin + rotation @ self._placement_translations[j]
-                rotation = rotation @ links[:, j]
-            axes[j] = rotation[:, :, 2]
-            origins[j] = origin
-            centres[j] = origin + rotation @ self._levers[j]
-        moments = centres * self._masses[:, None, None]
-        tail_moment = np.cumsum(moments[::-1], axis=0)[::-1]          # (6, N, 3): S_j
-        arm = tail_moment - self._tail_mass[:, None, None] * origins
-        gravity_rows: Vec = -np.cross(axes, arm).transpose(1, 0, 2)
+        # the chain: R_j = R_j-1 (placement_j Rz(q_j)), p_j = p_j-1 + R_j-1 t_j, into (N, 6, ...)
+        # (fresh arrays per joint: a product into a view of its own input's array would make
+        # numpy prove the overlap harmless, which costs more than the product)
+        rotations, origins = np.empty((n, 6, 3, 3)), np.empty((n, 6, 3))
+        rotation, origin = links[:, 0], np.broadcast_to(self._placement_translations[0], (n, 3))
+        rotations[:, 0], origins[:, 0] = rotation, origin
+        for j in range(1, 6):
+            origin = origin + (rotation * self._placement_translations[j]).sum(axis=2)   # R t (a stacked
+            # matrix-vector product is numpy's slow path)
+            rotation = rotation @ links[:, j]
+            rotations[:, j], origins[:, j] = rotation, origin
+        centres = origins + (rotations * self._levers[:, None, :]).sum(axis=3)  # c_j = p_j + R_j lever_j
+        axes = rotations[..., 2]                                                # z_j
+        moments = centres * self._masses[:, None]
+        tail_moment = np.cumsum(moments[:, ::-1], axis=1)[:, ::-1]          # (N, 6, 3): S_j
+        arm = tail_moment - self._tail_mass[:, None] * origins
+        gravity_rows: Vec = -np.cross(axes, arm)
         return gravity_rows
 
     def friction(self, qd: Vec) -> Vec:

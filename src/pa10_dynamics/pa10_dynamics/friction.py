@@ -82,9 +82,12 @@ class FrictionTable:
         slope = np.diff(f, axis=1) / np.diff(v, axis=1)
         # plain lists: bisect on six short curves beats any vectorised numpy form at this size
         self._curves = [(list(v[i]), list(f[i]), list(slope[i]), v.shape[1] - 1) for i in range(6)]
-        # the same curves as arrays, for evaluate_rows: breakpoints v[1:last] searched, (v, f, slope)
-        self._curve_arrays = [(v[i, 1:v.shape[1] - 1].copy(), v[i].copy(), f[i].copy(), slope[i].copy())
-                              for i in range(6)]
+        # the same curves as arrays, for evaluate_rows: the searched breakpoints v[:, 1:last] and
+        # the flat (v, f, slope) of every segment, joint i's segments from i * segments on
+        self._inner = v[:, 1:v.shape[1] - 1].copy()
+        self._segments = v.shape[1] - 1
+        self._flat = (v[:, :-1].ravel().copy(), f[:, :-1].ravel().copy(), slope.ravel().copy())
+        self._joint_offset = np.arange(6) * self._segments
 
     def __call__(self, qd) -> np.ndarray:
         """Friction torque (6,) N m at joint velocities qd (6,) rad/s (eq. 3.19)."""
@@ -105,12 +108,16 @@ class FrictionTable:
     def evaluate_rows(self, qd: np.ndarray) -> np.ndarray:
         """``evaluate`` on a batch: qd (N, 6) rad/s -> (N, 6) N m, row i what ``evaluate`` gives for
         row i (the same segment search and the same float operations per element), unchecked."""
-        out = np.empty(qd.shape)
-        for i, (inner, v, f, slope) in enumerate(self._curve_arrays):
-            x = qd[:, i]
-            k = np.searchsorted(inner, x, side="right")  # = bisect_right(v, x, 1, last) - 1
-            out[:, i] = f[k] + slope[k] * (x - v[k])
-        return out
+        # segment k of each element: bisect_right(v, x, 1, last) - 1 of ``evaluate``, the count
+        # of searched breakpoints <= x (exact: comparisons only); counted at once for a few rows,
+        # by one binary search per joint for many
+        if qd.shape[0] <= 16:
+            k = (self._inner <= qd[:, :, None]).sum(axis=2) + self._joint_offset
+        else:
+            k = np.stack([np.searchsorted(self._inner[i], qd[:, i], side="right") for i in range(6)],
+                         axis=1) + self._joint_offset
+        v, f, slope = self._flat
+        return f[k] + slope[k] * (qd - v[k])
 
     def scaled(self, factor) -> FrictionTable:
         """A table with every torque and static level multiplied by ``factor`` (scalar or (6,))."""
