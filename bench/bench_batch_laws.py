@@ -14,6 +14,7 @@ import time
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 from common import write_table
 
 from pa10_controllers import controller_names
@@ -76,8 +77,23 @@ def time_loops(model: Any, settings: list[LoopSettings], data: list[tuple[np.nda
     return best
 
 
+def bare_rnea_us(model: Any) -> float:
+    """One bare pinocchio.rnea call of the arm [us], best of REPEATS: the machine's gauge (the
+    issue's floor, about 1.6 us on an idle machine)."""
+    data = model.pin_model.createData()
+    q, v, a = np.full(6, 0.3), np.full(6, 0.1), np.full(6, 0.2)
+    best = float("inf")
+    for _ in range(REPEATS):
+        start = time.perf_counter_ns()
+        for _ in range(2000):
+            pin.rnea(model.pin_model, data, q, v, a)
+        best = min(best, (time.perf_counter_ns() - start) / 2000 / 1e3)
+    return best
+
+
 def main() -> None:
     model = PA10Model()
+    gauge_before = bare_rnea_us(model)
     names = list(controller_names())
     rows: list[list[Any]] = []
     cases: list[tuple[str, list[str]]] = [
@@ -91,7 +107,10 @@ def main() -> None:
         loop_us = time_loops(model, settings, data)
         groups = len(BatchControlLoop(settings, model).groups)
         rows.append([label, groups, f"{batch_us:.1f}", f"{loop_us:.1f}", f"{loop_us / batch_us:.2f}"])
-    notes = (f"Per-run cost of one control cycle [us] (best of {REPEATS} passes of {CYCLES} cycles): the batch's "
+    gauge_after = bare_rnea_us(model)
+    notes = (f"One bare pinocchio.rnea call in this run: {gauge_before:.2f} us before, {gauge_after:.2f} us "
+             "after (the machine's load: about 1.6 us when idle).\n\n"
+             f"Per-run cost of one control cycle [us] (best of {REPEATS} passes of {CYCLES} cycles): the batch's "
              "step divided by N, against ControlLoop.step per run on the same rows and inputs in "
              "the same run. Groups: law compositions evaluated once per cycle.")
     write_table("batch_laws", "Batched control laws: per-run cost per 2 ms cycle",

@@ -68,6 +68,15 @@ class ModelRows:
         # centres of mass of the same Pinocchio model
         self._placements = [(arm.jointPlacements[j].rotation.copy(), arm.jointPlacements[j].translation.copy())
                             for j in range(1, arm.njoints)]
+        self._chain = []    # per joint (A | B | C | t | A lever | B lever | C lever), 3 x 13 (gravity_matrix)
+        for (rotation, translation), lever in zip(self._placements,
+                                                  [arm.inertias[j].lever for j in range(1, arm.njoints)]):
+            zero = np.zeros(3)
+            a_part = np.column_stack([rotation[:, 0], rotation[:, 1], zero])
+            b_part = np.column_stack([rotation[:, 1], -rotation[:, 0], zero])
+            c_part = np.column_stack([zero, zero, rotation[:, 2]])
+            self._chain.append(np.column_stack([a_part, b_part, c_part, translation, a_part @ lever,
+                                                b_part @ lever, c_part @ lever]))
         self._placement_rotations = np.array([rotation for rotation, _ in self._placements])
         self._placement_translations = np.array([translation for _, translation in self._placements])
         self._masses = np.array([float(arm.inertias[j].mass) for j in range(1, arm.njoints)])
@@ -86,26 +95,22 @@ class ModelRows:
         q = _rows("q", q)
         n = q.shape[0]
         cos, sin = np.cos(q), np.sin(q)
-        # every joint's placement rotation times Rz(q_j), (N, 6, 3, 3): its columns
-        # (P_x c + P_y s, P_y c - P_x s, P_z)
-        c, s = cos[:, :, None], sin[:, :, None]
-        px, py = self._placement_rotations[:, :, 0], self._placement_rotations[:, :, 1]
-        links = np.empty((n, 6, 3, 3))
-        links[..., 0] = px * c + py * s
-        links[..., 1] = py * c - px * s
-        links[..., 2] = self._placement_rotations[:, :, 2]
-        # the chain: R_j = R_j-1 (placement_j Rz(q_j)), p_j = p_j-1 + R_j-1 t_j, into (N, 6, ...)
-        # (fresh arrays per joint: a product into a view of its own input's array would make
-        # numpy prove the overlap harmless, which costs more than the product)
-        rotations, origins = np.empty((n, 6, 3, 3)), np.empty((n, 6, 3))
-        rotation, origin = links[:, 0], np.broadcast_to(self._placement_translations[0], (n, 3))
-        rotations[:, 0], origins[:, 0] = rotation, origin
-        for j in range(1, 6):
-            origin = origin + (rotation * self._placement_translations[j]).sum(axis=2)   # R t (a stacked
-            # matrix-vector product is numpy's slow path)
-            rotation = rotation @ links[:, j]
-            rotations[:, j], origins[:, j] = rotation, origin
-        centres = origins + (rotations * self._levers[:, None, :]).sum(axis=3)  # c_j = p_j + R_j lever_j
+        # joint j: R_j = R_j-1 L_j, p_j = p_j-1 + R_j-1 t_j, c_j = p_j + R_j-1 (L_j lever_j), with
+        # L_j = placement_j Rz(q_j) = A_j cos + B_j sin + C_j; all of R_j-1 (A | B | C | t | A l | B l
+        # | C l) in one matrix product (3N x 3) (3 x 13), the rest elementwise
+        rotations, origins, centres = np.empty((n, 6, 3, 3)), np.empty((n, 6, 3)), np.empty((n, 6, 3))
+        for j in range(6):
+            c, s = cos[:, j, None], sin[:, j, None]
+            if j == 0:
+                products: Vec = np.broadcast_to(self._chain[0], (n, 3, 13))
+                origin = products[:, :, 9]
+            else:
+                products = (rotations[:, j - 1].reshape(3 * n, 3) @ self._chain[j]).reshape(n, 3, 13)
+                origin = origins[:, j - 1] + products[:, :, 9]
+            c3, s3 = c[:, :, None], s[:, :, None]
+            rotations[:, j] = products[:, :, 0:3] * c3 + products[:, :, 3:6] * s3 + products[:, :, 6:9]
+            origins[:, j] = origin
+            centres[:, j] = origin + products[:, :, 10] * c + products[:, :, 11] * s + products[:, :, 12]
         axes = rotations[..., 2]                                                # z_j
         moments = centres * self._masses[:, None]
         tail_moment = np.cumsum(moments[:, ::-1], axis=1)[:, ::-1]          # (N, 6, 3): S_j
