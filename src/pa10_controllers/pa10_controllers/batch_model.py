@@ -30,6 +30,9 @@ if TYPE_CHECKING:
     from pa10_dynamics import PA10Model
 
 THREADS = 1   # rneaInParallel threads: one, the batch runs in one process per core (--jobs)
+# Up to this many rows G(q) is PA10Model.gravity_matrix row by row: a few numpy operations on
+# (N, 6, 3, 3) arrays cost more than a Pinocchio call per row until N is about this.
+PER_ROW = 3
 
 
 class _Rnea:
@@ -94,6 +97,8 @@ class ModelRows:
         (N, 3, 3) rotations, all rows at once."""
         q = _rows("q", q)
         n = q.shape[0]
+        if n <= PER_ROW:     # a few rows: PA10Model's own call per row is cheaper than the chain
+            return np.array([self.model.gravity_matrix(row) for row in q]).reshape(n, 6, 3)
         cos, sin = np.cos(q), np.sin(q)
         # joint j: R_j = R_j-1 L_j, p_j = p_j-1 + R_j-1 t_j, c_j = p_j + R_j-1 (L_j lever_j), with
         # L_j = placement_j Rz(q_j) = A_j cos + B_j sin + C_j; all of R_j-1 (A | B | C | t | A l | B l
@@ -148,10 +153,10 @@ class ModelRows:
     @staticmethod
     def matvec(G: Vec, g: Vec) -> Vec:
         """G g row by row: G (N, 6, 3) with g (N, 3) or (3,) -> (N, 6)."""
-        if g.ndim == 1:
-            result: Vec = G @ g
+        if g.ndim == 1:   # one vector for all rows: a single matrix-vector product
+            result: Vec = (G.reshape(-1, 3) @ g).reshape(G.shape[:-1])
             return result
-        rows: Vec = np.einsum("nij,nj->ni", G, g)
+        rows: Vec = (G @ g[:, :, None])[..., 0]
         return rows
 
 
