@@ -71,19 +71,9 @@ class ModelRows:
         # centres of mass of the same Pinocchio model
         self._placements = [(arm.jointPlacements[j].rotation.copy(), arm.jointPlacements[j].translation.copy())
                             for j in range(1, arm.njoints)]
-        self._chain = []    # per joint (A | B | C | t | A lever | B lever | C lever), 3 x 13 (gravity_matrix)
-        for (rotation, translation), lever in zip(self._placements,
-                                                  [arm.inertias[j].lever for j in range(1, arm.njoints)]):
-            zero = np.zeros(3)
-            a_part = np.column_stack([rotation[:, 0], rotation[:, 1], zero])
-            b_part = np.column_stack([rotation[:, 1], -rotation[:, 0], zero])
-            c_part = np.column_stack([zero, zero, rotation[:, 2]])
-            self._chain.append(np.column_stack([a_part, b_part, c_part, translation, a_part @ lever,
-                                                b_part @ lever, c_part @ lever]))
-        self._placement_rotations = np.array([rotation for rotation, _ in self._placements])
-        self._placement_translations = np.array([translation for _, translation in self._placements])
+        self._placed = [np.column_stack([rotation, translation]) for rotation, translation in self._placements]
+        self._lever_lists = [[float(x) for x in arm.inertias[j].lever] for j in range(1, arm.njoints)]
         self._masses = np.array([float(arm.inertias[j].mass) for j in range(1, arm.njoints)])
-        self._levers = np.array([arm.inertias[j].lever.copy() for j in range(1, arm.njoints)])
         self._tail_mass = np.cumsum(self._masses[::-1])[::-1].copy()
         if len(self._placements) != 6 or arm.nq != 6:
             raise ControllerError(f"ModelRows: expected the 6-joint arm, got {arm.njoints - 1} joints")
@@ -100,27 +90,32 @@ class ModelRows:
         if n <= PER_ROW:     # a few rows: PA10Model's own call per row is cheaper than the chain
             return np.array([self.model.gravity_matrix(row) for row in q]).reshape(n, 6, 3)
         cos, sin = np.cos(q), np.sin(q)
-        # joint j: R_j = R_j-1 L_j, p_j = p_j-1 + R_j-1 t_j, c_j = p_j + R_j-1 (L_j lever_j), with
-        # L_j = placement_j Rz(q_j) = A_j cos + B_j sin + C_j; all of R_j-1 (A | B | C | t | A l | B l
-        # | C l) in one matrix product (3N x 3) (3 x 13), the rest elementwise
-        rotations, origins, centres = np.empty((n, 6, 3, 3)), np.empty((n, 6, 3)), np.empty((n, 6, 3))
+        # joint j: (X | Y | Z | T) = R_j-1 (placement rotation | translation), one matrix product
+        # (3N x 3) (3 x 4) for all rows; then R_j = (X c + Y s, Y c - X s, Z) (Rz(q_j)), the origin
+        # p_j = p_j-1 + T, the centre of mass c_j = p_j + R_j lever_j
+        axes, origin_list, centre_list = [], [], []
+        rotation_rows: Vec | None = None          # R_j-1 as (3N, 3)
+        origin = np.zeros((n, 3))
         for j in range(6):
             c, s = cos[:, j, None], sin[:, j, None]
-            if j == 0:
-                products: Vec = np.broadcast_to(self._chain[0], (n, 3, 13))
-                origin = products[:, :, 9]
-            else:
-                products = (rotations[:, j - 1].reshape(3 * n, 3) @ self._chain[j]).reshape(n, 3, 13)
-                origin = origins[:, j - 1] + products[:, :, 9]
-            c3, s3 = c[:, :, None], s[:, :, None]
-            rotations[:, j] = products[:, :, 0:3] * c3 + products[:, :, 3:6] * s3 + products[:, :, 6:9]
-            origins[:, j] = origin
-            centres[:, j] = origin + products[:, :, 10] * c + products[:, :, 11] * s + products[:, :, 12]
-        axes = rotations[..., 2]                                                # z_j
+            placed = (np.broadcast_to(self._placed[0], (n, 3, 4)) if rotation_rows is None
+                      else (rotation_rows @ self._placed[j]).reshape(n, 3, 4))
+            x_axis, y_axis, z_axis = placed[:, :, 0], placed[:, :, 1], placed[:, :, 2]
+            x = x_axis * c + y_axis * s
+            y = y_axis * c - x_axis * s
+            origin = origin + placed[:, :, 3]
+            lever_x, lever_y, lever_z = self._lever_lists[j]
+            centre_list.append(origin + lever_x * x + lever_y * y + lever_z * z_axis)
+            axes.append(z_axis)
+            origin_list.append(origin)
+            rotation_rows = np.stack([x, y, z_axis], axis=2).reshape(3 * n, 3)
+        centres = np.stack(centre_list, axis=1)                                 # (N, 6, 3)
+        origins = np.stack(origin_list, axis=1)
+        axes_rows = np.stack(axes, axis=1)                                      # z_j
         moments = centres * self._masses[:, None]
         tail_moment = np.cumsum(moments[:, ::-1], axis=1)[:, ::-1]          # (N, 6, 3): S_j
         arm = tail_moment - self._tail_mass[:, None] * origins
-        gravity_rows: Vec = -np.cross(axes, arm)
+        gravity_rows: Vec = -np.cross(axes_rows, arm)
         return gravity_rows
 
     def friction(self, qd: Vec) -> Vec:
