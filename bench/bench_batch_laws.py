@@ -1,7 +1,8 @@
 """Per-run cost of one 2 ms control cycle: pa10_controllers.batch.BatchControlLoop.step on N runs
 against ControlLoop.step per run, same laws, same inputs, same run (issue 11).
 
-Rows: the registered laws (controller_names(), the thesis' mix: chapter 5's and Table 8.1's)
+Rows: the registered laws (controller_names(), the thesis' mix: chapter 5's and Table 8.1's; N = 273
+is the 39 thesis controllers x 7 platforms' worth of rows, 546 the whole Appendix E matrix)
 repeated to N, alternating the sine and ssine trajectories; N = 1 is given for single laws (the
 node's case). Inputs: states near the reference with moving-base IMU samples, precomputed, so
 only the loops are timed; the best of REPEATS passes (the machine is shared: the minimum measures
@@ -98,8 +99,9 @@ def main() -> None:
     rows: list[list[Any]] = []
     cases: list[tuple[str, list[str]]] = [
         (f"N = 1, {name}", [name]) for name in ("PD", "grv_frc_PD_s_acc", "W-B_FULL_adap", "S-L_FULL_s_rp")]
-    for n in (14, 39, 273):
+    for n in (14, 39, 273, 546):
         cases.append((f"N = {n}, the {len(names)} laws repeated", [names[i % len(names)] for i in range(n)]))
+    single: list[float] = []
     for label, chosen in cases:
         settings = settings_for(chosen)
         data = inputs(len(settings))
@@ -107,12 +109,19 @@ def main() -> None:
         loop_us = time_loops(model, settings, data)
         groups = len(BatchControlLoop(settings, model).groups)
         rows.append([label, groups, f"{batch_us:.1f}", f"{loop_us:.1f}", f"{loop_us / batch_us:.2f}"])
+        if len(chosen) == 1:
+            single.append(batch_us / loop_us)
     gauge_after = bare_rnea_us(model)
     notes = (f"One bare pinocchio.rnea call in this run: {gauge_before:.2f} us before, {gauge_after:.2f} us "
              "after (the machine's load: about 1.6 us when idle).\n\n"
              f"Per-run cost of one control cycle [us] (best of {REPEATS} passes of {CYCLES} cycles): the batch's "
              "step divided by N, against ControlLoop.step per run on the same rows and inputs in "
-             "the same run. Groups: law compositions evaluated once per cycle.")
+             "the same run. Groups: law compositions evaluated once per cycle.\n\n"
+             f"N = 1 (the node): the batch costs {min(single):.0f} to {max(single):.0f} times ControlLoop.step, far "
+             "outside the 10 % that would let ControlLoop be a thin N = 1 view of it (a cycle of the batch is "
+             "a fixed number of numpy calls on small arrays, about 3 us each here, where ControlLoop works "
+             "on Python floats); so ControlLoop stays the node's and the single run's implementation and "
+             "tests/pa10_controllers/test_batch.py binds the two (row i = ControlLoop.step to 1e-12).")
     write_table("batch_laws", "Batched control laws: per-run cost per 2 ms cycle",
                 ["case", "groups", "BatchControlLoop [us/run]", "ControlLoop.step [us/run]", "speed-up"],
                 rows, notes)
