@@ -103,7 +103,7 @@ def test_every_row_equals_its_control_loop(model: Any, moving: bool) -> None:
     settings = [LoopSettings.defaults(controller=name, trajectory=trajectory, sim_time=True, ramp_time_s=0.02)
                 for name in controller_names() for trajectory in ("sine", "ssine")]
     batch, _, _ = run_both(model, settings, Inputs(len(settings), moving), cycles=25)
-    assert len(batch.groups) == 15       # the law families: the gravity source is chosen per row
+    assert len(batch.groups) == 12       # the law families: the gravity source and C+C are chosen per row
 
 
 def test_a_bad_row_gets_the_safe_command_of_its_loop_and_leaves_the_others_untouched(model: Any) -> None:

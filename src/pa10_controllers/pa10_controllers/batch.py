@@ -101,7 +101,8 @@ def _group_key(law: LawSpec, config: ControllerConfig) -> tuple[Any, ...]:
     """What runs of one group share: the law's family (feedback x model x model state; the
     gravity source is per row) and the structural options; the numbers are per row."""
     filtering = config.velocity_filter != "none" and config.velocity_filter_length > 1
-    return (law.feedback, law.model, law.model_state, config.velocity_filter if filtering else "none",
+    model = "inertia" if law.model in ("full", "no_cc") else law.model     # with or without C+C per row
+    return (law.feedback, model, law.model_state, config.velocity_filter if filtering else "none",
             config.velocity_filter_length if filtering else 1, config.anti_windup, config.pushback,
             config.skip_adaptation_when_saturated)
 
@@ -240,7 +241,9 @@ class _Group:
         self.left_boundary = law.feedback == "sat_sliding"
         # the adaptation error of the family's adaptive law, on its adaptive rows
         self._feedback = _feedback_term(law, self.gains)
-        self._model_terms = _feedforward(law, self._model, self.gains, self._g_level)  # type: ignore[arg-type]
+        full = np.array([spec.model == "full" for spec in laws])
+        self._model_terms = _feedforward(law, self._model, self.gains, self._g_level,  # type: ignore[arg-type]
+                                         full if law.model in ("full", "no_cc") else None)
         self._adaptation = (None if self._adaptive_rows is None else
                             _adaptation_error(dataclasses.replace(law, gravity="adaptive"),
                                               _Gains(*(field[self._adaptive_rows] for field in self.gains))))

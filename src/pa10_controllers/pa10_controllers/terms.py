@@ -189,46 +189,62 @@ def sliding_adaptation(lam: Vec) -> AdaptationError:
 
 
 # -- model feedforward (eqs. 5.9, 5.10, 5.14, 5.17, 5.21) -------------------------------------------
-def linearisation_inertia(model: RigidBodyModel, full: bool, g_level: Vec | None) -> InertiaTerm:
+def _per_row(flag: bool | Flags) -> Flags | None:
+    """A per-row flag (N,) of a batch as an (N, 1) mask; None for one bool (the scalar path)."""
+    if isinstance(flag, (bool, np.bool_)):
+        return None
+    mask: Flags = np.asarray(flag, dtype=bool)[:, None]
+    return mask
+
+
+def linearisation_inertia(model: RigidBodyModel, full: bool | Flags, g_level: Vec | None) -> InertiaTerm:
     """Eqs. 5.11, 5.14: Q(q) v + C(q, qd_m) qd_m [N m] with v = c the outer loop's acceleration
-    (`linearised_pd`); `full` False drops C (no C+C). Q a + C v is inverse_dynamics(q, v, a) minus
-    its level-base gravity torque G(q) g_level (eq. 3.9); g_level None: the model has no gravity."""
+    (`linearised_pd`); `full` False drops C (no C+C; a batch may give it per row, (N,) bool).
+    Q a + C v is inverse_dynamics(q, v, a) minus its level-base gravity torque G(q) g_level (eq.
+    3.9); g_level None: the model has no gravity."""
     zero6 = np.zeros(6)
     matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
+    rows = _per_row(full)
 
     def linearisation_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                    c: Vec) -> Vec:
-        term: Vec = inverse_dynamics(qm, vm if full else zero6, c)
+        velocity = (vm if full else zero6) if rows is None else np.where(rows, vm, 0.0)
+        term: Vec = inverse_dynamics(qm, velocity, c)
         return term if g_level is None else term - matvec(G, g_level)
     return linearisation_inertia_term
 
 
-def wen_bayard_inertia(model: RigidBodyModel, full: bool, g_level: Vec | None) -> InertiaTerm:
+def wen_bayard_inertia(model: RigidBodyModel, full: bool | Flags, g_level: Vec | None) -> InertiaTerm:
     """Eq. 5.17: Q(q_d) qdd_d + C(q_d, qd_d) qd_d [N m], the model along the reference (q_m = q_d,
     v_m = qd_d); `full` False drops C. Inverse dynamics minus G g_level as `linearisation_inertia`."""
     zero6 = np.zeros(6)
     matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
+    rows = _per_row(full)
 
     def wen_bayard_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                 c: Vec) -> Vec:
-        term: Vec = inverse_dynamics(qm, vm if full else zero6, qdd_d)
+        velocity = (vm if full else zero6) if rows is None else np.where(rows, vm, 0.0)
+        term: Vec = inverse_dynamics(qm, velocity, qdd_d)
         return term if g_level is None else term - matvec(G, g_level)
     return wen_bayard_inertia_term
 
 
-def slotine_li_inertia(model: RigidBodyModel, coriolis: bool, lam: Vec, g_level: Vec | None) -> InertiaTerm:
+def slotine_li_inertia(model: RigidBodyModel, coriolis: bool | Flags, lam: Vec, g_level: Vec | None) -> InertiaTerm:
     """Eqs. 5.19-5.21: Q(q) qdd_r + C(q, qd_m) qd_r [N m] with the reference velocity
     qd_r = qd_d - Lambda e and qdd_r = qdd_d - Lambda e'; `coriolis` False drops C (no C+C, or a
-    model without Coriolis terms). Q(q) qdd_r is inverse_dynamics(q, 0, qdd_r) - G(q) g_level."""
+    model without Coriolis terms; a batch may give it per row, (N,) bool). Q(q) qdd_r is
+    inverse_dynamics(q, 0, qdd_r) - G(q) g_level."""
     zero6 = np.zeros(6)
     matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
-    coriolis_times = _coriolis_times(model) if coriolis else None
+    rows = _per_row(coriolis)
+    coriolis_times = _coriolis_times(model) if np.any(coriolis) else None
 
     def slotine_li_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                 c: Vec) -> Vec:
         term: Vec = inverse_dynamics(qm, zero6, qdd_d - lam * ed)
         if coriolis_times is not None:
-            term = term + coriolis_times(qm, vm, qd_d - lam * e)
+            velocity_term = coriolis_times(qm, vm, qd_d - lam * e)
+            term = term + (velocity_term if rows is None else np.where(rows, velocity_term, 0.0))
         return term if g_level is None else term - matvec(G, g_level)
     return slotine_li_inertia_term
 
