@@ -11,6 +11,7 @@ Writes bench/results/batch_laws.md. Run: nice -n 10 .venv/bin/python bench/bench
 """
 from __future__ import annotations
 
+import os
 import time
 from typing import Any
 
@@ -112,8 +113,11 @@ def main() -> None:
         if len(chosen) == 1:
             single.append(batch_us / loop_us)
     gauge_after = bare_rnea_us(model)
+    load = os.getloadavg()[0]
     notes = (f"One bare pinocchio.rnea call in this run: {gauge_before:.2f} us before, {gauge_after:.2f} us "
-             "after (the machine's load: about 1.6 us when idle).\n\n"
+             f"after (about 1.6 us when idle); load average {load:.1f} on {os.cpu_count()} cores at the end "
+             "(a loaded machine slows the many small numpy and Python calls of both loops more than one "
+             "Pinocchio call: compare the two columns, not the absolute numbers).\n\n"
              f"Per-run cost of one control cycle [us] (best of {REPEATS} passes of {CYCLES} cycles): the batch's "
              "step divided by N, against ControlLoop.step per run on the same rows and inputs in "
              "the same run. Groups: law compositions evaluated once per cycle.\n\n"

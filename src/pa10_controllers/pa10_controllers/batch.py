@@ -15,15 +15,25 @@ sample of each state comes with it, so the IMU pairing, the pending state and th
 ControlLoop do not arise (the node keeps ControlLoop). Stamps: as ControlLoop, per row (a re-sent
 stamp repeats the last command, unanswered; a stamp that goes backwards restarts the row).
 
-How: the runs are grouped by composition (the law's LawSpec and the structural options: velocity
-filter, anti-windup, push-back, skip-when-saturated); each group runs its law ONCE per cycle on
-its rows, with the gains and limits as (n, 6) arrays (runs of one law with different parameters
-share a group), the trajectories sampled per row (`trajectories.TrajectoryRows`: any mix of
-names, origins and ramps), per-row state (integrals, adaptive estimates, filter buffers, t0) and
-the model terms of `batch_model.ModelRows`. The law itself is the scalar path's: the same
-`laws._feedback_term`, `_adaptation_error`, `_feedforward` compositions bound to (n, 6) gains,
-and the array forms of the saturation, push-back, anti-windup, gravity sources and filter that
-the scalar path calls too (`terms`, `gravity`, `velocity_filter`).
+How: the runs are grouped by composition: the law family of their LawSpec (feedback x model x
+model state; the gravity source and, for the inertia laws, the C+C terms are chosen per row) and
+the structural options (velocity filter, anti-windup, push-back, skip-when-saturated); each group
+runs its law ONCE per cycle on all its rows, with the gains and limits as (n, 6) arrays (runs of
+one law with different parameters share a group), per-row state (integrals, adaptive estimates,
+filter buffers, t0, stamps) and the references of all rows sampled at once
+(`trajectories.TrajectoryRows`: any mix of names, origins and ramps). The rows are kept in group
+order (each group a contiguous slice, its rows by gravity source), so a group's inputs are views;
+G(q) and F(qd) of all rows (and at the reference, for the Wen-Bayard rows) are one call each per
+cycle, shared by the groups (`_SharedTerms`); the model terms are `batch_model.ModelRows`. The
+law itself is the scalar path's: the same `laws._feedback_term`, `_adaptation_error`,
+`_feedforward` compositions bound to (n, 6) gains, and the array forms of the saturation,
+push-back, anti-windup, gravity sources, clock and filter that the scalar path calls too
+(`terms`, `gravity`, `trajectories`, `velocity_filter`).
+
+Cost (bench/bench_batch_laws.py, bench/results/batch_laws.md): a cycle is a fixed number of numpy
+calls per group plus a per-row part, so the batch wins from a few tens of rows on; at N = 1 it is
+several times slower than ControlLoop (Python floats), which therefore stays the node's and the
+single run's implementation, bound to this one by the contract test.
 
 Not in the batch: run-time switching (`request_switch` raises: a blend stays with ControlLoop
 and LawSwitch), the wall-time watchdog, `update`. `tau` (the applied torque) only starts a blend
@@ -213,7 +223,6 @@ class _Group:
         self.gains = _stack_gains([_Gains.of(c, k) for c in configs])
         self.torque_limit = np.stack([c.torque_limit_nm for c in controllers])
         self.velocity_limit = np.stack([c.velocity_limit_radps for c in controllers])
-        self.velocity_limit_lists = [row.tolist() for row in self.velocity_limit]
         self.period = np.array([c.control_period_s for c in configs])
         rated_velocity = np.asarray(p.rated_velocity, dtype=float)
         self.windup_speed = np.stack([rated_velocity * c.antiwindup_velocity_zone for c in configs])
@@ -229,7 +238,6 @@ class _Group:
         self._accelerometer_rows = _span_of(kinds, "accelerometer")
         self._roll_pitch_rows = _span_of(kinds, "roll_pitch")
         self._adaptive_rows = _span_of(kinds, "adaptive")
-        self.any_adaptive = self._adaptive_rows is not None
         self.velocity_mode = law.command == "velocity"
         self.pid = law.feedback == "pid"
         self.anti_windup = bool(config.anti_windup)
