@@ -1,0 +1,283 @@
+"""The rigid-body terms of eq. 7.32 for a batch of N arms at once: a vectorised RNEA and CRBA.
+
+    u = PF + PV qd + (Q(q) + Q_M) qdd + C(q, qd) qd + g_p(q, base)                    (7.32)
+
+``BatchRigidBody(models).terms(q, qd, base)`` gives, for every run n, what
+``models[n].rigid_body_terms(q[n], qd[n], base_n)`` gives with every term on: the bias
+(PF + PV qd + C qd + g_p, N m) and the inertia Q(q) + Q_M (kg m^2), for (N, 6) states. The arm
+parameters are read from each model's own Pinocchio model (joint placements, link inertias, the
+armature Q_M, gravity), so runs with different payloads, link masses or motor inertias share a
+batch. Equal to Pinocchio's rnea / crba to rounding (tests/pa10_dynamics/test_batch.py: 1e-12).
+
+The chain is serial and short (6 revolute joints), so both algorithms are written in the frame of
+the arm base (frame 0, the free-flyer body of ``PA10Model.pin_floating``), as spatial (Plucker)
+vectors at its origin, with numpy over the runs and the joints instead of a loop over joints:
+
+    forward kinematics  R_k = R_k-1 P_k Rz(q_k), o_k = o_k-1 + R_k-1 p_k   (P_k, p_k: placement)
+    joint axis          S_k = (o_k x z_k, z_k)                      (linear, angular: pinocchio's order)
+    velocity            v_k = v_0 + sum_{i<=k} S_i qd_i
+    acceleration        a_k = a_0 + sum_{i<=k} v_i x S_i qd_i        (qdd = 0: the bias)
+    link force          f_k = I_k a_k + v_k x* I_k v_k,   I_k = (m_k, h_k = m_k c_k, Ibar_k at 0)
+    bias                tau_i = S_i . sum_{k>=i} f_k
+    inertia             M_ij = S_i . (sum_{k>=max(i,j)} I_k) S_max(i,j) + Q_M,i delta_ij
+
+v_0, a_0: the base's body twist and spatial acceleration in frame 0 (``BaseMotion``'s free-flyer
+form) with gravity as the base accelerating upwards, a_0 -= (R^T g, 0), exactly what
+``PA10Model`` loads into Pinocchio; the fixed level base is v_0 = 0, a_0 = (0, 0, g, 0, 0, 0).
+
+Every reduction over the 3 or 6 components is written out as a sum of slices (no matmul, einsum
+or np.sum), so a run's numbers are bit for bit the same whatever the batch and its position in it.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import DynamicsError
+from .model import PA10Model
+
+_LOWER_MASK = np.tril(np.ones((6, 6), dtype=bool), -1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (3) of broadcastable arrays."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
+def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a . b over the last axis (3), the sum written out (position independent, see the module doc)."""
+    p = a * b
+    return p[..., 0] + p[..., 1] + p[..., 2]
+
+
+def _matvec(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """m @ v for (..., 3, 3) and (..., 3)."""
+    p = m * v[..., None, :]
+    return p[..., 0] + p[..., 1] + p[..., 2]
+
+
+def _matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b for (..., 3, 3) arrays."""
+    return (a[..., :, 0, None] * b[..., None, 0, :] + a[..., :, 1, None] * b[..., None, 1, :]
+            + a[..., :, 2, None] * b[..., None, 2, :])
+
+
+class BatchRigidBody:
+    """The rigid-body parameters of N arms (one ``PA10Model`` per run), stacked for ``terms``.
+
+    Parameters shared by every run are kept once (leading axis 1, broadcast); runs differing in
+    any of them get their own rows. Only models with every rigid-body term on (``terms.is_full``)
+    are accepted: the ablated models take ``PA10Model.rigid_body_terms`` itself.
+    """
+
+    def __init__(self, models: Sequence[PA10Model]):
+        if len(models) == 0:
+            raise DynamicsError("BatchRigidBody needs at least one model")
+        rotations, translations, masses, levers, inertias, armatures, gravities = [], [], [], [], [], [], []
+        for model in models:
+            if not isinstance(model, PA10Model):
+                raise DynamicsError(f"BatchRigidBody takes PA10Model objects, got {type(model).__name__}")
+            if not model.terms.is_full:
+                raise DynamicsError("BatchRigidBody needs every rigid-body term on (ModelTerms.is_full)")
+            pin_model = model.pin_model
+            if pin_model.njoints != 7:
+                raise DynamicsError(f"BatchRigidBody: expected the 6-joint arm, got {pin_model.njoints - 1} joints")
+            placements = [pin_model.jointPlacements[k] for k in range(1, 7)]
+            bodies = [pin_model.inertias[k] for k in range(1, 7)]
+            rotations.append(np.array([p.rotation for p in placements]))
+            translations.append(np.array([p.translation for p in placements]))
+            masses.append(np.array([b.mass for b in bodies]))
+            levers.append(np.array([b.lever for b in bodies]))
+            inertias.append(np.array([b.inertia for b in bodies]))
+            armatures.append(np.array(pin_model.armature))
+            gravities.append(model.params.gravity)
+        self.n = len(models)
+        self._placement_rotation = _shared(rotations)     # (N|1, 6, 3, 3) P_k
+        self._placement_translation = _shared(translations)  # (N|1, 6, 3) p_k
+        self._mass = _shared(masses)                       # (N|1, 6) kg
+        self._lever = _shared(levers)                      # (N|1, 6, 3) m, COM in joint frame k
+        self._inertia_com = _shared(inertias)              # (N|1, 6, 3, 3) kg m^2 about the COM
+        self._armature = _shared(armatures)                # (N|1, 6) Q_M kg m^2
+        self._gravity = _shared([np.array([g]) for g in gravities])[:, 0]  # (N|1,) m/s^2
+
+    def _rows(self, array: np.ndarray, rows: np.ndarray | None) -> np.ndarray:
+        return array if rows is None or array.shape[0] == 1 else array[rows]
+
+    def terms(self, q: np.ndarray, qd: np.ndarray, rotation: np.ndarray | None = None,
+              ff_velocity: np.ndarray | None = None, ff_acceleration: np.ndarray | None = None,
+              rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(bias (M, 6) N m, inertia (M, 6, 6) kg m^2) at joint positions q (M, 6) rad and
+        velocities qd (M, 6) rad/s, for the runs ``rows`` (index array of length M; None: all N).
+
+        The base, per row: rotation (M, 3, 3) of frame 0 in the world, ff_velocity (M, 6) its
+        body twist and ff_acceleration (M, 6) its spatial acceleration, both in frame 0
+        (``BaseMotion.ff_velocity`` / ``ff_acceleration``: linear, angular); None for all three:
+        the fixed level base. Rows of a moving base that stands still are the fixed base too.
+        """
+        mass = self._rows(self._mass, rows)[..., None]          # (M|1, 6, 1)
+        gravity = self._rows(self._gravity, rows)               # (M|1,)
+        m = q.shape[0]
+        v0 = np.zeros((m, 6))
+        a0 = np.zeros((m, 6))
+        if rotation is None:
+            a0[:, 2] = gravity  # gravity as the base accelerating upwards: a_0 = -g_level
+        else:
+            if ff_velocity is None or ff_acceleration is None:
+                raise DynamicsError("terms: a moving base needs rotation, ff_velocity and ff_acceleration")
+            v0[:] = ff_velocity
+            a0[:] = ff_acceleration
+            a0[:, :3] += gravity[:, None] * rotation[:, 2, :]  # - R^T (0, 0, -g)
+        # forward kinematics of the joint frames in frame 0
+        placement_r = self._rows(self._placement_rotation, rows)
+        placement_p = self._rows(self._placement_translation, rows)
+        cos, sin = np.cos(q), np.sin(q)
+        joint_r = np.empty((m, 6, 3, 3))
+        origin = np.empty((m, 6, 3))
+        parent_r = np.broadcast_to(np.eye(3), (m, 3, 3))
+        parent_o = np.zeros((m, 3))
+        for k in range(6):
+            a = _matmul(parent_r, placement_r[:, k])            # R_k-1 P_k
+            o = parent_o + _matvec(parent_r, placement_p[:, k])
+            c, s = cos[:, k, None], sin[:, k, None]
+            r = joint_r[:, k]
+            r[:, :, 0] = a[:, :, 0] * c + a[:, :, 1] * s          # (R_k-1 P_k) Rz(q_k)
+            r[:, :, 1] = a[:, :, 1] * c - a[:, :, 0] * s
+            r[:, :, 2] = a[:, :, 2]
+            origin[:, k] = o
+            parent_r, parent_o = r, o
+        axis = joint_r[:, :, :, 2]                               # z_k (M, 6, 3)
+        s_lin = _cross(origin, axis)                             # S_k = (o_k x z_k, z_k)
+        # the links' inertia in frame 0: mass, first moment h = m c, rotational inertia at 0
+        com = origin + _matvec(joint_r, self._rows(self._lever, rows))
+        h = mass * com
+        inertia_com = self._rows(self._inertia_com, rows)
+        rotated = _matmul(_matmul(joint_r, inertia_com), np.swapaxes(joint_r, -1, -2))
+        cc = com[..., :, None] * com[..., None, :]
+        shift = -mass[..., None] * cc                             # m (|c|^2 I - c c^T)
+        diagonal = mass * (cc[..., 0, 0] + cc[..., 1, 1] + cc[..., 2, 2])[..., None]
+        for i in range(3):
+            shift[..., i, i] += diagonal[..., 0]
+        ibar = rotated + shift
+        # RNEA at qdd = 0
+        rate = qd[..., None]
+        jl, ja = s_lin * rate, axis * rate                        # S_k qd_k
+        v_lin = v0[:, None, :3] + np.cumsum(jl, axis=1)          # add.accumulate: sequential
+        v_ang = v0[:, None, 3:] + np.cumsum(ja, axis=1)
+        # v_k x S_k qd_k = (w x l + v x a, w x a)
+        c_lin = _cross(v_ang, jl) + _cross(v_lin, ja)
+        c_ang = _cross(v_ang, ja)
+        a_lin = a0[:, None, :3] + np.cumsum(c_lin, axis=1)
+        a_ang = a0[:, None, 3:] + np.cumsum(c_ang, axis=1)
+        # I (v, w) = (m v - h x w, Ibar w + h x v)
+        p_lin = mass * v_lin - _cross(h, v_ang)
+        p_ang = _matvec(ibar, v_ang) + _cross(h, v_lin)
+        f_lin = mass * a_lin - _cross(h, a_ang) + _cross(v_ang, p_lin)        # + v x* (I v)
+        f_ang = _matvec(ibar, a_ang) + _cross(h, a_lin) + _cross(v_ang, p_ang) + _cross(v_lin, p_lin)
+        total_lin = np.cumsum(f_lin[:, ::-1], axis=1)[:, ::-1]  # sum over k >= i
+        total_ang = np.cumsum(f_ang[:, ::-1], axis=1)[:, ::-1]
+        bias = _dot3(s_lin, total_lin) + _dot3(axis, total_ang)
+        # CRBA: composite inertias (sums over k >= j), F_j = Ic_j S_j, M_ij = S_i . F_max(i,j)
+        mc = np.cumsum(np.broadcast_to(mass, (m, 6, 1))[:, ::-1], axis=1)[:, ::-1]
+        hc = np.cumsum(h[:, ::-1], axis=1)[:, ::-1]
+        ic = np.cumsum(ibar[:, ::-1], axis=1)[:, ::-1]
+        g_lin = mc * s_lin - _cross(hc, axis)
+        g_ang = _matvec(ic, axis) + _cross(hc, s_lin)
+        product = (_dot3(s_lin[:, :, None, :], g_lin[:, None, :, :])
+                   + _dot3(axis[:, :, None, :], g_ang[:, None, :, :]))     # S_i . F_j (M, 6, 6)
+        inertia = np.where(_LOWER_MASK, np.swapaxes(product, 1, 2), product)
+        armature = self._rows(self._armature, rows)
+        inertia[:, _DIAG, _DIAG] += armature
+        return bias, inertia
+
+
+_DIAG = np.arange(6)
+
+
+def _arm_key(model: PA10Model) -> bytes:
+    """The rigid-body parameters of a model's arm as bytes: equal keys, equal rnea and crba."""
+    pin_model = model.pin_model
+    parts = [np.array(pin_model.armature), np.array([model.params.gravity])]
+    for k in range(1, pin_model.njoints):
+        placement, body = pin_model.jointPlacements[k], pin_model.inertias[k]
+        parts += [placement.rotation, placement.translation, np.array([body.mass]), body.lever, body.inertia]
+    return b"".join(np.ascontiguousarray(x, dtype=float).tobytes() for x in parts)
+
+
+class PinocchioBatchRigidBody:
+    """``BatchRigidBody``'s ``terms`` on Pinocchio itself: the bias by ``pinocchio.rneaInParallel``
+    (one call per group of runs with the same arm parameters, on a ``ModelPool``), the inertia by
+    one ``pinocchio.crba`` per run (crba has no batched form). The very calls of
+    ``PA10Model.rigid_body_terms``, so bit for bit its numbers: the floating model with the base
+    loaded as ``PA10Model`` loads it (the joint torques do not depend on the free-flyer's
+    configuration, so the identity is passed), the level-gravity model on the fixed base."""
+
+    def __init__(self, models: Sequence[PA10Model]):
+        if len(models) == 0:
+            raise DynamicsError("PinocchioBatchRigidBody needs at least one model")
+        groups: dict[bytes, list[int]] = {}
+        for i, model in enumerate(models):
+            if not isinstance(model, PA10Model) or not model.terms.is_full:
+                raise DynamicsError("PinocchioBatchRigidBody needs PA10Model objects with every term on")
+            groups.setdefault(_arm_key(model), []).append(i)
+        self.n = len(models)
+        self._models = list(models)
+        self._group = np.empty(self.n, dtype=int)
+        self._pools = []
+        for g, members in enumerate(groups.values()):
+            self._group[members] = g
+            first = models[members[0]]
+            self._pools.append((pin.ModelPool(first.pin_floating, 1), pin.ModelPool(first._gravity_model, 1),
+                                first.params.gravity))
+        self._crba = [(m.pin_model, m.pin_model.createData()) for m in models]
+
+    def terms(self, q: np.ndarray, qd: np.ndarray, rotation: np.ndarray | None = None,
+              ff_velocity: np.ndarray | None = None, ff_acceleration: np.ndarray | None = None,
+              rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """As ``BatchRigidBody.terms``."""
+        m = q.shape[0]
+        index = np.arange(m) if rows is None else np.asarray(rows)
+        bias = np.empty((m, 6))
+        group = self._group[index]
+        for g in np.unique(group).tolist():
+            local = np.flatnonzero(group == g)
+            floating, fixed, gravity = self._pools[g]
+            count = local.size
+            if rotation is None:
+                tau = np.zeros((6, count), order="F")
+                pin.rneaInParallel(1, fixed, np.asfortranarray(q[local].T), np.asfortranarray(qd[local].T),
+                                   np.zeros((6, count), order="F"), tau)
+                bias[local] = tau.T
+            else:
+                if ff_velocity is None or ff_acceleration is None:
+                    raise DynamicsError("terms: a moving base needs rotation, ff_velocity and ff_acceleration")
+                config = np.zeros((13, count), order="F")
+                config[6] = 1.0
+                config[7:] = q[local].T
+                velocity = np.empty((12, count), order="F")
+                velocity[:6] = ff_velocity[local].T
+                velocity[6:] = qd[local].T
+                acceleration = np.zeros((12, count), order="F")
+                acceleration[:6] = ff_acceleration[local].T
+                acceleration[:3] += gravity * rotation[local, 2, :].T  # - R^T (0, 0, -g), exactly
+                tau = np.zeros((12, count), order="F")
+                pin.rneaInParallel(1, floating, config, velocity, acceleration, tau)
+                bias[local] = tau[6:].T
+        inertia = np.empty((m, 6, 6))
+        crba = self._crba
+        for j, i in enumerate(index.tolist()):
+            model, data = crba[i]
+            inertia[j] = pin.crba(model, data, q[j])
+        inertia[:, _LOWER_MASK] = np.swapaxes(inertia, 1, 2)[:, _LOWER_MASK]  # crba fills the upper triangle
+        return bias, inertia
+
+
+def _shared(arrays: list[np.ndarray]) -> np.ndarray:
+    """The per-run arrays stacked (N, ...), or (1, ...) when every run has the same values."""
+    first = arrays[0]
+    if all(np.array_equal(first, a) for a in arrays[1:]):
+        return first[None].copy()
+    return np.stack(arrays)

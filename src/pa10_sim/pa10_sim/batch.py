@@ -1,0 +1,863 @@
+"""N simulated PA10 arms stepped together: ``BatchPlant``, with states as (N, 6) arrays.
+
+``BatchPlant(plants)`` takes N ``ArmPlant`` objects (each run's nominal model, ``PlantConfig``,
+true model, rng and current state) and steps them at once. It integrates exactly what
+``ArmPlant.step`` integrates (plant.py's module doc has the scheme; the equations are repeated
+on the functions below), in numpy over the runs instead of Python floats over the joints:
+
+- per step, per run: the torque noise drawn from the run's own rng, then saturation (torque
+  mode) or the rated-velocity clip (velocity mode); the base at the step midpoint
+  (``BaseMotionBatch.extrapolate(dt / 2)``); the slow rigid-body terms (bias, inertia) once, at
+  the step-midpoint configuration q + dt/2 q' (``pa10_dynamics.batch.BatchRigidBody``: a
+  vectorised RNEA + CRBA; a run whose model has ablated terms takes its own
+  ``PA10Model.rigid_body_terms``);
+- Appendix C.1 per run: 2^n sub-steps, n doubled while a sub-step changes a state by more than
+  the run's tolerance, the next step trying half. Runs are grouped by their own n (and by
+  rigid / compliant): a run's retry re-integrates that run only;
+- per sub-step: the servo's PI velocity loop (velocity rows), the implicit friction on each run's
+  own table segments (``plant._FrictionSegments``, the same segments ``ArmPlant`` uses), C.2's
+  stiction with the break-away loop, velocity limits, the rigid sub-step or the compliant
+  two-mass sub-step with each run's spring-damper constants (``ArmPlant._compliant_constants``);
+- the servo's report (encoder quantisation, velocity noise drawn after the torque noise).
+
+Contract: row i equals ``ArmPlant`` i stepped alone on the same inputs (tests/pa10_sim/
+test_batch_plant.py: 1e-12; the sub-steps are the same IEEE operations in the same order, the
+rigid-body terms agree with Pinocchio's to rounding), whatever the other rows; every run draws
+its noise from its own generator in ArmPlant's order (blocks of draws, see ``_NoiseBlocks``), and
+every sum over joints or components is written out, so a run's numbers are bit for bit the same
+alone or at any position of any batch. A run whose command, base or state is not finite, or whose
+step raises (a singular inertia), is marked failed (``failed[i]``: the reason) and is not stepped
+again; the others go on.
+
+Units as plant.py: joint side rad, rad/s, N m; time s.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pa10_dynamics import BaseMotion
+from pa10_dynamics.batch import BatchRigidBody, PinocchioBatchRigidBody
+from pa10_sim.plant import ArmMeasurement, ArmPlant, PlantError, PlantStats, _FrictionSegments
+
+_DIAG = np.arange(6)
+_EYE = np.eye(6)
+RIGID_BODY = {"pinocchio": PinocchioBatchRigidBody, "numpy": BatchRigidBody}  # bench/bench_batch_plant.py
+_NOISE_BLOCK = 64  # steps of draws (12 numbers each) taken from a run's generator at a time
+
+
+# -- base motions ----------------------------------------------------------------------------
+class BaseMotionBatch:
+    """N motions of the arm base frame 0 (a ``pa10_dynamics.BaseMotion`` per row), as arrays.
+
+    World frame, SI units: rotation (N, 3, 3) of frame 0 in the world, position (N, 3) m,
+    linear_velocity (N, 3) m/s, angular_velocity (N, 3) rad/s, linear_acceleration (N, 3) m/s^2
+    (classical), angular_acceleration (N, 3) rad/s^2; ``moving`` (N,) bool: False rows are the
+    level fixed base (identity, zeros). The free-flyer form (``ff_velocity`` (N, 6) body twist in
+    frame 0, ``ff_acceleration`` (N, 6) spatial acceleration in frame 0, a_lin = R^T p'' -
+    w_local x v_local; ``ff_configuration`` (N, 7) position and quaternion xyzw) is derived on
+    first use, as ``BaseMotion`` derives it.
+
+    ``stack(motions)`` keeps the ``BaseMotion`` objects (each distinct object once: a platform
+    motion shared by many runs is one), and its ``extrapolate`` and free-flyer form are those of
+    the objects themselves (bit for bit what ``ArmPlant`` computes); a batch built from arrays is
+    extrapolated in numpy (equal to rounding). Rows are not checked for finiteness: a non-finite
+    row fails its run in ``BatchPlant.step``, not the batch.
+    """
+
+    def __init__(self, rotation: np.ndarray, position: np.ndarray, linear_velocity: np.ndarray,
+                 angular_velocity: np.ndarray, linear_acceleration: np.ndarray,
+                 angular_acceleration: np.ndarray, moving: np.ndarray | None = None):
+        self.rotation = np.array(rotation, dtype=float)
+        n = self.rotation.shape[0] if self.rotation.ndim == 3 else -1
+        if self.rotation.shape != (n, 3, 3) or n < 1:
+            raise PlantError(f"BaseMotionBatch: rotation must be (N, 3, 3), got {self.rotation.shape}")
+        vectors = []
+        for name, value in (("position", position), ("linear_velocity", linear_velocity),
+                            ("angular_velocity", angular_velocity),
+                            ("linear_acceleration", linear_acceleration),
+                            ("angular_acceleration", angular_acceleration)):
+            array = np.array(value, dtype=float)
+            if array.shape != (n, 3):
+                raise PlantError(f"BaseMotionBatch: {name} must be ({n}, 3), got {array.shape}")
+            vectors.append(array)
+        (self.position, self.linear_velocity, self.angular_velocity, self.linear_acceleration,
+         self.angular_acceleration) = vectors
+        self.moving = np.ones(n, dtype=bool) if moving is None else np.array(moving, dtype=bool)
+        if self.moving.shape != (n,):
+            raise PlantError(f"BaseMotionBatch: moving must be ({n},), got {self.moving.shape}")
+        self.n = n
+        self._ff: tuple[np.ndarray, np.ndarray] | None = None
+        self._ff_configuration: np.ndarray | None = None
+        self._objects: list[BaseMotion] | None = None  # stack()'s distinct motions ...
+        self._index: np.ndarray | None = None  # ... and each row's one (-1: the fixed base)
+
+    @classmethod
+    def stack(cls, motions: Sequence[BaseMotion | None]) -> BaseMotionBatch:
+        """The batch of these motions, one per run; None (or a ``BaseMotion.is_fixed`` one) is
+        the fixed level base."""
+        if len(motions) == 0:
+            raise PlantError("BaseMotionBatch.stack needs at least one motion")
+        objects: list[BaseMotion] = []
+        seen: dict[int, int] = {}
+        index = np.full(len(motions), -1)
+        for i, motion in enumerate(motions):
+            if motion is None:
+                continue
+            if not isinstance(motion, BaseMotion):
+                raise PlantError(f"BaseMotionBatch.stack: row {i} must be a BaseMotion or None, "
+                                 f"got {type(motion).__name__}")
+            if motion.is_fixed:
+                continue  # ArmPlant's fixed-base path: the same motion
+            k = seen.get(id(motion))
+            if k is None:
+                k = seen[id(motion)] = len(objects)
+                objects.append(motion)
+            index[i] = k
+        return cls._of_objects(objects, index)
+
+    @classmethod
+    def _of_objects(cls, objects: list[BaseMotion], index: np.ndarray) -> BaseMotionBatch:
+        n = index.size
+        rotation = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+        vectors = np.zeros((5, n, 3))
+        moving = index >= 0
+        if objects:
+            table_r = np.array([o.rotation_base_in_world for o in objects])
+            table_v = np.array([(o.position_base_in_world, o.linear_velocity_base_in_world,
+                                 o.angular_velocity_base_in_world, o.linear_acceleration_base_in_world,
+                                 o.angular_acceleration_base_in_world) for o in objects])  # (U, 5, 3)
+            rotation[moving] = table_r[index[moving]]
+            vectors[:, moving] = np.swapaxes(table_v[index[moving]], 0, 1)
+        batch = cls(rotation, *vectors, moving=moving)
+        batch._objects, batch._index = objects, index
+        return batch
+
+    @classmethod
+    def fixed(cls, n: int) -> BaseMotionBatch:
+        """N level fixed bases."""
+        zero = np.zeros((n, 3))
+        return cls(np.broadcast_to(np.eye(3), (n, 3, 3)), zero, zero, zero, zero, zero,
+                   moving=np.zeros(n, dtype=bool))
+
+    def motion(self, i: int) -> BaseMotion | None:
+        """Row i as a ``BaseMotion`` (None: the fixed base)."""
+        if not self.moving[i]:
+            return None
+        if self._objects is not None and self._index is not None:
+            return self._objects[int(self._index[i])]
+        return BaseMotion(self.rotation[i], self.position[i], self.linear_velocity[i], self.angular_velocity[i],
+                          self.linear_acceleration[i], self.angular_acceleration[i])
+
+    def rows(self, index: np.ndarray) -> BaseMotionBatch:
+        """The sub-batch of the rows ``index`` (an index array)."""
+        if self._objects is not None and self._index is not None:
+            picked = self._index[index]
+            used = np.unique(picked[picked >= 0])
+            remap = np.full(len(self._objects), -1)
+            remap[used] = np.arange(used.size)
+            return BaseMotionBatch._of_objects([self._objects[k] for k in used.tolist()],
+                                               np.where(picked >= 0, remap[picked], -1))
+        return BaseMotionBatch(self.rotation[index], self.position[index], self.linear_velocity[index],
+                               self.angular_velocity[index], self.linear_acceleration[index],
+                               self.angular_acceleration[index], self.moving[index])
+
+    def _free_flyer(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._ff is None:
+            if self._objects is not None and self._index is not None:
+                velocity, acceleration = np.zeros((self.n, 6)), np.zeros((self.n, 6))
+                moving = self.moving
+                if self._objects:
+                    index = self._index[moving]
+                    velocity[moving] = np.array([o.ff_velocity for o in self._objects])[index]
+                    acceleration[moving] = np.array([o.ff_acceleration for o in self._objects])[index]
+                self._ff = (velocity, acceleration)
+            else:
+                r = self.rotation
+                v_local = _matvec_t(r, self.linear_velocity)
+                w_local = _matvec_t(r, self.angular_velocity)
+                acc_lin = _matvec_t(r, self.linear_acceleration) - _cross(w_local, v_local)
+                self._ff = (np.concatenate((v_local, w_local), axis=1),
+                            np.concatenate((acc_lin, _matvec_t(r, self.angular_acceleration)), axis=1))
+        return self._ff
+
+    @property
+    def ff_velocity(self) -> np.ndarray:
+        """(N, 6) free-flyer twist: linear m/s and angular rad/s velocity in frame 0."""
+        return self._free_flyer()[0]
+
+    @property
+    def ff_acceleration(self) -> np.ndarray:
+        """(N, 6) free-flyer spatial acceleration in frame 0 (m/s^2, rad/s^2)."""
+        return self._free_flyer()[1]
+
+    @property
+    def ff_configuration(self) -> np.ndarray:
+        """(N, 7) free-flyer configuration: position m and quaternion (x, y, z, w)."""
+        if self._ff_configuration is None:
+            import pinocchio as pin  # only here: the quaternion of each row (the plant never needs it)
+
+            quaternions = [pin.Quaternion(r).coeffs() for r in self.rotation]
+            self._ff_configuration = np.concatenate((self.position, np.array(quaternions)), axis=1)
+        return self._ff_configuration
+
+    def extrapolate(self, dt: float) -> BaseMotionBatch:
+        """Every motion ``dt`` seconds later at constant linear and angular acceleration, as
+        ``BaseMotion.extrapolate``: R' = exp(w dt + dw dt^2 / 2) R, p' = p + v dt + a dt^2 / 2,
+        v' = v + a dt, w' = w + dw dt (in numpy: Rodrigues' formula for the exponential)."""
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt)):
+            raise PlantError(f"dt must be a finite number of seconds, got {dt!r}")
+        if self._objects is not None and self._index is not None:
+            return BaseMotionBatch._of_objects([o.extrapolate(dt) for o in self._objects], self._index)
+        w, dw = self.angular_velocity, self.angular_acceleration
+        v, a = self.linear_velocity, self.linear_acceleration
+        turn = w * dt + 0.5 * dw * dt * dt
+        rotation = _matmul3(_exp3(turn), self.rotation)
+        later = BaseMotionBatch(rotation, self.position + v * dt + 0.5 * a * dt * dt, v + a * dt, w + dw * dt,
+                                a, dw, self.moving)
+        fixed = ~self.moving
+        if fixed.any():  # the fixed base stays the fixed base
+            later.rotation[fixed] = np.eye(3)
+        return later
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
+def _matvec_t(r: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """r^T v for (N, 3, 3) and (N, 3), the sums written out."""
+    p = r * v[..., :, None]
+    return p[..., 0, :] + p[..., 1, :] + p[..., 2, :]
+
+
+def _matmul3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return (a[..., :, 0, None] * b[..., None, 0, :] + a[..., :, 1, None] * b[..., None, 1, :]
+            + a[..., :, 2, None] * b[..., None, 2, :])
+
+
+def _exp3(turn: np.ndarray) -> np.ndarray:
+    """exp of the skew matrix of each row of turn (N, 3): I + sin t / t K + (1 - cos t) / t^2 K^2."""
+    theta2 = turn[:, 0] * turn[:, 0] + turn[:, 1] * turn[:, 1] + turn[:, 2] * turn[:, 2]
+    theta = np.sqrt(theta2)
+    small = theta2 < 1e-12
+    safe = np.where(small, 1.0, theta)
+    a = np.where(small, 1.0 - theta2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
+    x, y, z = turn[:, 0], turn[:, 1], turn[:, 2]
+    out = np.empty((turn.shape[0], 3, 3))
+    out[:, 0, 0] = 1.0 - b * (y * y + z * z)
+    out[:, 1, 1] = 1.0 - b * (x * x + z * z)
+    out[:, 2, 2] = 1.0 - b * (x * x + y * y)
+    out[:, 0, 1], out[:, 1, 0] = b * x * y - a * z, b * x * y + a * z
+    out[:, 0, 2], out[:, 2, 0] = b * x * z + a * y, b * x * z - a * y
+    out[:, 1, 2], out[:, 2, 1] = b * y * z - a * x, b * y * z + a * x
+    return out
+
+
+# -- measurements and noise ------------------------------------------------------------------
+@dataclass(frozen=True)
+class BatchMeasurement:
+    """What every servo unit reports (``ArmMeasurement`` per row): position (N, 6) rad (encoder,
+    quantised), velocity (N, 6) rad/s (with noise), effort (N, 6) N m (applied torque)."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+    def row(self, i: int) -> ArmMeasurement:
+        return ArmMeasurement(self.position[i].copy(), self.velocity[i].copy(), self.effort[i].copy())
+
+
+class _NoiseBlocks:
+    """Each run's standard normal draws, 12 per step (6 torque noise, then 6 velocity noise: the
+    order of ``ArmPlant.step``), taken from the run's generator ``_NOISE_BLOCK`` steps at a time.
+    numpy's Generator draws normals one after the other from its bit stream, so a block of 12 k
+    numbers is the same as k steps of two draws of 6 (tests/pa10_sim/test_batch_plant.py).
+    ``sync`` puts every generator where ArmPlant's would be: the state before the block, then
+    the numbers used so far drawn again."""
+
+    def __init__(self, rngs: Sequence[np.random.Generator]):
+        self.rngs = list(rngs)
+        n = len(self.rngs)
+        self.block = np.zeros((n, _NOISE_BLOCK, 12))
+        self.used = np.full(n, _NOISE_BLOCK)  # steps of the current block taken
+        self.before: list[dict[str, Any] | None] = [None] * n
+
+    def take(self, rows: np.ndarray) -> np.ndarray:
+        """(M, 12) draws of one step for the runs ``rows``."""
+        used = self.used[rows]
+        for i in rows[used >= _NOISE_BLOCK].tolist():
+            rng = self.rngs[i]
+            self.before[i] = rng.bit_generator.state
+            self.block[i] = rng.standard_normal(_NOISE_BLOCK * 12).reshape(_NOISE_BLOCK, 12)
+            self.used[i] = 0
+        used = self.used[rows]
+        draws = self.block[rows, used]
+        self.used[rows] = used + 1
+        return draws
+
+    def sync(self) -> None:
+        for i, state in enumerate(self.before):
+            if state is None:
+                continue
+            rng = self.rngs[i]
+            rng.bit_generator.state = state
+            rng.standard_normal(int(self.used[i]) * 12)
+            self.before[i] = None
+            self.used[i] = _NOISE_BLOCK
+
+
+# -- friction --------------------------------------------------------------------------------
+class _BatchFriction:
+    """Every run's ``_FrictionSegments`` (the friction table F of eq. 3.19 as line segments with
+    (0, 0) inserted, end segments extended), padded to one length: value and implicit slope
+    (the slope's positive part) at (M, 6) velocities, the segment found as ``bisect_right``
+    finds it (the number of inner breakpoints <= v)."""
+
+    def __init__(self, segments: Sequence[_FrictionSegments]):
+        curves = [s._curves for s in segments]
+        width = max(last for joints in curves for (_, _, _, _, last) in joints)
+        n = len(curves)
+        self.inner = np.full((n, 6, max(width - 1, 1)), np.inf)  # v_1 .. v_last-1
+        self.start = np.zeros((n, 6, width))    # v_k
+        self.value = np.zeros((n, 6, width))    # F(v_k)
+        self.slope = np.zeros((n, 6, width))
+        self.implicit = np.zeros((n, 6, width))
+        for i, joints in enumerate(curves):
+            for j, (v, f, slope, implicit, last) in enumerate(joints):
+                self.inner[i, j, :last - 1] = v[1:last]
+                self.start[i, j, :last] = v[:last]
+                self.value[i, j, :last] = f[:last]
+                self.slope[i, j, :last] = slope
+                self.implicit[i, j, :last] = implicit
+
+    def evaluate(self, rows: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(F (M, 6) N m, implicit slope (M, 6) N m s/rad) of the runs ``rows`` at qd (M, 6) rad/s."""
+        k = (self.inner[rows] <= qd[..., None]).sum(axis=2)[..., None]
+        start = np.take_along_axis(self.start[rows], k, 2)[..., 0]
+        value = np.take_along_axis(self.value[rows], k, 2)[..., 0]
+        slope = np.take_along_axis(self.slope[rows], k, 2)[..., 0]
+        implicit = np.take_along_axis(self.implicit[rows], k, 2)[..., 0]
+        return value + slope * (qd - start), implicit
+
+
+def _dot_rows(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """matrix @ x for (M, 6, 6) and (M, 6), each row's sum written out left to right as
+    ``ArmPlant._solve`` sums it (c0 r0 + c1 r1 + ... + c5 r5)."""
+    return (matrix[:, :, 0] * x[:, 0, None] + matrix[:, :, 1] * x[:, 1, None] + matrix[:, :, 2] * x[:, 2, None]
+            + matrix[:, :, 3] * x[:, 3, None] + matrix[:, :, 4] * x[:, 4, None]
+            + matrix[:, :, 5] * x[:, 5, None])
+
+
+class _Singular(Exception):
+    def __init__(self, rows: np.ndarray):
+        super().__init__("singular")
+        self.rows = rows
+
+
+# -- the batch -------------------------------------------------------------------------------
+class BatchPlant:
+    """N ``ArmPlant`` runs stepped together; row i is run i.
+
+    ``step(command, velocity_mode, base, dt, active)`` per 2 ms, ``measure()`` reads the servo
+    reports, ``write_back()`` puts every run's state, counters and generator back into its
+    ``ArmPlant`` (which then goes on exactly as if it had been stepped alone). The plants are
+    read at construction: their models, configurations, rngs (one generator per run, not shared)
+    and current states (after ``reset`` or any number of steps).
+    """
+
+    def __init__(self, plants: Sequence[ArmPlant], rigid_body: str = "pinocchio"):
+        if rigid_body not in RIGID_BODY:
+            raise PlantError(f"rigid_body must be one of {list(RIGID_BODY)}, got {rigid_body!r}")
+        plants = list(plants)
+        if not plants:
+            raise PlantError("BatchPlant needs at least one ArmPlant")
+        for i, plant in enumerate(plants):
+            if not isinstance(plant, ArmPlant):
+                raise PlantError(f"BatchPlant: run {i} must be an ArmPlant, got {type(plant).__name__}")
+        if len({id(p._rng) for p in plants}) != len(plants):
+            raise PlantError("BatchPlant: every run needs its own numpy Generator (two runs share one)")
+        if len({id(p) for p in plants}) != len(plants):
+            raise PlantError("BatchPlant: the same ArmPlant appears twice")
+        self.plants = tuple(plants)
+        self.n = n = len(plants)
+        configs = [p.config for p in plants]
+        self.compliant = np.array([c.compliance for c in configs])
+        self.friction_on = np.array([p._friction_on for p in plants])
+        # per-run constants, (N, 6) unless named
+        self._rated_torque = np.array([p._rated_torque for p in plants])
+        self._rated_velocity = np.array([p._rated_velocity for p in plants])
+        self._velocity_limit = np.array([p._velocity_limit for p in plants])
+        self._kp = np.array([p._kp_list for p in plants])
+        self._ki = np.array([p._ki_list for p in plants])
+        self._torque_noise = np.array([p._torque_noise for p in plants])
+        self._velocity_noise = np.array([p._velocity_noise for p in plants])
+        self._resolution = np.array([c.encoder_resolution for c in configs])
+        self._stick_velocity = np.array([p._stick_velocity for p in plants])
+        self._static_pos = np.array([p._static_pos_list for p in plants])
+        self._static_neg = np.array([p._static_neg_list for p in plants])
+        self._substeps_min = np.array([c.substeps_min for c in configs])
+        self._substeps_max = np.array([c.substeps_max for c in configs])
+        self._tolerance = np.array([c.substep_tolerance for c in configs])
+        zeros = np.zeros((n, 6))
+        self._stiffness, self._damping, self._motor_inertia = zeros.copy(), zeros.copy(), zeros.copy()
+        for i, p in enumerate(plants):
+            if p.config.compliance:
+                self._stiffness[i], self._damping[i] = p._stiffness, p._damping
+                self._motor_inertia[i] = p._motor_inertia
+        self._compliant_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._friction = _BatchFriction([p._friction for p in plants])
+        # rigid-body terms: the vectorised RNEA/CRBA for full models, the run's own call otherwise
+        self._full = np.array([p.true_model.terms.is_full for p in plants])
+        self._full_rows = np.flatnonzero(self._full)
+        self._rigid_body = (RIGID_BODY[rigid_body]([plants[i].true_model for i in self._full_rows.tolist()])
+                            if self._full_rows.size else None)
+        self._full_index = np.full(n, -1)
+        self._full_index[self._full_rows] = np.arange(self._full_rows.size)
+        self._noise = _NoiseBlocks([p._rng for p in plants])
+        # the state, from each plant
+        self.motor_q = np.array([p._motor_q for p in plants])
+        self.motor_qd = np.array([p._motor_qd for p in plants])
+        self.link_q = np.array([p._link_q if p.config.compliance else p._motor_q for p in plants])
+        self.link_qd = np.array([p._link_qd if p.config.compliance else p._motor_qd for p in plants])
+        self.integral = np.array([p._integral for p in plants])
+        self.applied = np.array([p._applied for p in plants])
+        self.stuck = np.array([p._stuck for p in plants], dtype=bool)
+        self.substeps = np.array([p._substeps for p in plants])
+        self.time = np.array([p.time for p in plants])
+        self._position = np.array([p._measurement.position for p in plants])
+        self._velocity = np.array([p._measurement.velocity for p in plants])
+        self._effort = np.array([p._measurement.effort for p in plants])
+        # PlantStats per run, as arrays
+        stats = [p.stats for p in plants]
+        self.steps = np.array([s.steps for s in stats])
+        self.last_substeps = np.array([s.last_substeps for s in stats])
+        self.substep_limit_hits = np.array([s.substep_limit_hits for s in stats])
+        self.stuck_substeps = np.array([s.stuck_substeps for s in stats])
+        self.torque_saturations = np.array([s.torque_saturations for s in stats])
+        self.velocity_clamps = np.array([s.velocity_clamps for s in stats])
+        self.failed: list[str | None] = [None] * n
+        self._failed_mask = np.zeros(n, dtype=bool)
+        # _solve's cache per run: the inverse of (inertia + diag(added)), stuck rows -> identity
+        self._inverse = np.zeros((n, 6, 6))
+        self._key_added = np.full((n, 6), np.nan)  # NaN: no inverse (never equal)
+        self._key_stuck = np.zeros((n, 6), dtype=bool)
+
+    # -- reading ---------------------------------------------------------------------------
+    def measure(self) -> BatchMeasurement:
+        """Every run's servo report of its current state (copies; failed runs: their last one)."""
+        return BatchMeasurement(self._position.copy(), self._velocity.copy(), self._effort.copy())
+
+    @property
+    def position(self) -> np.ndarray:
+        """True motor-side joint positions (N, 6) rad."""
+        return self.motor_q.copy()
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """True motor-side joint velocities (N, 6) rad/s."""
+        return self.motor_qd.copy()
+
+    @property
+    def failed_mask(self) -> np.ndarray:
+        """(N,) bool: runs marked failed (``failed[i]`` says why)."""
+        return self._failed_mask.copy()
+
+    def stats(self, i: int) -> PlantStats:
+        """Run i's ``PlantStats``."""
+        return PlantStats(int(self.steps[i]), int(self.last_substeps[i]), int(self.substep_limit_hits[i]),
+                          int(self.stuck_substeps[i]), int(self.torque_saturations[i]),
+                          int(self.velocity_clamps[i]))
+
+    def write_back(self) -> None:
+        """Every run's state, measurement, counters and generator into its ``ArmPlant``."""
+        self._noise.sync()
+        for i, p in enumerate(self.plants):
+            p._motor_q, p._motor_qd = self.motor_q[i].tolist(), self.motor_qd[i].tolist()
+            if p.config.compliance:
+                p._link_q, p._link_qd = self.link_q[i].tolist(), self.link_qd[i].tolist()
+            p._integral = self.integral[i].tolist()
+            p._applied = self.applied[i].tolist()
+            p._stuck = self.stuck[i].tolist()
+            p._substeps = int(self.substeps[i])
+            p.time = float(self.time[i])
+            p._measurement = ArmMeasurement(self._position[i].copy(), self._velocity[i].copy(),
+                                            self._effort[i].copy())
+            p.stats = self.stats(i)
+            p._solve_key = None  # its cached inverse belongs to an older state
+
+    def _fail(self, rows: np.ndarray, reason: str) -> None:
+        for i in np.asarray(rows).tolist():
+            if self.failed[i] is None:
+                self.failed[i] = reason
+        self._failed_mask[rows] = True
+
+    # -- stepping --------------------------------------------------------------------------
+    def step(self, command: np.ndarray, velocity_mode: np.ndarray | bool = False,
+             base: BaseMotionBatch | None = None, dt: float = 0.002,
+             active: np.ndarray | None = None) -> BatchMeasurement:
+        """Integrate every active run t -> t + dt [s], as ``ArmPlant.step`` does.
+
+        command (N, 6): joint torques N m (held over the step) or, in the rows where
+        velocity_mode (N,) bool is True, joint velocities rad/s for the servo's PI loop; base:
+        the base motions at t (None: every run on the fixed level base); active (N,) bool: the
+        runs to step (default all; failed runs are never stepped). Returns ``measure()``.
+        """
+        n = self.n
+        command = np.asarray(command, dtype=float)
+        if command.shape != (n, 6):
+            raise PlantError(f"command must be ({n}, 6), got {command.shape}")
+        mode = np.broadcast_to(np.asarray(velocity_mode, dtype=bool), (n,))
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
+            raise PlantError(f"dt must be a finite number > 0, got {dt!r}")
+        if base is not None and (not isinstance(base, BaseMotionBatch) or base.n != n):
+            raise PlantError(f"base must be a BaseMotionBatch of {n} rows or None")
+        run = ~self._failed_mask
+        if active is not None:
+            active = np.asarray(active, dtype=bool)
+            if active.shape != (n,):
+                raise PlantError(f"active must be ({n},) bool, got {active.shape}")
+            run &= active
+        with np.errstate(all="ignore"):
+            bad = ~np.isfinite(command).all(axis=1) & run
+            if bad.any():
+                for i in np.flatnonzero(bad).tolist():
+                    kind = "velocity" if mode[i] else "torque"
+                    self._fail(np.array([i]), f"{kind} command must be finite, got {command[i].tolist()}")
+                run &= ~bad
+            rows = np.flatnonzero(run)
+            if rows.size:
+                self._step_rows(rows, command[rows], mode[rows], base, float(dt))
+        return self.measure()
+
+    def _step_rows(self, rows: np.ndarray, value: np.ndarray, mode: np.ndarray,
+                   base: BaseMotionBatch | None, dt: float) -> None:
+        draws = self._noise.take(rows)  # noise drawn once per step, before any retry
+        noise = self._torque_noise[rows] * draws[:, :6]
+        torque_rows = ~mode
+        rated_t, rated_v = self._rated_torque[rows], self._rated_velocity[rows]
+        target = np.where(mode[:, None], np.minimum(np.maximum(value, -rated_v), rated_v),
+                          np.minimum(np.maximum(value, -rated_t), rated_t))
+        saturated = torque_rows & (target != value).any(axis=1)
+        self.torque_saturations[rows] += saturated
+        # base forcing of the whole step at its midpoint; rigid-body terms once per step
+        if base is not None:
+            moving = base.moving[rows]
+            if moving.any():
+                sub = base.rows(rows)
+                finite = (np.isfinite(sub.rotation).all(axis=(1, 2)) & np.isfinite(sub.linear_velocity).all(1)
+                          & np.isfinite(sub.angular_velocity).all(1) & np.isfinite(sub.linear_acceleration).all(1)
+                          & np.isfinite(sub.angular_acceleration).all(1) & np.isfinite(sub.position).all(1))
+                if not finite.all():
+                    self._fail(rows[~finite], "base motion must be finite")
+                    keep = finite
+                    rows, value, mode, draws, noise, target = (rows[keep], value[keep], mode[keep], draws[keep],
+                                                               noise[keep], target[keep])
+                    sub = sub.rows(np.flatnonzero(keep))
+                    if not rows.size:
+                        return
+                base = sub.extrapolate(0.5 * dt)
+            else:
+                base = None
+        compliant = self.compliant[rows]
+        q = np.where(compliant[:, None], self.link_q[rows], self.motor_q[rows])
+        v = np.where(compliant[:, None], self.link_qd[rows], self.motor_qd[rows])
+        bias, inertia, ok = self._rigid_body_terms(rows, q + (0.5 * dt) * v, v, base)
+        if not ok.all():
+            keep = ok
+            rows, value, mode, draws, noise, target = (rows[keep], value[keep], mode[keep], draws[keep],
+                                                       noise[keep], target[keep])
+            bias, inertia, compliant = bias[keep], inertia[keep], compliant[keep]
+            if not rows.size:
+                return
+        inertia[compliant] -= self._motor_inertia[rows[compliant]][:, None, :] * _EYE  # link side: Q + Q_M - Q_M
+        self._key_added[rows] = np.nan  # a new inertia: the cached inverses are stale
+        # C.1 per run: n sub-steps, doubled while a sub-step exceeds the tolerance
+        substeps = np.maximum(self.substeps[rows], self._substeps_min[rows])
+        done = np.zeros(rows.size, dtype=bool)
+        exceeded = np.zeros(rows.size, dtype=bool)
+        alive = np.ones(rows.size, dtype=bool)
+        while True:
+            pending = ~done & alive
+            if not pending.any():
+                break
+            for key in sorted({(int(k), bool(c)) for k, c in zip(substeps[pending], compliant[pending])}):
+                group = np.flatnonzero(pending & (substeps == key[0]) & (compliant == key[1]))
+                try:
+                    finished, over = self._integrate(rows[group], mode[group], target[group], noise[group],
+                                                     bias[group], inertia[group], dt, key[0], key[1])
+                except _Singular as singular:
+                    lost = group[singular.rows]
+                    self._fail(rows[lost], "singular inertia at the step's configuration")
+                    alive[lost] = False
+                    continue
+                done[group[finished]] = True
+                exceeded[group[finished]] = over[finished]
+                retry = group[~finished]
+                substeps[retry] *= 2
+        rows, substeps, exceeded, draws = rows[alive], substeps[alive], exceeded[alive], draws[alive]
+        self.substep_limit_hits[rows] += exceeded
+        self.last_substeps[rows] = substeps
+        self.steps[rows] += 1
+        self.substeps[rows] = np.maximum(substeps // 2, self._substeps_min[rows])  # C.1: next step tries half
+        self.time[rows] = self.time[rows] + dt
+        # the servo unit's report
+        position = self.motor_q[rows]
+        resolution = self._resolution[rows]
+        quantised = resolution > 0.0
+        if quantised.any():
+            r = resolution[quantised, None]
+            position[quantised] = np.rint(position[quantised] / r) * r
+        self._position[rows] = position
+        self._velocity[rows] = self._velocity_noise[rows] * draws[:, 6:] + self.motor_qd[rows]
+        self._effort[rows] = self.applied[rows]
+        finite = (np.isfinite(self.motor_q[rows]).all(1) & np.isfinite(self.motor_qd[rows]).all(1)
+                  & np.isfinite(self.link_q[rows]).all(1) & np.isfinite(self.link_qd[rows]).all(1)
+                  & np.isfinite(self._velocity[rows]).all(1) & np.isfinite(self._effort[rows]).all(1))
+        if not finite.all():
+            self._fail(rows[~finite], "state not finite after the step")
+
+    def _rigid_body_terms(self, rows: np.ndarray, midpoint: np.ndarray, v: np.ndarray,
+                          base: BaseMotionBatch | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(bias (M, 6), inertia (M, 6, 6), ok (M,)) of the runs ``rows``: eq. 7.32's terms
+        at the step-midpoint configuration and the step-start velocity on the midpoint base, as
+        ``ArmPlant._rigid_body_terms`` (the inertia Q(q) + Q_M, the caller takes Q_M off for the
+        compliant rows). A run whose terms are not finite or raise fails."""
+        m = rows.size
+        bias, inertia = np.empty((m, 6)), np.empty((m, 6, 6))
+        ok = np.ones(m, dtype=bool)
+        full = self._full[rows]
+        if self._rigid_body is not None and full.any():
+            local = np.flatnonzero(full)
+            index = self._full_index[rows[local]]
+            if base is None:
+                b, a = self._rigid_body.terms(midpoint[local], v[local], rows=index)
+            else:
+                moving = base.moving[local]
+                rotation = np.where(moving[:, None, None], base.rotation[local], _EYE[:3, :3])
+                ffv = np.where(moving[:, None], base.ff_velocity[local], 0.0)
+                ffa = np.where(moving[:, None], base.ff_acceleration[local], 0.0)
+                b, a = self._rigid_body.terms(midpoint[local], v[local], rotation, ffv, ffa, rows=index)
+            bias[local], inertia[local] = b, a
+        for j in np.flatnonzero(~full).tolist():  # ablated models: their own checked call
+            motion = None if base is None else base.motion(j)
+            try:
+                bias[j], inertia[j] = self.plants[rows[j]].true_model.rigid_body_terms(midpoint[j], v[j], motion)
+            except ValueError as error:
+                self._fail(rows[j:j + 1], f"rigid-body terms: {error}")
+                ok[j] = False
+        finite = np.isfinite(bias).all(1) & np.isfinite(inertia).all(axis=(1, 2))
+        bad = ok & ~finite
+        if bad.any():
+            self._fail(rows[bad], "rigid-body terms not finite (state or base out of range)")
+            ok &= finite
+        return bias, inertia, ok
+
+    def _solve(self, rows: np.ndarray, inertia: np.ndarray, added: np.ndarray, rhs: np.ndarray,
+               stuck: np.ndarray) -> np.ndarray:
+        """x with (inertia + diag(added)) x = rhs per row, the rows and columns of ``stuck``
+        joints replaced by the identity (``ArmPlant._solve``): each run's inverse kept while its
+        diagonal and stuck set stay the same, the product summed as ArmPlant sums it."""
+        stale = ~((self._key_added[rows] == added).all(1) & (self._key_stuck[rows] == stuck).all(1))
+        if stale.any():
+            local = np.flatnonzero(stale)
+            matrix = inertia[local].copy()
+            matrix[:, _DIAG, _DIAG] += added[local]
+            held = stuck[local]
+            if held.any():
+                matrix[held[:, :, None] & np.ones((1, 1, 6), dtype=bool)] = 0.0  # rows
+                matrix[held[:, None, :] & np.ones((1, 6, 1), dtype=bool)] = 0.0  # columns
+                matrix[:, _DIAG, _DIAG] = np.where(held, 1.0, matrix[:, _DIAG, _DIAG])
+            try:
+                inverse = np.linalg.inv(matrix)  # LAPACK dgesv per matrix, as ArmPlant's
+            except np.linalg.LinAlgError:
+                singular = np.array([np.linalg.matrix_rank(x) < 6 for x in matrix])
+                raise _Singular(local[singular]) from None
+            target = rows[local]
+            self._inverse[target] = inverse
+            self._key_added[target] = added[local]
+            self._key_stuck[target] = held
+        return _dot_rows(self._inverse[rows], rhs)
+
+    def _constants(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """(s = h K + D, B / h) (N, 6) for sub-step length h: each compliant run's own
+        ``ArmPlant._compliant_constants(h)`` (zeros for the rigid runs)."""
+        constants = self._compliant_cache.get(h)
+        if constants is None:
+            s, b_over_h = np.zeros((self.n, 6)), np.zeros((self.n, 6))
+            for i, p in enumerate(self.plants):
+                if p.config.compliance:
+                    s[i], b_over_h[i] = p._compliant_constants(h)
+            constants = self._compliant_cache[h] = (s, b_over_h)
+        return constants
+
+    def _integrate(self, rows: np.ndarray, mode: np.ndarray, target: np.ndarray, noise: np.ndarray,
+                   bias: np.ndarray, inertia: np.ndarray, dt: float, n: int, compliant: bool
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """n sub-steps of dt / n for the runs ``rows`` (all of one n, all rigid or all compliant),
+        as ``ArmPlant._integrate``: (finished (M,), exceeded (M,)). A run whose sub-step changes a
+        state by more than its tolerance is not finished (C.1: the caller doubles its n; its
+        state here is discarded) unless it is at its substeps_max, where every sub-step runs and
+        ``exceeded`` records it. Finished runs' states are written; counters count every
+        sub-step ArmPlant runs (up to and including the one that exceeds)."""
+        h = dt / n
+        tolerance = self._tolerance[rows]
+        at_limit = n >= self._substeps_max[rows]
+        velocity_rows = mode
+        any_velocity = bool(velocity_rows.any())
+        held = target + noise  # the torque rows' torque, held over the step
+        friction_on = self.friction_on[rows]
+        state = {
+            "q": self.motor_q[rows], "qd": self.motor_qd[rows], "integral": self.integral[rows],
+            "applied": self.applied[rows], "stuck": self.stuck[rows],
+        }
+        if compliant:
+            state["lq"], state["lqd"] = self.link_q[rows], self.link_qd[rows]
+            s, b_over_h = self._constants(h)
+            s, b_over_h = s[rows], b_over_h[rows]
+        live = np.ones(rows.size, dtype=bool)
+        exceeded = np.zeros(rows.size, dtype=bool)
+        rated = self._rated_torque[rows]
+        kp, ki = self._kp[rows], self._ki[rows]
+        for _ in range(n):
+            if any_velocity:
+                # the servo's PI velocity loop on the motor velocity (anti-windup: no
+                # integration while saturated), ArmPlant._actuator
+                error = target - state["qd"]
+                increment = ki * error * h
+                raw = kp * error + state["integral"] + increment
+                saturated = (raw >= rated) | (raw <= -rated)
+                pi = np.where(saturated, np.where(raw > 0.0, rated, -rated) + noise, raw + noise)
+                state["integral"] = np.where(velocity_rows[:, None] & ~saturated, state["integral"] + increment,
+                                             state["integral"])
+                u = np.where(velocity_rows[:, None], pi, held)
+            else:
+                u = held
+            if compliant:
+                change, any_stuck, clamped = self._substep_compliant(rows, state, u, bias, inertia, h, s, b_over_h,
+                                                                      friction_on)
+            else:
+                change, any_stuck, clamped = self._substep_rigid(rows, state, u, bias, inertia, h, friction_on)
+            state["applied"] = u
+            self.stuck_substeps[rows] += live & any_stuck
+            self.velocity_clamps[rows] += live & clamped
+            over = change > tolerance
+            exceeded |= live & over & at_limit
+            live &= ~(over & ~at_limit)
+            if not live.any():
+                break
+        finished = live
+        done = rows[finished]
+        self.motor_q[done], self.motor_qd[done] = state["q"][finished], state["qd"][finished]
+        if compliant:
+            self.link_q[done], self.link_qd[done] = state["lq"][finished], state["lqd"][finished]
+        else:
+            self.link_q[done], self.link_qd[done] = state["q"][finished], state["qd"][finished]
+        self.integral[done] = state["integral"][finished]
+        self.applied[done] = state["applied"][finished]
+        self.stuck[done] = state["stuck"][finished]
+        return finished, exceeded
+
+    def _substep_rigid(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray, bias: np.ndarray,
+                       inertia: np.ndarray, h: float, friction_on: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One rigid sub-step, friction implicit (linearised about the current velocity):
+            (Q + Q_M + h F'(v)) (v' - v) / h = u - bias - F(v),   q' = q + h (v + v') / 2
+        with C.2's stiction: joints at rest whose driving torque u - bias lies in the static band
+        are held (v' = 0) as long as the torque holding them, given the free joints'
+        accelerations, stays in the band (``ArmPlant._substep_rigid``). Returns (largest change
+        of a state (M,), any joint stuck (M,), a velocity clamped (M,))."""
+        q, v = state["q"], state["qd"]
+        driving = u - bias  # the "internal part" of C.2: all but friction
+        low, high = self._static_neg[rows], self._static_pos[rows]
+        if friction_on.any():
+            friction, slope = self._friction.evaluate(rows, v)
+            at_rest = self._stick_velocity[rows, None]
+            on = friction_on[:, None]
+            stuck = on & (-at_rest < v) & (v < at_rest) & (low < driving) & (driving < high)
+            rhs = np.where(on, driving - friction, driving)
+            added = np.where(on, h * slope, 0.0)
+        else:
+            stuck = np.zeros(v.shape, dtype=bool)
+            rhs, added = driving, np.zeros(v.shape)
+        acceleration = self._solve(rows, inertia, added, np.where(stuck, 0.0, rhs), stuck)
+        resolving = np.flatnonzero(stuck.any(axis=1))
+        while resolving.size:  # terminates: every pass either stops or releases a joint of each row
+            # torque friction must supply to keep the stuck joints still, given the free joints'
+            # accelerations; a joint whose holding torque leaves the static band breaks away
+            holding = driving[resolving] - _dot_rows(inertia[resolving], acceleration[resolving])
+            held = stuck[resolving]
+            release = held & ((holding <= low[resolving]) | (holding >= high[resolving]))
+            breaking = release.any(axis=1)
+            resolving = resolving[breaking]
+            if not resolving.size:
+                break
+            stuck[resolving] &= ~release[breaking]
+            acceleration[resolving] = self._solve(rows[resolving], inertia[resolving], added[resolving],
+                                                  np.where(stuck[resolving], 0.0, rhs[resolving]), stuck[resolving])
+            resolving = resolving[stuck[resolving].any(axis=1)]
+        any_stuck = stuck.any(axis=1)
+        lim = self._velocity_limit[rows]
+        new_v = np.where(stuck, 0.0, v + h * acceleration)
+        new_v = np.where(friction_on[:, None] & (v * new_v < 0.0), 0.0, new_v)  # C.1: a sign change stops it
+        over = (new_v > lim) | (new_v < -lim)  # C.2 velocity limit
+        new_v = np.where(over, np.where(new_v > 0.0, lim, -lim), new_v)
+        new_q = q + (0.5 * h) * (v + new_v)  # trapezoid: exact for the velocity's linear ramp
+        change = np.maximum(np.abs(new_v - v).max(axis=1), np.abs(new_q - q).max(axis=1))
+        state["q"], state["qd"], state["stuck"] = new_q, new_v, stuck
+        return change, any_stuck, over.any(axis=1)
+
+    def _substep_compliant(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray,
+                           bias: np.ndarray, inertia: np.ndarray, h: float, s: np.ndarray,
+                           b_over_h: np.ndarray, friction_on: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Two-mass joint (``ArmPlant._substep_compliant``): B th'' = u - F(th') - tau_s;
+        Q(q) q'' + bias(q, q') = tau_s, tau_s = K (th - q) + D (th' - q'); the spring-damper at
+        the end of the sub-step (backward Euler), friction linearised about the motor velocity.
+        Implicit in the new velocities (w = th', v = q', d = th - q, s = h K + D, f = F'(w)):
+            B (w' - w) / h = u - F(w) - f (w' - w) - K d - s (w' - v')
+            Q (v' - v) / h + bias = K d + s (w' - v')
+        The motor row gives w' = (r_m + s v') / a_m with r_m = B w / h + u - F + f w - K d,
+        a_m = B / h + s + f (a stuck motor: w' = 0); in the link row it leaves
+            (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,   S = s - free s^2 / a_m.
+        Positions by the trapezoid rule. Returns (largest change (M,), stuck (M,), clamped (M,))."""
+        theta, vm, q, vl = state["q"], state["qd"], state["lq"], state["lqd"]
+        if friction_on.any():
+            friction, slope = self._friction.evaluate(rows, vm)
+            on = friction_on[:, None]
+            friction, slope = np.where(on, friction, 0.0), np.where(on, slope, 0.0)
+        else:
+            on = np.zeros((rows.size, 1), dtype=bool)
+            friction = slope = np.zeros(vm.shape)
+        stiffness, damping = self._stiffness[rows], self._damping[rows]
+        low, high, at_rest = self._static_neg[rows], self._static_pos[rows], self._stick_velocity[rows, None]
+        k_deflection = stiffness * (theta - q)
+        net = u - (k_deflection + damping * (vm - vl))
+        held = on & (-at_rest < vm) & (vm < at_rest) & (low < net) & (net < high)  # C.2 on the motor
+        a = b_over_h + s + slope
+        r = b_over_h * vm + (u - friction) + slope * vm - k_deflection
+        s_free = s - s * s / a
+        r_m = np.where(held, 0.0, r)
+        a_m = np.where(held, 1.0, a)
+        r_l = np.where(held, k_deflection - bias - s * vl, k_deflection - bias + s * r / a - s_free * vl)
+        added = np.where(held, h * s, h * s_free)
+        acceleration = self._solve(rows, inertia, added, r_l, np.zeros(vm.shape, dtype=bool))
+        v_new = vl + h * acceleration
+        w_new = np.where(held, 0.0, (r_m + s * v_new) / a_m)
+        w_new = np.where(on & (vm * w_new < 0.0), 0.0, w_new)  # C.1: a sign change stops the motor
+        lim = self._velocity_limit[rows]
+        over = (w_new > lim) | (w_new < -lim)  # C.2 velocity limit
+        w_new = np.where(over, np.where(w_new > 0.0, lim, -lim), w_new)
+        half = 0.5 * h
+        th_new, x_new = theta + half * (vm + w_new), q + half * (vl + v_new)
+        change = np.maximum(np.maximum(np.abs(th_new - theta).max(axis=1), np.abs(w_new - vm).max(axis=1)),
+                            np.maximum(np.abs(x_new - q).max(axis=1), np.abs(v_new - vl).max(axis=1)))
+        state["q"], state["qd"], state["lq"], state["lqd"], state["stuck"] = th_new, w_new, x_new, v_new, held
+        return change, held.any(axis=1), over.any(axis=1)
