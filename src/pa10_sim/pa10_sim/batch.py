@@ -46,7 +46,7 @@ from pa10_sim.plant import ArmMeasurement, ArmPlant, PlantError, PlantStats, _Fr
 
 _DIAG = np.arange(6)
 _EYE = np.eye(6)
-RIGID_BODY = {"pinocchio": PinocchioBatchRigidBody, "numpy": BatchRigidBody}  # bench/bench_batch_plant.py
+RIGID_BODY: dict[str, type[PinocchioBatchRigidBody] | type[BatchRigidBody]] = {"pinocchio": PinocchioBatchRigidBody, "numpy": BatchRigidBody}  # bench/bench_batch_plant.py
 _NOISE_BLOCK = 64  # steps of draws (12 numbers each) taken from a run's generator at a time
 
 
@@ -133,7 +133,7 @@ class BaseMotionBatch:
                                  o.angular_acceleration_base_in_world) for o in objects])  # (U, 5, 3)
             rotation[moving] = table_r[index[moving]]
             vectors[:, moving] = np.swapaxes(table_v[index[moving]], 0, 1)
-        batch = cls(rotation, *vectors, moving=moving)
+        batch = cls(rotation, vectors[0], vectors[1], vectors[2], vectors[3], vectors[4], moving=moving)
         batch._objects, batch._index = objects, index
         return batch
 
@@ -317,35 +317,48 @@ class _NoiseBlocks:
 # -- friction --------------------------------------------------------------------------------
 class _BatchFriction:
     """Every run's ``_FrictionSegments`` (the friction table F of eq. 3.19 as line segments with
-    (0, 0) inserted, end segments extended), padded to one length: value and implicit slope
-    (the slope's positive part) at (M, 6) velocities, the segment found as ``bisect_right``
-    finds it (the number of inner breakpoints <= v)."""
+    (0, 0) inserted, both end segments extended): value and implicit slope (the slope's positive
+    part) at (M, 6) velocities. The segment is found as ``bisect_right`` finds it (the number of
+    inner breakpoints <= v, by ``searchsorted`` per joint over the runs sharing those breakpoints:
+    scaled tables share them); the segments' numbers are gathered from (N, 6, W) tables."""
 
     def __init__(self, segments: Sequence[_FrictionSegments]):
         curves = [s._curves for s in segments]
         width = max(last for joints in curves for (_, _, _, _, last) in joints)
         n = len(curves)
-        self.inner = np.full((n, 6, max(width - 1, 1)), np.inf)  # v_1 .. v_last-1
-        self.start = np.zeros((n, 6, width))    # v_k
-        self.value = np.zeros((n, 6, width))    # F(v_k)
-        self.slope = np.zeros((n, 6, width))
-        self.implicit = np.zeros((n, 6, width))
-        for i, joints in enumerate(curves):
-            for j, (v, f, slope, implicit, last) in enumerate(joints):
-                self.inner[i, j, :last - 1] = v[1:last]
-                self.start[i, j, :last] = v[:last]
-                self.value[i, j, :last] = f[:last]
-                self.slope[i, j, :last] = slope
-                self.implicit[i, j, :last] = implicit
+        self._width = width
+        start, value, slope, implicit = (np.zeros((n, 6, width)) for _ in range(4))
+        self._breakpoints: list[list[np.ndarray]] = [[] for _ in range(6)]  # per joint: distinct inner sets
+        self._set = np.zeros((6, n), dtype=int)  # the set each run's joint uses
+        for j in range(6):
+            seen: dict[bytes, int] = {}
+            for i, joints in enumerate(curves):
+                v, f, sl, imp, last = joints[j]
+                start[i, j, :last], value[i, j, :last] = v[:last], f[:last]
+                slope[i, j, :last], implicit[i, j, :last] = sl, imp
+                inner = np.array(v[1:last])
+                k = seen.setdefault(inner.tobytes(), len(seen))
+                if k == len(self._breakpoints[j]):
+                    self._breakpoints[j].append(inner)
+                self._set[j, i] = k
+        self._start, self._value = start.ravel(), value.ravel()
+        self._slope, self._implicit = slope.ravel(), implicit.ravel()
+        self._joint = np.arange(6)
 
     def evaluate(self, rows: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(F (M, 6) N m, implicit slope (M, 6) N m s/rad) of the runs ``rows`` at qd (M, 6) rad/s."""
-        k = (self.inner[rows] <= qd[..., None]).sum(axis=2)[..., None]
-        start = np.take_along_axis(self.start[rows], k, 2)[..., 0]
-        value = np.take_along_axis(self.value[rows], k, 2)[..., 0]
-        slope = np.take_along_axis(self.slope[rows], k, 2)[..., 0]
-        implicit = np.take_along_axis(self.implicit[rows], k, 2)[..., 0]
-        return value + slope * (qd - start), implicit
+        segment = np.empty(qd.shape, dtype=int)
+        for j, sets in enumerate(self._breakpoints):
+            if len(sets) == 1:
+                segment[:, j] = np.searchsorted(sets[0], qd[:, j], side="right")
+                continue
+            which = self._set[j, rows]
+            for k in np.unique(which).tolist():
+                picked = which == k
+                segment[picked, j] = np.searchsorted(sets[k], qd[picked, j], side="right")
+        flat = (rows[:, None] * 6 + self._joint) * self._width + segment
+        return (self._value.take(flat) + self._slope.take(flat) * (qd - self._start.take(flat)),
+                self._implicit.take(flat))
 
 
 def _dot_rows(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
