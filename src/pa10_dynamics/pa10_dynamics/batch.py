@@ -41,29 +41,26 @@ from .model import PA10Model
 _LOWER_MASK = np.tril(np.ones((6, 6), dtype=bool), -1)
 
 
+# Arrays here are components first, runs last: (3, ...), (3, 3, ...) with trailing (6, M) or (M,),
+# so every numpy loop runs over the long, contiguous run axis.
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b over the last axis (3) of broadcastable arrays."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+    """a x b over the first axis (3)."""
+    return np.stack((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
 
 
 def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a . b over the last axis (3), the sum written out (position independent, see the module doc)."""
-    p = a * b
-    return p[..., 0] + p[..., 1] + p[..., 2]
+    """a . b over the first axis (3), the sum written out (position independent, see the module doc)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def _matvec(m: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """m @ v for (..., 3, 3) and (..., 3)."""
-    p = m * v[..., None, :]
-    return p[..., 0] + p[..., 1] + p[..., 2]
+    """m @ v for m (3, 3, ...) and v (3, ...)."""
+    return m[:, 0] * v[0] + m[:, 1] * v[1] + m[:, 2] * v[2]
 
 
 def _matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a @ b for (..., 3, 3) arrays."""
-    return (a[..., :, 0, None] * b[..., None, 0, :] + a[..., :, 1, None] * b[..., None, 1, :]
-            + a[..., :, 2, None] * b[..., None, 2, :])
+    """a @ b for (3, 3, ...) arrays."""
+    return a[:, 0, None] * b[None, 0] + a[:, 1, None] * b[None, 1] + a[:, 2, None] * b[None, 2]
 
 
 class BatchRigidBody:
@@ -96,16 +93,20 @@ class BatchRigidBody:
             armatures.append(np.array(pin_model.armature))
             gravities.append(model.params.gravity)
         self.n = len(models)
-        self._placement_rotation = _shared(rotations)     # (N|1, 6, 3, 3) P_k
-        self._placement_translation = _shared(translations)  # (N|1, 6, 3) p_k
-        self._mass = _shared(masses)                       # (N|1, 6) kg
-        self._lever = _shared(levers)                      # (N|1, 6, 3) m, COM in joint frame k
-        self._inertia_com = _shared(inertias)              # (N|1, 6, 3, 3) kg m^2 about the COM
-        self._armature = _shared(armatures)                # (N|1, 6) Q_M kg m^2
+        # components first, runs last (see _cross): (3, 3, 6, N|1), (3, 6, N|1), (6, N|1), ...
+        def runs_last(arrays: list[np.ndarray], axes: tuple[int, ...]) -> np.ndarray:
+            return np.ascontiguousarray(_shared(arrays).transpose(axes))
+
+        self._placement_rotation = runs_last(rotations, (2, 3, 1, 0))  # P_k
+        self._placement_translation = runs_last(translations, (2, 1, 0))  # p_k
+        self._mass = runs_last(masses, (1, 0))                          # kg
+        self._lever = runs_last(levers, (2, 1, 0))                      # m, COM in joint frame k
+        self._inertia_com = runs_last(inertias, (2, 3, 1, 0))           # kg m^2 about the COM
+        self._armature = runs_last(armatures, (1, 0))                   # Q_M kg m^2
         self._gravity = _shared([np.array([g]) for g in gravities])[:, 0]  # (N|1,) m/s^2
 
     def _rows(self, array: np.ndarray, rows: np.ndarray | None) -> np.ndarray:
-        return array if rows is None or array.shape[0] == 1 else array[rows]
+        return array if rows is None or array.shape[-1] == 1 else array[..., rows]
 
     def terms(self, q: np.ndarray, qd: np.ndarray, rotation: np.ndarray | None = None,
               ff_velocity: np.ndarray | None = None, ff_acceleration: np.ndarray | None = None,
@@ -116,82 +117,75 @@ class BatchRigidBody:
         The base, per row: rotation (M, 3, 3) of frame 0 in the world, ff_velocity (M, 6) its
         body twist and ff_acceleration (M, 6) its spatial acceleration, both in frame 0
         (``BaseMotion.ff_velocity`` / ``ff_acceleration``: linear, angular); None for all three:
-        the fixed level base. Rows of a moving base that stands still are the fixed base too.
+        the fixed level base. A row of a moving base that stands still is the fixed base.
         """
-        mass = self._rows(self._mass, rows)[..., None]          # (M|1, 6, 1)
-        gravity = self._rows(self._gravity, rows)               # (M|1,)
         m = q.shape[0]
-        v0 = np.zeros((m, 6))
-        a0 = np.zeros((m, 6))
+        mass = self._rows(self._mass, rows)                      # (6, M|1)
+        gravity = self._rows(self._gravity, rows)
+        v0 = np.zeros((6, m))
+        a0 = np.zeros((6, m))
         if rotation is None:
-            a0[:, 2] = gravity  # gravity as the base accelerating upwards: a_0 = -g_level
+            a0[2] = gravity  # gravity as the base accelerating upwards: a_0 = -g_level
         else:
             if ff_velocity is None or ff_acceleration is None:
                 raise DynamicsError("terms: a moving base needs rotation, ff_velocity and ff_acceleration")
-            v0[:] = ff_velocity
-            a0[:] = ff_acceleration
-            a0[:, :3] += gravity[:, None] * rotation[:, 2, :]  # - R^T (0, 0, -g)
+            v0[:] = ff_velocity.T
+            a0[:] = ff_acceleration.T
+            a0[:3] += gravity * rotation[:, 2, :].T  # - R^T (0, 0, -g)
         # forward kinematics of the joint frames in frame 0
-        placement_r = self._rows(self._placement_rotation, rows)
+        placement_r = self._rows(self._placement_rotation, rows)  # (3, 3, 6, M|1)
         placement_p = self._rows(self._placement_translation, rows)
-        cos, sin = np.cos(q), np.sin(q)
-        joint_r = np.empty((m, 6, 3, 3))
-        origin = np.empty((m, 6, 3))
-        parent_r = np.broadcast_to(np.eye(3), (m, 3, 3))
-        parent_o = np.zeros((m, 3))
+        qt = q.T
+        cos, sin = np.cos(qt), np.sin(qt)
+        joint_r = np.empty((3, 3, 6, m))
+        origin = np.empty((3, 6, m))
+        parent_r: np.ndarray = np.broadcast_to(np.eye(3)[:, :, None], (3, 3, m))
+        parent_o = np.zeros((3, m))
         for k in range(6):
-            a = _matmul(parent_r, placement_r[:, k])            # R_k-1 P_k
+            a = _matmul(parent_r, placement_r[:, :, k])           # R_k-1 P_k
             o = parent_o + _matvec(parent_r, placement_p[:, k])
-            c, s = cos[:, k, None], sin[:, k, None]
-            r = joint_r[:, k]
-            r[:, :, 0] = a[:, :, 0] * c + a[:, :, 1] * s          # (R_k-1 P_k) Rz(q_k)
-            r[:, :, 1] = a[:, :, 1] * c - a[:, :, 0] * s
-            r[:, :, 2] = a[:, :, 2]
+            c, s = cos[k], sin[k]
+            r = joint_r[:, :, k]
+            r[:, 0] = a[:, 0] * c + a[:, 1] * s                     # (R_k-1 P_k) Rz(q_k)
+            r[:, 1] = a[:, 1] * c - a[:, 0] * s
+            r[:, 2] = a[:, 2]
             origin[:, k] = o
             parent_r, parent_o = r, o
-        axis = joint_r[:, :, :, 2]                               # z_k (M, 6, 3)
-        s_lin = _cross(origin, axis)                             # S_k = (o_k x z_k, z_k)
+        axis = joint_r[:, 2]                                        # z_k (3, 6, M)
+        s_lin = _cross(origin, axis)                                # S_k = (o_k x z_k, z_k)
         # the links' inertia in frame 0: mass, first moment h = m c, rotational inertia at 0
         com = origin + _matvec(joint_r, self._rows(self._lever, rows))
         h = mass * com
-        inertia_com = self._rows(self._inertia_com, rows)
-        rotated = _matmul(_matmul(joint_r, inertia_com), np.swapaxes(joint_r, -1, -2))
-        cc = com[..., :, None] * com[..., None, :]
-        shift = -mass[..., None] * cc                             # m (|c|^2 I - c c^T)
-        diagonal = mass * (cc[..., 0, 0] + cc[..., 1, 1] + cc[..., 2, 2])[..., None]
+        rotated = _matmul(_matmul(joint_r, self._rows(self._inertia_com, rows)), joint_r.swapaxes(0, 1))
+        ibar = rotated - mass * (com[:, None] * com[None, :])       # + m (|c|^2 I - c c^T)
+        square = mass * _dot3(com, com)
         for i in range(3):
-            shift[..., i, i] += diagonal[..., 0]
-        ibar = rotated + shift
+            ibar[i, i] += square
         # RNEA at qdd = 0
-        rate = qd[..., None]
-        jl, ja = s_lin * rate, axis * rate                        # S_k qd_k
-        v_lin = v0[:, None, :3] + np.cumsum(jl, axis=1)          # add.accumulate: sequential
-        v_ang = v0[:, None, 3:] + np.cumsum(ja, axis=1)
+        jl, ja = s_lin * qd.T, axis * qd.T                          # S_k qd_k
+        v_lin = v0[:3, None] + np.cumsum(jl, axis=1)               # add.accumulate: sequential
+        v_ang = v0[3:, None] + np.cumsum(ja, axis=1)
         # v_k x S_k qd_k = (w x l + v x a, w x a)
-        c_lin = _cross(v_ang, jl) + _cross(v_lin, ja)
-        c_ang = _cross(v_ang, ja)
-        a_lin = a0[:, None, :3] + np.cumsum(c_lin, axis=1)
-        a_ang = a0[:, None, 3:] + np.cumsum(c_ang, axis=1)
-        # I (v, w) = (m v - h x w, Ibar w + h x v)
+        a_lin = a0[:3, None] + np.cumsum(_cross(v_ang, jl) + _cross(v_lin, ja), axis=1)
+        a_ang = a0[3:, None] + np.cumsum(_cross(v_ang, ja), axis=1)
+        # I (v, w) = (m v - h x w, Ibar w + h x v); f = I a + v x* (I v)
         p_lin = mass * v_lin - _cross(h, v_ang)
         p_ang = _matvec(ibar, v_ang) + _cross(h, v_lin)
-        f_lin = mass * a_lin - _cross(h, a_ang) + _cross(v_ang, p_lin)        # + v x* (I v)
+        f_lin = mass * a_lin - _cross(h, a_ang) + _cross(v_ang, p_lin)
         f_ang = _matvec(ibar, a_ang) + _cross(h, a_lin) + _cross(v_ang, p_ang) + _cross(v_lin, p_lin)
-        total_lin = np.cumsum(f_lin[:, ::-1], axis=1)[:, ::-1]  # sum over k >= i
+        total_lin = np.cumsum(f_lin[:, ::-1], axis=1)[:, ::-1]    # sum over k >= i
         total_ang = np.cumsum(f_ang[:, ::-1], axis=1)[:, ::-1]
-        bias = _dot3(s_lin, total_lin) + _dot3(axis, total_ang)
+        bias = _dot3(s_lin, total_lin) + _dot3(axis, total_ang)    # (6, M)
         # CRBA: composite inertias (sums over k >= j), F_j = Ic_j S_j, M_ij = S_i . F_max(i,j)
-        mc = np.cumsum(np.broadcast_to(mass, (m, 6, 1))[:, ::-1], axis=1)[:, ::-1]
+        mc = np.cumsum(np.broadcast_to(mass, (6, m))[::-1], axis=0)[::-1]
         hc = np.cumsum(h[:, ::-1], axis=1)[:, ::-1]
-        ic = np.cumsum(ibar[:, ::-1], axis=1)[:, ::-1]
+        ic = np.cumsum(ibar[:, :, ::-1], axis=2)[:, :, ::-1]
         g_lin = mc * s_lin - _cross(hc, axis)
         g_ang = _matvec(ic, axis) + _cross(hc, s_lin)
-        product = (_dot3(s_lin[:, :, None, :], g_lin[:, None, :, :])
-                   + _dot3(axis[:, :, None, :], g_ang[:, None, :, :]))     # S_i . F_j (M, 6, 6)
-        inertia = np.where(_LOWER_MASK, np.swapaxes(product, 1, 2), product)
-        armature = self._rows(self._armature, rows)
-        inertia[:, _DIAG, _DIAG] += armature
-        return bias, inertia
+        product = (_dot3(s_lin[:, :, None], g_lin[:, None, :]) + _dot3(axis[:, :, None], g_ang[:, None, :]))
+        inertia = np.where(_LOWER_MASK[..., None], product.swapaxes(0, 1), product)  # (6, 6, M)
+        inertia[_DIAG, _DIAG] += self._rows(self._armature, rows)
+        return bias.T.copy(), np.ascontiguousarray(inertia.transpose(2, 0, 1))
 
 
 _DIAG = np.arange(6)
@@ -231,8 +225,8 @@ class PinocchioBatchRigidBody:
             self._group[members] = g
             first = models[members[0]]
             self._pools.append((pin.ModelPool(first.pin_floating, 1), pin.ModelPool(first._gravity_model, 1),
-                                first.params.gravity))
-        self._crba = [(m.pin_model, m.pin_model.createData()) for m in models]
+                                first.params.gravity, first.pin_model, first.pin_model.createData()))
+        self._groups = len(self._pools)
 
     def terms(self, q: np.ndarray, qd: np.ndarray, rotation: np.ndarray | None = None,
               ff_velocity: np.ndarray | None = None, ff_acceleration: np.ndarray | None = None,
@@ -240,15 +234,17 @@ class PinocchioBatchRigidBody:
         """As ``BatchRigidBody.terms``."""
         m = q.shape[0]
         index = np.arange(m) if rows is None else np.asarray(rows)
-        bias = np.empty((m, 6))
+        bias, inertia = np.empty((m, 6)), np.empty((m, 6, 6))
         group = self._group[index]
-        for g in np.unique(group).tolist():
-            local = np.flatnonzero(group == g)
-            floating, fixed, gravity = self._pools[g]
-            count = local.size
+        crba = pin.crba
+        for g in (range(1) if self._groups == 1 else np.unique(group).tolist()):
+            local = slice(None) if self._groups == 1 else np.flatnonzero(group == g)
+            floating, fixed, gravity, model, data = self._pools[g]
+            q_g, qd_g = q[local], qd[local]
+            count = q_g.shape[0]
             if rotation is None:
                 tau = np.zeros((6, count), order="F")
-                pin.rneaInParallel(1, fixed, np.asfortranarray(q[local].T), np.asfortranarray(qd[local].T),
+                pin.rneaInParallel(1, fixed, np.asfortranarray(q_g.T), np.asfortranarray(qd_g.T),
                                    np.zeros((6, count), order="F"), tau)
                 bias[local] = tau.T
             else:
@@ -256,21 +252,20 @@ class PinocchioBatchRigidBody:
                     raise DynamicsError("terms: a moving base needs rotation, ff_velocity and ff_acceleration")
                 config = np.zeros((13, count), order="F")
                 config[6] = 1.0
-                config[7:] = q[local].T
+                config[7:] = q_g.T
                 velocity = np.empty((12, count), order="F")
                 velocity[:6] = ff_velocity[local].T
-                velocity[6:] = qd[local].T
+                velocity[6:] = qd_g.T
                 acceleration = np.zeros((12, count), order="F")
                 acceleration[:6] = ff_acceleration[local].T
                 acceleration[:3] += gravity * rotation[local, 2, :].T  # - R^T (0, 0, -g), exactly
                 tau = np.zeros((12, count), order="F")
                 pin.rneaInParallel(1, floating, config, velocity, acceleration, tau)
                 bias[local] = tau[6:].T
-        inertia = np.empty((m, 6, 6))
-        crba = self._crba
-        for j, i in enumerate(index.tolist()):
-            model, data = crba[i]
-            inertia[j] = pin.crba(model, data, q[j])
+            block = np.empty((count, 6, 6))
+            for j, row in enumerate(q_g):  # one crba per run (no batched form); the same model per group
+                block[j] = crba(model, data, row)
+            inertia[local] = block
         inertia[:, _LOWER_MASK] = np.swapaxes(inertia, 1, 2)[:, _LOWER_MASK]  # crba fills the upper triangle
         return bias, inertia
 

@@ -601,11 +601,13 @@ class BatchPlant:
             pending = ~done & alive
             if not pending.any():
                 break
-            for key in sorted({(int(k), bool(c)) for k, c in zip(substeps[pending], compliant[pending])}):
-                group = np.flatnonzero(pending & (substeps == key[0]) & (compliant == key[1]))
+            keys = substeps * 2 + compliant  # one group per (n, rigid | compliant)
+            for key in np.unique(keys[pending]).tolist():
+                group = np.flatnonzero(pending & (keys == key))
+                n_group, compliant_group = key // 2, bool(key % 2)
                 try:
                     finished, over = self._integrate(rows[group], mode[group], target[group], noise[group],
-                                                     bias[group], inertia[group], dt, key[0], key[1])
+                                                     bias[group], inertia[group], dt, n_group, compliant_group)
                 except _Singular as singular:
                     lost = group[singular.rows]
                     self._fail(rows[lost], "singular inertia at the step's configuration")
@@ -735,8 +737,15 @@ class BatchPlant:
             state["lq"], state["lqd"] = self.link_q[rows], self.link_qd[rows]
             s, b_over_h = self._constants(h)
             s, b_over_h = s[rows], b_over_h[rows]
+        # the rows' constants, gathered once for the n sub-steps
+        c = {"low": self._static_neg[rows], "high": self._static_pos[rows], "lim": self._velocity_limit[rows],
+             "at_rest": self._stick_velocity[rows, None], "friction_on": friction_on,
+             "all_friction": bool(friction_on.all()), "any_friction": bool(friction_on.any())}
+        if compliant:
+            c["stiffness"], c["damping"] = self._stiffness[rows], self._damping[rows]
         live = np.ones(rows.size, dtype=bool)
         exceeded = np.zeros(rows.size, dtype=bool)
+        stuck_count, clamp_count = np.zeros(rows.size, dtype=int), np.zeros(rows.size, dtype=int)
         rated = self._rated_torque[rows]
         kp, ki = self._kp[rows], self._ki[rows]
         for _ in range(n):
@@ -754,18 +763,19 @@ class BatchPlant:
             else:
                 u = held
             if compliant:
-                change, any_stuck, clamped = self._substep_compliant(rows, state, u, bias, inertia, h, s, b_over_h,
-                                                                      friction_on)
+                change, any_stuck, clamped = self._substep_compliant(rows, state, u, bias, inertia, h, s, b_over_h, c)
             else:
-                change, any_stuck, clamped = self._substep_rigid(rows, state, u, bias, inertia, h, friction_on)
+                change, any_stuck, clamped = self._substep_rigid(rows, state, u, bias, inertia, h, c)
             state["applied"] = u
-            self.stuck_substeps[rows] += live & any_stuck
-            self.velocity_clamps[rows] += live & clamped
+            stuck_count += live & any_stuck
+            clamp_count += live & clamped
             over = change > tolerance
             exceeded |= live & over & at_limit
             live &= ~(over & ~at_limit)
             if not live.any():
                 break
+        self.stuck_substeps[rows] += stuck_count
+        self.velocity_clamps[rows] += clamp_count
         finished = live
         done = rows[finished]
         self.motor_q[done], self.motor_qd[done] = state["q"][finished], state["qd"][finished]
@@ -779,8 +789,7 @@ class BatchPlant:
         return finished, exceeded
 
     def _substep_rigid(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray, bias: np.ndarray,
-                       inertia: np.ndarray, h: float, friction_on: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                       inertia: np.ndarray, h: float, c: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One rigid sub-step, friction implicit (linearised about the current velocity):
             (Q + Q_M + h F'(v)) (v' - v) / h = u - bias - F(v),   q' = q + h (v + v') / 2
         with C.2's stiction: joints at rest whose driving torque u - bias lies in the static band
@@ -789,14 +798,18 @@ class BatchPlant:
         of a state (M,), any joint stuck (M,), a velocity clamped (M,))."""
         q, v = state["q"], state["qd"]
         driving = u - bias  # the "internal part" of C.2: all but friction
-        low, high = self._static_neg[rows], self._static_pos[rows]
-        if friction_on.any():
+        low, high, friction_on = c["low"], c["high"], c["friction_on"]
+        if c["any_friction"]:
             friction, slope = self._friction.evaluate(rows, v)
-            at_rest = self._stick_velocity[rows, None]
-            on = friction_on[:, None]
-            stuck = on & (-at_rest < v) & (v < at_rest) & (low < driving) & (driving < high)
-            rhs = np.where(on, driving - friction, driving)
-            added = np.where(on, h * slope, 0.0)
+            at_rest = c["at_rest"]
+            stuck = (-at_rest < v) & (v < at_rest) & (low < driving) & (driving < high)
+            if c["all_friction"]:
+                rhs, added = driving - friction, h * slope
+            else:
+                on = friction_on[:, None]
+                stuck &= on
+                rhs = np.where(on, driving - friction, driving)
+                added = np.where(on, h * slope, 0.0)
         else:
             stuck = np.zeros(v.shape, dtype=bool)
             rhs, added = driving, np.zeros(v.shape)
@@ -817,9 +830,10 @@ class BatchPlant:
                                                   np.where(stuck[resolving], 0.0, rhs[resolving]), stuck[resolving])
             resolving = resolving[stuck[resolving].any(axis=1)]
         any_stuck = stuck.any(axis=1)
-        lim = self._velocity_limit[rows]
+        lim = c["lim"]
         new_v = np.where(stuck, 0.0, v + h * acceleration)
-        new_v = np.where(friction_on[:, None] & (v * new_v < 0.0), 0.0, new_v)  # C.1: a sign change stops it
+        if c["any_friction"]:
+            new_v = np.where(friction_on[:, None] & (v * new_v < 0.0), 0.0, new_v)  # C.1: a sign change stops it
         over = (new_v > lim) | (new_v < -lim)  # C.2 velocity limit
         new_v = np.where(over, np.where(new_v > 0.0, lim, -lim), new_v)
         new_q = q + (0.5 * h) * (v + new_v)  # trapezoid: exact for the velocity's linear ramp
@@ -829,8 +843,7 @@ class BatchPlant:
 
     def _substep_compliant(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray,
                            bias: np.ndarray, inertia: np.ndarray, h: float, s: np.ndarray,
-                           b_over_h: np.ndarray, friction_on: np.ndarray
-                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                           b_over_h: np.ndarray, c: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Two-mass joint (``ArmPlant._substep_compliant``): B th'' = u - F(th') - tau_s;
         Q(q) q'' + bias(q, q') = tau_s, tau_s = K (th - q) + D (th' - q'); the spring-damper at
         the end of the sub-step (backward Euler), friction linearised about the motor velocity.
@@ -842,18 +855,19 @@ class BatchPlant:
             (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,   S = s - free s^2 / a_m.
         Positions by the trapezoid rule. Returns (largest change (M,), stuck (M,), clamped (M,))."""
         theta, vm, q, vl = state["q"], state["qd"], state["lq"], state["lqd"]
-        if friction_on.any():
+        on = c["friction_on"][:, None]
+        if c["any_friction"]:
             friction, slope = self._friction.evaluate(rows, vm)
-            on = friction_on[:, None]
-            friction, slope = np.where(on, friction, 0.0), np.where(on, slope, 0.0)
+            if not c["all_friction"]:
+                friction, slope = np.where(on, friction, 0.0), np.where(on, slope, 0.0)
         else:
-            on = np.zeros((rows.size, 1), dtype=bool)
             friction = slope = np.zeros(vm.shape)
-        stiffness, damping = self._stiffness[rows], self._damping[rows]
-        low, high, at_rest = self._static_neg[rows], self._static_pos[rows], self._stick_velocity[rows, None]
-        k_deflection = stiffness * (theta - q)
-        net = u - (k_deflection + damping * (vm - vl))
-        held = on & (-at_rest < vm) & (vm < at_rest) & (low < net) & (net < high)  # C.2 on the motor
+        low, high, at_rest = c["low"], c["high"], c["at_rest"]
+        k_deflection = c["stiffness"] * (theta - q)
+        net = u - (k_deflection + c["damping"] * (vm - vl))
+        held = (-at_rest < vm) & (vm < at_rest) & (low < net) & (net < high)  # C.2 on the motor
+        if not c["all_friction"]:
+            held &= on
         a = b_over_h + s + slope
         r = b_over_h * vm + (u - friction) + slope * vm - k_deflection
         s_free = s - s * s / a
@@ -864,8 +878,9 @@ class BatchPlant:
         acceleration = self._solve(rows, inertia, added, r_l, np.zeros(vm.shape, dtype=bool))
         v_new = vl + h * acceleration
         w_new = np.where(held, 0.0, (r_m + s * v_new) / a_m)
-        w_new = np.where(on & (vm * w_new < 0.0), 0.0, w_new)  # C.1: a sign change stops the motor
-        lim = self._velocity_limit[rows]
+        if c["any_friction"]:
+            w_new = np.where(on & (vm * w_new < 0.0), 0.0, w_new)  # C.1: a sign change stops the motor
+        lim = c["lim"]
         over = (w_new > lim) | (w_new < -lim)  # C.2 velocity limit
         w_new = np.where(over, np.where(w_new > 0.0, lim, -lim), w_new)
         half = 0.5 * h
