@@ -48,10 +48,10 @@ def best_us(function, steps: int) -> float:
     """Best over REPEATS of the mean time of one call of ``function(k)``, microseconds."""
     best = float("inf")
     for r in range(REPEATS):
-        start = time.perf_counter()
+        start = time.process_time()
         for k in range(steps):
             function(r * steps + k)
-        best = min(best, (time.perf_counter() - start) / steps)
+        best = min(best, (time.process_time() - start) / steps)
     return best * 1e6
 
 

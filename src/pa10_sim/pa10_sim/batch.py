@@ -343,9 +343,9 @@ class _BatchFriction:
                 self._set[j, i] = k
         self._start, self._value = start.ravel(), value.ravel()
         self._slope, self._implicit = slope.ravel(), implicit.ravel()
-        self._joint = np.arange(6)
+        self._flat = (np.arange(n)[:, None] * 6 + np.arange(6)) * width  # each run's joints' first segment
 
-    def evaluate(self, rows: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, rows: np.ndarray | slice, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(F (M, 6) N m, implicit slope (M, 6) N m s/rad) of the runs ``rows`` at qd (M, 6) rad/s."""
         segment = np.empty(qd.shape, dtype=int)
         for j, sets in enumerate(self._breakpoints):
@@ -356,7 +356,7 @@ class _BatchFriction:
             for k in np.unique(which).tolist():
                 picked = which == k
                 segment[picked, j] = np.searchsorted(sets[k], qd[picked, j], side="right")
-        flat = (rows[:, None] * 6 + self._joint) * self._width + segment
+        flat = self._flat[rows] + segment
         return (self._value.take(flat) + self._slope.take(flat) * (qd - self._start.take(flat)),
                 self._implicit.take(flat))
 
@@ -367,6 +367,12 @@ def _dot_rows(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
     return (matrix[:, :, 0] * x[:, 0, None] + matrix[:, :, 1] * x[:, 1, None] + matrix[:, :, 2] * x[:, 2, None]
             + matrix[:, :, 3] * x[:, 3, None] + matrix[:, :, 4] * x[:, 4, None]
             + matrix[:, :, 5] * x[:, 5, None])
+
+
+def _ix(rows: np.ndarray, n: int) -> np.ndarray | slice:
+    """The index of the (sorted, distinct) rows of an n-row array: a slice (views, no gather) when
+    they are all of them, the common case of a batch where every run is stepped."""
+    return slice(None) if rows.size == n else rows
 
 
 class _Singular(Exception):
@@ -552,48 +558,57 @@ class BatchPlant:
 
     def _step_rows(self, rows: np.ndarray, value: np.ndarray, mode: np.ndarray,
                    base: BaseMotionBatch | None, dt: float) -> None:
+        ix = _ix(rows, self.n)
         draws = self._noise.take(rows)  # noise drawn once per step, before any retry
-        noise = self._torque_noise[rows] * draws[:, :6]
-        torque_rows = ~mode
-        rated_t, rated_v = self._rated_torque[rows], self._rated_velocity[rows]
-        target = np.where(mode[:, None], np.minimum(np.maximum(value, -rated_v), rated_v),
-                          np.minimum(np.maximum(value, -rated_t), rated_t))
-        saturated = torque_rows & (target != value).any(axis=1)
-        self.torque_saturations[rows] += saturated
+        noise = self._torque_noise[ix] * draws[:, :6]
+        rated_t, rated_v = self._rated_torque[ix], self._rated_velocity[ix]
+        if mode.any():
+            target = np.where(mode[:, None], np.minimum(np.maximum(value, -rated_v), rated_v),
+                              np.minimum(np.maximum(value, -rated_t), rated_t))
+        else:
+            target = np.minimum(np.maximum(value, -rated_t), rated_t)
+        self.torque_saturations[ix] += ~mode & (target != value).any(axis=1)
         # base forcing of the whole step at its midpoint; rigid-body terms once per step
         if base is not None:
-            moving = base.moving[rows]
-            if moving.any():
-                sub = base.rows(rows)
-                finite = (np.isfinite(sub.rotation).all(axis=(1, 2)) & np.isfinite(sub.linear_velocity).all(1)
-                          & np.isfinite(sub.angular_velocity).all(1) & np.isfinite(sub.linear_acceleration).all(1)
-                          & np.isfinite(sub.angular_acceleration).all(1) & np.isfinite(sub.position).all(1))
+            if base.moving[ix].any():
+                sub = base if isinstance(ix, slice) else base.rows(rows)
+                finite = np.isfinite(np.concatenate(
+                    (sub.rotation.reshape(-1, 9), sub.position, sub.linear_velocity, sub.angular_velocity,
+                     sub.linear_acceleration, sub.angular_acceleration), axis=1)).all(axis=1)
                 if not finite.all():
                     self._fail(rows[~finite], "base motion must be finite")
                     keep = finite
                     rows, value, mode, draws, noise, target = (rows[keep], value[keep], mode[keep], draws[keep],
                                                                noise[keep], target[keep])
+                    ix = rows
                     sub = sub.rows(np.flatnonzero(keep))
                     if not rows.size:
                         return
                 base = sub.extrapolate(0.5 * dt)
             else:
                 base = None
-        compliant = self.compliant[rows]
-        q = np.where(compliant[:, None], self.link_q[rows], self.motor_q[rows])
-        v = np.where(compliant[:, None], self.link_qd[rows], self.motor_qd[rows])
+        compliant = self.compliant[ix]
+        if compliant.all():
+            q, v = self.link_q[ix], self.link_qd[ix]
+        elif not compliant.any():
+            q, v = self.motor_q[ix], self.motor_qd[ix]
+        else:
+            q = np.where(compliant[:, None], self.link_q[ix], self.motor_q[ix])
+            v = np.where(compliant[:, None], self.link_qd[ix], self.motor_qd[ix])
         bias, inertia, ok = self._rigid_body_terms(rows, q + (0.5 * dt) * v, v, base)
         if not ok.all():
             keep = ok
             rows, value, mode, draws, noise, target = (rows[keep], value[keep], mode[keep], draws[keep],
                                                        noise[keep], target[keep])
             bias, inertia, compliant = bias[keep], inertia[keep], compliant[keep]
+            ix = rows
             if not rows.size:
                 return
-        inertia[compliant] -= self._motor_inertia[rows[compliant]][:, None, :] * _EYE  # link side: Q + Q_M - Q_M
-        self._key_added[rows] = np.nan  # a new inertia: the cached inverses are stale
+        if compliant.any():  # the link side: Q + Q_M - Q_M
+            inertia[:, _DIAG, _DIAG] -= np.where(compliant[:, None], self._motor_inertia[ix], 0.0)
+        self._key_added[ix] = np.nan  # a new inertia: the cached inverses are stale
         # C.1 per run: n sub-steps, doubled while a sub-step exceeds the tolerance
-        substeps = np.maximum(self.substeps[rows], self._substeps_min[rows])
+        substeps = np.maximum(self.substeps[ix], self._substeps_min[ix])
         done = np.zeros(rows.size, dtype=bool)
         exceeded = np.zeros(rows.size, dtype=bool)
         alive = np.ones(rows.size, dtype=bool)
@@ -604,10 +619,11 @@ class BatchPlant:
             keys = substeps * 2 + compliant  # one group per (n, rigid | compliant)
             for key in np.unique(keys[pending]).tolist():
                 group = np.flatnonzero(pending & (keys == key))
+                g = _ix(group, rows.size)
                 n_group, compliant_group = key // 2, bool(key % 2)
                 try:
-                    finished, over = self._integrate(rows[group], mode[group], target[group], noise[group],
-                                                     bias[group], inertia[group], dt, n_group, compliant_group)
+                    finished, over = self._integrate(rows[g], mode[g], target[g], noise[g], bias[g], inertia[g],
+                                                     dt, n_group, compliant_group)
                 except _Singular as singular:
                     lost = group[singular.rows]
                     self._fail(rows[lost], "singular inertia at the step's configuration")
@@ -615,27 +631,27 @@ class BatchPlant:
                     continue
                 done[group[finished]] = True
                 exceeded[group[finished]] = over[finished]
-                retry = group[~finished]
-                substeps[retry] *= 2
-        rows, substeps, exceeded, draws = rows[alive], substeps[alive], exceeded[alive], draws[alive]
-        self.substep_limit_hits[rows] += exceeded
-        self.last_substeps[rows] = substeps
-        self.steps[rows] += 1
-        self.substeps[rows] = np.maximum(substeps // 2, self._substeps_min[rows])  # C.1: next step tries half
-        self.time[rows] = self.time[rows] + dt
+                substeps[group[~finished]] *= 2
+        if not alive.all():
+            rows, substeps, exceeded, draws = rows[alive], substeps[alive], exceeded[alive], draws[alive]
+            ix = rows
+        self.substep_limit_hits[ix] += exceeded
+        self.last_substeps[ix] = substeps
+        self.steps[ix] += 1
+        self.substeps[ix] = np.maximum(substeps // 2, self._substeps_min[ix])  # C.1: next step tries half
+        self.time[ix] += dt
         # the servo unit's report
-        position = self.motor_q[rows]
-        resolution = self._resolution[rows]
+        position = self.motor_q[ix]
+        resolution = self._resolution[ix]
         quantised = resolution > 0.0
         if quantised.any():
-            r = resolution[quantised, None]
-            position[quantised] = np.rint(position[quantised] / r) * r
-        self._position[rows] = position
-        self._velocity[rows] = self._velocity_noise[rows] * draws[:, 6:] + self.motor_qd[rows]
-        self._effort[rows] = self.applied[rows]
-        finite = (np.isfinite(self.motor_q[rows]).all(1) & np.isfinite(self.motor_qd[rows]).all(1)
-                  & np.isfinite(self.link_q[rows]).all(1) & np.isfinite(self.link_qd[rows]).all(1)
-                  & np.isfinite(self._velocity[rows]).all(1) & np.isfinite(self._effort[rows]).all(1))
+            r = np.where(quantised, resolution, 1.0)[:, None]
+            position = np.where(quantised[:, None], np.rint(position / r) * r, position)
+        self._position[ix] = position
+        self._velocity[ix] = self._velocity_noise[ix] * draws[:, 6:] + self.motor_qd[ix]
+        self._effort[ix] = self.applied[ix]
+        finite = np.isfinite(np.concatenate((self.motor_q[ix], self.motor_qd[ix], self.link_q[ix], self.link_qd[ix],
+                                             self._velocity[ix], self._effort[ix]), axis=1)).all(axis=1)
         if not finite.all():
             self._fail(rows[~finite], "state not finite after the step")
 
@@ -675,7 +691,7 @@ class BatchPlant:
             ok &= finite
         return bias, inertia, ok
 
-    def _solve(self, rows: np.ndarray, inertia: np.ndarray, added: np.ndarray, rhs: np.ndarray,
+    def _solve(self, rows: np.ndarray | slice, inertia: np.ndarray, added: np.ndarray, rhs: np.ndarray,
                stuck: np.ndarray) -> np.ndarray:
         """x with (inertia + diag(added)) x = rhs per row, the rows and columns of ``stuck``
         joints replaced by the identity (``ArmPlant._solve``): each run's inverse kept while its
@@ -695,7 +711,7 @@ class BatchPlant:
             except np.linalg.LinAlgError:
                 singular = np.array([np.linalg.matrix_rank(x) < 6 for x in matrix])
                 raise _Singular(local[singular]) from None
-            target = rows[local]
+            target = local if isinstance(rows, slice) else rows[local]
             self._inverse[target] = inverse
             self._key_added[target] = added[local]
             self._key_stuck[target] = held
@@ -723,31 +739,32 @@ class BatchPlant:
         ``exceeded`` records it. Finished runs' states are written; counters count every
         sub-step ArmPlant runs (up to and including the one that exceeds)."""
         h = dt / n
-        tolerance = self._tolerance[rows]
-        at_limit = n >= self._substeps_max[rows]
+        ix = _ix(rows, self.n)
+        tolerance = self._tolerance[ix]
+        at_limit = n >= self._substeps_max[ix]
         velocity_rows = mode
         any_velocity = bool(velocity_rows.any())
         held = target + noise  # the torque rows' torque, held over the step
-        friction_on = self.friction_on[rows]
+        friction_on = self.friction_on[ix]
         state = {
-            "q": self.motor_q[rows], "qd": self.motor_qd[rows], "integral": self.integral[rows],
-            "applied": self.applied[rows], "stuck": self.stuck[rows],
+            "q": self.motor_q[ix], "qd": self.motor_qd[ix], "integral": self.integral[ix],
+            "applied": self.applied[ix], "stuck": self.stuck[ix],
         }
         if compliant:
-            state["lq"], state["lqd"] = self.link_q[rows], self.link_qd[rows]
+            state["lq"], state["lqd"] = self.link_q[ix], self.link_qd[ix]
             s, b_over_h = self._constants(h)
-            s, b_over_h = s[rows], b_over_h[rows]
+            s, b_over_h = s[ix], b_over_h[ix]
         # the rows' constants, gathered once for the n sub-steps
-        c = {"low": self._static_neg[rows], "high": self._static_pos[rows], "lim": self._velocity_limit[rows],
-             "at_rest": self._stick_velocity[rows, None], "friction_on": friction_on,
+        c = {"low": self._static_neg[ix], "high": self._static_pos[ix], "lim": self._velocity_limit[ix],
+             "at_rest": self._stick_velocity[ix][:, None], "friction_on": friction_on, "ix": ix,
              "all_friction": bool(friction_on.all()), "any_friction": bool(friction_on.any())}
         if compliant:
-            c["stiffness"], c["damping"] = self._stiffness[rows], self._damping[rows]
+            c["stiffness"], c["damping"] = self._stiffness[ix], self._damping[ix]
         live = np.ones(rows.size, dtype=bool)
         exceeded = np.zeros(rows.size, dtype=bool)
         stuck_count, clamp_count = np.zeros(rows.size, dtype=int), np.zeros(rows.size, dtype=int)
-        rated = self._rated_torque[rows]
-        kp, ki = self._kp[rows], self._ki[rows]
+        rated = self._rated_torque[ix]
+        kp, ki = self._kp[ix], self._ki[ix]
         for _ in range(n):
             if any_velocity:
                 # the servo's PI velocity loop on the motor velocity (anti-windup: no
@@ -774,19 +791,20 @@ class BatchPlant:
             live &= ~(over & ~at_limit)
             if not live.any():
                 break
-        self.stuck_substeps[rows] += stuck_count
-        self.velocity_clamps[rows] += clamp_count
-        finished = live
-        done = rows[finished]
-        self.motor_q[done], self.motor_qd[done] = state["q"][finished], state["qd"][finished]
+        self.stuck_substeps[ix] += stuck_count
+        self.velocity_clamps[ix] += clamp_count
+        done: np.ndarray | slice
+        pick: np.ndarray | slice
+        done, pick = (ix, slice(None)) if live.all() else (rows[live], live)
+        self.motor_q[done], self.motor_qd[done] = state["q"][pick], state["qd"][pick]
         if compliant:
-            self.link_q[done], self.link_qd[done] = state["lq"][finished], state["lqd"][finished]
+            self.link_q[done], self.link_qd[done] = state["lq"][pick], state["lqd"][pick]
         else:
-            self.link_q[done], self.link_qd[done] = state["q"][finished], state["qd"][finished]
-        self.integral[done] = state["integral"][finished]
-        self.applied[done] = state["applied"][finished]
-        self.stuck[done] = state["stuck"][finished]
-        return finished, exceeded
+            self.link_q[done], self.link_qd[done] = state["q"][pick], state["qd"][pick]
+        self.integral[done] = state["integral"][pick]
+        self.applied[done] = state["applied"][pick]
+        self.stuck[done] = state["stuck"][pick]
+        return live, exceeded
 
     def _substep_rigid(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray, bias: np.ndarray,
                        inertia: np.ndarray, h: float, c: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -800,7 +818,7 @@ class BatchPlant:
         driving = u - bias  # the "internal part" of C.2: all but friction
         low, high, friction_on = c["low"], c["high"], c["friction_on"]
         if c["any_friction"]:
-            friction, slope = self._friction.evaluate(rows, v)
+            friction, slope = self._friction.evaluate(c["ix"], v)
             at_rest = c["at_rest"]
             stuck = (-at_rest < v) & (v < at_rest) & (low < driving) & (driving < high)
             if c["all_friction"]:
@@ -813,7 +831,7 @@ class BatchPlant:
         else:
             stuck = np.zeros(v.shape, dtype=bool)
             rhs, added = driving, np.zeros(v.shape)
-        acceleration = self._solve(rows, inertia, added, np.where(stuck, 0.0, rhs), stuck)
+        acceleration = self._solve(c["ix"], inertia, added, np.where(stuck, 0.0, rhs), stuck)
         resolving = np.flatnonzero(stuck.any(axis=1))
         while resolving.size:  # terminates: every pass either stops or releases a joint of each row
             # torque friction must supply to keep the stuck joints still, given the free joints'
@@ -857,7 +875,7 @@ class BatchPlant:
         theta, vm, q, vl = state["q"], state["qd"], state["lq"], state["lqd"]
         on = c["friction_on"][:, None]
         if c["any_friction"]:
-            friction, slope = self._friction.evaluate(rows, vm)
+            friction, slope = self._friction.evaluate(c["ix"], vm)
             if not c["all_friction"]:
                 friction, slope = np.where(on, friction, 0.0), np.where(on, slope, 0.0)
         else:
@@ -875,7 +893,7 @@ class BatchPlant:
         a_m = np.where(held, 1.0, a)
         r_l = np.where(held, k_deflection - bias - s * vl, k_deflection - bias + s * r / a - s_free * vl)
         added = np.where(held, h * s, h * s_free)
-        acceleration = self._solve(rows, inertia, added, r_l, np.zeros(vm.shape, dtype=bool))
+        acceleration = self._solve(c["ix"], inertia, added, r_l, np.zeros(vm.shape, dtype=bool))
         v_new = vl + h * acceleration
         w_new = np.where(held, 0.0, (r_m + s * v_new) / a_m)
         if c["any_friction"]:
