@@ -28,13 +28,17 @@ def base_arrays(bases):
 
 
 @pytest.mark.parametrize("kind", [BatchRigidBody, PinocchioBatchRigidBody])
-@pytest.mark.parametrize("moving", [True, False])
+@pytest.mark.parametrize("moving", ["all", "none", "mixed"])
 def test_batched_terms_equal_each_models_rigid_body_terms(kind, moving):
     q, qd, bases = states(len(MODELS), 1)
     batch = kind(MODELS)
-    bias, inertia = batch.terms(q, qd, *base_arrays(bases)) if moving else batch.terms(q, qd)
+    on_base = {"all": [True] * 5, "none": [False] * 5, "mixed": [True, False, False, True, False]}[moving]
+    if moving == "none":
+        bias, inertia = batch.terms(q, qd)
+    else:  # the rows off the moving base take the fixed level base, whatever their base arrays
+        bias, inertia = batch.terms(q, qd, *base_arrays(bases), moving=np.array(on_base))
     for i, model in enumerate(MODELS):
-        expected_bias, expected_inertia = model.rigid_body_terms(q[i], qd[i], bases[i] if moving else None)
+        expected_bias, expected_inertia = model.rigid_body_terms(q[i], qd[i], bases[i] if on_base[i] else None)
         if kind is PinocchioBatchRigidBody:  # the same Pinocchio calls
             assert np.array_equal(bias[i], expected_bias) and np.array_equal(inertia[i], expected_inertia)
         else:

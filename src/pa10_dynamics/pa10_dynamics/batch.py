@@ -110,15 +110,20 @@ class BatchRigidBody:
 
     def terms(self, q: np.ndarray, qd: np.ndarray, rotation: np.ndarray | None = None,
               ff_velocity: np.ndarray | None = None, ff_acceleration: np.ndarray | None = None,
-              rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+              rows: np.ndarray | None = None, moving: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(bias (M, 6) N m, inertia (M, 6, 6) kg m^2) at joint positions q (M, 6) rad and
         velocities qd (M, 6) rad/s, for the runs ``rows`` (index array of length M; None: all N).
 
         The base, per row: rotation (M, 3, 3) of frame 0 in the world, ff_velocity (M, 6) its
         body twist and ff_acceleration (M, 6) its spatial acceleration, both in frame 0
         (``BaseMotion.ff_velocity`` / ``ff_acceleration``: linear, angular); None for all three:
-        the fixed level base. A row of a moving base that stands still is the fixed base.
+        the fixed level base; ``moving`` (M,) bool: the rows on the moving base (default all when
+        a base is given), the others on the fixed level base whatever their base arrays hold.
         """
+        if rotation is not None and moving is not None and not moving.all():
+            rotation = np.where(moving[:, None, None], rotation, np.eye(3))
+            ff_velocity = None if ff_velocity is None else np.where(moving[:, None], ff_velocity, 0.0)
+            ff_acceleration = None if ff_acceleration is None else np.where(moving[:, None], ff_acceleration, 0.0)
         m = q.shape[0]
         mass = self._rows(self._mass, rows)                      # (6, M|1)
         gravity = self._rows(self._gravity, rows)
@@ -230,42 +235,50 @@ class PinocchioBatchRigidBody:
 
     def terms(self, q: np.ndarray, qd: np.ndarray, rotation: np.ndarray | None = None,
               ff_velocity: np.ndarray | None = None, ff_acceleration: np.ndarray | None = None,
-              rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """As ``BatchRigidBody.terms``."""
+              rows: np.ndarray | None = None, moving: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """As ``BatchRigidBody.terms``; the fixed-base rows on the level-gravity model, as
+        ``PA10Model`` computes them."""
         m = q.shape[0]
         index = np.arange(m) if rows is None else np.asarray(rows)
+        if rotation is not None and (ff_velocity is None or ff_acceleration is None):
+            raise DynamicsError("terms: a moving base needs rotation, ff_velocity and ff_acceleration")
+        on_base = np.zeros(m, dtype=bool) if rotation is None else (
+            np.ones(m, dtype=bool) if moving is None else np.asarray(moving, dtype=bool))
         bias, inertia = np.empty((m, 6)), np.empty((m, 6, 6))
         group = self._group[index]
         crba = pin.crba
         for g in (range(1) if self._groups == 1 else np.unique(group).tolist()):
-            local = slice(None) if self._groups == 1 else np.flatnonzero(group == g)
+            members = np.ones(m, dtype=bool) if self._groups == 1 else group == g
             floating, fixed, gravity, model, data = self._pools[g]
-            q_g, qd_g = q[local], qd[local]
-            count = q_g.shape[0]
-            if rotation is None:
-                tau = np.zeros((6, count), order="F")
-                pin.rneaInParallel(1, fixed, np.asfortranarray(q_g.T), np.asfortranarray(qd_g.T),
-                                   np.zeros((6, count), order="F"), tau)
-                bias[local] = tau.T
-            else:
-                if ff_velocity is None or ff_acceleration is None:
-                    raise DynamicsError("terms: a moving base needs rotation, ff_velocity and ff_acceleration")
-                config = np.zeros((13, count), order="F")
-                config[6] = 1.0
-                config[7:] = q_g.T
-                velocity = np.empty((12, count), order="F")
-                velocity[:6] = ff_velocity[local].T
-                velocity[6:] = qd_g.T
-                acceleration = np.zeros((12, count), order="F")
-                acceleration[:6] = ff_acceleration[local].T
-                acceleration[:3] += gravity * rotation[local, 2, :].T  # - R^T (0, 0, -g), exactly
-                tau = np.zeros((12, count), order="F")
-                pin.rneaInParallel(1, floating, config, velocity, acceleration, tau)
-                bias[local] = tau[6:].T
-            block = np.empty((count, 6, 6))
-            for j, row in enumerate(q_g):  # one crba per run (no batched form); the same model per group
-                block[j] = crba(model, data, row)
-            inertia[local] = block
+            for base_rows, pool in ((members & ~on_base, fixed), (members & on_base, floating)):
+                count = int(np.count_nonzero(base_rows))
+                if not count:
+                    continue
+                local = slice(None) if count == m else np.flatnonzero(base_rows)
+                q_g, qd_g = q[local], qd[local]
+                if pool is fixed:
+                    tau = np.zeros((6, count), order="F")
+                    pin.rneaInParallel(1, fixed, np.asfortranarray(q_g.T), np.asfortranarray(qd_g.T),
+                                       np.zeros((6, count), order="F"), tau)
+                    bias[local] = tau.T
+                else:
+                    assert rotation is not None and ff_velocity is not None and ff_acceleration is not None
+                    config = np.zeros((13, count), order="F")
+                    config[6] = 1.0  # the joint torques do not depend on the free-flyer's pose
+                    config[7:] = q_g.T
+                    velocity = np.empty((12, count), order="F")
+                    velocity[:6] = ff_velocity[local].T
+                    velocity[6:] = qd_g.T
+                    acceleration = np.zeros((12, count), order="F")
+                    acceleration[:6] = ff_acceleration[local].T
+                    acceleration[:3] += gravity * rotation[local, 2, :].T  # - R^T (0, 0, -g), exactly
+                    tau = np.zeros((12, count), order="F")
+                    pin.rneaInParallel(1, floating, config, velocity, acceleration, tau)
+                    bias[local] = tau[6:].T
+                block = np.empty((count, 6, 6))
+                for j, row in enumerate(q_g):  # one crba per run (no batched form); one model per group
+                    block[j] = crba(model, data, row)
+                inertia[local] = block
         inertia[:, _LOWER_MASK] = np.swapaxes(inertia, 1, 2)[:, _LOWER_MASK]  # crba fills the upper triangle
         return bias, inertia
 

@@ -666,16 +666,15 @@ class BatchPlant:
         ok = np.ones(m, dtype=bool)
         full = self._full[rows]
         if self._rigid_body is not None and full.any():
-            local = np.flatnonzero(full)
-            index = self._full_index[rows[local]]
+            local: np.ndarray | slice = np.flatnonzero(full)
+            index: np.ndarray | None = self._full_index[rows[local]]
+            if full.all() and self._full_rows.size == self.n:
+                local, index = slice(None), None if rows.size == self.n else rows
             if base is None:
                 b, a = self._rigid_body.terms(midpoint[local], v[local], rows=index)
             else:
-                moving = base.moving[local]
-                rotation = np.where(moving[:, None, None], base.rotation[local], _EYE[:3, :3])
-                ffv = np.where(moving[:, None], base.ff_velocity[local], 0.0)
-                ffa = np.where(moving[:, None], base.ff_acceleration[local], 0.0)
-                b, a = self._rigid_body.terms(midpoint[local], v[local], rotation, ffv, ffa, rows=index)
+                b, a = self._rigid_body.terms(midpoint[local], v[local], base.rotation[local], base.ff_velocity[local],
+                                              base.ff_acceleration[local], rows=index, moving=base.moving[local])
             bias[local], inertia[local] = b, a
         for j in np.flatnonzero(~full).tolist():  # ablated models: their own checked call
             motion = None if base is None else base.motion(j)
