@@ -369,6 +369,11 @@ def _dot_rows(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
             + matrix[:, :, 5] * x[:, 5, None])
 
 
+def _any_per_row(flags: np.ndarray) -> np.ndarray:
+    """flags.any(axis=1) of (M, 6) bools; one contiguous reduction when none is set (the usual case)."""
+    return flags.any(axis=1) if flags.any() else np.zeros(flags.shape[0], dtype=bool)
+
+
 def _ix(rows: np.ndarray, n: int) -> np.ndarray | slice:
     """The index of the (sorted, distinct) rows of an n-row array: a slice (views, no gather) when
     they are all of them, the common case of a batch where every run is stepped."""
@@ -695,7 +700,7 @@ class BatchPlant:
         """x with (inertia + diag(added)) x = rhs per row, the rows and columns of ``stuck``
         joints replaced by the identity (``ArmPlant._solve``): each run's inverse kept while its
         diagonal and stuck set stay the same, the product summed as ArmPlant sums it."""
-        stale = ~((self._key_added[rows] == added).all(1) & (self._key_stuck[rows] == stuck).all(1))
+        stale = ((self._key_added[rows] != added) | (self._key_stuck[rows] != stuck)).any(axis=1)  # NaN: stale
         if stale.any():
             local = np.flatnonzero(stale)
             matrix = inertia[local].copy()
@@ -846,7 +851,7 @@ class BatchPlant:
             acceleration[resolving] = self._solve(rows[resolving], inertia[resolving], added[resolving],
                                                   np.where(stuck[resolving], 0.0, rhs[resolving]), stuck[resolving])
             resolving = resolving[stuck[resolving].any(axis=1)]
-        any_stuck = stuck.any(axis=1)
+        any_stuck = _any_per_row(stuck)
         lim = c["lim"]
         new_v = np.where(stuck, 0.0, v + h * acceleration)
         if c["any_friction"]:
@@ -854,9 +859,9 @@ class BatchPlant:
         over = (new_v > lim) | (new_v < -lim)  # C.2 velocity limit
         new_v = np.where(over, np.where(new_v > 0.0, lim, -lim), new_v)
         new_q = q + (0.5 * h) * (v + new_v)  # trapezoid: exact for the velocity's linear ramp
-        change = np.maximum(np.abs(new_v - v).max(axis=1), np.abs(new_q - q).max(axis=1))
+        change = np.maximum(np.abs(new_v - v), np.abs(new_q - q)).max(axis=1)
         state["q"], state["qd"], state["stuck"] = new_q, new_v, stuck
-        return change, any_stuck, over.any(axis=1)
+        return change, any_stuck, _any_per_row(over)
 
     def _substep_compliant(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray,
                            bias: np.ndarray, inertia: np.ndarray, h: float, s: np.ndarray,
@@ -902,7 +907,7 @@ class BatchPlant:
         w_new = np.where(over, np.where(w_new > 0.0, lim, -lim), w_new)
         half = 0.5 * h
         th_new, x_new = theta + half * (vm + w_new), q + half * (vl + v_new)
-        change = np.maximum(np.maximum(np.abs(th_new - theta).max(axis=1), np.abs(w_new - vm).max(axis=1)),
-                            np.maximum(np.abs(x_new - q).max(axis=1), np.abs(v_new - vl).max(axis=1)))
+        change = np.maximum(np.maximum(np.abs(th_new - theta), np.abs(w_new - vm)),
+                            np.maximum(np.abs(x_new - q), np.abs(v_new - vl))).max(axis=1)
         state["q"], state["qd"], state["lq"], state["lqd"], state["stuck"] = th_new, w_new, x_new, v_new, held
-        return change, held.any(axis=1), over.any(axis=1)
+        return change, _any_per_row(held), _any_per_row(over)
