@@ -212,6 +212,8 @@ def test_bad_batches_and_inputs_are_refused_with_one_clear_error():
     batch = BatchPlant(plants)
     with pytest.raises(PlantError, match=r"command must be \(2, 6\)"):
         batch.step(np.zeros((3, 6)))
+    with pytest.raises(PlantError, match="velocity_mode"):
+        batch.step(np.zeros((2, 6)), np.array([True, False, True]))
     with pytest.raises(PlantError, match="dt"):
         batch.step(np.zeros((2, 6)), dt=0.0)
     with pytest.raises(PlantError, match="BaseMotionBatch of 2 rows"):

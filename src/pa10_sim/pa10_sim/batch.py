@@ -7,10 +7,13 @@ on the functions below), in numpy over the runs instead of Python floats over th
 
 - per step, per run: the torque noise drawn from the run's own rng, then saturation (torque
   mode) or the rated-velocity clip (velocity mode); the base at the step midpoint
-  (``BaseMotionBatch.extrapolate(dt / 2)``); the slow rigid-body terms (bias, inertia) once, at
-  the step-midpoint configuration q + dt/2 q' (``pa10_dynamics.batch.BatchRigidBody``: a
-  vectorised RNEA + CRBA; a run whose model has ablated terms takes its own
-  ``PA10Model.rigid_body_terms``);
+  (``BaseMotionBatch.extrapolate(dt / 2)``); the slow rigid-body terms once, at the
+  step-midpoint configuration q + dt/2 q' with the step-start velocity q': bias = PF + PV q' +
+  C q' + g_p (eq. 7.32) and inertia Q(q) + Q_M (rigid) or Q(q) (compliant: Q_M sits on the
+  motor), by ``pa10_dynamics.batch`` (``rigid_body="pinocchio"``, the default: one
+  ``rneaInParallel`` per group of equal arms and one crba per run, Pinocchio's own numbers;
+  ``"numpy"``: a vectorised RNEA + CRBA, equal to rounding); a run whose model has ablated terms
+  takes its own ``PA10Model.rigid_body_terms``;
 - Appendix C.1 per run: 2^n sub-steps, n doubled while a sub-step changes a state by more than
   the run's tolerance, the next step trying half. Runs are grouped by their own n (and by
   rigid / compliant): a run's retry re-integrates that run only;
@@ -18,16 +21,20 @@ on the functions below), in numpy over the runs instead of Python floats over th
   own table segments (``plant._FrictionSegments``, the same segments ``ArmPlant`` uses), C.2's
   stiction with the break-away loop, velocity limits, the rigid sub-step or the compliant
   two-mass sub-step with each run's spring-damper constants (``ArmPlant._compliant_constants``);
+  the implicit systems solved with each run's cached 6x6 inverse (LAPACK dgesv, as ArmPlant);
 - the servo's report (encoder quantisation, velocity noise drawn after the torque noise).
 
-Contract: row i equals ``ArmPlant`` i stepped alone on the same inputs (tests/pa10_sim/
-test_batch_plant.py: 1e-12; the sub-steps are the same IEEE operations in the same order, the
-rigid-body terms agree with Pinocchio's to rounding), whatever the other rows; every run draws
-its noise from its own generator in ArmPlant's order (blocks of draws, see ``_NoiseBlocks``), and
-every sum over joints or components is written out, so a run's numbers are bit for bit the same
-alone or at any position of any batch. A run whose command, base or state is not finite, or whose
-step raises (a singular inertia), is marked failed (``failed[i]``: the reason) and is not stepped
-again; the others go on.
+Contract (tests/pa10_sim/test_batch_plant.py): row i equals ``ArmPlant`` i stepped alone on the
+same inputs, whatever the other rows: bit for bit with the default backend and stacked bases
+(the sub-steps are the same IEEE operations in the same order), to 1e-12 of each quantity's
+scale with the numpy backend or bases built from arrays (their extrapolation and rigid-body
+terms agree with Pinocchio's to rounding). Every run draws its noise from its own generator in
+ArmPlant's order (blocks of draws, see ``_NoiseBlocks``) and every sum over joints or
+components is written out, so a run's numbers are bit for bit the same alone or at any position
+of any batch. A run whose command, base or state is not finite, or whose step raises (a
+singular inertia), is marked failed (``failed[i]``: the reason) and is not stepped again; the
+others go on. ``ArmPlant`` stays the scalar path (the node's, N = 1): on Python floats it is
+about 4x cheaper than a batch of one (bench/results/batch_plant.md).
 
 Units as plant.py: joint side rad, rad/s, N m; time s.
 """
@@ -538,7 +545,10 @@ class BatchPlant:
         command = np.asarray(command, dtype=float)
         if command.shape != (n, 6):
             raise PlantError(f"command must be ({n}, 6), got {command.shape}")
-        mode = np.broadcast_to(np.asarray(velocity_mode, dtype=bool), (n,))
+        mode = np.asarray(velocity_mode, dtype=bool)
+        if mode.shape not in ((), (n,)):
+            raise PlantError(f"velocity_mode must be a bool or ({n},) bools, got shape {mode.shape}")
+        mode = np.broadcast_to(mode, (n,))
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
             raise PlantError(f"dt must be a finite number > 0, got {dt!r}")
         if base is not None and (not isinstance(base, BaseMotionBatch) or base.n != n):
