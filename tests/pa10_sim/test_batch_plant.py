@@ -34,6 +34,7 @@ RUNS = [
     (MODEL, PlantConfig.clean(), False, False, 6, 0.5),  # stiction: slow, fixed base
     (MODEL, replace(PlantConfig.clean(), substep_tolerance=2e-5, substeps_max=8), False, True, 7, 20.0),
     (NO_CORIOLIS, PlantConfig.default().without("payload", "torque_noise"), False, True, 8, 5.0),
+    (MODEL, replace(PlantConfig.default(), substep_tolerance=1e-2), False, True, 9, 30.0),  # retries, varying n
 ]
 
 
@@ -80,6 +81,7 @@ def scale_of(row):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_each_row_equals_its_arm_plant_stepped_alone(backend):
     reference, batch = make(RUNS), BatchPlant(make(RUNS), rigid_body=backend)
+    substeps_seen = set()
     for k in range(150):
         commands, modes, bases = inputs(RUNS, reference, k)
         for plant, command, base in zip(reference, commands, bases):
@@ -92,6 +94,7 @@ def test_each_row_equals_its_arm_plant_stepped_alone(backend):
             else:
                 assert np.all(np.abs(got - expected) <= 1e-12 * scale_of(expected)), (k, i)
             assert np.array_equal(batch.stuck[i], plant.stuck)
+        substeps_seen.add(int(batch.last_substeps[8]))
     for i, plant in enumerate(reference):
         assert batch.stats(i) == plant.stats
         assert batch.failed[i] is None
@@ -99,7 +102,7 @@ def test_each_row_equals_its_arm_plant_stepped_alone(backend):
     # the batch held what it has to: stiction, a run at its sub-step limit beside runs at 2
     assert stats[5].stuck_substeps > 0 and np.all(batch.stuck[5])
     assert stats[6].substep_limit_hits > 0 and stats[6].last_substeps == 8
-    assert {s.last_substeps for s in stats} != {8}
+    assert len(substeps_seen) > 1  # run 8 retried (n doubled) on some steps and not on others
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
