@@ -299,15 +299,23 @@ class _NoiseBlocks:
 
     def take(self, rows: np.ndarray) -> np.ndarray:
         """(M, 12) draws of one step for the runs ``rows``."""
-        used = self.used[rows]
-        for i in rows[used >= _NOISE_BLOCK].tolist():
-            rng = self.rngs[i]
-            self.before[i] = rng.bit_generator.state
-            self.block[i] = rng.standard_normal(_NOISE_BLOCK * 12).reshape(_NOISE_BLOCK, 12)
-            self.used[i] = 0
-        used = self.used[rows]
-        draws = self.block[rows, used]
-        self.used[rows] = used + 1
+        every = rows.size == len(self.rngs)
+        index = slice(None) if every else rows
+        used = self.used[index]
+        empty = used >= _NOISE_BLOCK
+        if empty.any():
+            for i in rows[empty].tolist():
+                rng = self.rngs[i]
+                self.before[i] = rng.bit_generator.state
+                self.block[i] = rng.standard_normal(_NOISE_BLOCK * 12).reshape(_NOISE_BLOCK, 12)
+                self.used[i] = 0
+            used = self.used[index]
+        first = int(used[0])
+        if every and (used == first).all():  # runs stepped in lockstep: one column of the blocks
+            draws = self.block[:, first].copy()
+        else:
+            draws = self.block[rows, used]
+        self.used[index] = used + 1
         return draws
 
     def sync(self) -> None:
@@ -690,7 +698,10 @@ class BatchPlant:
             else:
                 b, a = self._rigid_body.terms(midpoint[local], v[local], base.rotation[local], base.ff_velocity[local],
                                               base.ff_acceleration[local], rows=index, moving=base.moving[local])
-            bias[local], inertia[local] = b, a
+            if isinstance(local, slice):
+                bias, inertia = b, a
+            else:
+                bias[local], inertia[local] = b, a
         for j in np.flatnonzero(~full).tolist():  # ablated models: their own checked call
             motion = None if base is None else base.motion(j)
             try:
@@ -698,7 +709,7 @@ class BatchPlant:
             except ValueError as error:
                 self._fail(rows[j:j + 1], f"rigid-body terms: {error}")
                 ok[j] = False
-        finite = np.isfinite(bias).all(1) & np.isfinite(inertia).all(axis=(1, 2))
+        finite = np.isfinite(np.concatenate((bias, inertia.reshape(m, 36)), axis=1)).all(axis=1)
         bad = ok & ~finite
         if bad.any():
             self._fail(rows[bad], "rigid-body terms not finite (state or base out of range)")
@@ -903,13 +914,21 @@ class BatchPlant:
         a = b_over_h + s + slope
         r = b_over_h * vm + (u - friction) + slope * vm - k_deflection
         s_free = s - s * s / a
-        r_m = np.where(held, 0.0, r)
-        a_m = np.where(held, 1.0, a)
-        r_l = np.where(held, k_deflection - bias - s * vl, k_deflection - bias + s * r / a - s_free * vl)
-        added = np.where(held, h * s, h * s_free)
+        any_held = bool(held.any())
+        if any_held:
+            r_m = np.where(held, 0.0, r)
+            a_m = np.where(held, 1.0, a)
+            r_l = np.where(held, k_deflection - bias - s * vl, k_deflection - bias + s * r / a - s_free * vl)
+            added = np.where(held, h * s, h * s_free)
+        else:
+            r_m, a_m = r, a
+            r_l = k_deflection - bias + s * r / a - s_free * vl
+            added = h * s_free
         acceleration = self._solve(c["ix"], inertia, added, r_l, np.zeros(vm.shape, dtype=bool))
         v_new = vl + h * acceleration
-        w_new = np.where(held, 0.0, (r_m + s * v_new) / a_m)
+        w_new = (r_m + s * v_new) / a_m
+        if any_held:
+            w_new = np.where(held, 0.0, w_new)
         if c["any_friction"]:
             w_new = np.where(on & (vm * w_new < 0.0), 0.0, w_new)  # C.1: a sign change stops the motor
         lim = c["lim"]
@@ -920,4 +939,4 @@ class BatchPlant:
         change = np.maximum(np.maximum(np.abs(th_new - theta), np.abs(w_new - vm)),
                             np.maximum(np.abs(x_new - q), np.abs(v_new - vl))).max(axis=1)
         state["q"], state["qd"], state["lq"], state["lqd"], state["stuck"] = th_new, w_new, x_new, v_new, held
-        return change, _any_per_row(held), _any_per_row(over)
+        return change, (held.any(axis=1) if any_held else np.zeros(rows.size, dtype=bool)), _any_per_row(over)
