@@ -386,7 +386,7 @@ def _dot_rows(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 def _any_per_row(flags: np.ndarray) -> np.ndarray:
     """flags.any(axis=1) of (M, 6) bools; one contiguous reduction when none is set (the usual case)."""
-    return flags.any(axis=1) if flags.any() else np.zeros(flags.shape[0], dtype=bool)
+    return np.asarray(flags.any(axis=1)) if flags.any() else np.zeros(flags.shape[0], dtype=bool)
 
 
 def _ix(rows: np.ndarray, n: int) -> np.ndarray | slice:
