@@ -45,7 +45,8 @@ def plants(model: PA10Model, n: int) -> list[ArmPlant]:
 
 
 def best_us(function, steps: int) -> float:
-    """Best over REPEATS of the mean time of one call of ``function(k)``, microseconds."""
+    """Best over REPEATS of the mean CPU time of one call of ``function(k)``, microseconds (the
+    process's CPU time, not wall time: the machine is shared, and a batch's cost is its CPU)."""
     best = float("inf")
     for r in range(REPEATS):
         start = time.process_time()
@@ -78,7 +79,8 @@ def main() -> None:
         rows.append([n, f"{scalar_us:.1f}", f"{costs['pinocchio']:.1f}", f"{costs['numpy']:.1f}",
                      f"{scalar_us / costs['pinocchio']:.1f}", f"{costs['pinocchio'] / rnea_us:.1f}"])
         print(rows[-1], file=sys.stderr)
-    notes = (f"One bare `pinocchio.rnea` of the floating arm in this run: {rnea_us:.2f} us. Per run-step: "
+    notes = (f"CPU time of the process (`time.process_time`). One bare `pinocchio.rnea` of the floating arm "
+             f"in this run: {rnea_us:.2f} us. Per run-step: "
              "the cost of one 2 ms step of one run (the batch's whole step divided by N). Default plant "
              "(data/plant.yaml: payload, parameter errors, compliance, noises, quantisation), moving base "
              "(one frozen platform motion shared by every run, as a campaign shares its platforms), torque "
