@@ -164,17 +164,22 @@ def test_inactive_rows_are_not_stepped_and_draw_no_noise():
     assert batch.stats(1).steps == 20
 
 
-def test_write_back_lets_each_arm_plant_go_on_as_if_stepped_alone():
+def test_a_batch_takes_plants_mid_run_and_write_back_lets_them_go_on_as_if_stepped_alone():
     runs = RUNS[:5]
     reference, stepped = make(runs), make(runs)
+    for k in range(5):  # stepped alone first: the batch starts from their state
+        commands, _, bases = inputs(runs, reference, k)
+        for a, b, command, base in zip(reference, stepped, commands, bases):
+            a.step(command, base)
+            b.step(command, base)
     batch = BatchPlant(stepped)
-    for k in range(70):  # past one block of noise draws (64 steps)
+    for k in range(5, 75):  # past one block of noise draws (64 steps)
         commands, modes, bases = inputs(runs, reference, k)
         for plant, command, base in zip(reference, commands, bases):
             plant.step(command, base)
         batch.step(np.array([c.value for c in commands]), modes, BaseMotionBatch.stack(bases))
     batch.write_back()
-    for k in range(70, 90):
+    for k in range(75, 95):
         commands, _, bases = inputs(runs, reference, k)
         for a, b, command, base in zip(reference, stepped, commands, bases):
             a.step(command, base)
