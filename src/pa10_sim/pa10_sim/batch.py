@@ -79,11 +79,11 @@ class BaseMotionBatch:
     def __init__(self, rotation: np.ndarray, position: np.ndarray, linear_velocity: np.ndarray,
                  angular_velocity: np.ndarray, linear_acceleration: np.ndarray,
                  angular_acceleration: np.ndarray, moving: np.ndarray | None = None):
-        self.rotation = np.array(rotation, dtype=float)
-        n = self.rotation.shape[0] if self.rotation.ndim == 3 else -1
-        if self.rotation.shape != (n, 3, 3) or n < 1:
-            raise PlantError(f"BaseMotionBatch: rotation must be (N, 3, 3), got {self.rotation.shape}")
-        vectors = []
+        rotation = np.array(rotation, dtype=float)
+        n = rotation.shape[0] if rotation.ndim == 3 else -1
+        if rotation.shape != (n, 3, 3) or n < 1:
+            raise PlantError(f"BaseMotionBatch: rotation must be (N, 3, 3), got {rotation.shape}")
+        vectors = [rotation]
         for name, value in (("position", position), ("linear_velocity", linear_velocity),
                             ("angular_velocity", angular_velocity),
                             ("linear_acceleration", linear_acceleration),
@@ -92,8 +92,7 @@ class BaseMotionBatch:
             if array.shape != (n, 3):
                 raise PlantError(f"BaseMotionBatch: {name} must be ({n}, 3), got {array.shape}")
             vectors.append(array)
-        (self.position, self.linear_velocity, self.angular_velocity, self.linear_acceleration,
-         self.angular_acceleration) = vectors
+        self._arrays: list[np.ndarray] | None = vectors
         self.moving = np.ones(n, dtype=bool) if moving is None else np.array(moving, dtype=bool)
         if self.moving.shape != (n,):
             raise PlantError(f"BaseMotionBatch: moving must be ({n},), got {self.moving.shape}")
@@ -109,6 +108,9 @@ class BaseMotionBatch:
         the fixed level base."""
         if len(motions) == 0:
             raise PlantError("BaseMotionBatch.stack needs at least one motion")
+        n, first = len(motions), motions[0]
+        if all(motion is first for motion in motions):  # one motion for every run: the common case
+            motions = motions[:1]
         objects: list[BaseMotion] = []
         seen: dict[int, int] = {}
         index = np.full(len(motions), -1)
@@ -125,24 +127,81 @@ class BaseMotionBatch:
                 k = seen[id(motion)] = len(objects)
                 objects.append(motion)
             index[i] = k
+        if index.size != n:
+            index = np.full(n, index[0])
         return cls._of_objects(objects, index)
 
     @classmethod
     def _of_objects(cls, objects: list[BaseMotion], index: np.ndarray) -> BaseMotionBatch:
-        n = index.size
-        rotation = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
-        vectors = np.zeros((5, n, 3))
-        moving = index >= 0
-        if objects:
-            table_r = np.array([o.rotation_base_in_world for o in objects])
-            table_v = np.array([(o.position_base_in_world, o.linear_velocity_base_in_world,
-                                 o.angular_velocity_base_in_world, o.linear_acceleration_base_in_world,
-                                 o.angular_acceleration_base_in_world) for o in objects])  # (U, 5, 3)
-            rotation[moving] = table_r[index[moving]]
-            vectors[:, moving] = np.swapaxes(table_v[index[moving]], 0, 1)
-        batch = cls(rotation, vectors[0], vectors[1], vectors[2], vectors[3], vectors[4], moving=moving)
+        """The batch of rows ``index`` (-1: the fixed base) into ``objects``; its arrays are
+        gathered (or, for one motion shared by every row, broadcast: read-only views)."""
+        batch = cls.__new__(cls)
+        batch.moving, batch.n = index >= 0, index.size
+        batch._arrays = None  # gathered from the objects when first read (_gathered)
+        batch._ff, batch._ff_configuration = None, None
         batch._objects, batch._index = objects, index
         return batch
+
+    def _gathered(self) -> list[np.ndarray]:
+        """[rotation, position, v, w, a, dw], each (N, ...): from the objects for a stacked batch
+        (one motion shared by every row: read-only broadcast views)."""
+        if self._arrays is None:
+            objects, index, moving, n = self._objects or [], self._index, self.moving, self.n
+            assert index is not None
+            if objects and len(objects) == 1 and moving.all():
+                o = objects[0]
+                self._arrays = [np.broadcast_to(x, (n, *x.shape)) for x in (
+                    o.rotation_base_in_world, o.position_base_in_world, o.linear_velocity_base_in_world,
+                    o.angular_velocity_base_in_world, o.linear_acceleration_base_in_world,
+                    o.angular_acceleration_base_in_world)]
+            else:
+                rotation = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+                vectors = np.zeros((5, n, 3))
+                if objects:
+                    table_r = np.array([o.rotation_base_in_world for o in objects])
+                    table_v = np.array([(o.position_base_in_world, o.linear_velocity_base_in_world,
+                                         o.angular_velocity_base_in_world, o.linear_acceleration_base_in_world,
+                                         o.angular_acceleration_base_in_world) for o in objects])  # (U, 5, 3)
+                    rotation[moving] = table_r[index[moving]]
+                    vectors[:, moving] = np.swapaxes(table_v[index[moving]], 0, 1)
+                self._arrays = [rotation, *vectors]
+        return self._arrays
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """(N, 3, 3) rotation of frame 0 in the world."""
+        return self._gathered()[0]
+
+    @property
+    def position(self) -> np.ndarray:
+        """(N, 3) m, world frame."""
+        return self._gathered()[1]
+
+    @property
+    def linear_velocity(self) -> np.ndarray:
+        """(N, 3) m/s, world frame."""
+        return self._gathered()[2]
+
+    @property
+    def angular_velocity(self) -> np.ndarray:
+        """(N, 3) rad/s, world frame."""
+        return self._gathered()[3]
+
+    @property
+    def linear_acceleration(self) -> np.ndarray:
+        """(N, 3) m/s^2 (classical), world frame."""
+        return self._gathered()[4]
+
+    @property
+    def angular_acceleration(self) -> np.ndarray:
+        """(N, 3) rad/s^2, world frame."""
+        return self._gathered()[5]
+
+    def finite_rows(self) -> np.ndarray:
+        """(N,) bool: rows whose every number is finite (a stacked batch's are: BaseMotion checks)."""
+        if self._objects is not None:
+            return np.ones(self.n, dtype=bool)
+        return np.isfinite(np.concatenate([a.reshape(self.n, -1) for a in self._gathered()], axis=1)).all(axis=1)
 
     @classmethod
     def fixed(cls, n: int) -> BaseMotionBatch:
@@ -178,7 +237,11 @@ class BaseMotionBatch:
             if self._objects is not None and self._index is not None:
                 velocity, acceleration = np.zeros((self.n, 6)), np.zeros((self.n, 6))
                 moving = self.moving
-                if self._objects:
+                if self._objects and len(self._objects) == 1 and moving.all():
+                    o = self._objects[0]
+                    velocity = np.broadcast_to(o.ff_velocity, (self.n, 6))
+                    acceleration = np.broadcast_to(o.ff_acceleration, (self.n, 6))
+                elif self._objects:
                     index = self._index[moving]
                     velocity[moving] = np.array([o.ff_velocity for o in self._objects])[index]
                     acceleration[moving] = np.array([o.ff_acceleration for o in self._objects])[index]
@@ -595,9 +658,7 @@ class BatchPlant:
         if base is not None:
             if base.moving[ix].any():
                 sub = base if isinstance(ix, slice) else base.rows(rows)
-                finite = np.isfinite(np.concatenate(
-                    (sub.rotation.reshape(-1, 9), sub.position, sub.linear_velocity, sub.angular_velocity,
-                     sub.linear_acceleration, sub.angular_acceleration), axis=1)).all(axis=1)
+                finite = sub.finite_rows()
                 if not finite.all():
                     self._fail(rows[~finite], "base motion must be finite")
                     keep = finite
