@@ -10,10 +10,16 @@ its baselines, in one run.
 - state-to-command latency p50/p99 (real time, as the sim measures it), next to a bare rclpy
   round trip of the same JointState between two processes.
 The campaign's throughput is bench_lab.py (sample) and bench_campaign.py (the whole matrix).
+
+The machine may be shared: the modes are interleaved (each repeat runs every layout once, in turn,
+so a change of load falls on all of them alike), every row gives the load average seen at the
+start of its runs, and the CPU of the graph's processes (children's user + system time, start-up
+and shut-down included) per simulated second, which load changes much less than wall time.
 """
 import json
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -82,7 +88,19 @@ COMPOSED = ("arm", "sides", "all")
 CLOCK_LOG = {"none": "pa10_sim", "arm": "pa10_arm", "sides": "pa10_arm", "all": "pa10_lab"}  # the clock source's process log
 
 
+LOADS: dict[str, list[float]] = {}
+CPU: dict[str, list[float]] = {}
+
+
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def graph_run(realtime: bool, out: Path, loop_priority: bool = True, compose: str = "none"):
+    key = f"{'realtime' if realtime else 'lockstep'} {compose}{'' if loop_priority or not realtime else ' no-fifo'}"
+    LOADS.setdefault(key, []).append(os.getloadavg()[0])
+    cpu_before = _children_cpu_s()
     outcome = run_graph_experiment(CONFIG, out / (("realtime" if realtime else "lockstep") + f"_{compose}"),
                                    realtime=realtime, overwrite=True, log=lambda *_: None,
                                    loop_priority=loop_priority, compose=compose)
@@ -93,32 +111,50 @@ def graph_run(realtime: bool, out: Path, loop_priority: bool = True, compose: st
     log = (outcome.bag.parent / f"{outcome.bag.name}.logs" / f"{CLOCK_LOG[compose]}.log").read_text()
     counters = re.findall(r"counters: (\{.*?\})", log)
     counters = json.loads(counters[-1].replace("'", '"')) if counters else {}
-    return phase, counters, None, len(state_t)
+    CPU.setdefault(key, []).append((_children_cpu_s() - cpu_before) / DURATION)
+    return phase, counters, key, len(state_t)
+
+
+def context_cell(runs) -> str:
+    """Load average at the start of the runs, and their CPU per simulated second."""
+    key = runs[0][2]
+    loads, cpu = LOADS[key], CPU[key]
+    return f"load {min(loads):.1f}-{max(loads):.1f}; CPU {np.median(cpu):.2f} s per simulated s"
 
 
 def speed_cell(runs) -> str:
     speeds = sorted(DURATION / phase for phase, *_ in runs)
-    return f"{speeds[len(speeds) // 2]:.2f}x real time (median of {len(runs)}; {speeds[0]:.2f}-{speeds[-1]:.2f})"
+    return (f"{speeds[len(speeds) // 2]:.2f}x real time (median of {len(runs)}; {speeds[0]:.2f}-{speeds[-1]:.2f}; "
+            f"{context_cell(runs)})")
 
 
 def lateness_cell(run) -> str:
     misses, cycles = run[1].get("deadline_misses", 0), run[3]
     return (f"{misses} of {cycles} ({100 * misses / max(cycles, 1):.2f} %); loop p50 / p99 "
-            f"{run[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {run[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms")
+            f"{run[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {run[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms; "
+            f"{context_cell([run])}")
 
 
 def main():
     out = Path(tempfile.mkdtemp(prefix="bench_graph_"))
-    start = time.perf_counter()
-    run_in_process(CONFIG)
-    in_process = time.perf_counter() - start
-    lockstep = [graph_run(False, out) for _ in range(REPEATS)]
-    realtime = [graph_run(True, out) for _ in range(REPEATS)]
-    plain = graph_run(True, out, loop_priority=False)   # baseline: the normal scheduler
-    plain_misses, plain_cycles = plain[1].get("deadline_misses", 0), plain[3]
+    in_process_runs = []
+    # interleaved: each repeat runs every layout once, a process per node first (the baseline);
     # composition (pa10 experiment --compose): the same nodes, several in one process, one executor
-    composed_lockstep = {c: [graph_run(False, out, compose=c) for _ in range(REPEATS)] for c in COMPOSED}
+    lockstep, composed_lockstep = [], {c: [] for c in COMPOSED}
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        run_in_process(CONFIG)
+        in_process_runs.append(time.perf_counter() - start)
+        lockstep.append(graph_run(False, out))
+        for c in COMPOSED:
+            composed_lockstep[c].append(graph_run(False, out, compose=c))
+    realtime = []
+    for _ in range(REPEATS):
+        realtime.append(graph_run(True, out))
+    plain = graph_run(True, out, loop_priority=False)   # baseline: the normal scheduler
     composed_plain = {c: graph_run(True, out, loop_priority=False, compose=c) for c in COMPOSED}
+    plain_misses, plain_cycles = plain[1].get("deadline_misses", 0), plain[3]
+    in_process = float(np.median(in_process_runs))
     one_way = ping_pong()
     cycles = sum(run[3] for run in realtime)
     misses = [run[1].get("deadline_misses", 0) for run in realtime]
@@ -126,13 +162,14 @@ def main():
     loop = [(run[1].get("loop_latency_p50_us", 0), run[1].get("loop_latency_p99_us", 0)) for run in realtime]
     rows = [
         ["lockstep graph, a process per node", speed_cell(lockstep), "in-process lab, same run",
-         f"{DURATION / in_process:.2f}x real time", ">= 1x"],
+         f"{DURATION / in_process:.2f}x real time (median of {REPEATS}, one before each repeat)", ">= 1x"],
         ["real-time mode: cycles that missed their 2 ms deadline",
-         f"{sum(misses)} of {cycles} ({100 * sum(misses) / max(cycles, 1):.2f} %; per run {misses})", "", "", "< 1 %"],
+         f"{sum(misses)} of {cycles} ({100 * sum(misses) / max(cycles, 1):.2f} %; per run {misses}; "
+         f"{context_cell(realtime)})", "", "", "< 1 %"],
         ["real-time mode without SCHED_FIFO (--no-loop-priority): missed deadlines",
          f"{plain_misses} of {plain_cycles} ({100 * plain_misses / max(plain_cycles, 1):.2f} %); loop p50 / p99 "
-         f"{plain[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {plain[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms",
-         "", "", ""],
+         f"{plain[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {plain[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms; "
+         f"{context_cell([plain])}", "", "", ""],
         ["lockstep graph, sim and controller in one process (--compose arm)", speed_cell(composed_lockstep["arm"]),
          "lockstep graph, a process per node", speed_cell(lockstep), ">= 2x"],
         ["lockstep graph, arm in one process, platform side and viz in another (--compose sides)",

@@ -63,3 +63,15 @@ def test_a_marker_array_message_holds_the_specs_of_one_frame():
     state = JointState()
     state.header.stamp.sec, state.header.stamp.nanosec = 3, 40_000_000
     assert leading_stamp_ns(serialize_message(state)) == 3_040_000_000
+
+
+def test_a_refilled_marker_array_serializes_as_a_new_one():
+    from rclpy.serialization import serialize_message
+
+    from pa10_description.viz_node import marker_array
+
+    reused = marker_array(arm_markers(Q, POSE), 1_000_000_000)
+    later_q = [q + 0.3 for q in Q]
+    refilled = marker_array(arm_markers(later_q, POSE), 1_040_000_000, reused)
+    assert refilled is reused
+    assert serialize_message(refilled) == serialize_message(marker_array(arm_markers(later_q, POSE), 1_040_000_000))

@@ -52,6 +52,24 @@ def test_every_queued_message_is_delivered_in_order_and_drained_per_wake(context
         node.destroy_node()
 
 
+def test_a_stock_pass_that_ran_a_callback_does_not_call_for_another_at_once(context):
+    # a stream of messages, each spin_once finding one ready: the stock pass, which takes one of
+    # them when it runs, must still come only once per housekeeping period
+    sender, receiver, publisher, got = pair(context)
+    sender.create_timer(0.001, lambda: publisher.publish(Int32(data=len(got))))
+    executor = LeanExecutor(context=context, housekeeping_period_s=0.05)
+    executor.add_node(receiver)
+    executor.add_node(sender)
+    assert spin_until(executor, lambda: len(got) > 0)
+    passes, start = executor.housekeeping_passes, time.monotonic()
+    while time.monotonic() - start < 0.5:
+        executor.spin_once(timeout_sec=0.01)
+    assert len(got) > 50
+    assert executor.housekeeping_passes - passes <= 0.5 / 0.05 + 2
+    for node in (sender, receiver):
+        node.destroy_node()
+
+
 def test_timers_fire_at_their_period(context):
     node = rclpy.create_node("timed", context=context)
     ticks = []

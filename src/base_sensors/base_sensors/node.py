@@ -19,6 +19,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from base_sensors.sensors import BaseSensorFilter, BaseSensorReading, SensorConfig, SensorError, SimulatedAdcSource
 from pa10_graph import RECORDED_QOS_DEPTH, GraphError, ParameterSchema, decode_platform_motion, rotation_from_quaternion
+from pa10_graph.cdr import read_multi_dof_joint_trajectory
 from pa10_ros import StartupGate, declare_from_schema, run_node
 
 SCHEMA = ParameterSchema.load(Path(__file__).with_name("node.params.yaml"))
@@ -87,25 +88,28 @@ class BaseSensorsNode(Node):
         self._imu = Imu()
         self._publisher = self.create_publisher(Imu, "imu", RECORDED_QOS_DEPTH)
         self._gate = StartupGate(self, p["startup_subscribers"], [self._publisher])
+        # not gated by lockstep: may lag. Raw: the motion is read from its bytes (pa10_graph.cdr)
         self.create_subscription(MultiDOFJointTrajectory, p["platform_motion_topic"],
-                                 self._on_motion, RECORDED_QOS_DEPTH)  # not gated by lockstep: may lag
+                                 self._on_motion, RECORDED_QOS_DEPTH, raw=True)
 
     def stop_summary(self) -> str:
         return f"published {self.published}, rejected {self.rejected}"
 
-    def _on_motion(self, msg: MultiDOFJointTrajectory) -> None:
+    def _on_motion(self, data: bytes) -> None:
         try:
+            msg = read_multi_dof_joint_trajectory(data)
             stamp_ns, rotation, acceleration = motion_from_message(msg)
             t_s = stamp_ns * 1e-9
             self._source.observe(t_s, rotation, acceleration)
             reading = self._filter.read(t_s)
-        except SensorError as error:
+        except (GraphError, SensorError) as error:
             self.rejected += 1
             self.get_logger().warning(f"platform motion sample dropped ({error}); further drops are counted",
                                       once=True)
             return
-        self._gate.publish(self._publisher, imu_message(reading, self._variance, msg.header.stamp,
-                                                        self._frame_id, self._imu))
+        stamp = self._imu.header.stamp
+        stamp.sec, stamp.nanosec = msg.header.stamp  # the motion's stamp, into the refilled Imu
+        self._gate.publish(self._publisher, imu_message(reading, self._variance, stamp, self._frame_id, self._imu))
         self.published += 1
 
 

@@ -214,6 +214,7 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
     rclpy.init(args=args, context=context,
                signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     spin_timeout = float(load_settings()["recorder"]["spin_timeout_s"])
+    batch_period = float(load_settings()["recorder"].get("batch_period_s", 0.0))
     try:
         with BagWriter(path, overwrite=overwrite) as writer:
             if config is not None:
@@ -236,6 +237,8 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
             try:
                 while not stop.is_set():
                     executor.spin_once(timeout_sec=spin_timeout)
+                    if batch_period > 0.0:
+                        stop.wait(batch_period)  # let several cycles' messages queue (data file)
                     if status_file is not None and time.monotonic() >= next_status:
                         write_text_atomically(status_file, json.dumps(node.received))
                         next_status = time.monotonic() + status_period_s

@@ -32,7 +32,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
 
 from pa10_dynamics import JOINT_NAMES
-from pa10_graph import RECORDED_QOS_DEPTH, SchemaError, set_stamp, stamp_to_ns
+from pa10_graph import RECORDED_QOS_DEPTH, GraphError, SchemaError, set_stamp, stamp_to_ns
+from pa10_graph.cdr import read_imu
 from pa10_ros import StartupGate, declare_from_schema, run_node
 
 from . import parameters
@@ -105,7 +106,8 @@ class ControllerNode(Node):
                                  [self._command_pub, self._reference_pub, self._gravity_pub])
         self.create_subscription(JointState, "joint_states", self._on_joint_state, 10)
         # a sensorless law does not wait for the IMU: its queue must hold a lagging sensor stream
-        self.create_subscription(Imu, self._values["imu_topic"], self._on_imu, RECORDED_QOS_DEPTH)
+        # raw: the sample is read from its bytes (pa10_graph.cdr), a third of rclpy's deserialization
+        self.create_subscription(Imu, self._values["imu_topic"], self._on_imu, RECORDED_QOS_DEPTH, raw=True)
         self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"controller {self.loop.settings.controller}, trajectory "
                                f"{self._values['trajectory']}: waiting for joint_states")
@@ -143,7 +145,12 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     # -- messages --------------------------------------------------------------------------------
-    def _on_imu(self, msg: Imu) -> None:
+    def _on_imu(self, data: bytes) -> None:
+        try:
+            msg = read_imu(data)
+        except GraphError as error:  # no stamp to pair it with: dropped
+            self.get_logger().warning(f"IMU sample dropped: {error}", throttle_duration_sec=5.0)
+            return
         try:
             specific_force, roll_pitch = imu_arrays(msg)
         except (ValueError, TypeError):

@@ -68,13 +68,15 @@ def fill_marker(marker: Marker, spec: MarkerSpec, stamp_ns: int) -> None:
     c.r, c.g, c.b, c.a = spec.color
 
 
-def marker_array(specs: list[MarkerSpec], stamp_ns: int) -> MarkerArray:
-    """The MarkerArray of one frame's specs."""
-    array = MarkerArray()
-    for spec in specs:
-        marker = Marker()
+def marker_array(specs: list[MarkerSpec], stamp_ns: int, array: MarkerArray | None = None) -> MarkerArray:
+    """The MarkerArray of one frame's specs. ``array``: one to refill instead (its markers reused
+    where there are as many; fill_marker writes every field a spec sets, the others keep their
+    defaults): building ~20 Markers costs ~1 ms in rclpy, once per drawn frame."""
+    array = MarkerArray() if array is None else array
+    if len(array.markers) != len(specs):
+        array.markers = [Marker() for _ in specs]
+    for marker, spec in zip(array.markers, specs):
         fill_marker(marker, spec, stamp_ns)
-        array.markers.append(marker)
     return array
 
 
@@ -90,6 +92,7 @@ class VizNode(Node):
             raise ValueError(f"rate {p['rate']} Hz: 1 / rate must be a whole number of periods of {p['period']} s")
         self.schedule = MarkerSchedule(every_ns, platform=p["platform"])
         self.published = 0
+        self._markers = MarkerArray()  # refilled for every frame
         self._description_pub = self.create_publisher(String, ROBOT_DESCRIPTION_TOPIC, latched_qos())
         self._description_pub.publish(String(data=robot_description()))
         self._markers_pub = self.create_publisher(MarkerArray, "markers", RECORDED_QOS_DEPTH)
@@ -132,7 +135,8 @@ class VizNode(Node):
 
     def _publish(self, frames: list[Frame]) -> None:
         for frame in frames:
-            self._gate.publish(self._markers_pub, marker_array(arm_markers(frame.q, frame.platform_pose), frame.stamp_ns))
+            markers = marker_array(arm_markers(frame.q, frame.platform_pose), frame.stamp_ns, self._markers)
+            self._gate.publish(self._markers_pub, markers)
             self.published += 1
 
 

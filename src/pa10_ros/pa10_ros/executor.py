@@ -73,20 +73,37 @@ class LeanExecutor(SingleThreadedExecutor):
         self.housekeeping_period_s = float(housekeeping_period_s)
         self._next_housekeeping = 0.0
         self.messages_taken = 0  # by the fast path, for tests and diagnostics
+        self.housekeeping_passes = 0  # stock passes, likewise
         self._plan: _Entities | None = None
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         """Wait up to ``timeout_sec`` (None: forever) for work, then do all of it that is ready."""
         now = time.monotonic()
-        if now >= self._next_housekeeping or self._tasks:
+        if now >= self._next_housekeeping or self._pending_tasks():
             self._next_housekeeping = now + self.housekeeping_period_s
-            super().spin_once(timeout_sec=0)  # one stock pass: QoS events, tasks, anything queued
+            self._stock_pass()
         if self._is_shutdown or not self._context.ok():
             return
         timeout_ns = timeout_sec_to_nsec(timeout_sec)
         until_housekeeping_ns = max(0, int((self._next_housekeeping - time.monotonic()) * 1e9))
         timeout_ns = until_housekeeping_ns if timeout_ns < 0 else min(timeout_ns, until_housekeeping_ns)
         self._wait_and_serve(timeout_ns)
+
+    def _stock_pass(self) -> None:
+        """One pass of the stock executor: QoS events, services, tasks, anything queued."""
+        self.housekeeping_passes += 1
+        super().spin_once(timeout_sec=0)
+        # The stock executor drops its finished tasks only at its next wait: every callback it ran
+        # (a message it took) leaves one behind. Dropped here, so that a finished task does not
+        # look pending and call for another stock pass at once, which would take the next message
+        # and leave another one: measured in a lockstep graph, a stock pass on every spin_once
+        # (0.3 ms each) instead of one per housekeeping period.
+        with self._tasks_lock:
+            self._tasks = [entry for entry in self._tasks if not entry[0].done()]
+
+    def _pending_tasks(self) -> bool:
+        """A task (a coroutine callback, a service call's future, create_task) waits to run on."""
+        return any(not entry[0].done() for entry in self._tasks)
 
     def _entities(self) -> _Entities:
         """The wait plan of the current nodes, rebuilt only when an entity was added or removed."""
@@ -144,7 +161,7 @@ class LeanExecutor(SingleThreadedExecutor):
                         timer.handle.call_timer()
                     timer.callback()
         if hand_over:
-            super().spin_once(timeout_sec=0)
+            self._stock_pass()
 
     def _drain(self, sub) -> None:
         message_only = sub._callback_type is Subscription.CallbackType.MessageOnly

@@ -41,6 +41,7 @@ from pa10_graph import (
     set_stamp,
     stamp_to_ns,
 )
+from pa10_graph.cdr import read_multi_dof_joint_trajectory
 from pa10_ros import declare_from_schema, run_node
 from pa10_sim.plant import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig, PlantError
 from pa10_sim.scheduler import SimLoop, SimLoopConfig
@@ -117,8 +118,9 @@ class ArmSimNode(Node):
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", reliable)
         self._state_pub = self.create_publisher(JointState, "joint_states", reliable)
         self._command_sub = self.create_subscription(JointState, "command", self._on_command, reliable)
+        # raw: the motion is read from its bytes (pa10_graph.cdr), a third of rclpy's deserialization
         self._motion_sub = (self.create_subscription(MultiDOFJointTrajectory, self._motion_topic, self._on_motion,
-                                                     reliable) if self.platform else None)
+                                                     reliable, raw=True) if self.platform else None)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         timer_period = WATCHDOG_PERIOD_S if p["mode"] == "lockstep" else self.loop.period_s
         self.create_timer(timer_period, lambda: self.loop.tick(time.monotonic()), clock=wall)
@@ -192,10 +194,11 @@ class ArmSimNode(Node):
             ready = ready and self._motion_sub.get_publisher_count() > 0
         return ready
 
-    def _on_motion(self, msg: MultiDOFJointTrajectory) -> None:
+    def _on_motion(self, data: bytes) -> None:
         try:
+            msg = read_multi_dof_joint_trajectory(data)
             base = base_motion_from_message(msg, self.model.params.offset_x)
-        except PlantError as error:
+        except (GraphError, PlantError) as error:  # unreadable bytes, or a motion the plant refuses
             self.loop.on_bad_motion(error)
             return
         self.loop.on_motion(stamp_to_ns(msg.header.stamp), base, time.monotonic())

@@ -36,6 +36,11 @@ recorder:
   queue_depth: 10000
   # Period of the spin loop's stop checks (signals, duration, count) [s].
   spin_timeout_s: 0.05
+  # While recording, the recorder waits this long (wall) after serving what was queued before it
+  # waits again, so that each wake-up writes the messages of several 2 ms cycles instead of one or
+  # two: the recorder's CPU in a lockstep graph, that shares 2 cores with it, is mostly its
+  # wake-ups [s]. Far below what the queues hold (queue_depth); 0 = serve each message at once.
+  batch_period_s: 0.01
   # Topics of the graph contract (docs/ARCHITECTURE.md, "ROS graph") and their types.
   graph_topics:
     /clock: rosgraph_msgs/msg/Clock
