@@ -352,3 +352,19 @@ def test_main_exits_zero_on_a_stop_and_two_on_a_bad_parameter(tmp_path):
     done = subprocess.run([sys.executable, "-m", "pa10_controllers.node", "--ros-args", "--params-file", str(bad),
                            "-r", f"__ns:=/pa10_exit_{os.getpid()}"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "kp_motr" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_refilled_command_message_serializes_as_a_new_one_whatever_the_mode_before():
+    from rclpy.serialization import serialize_message
+
+    from pa10_controllers.loop import Command
+    from pa10_controllers.node import command_message
+
+    torque = Command(2_000_000, np.arange(6.0), None, None)
+    velocity = Command(4_000_000, None, np.full(6, 0.25), None)
+    reused = command_message(torque)
+    for command in (velocity, torque, velocity):
+        refilled = command_message(command, reused)
+        assert refilled is reused
+        assert serialize_message(refilled) == serialize_message(command_message(command))
+    assert list(command_message(velocity).effort) == [] and list(command_message(torque).velocity) == []

@@ -78,15 +78,15 @@ def imu_arrays(msg: Any) -> tuple[Vec, Vec]:
     return np.array([a.x, a.y, a.z], dtype=float), np.array([roll, pitch])
 
 
-def command_message(command: Command) -> JointState:
-    """The /pa10/command JointState of a Command (effort N m, or velocity rad/s)."""
-    msg = JointState()
+def command_message(command: Command, msg: JointState | None = None) -> JointState:
+    """The /pa10/command JointState of a Command (effort N m, or velocity rad/s). ``msg``: one to
+    refill instead of building a new one (~10 us saved per message, three per cycle); every field
+    a command sets is written, so a refilled message serializes as a new one."""
+    msg = JointState(name=list(JOINT_NAMES)) if msg is None else msg
     set_stamp(msg.header.stamp, command.stamp_ns)
-    msg.name = list(JOINT_NAMES)
-    if command.velocity_radps is not None:
-        msg.velocity = command.velocity_radps.tolist()
-    elif command.torque_nm is not None:
-        msg.effort = command.torque_nm.tolist()
+    velocity_mode = command.velocity_radps is not None
+    msg.velocity = command.velocity_radps.tolist() if command.velocity_radps is not None else []
+    msg.effort = command.torque_nm.tolist() if not velocity_mode and command.torque_nm is not None else []
     return msg
 
 
@@ -99,6 +99,10 @@ class ControllerNode(Node):
         self._values = declare_from_schema(self, parameters.schema())
         self.loop = ControlLoop(parameters.settings(self._values, self._model), self._model, self._log)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._command_msg = JointState(name=list(JOINT_NAMES))
+        self._reference_msg = JointState(name=list(JOINT_NAMES))
+        self._gravity_msg = Vector3Stamped()
+        self._gravity_msg.header.frame_id = GRAVITY_FRAME_ID
         self._command_pub = self.create_publisher(JointState, "command", RECORDED_QOS_DEPTH)
         self._reference_pub = self.create_publisher(JointState, "reference", RECORDED_QOS_DEPTH)
         self._gravity_pub = self.create_publisher(Vector3Stamped, "gravity_estimate", RECORDED_QOS_DEPTH)
@@ -170,20 +174,19 @@ class ControllerNode(Node):
         self._publish(self.loop.tick(time.monotonic()))
 
     def _publish(self, commands: list[Command]) -> None:
+        # the three messages are refilled for every command (the gate holds copies while closed)
         for command in commands:
-            self._gate.publish(self._command_pub, command_message(command))
+            self._gate.publish(self._command_pub, command_message(command, self._command_msg))
             result = command.result
             if result is None:
                 continue
-            reference = JointState()
+            reference = self._reference_msg
             set_stamp(reference.header.stamp, command.stamp_ns)
-            reference.name = list(JOINT_NAMES)
             reference.position = result.q_desired_rad.tolist()
             reference.velocity = result.qd_desired_radps.tolist()
             self._gate.publish(self._reference_pub, reference)
-            gravity = Vector3Stamped()
+            gravity = self._gravity_msg
             set_stamp(gravity.header.stamp, command.stamp_ns)
-            gravity.header.frame_id = GRAVITY_FRAME_ID
             gravity.vector.x, gravity.vector.y, gravity.vector.z = result.gravity_base_mps2.tolist()
             self._gate.publish(self._gravity_pub, gravity)
 
