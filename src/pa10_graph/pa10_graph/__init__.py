@@ -1,6 +1,7 @@
 """The graph contract of the lab, pure Python (never imports rclpy): the topic table and QoS
 depths (``topics``), stamps (``stamps``), the /platform/motion layout (``motion``), the valid seeds
-(``seeds``) and the parameter schemas (``schema``)."""
+(``seeds``), the parameter schemas (``schema``) and views of the 500 Hz messages read straight from
+their serialized bytes (``cdr``, for raw subscriptions)."""
 from .errors import GraphError, SchemaError
 from .motion import (
     MotionTypes,
