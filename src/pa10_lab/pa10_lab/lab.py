@@ -42,7 +42,7 @@ from cuesim_bridge.commander import PlatformCommander
 from cuesim_bridge.config import LinkTiming
 from pa10_controllers import canonical_name, controller_names, make_controller, trajectory_names
 from pa10_controllers import spec as law_spec
-from pa10_controllers.loop import Command, ControlLoop
+from pa10_controllers.loop import Command, ControlLoop, LoopSettings
 from pa10_controllers.parameters import settings as controller_settings
 from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model, PA10Parameters
 from pa10_graph import ParameterSchema, SchemaError, period_ns
@@ -312,6 +312,27 @@ def sim_loop_config(config: ExperimentConfig) -> SimLoopConfig:
         platform_timeout_s=p["platform_timeout"], safe_command=p["safe_command"])
 
 
+def loop_settings(config: ExperimentConfig, model: PA10Model) -> LoopSettings:
+    """The controller node's LoopSettings for ``config`` (its parameters through the node's schema)."""
+    try:
+        return controller_settings(controller_parameters(config), model)
+    except ValueError as error:
+        raise ExperimentError(f"controller parameters: {error}") from error
+
+
+def arm_plant(config: ExperimentConfig, model: PA10Model) -> ArmPlant:
+    """The sim node's plant for ``config``: its PlantConfig, noise seeded by ``config.seed``, at
+    rest at q = 0 (reset as the node resets it: the start measurement's noise drawn again)."""
+    plant = ArmPlant(model, config.plant_config(), np.random.default_rng(config.seed))
+    plant.reset(np.zeros(6))
+    return plant
+
+
+def velocity_mode(config: ExperimentConfig) -> bool:
+    """True when the law commands joint velocities (PA10_vel), not torques."""
+    return law_spec(config.controller).command == "velocity"
+
+
 class ArmSide:
     """Steps 4-6 of every cycle: the sim node's ``SimLoop`` on the plant and the controller node's
     ``ControlLoop``, built from the parameters the graph gives those nodes, driven one lockstep
@@ -325,15 +346,9 @@ class ArmSide:
     def __init__(self, config: ExperimentConfig, model: PA10Model) -> None:
         self.config = config
         self.logs: list[tuple[str, str]] = []
-        try:
-            settings = controller_settings(controller_parameters(config), model)
-        except ValueError as error:
-            raise ExperimentError(f"controller parameters: {error}") from error
-        self.control = ControlLoop(settings, model, self.log)
-        plant = ArmPlant(model, config.plant_config(), np.random.default_rng(config.seed))
-        plant.reset(np.zeros(6))
-        self.sim = SimLoop(plant, sim_loop_config(config), self)
-        self.velocity_mode = law_spec(config.controller).command == "velocity"
+        self.control = ControlLoop(loop_settings(config, model), model, self.log)
+        self.sim = SimLoop(arm_plant(config, model), sim_loop_config(config), self)
+        self.velocity_mode = velocity_mode(config)
         n = config.steps + 1
         self.position, self.velocity, self.effort = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
         self.q_ref, self.qd_ref, self.torque = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
@@ -406,20 +421,32 @@ class ArmSide:
         config = self.config
         if not self.sim.finished:
             raise ExperimentError(f"run {config.name}: stopped at cycle {self.sim.index} of {config.steps}")
-        n = config.steps + 1
-        t_s = np.arange(n) * (PERIOD_NS / NS_PER_S)
-        answered = self.answered
-        full = bool(answered.all())
-        ref_t = t_s if full else t_s[answered]
-        return RunData(
-            name=config.name, config=config.to_dict(), joint_names=tuple(JOINT_NAMES),
-            state_stamp_s=t_s, position=self.position, velocity=self.velocity, applied_torque=self.effort,
-            reference_stamp_s=ref_t, reference_position=self.q_ref if full else self.q_ref[answered],
-            reference_velocity=self.qd_ref if full else self.qd_ref[answered],
-            command_stamp_s=t_s, command_torque=np.empty((n, 0)) if self.velocity_mode else self.torque,
-            gravity_stamp_s=ref_t, gravity_estimate=self.gravity if full else self.gravity[answered],
-            imu_stamp_s=t_s, imu_acceleration=np.array(imu_acceleration, dtype=float),
-            command_velocity=self.velocity_command)
+        return recorded_run(config, self.position, self.velocity, self.effort, self.q_ref, self.qd_ref, self.torque,
+                            self.gravity, self.answered, self.velocity_command, imu_acceleration)
+
+
+def recorded_run(config: ExperimentConfig, position: np.ndarray, velocity: np.ndarray, effort: np.ndarray,
+                 q_ref: np.ndarray, qd_ref: np.ndarray, torque: np.ndarray, gravity: np.ndarray,
+                 answered: np.ndarray, velocity_command: np.ndarray | None, imu_acceleration: np.ndarray) -> RunData:
+    """What the recorder of the graph holds of a run, from the per-cycle arrays of states t_0 ..
+    t_N (n = steps + 1 rows): the state (position rad, velocity rad/s, effort = applied torque
+    N m), the law's reference (rad, rad/s) and gravity estimate (m/s^2, base frame) where it
+    answered (``answered`` False: the safe command, no reference published), the torque command
+    N m (empty for a velocity-mode law), the velocity commands rad/s of a velocity-mode law (NaN at
+    a safe command) and the IMU specific force (m/s^2, platform frame)."""
+    n = config.steps + 1
+    t_s = np.arange(n) * (PERIOD_NS / NS_PER_S)
+    full = bool(answered.all())
+    ref_t = t_s if full else t_s[answered]
+    return RunData(
+        name=config.name, config=config.to_dict(), joint_names=tuple(JOINT_NAMES),
+        state_stamp_s=t_s, position=position, velocity=velocity, applied_torque=effort,
+        reference_stamp_s=ref_t, reference_position=q_ref if full else q_ref[answered],
+        reference_velocity=qd_ref if full else qd_ref[answered],
+        command_stamp_s=t_s, command_torque=np.empty((n, 0)) if velocity_mode(config) else torque,
+        gravity_stamp_s=ref_t, gravity_estimate=gravity if full else gravity[answered],
+        imu_stamp_s=t_s, imu_acceleration=np.array(imu_acceleration, dtype=float),
+        command_velocity=velocity_command)
 
 
 def run_in_process(config: ExperimentConfig, model: PA10Model | None = None,
@@ -462,6 +489,7 @@ def config_json(config: ExperimentConfig, parameters: dict[str, Any] | None = No
     return json.dumps(d, sort_keys=True)
 
 
-__all__ = ["ArmSide", "ExperimentConfig", "ExperimentError", "PlatformSide", "PlatformTape", "config_json",
-           "controller_names", "controller_parameters", "platform_side", "run_in_process", "run_interleaved",
-           "sim_loop_config", "sim_parameters", "tape_key"]
+__all__ = ["ArmSide", "ExperimentConfig", "ExperimentError", "PlatformSide", "PlatformTape", "arm_plant",
+           "config_json", "controller_names", "controller_parameters", "loop_settings", "platform_side",
+           "recorded_run", "run_in_process", "run_interleaved", "sim_loop_config", "sim_parameters", "tape_key",
+           "velocity_mode"]
