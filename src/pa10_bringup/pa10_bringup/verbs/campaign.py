@@ -3,6 +3,12 @@
     pa10 campaign --controllers all --platforms all --arms all --duration 20 --seed 0 --jobs 2 --out results/
     pa10 campaign --controllers PD,grv_frc_PD,grv_frc_PD_s_acc --platforms sin_r0p2 --arms sine --bags --out r/
     pa10 campaign ... --cluster tcp://scheduler:8786    # the same runs on a Dask distributed cluster
+    pa10 campaign ... --batch-size 40 --batch-memory 1024   # batches of at most 40 runs / 1 GiB
+    pa10 campaign ... --per-run                           # each run alone (the node-equal path of before)
+
+The runs go out in batches (pa10_lab.batch: N runs stepped together per cycle, each run's numbers
+those of the run alone), across --jobs processes or the --cluster's workers; --per-run steps each
+run alone.
 
 Writes DIR/results.csv (controller,platform,arm,joint,wmise,wmcnr), DIR/tables.md (Appendix E and
 F layout), DIR/plots/ (bar charts ordered by S1+S2+E1), DIR/errors.txt for runs that failed, and
@@ -70,8 +76,21 @@ def _campaign(args) -> int:
     from pa10_analysis.tables import rows_to_csv, rows_to_markdown
     from pa10_controllers import trajectory_names
     from pa10_lab import ExperimentError
-    from pa10_lab.campaign import THESIS_ARMS, THESIS_PLATFORMS, make_matrix, rows_of, run_campaign, thesis_controllers
+    from pa10_lab.batch import DEFAULT_MEMORY_LIMIT_BYTES
+    from pa10_lab.campaign import (
+        DEFAULT_BATCH_SIZE,
+        THESIS_ARMS,
+        THESIS_PLATFORMS,
+        make_matrix,
+        rows_of,
+        run_campaign,
+        thesis_controllers,
+    )
 
+    if args.per_run and (args.batch_size is not None or args.batch_memory is not None):
+        print("pa10 campaign: --per-run runs each run alone: it takes no --batch-size or --batch-memory",
+              file=sys.stderr)
+        return 2
     try:
         controllers = _names(args.controllers, thesis_controllers(), "controllers", _is_controller)
         platforms = _names(args.platforms, THESIS_PLATFORMS, "platforms", lambda n: n in platform_trajectory_names())
@@ -94,7 +113,9 @@ def _campaign(args) -> int:
     start = time.monotonic()
     try:
         outcomes = run_campaign(configs, jobs=args.jobs, cluster=args.cluster, bag_dir=bag_dir,
-                                progress=not args.no_progress)
+                                progress=not args.no_progress, per_run=args.per_run,
+                                batch_size=args.batch_size or DEFAULT_BATCH_SIZE,
+                                memory_limit_bytes=(args.batch_memory or DEFAULT_MEMORY_LIMIT_BYTES >> 20) << 20)
     except (ExperimentError, ValueError, OSError, TimeoutError) as error:  # e.g. a scheduler that refuses
         print(f"pa10 campaign: {error}", file=sys.stderr)
         return 2
@@ -137,6 +158,12 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=positive_int, default=2, help="local worker processes (>= 1)")
     parser.add_argument("--cluster", type=cluster_address,
                         help="Dask scheduler address (tcp://host:port) instead of local processes")
+    parser.add_argument("--batch-size", type=positive_int, metavar="N",
+                        help="runs stepped together per batch, at most (default 80)")
+    parser.add_argument("--batch-memory", type=positive_int, metavar="MIB",
+                        help="memory one batch may take, MiB (default 2048); a longer run than fits is refused")
+    parser.add_argument("--per-run", action="store_true",
+                        help="step each run alone (run_in_process, the path of before) instead of in batches")
     parser.add_argument("--out", required=True, help="output directory")
     parser.add_argument("--bags", action="store_true", help="also write one bag per run (DIR/bags/)")
     parser.add_argument("--overwrite", action="store_true",
