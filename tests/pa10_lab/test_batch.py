@@ -158,3 +158,30 @@ def test_a_batch_over_the_memory_limit_is_refused_up_front_with_the_number(model
     assert 300 * 2**20 < need < 1000 * 2**20        # ~7 MB per 20 s run
     with pytest.raises(ExperimentError, match=rf"100 runs of up to 10001 cycles needs about {need / 2**20:.0f} MiB"):
         run_batch(configs, model, memory_limit_bytes=256 * 2**20)
+
+
+def test_a_run_the_plant_cannot_step_fails_with_the_plants_reason_and_the_others_finish(model, alone, monkeypatch):
+    from pa10_lab import batch
+    from pa10_sim import PlantError
+
+    original = batch.arm_plant
+
+    def plant_that_raises(config, model):
+        plant = original(config, model)
+        if config.controller == "PID":
+            step = plant.step
+
+            def singular(command, base=None, dt=0.002):
+                if plant.stats.steps >= 10:
+                    raise PlantError("singular inertia at the step's configuration (dgesv info 3)")
+                return step(command, base, dt)
+            plant.step = singular
+        return plant
+
+    monkeypatch.setattr(batch, "arm_plant", plant_that_raises)
+    configs = [MIXED[0], dataclasses.replace(MIXED[0], controller="PID", name=""), MIXED[2]]
+    runs = run_batch(configs, model, engine=REFERENCE)
+    assert isinstance(runs[1], BatchFailure) and runs[1].cycle == 10
+    assert runs[1].reason == "plant at t = 0.020 s: singular inertia at the step's configuration (dgesv info 3)"
+    assert_equal_run(runs[0], alone[MIXED[0].name])
+    assert_equal_run(runs[2], alone[MIXED[2].name])

@@ -19,7 +19,8 @@ Engines (``BatchEngine``): which batch classes step the runs. ``REFERENCE`` loop
 Runs of different durations share a batch: a run that has answered its last state t_N is
 masked out (``active``) and handed back at once (``iter_batch`` yields runs as they finish).
 A run that fails is handed back as a ``BatchFailure`` with its reason and the others go on:
-a non-finite arm state (the row is masked out from that cycle), or an exception from a batched
+a non-finite arm state or a run the plant marked failed (its ``failed[i]``: a singular inertia,
+a state gone non-finite; the row is masked out from that cycle), or an exception from a batched
 step (a plant error, a law error the controller's loop could not turn into its safe command):
 the step cannot say which row raised, so the unfinished runs are run again in two halves
 (each from its start: the runs do not depend on their batch) until the run that raises is alone.
@@ -70,6 +71,10 @@ class _Measurement(Protocol):
 
 class _Plant(Protocol):
     n: int
+    failed: list[str | None]
+
+    @property
+    def failed_mask(self) -> np.ndarray: ...
 
     def step(self, command: np.ndarray, velocity_mode: np.ndarray, base: Any, dt: float = ...,
              active: np.ndarray | None = ...) -> Any: ...
@@ -307,6 +312,13 @@ class _Batch:
             mode = command.velocity_mode
             applied = np.where(mode[:, None], command.velocity_radps, command.torque_nm)
             state = plant.step(applied, mode, base, dt, active)
+            lost = plant.failed_mask & active
+            if lost.any():   # the plant could not step these runs (a singular inertia, a non-finite state)
+                for r in np.flatnonzero(lost).tolist():
+                    active[r] = False
+                    yield rows[r], BatchFailure(configs[r], f"plant at t = {k * dt:.3f} s: {plant.failed[r]}", k)
+                if not active.any():
+                    return
             ending = np.flatnonzero(active & (steps == k)).tolist()
             for r in ending:
                 active[r] = False

@@ -58,6 +58,8 @@ class ReferenceBatchPlant:
         self.plants = list(plants)
         self.n = len(self.plants)
         self._position, self._velocity, self._effort = np.zeros((self.n, 6)), np.zeros((self.n, 6)), np.zeros((self.n, 6))
+        self.failed: list[str | None] = [None] * self.n   # why a run's step raised; it is not stepped again
+        self._failed_mask = np.zeros(self.n, dtype=bool)
         for i, plant in enumerate(self.plants):
             self._store(i, plant.measure())
 
@@ -68,20 +70,30 @@ class ReferenceBatchPlant:
     def step(self, command: np.ndarray, velocity_mode: np.ndarray, base: ReferenceBaseMotionBatch | None,
              dt: float = 0.002, active: np.ndarray | None = None) -> ReferenceBatchMeasurement:
         """Row i: ``ArmPlant.step`` of plant i under command[i] (velocity rad/s where
-        velocity_mode[i], else torque N m) on base.motions[i] (None: fixed level base)."""
+        velocity_mode[i], else torque N m) on base.motions[i] (None: fixed level base). A row
+        whose step raises PlantError (a non-finite command, a singular inertia) is marked failed
+        (``failed[i]``: the message) and is not stepped again; the others go on."""
         command = np.asarray(command, dtype=float)
         if command.shape != (self.n, 6):
             raise PlantError(f"command must have shape ({self.n}, 6), got {command.shape}")
         for i, plant in enumerate(self.plants):
-            if active is not None and not active[i]:
+            if (active is not None and not active[i]) or self._failed_mask[i]:
                 continue
-            arm_command = ArmCommand.velocity(command[i]) if velocity_mode[i] else ArmCommand.torque(command[i])
             motion = None if base is None else base.motions[i]
-            self._store(i, plant.step(arm_command, motion, dt))   # a PlantError propagates, as in the sim node
+            try:
+                arm_command = ArmCommand.velocity(command[i]) if velocity_mode[i] else ArmCommand.torque(command[i])
+                self._store(i, plant.step(arm_command, motion, dt))
+            except PlantError as error:
+                self.failed[i], self._failed_mask[i] = str(error), True
         return self.measure()
 
     def measure(self) -> ReferenceBatchMeasurement:
         return ReferenceBatchMeasurement(self._position.copy(), self._velocity.copy(), self._effort.copy())
+
+    @property
+    def failed_mask(self) -> np.ndarray:
+        """(N,) bool: rows marked failed (``failed[i]`` says why)."""
+        return self._failed_mask.copy()
 
     def write_back(self) -> None:
         """The ArmPlants hold the state already (nothing to write back)."""
