@@ -112,7 +112,17 @@ class BatchEngine:
 
 
 REFERENCE = BatchEngine("reference", ReferenceBatchPlant, ReferenceBatchControlLoop, ReferenceBaseMotionBatch.stack)
+ENGINES = {REFERENCE.name: REFERENCE}
 DEFAULT_ENGINE = REFERENCE
+
+
+def engine_named(name: str | None) -> BatchEngine:
+    """The engine of that name (None: ``DEFAULT_ENGINE``); ExperimentError listing the valid ones."""
+    if name is None:
+        return DEFAULT_ENGINE
+    if name not in ENGINES:
+        raise ExperimentError(f"unknown batch engine {name!r}; valid: {', '.join(ENGINES)}")
+    return ENGINES[name]
 
 # What the recording holds per run and cycle: position, velocity, effort, reference position and
 # velocity, torque and velocity command (6 each), gravity estimate (3) as float64, answered (bool).
@@ -332,5 +342,17 @@ class _Batch:
                     tape.specific_force_platform)
 
 
-__all__ = ["DEFAULT_ENGINE", "REFERENCE", "BatchEngine", "BatchFailure", "batch_bytes", "check_memory", "iter_batch",
-           "nonfinite_state", "run_batch", "run_bytes"]
+__all__ = [
+    "DEFAULT_ENGINE",
+    "ENGINES",
+    "REFERENCE",
+    "BatchEngine",
+    "BatchFailure",
+    "batch_bytes",
+    "check_memory",
+    "engine_named",
+    "iter_batch",
+    "nonfinite_state",
+    "run_batch",
+    "run_bytes",
+]

@@ -35,7 +35,7 @@ from typing import Any
 
 from pa10_metrics.run import ResultRow, RunData, analyze_run, write_run_bag
 
-from .batch import DEFAULT_MEMORY_LIMIT_BYTES, BatchFailure, batch_bytes, iter_batch, nonfinite_state
+from .batch import DEFAULT_MEMORY_LIMIT_BYTES, BatchFailure, batch_bytes, engine_named, iter_batch, nonfinite_state
 from .lab import ExperimentConfig, ExperimentError, PlatformTape, platform_side, run_in_process, tape_key
 
 # Appendix E: the platform motions of the study (zero and six disturbances) and the arm trajectories.
@@ -118,14 +118,17 @@ def run_one(config: ExperimentConfig, bag_dir: str | None = None) -> RunOutcome:
 
 
 def run_batch_outcomes(configs: list[ExperimentConfig], bag_dir: str | None = None,
-                       memory_limit_bytes: int = DEFAULT_MEMORY_LIMIT_BYTES) -> list[RunOutcome]:
-    """One batch (``iter_batch`` on this process' model and tape cache), each run analysed (and
-    its bag written) as it finishes; outcomes in the order of ``configs``."""
+                       memory_limit_bytes: int = DEFAULT_MEMORY_LIMIT_BYTES,
+                       engine: str | None = None) -> list[RunOutcome]:
+    """One batch (``iter_batch`` on this process' model and tape cache, on the engine named
+    ``engine``, default pa10_lab.batch.DEFAULT_ENGINE), each run analysed (and its bag written) as
+    it finishes; outcomes in the order of ``configs``."""
     model = _worker_model()
     outcomes: dict[int, RunOutcome] = {}
     try:
         tapes = [worker_tape(config, model.params.offset_x) for config in configs]
-        for index, result in iter_batch(configs, model, tapes, memory_limit_bytes=memory_limit_bytes):
+        for index, result in iter_batch(configs, model, tapes, engine=engine_named(engine),
+                                        memory_limit_bytes=memory_limit_bytes):
             config = configs[index]
             if isinstance(result, BatchFailure):
                 outcomes[index] = RunOutcome(config, (), result.reason)
@@ -181,11 +184,14 @@ def make_batches(configs: list[ExperimentConfig], batch_size: int = DEFAULT_BATC
 def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cluster: str | None = None,
                  bag_dir: str | None = None, progress: bool = True, cluster_timeout_s: float = 20.0,
                  per_run: bool = False, batch_size: int = DEFAULT_BATCH_SIZE,
-                 memory_limit_bytes: int = DEFAULT_MEMORY_LIMIT_BYTES) -> list[RunOutcome]:
-    """Run every configuration, in batches (default) or each alone (``per_run``); outcomes come
-    back in the order of `configs`. ExperimentError up front for a run over the memory limit."""
+                 memory_limit_bytes: int = DEFAULT_MEMORY_LIMIT_BYTES, engine: str | None = None) -> list[RunOutcome]:
+    """Run every configuration, in batches (default; ``engine``: the name of a
+    pa10_lab.batch.ENGINES engine, default its DEFAULT_ENGINE) or each alone (``per_run``);
+    outcomes come back in the order of `configs`. ExperimentError up front for a run over the
+    memory limit or an unknown engine."""
     if not configs:
         return []
+    engine_named(engine)
     jobs = jobs or os.cpu_count() or 1
     if per_run:
         # Handed out grouped by platform motion (stable: the given order within a group), so that a
@@ -201,7 +207,7 @@ def run_campaign(configs: list[ExperimentConfig], *, jobs: int | None = None, cl
     def task(batch: list[int]) -> tuple[Any, tuple[Any, ...]]:
         if per_run:
             return run_one, (configs[batch[0]], bag_dir)
-        return run_batch_outcomes, ([configs[i] for i in batch], bag_dir, memory_limit_bytes)
+        return run_batch_outcomes, ([configs[i] for i in batch], bag_dir, memory_limit_bytes, engine)
 
     def done(batch: list[int], result: RunOutcome | list[RunOutcome]) -> None:
         for index, outcome in zip(batch, result if isinstance(result, list) else [result]):
