@@ -318,22 +318,55 @@ def _window(joint: str) -> tuple[float, float]:
     return lo, hi
 
 
-def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: Mapping[str, Sequence[float]] | None = None,
-                 warmup_s: float | None = None, max_run_s: float | None = None,
-                 on_run: Callable[[RunData], None] | None = None) -> list[RunData]:
-    """Steps 1-2 on ``plant`` for each joint: the warm-up (``warmup_s``, default the thesis' 10
-    minutes), then per velocity magnitude of ``velocities[joint]`` (default ``thesis_grid``) a run
-    at +v and one at -v, centred on the safe window's middle, covering the window (less the
-    braking margin |v| brake_time at each end) or |v| max_run_s when that is shorter.
-    ``on_run`` sees every run as it finishes (e.g. to write its bag)."""
+@dataclass(frozen=True)
+class PlannedRun:
+    """One constant-velocity run of the protocol: ``joint`` at ``velocity_rad_s`` from the
+    posture with the joint at ``start_rad`` (the whole start posture ``start_posture``, rad),
+    over ``travel_rad``; ``limit_cycles``: where a joint that cannot follow ends its run (three
+    times the planned duration plus 2 s), in 2 ms cycles."""
+
+    joint: str
+    velocity_rad_s: float
+    start_posture: np.ndarray
+    travel_rad: float
+
+    @property
+    def start_rad(self) -> float:
+        return float(self.start_posture[joint_index(self.joint)])
+
+    @property
+    def limit_cycles(self) -> int:
+        return int(3.0 * self.travel_rad / abs(self.velocity_rad_s) / PERIOD_S) + int(2.0 / PERIOD_S)
+
+    @property
+    def name(self) -> str:
+        v = self.velocity_rad_s
+        return f"friction_{self.joint}_{'p' if v > 0 else 'n'}{abs(v):.3f}"
+
+
+@dataclass(frozen=True)
+class JointPlan:
+    """The protocol of one joint: its posture (rad), the warm-up's centre and amplitude (rad)
+    and its runs, in the order the sequential protocol runs them."""
+
+    joint: str
+    posture: np.ndarray
+    centre_rad: float
+    amplitude_rad: float
+    runs: tuple[PlannedRun, ...]
+
+
+def plan_protocol(joints: Sequence[str], velocities: Mapping[str, Sequence[float]] | None = None,
+                  warmup_s: float | None = None, max_run_s: float | None = None) -> tuple[float, list[JointPlan]]:
+    """Steps 1-2 as a plan: (warm-up duration s, per joint its posture and runs); the options
+    checked (IdentifyError naming the bad one). See ``run_protocol``."""
     s = settings()["friction"]
     warmup_s = float(s["warmup_s"] if warmup_s is None else warmup_s)
     if not (math.isfinite(warmup_s) and warmup_s >= 0.0):
         raise IdentifyError(f"warmup_s must be finite and >= 0, got {warmup_s}")
     if max_run_s is not None and not (math.isfinite(max_run_s) and max_run_s > 0.0):
         raise IdentifyError(f"max_run_s must be finite and > 0, got {max_run_s}")
-    recorder = Recorder(plant)
-    runs = []
+    plans = []
     for joint in joints:
         j = joint_index(joint)
         grid = thesis_grid(joint) if not velocities or joint not in velocities else np.asarray(
@@ -345,10 +378,7 @@ def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: Mapping[str
         centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         posture = np.array(s["posture_rad"], dtype=float)
         posture[j] = centre
-        _move(recorder, posture)
-        if warmup_s > 0.0:
-            _warmup(recorder, j, centre, half * 0.9, warmup_s)
-            _move(recorder, posture)
+        runs = []
         for magnitude in grid:
             travel = 2.0 * (half - magnitude * s["brake_time_s"])
             if max_run_s is not None:
@@ -357,34 +387,54 @@ def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: Mapping[str
                 raise IdentifyError(f"joint {joint}: the safe window [{lo}, {hi}] rad is too small "
                                     f"to run at {magnitude} rad/s")
             for sign in (1.0, -1.0):
-                velocity = sign * magnitude
                 start = posture.copy()
                 start[j] = centre - sign * travel / 2.0
-                _move(recorder, start)
-                runs.append(_one_run(recorder, joint, velocity, start[j], travel))
-                if on_run is not None:
-                    on_run(runs[-1])
+                runs.append(PlannedRun(joint, float(sign * magnitude), start, float(travel)))
+        plans.append(JointPlan(joint, posture, centre, half * 0.9, tuple(runs)))
+    return warmup_s, plans
+
+
+def run_protocol(plant: ArmPlant, joints: Sequence[str], velocities: Mapping[str, Sequence[float]] | None = None,
+                 warmup_s: float | None = None, max_run_s: float | None = None,
+                 on_run: Callable[[RunData], None] | None = None) -> list[RunData]:
+    """Steps 1-2 on ``plant`` for each joint: the warm-up (``warmup_s``, default the thesis' 10
+    minutes), then per velocity magnitude of ``velocities[joint]`` (default ``thesis_grid``) a run
+    at +v and one at -v, centred on the safe window's middle, covering the window (less the
+    braking margin |v| brake_time at each end) or |v| max_run_s when that is shorter.
+    ``on_run`` sees every run as it finishes (e.g. to write its bag). One run after the other on
+    the one arm; ``friction_batch.run_protocol_batch`` runs them together."""
+    warmup_s, plans = plan_protocol(joints, velocities, warmup_s, max_run_s)
+    recorder = Recorder(plant)
+    runs = []
+    for plan in plans:
+        j = joint_index(plan.joint)
+        _move(recorder, plan.posture)
+        if warmup_s > 0.0:
+            _warmup(recorder, j, plan.centre_rad, plan.amplitude_rad, warmup_s)
+            _move(recorder, plan.posture)
+        for planned in plan.runs:
+            _move(recorder, planned.start_posture)
+            runs.append(_one_run(recorder, planned))
+            if on_run is not None:
+                on_run(runs[-1])
     return runs
 
 
-def _one_run(recorder: Recorder, joint: str, velocity: float, start: float, travel: float) -> RunData:
+def _one_run(recorder: Recorder, planned: PlannedRun) -> RunData:
     s = settings()["friction"]
-    j = joint_index(joint)
+    j = joint_index(planned.joint)
     plant = recorder.plant
     recorder.start()
     _hold(recorder, s["rest_before_s"])
     command = np.zeros(6)
-    command[j] = velocity
-    # A joint that cannot follow still ends its run: after three times the planned duration.
-    limit = int(3.0 * travel / abs(velocity) / PERIOD_S) + int(2.0 / PERIOD_S)
-    sign = math.copysign(1.0, velocity)
-    for _ in range(limit):
-        if sign * (plant.measure().position[j] - start) >= travel:
+    command[j] = planned.velocity_rad_s
+    sign = math.copysign(1.0, planned.velocity_rad_s)
+    for _ in range(planned.limit_cycles):   # a joint that cannot follow still ends its run
+        if sign * (plant.measure().position[j] - planned.start_rad) >= planned.travel_rad:
             break
         recorder.step(ArmCommand.velocity(command))
     _hold(recorder, s["rest_after_s"])
-    name = f"friction_{joint}_{'p' if velocity > 0 else 'n'}{abs(velocity):.3f}"
-    return recorder.stop(name, _run_config(name, joint, velocity))
+    return recorder.stop(planned.name, _run_config(planned.name, planned.joint, planned.velocity_rad_s))
 
 
 # --- bags -------------------------------------------------------------------------------------

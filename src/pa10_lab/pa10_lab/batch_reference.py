@@ -76,6 +76,7 @@ class ReferenceBatchPlant:
         command = np.asarray(command, dtype=float)
         if command.shape != (self.n, 6):
             raise PlantError(f"command must have shape ({self.n}, 6), got {command.shape}")
+        velocity_mode = np.broadcast_to(np.asarray(velocity_mode, dtype=bool), (self.n,))
         for i, plant in enumerate(self.plants):
             if (active is not None and not active[i]) or self._failed_mask[i]:
                 continue
@@ -89,6 +90,16 @@ class ReferenceBatchPlant:
 
     def measure(self) -> ReferenceBatchMeasurement:
         return ReferenceBatchMeasurement(self._position.copy(), self._velocity.copy(), self._effort.copy())
+
+    @property
+    def position(self) -> np.ndarray:
+        """True motor-side joint positions (N, 6) rad."""
+        return np.array([plant.position for plant in self.plants])
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """True motor-side joint velocities (N, 6) rad/s."""
+        return np.array([plant.velocity for plant in self.plants])
 
     @property
     def failed_mask(self) -> np.ndarray:
