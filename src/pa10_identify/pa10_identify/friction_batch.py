@@ -15,8 +15,8 @@ after the other on one arm (``friction.run_protocol``):
 
 Each arm is a copy of the given plant (its nominal model and PlantConfig) with its own noise
 stream, ``numpy.random.default_rng([seed, joint index])`` for a warm-up arm and
-``[seed, joint index, run number]`` for a run's (run number 1, 2, ... in the plan's order), so a
-run's numbers do not depend on which other joints or velocities are in the batch. Each step of
+``[seed, joint index, run number]`` for a run's (run number 1, 2, ... in its joint's plan), so a
+run's numbers do not depend on which other joints are in the batch. Each step of
 the protocol is the sequential one's (the same positioning law and settle test on the true
 velocity, the same rests, the same stop test on the measured angle); what differs is that
 the runs no longer follow each other on one arm (no run starts where the previous one ended).
@@ -258,10 +258,8 @@ def run_protocol_batch(plant: ArmPlant, joints: Sequence[str], velocities: Mappi
         batch_plant, warm, np.array([p.posture for p in plans]), indices,
         np.array([p.centre_rad for p in plans]), np.array([p.amplitude_rad for p in plans]), warmup_s)
     planned, arms, start_cycles = [], [], []
-    number = 0
     for row, plan in enumerate(plans):
-        for run in plan.runs:
-            number += 1
+        for number, run in enumerate(plan.runs, start=1):
             arm = _arm(model, config, seed, indices[row], number)
             arm.reset(position[row], true_velocity[row], float(took[row]) * PERIOD_S)
             planned.append(run)

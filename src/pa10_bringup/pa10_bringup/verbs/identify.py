@@ -1,6 +1,6 @@
 """`pa10 identify friction|motor-inertia|check` (issue 6): identification from experiments.
 
-  pa10 identify friction --simulate [--joints S1,E1] --out FILE [--plant-friction FILE] [--bags DIR]
+  pa10 identify friction --simulate [--joints S1,E1] --out FILE [--plant-friction FILE] [--bags DIR] [--sequential]
   pa10 identify friction BAG... --out FILE
   pa10 identify motor-inertia --simulate [--out FILE.yaml] [--plots DIR]
   pa10 identify check --simulate [--friction FILE] [--motor-inertia FILE] [--plot FILE.png]
@@ -80,6 +80,9 @@ def register(top: argparse.ArgumentParser) -> None:
     p.add_argument("--warmup-s", type=float, help="warm-up duration [s] (default 600, step 1)")
     p.add_argument("--max-run-s", type=float,
                    help="cap on each run's constant-velocity duration [s] (default: the whole window)")
+    p.add_argument("--sequential", action="store_true",
+                   help="run the protocol's runs one after another on one arm (default: as one batch, "
+                        "pa10_identify.friction_batch)")
     _plant_options(p)
     p.set_defaults(func=run_friction)
 
@@ -148,7 +151,15 @@ def run_friction(args) -> int:
                     friction_id.write_bag(args.bag_dir / run.name, run, bag_config)
                 points.append(point)
 
-            friction_id.run_protocol(plant, joints, velocities, args.warmup_s, args.max_run_s, on_run=finished)
+            if args.sequential:
+                friction_id.run_protocol(plant, joints, velocities, args.warmup_s, args.max_run_s, on_run=finished)
+            else:
+                from pa10_identify.friction_batch import run_protocol_batch
+
+                run_protocol_batch(plant, joints, velocities, args.warmup_s, args.max_run_s, on_run=finished,
+                                   seed=args.seed)
+                # reported in the plan's order (joint, magnitude, + then -), not the order the runs ended
+                points.sort(key=lambda p: (JOINT_NAMES.index(p.joint), abs(p.commanded_rad_s), -p.commanded_rad_s))
             reference = plant.true_model.friction_table
         else:
             runs = [friction_id.run_from_bag(path) for path in args.bags]
