@@ -61,7 +61,7 @@ def test_a_run_that_fails_in_a_batch_is_an_outcome_with_its_reason_and_the_other
 
     monkeypatch.setattr(batch, "arm_plant", plant)
     configs = make_matrix(["PD", "PID", "grv_frc_PD"], ["zero"], ["sine"], 0.3, 0)
-    outcomes = run_campaign(configs, jobs=1, progress=False)
+    outcomes = run_campaign(configs, jobs=1, progress=False, engine="reference")   # its plants step the ArmPlants
     assert [o.error for o in outcomes] == ["", "non-finite arm state at t = 0.002 s (cycle 1)", ""]
     assert [len(o.rows) for o in outcomes] == [6, 0, 6]
 

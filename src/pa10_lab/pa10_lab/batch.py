@@ -12,9 +12,10 @@ engine; within the batch classes' contract, 1e-12, on the vectorised ones), what
 and the run's position in it: every run keeps its own noise streams (its plant's rng, its
 tape's sensor noise).
 
-Engines (``BatchEngine``): which batch classes step the runs. ``REFERENCE`` loops over the scalar
-``ArmPlant`` / ``ControlLoop`` per run (pa10_lab.batch_reference: the test oracle);
-``DEFAULT_ENGINE`` is the one the campaign uses.
+Engines (``BatchEngine``): which batch classes step the runs. ``VECTORISED`` (the default,
+``DEFAULT_ENGINE``): ``pa10_sim.batch.BatchPlant`` and ``pa10_controllers.batch.BatchControlLoop``,
+every run's plant and law in numpy over the runs; ``REFERENCE`` loops over the scalar
+``ArmPlant`` / ``ControlLoop`` per run (pa10_lab.batch_reference: the test oracle).
 
 Runs of different durations share a batch: a run that has answered its last state t_N is
 masked out (``active``) and handed back at once (``iter_batch`` yields runs as they finish).
@@ -37,11 +38,13 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from pa10_controllers.batch import BatchControlLoop
 from pa10_controllers.loop import LoopSettings
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_graph import NS_PER_S
 from pa10_metrics.run import RunData
 from pa10_sim import ArmPlant
+from pa10_sim.batch import BaseMotionBatch, BatchPlant
 
 from .batch_reference import (
     ReferenceBaseMotionBatch,
@@ -112,8 +115,9 @@ class BatchEngine:
 
 
 REFERENCE = BatchEngine("reference", ReferenceBatchPlant, ReferenceBatchControlLoop, ReferenceBaseMotionBatch.stack)
-ENGINES = {REFERENCE.name: REFERENCE}
-DEFAULT_ENGINE = REFERENCE
+VECTORISED = BatchEngine("vectorised", BatchPlant, BatchControlLoop, BaseMotionBatch.stack)
+ENGINES = {REFERENCE.name: REFERENCE, VECTORISED.name: VECTORISED}
+DEFAULT_ENGINE = VECTORISED
 
 
 def engine_named(name: str | None) -> BatchEngine:
@@ -346,6 +350,7 @@ __all__ = [
     "DEFAULT_ENGINE",
     "ENGINES",
     "REFERENCE",
+    "VECTORISED",
     "BatchEngine",
     "BatchFailure",
     "batch_bytes",
