@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import time
 
 import numpy as np
@@ -25,7 +26,7 @@ from common import per_call_us, write_table
 
 from pa10_dynamics import PA10Model
 from pa10_lab import batch
-from pa10_lab.campaign import THESIS_ARMS, make_matrix, run_campaign, thesis_controllers, thesis_matrix
+from pa10_lab.campaign import THESIS_ARMS, make_batches, make_matrix, run_campaign, thesis_controllers, thesis_matrix
 from pa10_lab.lab import ExperimentConfig, platform_side, run_in_process
 
 THESIS_RUNS, THESIS_CYCLES = 546, 10_001
@@ -76,7 +77,7 @@ def main() -> None:
         per_cycle[label] = us
         baseline = per_cycle.get("per-run loop, campaign", us)
         rows.append([label, f"{wall:.1f}", f"{us:.1f}", f"{baseline / us:.2f}x",
-                     f"{wall / (count * floor_us * 1e-6):.1f}",
+                     f"{us / (2 * floor_us):.1f}",
                      f"{us * THESIS_RUNS * THESIS_CYCLES / 2 * 1e-6 / 60:.2f}"])
 
     # (a) campaign paths, one process, analysis included
@@ -105,7 +106,8 @@ def main() -> None:
              f"({', '.join(PLATFORMS[:args.platforms])}) x {len(THESIS_ARMS)} arms, {args.duration:g} s "
              f"({cycles} cycles) each, seed 0, one process; CPU per run-cycle = CPU s / (runs x cycles).",
              f"(b) one bare pinocchio.rnea of the arm: {floor_us:.2f} us (best of 7, this run). "
-             "floor ratio = wall / (runs x cycles x rnea); issue 11's target for the matrix: <= 4.",
+             "floor ratio = the thesis matrix' wall on 2 processes / (546 x 10 001 x rnea), from the CPU per "
+             "run-cycle (CPU / (2 rnea)) or, measured, from its wall; issue 11's target: <= 4.",
              f"(c) thesis matrix ({THESIS_RUNS} runs x {THESIS_CYCLES} cycles, 2 processes) extrapolated = "
              "CPU per run-cycle x runs x cycles / 2; target < 1 min."]
     if args.full:
@@ -113,11 +115,17 @@ def main() -> None:
         wall, cpu, outcomes = timed(lambda: run_campaign(matrix, jobs=2, progress=False))
         failed = [o for o in outcomes if o.error]   # type: ignore[attr-defined]
         count = len(matrix) * THESIS_CYCLES
+        peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        notes.append(f"Thesis matrix measured: peak resident memory of a worker process {peak_mib:.0f} MiB "
+                     f"(batches of up to {max(map(len, make_batches(matrix, jobs=2)))} runs; estimate "
+                     f"{batch.batch_bytes(matrix[:70]) / 2**20:.0f} MiB of recording per 70-run batch).")
         rows.append([f"thesis matrix measured ({batch.DEFAULT_ENGINE.name} engine, --jobs 2, {len(failed)} failed)",
-                     f"{wall:.1f}", f"{cpu / count * 1e6:.1f}", "", f"{wall / (count * floor_us * 1e-6):.1f}",
+                     f"{wall:.1f}", f"{cpu / count * 1e6:.1f}",
+                     f"{per_cycle['per-run loop, campaign'] / (cpu / count * 1e6):.2f}x",
+                     f"{wall / (count * floor_us * 1e-6):.1f}",
                      f"{wall / 60:.2f} (measured)"])
     write_table("batch", "pa10_lab.batch: batched runs next to the per-run loop (issue 11)",
-                ["path", "wall s", "CPU us per run-cycle", "speed-up vs per-run campaign", "floor ratio",
+                ["path", "wall s", "CPU us per run-cycle", "speed-up vs per-run campaign (CPU)", "floor ratio",
                  "thesis matrix, min (extrapolated)"], rows, "\n".join(notes))
 
 
