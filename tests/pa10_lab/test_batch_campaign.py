@@ -70,6 +70,7 @@ def test_a_run_that_fails_in_a_batch_is_an_outcome_with_its_reason_and_the_other
     (["--batch-size", "0"], "argument --batch-size: must be >= 1, got 0"),
     (["--batch-memory", "lots"], "argument --batch-memory: not an integer: 'lots'"),
     (["--per-run", "--batch-size", "4"], "--per-run runs each run alone: it takes no --batch-size"),
+    (["--engine", "numba"], "argument --engine: invalid choice: 'numba'"),
     (["--batch-memory", "1"], "over the batch memory limit of 1 MiB"),
 ])
 def test_bad_batch_options_are_one_line_and_exit_2(tmp_path, capsys, argv, message):
@@ -87,7 +88,8 @@ def test_bad_batch_options_are_one_line_and_exit_2(tmp_path, capsys, argv, messa
 def test_the_verb_runs_batches_and_per_run_to_the_same_results(tmp_path):
     common = ["campaign", "--controllers", "PD,grv_frc_PD_s_rp", "--platforms", "sin_r2p0", "--arms", "sine",
               "--duration", "0.3", "--jobs", "1", "--no-progress", "--no-plots"]
-    assert main([*common, "--out", str(tmp_path / "b"), "--batch-size", "2", "--batch-memory", "64"]) == 0
+    assert main([*common, "--out", str(tmp_path / "b"), "--batch-size", "2", "--batch-memory", "64",
+                 "--engine", "vectorised"]) == 0
     assert main([*common, "--out", str(tmp_path / "p"), "--per-run"]) == 0
     batched = (tmp_path / "b" / "results.csv").read_text().splitlines()
     alone = (tmp_path / "p" / "results.csv").read_text().splitlines()

@@ -87,8 +87,8 @@ def _campaign(args) -> int:
         thesis_controllers,
     )
 
-    if args.per_run and (args.batch_size is not None or args.batch_memory is not None):
-        print("pa10 campaign: --per-run runs each run alone: it takes no --batch-size or --batch-memory",
+    if args.per_run and (args.batch_size is not None or args.batch_memory is not None or args.engine is not None):
+        print("pa10 campaign: --per-run runs each run alone: it takes no --batch-size, --batch-memory or --engine",
               file=sys.stderr)
         return 2
     try:
@@ -115,7 +115,8 @@ def _campaign(args) -> int:
         outcomes = run_campaign(configs, jobs=args.jobs, cluster=args.cluster, bag_dir=bag_dir,
                                 progress=not args.no_progress, per_run=args.per_run,
                                 batch_size=args.batch_size or DEFAULT_BATCH_SIZE,
-                                memory_limit_bytes=(args.batch_memory or DEFAULT_MEMORY_LIMIT_BYTES >> 20) << 20)
+                                memory_limit_bytes=(args.batch_memory or DEFAULT_MEMORY_LIMIT_BYTES >> 20) << 20,
+                                engine=args.engine)
     except (ExperimentError, ValueError, OSError, TimeoutError) as error:  # e.g. a scheduler that refuses
         print(f"pa10 campaign: {error}", file=sys.stderr)
         return 2
@@ -162,6 +163,9 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="runs stepped together per batch, at most (default 80)")
     parser.add_argument("--batch-memory", type=positive_int, metavar="MIB",
                         help="memory one batch may take, MiB (default 2048); a longer run than fits is refused")
+    parser.add_argument("--engine", choices=("vectorised", "reference"),
+                        help="the batch classes: vectorised (default; numpy over the runs) or reference "
+                             "(the scalar plant and controller loop per run, the test oracle)")
     parser.add_argument("--per-run", action="store_true",
                         help="step each run alone (run_in_process, the path of before) instead of in batches")
     parser.add_argument("--out", required=True, help="output directory")
