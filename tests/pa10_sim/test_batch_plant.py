@@ -34,6 +34,7 @@ RUNS = [
     (MODEL, PlantConfig.clean(), False, False, 6, 0.5),  # stiction: slow, fixed base
     (MODEL, replace(PlantConfig.clean(), substep_tolerance=2e-5, substeps_max=8), False, True, 7, 20.0),
     (NO_CORIOLIS, PlantConfig.default().without("payload", "torque_noise"), False, True, 8, 5.0),
+    (MODEL, replace(PlantConfig.default(), substep_tolerance=1e-2), False, True, 9, 30.0),  # retries, varying n
 ]
 
 
@@ -80,6 +81,7 @@ def scale_of(row):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_each_row_equals_its_arm_plant_stepped_alone(backend):
     reference, batch = make(RUNS), BatchPlant(make(RUNS), rigid_body=backend)
+    substeps_seen = set()
     for k in range(150):
         commands, modes, bases = inputs(RUNS, reference, k)
         for plant, command, base in zip(reference, commands, bases):
@@ -92,6 +94,7 @@ def test_each_row_equals_its_arm_plant_stepped_alone(backend):
             else:
                 assert np.all(np.abs(got - expected) <= 1e-12 * scale_of(expected)), (k, i)
             assert np.array_equal(batch.stuck[i], plant.stuck)
+        substeps_seen.add(int(batch.last_substeps[8]))
     for i, plant in enumerate(reference):
         assert batch.stats(i) == plant.stats
         assert batch.failed[i] is None
@@ -99,7 +102,7 @@ def test_each_row_equals_its_arm_plant_stepped_alone(backend):
     # the batch held what it has to: stiction, a run at its sub-step limit beside runs at 2
     assert stats[5].stuck_substeps > 0 and np.all(batch.stuck[5])
     assert stats[6].substep_limit_hits > 0 and stats[6].last_substeps == 8
-    assert {s.last_substeps for s in stats} != {8}
+    assert len(substeps_seen) > 1  # run 8 retried (n doubled) on some steps and not on others
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -161,17 +164,22 @@ def test_inactive_rows_are_not_stepped_and_draw_no_noise():
     assert batch.stats(1).steps == 20
 
 
-def test_write_back_lets_each_arm_plant_go_on_as_if_stepped_alone():
+def test_a_batch_takes_plants_mid_run_and_write_back_lets_them_go_on_as_if_stepped_alone():
     runs = RUNS[:5]
     reference, stepped = make(runs), make(runs)
+    for k in range(5):  # stepped alone first: the batch starts from their state
+        commands, _, bases = inputs(runs, reference, k)
+        for a, b, command, base in zip(reference, stepped, commands, bases):
+            a.step(command, base)
+            b.step(command, base)
     batch = BatchPlant(stepped)
-    for k in range(70):  # past one block of noise draws (64 steps)
+    for k in range(5, 75):  # past one block of noise draws (64 steps)
         commands, modes, bases = inputs(runs, reference, k)
         for plant, command, base in zip(reference, commands, bases):
             plant.step(command, base)
         batch.step(np.array([c.value for c in commands]), modes, BaseMotionBatch.stack(bases))
     batch.write_back()
-    for k in range(70, 90):
+    for k in range(75, 95):
         commands, _, bases = inputs(runs, reference, k)
         for a, b, command, base in zip(reference, stepped, commands, bases):
             a.step(command, base)
@@ -212,6 +220,8 @@ def test_bad_batches_and_inputs_are_refused_with_one_clear_error():
     batch = BatchPlant(plants)
     with pytest.raises(PlantError, match=r"command must be \(2, 6\)"):
         batch.step(np.zeros((3, 6)))
+    with pytest.raises(PlantError, match="velocity_mode"):
+        batch.step(np.zeros((2, 6)), np.array([True, False, True]))
     with pytest.raises(PlantError, match="dt"):
         batch.step(np.zeros((2, 6)), dt=0.0)
     with pytest.raises(PlantError, match="BaseMotionBatch of 2 rows"):

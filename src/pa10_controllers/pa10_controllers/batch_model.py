@@ -30,6 +30,9 @@ if TYPE_CHECKING:
     from pa10_dynamics import PA10Model
 
 THREADS = 1   # rneaInParallel threads: one, the batch runs in one process per core (--jobs)
+# Up to this many rows G(q) is PA10Model.gravity_matrix row by row: a few numpy operations on
+# (N, 6, 3, 3) arrays cost more than a Pinocchio call per row until N is about this.
+PER_ROW = 3
 
 
 class _Rnea:
@@ -68,10 +71,9 @@ class ModelRows:
         # centres of mass of the same Pinocchio model
         self._placements = [(arm.jointPlacements[j].rotation.copy(), arm.jointPlacements[j].translation.copy())
                             for j in range(1, arm.njoints)]
-        self._placement_rotations = np.array([rotation for rotation, _ in self._placements])
-        self._placement_translations = np.array([translation for _, translation in self._placements])
+        self._placed = [np.column_stack([rotation, translation]) for rotation, translation in self._placements]
+        self._lever_lists = [[float(x) for x in arm.inertias[j].lever] for j in range(1, arm.njoints)]
         self._masses = np.array([float(arm.inertias[j].mass) for j in range(1, arm.njoints)])
-        self._levers = np.array([arm.inertias[j].lever.copy() for j in range(1, arm.njoints)])
         self._tail_mass = np.cumsum(self._masses[::-1])[::-1].copy()
         if len(self._placements) != 6 or arm.nq != 6:
             raise ControllerError(f"ModelRows: expected the 6-joint arm, got {arm.njoints - 1} joints")
@@ -85,32 +87,35 @@ class ModelRows:
         (N, 3, 3) rotations, all rows at once."""
         q = _rows("q", q)
         n = q.shape[0]
+        if n <= PER_ROW:     # a few rows: PA10Model's own call per row is cheaper than the chain
+            return np.array([self.model.gravity_matrix(row) for row in q]).reshape(n, 6, 3)
         cos, sin = np.cos(q), np.sin(q)
-        # every joint's placement rotation times Rz(q_j), (N, 6, 3, 3): its columns
-        # (P_x c + P_y s, P_y c - P_x s, P_z)
-        c, s = cos[:, :, None], sin[:, :, None]
-        px, py = self._placement_rotations[:, :, 0], self._placement_rotations[:, :, 1]
-        links = np.empty((n, 6, 3, 3))
-        links[..., 0] = px * c + py * s
-        links[..., 1] = py * c - px * s
-        links[..., 2] = self._placement_rotations[:, :, 2]
-        # the chain: R_j = R_j-1 (placement_j Rz(q_j)), p_j = p_j-1 + R_j-1 t_j, into (N, 6, ...)
-        # (fresh arrays per joint: a product into a view of its own input's array would make
-        # numpy prove the overlap harmless, which costs more than the product)
-        rotations, origins = np.empty((n, 6, 3, 3)), np.empty((n, 6, 3))
-        rotation, origin = links[:, 0], np.broadcast_to(self._placement_translations[0], (n, 3))
-        rotations[:, 0], origins[:, 0] = rotation, origin
-        for j in range(1, 6):
-            origin = origin + (rotation * self._placement_translations[j]).sum(axis=2)   # R t (a stacked
-            # matrix-vector product is numpy's slow path)
-            rotation = rotation @ links[:, j]
-            rotations[:, j], origins[:, j] = rotation, origin
-        centres = origins + (rotations * self._levers[:, None, :]).sum(axis=3)  # c_j = p_j + R_j lever_j
-        axes = rotations[..., 2]                                                # z_j
+        # joint j: (X | Y | Z | T) = R_j-1 (placement rotation | translation), one matrix product
+        # (3N x 3) (3 x 4) for all rows; then R_j = (X c + Y s, Y c - X s, Z) (Rz(q_j)), the origin
+        # p_j = p_j-1 + T, the centre of mass c_j = p_j + R_j lever_j
+        axes, origin_list, centre_list = [], [], []
+        rotation_rows: Vec | None = None          # R_j-1 as (3N, 3)
+        origin = np.zeros((n, 3))
+        for j in range(6):
+            c, s = cos[:, j, None], sin[:, j, None]
+            placed = (np.broadcast_to(self._placed[0], (n, 3, 4)) if rotation_rows is None
+                      else (rotation_rows @ self._placed[j]).reshape(n, 3, 4))
+            x_axis, y_axis, z_axis = placed[:, :, 0], placed[:, :, 1], placed[:, :, 2]
+            x = x_axis * c + y_axis * s
+            y = y_axis * c - x_axis * s
+            origin = origin + placed[:, :, 3]
+            lever_x, lever_y, lever_z = self._lever_lists[j]
+            centre_list.append(origin + lever_x * x + lever_y * y + lever_z * z_axis)
+            axes.append(z_axis)
+            origin_list.append(origin)
+            rotation_rows = np.stack([x, y, z_axis], axis=2).reshape(3 * n, 3)
+        centres = np.stack(centre_list, axis=1)                                 # (N, 6, 3)
+        origins = np.stack(origin_list, axis=1)
+        axes_rows = np.stack(axes, axis=1)                                      # z_j
         moments = centres * self._masses[:, None]
         tail_moment = np.cumsum(moments[:, ::-1], axis=1)[:, ::-1]          # (N, 6, 3): S_j
         arm = tail_moment - self._tail_mass[:, None] * origins
-        gravity_rows: Vec = -np.cross(axes, arm)
+        gravity_rows: Vec = -np.cross(axes_rows, arm)
         return gravity_rows
 
     def friction(self, qd: Vec) -> Vec:
@@ -143,10 +148,10 @@ class ModelRows:
     @staticmethod
     def matvec(G: Vec, g: Vec) -> Vec:
         """G g row by row: G (N, 6, 3) with g (N, 3) or (3,) -> (N, 6)."""
-        if g.ndim == 1:
-            result: Vec = G @ g
+        if g.ndim == 1:   # one vector for all rows: a single matrix-vector product
+            result: Vec = (G.reshape(-1, 3) @ g).reshape(G.shape[:-1])
             return result
-        rows: Vec = np.einsum("nij,nj->ni", G, g)
+        rows: Vec = (G @ g[:, :, None])[..., 0]
         return rows
 
 

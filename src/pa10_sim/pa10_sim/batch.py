@@ -7,10 +7,13 @@ on the functions below), in numpy over the runs instead of Python floats over th
 
 - per step, per run: the torque noise drawn from the run's own rng, then saturation (torque
   mode) or the rated-velocity clip (velocity mode); the base at the step midpoint
-  (``BaseMotionBatch.extrapolate(dt / 2)``); the slow rigid-body terms (bias, inertia) once, at
-  the step-midpoint configuration q + dt/2 q' (``pa10_dynamics.batch.BatchRigidBody``: a
-  vectorised RNEA + CRBA; a run whose model has ablated terms takes its own
-  ``PA10Model.rigid_body_terms``);
+  (``BaseMotionBatch.extrapolate(dt / 2)``); the slow rigid-body terms once, at the
+  step-midpoint configuration q + dt/2 q' with the step-start velocity q': bias = PF + PV q' +
+  C q' + g_p (eq. 7.32) and inertia Q(q) + Q_M (rigid) or Q(q) (compliant: Q_M sits on the
+  motor), by ``pa10_dynamics.batch`` (``rigid_body="pinocchio"``, the default: one
+  ``rneaInParallel`` per group of equal arms and one crba per run, Pinocchio's own numbers;
+  ``"numpy"``: a vectorised RNEA + CRBA, equal to rounding); a run whose model has ablated terms
+  takes its own ``PA10Model.rigid_body_terms``;
 - Appendix C.1 per run: 2^n sub-steps, n doubled while a sub-step changes a state by more than
   the run's tolerance, the next step trying half. Runs are grouped by their own n (and by
   rigid / compliant): a run's retry re-integrates that run only;
@@ -18,16 +21,20 @@ on the functions below), in numpy over the runs instead of Python floats over th
   own table segments (``plant._FrictionSegments``, the same segments ``ArmPlant`` uses), C.2's
   stiction with the break-away loop, velocity limits, the rigid sub-step or the compliant
   two-mass sub-step with each run's spring-damper constants (``ArmPlant._compliant_constants``);
+  the implicit systems solved with each run's cached 6x6 inverse (LAPACK dgesv, as ArmPlant);
 - the servo's report (encoder quantisation, velocity noise drawn after the torque noise).
 
-Contract: row i equals ``ArmPlant`` i stepped alone on the same inputs (tests/pa10_sim/
-test_batch_plant.py: 1e-12; the sub-steps are the same IEEE operations in the same order, the
-rigid-body terms agree with Pinocchio's to rounding), whatever the other rows; every run draws
-its noise from its own generator in ArmPlant's order (blocks of draws, see ``_NoiseBlocks``), and
-every sum over joints or components is written out, so a run's numbers are bit for bit the same
-alone or at any position of any batch. A run whose command, base or state is not finite, or whose
-step raises (a singular inertia), is marked failed (``failed[i]``: the reason) and is not stepped
-again; the others go on.
+Contract (tests/pa10_sim/test_batch_plant.py): row i equals ``ArmPlant`` i stepped alone on the
+same inputs, whatever the other rows: bit for bit with the default backend and stacked bases
+(the sub-steps are the same IEEE operations in the same order), to 1e-12 of each quantity's
+scale with the numpy backend or bases built from arrays (their extrapolation and rigid-body
+terms agree with Pinocchio's to rounding). Every run draws its noise from its own generator in
+ArmPlant's order (blocks of draws, see ``_NoiseBlocks``) and every sum over joints or
+components is written out, so a run's numbers are bit for bit the same alone or at any position
+of any batch. A run whose command, base or state is not finite, or whose step raises (a
+singular inertia), is marked failed (``failed[i]``: the reason) and is not stepped again; the
+others go on. ``ArmPlant`` stays the scalar path (the node's, N = 1): on Python floats it is
+about 4x cheaper than a batch of one (bench/results/batch_plant.md).
 
 Units as plant.py: joint side rad, rad/s, N m; time s.
 """
@@ -72,11 +79,11 @@ class BaseMotionBatch:
     def __init__(self, rotation: np.ndarray, position: np.ndarray, linear_velocity: np.ndarray,
                  angular_velocity: np.ndarray, linear_acceleration: np.ndarray,
                  angular_acceleration: np.ndarray, moving: np.ndarray | None = None):
-        self.rotation = np.array(rotation, dtype=float)
-        n = self.rotation.shape[0] if self.rotation.ndim == 3 else -1
-        if self.rotation.shape != (n, 3, 3) or n < 1:
-            raise PlantError(f"BaseMotionBatch: rotation must be (N, 3, 3), got {self.rotation.shape}")
-        vectors = []
+        rotation = np.array(rotation, dtype=float)
+        n = rotation.shape[0] if rotation.ndim == 3 else -1
+        if rotation.shape != (n, 3, 3) or n < 1:
+            raise PlantError(f"BaseMotionBatch: rotation must be (N, 3, 3), got {rotation.shape}")
+        vectors = [rotation]
         for name, value in (("position", position), ("linear_velocity", linear_velocity),
                             ("angular_velocity", angular_velocity),
                             ("linear_acceleration", linear_acceleration),
@@ -85,8 +92,7 @@ class BaseMotionBatch:
             if array.shape != (n, 3):
                 raise PlantError(f"BaseMotionBatch: {name} must be ({n}, 3), got {array.shape}")
             vectors.append(array)
-        (self.position, self.linear_velocity, self.angular_velocity, self.linear_acceleration,
-         self.angular_acceleration) = vectors
+        self._arrays: list[np.ndarray] | None = vectors
         self.moving = np.ones(n, dtype=bool) if moving is None else np.array(moving, dtype=bool)
         if self.moving.shape != (n,):
             raise PlantError(f"BaseMotionBatch: moving must be ({n},), got {self.moving.shape}")
@@ -102,6 +108,9 @@ class BaseMotionBatch:
         the fixed level base."""
         if len(motions) == 0:
             raise PlantError("BaseMotionBatch.stack needs at least one motion")
+        n, first = len(motions), motions[0]
+        if all(motion is first for motion in motions):  # one motion for every run: the common case
+            motions = motions[:1]
         objects: list[BaseMotion] = []
         seen: dict[int, int] = {}
         index = np.full(len(motions), -1)
@@ -118,24 +127,81 @@ class BaseMotionBatch:
                 k = seen[id(motion)] = len(objects)
                 objects.append(motion)
             index[i] = k
+        if index.size != n:
+            index = np.full(n, index[0])
         return cls._of_objects(objects, index)
 
     @classmethod
     def _of_objects(cls, objects: list[BaseMotion], index: np.ndarray) -> BaseMotionBatch:
-        n = index.size
-        rotation = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
-        vectors = np.zeros((5, n, 3))
-        moving = index >= 0
-        if objects:
-            table_r = np.array([o.rotation_base_in_world for o in objects])
-            table_v = np.array([(o.position_base_in_world, o.linear_velocity_base_in_world,
-                                 o.angular_velocity_base_in_world, o.linear_acceleration_base_in_world,
-                                 o.angular_acceleration_base_in_world) for o in objects])  # (U, 5, 3)
-            rotation[moving] = table_r[index[moving]]
-            vectors[:, moving] = np.swapaxes(table_v[index[moving]], 0, 1)
-        batch = cls(rotation, vectors[0], vectors[1], vectors[2], vectors[3], vectors[4], moving=moving)
+        """The batch of rows ``index`` (-1: the fixed base) into ``objects``; its arrays are
+        gathered (or, for one motion shared by every row, broadcast: read-only views)."""
+        batch = cls.__new__(cls)
+        batch.moving, batch.n = index >= 0, index.size
+        batch._arrays = None  # gathered from the objects when first read (_gathered)
+        batch._ff, batch._ff_configuration = None, None
         batch._objects, batch._index = objects, index
         return batch
+
+    def _gathered(self) -> list[np.ndarray]:
+        """[rotation, position, v, w, a, dw], each (N, ...): from the objects for a stacked batch
+        (one motion shared by every row: read-only broadcast views)."""
+        if self._arrays is None:
+            objects, index, moving, n = self._objects or [], self._index, self.moving, self.n
+            assert index is not None
+            if objects and len(objects) == 1 and moving.all():
+                o = objects[0]
+                self._arrays = [np.broadcast_to(x, (n, *x.shape)) for x in (
+                    o.rotation_base_in_world, o.position_base_in_world, o.linear_velocity_base_in_world,
+                    o.angular_velocity_base_in_world, o.linear_acceleration_base_in_world,
+                    o.angular_acceleration_base_in_world)]
+            else:
+                rotation = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+                vectors = np.zeros((5, n, 3))
+                if objects:
+                    table_r = np.array([o.rotation_base_in_world for o in objects])
+                    table_v = np.array([(o.position_base_in_world, o.linear_velocity_base_in_world,
+                                         o.angular_velocity_base_in_world, o.linear_acceleration_base_in_world,
+                                         o.angular_acceleration_base_in_world) for o in objects])  # (U, 5, 3)
+                    rotation[moving] = table_r[index[moving]]
+                    vectors[:, moving] = np.swapaxes(table_v[index[moving]], 0, 1)
+                self._arrays = [rotation, *vectors]
+        return self._arrays
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """(N, 3, 3) rotation of frame 0 in the world."""
+        return self._gathered()[0]
+
+    @property
+    def position(self) -> np.ndarray:
+        """(N, 3) m, world frame."""
+        return self._gathered()[1]
+
+    @property
+    def linear_velocity(self) -> np.ndarray:
+        """(N, 3) m/s, world frame."""
+        return self._gathered()[2]
+
+    @property
+    def angular_velocity(self) -> np.ndarray:
+        """(N, 3) rad/s, world frame."""
+        return self._gathered()[3]
+
+    @property
+    def linear_acceleration(self) -> np.ndarray:
+        """(N, 3) m/s^2 (classical), world frame."""
+        return self._gathered()[4]
+
+    @property
+    def angular_acceleration(self) -> np.ndarray:
+        """(N, 3) rad/s^2, world frame."""
+        return self._gathered()[5]
+
+    def finite_rows(self) -> np.ndarray:
+        """(N,) bool: rows whose every number is finite (a stacked batch's are: BaseMotion checks)."""
+        if self._objects is not None:
+            return np.ones(self.n, dtype=bool)
+        return np.isfinite(np.concatenate([a.reshape(self.n, -1) for a in self._gathered()], axis=1)).all(axis=1)
 
     @classmethod
     def fixed(cls, n: int) -> BaseMotionBatch:
@@ -171,7 +237,11 @@ class BaseMotionBatch:
             if self._objects is not None and self._index is not None:
                 velocity, acceleration = np.zeros((self.n, 6)), np.zeros((self.n, 6))
                 moving = self.moving
-                if self._objects:
+                if self._objects and len(self._objects) == 1 and moving.all():
+                    o = self._objects[0]
+                    velocity = np.broadcast_to(o.ff_velocity, (self.n, 6))
+                    acceleration = np.broadcast_to(o.ff_acceleration, (self.n, 6))
+                elif self._objects:
                     index = self._index[moving]
                     velocity[moving] = np.array([o.ff_velocity for o in self._objects])[index]
                     acceleration[moving] = np.array([o.ff_acceleration for o in self._objects])[index]
@@ -292,15 +362,23 @@ class _NoiseBlocks:
 
     def take(self, rows: np.ndarray) -> np.ndarray:
         """(M, 12) draws of one step for the runs ``rows``."""
-        used = self.used[rows]
-        for i in rows[used >= _NOISE_BLOCK].tolist():
-            rng = self.rngs[i]
-            self.before[i] = rng.bit_generator.state
-            self.block[i] = rng.standard_normal(_NOISE_BLOCK * 12).reshape(_NOISE_BLOCK, 12)
-            self.used[i] = 0
-        used = self.used[rows]
-        draws = self.block[rows, used]
-        self.used[rows] = used + 1
+        every = rows.size == len(self.rngs)
+        index = slice(None) if every else rows
+        used = self.used[index]
+        empty = used >= _NOISE_BLOCK
+        if empty.any():
+            for i in rows[empty].tolist():
+                rng = self.rngs[i]
+                self.before[i] = rng.bit_generator.state
+                self.block[i] = rng.standard_normal(_NOISE_BLOCK * 12).reshape(_NOISE_BLOCK, 12)
+                self.used[i] = 0
+            used = self.used[index]
+        first = int(used[0])
+        if every and (used == first).all():  # runs stepped in lockstep: one column of the blocks
+            draws = self.block[:, first].copy()
+        else:
+            draws = self.block[rows, used]
+        self.used[index] = used + 1
         return draws
 
     def sync(self) -> None:
@@ -367,6 +445,11 @@ def _dot_rows(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
     return (matrix[:, :, 0] * x[:, 0, None] + matrix[:, :, 1] * x[:, 1, None] + matrix[:, :, 2] * x[:, 2, None]
             + matrix[:, :, 3] * x[:, 3, None] + matrix[:, :, 4] * x[:, 4, None]
             + matrix[:, :, 5] * x[:, 5, None])
+
+
+def _any_per_row(flags: np.ndarray) -> np.ndarray:
+    """flags.any(axis=1) of (M, 6) bools; one contiguous reduction when none is set (the usual case)."""
+    return np.asarray(flags.any(axis=1)) if flags.any() else np.zeros(flags.shape[0], dtype=bool)
 
 
 def _ix(rows: np.ndarray, n: int) -> np.ndarray | slice:
@@ -533,7 +616,10 @@ class BatchPlant:
         command = np.asarray(command, dtype=float)
         if command.shape != (n, 6):
             raise PlantError(f"command must be ({n}, 6), got {command.shape}")
-        mode = np.broadcast_to(np.asarray(velocity_mode, dtype=bool), (n,))
+        mode = np.asarray(velocity_mode, dtype=bool)
+        if mode.shape not in ((), (n,)):
+            raise PlantError(f"velocity_mode must be a bool or ({n},) bools, got shape {mode.shape}")
+        mode = np.broadcast_to(mode, (n,))
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
             raise PlantError(f"dt must be a finite number > 0, got {dt!r}")
         if base is not None and (not isinstance(base, BaseMotionBatch) or base.n != n):
@@ -572,9 +658,7 @@ class BatchPlant:
         if base is not None:
             if base.moving[ix].any():
                 sub = base if isinstance(ix, slice) else base.rows(rows)
-                finite = np.isfinite(np.concatenate(
-                    (sub.rotation.reshape(-1, 9), sub.position, sub.linear_velocity, sub.angular_velocity,
-                     sub.linear_acceleration, sub.angular_acceleration), axis=1)).all(axis=1)
+                finite = sub.finite_rows()
                 if not finite.all():
                     self._fail(rows[~finite], "base motion must be finite")
                     keep = finite
@@ -675,7 +759,10 @@ class BatchPlant:
             else:
                 b, a = self._rigid_body.terms(midpoint[local], v[local], base.rotation[local], base.ff_velocity[local],
                                               base.ff_acceleration[local], rows=index, moving=base.moving[local])
-            bias[local], inertia[local] = b, a
+            if isinstance(local, slice):
+                bias, inertia = b, a
+            else:
+                bias[local], inertia[local] = b, a
         for j in np.flatnonzero(~full).tolist():  # ablated models: their own checked call
             motion = None if base is None else base.motion(j)
             try:
@@ -683,7 +770,7 @@ class BatchPlant:
             except ValueError as error:
                 self._fail(rows[j:j + 1], f"rigid-body terms: {error}")
                 ok[j] = False
-        finite = np.isfinite(bias).all(1) & np.isfinite(inertia).all(axis=(1, 2))
+        finite = np.isfinite(np.concatenate((bias, inertia.reshape(m, 36)), axis=1)).all(axis=1)
         bad = ok & ~finite
         if bad.any():
             self._fail(rows[bad], "rigid-body terms not finite (state or base out of range)")
@@ -695,7 +782,7 @@ class BatchPlant:
         """x with (inertia + diag(added)) x = rhs per row, the rows and columns of ``stuck``
         joints replaced by the identity (``ArmPlant._solve``): each run's inverse kept while its
         diagonal and stuck set stay the same, the product summed as ArmPlant sums it."""
-        stale = ~((self._key_added[rows] == added).all(1) & (self._key_stuck[rows] == stuck).all(1))
+        stale = ((self._key_added[rows] != added) | (self._key_stuck[rows] != stuck)).any(axis=1)  # NaN: stale
         if stale.any():
             local = np.flatnonzero(stale)
             matrix = inertia[local].copy()
@@ -846,7 +933,7 @@ class BatchPlant:
             acceleration[resolving] = self._solve(rows[resolving], inertia[resolving], added[resolving],
                                                   np.where(stuck[resolving], 0.0, rhs[resolving]), stuck[resolving])
             resolving = resolving[stuck[resolving].any(axis=1)]
-        any_stuck = stuck.any(axis=1)
+        any_stuck = _any_per_row(stuck)
         lim = c["lim"]
         new_v = np.where(stuck, 0.0, v + h * acceleration)
         if c["any_friction"]:
@@ -854,9 +941,9 @@ class BatchPlant:
         over = (new_v > lim) | (new_v < -lim)  # C.2 velocity limit
         new_v = np.where(over, np.where(new_v > 0.0, lim, -lim), new_v)
         new_q = q + (0.5 * h) * (v + new_v)  # trapezoid: exact for the velocity's linear ramp
-        change = np.maximum(np.abs(new_v - v).max(axis=1), np.abs(new_q - q).max(axis=1))
+        change = np.maximum(np.abs(new_v - v), np.abs(new_q - q)).max(axis=1)
         state["q"], state["qd"], state["stuck"] = new_q, new_v, stuck
-        return change, any_stuck, over.any(axis=1)
+        return change, any_stuck, _any_per_row(over)
 
     def _substep_compliant(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray,
                            bias: np.ndarray, inertia: np.ndarray, h: float, s: np.ndarray,
@@ -888,13 +975,21 @@ class BatchPlant:
         a = b_over_h + s + slope
         r = b_over_h * vm + (u - friction) + slope * vm - k_deflection
         s_free = s - s * s / a
-        r_m = np.where(held, 0.0, r)
-        a_m = np.where(held, 1.0, a)
-        r_l = np.where(held, k_deflection - bias - s * vl, k_deflection - bias + s * r / a - s_free * vl)
-        added = np.where(held, h * s, h * s_free)
+        any_held = bool(held.any())
+        if any_held:
+            r_m = np.where(held, 0.0, r)
+            a_m = np.where(held, 1.0, a)
+            r_l = np.where(held, k_deflection - bias - s * vl, k_deflection - bias + s * r / a - s_free * vl)
+            added = np.where(held, h * s, h * s_free)
+        else:
+            r_m, a_m = r, a
+            r_l = k_deflection - bias + s * r / a - s_free * vl
+            added = h * s_free
         acceleration = self._solve(c["ix"], inertia, added, r_l, np.zeros(vm.shape, dtype=bool))
         v_new = vl + h * acceleration
-        w_new = np.where(held, 0.0, (r_m + s * v_new) / a_m)
+        w_new = (r_m + s * v_new) / a_m
+        if any_held:
+            w_new = np.where(held, 0.0, w_new)
         if c["any_friction"]:
             w_new = np.where(on & (vm * w_new < 0.0), 0.0, w_new)  # C.1: a sign change stops the motor
         lim = c["lim"]
@@ -902,7 +997,7 @@ class BatchPlant:
         w_new = np.where(over, np.where(w_new > 0.0, lim, -lim), w_new)
         half = 0.5 * h
         th_new, x_new = theta + half * (vm + w_new), q + half * (vl + v_new)
-        change = np.maximum(np.maximum(np.abs(th_new - theta).max(axis=1), np.abs(w_new - vm).max(axis=1)),
-                            np.maximum(np.abs(x_new - q).max(axis=1), np.abs(v_new - vl).max(axis=1)))
+        change = np.maximum(np.maximum(np.abs(th_new - theta), np.abs(w_new - vm)),
+                            np.maximum(np.abs(x_new - q), np.abs(v_new - vl))).max(axis=1)
         state["q"], state["qd"], state["lq"], state["lqd"], state["stuck"] = th_new, w_new, x_new, v_new, held
-        return change, held.any(axis=1), over.any(axis=1)
+        return change, (held.any(axis=1) if any_held else np.zeros(rows.size, dtype=bool)), _any_per_row(over)
