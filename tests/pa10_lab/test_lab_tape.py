@@ -108,8 +108,13 @@ def test_the_worker_keeps_a_bounded_cache_of_tapes(monkeypatch):
 
 def test_a_campaign_in_any_order_gives_the_rows_of_single_runs():
     configs = campaign.make_matrix(["PD", "grv_frc_PD_s_rp"], ["sin_r2p0", "zero"], ["sine"], 0.3, 1)
-    outcomes = campaign.run_campaign(configs, jobs=1, progress=False)
-    assert [o.config for o in outcomes] == configs
-    for outcome in outcomes:
+    per_run = campaign.run_campaign(configs, jobs=1, progress=False, per_run=True)
+    batched = campaign.run_campaign(configs, jobs=1, progress=False)
+    assert [o.config for o in per_run] == [o.config for o in batched] == configs
+    for outcome, in_batch in zip(per_run, batched):
         single = campaign.analyze_run(run_in_process(outcome.config))
+        # the per-run path bit for bit; batches to the contract of issue 11 (1e-9 relative)
         assert [(r.joint, r.wmise, r.wmcnr) for r in outcome.rows] == [(r.joint, r.wmise, r.wmcnr) for r in single]
+        for row, wanted in zip(in_batch.rows, single):
+            assert row.joint == wanted.joint
+            assert row.wmise == pytest.approx(wanted.wmise, rel=1e-9) and row.wmcnr == pytest.approx(wanted.wmcnr, rel=1e-9)
