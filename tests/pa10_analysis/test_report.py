@@ -14,9 +14,11 @@ from pa10_analysis.report import (
     claim_keys,
     count_verdict,
     evaluate_claims,
+    fidelity_section,
     ratio_verdict,
     render_report,
     report_configs,
+    verdict_rule,
 )
 from pa10_bringup.cli import main
 from pa10_metrics.run import ResultRow
@@ -26,14 +28,17 @@ JOINTS = ("S1", "S2", "E1", "E2", "W1", "W2")
 NOT_COMPUTABLE = set()  # every claim can now be computed (8.4.3 runs its own experiments)
 
 
-def test_ratio_verdict_compares_effects_on_a_log_scale():
+def test_ratio_verdict_holds_to_the_factor_1_5_rule():
     assert ratio_verdict(10.0, 10.0) == "reproduced"
-    assert ratio_verdict(3.3, 10.0) == "reproduced"      # ln 3.3 / ln 10 = 0.52
-    assert ratio_verdict(3.0, 10.0) == "partly"          # 0.48: right direction, too small
-    assert ratio_verdict(1.02, 1 / 0.7) == "partly"      # -2 % where the thesis says -30 %
-    assert ratio_verdict(1.3, 1 / 0.7) == "reproduced"   # -23 %
+    assert ratio_verdict(6.8, 10.0) == "reproduced" and ratio_verdict(14.9, 10.0) == "reproduced"
+    assert ratio_verdict(4.0, 7.1) == "partly"           # 'four-fold' against 7.1x: 1.78x off
+    assert ratio_verdict(1 / 0.57, 1 / 0.7, as_change=True) == "reproduced"  # -43 % where the thesis says -30 %
+    assert ratio_verdict(1 / 0.5, 1 / 0.7, as_change=True) == "partly"       # -50 %: 1.67x the change
+    assert ratio_verdict(1.02, 1 / 0.7, as_change=True) == "partly"          # -2 % where the thesis says -30 %
     assert ratio_verdict(0.9, 10.0) == "not reproduced"  # the opposite direction
-    with pytest.raises(ReportError, match="positive"):
+    assert "within a factor 1.5 of the thesis' figure" in verdict_rule()
+    assert "ordering claim is reproduced when the ordering holds" in verdict_rule()
+    with pytest.raises(ReportError):
         ratio_verdict(float("nan"), 10.0)
     with pytest.raises(ReportError, match="!= 1"):
         ratio_verdict(2.0, 1.0)
@@ -170,3 +175,19 @@ def test_cli_refuses_bad_arguments(argv, capsys):
         main(argv)
     assert exit_info.value.code == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_the_fidelity_section_gives_train_and_heldout_figures_of_the_reports_runs():
+    from pa10_fidelity import load_real_arm
+
+    real = load_real_arm()
+    rows = []
+    for table, factor in (("E.1", 2.0), ("E.7", 4.0)):  # a training and a held-out table
+        t = real.table(table)
+        for controller in ("PD", "grv_frc_PD", "W-B_FULL", "S-L_FULL"):
+            for joint in JOINTS:
+                rows.append(ResultRow(controller, t.platform, t.arm, joint, factor * t.value(controller, joint), 0.01))
+    text = "\n".join(fidelity_section(rows))
+    assert "## Fidelity to the real arm" in text
+    assert "| training (E.1-E.6) | 24 | 2.00 | 100% | 100% | +0.30 | 1.00 | 1 |" in text
+    assert "| held-out (E.7-E.14) | 24 | 4.00 | 0% | 0% | +0.60 | 1.00 | 1 |" in text

@@ -60,3 +60,42 @@ def test_a_velocity_mode_run_keeps_its_velocity_commands_through_a_bag(tmp_path)
     back = run_data_from_bag(str(tmp_path / "vel"))
     assert np.array_equal(back.command_velocity, run.command_velocity)
     assert [r.wmise for r in analyze_run(back)] == pytest.approx([r.wmise for r in analyze_run(run)], rel=1e-12)
+
+
+def test_a_plant_file_reaches_the_in_process_plant_the_sim_node_and_the_bag_config(tmp_path, monkeypatch):
+    from dataclasses import replace
+
+    from pa10_sim import PlantConfig
+
+    fitted = replace(PlantConfig.default(), joint_friction_scale=(1.5, 1.0, 1.0, 2.0, 2.0, 2.0))
+    fitted.save(tmp_path / "fitted.yaml")
+    monkeypatch.chdir(tmp_path)
+    config = ExperimentConfig(controller="PD", plant="fitted.yaml", plant_effects=("parameter_errors",))
+    assert config.plant == str(tmp_path / "fitted.yaml")  # stored absolute: the nodes run elsewhere
+    assert config.plant_config() == fitted.without("payload", "compliance", "torque_noise", "velocity_noise",
+                                                   "encoder_quantisation")
+    nodes = {n.name: n for n in graph_nodes(config)}
+    assert nodes["pa10_sim"].parameters["plant_file"] == config.plant == sim_parameters(config)["plant_file"]
+    assert ExperimentConfig.from_dict(config.to_dict()) == config
+    assert sim_parameters(ExperimentConfig())["plant_file"] == ""
+
+
+def test_a_plant_file_equal_to_the_default_gives_the_default_run_and_another_friction_another(tmp_path):
+    from dataclasses import replace
+
+    from pa10_sim import PlantConfig
+
+    PlantConfig.default().save(tmp_path / "same.yaml")
+    replace(PlantConfig.default(), joint_friction_scale=(2.0,) * 6).save(tmp_path / "rough.yaml")
+    runs = [run_in_process(ExperimentConfig(controller="PD", duration_s=0.4, plant=plant))
+            for plant in (None, str(tmp_path / "same.yaml"), str(tmp_path / "rough.yaml"))]
+    np.testing.assert_array_equal(runs[0].position, runs[1].position)
+    assert not np.array_equal(runs[0].position, runs[2].position)
+
+
+def test_a_bad_plant_is_refused_by_the_configuration(tmp_path):
+    with pytest.raises(ExperimentError, match="neither a preset .*default.* nor a file"):
+        ExperimentConfig(plant=str(tmp_path / "missing.yaml"))
+    (tmp_path / "bad.yaml").write_text("parameter_errors: {friction_scale: 1.0}\n")
+    with pytest.raises(ExperimentError, match="bad.yaml: bad or missing field"):
+        ExperimentConfig(plant=str(tmp_path / "bad.yaml"))

@@ -207,7 +207,8 @@ def test_use_sim_time_is_refused_at_run_time():
 
 @pytest.mark.parametrize("args, text", [(["-p", "plaform:=false"], "plaform: unknown parameter of pa10_sim"),
                                         (["-p", "seed:=-1"], "seed"),
-                                        (["-p", "startup_subscribers:=[joint_states]"], "TOPIC=COUNT")])
+                                        (["-p", "startup_subscribers:=[joint_states]"], "TOPIC=COUNT"),
+                                        (["-p", "plant_file:=/no/such/plant.yaml"], "neither a preset")])
 def test_a_bad_parameter_is_one_line_and_exit_2(args, text):
     import subprocess
     import sys
@@ -237,3 +238,27 @@ def test_a_signal_ends_a_running_sim_with_status_0(sig):
     output = process.communicate(timeout=20)[0]
     assert process.returncode == 0, output
     assert f"stopped by {sig}" in output and "counters" in output and "Traceback" not in output
+
+
+def test_the_plant_file_parameter_builds_the_plant_of_that_file(tmp_path):
+    from dataclasses import replace
+
+    from pa10_sim.plant import PlantConfig
+
+    fitted = replace(PlantConfig.default(), joint_friction_scale=(1.5, 1.0, 1.0, 2.0, 2.0, 2.0))
+    path = tmp_path / "fitted.yaml"
+    fitted.save(path)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        for overrides, expected in (([Parameter("plant_file", value=str(path))], fitted),
+                                    ([Parameter("plant_file", value=str(path)), Parameter("plant.payload", value=False)],
+                                     fitted.without("payload")),
+                                    ([Parameter("plant_file", value="default")], PlantConfig.default())):
+            sim = ArmSimNode(context=context, parameter_overrides=overrides)
+            try:
+                assert sim.plant.config == expected
+            finally:
+                sim.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)

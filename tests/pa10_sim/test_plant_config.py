@@ -1,9 +1,21 @@
 """PlantConfig: the documented default, the clean plant, switches and bad values."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
+import yaml
 
 from pa10_dynamics import PA10Model
-from pa10_sim import EFFECTS, ArmCommand, ArmPlant, PlantConfig, PlantError
+from pa10_sim import (
+    EFFECTS,
+    PARAMETER_BOUNDS,
+    PLANT_PRESETS,
+    ArmCommand,
+    ArmPlant,
+    PlantConfig,
+    PlantError,
+    load_plant,
+)
 
 
 def test_default_turns_every_effect_on_with_the_data_file_numbers():
@@ -71,3 +83,82 @@ def test_plant_inputs_are_checked():
         plant.step(np.zeros(6), base="level")
     with pytest.raises(PlantError, match="mode"):
         ArmCommand("position", np.zeros(6))
+
+
+# -- per-joint friction (issue 12) and plant files ---------------------------------------------
+def test_per_joint_friction_defaults_to_the_scalar_on_every_joint():
+    config = PlantConfig.default()
+    assert config.joint_friction_scale == (1.0,) * 6 and config.joint_static_scale == (1.0,) * 6
+    assert config.friction_scales == (1.1,) * 6 and config.static_scales == pytest.approx((1.1,) * 6)
+
+
+def test_joint_friction_scale_scales_each_joints_table_and_static_levels():
+    model = PA10Model()
+    scales = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
+    config = replace(PlantConfig.clean(), joint_friction_scale=scales)
+    true = ArmPlant(model, config, np.random.default_rng(0)).true_model.friction_table
+    qd = np.array([0.3, -0.2, 0.1, -0.4, 0.5, 0.05])
+    np.testing.assert_allclose(true(qd), model.friction_table(qd) * np.array(scales))
+    np.testing.assert_allclose(true.static_negative, model.friction_table.static_negative * np.array(scales))
+
+
+def test_joint_static_scale_changes_only_the_breakaway_levels():
+    model = PA10Model()
+    config = replace(PlantConfig.clean(), friction_scale=1.2, joint_static_scale=(2.0, 1.0, 1.0, 1.0, 1.0, 0.5))
+    true = ArmPlant(model, config, np.random.default_rng(0)).true_model.friction_table
+    qd = np.array([0.3, -0.2, 0.1, -0.4, 0.5, 0.05])
+    np.testing.assert_allclose(true(qd), model.friction_table(qd) * 1.2)
+    np.testing.assert_allclose(true.static_positive,
+                               model.friction_table.static_positive * 1.2 * np.array([2.0, 1, 1, 1, 1, 0.5]))
+    assert "parameter_errors" in replace(PlantConfig.clean(), joint_static_scale=(2.0,) * 6).active_effects()
+    assert replace(config, compliance=True).without("parameter_errors").static_scales == (1.0,) * 6
+
+
+@pytest.mark.parametrize("field, value", [
+    ("joint_friction_scale", (1.0, 1.0, 1.0, 1.0, 1.0, 3.5)),
+    ("joint_friction_scale", (0.4,) * 6),
+    ("joint_static_scale", (1.0, 2.6, 1.0, 1.0, 1.0, 1.0)),
+])
+def test_per_joint_parameters_outside_their_physical_bounds_are_refused(field, value):
+    low, high = PARAMETER_BOUNDS[field]
+    with pytest.raises(PlantError, match=rf"{field} must lie in \[{low:g}, {high:g}\]"):
+        PlantConfig(**{field: value})
+
+
+def test_a_saved_plant_file_loads_back_equal_with_its_provenance(tmp_path):
+    config = replace(PlantConfig.default(), joint_friction_scale=(1.2, 0.8, 1.0, 2.0, 2.5, 1.7),
+                     joint_static_scale=(1.0, 1.0, 1.5, 1.0, 1.0, 1.0))
+    path = tmp_path / "fitted.yaml"
+    config.save(path, "a header\nof two lines", {"split": "train", "loss": {"before": 0.3, "after": 0.1}})
+    text = path.read_text()
+    assert text.startswith("# a header\n# of two lines\n") and "provenance:" in text
+    assert PlantConfig.load(path) == config
+    assert load_plant(str(path)) == config
+
+
+def test_load_plant_takes_a_preset_or_a_file_and_names_a_bad_one(tmp_path):
+    assert load_plant(None) == load_plant("default") == PlantConfig.default()
+    assert set(PLANT_PRESETS) >= {"default"}
+    with pytest.raises(PlantError, match="neither a preset .*default.* nor a file"):
+        load_plant(str(tmp_path / "missing.yaml"))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("parameter_errors: [1, 2\n")
+    with pytest.raises(PlantError, match="bad.yaml: not YAML"):
+        load_plant(str(bad))
+    bad.write_text("integrator: {}\n")
+    with pytest.raises(PlantError, match="bad.yaml: bad or missing field"):
+        load_plant(str(bad))
+    document = PlantConfig.default().to_document()
+    document["parameter_errors"]["joint_friction_scale"] = [9.0] * 6
+    bad.write_text(yaml.safe_dump(document))
+    with pytest.raises(PlantError, match="bad.yaml: joint_friction_scale must lie in"):
+        load_plant(str(bad))
+
+
+def test_an_older_plant_file_without_per_joint_fields_reads_as_the_scalar(tmp_path):
+    document = PlantConfig.default().to_document()
+    del document["parameter_errors"]["joint_friction_scale"], document["parameter_errors"]["joint_static_scale"]
+    document["parameter_errors"]["friction_scale"] = 1.3
+    path = tmp_path / "old.yaml"
+    path.write_text(yaml.safe_dump(document))
+    assert PlantConfig.load(path).friction_scales == (1.3,) * 6

@@ -145,10 +145,11 @@ def _simulate(config: ExperimentConfig, terms: ModelTerms | None) -> RunData:
 
 
 def evaluate_models(arm: str = "sine", platform: str = "sin_r2p0", *, duration_s: float = 20.0, seed: int = 0,
-                    variant_set: str | None = None, plant_effects: tuple | None = None,
+                    variant_set: str | None = None, plant_effects: tuple | None = None, plant: str | None = None,
                     jobs: int = 1) -> ModelEvalResult:
     """Run the PID experiment and every variant of `variant_set` (None: by platform) in closed loop,
-    and compare their torques (module docstring). jobs > 1 runs the simulations in processes."""
+    and compare their torques (module docstring). plant: the experiment's (the true arm's) plant, a
+    preset or a plant file (ExperimentConfig.plant). jobs > 1 runs the simulations in processes."""
     variant_set = variant_set or default_variant_set(platform)
     sets = variant_sets()
     if variant_set not in sets:
@@ -158,7 +159,7 @@ def evaluate_models(arm: str = "sine", platform: str = "sin_r2p0", *, duration_s
     controller = load_data()["model_eval"]["controller"]
     try:
         experiment = ExperimentConfig(controller=controller, arm=arm, platform=platform, duration_s=duration_s,
-                                      seed=seed, plant_effects=plant_effects,
+                                      seed=seed, plant_effects=plant_effects, plant=plant,
                                       name=f"model_eval__experiment__{platform}__{arm}")
         # The model runs: same controller, reference, platform and seed; the plant is the model.
         model_config = ExperimentConfig(controller=controller, arm=arm, platform=platform, duration_s=duration_s,

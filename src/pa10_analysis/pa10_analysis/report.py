@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pa10_lab import ExperimentError
 from pa10_lab.campaign import make_matrix, rows_of, run_campaign
 from pa10_metrics.run import ResultRow
 
@@ -68,36 +69,43 @@ class ReportInputs:
     duration_s: float
     seed: int
     errors: list[str] = field(default_factory=list)
+    plant: str | None = None  # ExperimentConfig.plant of every run (None: the default plant)
 
 
 def _settings() -> dict:
     return load_data()["report"]
 
 
-def report_configs(duration_s: float, seed: int = 0):
-    """The campaign runs the claims need (data file `report.groups`), one ExperimentConfig each."""
+def report_configs(duration_s: float, seed: int = 0, plant: str | None = None):
+    """The campaign runs the claims need (data file `report.groups`), one ExperimentConfig each,
+    on ``plant`` (ExperimentConfig.plant: a preset or a plant file; None = the default plant)."""
     configs = []
     for group in _settings()["groups"]:
-        configs += make_matrix(group["controllers"], [group["platform"]], group["arms"], duration_s, seed)
+        configs += make_matrix(group["controllers"], [group["platform"]], group["arms"], duration_s, seed, plant=plant)
     return configs
 
 
-def collect(duration_s: float, seed: int = 0, jobs: int = 2, progress: bool = False) -> ReportInputs:
+def collect(duration_s: float, seed: int = 0, jobs: int = 2, progress: bool = False,
+            plant: str | None = None) -> ReportInputs:
     """Run the report's campaign subset and model evaluations (module docstring)."""
     if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
         raise ReportError(f"duration_s must be a finite number > 0, got {duration_s!r}")
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ReportError(f"jobs must be an integer >= 1, got {jobs!r}")
-    outcomes = run_campaign(report_configs(duration_s, seed), jobs=jobs, progress=progress)
+    try:
+        configs = report_configs(duration_s, seed, plant)
+    except ExperimentError as error:  # a bad plant file or preset
+        raise ReportError(str(error)) from None
+    outcomes = run_campaign(configs, jobs=jobs, progress=progress)
     errors = [f"{o.config.name}: {o.error}" for o in outcomes if o.error]
     evals = {}
     for case in _settings()["model_evals"]:
         try:
             evals[(case["arm"], case["platform"])] = evaluate_models(
-                case["arm"], case["platform"], duration_s=duration_s, seed=seed, jobs=jobs)
+                case["arm"], case["platform"], duration_s=duration_s, seed=seed, jobs=jobs, plant=plant)
         except ModelEvalError as error:
             errors.append(f"model-eval {case['arm']}/{case['platform']}: {error}")
-    return ReportInputs(rows_of(outcomes), evals, float(duration_s), seed, errors)
+    return ReportInputs(rows_of(outcomes), evals, float(duration_s), seed, errors, configs[0].plant if configs else plant)
 
 
 # --- figures from the results ---------------------------------------------------------------
@@ -149,17 +157,20 @@ def _n(value: float) -> str:
     return f"{mantissa}e{int(exponent)}"
 
 
-def ratio_verdict(measured: float, thesis: float) -> str:
-    """Compare effects on a log scale, e = ln(measured) / ln(thesis) (ten-fold against ten-fold is
-    e = 1, a 30 % reduction is ln 1.43): "reproduced" when e is within the data file's factor of 1
-    (1/f <= e <= f), "partly" when only the direction agrees (e > 0), else "not reproduced"."""
+def ratio_verdict(measured: float, thesis: float, *, as_change: bool = False) -> str:
+    """The verdict rule (``verdict_rule``): "reproduced" when the measured figure is within the data
+    file's factor f = 1.5 of the thesis' figure, "partly" when only the direction agrees
+    (ln measured / ln thesis > 0), else "not reproduced". The figure is the ratio (before / after)
+    as the thesis states a multiple ("four-fold" against a measured 7.1x is 1.78x off: partly), or
+    with ``as_change`` the relative change 1/ratio - 1 as it states a percentage ("about -30 %"
+    against a measured -43 % is 1.43x off: reproduced; -2 % is not)."""
     if not (measured > 0 and math.isfinite(measured)) or thesis <= 0 or thesis == 1.0:
         raise ReportError(f"ratio_verdict needs positive ratios and a thesis ratio != 1, got {measured}, {thesis}")
-    tolerance = float(_settings()["effect_tolerance_factor"])
-    effect = math.log(measured) / math.log(thesis)
-    if effect <= 0:
+    tolerance = float(_settings()["figure_tolerance_factor"])
+    if math.log(measured) / math.log(thesis) <= 0:
         return "not reproduced"
-    return "reproduced" if 1 / tolerance <= effect <= tolerance else "partly"
+    figure, reference = (1.0 / measured - 1.0, 1.0 / thesis - 1.0) if as_change else (measured, thesis)
+    return "reproduced" if 1 / tolerance <= figure / reference <= tolerance else "partly"
 
 
 def count_verdict(hits: int, total: int) -> str:
@@ -445,7 +456,7 @@ _FIG85 = ("sin_r1p2_pi2", "ssine")
 
 def _fig85(r: _Results, a: str, b: str, key: str, joints=SUM_JOINTS):
     ratio = r.angle(*_FIG85, a, joints) / r.angle(*_FIG85, b, joints)
-    return ratio, ratio_verdict(ratio, _settings()["thesis"][key])
+    return ratio, ratio_verdict(ratio, _settings()["thesis"][key], as_change=key in _settings()["stated_as_change"])
 
 
 @_claim("8.4.1-pd-vs-grv-frc", "8.4.1 beside Fig. 8.5",
@@ -594,14 +605,14 @@ def _convergence(r: _Results):
     times, parts = {}, []
     for arm in c["thesis_s"]:
         config = ExperimentConfig(controller=c["controller"], arm=arm, platform="zero", duration_s=duration,
-                                  seed=r.inputs.seed,
+                                  seed=r.inputs.seed, plant=r.inputs.plant,
                                   controller_params=(("adaptation_start_mps2", tuple(c["wrong_start_mps2"])),))
         run = run_in_process(config)
         assert run.gravity_estimate is not None and run.gravity_stamp_s is not None   # the lab records them
         inside = np.linalg.norm(run.gravity_estimate - g_true, axis=1) < float(c["tolerance_mps2"])
         times[arm] = float(run.gravity_stamp_s[np.argmax(inside)]) if inside.any() else math.inf
         parts.append(f"{arm} {times[arm]:.2f} s" if inside.any() else f"{arm} not within {duration:g} s")
-    factor = float(_settings()["effect_tolerance_factor"])
+    factor = float(_settings()["figure_tolerance_factor"])
     within = [1.0 / factor <= times[a] / t <= factor for a, t in c["thesis_s"].items() if math.isfinite(times[a])]
     verdict = ("reproduced" if len(within) == len(times) and all(within)
                else "partly" if any(within) else "not reproduced")
@@ -642,7 +653,8 @@ def render_report(inputs: ReportInputs, claims: Sequence[Claim], plots: Sequence
              "Angle figures: S1+S2+E1 sum of angle WMISE (eq. 5.22); noise: the same sum of WMCNR (eq. 5.23); "
              "model figures: torque WMISE of the PID-controlled model against the filtered PID experiment "
              "(sections 5.2.1, 7.4).", "",
-             "Verdicts: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS) + ".", "",
+             f"Plant: {inputs.plant or 'default (pa10_sim/data/plant.yaml)'}.", "",
+             "Verdicts: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS) + ". " + verdict_rule(), "",
              "## Conclusions of the thesis and the figures measured here", "",
              "| # | section | thesis says | thesis figure | measured here | verdict | why not (if not reproduced) |",
              "|---|---|---|---|---|---|---|"]
@@ -651,6 +663,7 @@ def render_report(inputs: ReportInputs, claims: Sequence[Claim], plots: Sequence
         lines.append("| " + " | ".join(cell.replace("|", "/").replace("\n", " ") for cell in cells) + " |")
     if inputs.errors:
         lines += ["", "## Runs that failed", ""] + [f"- {e}" for e in inputs.errors]
+    lines += ["", *fidelity_section(inputs.rows)]
     lines += ["", "## Model evaluation (Fig. 5.4, Tables 7.1-7.12 layout)", ""]
     for (arm, platform), result in inputs.evals.items():
         lines += [result.to_markdown(thesis_table(arm, platform)), ""]
@@ -660,6 +673,44 @@ def render_report(inputs: ReportInputs, claims: Sequence[Claim], plots: Sequence
     if plots:
         lines += ["## Plots", ""] + [f"![{p.stem}](plots/{p.name})" for p in plots]
     return "\n".join(lines) + "\n"
+
+
+def verdict_rule() -> str:
+    """The rule every verdict holds to, stated in the report (numbers from the data file)."""
+    f = float(_settings()["figure_tolerance_factor"])
+    return (f"Rule: a figure is reproduced when it is within a factor {f:g} of the thesis' figure "
+            f"(1/{f:g} <= measured / thesis <= {f:g}; the figure as the thesis states it: a multiple as the ratio, "
+            "a percentage as the change, so 'four-fold' against 7.1x is not, 'about -30 %' against -43 % is), "
+            "partly when only its direction agrees; an ordering claim is reproduced when the ordering holds "
+            "(all its checks; partly for at least half of them).")
+
+
+def fidelity_section(rows: Sequence[ResultRow]) -> list[str]:
+    """Markdown lines: the fidelity of this report's campaign to the real arm (pa10_fidelity:
+    Appendix E cell by cell, training tables E.1-E.6 and held-out E.7-E.14 apart). The report's
+    campaign covers only the cells its claims need: the figures are of those cells (the full
+    matrix: `pa10 campaign --controllers all --platforms all --arms all`, then `pa10 fidelity`)."""
+    from pa10_fidelity import compare, results_from_rows
+
+    lines = ["## Fidelity to the real arm (Appendix E, angle WMISE cell by cell)", "",
+             "r = log10(sim / real) per cell; median factor = 10^median|r|; bias = median r (negative: the "
+             "simulation tracks better than the real arm); Spearman: of the controller rankings by S1+S2+E1 per "
+             "table, mean over the tables with at least three controllers. PA10_vel left out.", ""]
+    report = compare(results_from_rows(rows, "this report's campaign"))
+    lines += ["| split | cells | median factor | within 2x | within 3x | bias | Spearman (S1+S2+E1) | tables ranked |",
+              "|---|---|---|---|---|---|---|---|"]
+    for split, title in (("train", "training (E.1-E.6)"), ("heldout", "held-out (E.7-E.14)"), ("all", "all")):
+        s = report.summary(split)
+        f = s.figures
+        ranked = sum(t.spearman_base is not None for t in report.tables_of(split))
+        lines.append(f"| {title} | {f.cells} | {_fmt(f.median_factor, '{:.2f}')} | {_fmt(f.within_2x, '{:.0%}')} | "
+                     f"{_fmt(f.within_3x, '{:.0%}')} | {_fmt(f.bias, '{:+.2f}')} | "
+                     f"{_fmt(s.mean_spearman_base, '{:.2f}')} | {ranked} |")
+    return lines + [""]
+
+
+def _fmt(value: float | None, fmt: str) -> str:
+    return "n/a" if value is None else fmt.format(value)
 
 
 def plot_model_eval(result: ModelEvalResult, out_dir: Path) -> Path:
@@ -684,12 +735,12 @@ def plot_model_eval(result: ModelEvalResult, out_dir: Path) -> Path:
 
 
 def write_report(out_dir, *, duration_s: float | None = None, quick: bool = False, jobs: int = 2, seed: int = 0,
-                 progress: bool = False) -> Path:
+                 progress: bool = False, plant: str | None = None) -> Path:
     """Run everything the claims need and write DIR/REPORT.md, results.csv, model_eval.csv, plots/."""
     settings = _settings()
     if duration_s is None:
         duration_s = float(settings["quick_duration_s"] if quick else settings["duration_s"])
-    inputs = collect(duration_s, seed, jobs, progress)
+    inputs = collect(duration_s, seed, jobs, progress, plant)
     claims = evaluate_claims(inputs)
     out = Path(out_dir)
     (out / "plots").mkdir(parents=True, exist_ok=True)
@@ -718,9 +769,11 @@ __all__ = [
     "collect",
     "count_verdict",
     "evaluate_claims",
+    "fidelity_section",
     "plot_model_eval",
     "ratio_verdict",
     "render_report",
     "report_configs",
+    "verdict_rule",
     "write_report",
 ]

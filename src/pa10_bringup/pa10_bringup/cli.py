@@ -24,6 +24,7 @@ VERBS = (
     ("model-eval", "pa10_bringup.verbs.model_eval", "torque WMISE of model variants against a PID experiment"),
     ("report", "pa10_bringup.verbs.report", "the thesis' conclusions beside this simulation's (REPORT.md)"),
     ("fidelity", "pa10_fidelity.cli", "a campaign's results.csv against the real arm's Appendix E, cell by cell"),
+    ("calibrate", "pa10_bringup.verbs.calibrate", "fit the plant's per-joint friction to the real arm's training tables"),
 )
 
 

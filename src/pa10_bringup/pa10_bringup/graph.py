@@ -224,7 +224,8 @@ def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port
                          nice=PLATFORM_SIDE_NICE)
     sim = GraphNode("pa10_sim", "/pa10", {
         "mode": "realtime" if realtime else "lockstep", "platform": platform, "seed": config.seed,
-        "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), **plant}, fifo_priority=fifo)
+        "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), "plant_file": config.plant or "",
+        **plant}, fifo_priority=fifo)
     nodes = [controller] + ([sensors, emulator, bridge] if platform else []) + ([viz_node] if viz else [])
     startup = _startup_subscribers([*nodes, sim], recorder)
     nodes.append(replace(sim, parameters={**sim.parameters, "startup_subscribers": startup}))

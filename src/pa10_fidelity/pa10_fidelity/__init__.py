@@ -19,7 +19,7 @@ from .compare import (
 from .errors import DataFileError, FidelityError, ResultsFileError, UnknownNameError
 from .real_arm import JOINTS, Cell, Erratum, RealArmData, Table
 from .real_arm import load as load_real_arm
-from .results import SimCell, SimResults, parse_results, read_results
+from .results import SimCell, SimResults, parse_results, read_results, results_from_rows
 
 __all__ = [
     "FAMILIES",
@@ -43,4 +43,5 @@ __all__ = [
     "load_real_arm",
     "parse_results",
     "read_results",
+    "results_from_rows",
 ]

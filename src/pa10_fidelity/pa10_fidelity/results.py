@@ -13,10 +13,11 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
+from typing import Any
 
 from .errors import ResultsFileError
 from .real_arm import JOINTS
@@ -139,6 +140,20 @@ def parse_results(text: str, source: str = "results") -> SimResults:
             lacking = [j for j in JOINTS if j not in have]
             raise ResultsFileError(f"{source}: run {'/'.join(run)} is incomplete: no row for joint(s) "
                                    f"{', '.join(lacking)}")
+    return SimResults(source, MappingProxyType(cells))
+
+
+def results_from_rows(rows: Iterable[Any], source: str = "campaign") -> SimResults:
+    """SimResults of a campaign's rows in memory (pa10_metrics.ResultRow: controller, platform,
+    arm, joint, wmise, wmcnr), without the CSV round trip. Rows with a non-finite or non-positive
+    WMISE (no log ratio) are left out: their cells count as missing in the comparison."""
+    cells: dict[Key, SimCell] = {}
+    for line, r in enumerate(rows, 1):
+        name = _canonical(str(r.controller))
+        if name is None or not (math.isfinite(r.wmise) and r.wmise > 0.0):
+            continue
+        wmcnr = float(r.wmcnr) if r.wmcnr is not None and math.isfinite(r.wmcnr) else None
+        cells[(name, r.platform, r.arm, r.joint)] = SimCell(name, r.platform, r.arm, r.joint, float(r.wmise), wmcnr, line)
     return SimResults(source, MappingProxyType(cells))
 
 

@@ -29,6 +29,7 @@ import dataclasses
 import functools
 import json
 import math
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from importlib import resources
@@ -47,7 +48,7 @@ from pa10_controllers.parameters import settings as controller_settings
 from pa10_dynamics import JOINT_NAMES, BaseMotion, PA10Model, PA10Parameters
 from pa10_graph import ParameterSchema, SchemaError, period_ns
 from pa10_metrics.run import RunData
-from pa10_sim import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig
+from pa10_sim import EFFECTS, PLANT_PRESETS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig, PlantError, load_plant
 from pa10_sim.scheduler import SimLoop, SimLoopConfig
 
 from .errors import ExperimentError
@@ -79,6 +80,31 @@ def _default_plant() -> PlantConfig:
     return PlantConfig.default()
 
 
+@functools.lru_cache(maxsize=64)
+def _plant_of(spec: str, stamp: tuple[int, int] | None) -> PlantConfig:
+    """The plant of a preset name or file (``stamp``: the file's mtime and size, so that a
+    rewritten file is read again), read once per process and version."""
+    return load_plant(spec)
+
+
+def plant_of(spec: str | None) -> PlantConfig:
+    """The plant of ``ExperimentConfig.plant`` (None: the documented default); ExperimentError
+    naming the file or the valid presets for a bad one."""
+    if spec is None:
+        return _default_plant()
+    stamp = None
+    if spec not in PLANT_PRESETS:
+        try:
+            st = os.stat(spec)
+            stamp = (st.st_mtime_ns, st.st_size)
+        except OSError:
+            pass  # load_plant names the problem
+    try:
+        return _plant_of(spec, stamp)
+    except PlantError as error:
+        raise ExperimentError(str(error)) from None
+
+
 def _choose(kind: str, name: str, valid: Iterable[str]) -> str:
     valid = list(valid)
     if name not in valid:
@@ -94,7 +120,9 @@ class ExperimentConfig:
     arm: reference trajectory (ssine, sine, sstep, dstep, asinestep, hold); arm_joint: the
     stepping joint of asinestep; platform: disturbance trajectory of cuesim_bridge; duration_s:
     simulated seconds; seed: every noise; plant_effects: the plant's effects switched on (names of
-    pa10_sim.EFFECTS, None = the documented defaults, () = a clean plant); controller_params:
+    pa10_sim.EFFECTS, None = the documented defaults, () = a clean plant); plant: the plant those
+    effects are switched on in, a preset name of pa10_sim.PLANT_PRESETS or a plant file (stored as
+    an absolute path; None = the default plant, pa10_sim/data/plant.yaml); controller_params:
     (name, value) pairs overriding the law's thesis defaults (ControllerConfig fields, e.g.
     ("adaptation_start_mps2", (5.66, -5.66, -5.66)), the deliberately wrong start of Figs. 8.10-8.13),
     which the graph passes as the controller node's parameters of the same names.
@@ -109,6 +137,7 @@ class ExperimentConfig:
     plant_effects: tuple[str, ...] | None = None
     name: str = ""
     controller_params: tuple[tuple[str, Any], ...] = ()
+    plant: str | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -127,6 +156,12 @@ class ExperimentConfig:
             for effect in effects:
                 _choose("plant effect", effect, EFFECTS)
             object.__setattr__(self, "plant_effects", effects)
+        if self.plant is not None:
+            if not isinstance(self.plant, str) or not self.plant:
+                raise ExperimentError(f"plant must be a preset name or a plant file, got {self.plant!r}")
+            if self.plant not in PLANT_PRESETS:
+                object.__setattr__(self, "plant", os.path.abspath(self.plant))
+            plant_of(self.plant)  # refused here, before any run starts
         params = tuple(sorted((str(k), tuple(v) if isinstance(v, (list, tuple, np.ndarray)) else v)
                               for k, v in dict(self.controller_params).items()))
         object.__setattr__(self, "controller_params", params)
@@ -147,16 +182,17 @@ class ExperimentConfig:
         return round(self.duration_s * NS_PER_S / PERIOD_NS)
 
     def plant_config(self) -> PlantConfig:
+        plant = plant_of(self.plant)
         if self.plant_effects is None:
-            return _default_plant()
-        return _default_plant().without(*[e for e in EFFECTS if e not in self.plant_effects])
+            return plant
+        return plant.without(*[e for e in EFFECTS if e not in self.plant_effects])
 
     def to_dict(self) -> dict[str, Any]:
         """The configuration a bag stores (`/experiment/config`), JSON-friendly."""
         d = dataclasses.asdict(self)
         d["duration"] = d.pop("duration_s")
         d["plant"] = {"effects": list(self.plant_config().active_effects()),
-                      "defaults": self.plant_effects is None}
+                      "defaults": self.plant_effects is None, "file": self.plant}
         d.pop("plant_effects")
         d["controller_params"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.controller_params}
         return d
@@ -168,7 +204,7 @@ class ExperimentConfig:
         return cls(controller=d["controller"], arm=d["arm"], platform=d["platform"],
                    duration_s=float(d["duration"]), seed=int(d["seed"]), arm_joint=d.get("arm_joint", "E1"),
                    plant_effects=None if effects is None else tuple(effects), name=d.get("name", ""),
-                   controller_params=tuple(d.get("controller_params", {}).items()))
+                   controller_params=tuple(d.get("controller_params", {}).items()), plant=plant.get("file"))
 
 
 # -- the platform side: steps 1-3 of a cycle and the arm-base motion (open loop) -------------
@@ -289,7 +325,7 @@ def sim_parameters(config: ExperimentConfig, *, realtime: bool = False) -> dict[
     """The parameters of the arm simulator node for ``config`` (what the graph passes it)."""
     effects = set(config.plant_config().active_effects())
     return {"mode": "realtime" if realtime else "lockstep", "platform": True, "seed": config.seed,
-            "clock_every": CLOCK_EVERY, "duration": float(config.duration_s),
+            "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), "plant_file": config.plant or "",
             **{f"plant.{effect}": effect in effects for effect in EFFECTS}}
 
 

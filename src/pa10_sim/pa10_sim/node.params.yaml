@@ -95,6 +95,12 @@ pa10_sim:
     read_only: false
     description: "command applied when none (or a malformed one) arrives: hold = zero velocity through
       the servo velocity loop (the arm stops and stays put), also the real-time SAFE STOP; zero_torque"
+  plant_file:
+    type: string
+    default_value: ""
+    description: "the plant: empty = the default (pa10_sim/data/plant.yaml), a preset name
+      (pa10_sim.PLANT_PRESETS) or a plant file of that layout (e.g. written by pa10 calibrate); the
+      plant.* switches below turn its effects off; a bad file refuses the start (exit 2, one line)"
   plant.clean:
     type: bool
     default_value: false

@@ -41,7 +41,7 @@ from pa10_graph import (
     stamp_to_ns,
 )
 from pa10_ros import declare_from_schema, run_node
-from pa10_sim.plant import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantConfig, PlantError
+from pa10_sim.plant import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantError, load_plant
 from pa10_sim.scheduler import SimLoop, SimLoopConfig
 
 SCHEMA = ParameterSchema.load(Path(__file__).with_name("node.params.yaml"))
@@ -107,7 +107,8 @@ class ArmSimNode(Node):
         self._startup_subscribers = parse_subscribers(p["startup_subscribers"])
         self.platform = p["platform"]
         self._motion_topic = p["platform_motion_topic"]
-        config = PlantConfig.clean() if p["plant.clean"] else PlantConfig.default().without(
+        plant = load_plant(p["plant_file"])  # PlantError (a bad file) refuses the start
+        config = plant.without(*EFFECTS) if p["plant.clean"] else plant.without(
             *[effect for effect in EFFECTS if not p[f"plant.{effect}"]])
         self.model = PA10Model()
         self.plant = ArmPlant(self.model, config, np.random.default_rng(p["seed"]))

@@ -32,20 +32,34 @@ import math
 from bisect import bisect_right
 from dataclasses import dataclass, replace
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 from scipy.linalg import lapack
 
-from pa10_dynamics import BaseMotion, PA10Model
+from pa10_dynamics import BaseMotion, FrictionTable, JointFriction, PA10Model
 
 EFFECTS = ("payload", "parameter_errors", "compliance", "torque_noise", "velocity_noise",
            "encoder_quantisation")
 
 
+PLANT_FILE = "data/plant.yaml"
+
+
 class PlantError(ValueError):
     """Any bad input or misuse of the pa10_sim library."""
+
+
+def _parameter_bounds() -> dict[str, tuple[float, float]]:
+    """The physical bounds of the per-joint plant parameters (data/plant.yaml ``bounds``): the
+    one source of truth for PlantConfig's checks and `pa10 calibrate`'s search box."""
+    doc = yaml.safe_load(resources.files("pa10_sim").joinpath(PLANT_FILE).read_text())
+    return {name: (float(low), float(high)) for name, (low, high) in doc["bounds"].items()}
+
+
+PARAMETER_BOUNDS: dict[str, tuple[float, float]] = _parameter_bounds()
 
 
 def _vector6(value, name: str) -> np.ndarray:
@@ -69,7 +83,11 @@ class PlantConfig:
     """How the true plant differs from the model, and how it is integrated (data/plant.yaml).
 
     payload_mass kg, payload_com (3,) m in DH frame 6, payload_inertia kg m^2 (isotropic, COM);
-    link_mass_scale, friction_scale: true / model; compliance: spring-damper transmission on,
+    link_mass_scale, friction_scale: true / model; joint_friction_scale (6,): per-joint factor on
+    the friction table and static levels on top of friction_scale (lubrication, wear, seals);
+    joint_static_scale (6,): per-joint factor on the static (breakaway) levels only, on top of both
+    (``friction_scales`` and ``static_scales`` give the products; bounds in ``PARAMETER_BOUNDS``,
+    from data/plant.yaml); compliance: spring-damper transmission on,
     stiffness (6,) N m/rad, damping_ratio; torque_noise_std (6,) N m; velocity_noise_std (6,) rad/s;
     encoder_resolution rad (0: exact positions); substeps_min, substeps_max, substep_tolerance
     (App. C.1); velocity_loop_kp (6,) N m s/rad, velocity_loop_ki (6,) N m/rad (PA10_vel servo).
@@ -80,6 +98,8 @@ class PlantConfig:
     payload_inertia: float = 0.0
     link_mass_scale: float = 1.0
     friction_scale: float = 1.0
+    joint_friction_scale: tuple = (1.0,) * 6
+    joint_static_scale: tuple = (1.0,) * 6
     compliance: bool = False
     stiffness: tuple = (5.0e4, 5.0e4, 2.5e4, 5.0e3, 2.5e3, 5.0e3)
     damping_ratio: float = 0.1
@@ -105,8 +125,14 @@ class PlantConfig:
         if com.shape != (3,) or not np.all(np.isfinite(com)):
             raise PlantError(f"payload_com must be 3 finite numbers, got {self.payload_com}")
         for name in ("stiffness", "torque_noise_std", "velocity_noise_std", "velocity_loop_kp",
-                     "velocity_loop_ki"):
+                     "velocity_loop_ki", "joint_friction_scale", "joint_static_scale"):
             object.__setattr__(self, name, _nonnegative6(getattr(self, name), name))
+        for name in ("joint_friction_scale", "joint_static_scale"):
+            low, high = PARAMETER_BOUNDS[name]
+            values = getattr(self, name)
+            if not all(low <= x <= high for x in values):
+                raise PlantError(f"{name} must lie in [{low:g}, {high:g}] (data/plant.yaml bounds) for "
+                                 f"every joint, got {list(values)}")
         if any(k <= 0.0 for k in self.stiffness):
             raise PlantError(f"stiffness must be > 0 for every joint, got {self.stiffness}")
         if not (isinstance(self.substeps_min, int) and isinstance(self.substeps_max, int)
@@ -114,15 +140,41 @@ class PlantConfig:
             raise PlantError("substeps_min and substeps_max must be integers with "
                              f"1 <= min <= max, got {self.substeps_min}, {self.substeps_max}")
 
+    @property
+    def friction_scales(self) -> tuple:
+        """(6,) true / model friction table and static levels per joint: friction_scale x
+        joint_friction_scale."""
+        return tuple(self.friction_scale * s for s in self.joint_friction_scale)
+
+    @property
+    def static_scales(self) -> tuple:
+        """(6,) true / model static (breakaway) levels per joint: friction_scales x joint_static_scale."""
+        return tuple(f * s for f, s in zip(self.friction_scales, self.joint_static_scale))
+
     @classmethod
     def load(cls, path=None) -> PlantConfig:
-        """Every effect as data/plant.yaml (or ``path``) sets it: the documented default plant."""
+        """Every effect as data/plant.yaml (or the plant file ``path``, same layout; a calibrated
+        plant of `pa10 calibrate` adds a ``provenance`` section) sets it. PlantError for an
+        unreadable file, a missing field or a value outside its bounds."""
         if path is None:
-            text = resources.files("pa10_sim").joinpath("data/plant.yaml").read_text()
+            text = resources.files("pa10_sim").joinpath(PLANT_FILE).read_text()
         else:
-            with open(path, encoding="utf-8") as stream:
-                text = stream.read()
-        doc = yaml.safe_load(text)
+            try:
+                with open(path, encoding="utf-8") as stream:
+                    text = stream.read()
+            except (OSError, UnicodeDecodeError) as error:
+                raise PlantError(f"plant file {path}: cannot read ({getattr(error, 'strerror', None) or error})") from None
+        return cls.parse(text, "plant data file" if path is None else f"plant file {path}")
+
+    @classmethod
+    def parse(cls, text: str, where: str = "plant file") -> PlantConfig:
+        """A plant of a plant file's text (data/plant.yaml's layout); PlantError naming ``where``."""
+        try:
+            doc = yaml.safe_load(text)
+        except yaml.YAMLError as error:
+            raise PlantError(f"{where}: not YAML ({str(error).splitlines()[0]})") from None
+        if not isinstance(doc, dict):
+            raise PlantError(f"{where}: not a plant file (expected the sections of pa10_sim/data/plant.yaml)")
         try:
             integrator, payload = doc["integrator"], doc["payload"]
             errors, compliance = doc["parameter_errors"], doc["compliance"]
@@ -133,6 +185,8 @@ class PlantConfig:
                 payload_inertia=float(payload["inertia"]),
                 link_mass_scale=float(errors["link_mass_scale"]),
                 friction_scale=float(errors["friction_scale"]),
+                joint_friction_scale=tuple(errors.get("joint_friction_scale", (1.0,) * 6)),
+                joint_static_scale=tuple(errors.get("joint_static_scale", (1.0,) * 6)),
                 compliance=True,
                 stiffness=tuple(compliance["stiffness"]),
                 damping_ratio=float(compliance["damping_ratio"]),
@@ -145,8 +199,42 @@ class PlantConfig:
                 velocity_loop_kp=tuple(loop["kp"]),
                 velocity_loop_ki=tuple(loop["ki"]),
             )
-        except (KeyError, TypeError) as error:
-            raise PlantError(f"plant data file: bad or missing field {error}") from error
+        except (KeyError, TypeError, ValueError) as error:
+            if isinstance(error, PlantError):
+                raise PlantError(f"{where}: {error}") from None
+            raise PlantError(f"{where}: bad or missing field {error}") from None
+
+    def to_document(self) -> dict[str, Any]:
+        """The plant in data/plant.yaml's layout (``load`` reads it back to an equal config; the
+        effects that ``load`` always switches on are written as they are set here)."""
+        def floats(values) -> list:
+            return [float(x) for x in values]
+
+        return {
+            "integrator": {"substeps_min": self.substeps_min, "substeps_max": self.substeps_max,
+                           "substep_tolerance": float(self.substep_tolerance)},
+            "payload": {"mass": float(self.payload_mass), "com": floats(self.payload_com),
+                        "inertia": float(self.payload_inertia)},
+            "parameter_errors": {"link_mass_scale": float(self.link_mass_scale),
+                                 "friction_scale": float(self.friction_scale),
+                                 "joint_friction_scale": floats(self.joint_friction_scale),
+                                 "joint_static_scale": floats(self.joint_static_scale)},
+            "compliance": {"stiffness": floats(self.stiffness), "damping_ratio": float(self.damping_ratio)},
+            "measurement": {"encoder_resolution": float(self.encoder_resolution),
+                            "velocity_noise_std": floats(self.velocity_noise_std),
+                            "torque_noise_std": floats(self.torque_noise_std)},
+            "velocity_loop": {"kp": floats(self.velocity_loop_kp), "ki": floats(self.velocity_loop_ki)},
+        }
+
+    def save(self, path, header: str = "", provenance: dict[str, Any] | None = None) -> None:
+        """Write a plant file (``load(path)`` reads it back): ``header`` as comment lines, then
+        the layout of data/plant.yaml, then ``provenance`` (where the numbers came from)."""
+        document = self.to_document()
+        if provenance is not None:
+            document["provenance"] = provenance
+        comment = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines())
+        with open(path, "w", encoding="utf-8") as stream:
+            stream.write(comment + yaml.safe_dump(document, sort_keys=False, width=110, default_flow_style=None))
 
     @classmethod
     def default(cls) -> PlantConfig:
@@ -167,7 +255,8 @@ class PlantConfig:
         if "payload" in effects:
             changes.update(payload_mass=0.0)
         if "parameter_errors" in effects:
-            changes.update(link_mass_scale=1.0, friction_scale=1.0)
+            changes.update(link_mass_scale=1.0, friction_scale=1.0, joint_friction_scale=(1.0,) * 6,
+                           joint_static_scale=(1.0,) * 6)
         if "compliance" in effects:
             changes.update(compliance=False)
         if "torque_noise" in effects:
@@ -182,13 +271,32 @@ class PlantConfig:
         """Names of the effects that are on."""
         on = {
             "payload": self.payload_mass > 0.0,
-            "parameter_errors": self.link_mass_scale != 1.0 or self.friction_scale != 1.0,
+            "parameter_errors": (self.link_mass_scale != 1.0 or self.friction_scales != (1.0,) * 6
+                                 or self.joint_static_scale != (1.0,) * 6),
             "compliance": self.compliance,
             "torque_noise": any(self.torque_noise_std),
             "velocity_noise": any(self.velocity_noise_std),
             "encoder_quantisation": self.encoder_resolution > 0.0,
         }
         return tuple(name for name in EFFECTS if on[name])
+
+
+# Named plants (``load_plant``): package data files of the layout of data/plant.yaml.
+PLANT_PRESETS: dict[str, str] = {"default": PLANT_FILE}
+
+
+def load_plant(spec: str | None = None) -> PlantConfig:
+    """A plant by preset name (``PLANT_PRESETS``; None or "" = "default") or plant file path
+    (data/plant.yaml's layout, e.g. written by `pa10 calibrate`). PlantError naming the file or
+    the valid presets otherwise."""
+    if not spec or spec == "default":
+        return PlantConfig.default()
+    if spec in PLANT_PRESETS:
+        text = resources.files("pa10_sim").joinpath(PLANT_PRESETS[spec]).read_text()
+        return PlantConfig.parse(text, f"plant preset {spec!r}")
+    if not Path(spec).is_file():
+        raise PlantError(f"plant {spec!r}: neither a preset ({', '.join(PLANT_PRESETS)}) nor a file")
+    return PlantConfig.load(spec)
 
 
 @dataclass(frozen=True)
@@ -305,8 +413,12 @@ class ArmPlant:
                              inertias_origin=params.inertias_origin * c.link_mass_scale)
         if overrides:
             params = params.with_overrides(**overrides)
-        if c.friction_scale != 1.0:
-            friction = friction.scaled(c.friction_scale)
+        if c.friction_scales != (1.0,) * 6:
+            friction = friction.scaled(c.friction_scales)
+        if c.joint_static_scale != (1.0,) * 6:
+            friction = FrictionTable(
+                [JointFriction(j.velocity, j.torque, j.static_positive * s, j.static_negative * s, j.samples)
+                 for j, s in zip(friction.joints, c.joint_static_scale)], friction.stick_velocity)
         if params is nominal.params and friction is nominal.friction_table:
             return nominal
         return PA10Model(params=params, friction=friction, terms=nominal.terms)

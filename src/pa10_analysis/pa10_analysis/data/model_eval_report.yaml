@@ -82,10 +82,15 @@ report:
       arms: [sine]
       controllers: [PD, grv_frc_PD_s_acc, grv_frc_PD_adap, W-B_FULL_s_acc, W-B_FULL_adap,
                     S-L_FULL_adap]
-  # Verdict of a ratio claim, on a log scale: e = ln(measured ratio) / ln(thesis ratio);
-  # "reproduced" when 1/f <= e <= f (ten-fold: 3.2x to 100x; -30 %: -17 % to -51 %),
-  # "partly" when only the direction agrees (e > 0).
-  effect_tolerance_factor: 2.0
+  # The verdict rule (issue 12): a figure is reproduced when it is within this factor of the
+  # thesis' figure, 1/f <= measured / thesis <= f, the figure as the thesis states it: a multiple
+  # as the ratio (ten-fold: 6.7x to 15x), a percentage as the change (-30 %: -20 % to -45 %);
+  # "partly" when only the direction agrees (ln measured / ln thesis > 0). An ordering claim is
+  # reproduced when the ordering holds. (Before issue 12 the factor applied to ln(ratio) and was
+  # 2.0: 'four-fold' against 7.1x passed.)
+  figure_tolerance_factor: 1.5
+  # The thesis figures (keys of `thesis` below) it states as a percentage change.
+  stated_as_change: [grv_frc_pd_over_s_rp, s_rp_over_s_acc]
   # "significantly affected" / "important term" (section 5.2.1) read as: the variant's torque
   # WMISE at least this many times the full model's.
   significant_ratio: 2.0

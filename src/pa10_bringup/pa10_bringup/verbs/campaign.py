@@ -76,7 +76,7 @@ def _campaign(args) -> int:
         controllers = _names(args.controllers, thesis_controllers(), "controllers", _is_controller)
         platforms = _names(args.platforms, THESIS_PLATFORMS, "platforms", lambda n: n in platform_trajectory_names())
         arms = _names(args.arms, THESIS_ARMS, "arms", lambda n: n in trajectory_names())
-        configs = make_matrix(controllers, platforms, arms, args.duration, args.seed)
+        configs = make_matrix(controllers, platforms, arms, args.duration, args.seed, plant=args.plant)
     except ExperimentError as error:
         print(f"pa10 campaign: {error}", file=sys.stderr)
         return 2
@@ -134,6 +134,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=duration, default=20.0,
                         help="simulated seconds per run, a whole number of 2 ms periods")
     parser.add_argument("--seed", type=experiment_seed, default=0)
+    parser.add_argument("--plant", metavar="PRESET|FILE",
+                        help="the plant: a preset (pa10_sim.PLANT_PRESETS) or a plant file, e.g. of "
+                             "`pa10 calibrate` (default: pa10_sim/data/plant.yaml)")
     parser.add_argument("--jobs", type=positive_int, default=2, help="local worker processes (>= 1)")
     parser.add_argument("--cluster", type=cluster_address,
                         help="Dask scheduler address (tcp://host:port) instead of local processes")

@@ -25,7 +25,8 @@ def _config_from_args(args):
     if args.clean:
         effects = ()
     return ExperimentConfig(controller=args.controller, arm=args.arm, platform=args.platform,
-                            duration_s=args.duration, seed=args.seed, arm_joint=args.arm_joint, plant_effects=effects)
+                            duration_s=args.duration, seed=args.seed, arm_joint=args.arm_joint, plant_effects=effects,
+                            plant=args.plant)
 
 
 def _experiment(args) -> int:
@@ -60,6 +61,9 @@ def _add_config_arguments(parser) -> None:
                         help="simulated seconds, a whole number of 2 ms periods")
     parser.add_argument("--seed", type=experiment_seed, default=0, help="seed of every noise")
     parser.add_argument("--clean", action="store_true", help="switch every plant effect off")
+    parser.add_argument("--plant", metavar="PRESET|FILE",
+                        help="the plant: a preset (pa10_sim.PLANT_PRESETS) or a plant file, e.g. of "
+                             "`pa10 calibrate` (default: pa10_sim/data/plant.yaml)")
 
 
 def register(experiment: argparse.ArgumentParser) -> None:

@@ -39,6 +39,28 @@ parameter_errors:
   # 4.3.3.4: "the identified friction coefficients depend on ambient temperature": the true
   # friction (table and static levels) is 10 % above the identified one (GUESS: a cold arm).
   friction_scale: 1.1
+  # Per joint, on top of friction_scale (true / model, each joint's whole table and its static
+  # levels): the identified table of Fig. 4.4 was measured once, on one arm at one temperature
+  # (4.3.2); the real joints' friction also differs by lubrication state, seal preload and wear of
+  # each harmonic drive, and 4.3.3.4 names friction among the model's main errors. 1 = as identified
+  # x friction_scale. Fitted by `pa10 calibrate` (a calibrated plant file), bounds below.
+  joint_friction_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+  # Per joint, on the static (breakaway) levels only, on top of the two factors above: the ratio of
+  # stiction to running friction depends on the lubricant film and dwell time at rest (a joint that
+  # stops at each sine reversal breaks away from a thinner film than the identification's steady
+  # runs saw). 1 = the table's ratio. Bounds below.
+  joint_static_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+
+# --- physical bounds of the fitted per-joint parameters (PlantConfig refuses values outside them;
+# `pa10 calibrate` searches inside them) ----------------------------------------------------------
+bounds:
+  # Friction of a harmonic drive rises about 2-3x from warm (40 C) to cold (0-10 C) grease and
+  # falls by up to half when warm and run in (Harmonic Drive catalogue no-load running torque
+  # against temperature); a table off by more than that would be a different gearbox. [low, high]
+  joint_friction_scale: [0.5, 3.0]
+  # Breakaway over running friction: between a fresh film (ratio down to ~0.5 of the identified
+  # one) and a long dwell (up to ~2.5x, the usual stiction/Coulomb range of greased gear trains).
+  joint_static_scale: [0.5, 2.5]
 compliance:
   # Harmonic-drive flexibility, the main unmodelled effect of the thesis (4.3.3.4, 4.3.4, 7.2.1,
   # 8.5, 9.3): a joint-side spring-damper between motor (rotor + wave generator, inertia k^2 I_m of

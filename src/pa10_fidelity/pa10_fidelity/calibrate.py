@@ -1,0 +1,459 @@
+"""`pa10 calibrate`'s engine: fit the plant's per-joint friction to the real arm's training tables.
+
+What is fitted (pa10_sim/data/plant.yaml, ``parameter_errors`` and ``bounds``): per joint the
+friction table's scale (``joint_friction_scale``: lubrication, temperature, wear of each harmonic
+drive) and optionally the static (breakaway) levels' scale (``joint_static_scale``), each inside
+its physical bounds. The issue's probe found friction to be what moves the cells (noise levels
+move none by more than 0.1 decade), so friction per joint is fitted first and alone by default.
+
+Loss. The residuals are r = log10(sim / real) of the Appendix E cells of a subset of the TRAINING
+tables (E.1-E.6, never a held-out one; default E.1, E.2, E.5, E.6 = zero and sin_r0p2 x sine and
+ssine) and controllers (default one or two per family, ``DEFAULT_CONTROLLERS``), each run for
+20 s at seed 0; the loss is the mean of soft-l1(r) with scale log10(2) (robust: a cell a factor 2
+off weighs about r^2, a cell no friction can fix weighs about |r|, not r^2):
+loss = mean(2 (sqrt(1 + (r/f)^2) - 1)) f^2, f = log10 2 (scipy's soft_l1).
+
+Optimiser. ``scipy.optimize.least_squares`` (trust-region reflective, bounds) on the parameters'
+logarithms (a scale of 0.5 and 2 are the same step from 1). Its Jacobian is per joint: one run
+of the subset with every joint's parameter of a group (friction, static) perturbed together, the
+change of each joint's cells put on that joint's own parameter. A joint's friction acts on its
+own tracking error first (the issue's probe: the wrist scale moved the wrist cells by a decade),
+so an iteration costs 1 + groups campaigns instead of 1 + 6 groups; the trust region then
+accepts a step only when the true loss falls. Every evaluation is a campaign of the subset
+through ONE function, ``CampaignFunction`` (default ``lab_campaign``: pa10_lab.campaign.run_campaign
+on local processes), so a batched lab can replace it without touching the rest.
+
+Budget and state. Every evaluation is appended to a JSON state file (parameters, residuals); a
+rerun with the same settings replays the optimiser through the stored evaluations (it is
+deterministic) and goes on where it stopped, so an interrupted calibration resumes with nothing
+lost. The time budget covers the calibration as a whole, resumed runs included; when it is spent
+(or the optimiser converges) the best point is written as a plant file (PlantConfig.save) with
+its provenance: data file sha256, split, tables, controllers, loss before and after, date, seed,
+budget, evaluations. Pure library: no rclpy.
+"""
+from __future__ import annotations
+
+import datetime
+import hashlib
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .compare import DEFAULT_EXCLUDE, compare
+from .errors import FidelityError, UnknownNameError
+from .real_arm import DATA_FILE, JOINTS, RealArmData
+from .real_arm import load as load_real_arm
+from .results import SimResults, results_from_rows
+
+STATE_FORMAT = "pa10_fidelity.calibrate_state/1"
+# The parameter groups (PlantConfig fields, six joints each) `pa10 calibrate` can fit.
+GROUPS: dict[str, str] = {"friction": "joint_friction_scale", "static": "joint_static_scale"}
+DEFAULT_GROUPS: tuple[str, ...] = ("friction",)
+DEFAULT_TABLES: tuple[str, ...] = ("E.1", "E.2", "E.5", "E.6")
+# One or two per family (compare.FAMILIES) and every gravity source once: the families' bias
+# differs (model-based laws about 10x better than the real arm, PD-family within 1.5-2x).
+DEFAULT_CONTROLLERS: tuple[str, ...] = ("PD", "sat_sl", "grv_frc_PD", "grv_frc_sat_sl_s_acc", "lin_FULL_s_rp",
+                                        "W-B_FULL_s_acc", "W-B_noCC", "S-L_FULL_adap")
+SOFT_L1_SCALE = math.log10(2.0)  # decades: a cell off by a factor 2
+PERTURBATION = 0.08  # ln units: the Jacobian's step, 8 % on every joint of a group
+MISSING_RESIDUAL = 2.0  # decades: a cell whose run failed under a candidate plant (100x off)
+
+
+class CalibrationError(FidelityError):
+    """A bad calibration input (names, bounds, a state file of another calibration or corrupt)."""
+
+
+class StateFileError(CalibrationError):
+    """The state file is corrupt or belongs to a different calibration (the file is kept)."""
+
+
+@dataclass(frozen=True)
+class Subset:
+    """The training cells of the loss: Appendix E tables x controllers, runs of duration_s at seed."""
+
+    tables: tuple[str, ...] = DEFAULT_TABLES
+    controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
+    duration_s: float = 20.0
+    seed: int = 0
+
+    def runs(self, real: RealArmData) -> list[tuple[str, str, str]]:
+        """(controller, platform, arm) of every run."""
+        return [(c, real.table(t).platform or "", real.table(t).arm) for t in self.tables for c in self.controllers]
+
+
+def checked_subset(tables: Sequence[str], controllers: Sequence[str], duration_s: float = 20.0, seed: int = 0,
+                   real: RealArmData | None = None) -> Subset:
+    """A Subset of training tables (numbers "E.1".."E.6") and Appendix E controllers (thesis
+    spellings accepted); UnknownNameError / CalibrationError naming a bad or held-out one."""
+    real = load_real_arm() if real is None else real
+    training = [t.number for t in real.appendix_e("train")]
+    numbers = []
+    for name in tables:
+        table = real.table(name)  # UnknownNameError listing the tables
+        if table.number not in [t.number for t in real.appendix_e()]:
+            raise UnknownNameError(f"table {name!r} is not an Appendix E table; training tables: {', '.join(training)}")
+        if table.split != "train":
+            raise CalibrationError(f"table {table.number} ({table.platform}/{table.arm}) is held out: the "
+                                   f"calibration fits on the training tables only ({', '.join(training)})")
+        numbers.append(table.number)
+    from pa10_controllers import canonical_name
+
+    valid = [c for c in real.appendix_e_controllers if c not in DEFAULT_EXCLUDE]
+    names = []
+    for name in controllers:
+        try:
+            canonical = str(canonical_name(name))
+        except ValueError:
+            canonical = ""
+        if canonical not in valid:
+            raise UnknownNameError(f"unknown controller {name!r} for the calibration; valid: {', '.join(valid)}")
+        names.append(canonical)
+    if not numbers or not names:
+        raise CalibrationError("the subset needs at least one table and one controller")
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise CalibrationError(f"duration must be > 0 s, got {duration_s}")
+    return Subset(tuple(dict.fromkeys(numbers)), tuple(dict.fromkeys(names)), float(duration_s), int(seed))
+
+
+# -- the one place a campaign is run -----------------------------------------------------------
+# (plant files, one per candidate; subset) -> one SimResults per candidate. A batched lab
+# (issue 11) replaces ``lab_campaign`` here and nowhere else.
+CampaignFunction = Callable[[Sequence[Path], Subset, RealArmData], list[SimResults]]
+
+
+def lab_campaign(jobs: int = 2) -> CampaignFunction:
+    """The campaign of today's lab: every candidate's runs in ONE pa10_lab.campaign.run_campaign
+    call on ``jobs`` local processes (the candidates share the workers' platform tapes)."""
+    def run(plant_files: Sequence[Path], subset: Subset, real: RealArmData) -> list[SimResults]:
+        from pa10_lab.campaign import rows_of, run_campaign
+        from pa10_lab.lab import ExperimentConfig
+
+        configs = [ExperimentConfig(controller=c, platform=p, arm=a, duration_s=subset.duration_s, seed=subset.seed,
+                                    plant=str(f), name=f"{c}__{p}__{a}__{i}")
+                   for i, f in enumerate(plant_files) for c, p, a in subset.runs(real)]
+        outcomes = run_campaign(configs, jobs=jobs, progress=False)
+        per_candidate: list[list[Any]] = [[] for _ in plant_files]
+        for outcome in outcomes:
+            index = int(outcome.config.name.rsplit("__", 1)[1])
+            if not outcome.error:
+                per_candidate[index].append(outcome)
+        return [results_from_rows(rows_of(o), str(f)) for o, f in zip(per_candidate, plant_files)]
+
+    return run
+
+
+# -- the parameter vector -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ParameterSpace:
+    """The fitted groups; x = ln(scale), six entries per group in JOINTS order; bounds in ln."""
+
+    groups: tuple[str, ...]
+
+    @property
+    def names(self) -> list[str]:
+        return [f"{GROUPS[g]}[{j}]" for g in self.groups for j in JOINTS]
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        from pa10_sim import PARAMETER_BOUNDS
+
+        low = [math.log(PARAMETER_BOUNDS[GROUPS[g]][0]) for g in self.groups for _ in JOINTS]
+        high = [math.log(PARAMETER_BOUNDS[GROUPS[g]][1]) for g in self.groups for _ in JOINTS]
+        return np.array(low), np.array(high)
+
+    def x_of(self, plant: Any) -> np.ndarray:
+        """ln of the plant's current values (PlantConfig); CalibrationError when out of bounds."""
+        x: np.ndarray = np.log(np.array([getattr(plant, GROUPS[g]) for g in self.groups], dtype=float).ravel())
+        low, high = self.bounds()
+        if np.any(x < low - 1e-12) or np.any(x > high + 1e-12):
+            raise CalibrationError("the base plant's fitted parameters lie outside their bounds")
+        return x
+
+    def plant_of(self, base: Any, x: np.ndarray) -> Any:
+        """The base PlantConfig with the group values exp(x) (rounded to 6 digits: files round-trip)."""
+        values = np.exp(np.asarray(x, dtype=float)).reshape(len(self.groups), len(JOINTS))
+        changes = {GROUPS[g]: tuple(float(f"{v:.6g}") for v in row) for g, row in zip(self.groups, values)}
+        return replace(base, **changes)
+
+
+def soft_l1_loss(residuals: np.ndarray) -> float:
+    """mean of scipy's soft_l1 rho at scale f = log10(2): 2 f^2 (sqrt(1 + (r/f)^2) - 1)."""
+    z = (np.asarray(residuals) / SOFT_L1_SCALE) ** 2
+    return float(np.mean(2.0 * (np.sqrt(1.0 + z) - 1.0)) * SOFT_L1_SCALE ** 2)
+
+
+@dataclass
+class Evaluation:
+    x: list[float]
+    residuals: list[float]
+    loss: float
+    median_factor: float
+    within_2x: float
+
+
+@dataclass
+class CalibrationState:
+    """Everything a calibration did so far (the JSON state file)."""
+
+    settings: dict[str, Any]
+    evaluations: list[Evaluation] = field(default_factory=list)
+    elapsed_s: float = 0.0
+    started: str = ""
+    finished: bool = False
+
+    def to_json(self) -> str:
+        return json.dumps({"format": STATE_FORMAT, "settings": self.settings, "elapsed_s": self.elapsed_s,
+                           "started": self.started, "finished": self.finished,
+                           "evaluations": [asdict(e) for e in self.evaluations]}, indent=1)
+
+    @classmethod
+    def read(cls, path: Path) -> CalibrationState:
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+            if not isinstance(doc, dict) or doc.get("format") != STATE_FORMAT:
+                raise ValueError(f"not a {STATE_FORMAT} file")
+            evaluations = [Evaluation([float(v) for v in e["x"]], [float(v) for v in e["residuals"]],
+                                      float(e["loss"]), float(e["median_factor"]), float(e["within_2x"]))
+                           for e in doc["evaluations"]]
+            return cls(dict(doc["settings"]), evaluations, float(doc["elapsed_s"]), str(doc["started"]),
+                       bool(doc["finished"]))
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as error:
+            raise StateFileError(f"state file {path} is corrupt ({type(error).__name__}: {error}); it is kept: "
+                                 f"move it away to start afresh") from None
+
+    def write(self, path: Path) -> None:
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(self.to_json(), encoding="utf-8")
+        os.replace(tmp, path)  # atomic: an interruption leaves the previous state whole
+
+
+class _BudgetSpent(Exception):
+    pass
+
+
+def data_sha256() -> str:
+    """sha256 of the packaged real-arm data file (the provenance of every fitted number)."""
+    return hashlib.sha256(resources.files("pa10_fidelity").joinpath(DATA_FILE).read_bytes()).hexdigest()
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    plant: Any               # the fitted PlantConfig
+    provenance: dict[str, Any]
+    before: Evaluation
+    best: Evaluation
+    evaluations: int
+    resumed: int             # evaluations the state file held when the run started (replayed)
+    converged: bool
+
+
+class Calibration:
+    """One calibration: the subset, the groups, the base plant, a state file and a campaign."""
+
+    def __init__(self, subset: Subset, groups: Sequence[str] = DEFAULT_GROUPS, *, base_plant: str | None = None,
+                 state_path: str | Path, budget_s: float, campaign: CampaignFunction | None = None,
+                 jobs: int = 2, max_evaluations: int = 200, real: RealArmData | None = None,
+                 progress: Callable[[Evaluation, int, float], None] | None = None) -> None:
+        from pa10_sim import PlantError, load_plant
+
+        unknown = [g for g in groups if g not in GROUPS]
+        if unknown or not groups:
+            raise UnknownNameError(f"unknown parameter group(s) {unknown or list(groups)}; valid: {', '.join(GROUPS)}")
+        if not (math.isfinite(budget_s) and budget_s > 0):
+            raise CalibrationError(f"the budget must be > 0, got {budget_s} s")
+        self.real = load_real_arm() if real is None else real
+        self.subset = subset
+        self.space = ParameterSpace(tuple(dict.fromkeys(groups)))
+        try:
+            self.base = load_plant(base_plant)
+        except PlantError as error:
+            raise CalibrationError(str(error)) from None
+        self.base_plant = base_plant or "default"
+        self.x0 = self.space.x_of(self.base)
+        self.state_path = Path(state_path)
+        self.work_dir = self.state_path.with_name(self.state_path.name + ".plants")
+        self.budget_s = float(budget_s)
+        self.campaign = campaign if campaign is not None else lab_campaign(jobs)
+        self.max_evaluations = int(max_evaluations)
+        self.progress = progress
+        self.settings = {"subset": asdict(subset), "groups": list(self.space.groups), "base_plant": self.base_plant,
+                         "x0": [round(float(v), 12) for v in self.x0], "data_sha256": data_sha256(),
+                         "perturbation": PERTURBATION, "loss": "soft_l1", "loss_scale": SOFT_L1_SCALE}
+        self.state = self._open_state()
+        self._cache = {self._key(e.x): e for e in self.state.evaluations}
+        self._resumed = len(self.state.evaluations)
+        self._clock = time.monotonic()
+        self._elapsed0 = self.state.elapsed_s
+
+    # -- state --------------------------------------------------------------------------------
+    def _open_state(self) -> CalibrationState:
+        if self.state_path.exists():
+            state = CalibrationState.read(self.state_path)
+            if state.settings != json.loads(json.dumps(self.settings)):
+                differ = sorted(k for k in set(state.settings) | set(self.settings)
+                                if state.settings.get(k) != json.loads(json.dumps(self.settings)).get(k))
+                raise StateFileError(f"state file {self.state_path} belongs to another calibration (different "
+                                     f"{', '.join(differ)}); it is kept: use another --state or move it away")
+            return state
+        self.state_path.parent.mkdir(parents=True, exist_ok=True)
+        return CalibrationState(dict(self.settings), started=_now())
+
+    @staticmethod
+    def _key(x: Sequence[float] | np.ndarray) -> tuple[float, ...]:
+        return tuple(round(float(v), 9) for v in x)
+
+    def elapsed(self) -> float:
+        return self._elapsed0 + (time.monotonic() - self._clock)
+
+    def _save(self) -> None:
+        self.state.elapsed_s = self.elapsed()
+        self.state.write(self.state_path)
+
+    # -- evaluations ----------------------------------------------------------------------------
+    def _cells(self) -> list[tuple[str, str, str, str, str]]:
+        """(table, controller, platform, arm, joint) of every residual, in a fixed order."""
+        return [(t, c, self.real.table(t).platform or "", self.real.table(t).arm, j)
+                for t in self.subset.tables for c in self.subset.controllers for j in JOINTS]
+
+    def evaluate(self, xs: Sequence[np.ndarray]) -> list[Evaluation]:
+        """The residuals of each candidate (cached ones from the state file; the others in ONE
+        campaign call); _BudgetSpent when the budget (time or evaluations) is spent before new
+        runs are needed, except for the very first evaluation (the starting point)."""
+        keys = [self._key(x) for x in xs]
+        todo = [i for i, k in enumerate(keys) if k not in self._cache]
+        if todo:
+            spent = self.elapsed() >= self.budget_s or len(self.state.evaluations) + len(todo) > self.max_evaluations
+            if spent and self.state.evaluations:  # the starting point always runs: the "loss before"
+                raise _BudgetSpent
+            self.work_dir.mkdir(parents=True, exist_ok=True)
+            files = []
+            for n, i in enumerate(todo):
+                path = self.work_dir / f"candidate_{len(self.state.evaluations) + n:04d}.yaml"
+                self.space.plant_of(self.base, xs[i]).save(path, "pa10 calibrate: a candidate plant")
+                files.append(path)
+            results = self.campaign(files, self.subset, self.real)
+            for i, sim in zip(todo, results):
+                e = self._evaluation(xs[i], sim)
+                self.state.evaluations.append(e)
+                self._cache[keys[i]] = e
+                if self.progress is not None:
+                    self.progress(e, len(self.state.evaluations), self.elapsed())
+            self._save()
+        return [self._cache[k] for k in keys]
+
+    def _evaluation(self, x: np.ndarray, sim: SimResults) -> Evaluation:
+        report = compare(sim, self.real)
+        found = {(c.table, c.controller, c.joint): c.log_ratio for c in report.cells}
+        residuals = [found.get((t, c, j), MISSING_RESIDUAL) for t, c, _, _, j in self._cells()]
+        r = np.array(residuals)
+        return Evaluation([float(v) for v in x], residuals, soft_l1_loss(r), float(10.0 ** np.median(np.abs(r))),
+                          float(np.mean(np.abs(r) <= SOFT_L1_SCALE + 1e-9)))
+
+    def _jacobian(self, x: np.ndarray, at: Evaluation) -> np.ndarray:
+        """Per-joint Jacobian d r / d x (module docstring): one perturbed campaign per group."""
+        low, high = self.space.bounds()
+        cells = self._cells()
+        n = len(JOINTS)
+        perturbed, steps = [], []
+        for g in range(len(self.space.groups)):
+            xp = np.array(x, dtype=float)
+            part = slice(g * n, (g + 1) * n)
+            up = xp[part] + PERTURBATION <= high[part]  # step down where the upper bound is near
+            step = np.where(up, PERTURBATION, -PERTURBATION)
+            xp[part] = np.clip(xp[part] + step, low[part], high[part])
+            perturbed.append(xp)
+            steps.append(xp[part] - np.asarray(x)[part])
+        evaluations = self.evaluate(perturbed)
+        r0 = np.array(at.residuals)
+        jac = np.zeros((len(cells), len(x)))
+        for g, (e, step) in enumerate(zip(evaluations, steps)):
+            dr = np.array(e.residuals) - r0
+            for row, cell in enumerate(cells):
+                j = JOINTS.index(cell[4])
+                if step[j] != 0.0:
+                    jac[row, g * n + j] = dr[row] / step[j]
+        return jac
+
+    # -- the fit ----------------------------------------------------------------------------------
+    def run(self) -> CalibrationResult:
+        """Fit (resuming from the state file), then the best point's plant and its provenance."""
+        from scipy.optimize import least_squares
+
+        low, high = self.space.bounds()
+        last: dict[str, Evaluation] = {}
+
+        def fun(x: np.ndarray) -> np.ndarray:
+            e = self.evaluate([x])[0]
+            last["at"] = e
+            return np.array(e.residuals)
+
+        def jac(x: np.ndarray) -> np.ndarray:
+            e = self.evaluate([x])[0]
+            return self._jacobian(x, e)
+
+        converged = False
+        x0 = np.clip(self.x0, low, high)
+        try:
+            solution = least_squares(fun, x0, jac=jac, bounds=(low, high), loss="soft_l1", f_scale=SOFT_L1_SCALE,
+                                     x_scale=1.0, max_nfev=self.max_evaluations, xtol=1e-3, ftol=1e-4)
+            converged = bool(solution.success)
+        except _BudgetSpent:
+            pass
+        self.state.finished = True
+        self._save()
+        before = self._cache[self._key(x0)]
+        best = min(self.state.evaluations, key=lambda e: e.loss)
+        plant = self.space.plant_of(self.base, np.array(best.x))
+        provenance = self._provenance(before, best, converged)
+        return CalibrationResult(plant, provenance, before, best, len(self.state.evaluations), self._resumed, converged)
+
+    def _provenance(self, before: Evaluation, best: Evaluation, converged: bool) -> dict[str, Any]:
+        s = self.subset
+        return {
+            "written_by": "pa10 calibrate (pa10_fidelity.calibrate)",
+            "date": _now(),
+            "started": self.state.started,
+            "data": {"file": f"pa10_fidelity/{DATA_FILE}", "sha256": data_sha256()},
+            "split": "train",
+            "tables": [f"{t} ({self.real.table(t).platform}/{self.real.table(t).arm})" for t in s.tables],
+            "controllers": list(s.controllers),
+            "runs": {"duration_s": s.duration_s, "seed": s.seed, "per_evaluation": len(s.runs(self.real))},
+            "base_plant": self.base_plant,
+            "fitted": {GROUPS[g]: list(getattr(self.space.plant_of(self.base, np.array(best.x)), GROUPS[g]))
+                       for g in self.space.groups},
+            "optimiser": "scipy.optimize.least_squares (trf, bounds, soft_l1 loss, per-joint Jacobian)",
+            "loss": {"definition": "mean soft_l1 of log10(sim/real), scale log10(2) decades",
+                     "before": round(before.loss, 6), "after": round(best.loss, 6),
+                     "median_factor_before": round(before.median_factor, 4),
+                     "median_factor_after": round(best.median_factor, 4),
+                     "within_2x_before": round(before.within_2x, 4), "within_2x_after": round(best.within_2x, 4),
+                     "cells": len(before.residuals)},
+            "budget_min": round(self.budget_s / 60.0, 3),
+            "elapsed_min": round(self.elapsed() / 60.0, 3),
+            "evaluations": len(self.state.evaluations),
+            "converged": converged,
+            "state_file": str(self.state_path),
+        }
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def write_plant(result: CalibrationResult, path: str | Path) -> Path:
+    """The fitted plant as a plant file (pa10_sim.PlantConfig.save) with its provenance."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    header = ("A calibrated PA10 plant, written by `pa10 calibrate` (pa10_fidelity.calibrate): the layout of\n"
+              "pa10_sim/data/plant.yaml (see its comments for what every number means), the fitted per-joint\n"
+              "friction of parameter_errors, and where they came from (provenance). Load it with --plant FILE\n"
+              "(pa10 experiment, pa10 campaign) or the sim node's plant_file parameter.")
+    result.plant.save(p, header, result.provenance)
+    return p

@@ -1,0 +1,159 @@
+"""pa10_fidelity.calibrate: the fit, its state file, its refusals and the plant file it writes.
+
+The campaign is replaced by a synthetic one (the one place a campaign is plugged in): every cell
+of joint j is the real arm's value times (s_j / s_true_j)^2, s the candidate plant's per-joint
+friction scale, so the answer is known: s_true."""
+from __future__ import annotations
+
+import json
+import math
+from types import MappingProxyType
+
+import numpy as np
+import pytest
+
+from pa10_fidelity import UnknownNameError, load_real_arm
+from pa10_fidelity.calibrate import (
+    Calibration,
+    CalibrationError,
+    StateFileError,
+    Subset,
+    checked_subset,
+    soft_l1_loss,
+    write_plant,
+)
+from pa10_fidelity.real_arm import JOINTS
+from pa10_fidelity.results import SimCell, SimResults
+from pa10_sim import PlantConfig, load_plant
+
+TRUE_SCALES = (1.3, 0.9, 1.6, 2.2, 2.6, 1.9)  # joint_friction_scale of the "real" arm
+SUBSET = Subset(tables=("E.1", "E.5"), controllers=("PD", "W-B_FULL"), duration_s=20.0, seed=0)
+
+
+class SyntheticCampaign:
+    """sim = real x (s_j / s_true_j)^2 per joint; counts the candidates it was asked to run."""
+
+    def __init__(self, fail: set[str] = frozenset()):
+        self.candidates = 0
+        self.fail = fail
+
+    def __call__(self, plant_files, subset, real):
+        out = []
+        for path in plant_files:
+            self.candidates += 1
+            scales = load_plant(str(path)).joint_friction_scale
+            cells = {}
+            for controller, platform, arm in subset.runs(real):
+                table = real.appendix_e_table(platform, arm)
+                if controller in self.fail:
+                    continue
+                for j, joint in enumerate(JOINTS):
+                    wmise = table.value(controller, joint) * (scales[j] / TRUE_SCALES[j]) ** 2
+                    cells[(controller, platform, arm, joint)] = SimCell(controller, platform, arm, joint, wmise, None, 0)
+            out.append(SimResults(str(path), MappingProxyType(cells)))
+        return out
+
+
+def calibration(tmp_path, campaign, **kwargs):
+    return Calibration(SUBSET, state_path=tmp_path / "state.json", budget_s=kwargs.pop("budget_s", 600.0),
+                       campaign=campaign, **kwargs)
+
+
+def test_the_fit_recovers_the_per_joint_friction_of_a_synthetic_arm(tmp_path):
+    result = calibration(tmp_path, SyntheticCampaign()).run()
+    np.testing.assert_allclose(result.plant.joint_friction_scale, TRUE_SCALES, rtol=0.02)
+    assert result.best.loss < 1e-4 < result.before.loss
+    assert result.best.median_factor == pytest.approx(1.0, abs=0.02)
+    assert result.provenance["loss"]["before"] > result.provenance["loss"]["after"]
+
+
+def test_an_interrupted_calibration_resumes_from_its_state_file_without_rerunning(tmp_path):
+    first = SyntheticCampaign()
+    partial = calibration(tmp_path, first, max_evaluations=4).run()
+    assert first.candidates == 4 == partial.evaluations
+    state = json.loads((tmp_path / "state.json").read_text())
+    assert len(state["evaluations"]) == 4
+    second = SyntheticCampaign()
+    resumed = calibration(tmp_path, second).run()
+    assert resumed.resumed == 4 and second.candidates == resumed.evaluations - 4
+    fresh = calibration(tmp_path / "fresh", SyntheticCampaign()).run()
+    assert resumed.best.x == fresh.best.x  # the replay follows the uninterrupted path exactly
+
+
+def test_the_budget_stops_the_fit_at_the_best_point_so_far(tmp_path):
+    campaign = SyntheticCampaign()
+    result = calibration(tmp_path, campaign, budget_s=1e-9).run()
+    assert campaign.candidates == 1 and not result.converged  # x0 runs, then the budget is spent
+    assert result.best.x == result.before.x
+
+
+def test_a_corrupt_state_file_is_refused_and_kept(tmp_path):
+    state = tmp_path / "state.json"
+    state.write_text('{"format": "pa10_fidelity.calibrate_state/1", "settings": {')
+    with pytest.raises(StateFileError, match="state.json is corrupt .* it is kept"):
+        calibration(tmp_path, SyntheticCampaign())
+    assert state.read_text().endswith('"settings": {')
+
+
+def test_the_state_file_of_another_calibration_is_refused(tmp_path):
+    calibration(tmp_path, SyntheticCampaign(), max_evaluations=1).run()
+    with pytest.raises(StateFileError, match="belongs to another calibration .*subset"):
+        Calibration(Subset(tables=("E.1",), controllers=("PD",)), state_path=tmp_path / "state.json",
+                    budget_s=60.0, campaign=SyntheticCampaign())
+
+
+def test_cells_of_failed_runs_count_as_far_off_not_as_absent(tmp_path):
+    result = calibration(tmp_path, SyntheticCampaign(fail={"PD"}), max_evaluations=1).run()
+    assert sum(r == 2.0 for r in result.before.residuals) == 2 * len(JOINTS)
+
+
+def test_the_plant_file_loads_everywhere_and_says_where_it_came_from(tmp_path):
+    result = calibration(tmp_path, SyntheticCampaign()).run()
+    path = write_plant(result, tmp_path / "plants" / "fitted.yaml")
+    plant = load_plant(str(path))
+    assert plant == result.plant and isinstance(plant, PlantConfig)
+    text = path.read_text()
+    for fact in ("split: train", "sha256:", "E.1 (zero/sine)", "E.5 (sin_r0p2/sine)", "W-B_FULL", "seed: 0",
+                 "budget_min: 10.0", "before:", "after:", "date:"):
+        assert fact in text
+
+
+@pytest.mark.parametrize("tables, controllers, error, message", [
+    (["E.7"], ["PD"], CalibrationError, r"E.7 \(sin_r1p2_pi2/sine\) is held out"),
+    (["E.99"], ["PD"], UnknownNameError, "unknown table 'E.99'"),
+    (["7.1"], ["PD"], UnknownNameError, "not an Appendix E table"),
+    (["E.1"], ["NOPE"], UnknownNameError, "unknown controller 'NOPE'"),
+    (["E.1"], ["PA10_vel"], UnknownNameError, "unknown controller 'PA10_vel'"),
+    (["E.1"], ["grv_PD"], UnknownNameError, "unknown controller 'grv_PD'"),
+])
+def test_the_subset_takes_training_tables_and_appendix_e_controllers_only(tables, controllers, error, message):
+    with pytest.raises(error, match=message):
+        checked_subset(tables, controllers)
+
+
+def test_the_subset_accepts_table_spellings_and_drops_repeats():
+    subset = checked_subset(["e.2", "Table E.2"], ["PD", "PD"])
+    assert (subset.tables, subset.controllers) == (("E.2",), ("PD",))
+
+
+def test_unknown_groups_and_bad_budgets_are_refused(tmp_path):
+    with pytest.raises(UnknownNameError, match="unknown parameter group.*valid: friction, static"):
+        calibration(tmp_path, SyntheticCampaign(), groups=("backlash",))
+    with pytest.raises(CalibrationError, match="budget must be > 0"):
+        calibration(tmp_path, SyntheticCampaign(), budget_s=0.0)
+    with pytest.raises(CalibrationError, match="neither a preset"):
+        calibration(tmp_path, SyntheticCampaign(), base_plant=str(tmp_path / "none.yaml"))
+
+
+def test_soft_l1_is_quadratic_near_zero_and_linear_far_out():
+    f = math.log10(2.0)
+    assert soft_l1_loss(np.array([1e-3])) == pytest.approx(1e-6, rel=1e-3)
+    assert soft_l1_loss(np.array([100 * f])) == pytest.approx(2 * f * 100 * f, rel=0.02)
+
+
+def test_the_default_subset_is_training_only():
+    real = load_real_arm()
+    subset = Subset()
+    assert all(real.table(t).split == "train" for t in subset.tables)
+    assert {p for _, p, _ in subset.runs(real)} == {"zero", "sin_r0p2"}
+    assert checked_subset(subset.tables, subset.controllers) == subset
