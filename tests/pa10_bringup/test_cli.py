@@ -41,7 +41,8 @@ def test_every_verb_module_registers_its_arguments():
     parser = build_parser()  # every verb's module imported and registered
     required = {"bag": ["bag", "info", "B"], "param": ["param", "list", "/n"], "analyze": ["analyze", "B"],
                 "campaign": ["campaign", "--out", "d"], "report": ["report", "--out", "d"],
-                "identify": ["identify", "check"], "fidelity": ["fidelity", "results.csv"]}
+                "identify": ["identify", "check"], "fidelity": ["fidelity", "results.csv"],
+                "calibrate": ["calibrate", "--out", "p.yaml"]}
     for verb, _, _ in VERBS:
         args = parser.parse_args(required.get(verb, [verb]))
         assert args.command == verb and callable(args.func)
