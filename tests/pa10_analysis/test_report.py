@@ -73,7 +73,7 @@ def test_fig_8_5_claims_from_hand_made_results():
     acc = _claim(claims, "8.4.1-acc")
     assert acc.verdict == "partly" and "-5% change" in acc.measured and acc.why  # partly: a reason is given
     assert _claim(claims, "8.4.1-adap").verdict == "reproduced"
-    assert _claim(claims, "8.4.1-pd-vs-adap").verdict == "reproduced"  # 60x: within the factor of 100x
+    assert _claim(claims, "8.4.1-pd-vs-adap").verdict == "partly"  # 60x: 1.67x off the thesis' 100x (factor 1.5)
 
 
 def test_opposite_direction_is_not_reproduced_and_says_why():
