@@ -86,10 +86,13 @@ def test_plant_inputs_are_checked():
 
 
 # -- per-joint friction (issue 12) and plant files ---------------------------------------------
-def test_per_joint_friction_defaults_to_the_scalar_on_every_joint():
-    config = PlantConfig.default()
+def test_the_uncalibrated_preset_has_the_scalar_on_every_joint_and_the_default_the_fit():
+    config = load_plant("uncalibrated")
     assert config.joint_friction_scale == (1.0,) * 6 and config.joint_static_scale == (1.0,) * 6
     assert config.friction_scales == (1.1,) * 6 and config.static_scales == pytest.approx((1.1,) * 6)
+    default = PlantConfig.default()
+    assert default == replace(config, joint_friction_scale=default.joint_friction_scale)
+    assert min(default.joint_friction_scale[3:]) > max(default.joint_friction_scale[:3]) > 1.0  # wrist: more
 
 
 def test_joint_friction_scale_scales_each_joints_table_and_static_levels():

@@ -93,14 +93,15 @@ def simulated_plant(seed: int = 0, friction: FrictionTable | None = None,
     pa10_sim, every effect on) whose friction is exactly ``friction`` (default: the shipped
     table) and whose motor inertias are ``motor_inertia`` (default: Table 4.9).
 
-    The plant's temperature factor on friction (``friction_scale``) is set to 1: the table
-    handed in IS the true friction, so a round trip can be checked against it; its other
+    The plant's factors on friction (``friction_scale`` and the per-joint ``joint_friction_scale``,
+    ``joint_static_scale`` of a calibrated plant) are set to 1: the table handed in IS the true friction, so a round trip can be checked against it; its other
     effects stay on unless named in ``without`` (names of pa10_sim.EFFECTS).
     """
     unknown = sorted(set(without) - set(EFFECTS))
     if unknown:
         raise IdentifyError(f"unknown plant effect(s) {unknown}; valid: {', '.join(EFFECTS)}")
-    config = replace(PlantConfig.default(), friction_scale=1.0).without(*without)
+    config = replace(PlantConfig.default(), friction_scale=1.0, joint_friction_scale=(1.0,) * 6,
+                     joint_static_scale=(1.0,) * 6).without(*without)
     return ArmPlant(model_with(friction, motor_inertia), config, np.random.default_rng(seed))
 
 

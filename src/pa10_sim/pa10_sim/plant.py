@@ -281,8 +281,9 @@ class PlantConfig:
         return tuple(name for name in EFFECTS if on[name])
 
 
-# Named plants (``load_plant``): package data files of the layout of data/plant.yaml.
-PLANT_PRESETS: dict[str, str] = {"default": PLANT_FILE}
+# Named plants (``load_plant``): package data files of the layout of data/plant.yaml. "uncalibrated":
+# the default before issue 12's calibration (per-joint friction factors 1).
+PLANT_PRESETS: dict[str, str] = {"default": PLANT_FILE, "uncalibrated": "data/plant_uncalibrated.yaml"}
 
 
 def load_plant(spec: str | None = None) -> PlantConfig:

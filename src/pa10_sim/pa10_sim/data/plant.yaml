@@ -44,7 +44,13 @@ parameter_errors:
   # (4.3.2); the real joints' friction also differs by lubrication state, seal preload and wear of
   # each harmonic drive, and 4.3.3.4 names friction among the model's main errors. 1 = as identified
   # x friction_scale. Fitted by `pa10 calibrate` (a calibrated plant file), bounds below.
-  joint_friction_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+  # CALIBRATED (issue 12): fitted by `pa10 calibrate` on the training tables E.1, E.2, E.5, E.6
+  # (zero and sin_r0p2 x sine, ssine; 8 controllers, 20 s, seed 0; 27 min, 6 campaigns of 32 runs):
+  # training-subset loss 0.232 -> 0.073, median factor 2.95 -> 1.63; better on the held-out tables
+  # E.7-E.14 too (bench/results/fidelity_calibration.md; the run's plant file with its provenance:
+  # bench/results/calibrated_plant_2026-12-17.yaml). The true friction is then 1.2-1.3x the
+  # identified table on S1-E1 and 1.7-1.8x on the wrist (with friction_scale 1.1).
+  joint_friction_scale: [1.15718, 1.08965, 1.14497, 1.54984, 1.62989, 1.50951]
   # Per joint, on the static (breakaway) levels only, on top of the two factors above: the ratio of
   # stiction to running friction depends on the lubricant film and dwell time at rest (a joint that
   # stops at each sine reversal breaks away from a thinner film than the identification's steady
