@@ -87,7 +87,7 @@ def test_a_plant_file_equal_to_the_default_gives_the_default_run_and_another_fri
 
     PlantConfig.default().save(tmp_path / "same.yaml")
     replace(PlantConfig.default(), joint_friction_scale=(2.0,) * 6).save(tmp_path / "rough.yaml")
-    runs = [run_in_process(ExperimentConfig(controller="PD", duration_s=0.4, plant=plant))
+    runs = [run_in_process(ExperimentConfig(controller="PD", duration_s=1.5, plant=plant))  # past the gentle start
             for plant in (None, str(tmp_path / "same.yaml"), str(tmp_path / "rough.yaml"))]
     np.testing.assert_array_equal(runs[0].position, runs[1].position)
     assert not np.array_equal(runs[0].position, runs[2].position)

@@ -46,7 +46,9 @@ def run_graph(fakes, params, controller=None, platform=True, wall_limit=20.0,
 
 
 def test_lockstep_publishes_every_state_once_and_finishes(fakes):
-    sim, controller = run_graph(fakes, {"duration": 0.1, "seed": 1})
+    # the uncalibrated plant: on the calibrated one W1's breakaway torque (1.8x the table) holds
+    # that joint against the fake PD's small pull for the whole 0.1 s
+    sim, controller = run_graph(fakes, {"duration": 0.1, "seed": 1, "plant_file": "uncalibrated"})
     assert sim.finished and sim.exit_code == 0
     stamps = [sec * 10**9 + ns for sec, ns, *_ in controller.states]
     assert stamps == [k * 2_000_000 for k in range(51)]  # t_0 .. t_50, each exactly once

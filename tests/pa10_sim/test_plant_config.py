@@ -62,7 +62,7 @@ def test_true_model_carries_payload_and_parameter_errors():
     assert plant.true_model.params.payload_mass == 0.5
     np.testing.assert_allclose(plant.true_model.params.masses, model.params.masses * 1.05)
     np.testing.assert_allclose(plant.true_model.friction_table.static_positive,
-                               model.friction_table.static_positive * 1.1)
+                               model.friction_table.static_positive * np.array(PlantConfig.default().static_scales))
     q = np.array([0.0, 0.6, 0.8, 0.0, 0.5, 0.0])
     assert abs(plant.true_model.gravity(q)[1]) > abs(model.gravity(q)[1]) + 1.0
     clean = ArmPlant(model, PlantConfig.clean(), np.random.default_rng(0))
