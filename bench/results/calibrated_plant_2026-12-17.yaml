@@ -42,4 +42,4 @@ provenance:
   elapsed_min: 27.216
   evaluations: 6
   converged: false
-  state_file: /tmp/calib/cal.state.json
+  state_file: bench/results/fidelity_2026-12-17/calibration_state.json (copied from /tmp/calib/cal.state.json)
