@@ -92,3 +92,13 @@ def test_a_full_disk_is_named(tmp_path):
     tail = "[INFO] recording\npa10 bag: error: bag b: write failed: No space left on device (ENOSPC)\n"
     assert death_cause(tail) == ": pa10 bag: error: bag b: write failed: No space left on device (ENOSPC)"
     assert death_cause("[INFO] all fine\n") == ""
+
+
+@pytest.mark.parametrize("verb", [["campaign", "--controllers", "PD", "--platforms", "zero", "--arms", "sine"],
+                                  ["experiment", "--duration", "0.1"], ["report"]])
+def test_a_bad_plant_is_one_line_and_exit_2_before_any_run(capsys, tmp_path, verb):
+    args = [verb[0], "--plant", str(tmp_path / "nope.yaml"), *verb[1:]]
+    if verb[0] != "experiment":
+        args += ["--out", str(tmp_path / "out")]
+    assert "neither a preset (default, uncalibrated) nor a file" in one_line(capsys, args, status=2)
+    assert not (tmp_path / "out" / "results.csv").exists()
