@@ -205,8 +205,10 @@ class PlantConfig:
             raise PlantError(f"{where}: bad or missing field {error}") from None
 
     def to_document(self) -> dict[str, Any]:
-        """The plant in data/plant.yaml's layout (``load`` reads it back to an equal config; the
-        effects that ``load`` always switches on are written as they are set here)."""
+        """The plant's numbers in data/plant.yaml's layout. A plant file holds numbers, not switches:
+        ``load`` turns compliance on, as for data/plant.yaml, so a config with every effect on reads
+        back equal; effects are switched off by their users (``without``, ExperimentConfig's
+        plant_effects, the sim node's plant.* parameters)."""
         def floats(values) -> list:
             return [float(x) for x in values]
 
