@@ -35,9 +35,11 @@ class SyntheticCampaign:
 
     def __init__(self, fail: set[str] = frozenset()):
         self.candidates = 0
+        self.calls = 0
         self.fail = fail
 
     def __call__(self, plant_files, subset, real):
+        self.calls += 1
         out = []
         for path in plant_files:
             self.candidates += 1
@@ -157,3 +159,12 @@ def test_the_default_subset_is_training_only():
     assert all(real.table(t).split == "train" for t in subset.tables)
     assert {p for _, p, _ in subset.runs(real)} == {"zero", "sin_r0p2"}
     assert checked_subset(subset.tables, subset.controllers) == subset
+
+
+def test_two_groups_fit_twelve_parameters_with_one_campaign_per_group_per_jacobian(tmp_path):
+    campaign = SyntheticCampaign()
+    result = calibration(tmp_path, campaign, groups=("friction", "static"), max_evaluations=3).run()
+    assert result.evaluations == 3 == campaign.candidates  # the start and one perturbation per group
+    assert campaign.calls == 2  # both groups' perturbations in ONE campaign call
+    assert len(result.before.x) == 12 and result.plant.joint_static_scale != ()
+    assert "joint_static_scale" in result.provenance["fitted"]
