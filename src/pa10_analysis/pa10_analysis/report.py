@@ -35,11 +35,12 @@ SUM_JOINTS = ("S1", "S2", "E1")  # section 8.4.1: "only joints S1, S2 and E1 nee
 BASE_JOINTS, WRIST_JOINTS = ("S1", "S2", "E1"), ("E2", "W1", "W2")
 VERDICTS = ("reproduced", "partly", "not reproduced", "not evaluated")
 # Why a simulated figure may differ from the thesis' experiment (used in the verdicts' reasons).
-WHY_PLANT = ("the simulated plant's differences from the model (payload, +5 % link masses, +10 % friction, "
-             "harmonic-drive compliance, torque/velocity noise: pa10_sim data/plant.yaml) are guesses, not "
-             "the real arm's")
+WHY_PLANT = ("the simulated plant's differences from the model (payload, +5 % link masses, friction per joint "
+             "calibrated to Appendix E's training tables, harmonic-drive compliance, torque/velocity noise: "
+             "pa10_sim data/plant.yaml) are guesses or fits, not the real arm's measured properties")
 WHY_FRICTION = ("the friction table is an approximation of Fig. 4.4 (no numbers in the text), so the friction "
-                "compensation is only as wrong as that guess (here: exactly right up to the plant's +10 %)")
+                "compensation is only as wrong as that guess (here: wrong by the plant's per-joint factors, "
+                "1.2-1.3x on S1-E1 and 1.7-1.8x on the wrist since the calibration)")
 WHY_SENSORS = ("the accelerometer and clinometer are emulated (noise, 16-sample average, 0.3 s clinometer lag), "
                "and the real mounting-plate vibration that the thesis blames for accelerometer noise is absent")
 WHY_INTEGRATION = ("the clean simulated plant (semi-implicit Euler, 2^n sub-steps) is not the real arm, and "
