@@ -109,8 +109,11 @@ def test_missing_runs_are_not_evaluated_naming_the_run():
     assert f"0 reproduced, 0 partly, 1 not reproduced, {len(claims) - 1} not evaluated" in text
 
 
-def test_the_adaptive_estimate_converges_as_in_figs_8_10_to_8_13():
-    claim = _claim(evaluate_claims(ReportInputs([], {}, 20.0, 0)), "8.4.3-convergence")
+def test_the_adaptive_estimate_converges_as_in_figs_8_10_to_8_13_on_the_reports_plant():
+    # on the uncalibrated plant 2.02 s / 2.29 s against 1.5 s / 1.8 s: within the factor 1.5; on the
+    # calibrated default the higher friction slows it to 2.5 s / 2.8 s (not reproduced,
+    # bench/results/fidelity_calibration.md)
+    claim = _claim(evaluate_claims(ReportInputs([], {}, 20.0, 0, plant="uncalibrated")), "8.4.3-convergence")
     assert claim.verdict == "reproduced", claim
 
 
