@@ -16,9 +16,11 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>pa10_description</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>pa10_fidelity</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>pa10_bringup</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>pa10_fidelity</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -15,7 +15,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools", "numpy", "matplotlib", "pyyaml", "pa10_dynamics", "pa10_bags", "pa10_metrics", "pa10_lab", "pa10_description"],
+    install_requires=["setuptools", "numpy", "matplotlib", "pyyaml", "pa10_dynamics", "pa10_bags", "pa10_metrics", "pa10_lab", "pa10_description", "pa10_fidelity"],
     extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",

@@ -16,7 +16,7 @@ setup(
     ],
     install_requires=['setuptools', 'numpy', 'pyyaml', 'pa10_dynamics', 'pa10_controllers', 'pa10_sim', 'cuesim_bridge',
                       'base_sensors', 'pa10_ros', 'pa10_bags', 'pa10_metrics', 'pa10_lab', 'pa10_analysis',
-                      'pa10_identify', 'pa10_graph', 'pa10_description'],
+                      'pa10_identify', 'pa10_graph', 'pa10_description', "pa10_fidelity", "tqdm"],
     extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",

@@ -13,10 +13,13 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>pa10_lab</exec_depend>
+  <exec_depend>pa10_sim</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>cuesim_bridge</test_depend>
   <test_depend>pa10_bringup</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>pa10_sim</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -17,6 +17,9 @@
   <test_depend>std_msgs</test_depend>
   <test_depend>trajectory_msgs</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>cuesim_bridge</test_depend>
+  <test_depend>rclpy</test_depend>
+  <test_depend>sensor_msgs</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

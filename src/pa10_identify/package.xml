@@ -17,9 +17,11 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>pa10_lab</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>pa10_bringup</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>pa10_lab</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

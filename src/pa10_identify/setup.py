@@ -16,7 +16,7 @@ setup(
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'matplotlib', 'pa10_dynamics',
-                      'pa10_controllers', 'pa10_sim', 'pa10_bags', 'pa10_metrics'],
+                      'pa10_controllers', 'pa10_sim', 'pa10_bags', 'pa10_metrics', "pa10_lab"],
     extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",

@@ -13,21 +13,6 @@ from pa10_ros import LeanExecutor, spin
 pytestmark = pytest.mark.timeout(60)
 
 
-@pytest.fixture
-def context():
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    rclpy.shutdown(context=context)
-
-
-def spin_until(executor, condition, limit_s=10.0):
-    end = time.monotonic() + limit_s
-    while not condition() and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
-    return condition()
-
-
 def pair(context):
     sender = rclpy.create_node("sender", context=context)
     receiver = rclpy.create_node("receiver", context=context)
@@ -37,7 +22,7 @@ def pair(context):
     return sender, receiver, publisher, got
 
 
-def test_every_queued_message_is_delivered_in_order_and_drained_per_wake(context):
+def test_every_queued_message_is_delivered_in_order_and_drained_per_wake(context, spin_until):
     sender, receiver, publisher, got = pair(context)
     executor = LeanExecutor(context=context)
     executor.add_node(receiver)
@@ -52,7 +37,7 @@ def test_every_queued_message_is_delivered_in_order_and_drained_per_wake(context
         node.destroy_node()
 
 
-def test_a_stock_pass_that_ran_a_callback_does_not_call_for_another_at_once(context):
+def test_a_stock_pass_that_ran_a_callback_does_not_call_for_another_at_once(context, spin_until):
     # a stream of messages, each spin_once finding one ready: the stock pass, which takes one of
     # them when it runs, must still come only once per housekeeping period
     sender, receiver, publisher, got = pair(context)
@@ -83,7 +68,7 @@ def test_timers_fire_at_their_period(context):
     node.destroy_node()
 
 
-def test_parameter_services_answer_while_spinning(context):
+def test_parameter_services_answer_while_spinning(context, spin_until):
     node = rclpy.create_node("served", context=context,
                              parameter_overrides=[Parameter("gain", value=2.5)],
                              automatically_declare_parameters_from_overrides=True)
@@ -100,7 +85,7 @@ def test_parameter_services_answer_while_spinning(context):
         n.destroy_node()
 
 
-def test_coroutine_callbacks_are_served_by_the_stock_path(context):
+def test_coroutine_callbacks_are_served_by_the_stock_path(context, spin_until):
     sender, receiver, publisher, _ = pair(context)
     got = []
 
@@ -119,7 +104,7 @@ def test_coroutine_callbacks_are_served_by_the_stock_path(context):
         node.destroy_node()
 
 
-def test_an_exception_in_a_callback_propagates_out_of_spin_once(context):
+def test_an_exception_in_a_callback_propagates_out_of_spin_once(context, spin_until):
     sender = rclpy.create_node("sender", context=context)
     receiver = rclpy.create_node("receiver", context=context)
     publisher = sender.create_publisher(Int32, "numbers", 10)

@@ -1,5 +1,4 @@
 """StartupGate: a node's first messages wait for their subscribers' match, then go out in order."""
-import time
 
 import pytest
 import rclpy
@@ -11,22 +10,7 @@ from pa10_ros import LeanExecutor, StartupGate
 pytestmark = pytest.mark.timeout(60)
 
 
-@pytest.fixture
-def context():
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    rclpy.shutdown(context=context)
-
-
-def spin_until(executor, condition, limit_s=10.0):
-    end = time.monotonic() + limit_s
-    while not condition() and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.01)
-    return condition()
-
-
-def test_messages_published_before_the_subscriber_matched_reach_it_in_order(context):
+def test_messages_published_before_the_subscriber_matched_reach_it_in_order(context, spin_until):
     sender = rclpy.create_node("sender", context=context)
     publisher = sender.create_publisher(Int32, "/gated/numbers", 100)
     gate = StartupGate(sender, ["/gated/numbers=1"], [publisher])

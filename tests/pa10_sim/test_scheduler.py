@@ -50,7 +50,12 @@ def pd_gravity(m: ArmMeasurement, q_desired: np.ndarray, qd_desired: np.ndarray)
 def test_lockstep_waits_for_command_and_motion_then_steps_and_finishes() -> None:
     loop, out = make_loop(duration_s=0.01, clock_every=2)
     loop.tick(0.0)
+    # primed: /clock t_0 first, the state t_0 once the platform motion of t_0 is here
+    assert out.states == [] and out.clocks == [0] and loop.state == "priming"
+    loop.on_motion(0, BaseMotion.fixed(), 0.0)
     assert [t for t, _ in out.states] == [0] and out.clocks == [0] and loop.state == "waiting"
+    loop.on_command(0, pd_gravity(out.states[-1][1], np.zeros(6), np.zeros(6)), 0.0)
+    assert loop.t_ns == PERIOD_NS   # the motion of t_0 was here: the command steps at once
     now = 0.0
     while not loop.finished:
         t = loop.t_ns

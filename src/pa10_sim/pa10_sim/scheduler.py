@@ -11,7 +11,9 @@ ahead are kept until their cycle, at most ``MOTION_BUFFER_SIZE``), integrates t_
 goes on. A command missing for ``command_timeout_s`` (wall, from when the motion of t_k is here) is
 replaced by the safe command; a motion missing for ``platform_timeout_s`` fails the run (exit 1);
 /clock t_k is sent again every ``CLOCK_RESEND_S`` while the motion is missing (a reader that
-matched late never got it).
+matched late never got it). A graph's first cycle (after the start-up wait, ``tick``) is primed:
+/clock t_0 goes out first and the state t_0 only once the motion of t_0 is here, so the
+controller's wall-clock wait for its IMU sample of t_0 never overlaps the platform side's start-up.
 
 Real time (``mode="realtime"``): ``tick(now_s)`` is the 2 ms wall timer. Each tick publishes the
 state t_k, steps with the latest command on the motion stamped t_k (else the newest earlier one,
@@ -120,7 +122,7 @@ class SimLoop:
         self.exit_code = 0
         self.finish_reason = ""
         self.index = 0
-        self.state = "starting"  # starting, waiting (lockstep), running (real time), done
+        self.state = "starting"  # starting, priming and waiting (lockstep), running (real time), done
         self.safe_holding = False  # real time: on the safe hold since the last safe stop
         self._base: BaseMotion | None = None  # base motion of the current cycle (None: fixed level base)
         self._base_ns = 0
@@ -248,7 +250,7 @@ class SimLoop:
             if len(self._motions) > MOTION_BUFFER_SIZE:
                 del self._motions[min(self._motions)]
             return
-        if stamp_ns < self.t_ns or (stamp_ns == self.t_ns and self.state not in ("starting", "waiting")):
+        if stamp_ns < self.t_ns or (stamp_ns == self.t_ns and self.state not in ("starting", "priming", "waiting")):
             self.counters["stale_messages"] += 1
             return
         if stamp_ns in self._motions:
@@ -258,7 +260,9 @@ class SimLoop:
                         "dropping the newest")
             return
         self._motions[stamp_ns] = base
-        if self.state == "waiting" and stamp_ns == self.t_ns:
+        if self.state == "priming" and stamp_ns == self.t_ns:
+            self._begin_cycle(now_s, clock=False)   # /clock t_0 went out when priming began
+        elif self.state == "waiting" and stamp_ns == self.t_ns:
             self._start_command_wait(now_s)
             self._try_advance(now_s)
 
@@ -266,7 +270,10 @@ class SimLoop:
     def _watchdog(self, now_s: float) -> None:
         if self.state == "starting":
             if self._startup_done(now_s):
-                self._begin_cycle(now_s)
+                self._prime(now_s)
+            return
+        if self.state == "priming":
+            self._watch_motion(now_s)
             return
         if self.state != "waiting":
             return
@@ -275,7 +282,27 @@ class SimLoop:
                         "command_timeout; applying the safe command")
             self._command = self.safe()
             self._try_advance(now_s)
-        elif self._motion_missing() and now_s > self._motion_deadline_s:
+        else:
+            self._watch_motion(now_s)
+
+    def _prime(self, now_s: float) -> None:
+        """A graph's first cycle: /clock t_0 alone, and the state t_0 only once the platform motion
+        of t_0 is here. The platform side's first samples then come out of its start-up (its
+        publishers hold them until their readers matched, pa10_ros.StartupGate) before the
+        controller gets the state, so the controller's wait for the IMU sample of t_0
+        (sensor_timeout_s, wall) never runs while the platform side is still coming up."""
+        if not self.config.platform:
+            self._begin_cycle(now_s)
+            return
+        self._publish_clock()
+        self.state = "priming"
+        self._motion_deadline_s = now_s + self.config.platform_timeout_s
+        self._clock_resend_s = now_s + CLOCK_RESEND_S
+
+    def _watch_motion(self, now_s: float) -> None:
+        """The motion of t_k overdue: fail after platform_timeout, send /clock again every
+        CLOCK_RESEND_S before that."""
+        if self._motion_missing() and now_s > self._motion_deadline_s:
             every = self.config.clock_every
             hint = (f" (with clock_every = {every} the platform emulator's lead must be at least {every - 1} steps)"
                     if every > 1 else "")
@@ -291,10 +318,10 @@ class SimLoop:
     def _motion_missing(self) -> bool:
         return self.config.platform and self.t_ns not in self._motions
 
-    def _begin_cycle(self, now_s: float) -> None:
+    def _begin_cycle(self, now_s: float, clock: bool = True) -> None:
         """joint_states t_k and /clock t_k, then wait for the command and the platform motion of t_k."""
         self._publish_state()  # first: the controller's answer to it is the loop's critical path
-        if self.index % self.config.clock_every == 0:
+        if clock and self.index % self.config.clock_every == 0:
             self._publish_clock()
         self.state = "waiting"
         self._command = None
