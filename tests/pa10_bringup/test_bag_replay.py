@@ -14,10 +14,22 @@ import pytest
 
 from pa10_bags import read_bag
 from pa10_bringup.cli import main
+from pa10_bringup.domains import acquire_domain
 from pa10_bringup.player_node import play
 from pa10_metrics.synthetic import synthetic_run, write_synthetic_bag
 
 CONFIG = {"controller": "PD", "platform": "zero", "arm": "sine", "seed": 3, "duration": 0.6}
+
+
+@pytest.fixture
+def own_domain(monkeypatch):
+    """A free ROS domain of its own for the player and the recorder: the player waits until each
+    of its publishers has matched a subscriber, and a subscriber of an earlier test's process still
+    shutting down in the test run's domain would count (its first messages then lost to the
+    recorder, seen once in CI)."""
+    with acquire_domain() as lease:
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(lease.domain_id))
+        yield lease.domain_id
 
 
 def replay(source, target, tmp_path):
@@ -58,7 +70,7 @@ def analyze_csv(bag, capsys):
     return capsys.readouterr().out
 
 
-def test_record_play_record_again_keeps_the_configuration_and_the_numbers(tmp_path, capsys):
+def test_record_play_record_again_keeps_the_configuration_and_the_numbers(tmp_path, capsys, own_domain):
     first = tmp_path / "first"
     write_synthetic_bag(first, synthetic_run(CONFIG["duration"], CONFIG["seed"]), CONFIG)
     second, third = tmp_path / "second", tmp_path / "third"
