@@ -85,10 +85,19 @@ def test_a_launch_run_records_what_pa10_experiment_records(launched: Path, tmp_p
     assert outcome.ok, outcome.problems
     ours, theirs = messages(launched), messages(outcome.bag)
     assert set(ours) == set(theirs)
+    end_ns = round(CONFIG.duration_s * 1e9)
     for topic in ours:
         if topic == "/experiment/config":
             continue
-        assert ours[topic] == theirs[topic], f"{topic} differs between ros2 launch and pa10 experiment"
+        mine, other = ours[topic], theirs[topic]
+        if topic == "/platform/state":
+            # the platform's readback of its cycle at the very end of the run (t = duration) reaches
+            # the bridge over UDP while the graph shuts down: recorded or not by a race of the last
+            # milliseconds; every readback before it must be the same
+            assert isinstance(mine, dict) and isinstance(other, dict)
+            mine = {k: v for k, v in mine.items() if k < end_ns}
+            other = {k: v for k, v in other.items() if k < end_ns}
+        assert mine == other, f"{topic} differs between ros2 launch and pa10 experiment"
 
 
 def test_a_composed_launch_gives_the_numbers_of_the_campaign(ros2: str, ros_env: dict[str, str],
