@@ -355,7 +355,8 @@ def test_main_exits_zero_on_a_stop_and_two_on_a_bad_parameter(tmp_path):
 
 
 def test_a_refilled_command_message_serializes_as_a_new_one_whatever_the_mode_before():
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
 
     from pa10_controllers.loop import Command
     from pa10_controllers.node import command_message
@@ -366,5 +367,7 @@ def test_a_refilled_command_message_serializes_as_a_new_one_whatever_the_mode_be
     for command in (velocity, torque, velocity):
         refilled = command_message(command, reused)
         assert refilled is reused
-        assert serialize_message(refilled) == serialize_message(command_message(command))
+        # as a reader gets it (CDR's alignment padding is not zeroed: raw bytes may differ there)
+        assert deserialize_message(serialize_message(refilled), JointState) == deserialize_message(
+            serialize_message(command_message(command)), JointState)
     assert list(command_message(velocity).effort) == [] and list(command_message(torque).velocity) == []

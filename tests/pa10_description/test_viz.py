@@ -66,7 +66,8 @@ def test_a_marker_array_message_holds_the_specs_of_one_frame():
 
 
 def test_a_refilled_marker_array_serializes_as_a_new_one():
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import deserialize_message, serialize_message
+    from visualization_msgs.msg import MarkerArray
 
     from pa10_description.viz_node import marker_array
 
@@ -74,4 +75,8 @@ def test_a_refilled_marker_array_serializes_as_a_new_one():
     later_q = [q + 0.3 for q in Q]
     refilled = marker_array(arm_markers(later_q, POSE), 1_040_000_000, reused)
     assert refilled is reused
-    assert serialize_message(refilled) == serialize_message(marker_array(arm_markers(later_q, POSE), 1_040_000_000))
+    # compared as what a reader gets: CDR's alignment padding is not zeroed, so the bytes of two
+    # serializations of one message may differ there (seen in CI)
+    fresh = marker_array(arm_markers(later_q, POSE), 1_040_000_000)
+    assert deserialize_message(serialize_message(refilled), MarkerArray) == deserialize_message(
+        serialize_message(fresh), MarkerArray)
