@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -15,14 +14,6 @@ from pa10_graph import SchemaError
 
 sys.path.insert(0, str(Path(__file__).parent))
 from demo_node import DemoNode
-
-
-@pytest.fixture
-def context() -> Iterator[rclpy.Context]:
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    rclpy.shutdown(context=context)
 
 
 def test_descriptors_carry_type_unit_range_and_read_only(context: rclpy.Context) -> None:
