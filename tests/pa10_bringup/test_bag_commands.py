@@ -98,3 +98,8 @@ def test_play_refuses_unknown_topic(bag_path):
 def test_play_cli_refuses_bad_rate(bag_path, capsys):
     assert main(["bag", "play", str(bag_path), "--rate", "0"]) == 1
     assert "--rate must be > 0" in capsys.readouterr().err
+
+
+def test_play_cli_refuses_a_negative_ack_wait(bag_path, capsys):
+    assert main(["bag", "play", str(bag_path), "--wait-for-all-acked", "-1"]) == 1
+    assert "--wait-for-all-acked must be >= 0 ms, got -1" in capsys.readouterr().err

@@ -33,20 +33,27 @@ def own_domain(monkeypatch):
 
 
 def replay(source, target, tmp_path):
-    """Play `source` into a `pa10 bag record target` process; returns the recorder's report."""
+    """Play `source` into a `pa10 bag record target` process; returns the recorder's report.
+
+    Both sides of every match before the first message: the player waits for its writers to
+    match the recorder, and for the recorder's ready file, which it writes once its readers have
+    matched every publisher of the bag (a writer-side match alone lost the first 6 /clock
+    messages in CI)."""
     ready, status = tmp_path / f"{target.name}.ready", tmp_path / f"{target.name}.status"
+    played = [t for t in read_bag(source).topic_types if read_bag(source).has_topic(t)]
     recorder = subprocess.Popen(
         [sys.executable, "-m", "pa10_bringup.cli", "bag", "record", str(target),
-         "--ready-file", str(ready), "--status-file", str(status)],
+         "--ready-file", str(ready), "--status-file", str(status),
+         "--wait-for-publishers", *played],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 60
-        while not ready.exists():
+        def recorder_matched() -> bool:
             if recorder.poll() is not None:
                 pytest.fail(f"recorder exited: {recorder.communicate()}")
-            assert time.monotonic() < deadline, "the recorder never became ready"
-            time.sleep(0.05)
-        published = play(source, rate=2.0, delay_s=0.5, min_subscribers=1)
+            return ready.exists()
+
+        published = play(source, rate=2.0, delay_s=0.1, min_subscribers=1, ready=recorder_matched)
+        assert json.loads(ready.read_text())["unmatched"] == []
         deadline = time.monotonic() + 60
         while True:  # reliable delivery: wait until the recorder has every message
             try:  # written atomically: a status file that exists is whole JSON, always

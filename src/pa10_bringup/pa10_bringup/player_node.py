@@ -9,8 +9,10 @@ record, play, record again keeps the experiment, and `pa10 analyze` gives the sa
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from pa10_bags import BagError, config_topic, read_bag
@@ -24,7 +26,9 @@ from .recorder_node import message_class
 def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float = 100.0,
          loop: bool = False, topics=None, by_stamp: bool = False, delay_s: float = 0.5,
          stop_event=None, context=None, min_subscribers: int = 0,
-         subscriber_timeout_s: float = 60.0) -> dict[str, int]:
+         subscriber_timeout_s: float = 60.0,
+         ready: Callable[[], bool] | None = None,
+         ack_timeout_s: float | None = 10.0) -> dict[str, int]:
     """Publish the bag's messages (raw CDR) at their recorded timing; returns counts per topic.
 
     Messages are timed by receive time (log_time, as `ros2 bag play`) or, with `by_stamp`, by
@@ -32,6 +36,14 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
     sim time of the messages (at `clock_rate_hz` of bag time) instead of the recorded /clock.
     `min_subscribers`: before the `delay_s`, wait (at most `subscriber_timeout_s`) until every
     topic played has that many subscribers (a recorder, say), so that none of its messages is lost.
+    That count is the writers' side of the match only: a volatile reliable reader that has not yet
+    matched the writer itself drops what arrives (Fast DDS then marks it lost on the first
+    heartbeat). `ready`, if given, is polled after it (same timeout) for the readers' side, e.g.
+    a recorder's ready file written once it has matched every publisher (`--wait-for-publishers`).
+    At the end, the player waits up to `ack_timeout_s` (None: no limit) until every subscriber has
+    acknowledged every message: a reliable writer destroyed right after its last publish never
+    resends a sample that was dropped (seen in CI: the recorder got 299 of 300). A topic still
+    unacknowledged then is named in one warning.
     """
     bag = read_bag(path)
     wanted = [t for t in bag.topic_types if bag.has_topic(t)] if not topics else list(topics)
@@ -77,6 +89,8 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
         while (min_subscribers > 0 and time.monotonic() < give_up
                and any(p.get_subscription_count() < min_subscribers for p in publishers.values())):
             time.sleep(0.05)
+        while ready is not None and time.monotonic() < give_up and not ready():
+            time.sleep(0.05)
         time.sleep(max(0.0, delay_s))  # discovery: let subscribers match before the first message
         while events:
             wall_start, key_start, last_clock = time.monotonic(), events[0][0], None
@@ -94,11 +108,28 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
                 counts[topic] += 1
             if not loop:
                 break
+        _wait_for_all_acked(node, {**publishers, **({"/clock": clock_publisher}
+                                                    if clock_publisher is not None else {})},
+                            ack_timeout_s)
         return counts
     finally:
         node.destroy_node()
         if own_context:
             rclpy.shutdown(context=context)
+
+
+def _wait_for_all_acked(node, publishers, timeout_s: float | None) -> None:
+    """Block until every matched subscriber acknowledged every message (reliable publishers),
+    at most `timeout_s` in all (None: no limit); warn once naming the topics left unacknowledged."""
+    give_up = None if timeout_s is None else time.monotonic() + timeout_s
+    unacked = []
+    for topic, publisher in publishers.items():
+        left = -1.0 if give_up is None else max(0.0, give_up - time.monotonic())
+        if not publisher.wait_for_all_acked(Duration(seconds=left)):
+            unacked.append(topic)
+    if unacked:
+        node.get_logger().warning(f"not acknowledged by every subscriber within {timeout_s} s: "
+                                  f"{', '.join(unacked)} (a subscriber may have missed the last messages)")
 
 
 def _config_message(bag) -> bytes | None:

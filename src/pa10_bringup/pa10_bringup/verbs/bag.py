@@ -2,7 +2,8 @@
 
     pa10 bag info BAG [--json]
     pa10 bag play BAG [--rate R] [--clock] [--loop] [--topics T ...] [--by-stamp] [--delay S]
-                      [--wait-for-subscribers N]     (the configuration is published latched)
+                      [--wait-for-subscribers N] [--wait-for-all-acked MS]
+                                                   (the configuration is published latched)
     pa10 bag recover BAG [--out DIR] [--overwrite]     (writes BAG.recovered, never BAG)
     pa10 bag record BAG [--topics T ...] [--all] [--config-json FILE] [--max-messages N]
                         [--duration S] [--ready-file FILE] [--overwrite]
@@ -41,6 +42,10 @@ def register(bag: argparse.ArgumentParser) -> None:
     play.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
                       help="first wait (up to 60 s) until every topic has N subscribers, e.g. 1 for "
                            "a `pa10 bag record` started beside it")
+    play.add_argument("--wait-for-all-acked", type=int, default=10000, metavar="MS",
+                      help="before exiting, wait up to MS ms until every subscriber has acknowledged "
+                           "every message (reliable delivery of the last ones; 0 = no limit; "
+                           "default 10000, as `ros2 bag play --wait-for-all-acked`)")
     play.set_defaults(func=run_play)
 
     recover = commands.add_parser("recover", help="save what can be saved of a damaged or cut-short "
@@ -251,10 +256,14 @@ def run_play(args) -> int:
         return _fail(f"--rate must be > 0, got {args.rate}")
     if not args.clock_rate > 0:
         return _fail(f"--clock-rate must be > 0, got {args.clock_rate}")
+    if args.wait_for_all_acked < 0:
+        return _fail(f"--wait-for-all-acked must be >= 0 ms, got {args.wait_for_all_acked}")
     try:
         counts = play(args.bag, rate=args.rate, clock=args.clock, clock_rate_hz=args.clock_rate,
                       loop=args.loop, topics=args.topics, by_stamp=args.by_stamp,
-                      delay_s=args.delay, min_subscribers=max(0, args.wait_for_subscribers))
+                      delay_s=args.delay, min_subscribers=max(0, args.wait_for_subscribers),
+                      ack_timeout_s=(args.wait_for_all_acked / 1000.0 if args.wait_for_all_acked
+                                     else None))
     except BagError as error:
         return _fail(str(error))
     print(json.dumps({"bag": args.bag, "published": counts}))
