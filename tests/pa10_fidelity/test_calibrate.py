@@ -69,17 +69,56 @@ def test_the_fit_recovers_the_per_joint_friction_of_a_synthetic_arm(tmp_path):
     assert result.provenance["loss"]["before"] > result.provenance["loss"]["after"]
 
 
-def test_an_interrupted_calibration_resumes_from_its_state_file_without_rerunning(tmp_path):
+@pytest.mark.parametrize("optimiser, stop_after", [("trf", 4), ("profile", 8)])
+def test_an_interrupted_calibration_resumes_from_its_state_file_without_rerunning(tmp_path, optimiser, stop_after):
     first = SyntheticCampaign()
-    partial = calibration(tmp_path, first, max_evaluations=4).run()
-    assert first.candidates == 4 == partial.evaluations
+    partial = calibration(tmp_path, first, max_evaluations=stop_after, optimiser=optimiser).run()
+    assert first.candidates == stop_after == partial.evaluations
     state = json.loads((tmp_path / "state.json").read_text())
-    assert len(state["evaluations"]) == 4
+    assert len(state["evaluations"]) == stop_after
     second = SyntheticCampaign()
-    resumed = calibration(tmp_path, second).run()
-    assert resumed.resumed == 4 and second.candidates == resumed.evaluations - 4
-    fresh = calibration(tmp_path / "fresh", SyntheticCampaign()).run()
+    resumed = calibration(tmp_path, second, optimiser=optimiser).run()
+    assert resumed.resumed == stop_after and second.candidates == resumed.evaluations - stop_after
+    fresh = calibration(tmp_path / "fresh", SyntheticCampaign(), optimiser=optimiser).run()
     assert resumed.best.x == fresh.best.x  # the replay follows the uninterrupted path exactly
+
+
+@pytest.mark.parametrize("optimiser", ["trf", "profile"])
+def test_each_optimiser_recovers_the_synthetic_arm(tmp_path, optimiser):
+    result = calibration(tmp_path, SyntheticCampaign(), optimiser=optimiser).run()
+    np.testing.assert_allclose(result.plant.joint_friction_scale, TRUE_SCALES, rtol=0.02)
+    assert result.converged and optimiser in json.loads((tmp_path / "state.json").read_text())["settings"]["optimiser"]
+
+
+class CoupledCampaign(SyntheticCampaign):
+    """As SyntheticCampaign, and each joint's cells also feel the next joint's friction (the
+    dynamic coupling), with a non-smooth step (stiction: held or broken away)."""
+
+    def __call__(self, plant_files, subset, real):
+        coupled = []
+        for path, sim in zip(plant_files, super().__call__(plant_files, subset, real)):
+            ratio = np.array(load_plant(str(path)).joint_friction_scale) / np.array(TRUE_SCALES)
+            cells = {}
+            for key, cell in sim.cells.items():
+                j = JOINTS.index(key[3])
+                held = 1.5 if ratio[j] > 1.2 else 1.0
+                factor = ratio[(j + 1) % len(JOINTS)] ** 0.5 * held
+                cells[key] = SimCell(cell.controller, cell.platform, cell.arm, cell.joint, cell.wmise * factor, None, 0)
+            coupled.append(SimResults(sim.source, MappingProxyType(cells)))
+        return coupled
+
+
+def test_the_profile_search_keeps_a_point_only_when_the_whole_loss_falls(tmp_path):
+    result = calibration(tmp_path, CoupledCampaign(), optimiser="profile").run()
+    state = json.loads((tmp_path / "state.json").read_text())
+    losses = [e["loss"] for e in state["evaluations"]]
+    assert result.best.loss == min(losses) < losses[0] / 100  # coupled and non-smooth: still found
+    np.testing.assert_allclose(result.plant.joint_friction_scale, TRUE_SCALES, rtol=0.03)
+
+
+def test_an_unknown_optimiser_is_refused_listing_the_valid_ones(tmp_path):
+    with pytest.raises(UnknownNameError, match="unknown optimiser 'lbfgs'; valid: profile, trf"):
+        calibration(tmp_path, SyntheticCampaign(), optimiser="lbfgs")
 
 
 def test_the_budget_stops_the_fit_at_the_best_point_so_far(tmp_path):
@@ -163,7 +202,7 @@ def test_the_default_subset_is_training_only():
 
 def test_two_groups_fit_twelve_parameters_with_one_campaign_per_group_per_jacobian(tmp_path):
     campaign = SyntheticCampaign()
-    result = calibration(tmp_path, campaign, groups=("friction", "static"), max_evaluations=3).run()
+    result = calibration(tmp_path, campaign, groups=("friction", "static"), max_evaluations=3, optimiser="trf").run()
     assert result.evaluations == 3 == campaign.candidates  # the start and one perturbation per group
     assert campaign.calls == 2  # both groups' perturbations in ONE campaign call
     assert len(result.before.x) == 12 and result.plant.joint_static_scale != ()

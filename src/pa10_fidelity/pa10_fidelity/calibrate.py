@@ -13,7 +13,15 @@ ssine) and controllers (default one or two per family, ``DEFAULT_CONTROLLERS``),
 off weighs about r^2, a cell no friction can fix weighs about |r|, not r^2):
 loss = mean(2 (sqrt(1 + (r/f)^2) - 1)) f^2, f = log10 2 (scipy's soft_l1).
 
-Optimiser. ``scipy.optimize.least_squares`` (trust-region reflective, bounds) on the parameters'
+Optimisers (``OPTIMISERS``, chosen by name). ``profile`` (the default): a per-joint profile
+search. One campaign call runs 2K+1 candidates whose group values are the current ones shifted
+by the same offset d in {-K..K} h on every joint; each joint takes the offset of its own lowest
+loss (the loss of its own cells), the combination is run, and it is kept only when the whole
+loss falls (the coupling between joints is real but second-order). The grid re-centres when a
+joint's best offset is on its edge and halves h otherwise, down to ``PROFILE_MIN_STEP``. It needs
+no gradient: the cells are not smooth in the wrist friction (stiction: a joint either breaks
+away at a sine reversal or stays held), which is what stalled the gradient fit in 6
+evaluations. ``trf``: ``scipy.optimize.least_squares`` (trust-region reflective, bounds) on the parameters'
 logarithms (a scale of 0.5 and 2 are the same step from 1). Its Jacobian is per joint: one run
 of the subset with every joint's parameter of a group (friction, static) perturbed together, the
 change of each joint's cells put on that joint's own parameter. A joint's friction acts on its
@@ -63,6 +71,10 @@ DEFAULT_TABLES: tuple[str, ...] = ("E.1", "E.2", "E.5", "E.6")
 DEFAULT_CONTROLLERS: tuple[str, ...] = ("PD", "sat_sl", "grv_frc_PD", "grv_frc_sat_sl_s_acc", "lin_FULL_s_rp",
                                         "W-B_FULL_s_acc", "W-B_noCC", "S-L_FULL_adap")
 SOFT_L1_SCALE = math.log10(2.0)  # decades: a cell off by a factor 2
+DEFAULT_OPTIMISER = "profile"
+PROFILE_STEP = 0.2  # ln units: the profile grid's first spacing (about 22 %)
+PROFILE_HALF_WIDTH = 3  # K: 2K+1 offsets per grid, +-0.6 ln (x0.55..x1.8) at the first spacing
+PROFILE_MIN_STEP = 0.025  # ln units: the grid stops refining at 2.5 % (below the cells' run-to-run noise)
 PERTURBATION = 0.08  # ln units: the Jacobian's step, 8 % on every joint of a group
 MISSING_RESIDUAL = 2.0  # decades: a cell whose run failed under a candidate plant (100x off)
 
@@ -260,7 +272,8 @@ class Calibration:
     def __init__(self, subset: Subset, groups: Sequence[str] = DEFAULT_GROUPS, *, base_plant: str | None = None,
                  state_path: str | Path, budget_s: float, campaign: CampaignFunction | None = None,
                  jobs: int = 2, max_evaluations: int = 200, real: RealArmData | None = None,
-                 progress: Callable[[Evaluation, int, float], None] | None = None) -> None:
+                 progress: Callable[[Evaluation, int, float], None] | None = None,
+                 optimiser: str = DEFAULT_OPTIMISER) -> None:
         from pa10_sim import PlantError, load_plant
 
         unknown = [g for g in groups if g not in GROUPS]
@@ -268,6 +281,9 @@ class Calibration:
             raise UnknownNameError(f"unknown parameter group(s) {unknown or list(groups)}; valid: {', '.join(GROUPS)}")
         if not (math.isfinite(budget_s) and budget_s > 0):
             raise CalibrationError(f"the budget must be > 0, got {budget_s} s")
+        if optimiser not in OPTIMISERS:
+            raise UnknownNameError(f"unknown optimiser {optimiser!r}; valid: {', '.join(OPTIMISERS)}")
+        self.optimiser = optimiser
         self.real = load_real_arm() if real is None else real
         self.subset = subset
         self.space = ParameterSpace(tuple(dict.fromkeys(groups)))
@@ -285,7 +301,8 @@ class Calibration:
         self.progress = progress
         self.settings = {"subset": asdict(subset), "groups": list(self.space.groups), "base_plant": self.base_plant,
                          "x0": [round(float(v), 12) for v in self.x0], "data_sha256": data_sha256(),
-                         "perturbation": PERTURBATION, "loss": "soft_l1", "loss_scale": SOFT_L1_SCALE}
+                         "perturbation": PERTURBATION, "loss": "soft_l1", "loss_scale": SOFT_L1_SCALE,
+                         "optimiser": optimiser}
         self.state = self._open_state()
         self._cache = {self._key(e.x): e for e in self.state.evaluations}
         self._resumed = len(self.state.evaluations)
@@ -384,26 +401,11 @@ class Calibration:
     # -- the fit ----------------------------------------------------------------------------------
     def run(self) -> CalibrationResult:
         """Fit (resuming from the state file), then the best point's plant and its provenance."""
-        from scipy.optimize import least_squares
-
         low, high = self.space.bounds()
-        last: dict[str, Evaluation] = {}
-
-        def fun(x: np.ndarray) -> np.ndarray:
-            e = self.evaluate([x])[0]
-            last["at"] = e
-            return np.array(e.residuals)
-
-        def jac(x: np.ndarray) -> np.ndarray:
-            e = self.evaluate([x])[0]
-            return self._jacobian(x, e)
-
-        converged = False
         x0 = np.clip(self.x0, low, high)
+        converged = False
         try:
-            solution = least_squares(fun, x0, jac=jac, bounds=(low, high), loss="soft_l1", f_scale=SOFT_L1_SCALE,
-                                     x_scale=1.0, max_nfev=self.max_evaluations, xtol=1e-3, ftol=1e-4)
-            converged = bool(solution.success)
+            converged = OPTIMISERS[self.optimiser](self, x0)
         except _BudgetSpent:
             pass
         self.state.finished = True
@@ -413,6 +415,13 @@ class Calibration:
         plant = self.space.plant_of(self.base, np.array(best.x))
         provenance = self._provenance(before, best, converged)
         return CalibrationResult(plant, provenance, before, best, len(self.state.evaluations), self._resumed, converged)
+
+    def joint_losses(self, e: Evaluation) -> np.ndarray:
+        """The soft-l1 loss of each joint's own cells, JOINTS order (the profile search's per-joint
+        objective; their mean weighted by cell counts is ``e.loss``)."""
+        r = np.array(e.residuals)
+        joint = np.array([JOINTS.index(cell[4]) for cell in self._cells()])
+        return np.array([soft_l1_loss(r[joint == j]) for j in range(len(JOINTS))])
 
     def _provenance(self, before: Evaluation, best: Evaluation, converged: bool) -> dict[str, Any]:
         s = self.subset
@@ -428,7 +437,7 @@ class Calibration:
             "base_plant": self.base_plant,
             "fitted": {GROUPS[g]: list(getattr(self.space.plant_of(self.base, np.array(best.x)), GROUPS[g]))
                        for g in self.space.groups},
-            "optimiser": "scipy.optimize.least_squares (trf, bounds, soft_l1 loss, per-joint Jacobian)",
+            "optimiser": OPTIMISER_DESCRIPTIONS[self.optimiser],
             "loss": {"definition": "mean soft_l1 of log10(sim/real), scale log10(2) decades",
                      "before": round(before.loss, 6), "after": round(best.loss, 6),
                      "median_factor_before": round(before.median_factor, 4),
@@ -441,6 +450,69 @@ class Calibration:
             "converged": converged,
             "state_file": str(self.state_path),
         }
+
+
+def _fit_trf(calibration: Calibration, x0: np.ndarray) -> bool:
+    """scipy's trust-region reflective least squares with the per-joint Jacobian; True if it
+    converged (xtol 1e-3, ftol 1e-4)."""
+    from scipy.optimize import least_squares
+
+    low, high = calibration.space.bounds()
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        return np.array(calibration.evaluate([x])[0].residuals)
+
+    def jac(x: np.ndarray) -> np.ndarray:
+        return calibration._jacobian(x, calibration.evaluate([x])[0])
+
+    solution = least_squares(fun, x0, jac=jac, bounds=(low, high), loss="soft_l1", f_scale=SOFT_L1_SCALE,
+                             x_scale=1.0, max_nfev=calibration.max_evaluations, xtol=1e-3, ftol=1e-4)
+    return bool(solution.success)
+
+
+def _fit_profile(calibration: Calibration, x0: np.ndarray) -> bool:
+    """The per-joint profile search of the module docstring; True once every group's grid
+    spacing is below PROFILE_MIN_STEP (converged), the budget ends it otherwise (_BudgetSpent).
+
+    Deterministic in the evaluations it asks for, so a resumed run replays it from the cache."""
+    low, high = calibration.space.bounds()
+    n = len(JOINTS)
+    best = calibration.evaluate([x0])[0]
+    steps = [PROFILE_STEP] * len(calibration.space.groups)
+    offsets = np.arange(-PROFILE_HALF_WIDTH, PROFILE_HALF_WIDTH + 1)
+    while max(steps) >= PROFILE_MIN_STEP:
+        for g, step in enumerate(steps):
+            if step < PROFILE_MIN_STEP:
+                continue
+            part = slice(g * n, (g + 1) * n)
+            x = np.array(best.x)
+            grid = []
+            for d in offsets:
+                candidate = x.copy()
+                candidate[part] = np.clip(x[part] + d * step, low[part], high[part])
+                grid.append(candidate)
+            evaluations = calibration.evaluate(grid)
+            per_joint = np.array([calibration.joint_losses(e) for e in evaluations])  # (2K+1, 6)
+            choice = np.argmin(per_joint, axis=0)  # each joint's offset index
+            combined = x.copy()
+            combined[part] = np.array([grid[k][part][j] for j, k in enumerate(choice)])
+            trial = min([calibration.evaluate([combined])[0], *evaluations], key=lambda e: e.loss)
+            moved = trial.loss < best.loss
+            if moved:
+                best = trial
+            on_edge = bool(np.any(np.abs(offsets[choice]) == PROFILE_HALF_WIDTH))
+            if not (moved and on_edge):  # re-centre on an edge; refine otherwise
+                steps[g] = step / 2.0
+    return True
+
+
+# The optimisers by name (--optimiser); each takes the calibration and x0, returns converged.
+OPTIMISERS: dict[str, Callable[[Calibration, np.ndarray], bool]] = {"profile": _fit_profile, "trf": _fit_trf}
+OPTIMISER_DESCRIPTIONS = {
+    "profile": f"per-joint profile search (2K+1 = {2 * PROFILE_HALF_WIDTH + 1} common offsets per grid, from "
+               f"{PROFILE_STEP} ln halving to {PROFILE_MIN_STEP}; a combination kept only when the loss falls)",
+    "trf": "scipy.optimize.least_squares (trf, bounds, soft_l1 loss, per-joint Jacobian)",
+}
 
 
 def _now() -> str:

@@ -2,6 +2,7 @@
 
     pa10 calibrate --out plants/calibrated.yaml --budget-min 30              # defaults: E.1,E.2,E.5,E.6
     pa10 calibrate --out p.yaml --tables E.1,E.3 --controllers PD,W-B_FULL --params friction,static
+    pa10 calibrate --out p.yaml --optimiser trf                              # the gradient fit
     pa10 campaign --plant plants/calibrated.yaml ...                          # use the fitted plant
 
 The engine is pa10_fidelity.calibrate (its docstring: loss, optimiser, Jacobian, state). The state
@@ -33,7 +34,9 @@ def _calibrate(args: argparse.Namespace) -> int:
             raise FidelityError(f"--out {out} is a directory; give the plant file to write")
         subset = checked_subset(_names(args.tables), _names(args.controllers), args.duration, args.seed)
         calibration_args = dict(groups=_names(args.params), base_plant=args.base_plant, state_path=state,
-                                budget_s=60.0 * args.budget_min, jobs=args.jobs, max_evaluations=args.max_evaluations)
+                                budget_s=60.0 * args.budget_min, jobs=args.jobs, max_evaluations=args.max_evaluations,
+                                optimiser=args.optimiser)
+        calibration = Calibration(subset, **calibration_args)  # every refusal before any output
         if not args.no_progress:
             from tqdm import tqdm
 
@@ -47,8 +50,7 @@ def _calibrate(args: argparse.Namespace) -> int:
                 bar.set_postfix_str(f"eval {count}, loss {e.loss:.4f} (best {min(best):.4f}), "
                                     f"median factor {e.median_factor:.2f}", refresh=True)
 
-            calibration_args["progress"] = progress
-        calibration = Calibration(subset, **calibration_args)
+            calibration.progress = progress
         if calibration.state.evaluations:
             print(f"calibrate: resuming from {state} ({len(calibration.state.evaluations)} evaluations, "
                   f"{calibration.state.elapsed_s / 60.0:.1f} min spent)", file=sys.stderr, flush=True)
@@ -89,7 +91,14 @@ def _budget(text: str) -> float:
 
 def register(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of `pa10 calibrate` to its parser (the `pa10` command's verb table)."""
-    from pa10_fidelity.calibrate import DEFAULT_CONTROLLERS, DEFAULT_GROUPS, DEFAULT_TABLES, GROUPS
+    from pa10_fidelity.calibrate import (
+        DEFAULT_CONTROLLERS,
+        DEFAULT_GROUPS,
+        DEFAULT_OPTIMISER,
+        DEFAULT_TABLES,
+        GROUPS,
+        OPTIMISER_DESCRIPTIONS,
+    )
 
     from .arguments import duration, experiment_seed, positive_int
 
@@ -101,6 +110,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params", default=",".join(DEFAULT_GROUPS),
                         help=f"parameter groups to fit, comma-separated, of {', '.join(GROUPS)} "
                              "(per joint; bounds in pa10_sim/data/plant.yaml)")
+    parser.add_argument("--optimiser", default=DEFAULT_OPTIMISER,
+                        help="; ".join(f"{k}: {v}" for k, v in OPTIMISER_DESCRIPTIONS.items())
+                        + f" (default {DEFAULT_OPTIMISER}; an unknown name is refused listing these)")
     parser.add_argument("--base-plant", metavar="PRESET|FILE", help="the plant the fit starts from (default: default)")
     parser.add_argument("--duration", type=duration, default=20.0, help="simulated seconds per run")
     parser.add_argument("--seed", type=experiment_seed, default=0)
