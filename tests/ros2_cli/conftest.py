@@ -14,11 +14,16 @@ sys.path.insert(0, str(Path(__file__).parent))  # ros2_cli_support, imported by 
 
 from ros2_cli_support import (
     COMMAND_TIMEOUT_S,
+    README_TIMEOUT_S,
+    ROOT,
+    SHARED_CLI,
     VENV,
     GraphProbe,
+    ReadmeRun,
     Ros2Process,
     find_ros2,
     project_packages,
+    readme_steps,
 )
 
 
@@ -47,6 +52,26 @@ def ros_env(ros2: str) -> Iterator[dict[str, str]]:
     yield env
     # `ros2 param|topic|node` start a daemon for this domain when there is none: stop it
     subprocess.run([ros2, "daemon", "stop"], env=env, capture_output=True, timeout=COMMAND_TIMEOUT_S, check=False)
+
+
+@pytest.fixture(scope="session")
+def readme_run(ros_env: dict[str, str]) -> ReadmeRun:
+    """Run every step of the README's "On a ROS 2 machine" block as written, in one bash session
+    from the repository root, with this run's ROS domain (tests/conftest.py)."""
+    lines = [line for line in readme_steps().splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    if not SHARED_CLI.is_dir():
+        # a checkout without ../shared beside it (a git worktree elsewhere): the install step is
+        # the one that cannot run as written; it is only needed where no ros2 is installed
+        if not (ROOT / ".venv" / "bin" / "ros2").exists():
+            pytest.skip(f"the README's steps use ../shared/ros2-cli, not here ({SHARED_CLI}), and .venv has no ros2")
+        lines = [line for line in lines if "../shared/ros2-cli/install.sh" not in line]
+    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "AMENT_PREFIX_PATH")}
+    env["ROS_DOMAIN_ID"] = ros_env["ROS_DOMAIN_ID"]
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    script = "set -euo pipefail\n" + "".join(f"echo '+ {line}'\n{line}\n" for line in lines)
+    result = subprocess.run(["bash", "-c", script], cwd=ROOT, env=env, capture_output=True, text=True,
+                            timeout=README_TIMEOUT_S, check=False)
+    return ReadmeRun(result.returncode, result.stdout + result.stderr, ROOT / "bags")
 
 
 @pytest.fixture

@@ -200,3 +200,27 @@ class GraphProbe:
 
 
 TRACEBACK = re.compile(r"^Traceback \(most recent call last\)", re.MULTILINE)
+
+
+SHARED_CLI = ROOT.parent / "shared" / "ros2-cli"
+README_TIMEOUT_S = 1100.0
+
+
+def readme_steps() -> str:
+    """The first code block of the README's "On a ROS 2 machine" section."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("### On a ROS 2 machine", 1)[1]
+    match = re.search(r"```\n(.*?)```", section, re.S)
+    assert match, "README: no code block in the 'On a ROS 2 machine' section"
+    return match.group(1)
+
+
+@dataclass(frozen=True)
+class ReadmeRun:
+    """The README's ROS 2 steps, run once per test session: their exit status, their output and
+    where their bags are (ROOT/bags). test_readme checks the steps; test_launch checks the bags
+    of their `ros2 launch` runs (one launch per configuration in the suite, not two)."""
+
+    returncode: int
+    output: str
+    bags: Path

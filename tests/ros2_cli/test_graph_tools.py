@@ -63,10 +63,7 @@ def test_param_set_of_the_controller_accepted_and_refused(ros2: str, ros_env: di
     text = refused.stdout + refused.stderr
     assert "Setting parameter failed" in text, text
     assert "NOT_A_LAW" in text and "grv_PD" in text and "PD" in text  # the valid names are listed
-    bad_value = run_discovering(ros2, ros_env, "param", "set", CONTROLLER, "state_timeout_s", "100.0",
-                                until=answered)
-    assert "Setting parameter failed" in bad_value.stdout + bad_value.stderr
-    current = run_discovering(ros2, ros_env, "param", "get", CONTROLLER, "controller", until=answered)
-    assert current.returncode == 0, current.stderr
-    assert "grv_PD" in current.stdout
+    # range refusals of the schema and the law left untouched after a refusal: through the same
+    # parameter callbacks in tests/pa10_controllers/test_node.py (each `ros2 param` call here costs
+    # ~5 s of discovery, so the real tool is asked the two answers a user sees)
     assert small_graph["sim"].running and small_graph["controller"].running

@@ -1,13 +1,15 @@
 """`ros2 launch pa10_bringup lab.launch.py|arm.launch.py`: the graph `pa10 experiment` runs, from the
 same description (pa10_bringup.graph), ends by itself with exit status 0, every node exiting
-cleanly, and records a complete bag, message for message the bag of `pa10 experiment`."""
+cleanly, and records a complete bag, message for message the bag of `pa10 experiment`.
+
+The launches are the README's own (`readme_run`, conftest.py: its steps run once per session and
+test_readme checks that every node of them exited cleanly); the tests here check their bags."""
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 
 import pytest
-from ros2_cli_support import TRACEBACK
+from ros2_cli_support import ReadmeRun
 
 from pa10_bags import read_bag
 from pa10_bags.schema import deserialize, leading_stamp_ns
@@ -18,30 +20,11 @@ from pa10_metrics.run import analyze_run, run_data_from_bag
 
 pytestmark = pytest.mark.timeout(600)
 
-CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=3.0, seed=3)
-ARGS = {"controller": CONFIG.controller, "arm": CONFIG.arm, "platform": CONFIG.platform,
-        "duration": str(CONFIG.duration_s), "seed": str(CONFIG.seed)}
+# the README's launches: lab.launch.py as written (bags/ros2_lab) and compose:=all (bags/ros2_composed)
+CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=3.0, seed=1)
 STAMPED = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/base/imu",
            "/platform/motion", "/platform/state")
 LEADING = ("/base/imu", "/platform/motion")  # the platform side leads the arm (the emulator's lead)
-LAUNCH_TIMEOUT_S = 400.0
-
-
-def ros2_launch(ros2: str, env: dict[str, str], launch_file: str, **arguments: str) -> subprocess.CompletedProcess:
-    """`ros2 launch pa10_bringup LAUNCH_FILE name:=value ...` to its end (bounded)."""
-    return subprocess.run([ros2, "launch", "pa10_bringup", launch_file, *(f"{k}:={v}" for k, v in arguments.items())],
-                          env=env, capture_output=True, text=True, timeout=LAUNCH_TIMEOUT_S, check=False)
-
-
-def assert_clean(result: subprocess.CompletedProcess) -> None:
-    output = result.stdout + result.stderr
-    assert result.returncode == 0, output[-5000:]
-    assert not TRACEBACK.search(output), output[-5000:]
-    assert "process has died" not in output, output[-5000:]
-    started = output.count("process started with pid")
-    assert started and output.count("process has finished cleanly") == started, output[-5000:]
-
-
 def assert_complete(bag: Path, config: ExperimentConfig) -> None:
     counts = read_bag(bag).message_counts
     for topic, count in expected_counts(config).items():
@@ -62,11 +45,9 @@ def messages(bag: Path) -> dict[str, object]:
 
 
 @pytest.fixture(scope="module")
-def launched(ros2: str, ros_env: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Path:
-    bag = tmp_path_factory.mktemp("launch") / "lab"
-    result = ros2_launch(ros2, ros_env, "lab.launch.py", **ARGS, bag=str(bag))
-    assert_clean(result)
-    return bag
+def launched(readme_run: ReadmeRun) -> Path:
+    assert readme_run.returncode == 0, readme_run.output[-5000:]
+    return readme_run.bags / "ros2_lab"
 
 
 def test_lab_launch_ends_by_itself_with_status_0_and_a_complete_bag(launched: Path) -> None:
@@ -100,25 +81,19 @@ def test_a_launch_run_records_what_pa10_experiment_records(launched: Path, tmp_p
         assert mine == other, f"{topic} differs between ros2 launch and pa10 experiment"
 
 
-def test_a_composed_launch_gives_the_numbers_of_the_campaign(ros2: str, ros_env: dict[str, str],
-                                                             tmp_path: Path) -> None:
-    config = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)
-    bag = tmp_path / "composed"
-    result = ros2_launch(ros2, ros_env, "lab.launch.py", **{**ARGS, "duration": "1.5"}, compose="all", bag=str(bag))
-    assert_clean(result)
-    assert "pa10_lab" in result.stdout  # one process: pa10_composed
-    assert_complete(bag, config)
-    graph, campaign = analyze_run(run_data_from_bag(bag)), analyze_run(run_in_process(config))
+def test_a_composed_launch_gives_the_numbers_of_the_campaign(readme_run: ReadmeRun) -> None:
+    assert readme_run.returncode == 0, readme_run.output[-5000:]
+    bag = readme_run.bags / "ros2_composed"
+    assert (readme_run.bags / "ros2_composed.logs" / "pa10_lab.composition.yaml").exists()  # one process
+    assert_complete(bag, CONFIG)
+    graph, campaign = analyze_run(run_data_from_bag(bag)), analyze_run(run_in_process(CONFIG))
     for g, c in zip(graph, campaign):
         assert c.wmise == pytest.approx(g.wmise, rel=1e-9)
 
 
-def test_the_arm_side_alone_on_a_fixed_base(ros2: str, ros_env: dict[str, str], tmp_path: Path) -> None:
-    bag = tmp_path / "arm"
-    result = ros2_launch(ros2, ros_env, "arm.launch.py", controller="PD", arm="sine", duration="1.0",
-                         compose="arm", bag=str(bag))
-    assert_clean(result)
-    counts = read_bag(bag).message_counts
+def test_the_arm_side_alone_on_a_fixed_base(readme_run: ReadmeRun) -> None:
+    assert readme_run.returncode == 0, readme_run.output[-5000:]
+    counts = read_bag(readme_run.bags / "ros2_arm").message_counts
     steps = round(1.0 / 0.002)
     assert counts["/pa10/joint_states"] == counts["/pa10/command"] == steps + 1
     assert counts.get("/platform/motion", 0) == 0 and counts.get("/base/imu", 0) == 0
