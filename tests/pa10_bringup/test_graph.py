@@ -53,12 +53,12 @@ def param_set(name, value, group):
 
 
 @pytest.fixture(scope="module")
-def two_runs(tmp_path_factory):
-    out = tmp_path_factory.mktemp("graph")
-    outcomes = [run_graph_experiment(CONFIG, out / f"run{i}", log=lambda *_: None) for i in (1, 2)]
-    for outcome in outcomes:
-        assert outcome.ok, outcome.problems
-    return outcomes
+def two_runs(isolated_pair):
+    """The two `pa10 experiment` runs of conftest.py, started together (isolated: a ROS domain each)."""
+    assert isolated_pair.config == CONFIG
+    for run in isolated_pair.runs:
+        assert run.ok, run.stdout[-3000:] + run.stderr[-3000:]
+    return isolated_pair.runs
 
 
 def test_every_state_is_answered_and_recorded(two_runs):

@@ -2,7 +2,7 @@
 
 In one ROS domain (isolation off: --ros-domain-id N for both) each graph joins the other: the
 runs fail, naming the intruding publisher. With isolation on (the default) each run takes a
-free domain of its own and both pass."""
+free domain of its own and both pass (the pair of conftest.py, which test_graph shares)."""
 import json
 import os
 import subprocess
@@ -38,15 +38,15 @@ def test_two_experiments_in_one_domain_detect_each_other(tmp_path):
     assert all(code == 1 for code, out, err in results if "result: FAILED" in out)
 
 
-def test_two_isolated_experiments_both_pass(tmp_path):
-    results = _pair(tmp_path, [])
+def test_two_isolated_experiments_both_pass(isolated_pair):
+    """The pair of conftest.py: two runs started together, each in a free domain of its own."""
     domains = set()
-    for i, (code, out, err) in enumerate(results, 1):
-        assert "result: OK" in out, out + err
-        config = read_bag(tmp_path / f"run{i}").config
+    for run in isolated_pair.runs:
+        assert "result: OK" in run.stdout, run.stdout + run.stderr
+        config = read_bag(run.bag).config
         assert config["graph"]["isolated"] is True
         domains.add(config["graph"]["ros_domain_id"])
-        assert f"isolated, ROS domain {config['graph']['ros_domain_id']}" in out
+        assert f"isolated, ROS domain {config['graph']['ros_domain_id']}" in run.stdout
     assert len(domains) == 2
 
 
