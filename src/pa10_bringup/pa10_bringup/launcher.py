@@ -67,11 +67,17 @@ class NodeSpec:
     # Real-time (SCHED_FIFO) priority for the processes of a wall-clock control loop, where the
     # system permits it (root, CAP_SYS_NICE or an rtprio limit); 0: the normal scheduler.
     fifo_priority: int = 0
+    # Hold the node back until this file exists (the recorder's ready file): the process starts
+    # with the others and imports its modules (seconds of start-up), then waits (hold_until).
+    start_after: Path | None = None
 
     def command(self, params_file: Path | None) -> list[str]:
         module, function = self.entry_point.split(":")
         # the same function the console script calls; sys.argv carries the ROS arguments
         code = f"import sys; from {module} import {function} as main; sys.exit(main())"
+        if self.start_after is not None:
+            code = (f"import sys; from {module} import {function} as main; from pa10_bringup.launcher import "
+                    f"hold_until; sys.exit(main() if hold_until({str(self.start_after)!r}) else 0)")
         cmd = [sys.executable, "-c", code, *map(str, self.extra_args)]
         if self.ros:
             cmd += ["--ros-args", "-r", f"__node:={self.name}", "-r", f"__ns:={self.namespace}"]
@@ -84,6 +90,25 @@ class NodeSpec:
     @property
     def fully_qualified_name(self) -> str:
         return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
+
+
+HOLD_TIMEOUT_S = 600.0  # a held node whose file never comes gives up (its launcher stops it long before)
+
+
+def hold_until(path: str, timeout_s: float = HOLD_TIMEOUT_S, period_s: float = 0.01) -> bool:
+    """Wait until the file ``path`` exists: True then; False when stopped first (SIGINT: the
+    launcher gave up on the graph) or after ``timeout_s``, with one line on stderr."""
+    deadline = time.monotonic() + timeout_s
+    try:
+        while not os.path.exists(path):
+            if time.monotonic() > deadline:
+                print(f"not started: {path} did not appear within {timeout_s:g} s", file=sys.stderr, flush=True)
+                return False
+            time.sleep(period_s)
+    except KeyboardInterrupt:
+        print(f"stopped by SIGINT (Ctrl-C) before the start (waiting for {path})", file=sys.stderr, flush=True)
+        return False
+    return True
 
 
 def free_udp_ports(count: int) -> list[int]:
@@ -104,11 +129,13 @@ COMPOSED_ENTRY_POINT = "pa10_bringup.composed_node:main"
 def process_spec(process: GraphProcess, log_dir: Path, start_after: Path | None = None) -> NodeSpec:
     """The NodeSpec of one process of the graph description: a node's console-script function
     with its ROS arguments, or `pa10_composed` with a composition file (written into ``log_dir``
-    with the nodes' params files) whose clock source waits for ``start_after``."""
+    with the nodes' params files) whose clock source waits for ``start_after`` (a single node's
+    process waits for it before constructing its node)."""
     if not process.composed:
         node = process.nodes[0]
         return NodeSpec(node.name, node.spec.entry_point, node.namespace, dict(node.parameters),
-                        dict(node.remappings), nice=node.nice, fifo_priority=node.fifo_priority)
+                        dict(node.remappings), nice=node.nice, fifo_priority=node.fifo_priority,
+                        start_after=start_after)
     files = {node.name: write_params_file(node, Path(log_dir)) for node in process.nodes}
     path = Path(log_dir) / f"{process.name}.composition.yaml"
     path.write_text(yaml.safe_dump(composition_document(process, files, start_after), sort_keys=False))
@@ -161,14 +188,16 @@ class ProcessGroup:
             return ""
         return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
 
-    def stop(self, name: str, timeout: float = 10.0) -> int | None:
-        """SIGINT (what Ctrl-C sends), then SIGTERM, then SIGKILL; returns the exit code."""
+    def stop(self, name: str, timeout: float = 10.0, *, interrupted: bool = False) -> int | None:
+        """SIGINT (what Ctrl-C sends; not again when ``interrupted``: a second one would cut a
+        clean shutdown short), then SIGTERM, then SIGKILL; returns the exit code."""
         process = self.processes[name]
         for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
             if process.poll() is not None:
                 break
             try:
-                process.send_signal(sig)
+                if not (interrupted and sig == signal.SIGINT):
+                    process.send_signal(sig)
             except ProcessLookupError:
                 break
             try:
@@ -177,14 +206,30 @@ class ProcessGroup:
                 continue
         return process.poll()
 
-    def stop_all(self, order: list[str] | None = None, timeout: float = 10.0) -> dict[str, int | None]:
-        codes = {}
-        for name in order or list(reversed(list(self.processes))):
-            if name in self.processes:
-                codes[name] = self.stop(name, timeout)
+    def stop_all(self, order: list[str] | list[list[str]] | None = None,
+                 timeout: float = 10.0) -> dict[str, int | None]:
+        """Stop every process: in ``order`` (names, or waves of names: each wave is signalled at
+        once and awaited before the next), else in reverse start order; the exit codes."""
+        waves = [[name] if isinstance(name, str) else list(name)
+                 for name in (order or list(reversed(list(self.processes))))]
+        codes: dict[str, int | None] = {}
+        for wave in waves:
+            names = [name for name in wave if name in self.processes]
+            for name in names:
+                self._signal(name, signal.SIGINT)
+            for name in names:
+                codes[name] = self.stop(name, timeout, interrupted=True)  # waits, then escalates
         for log in self._logs.values():
             log.close()
         return codes
+
+    def _signal(self, name: str, sig: int) -> None:
+        process = self.processes[name]
+        if process.poll() is None:
+            try:
+                process.send_signal(sig)
+            except ProcessLookupError:
+                pass
 
     def __enter__(self):
         return self

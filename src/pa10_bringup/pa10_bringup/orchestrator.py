@@ -157,9 +157,10 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     *peer_processes, clock_process = processes(nodes, compose)
     clock = clock_process.name
     peers = [process_spec(p, log_dir) for p in peer_processes]
-    sim = process_spec(clock_process, log_dir, start_after=ready if clock_process.composed else None)
     # The clock source starts last, once the recorder has matched every other publisher and the
     # sim has discovered every subscriber of its own topics: no message of the run can be missed.
+    # Its process is started with the others and held (the ready file) after its imports.
+    sim = process_spec(clock_process, log_dir, start_after=ready)
     recorder = NodeSpec("recorder", "pa10_bringup.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
                                     "--ready-file", str(ready), "--status-file", str(status),
@@ -177,8 +178,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
         group.start(watch)
         for spec in peers:
             group.start(spec)
-        if clock_process.composed:
-            group.start(sim)
+        group.start(sim)
         if not wait_until(lambda: ready.exists() or group.dead(), startup_timeout_s) or not ready.exists():
             dead = group.dead()
             raise ExperimentError(f"the graph did not come up within {startup_timeout_s} s"
@@ -187,8 +187,6 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
         unmatched = json.loads(ready.read_text()).get("unmatched")
         if unmatched:
             problems.append(f"the recorder never saw a publisher of {unmatched}")
-        if not clock_process.composed:
-            group.start(sim)
         sim_started = time.monotonic()
         log(f"running {config.name}: {config.duration_s} s simulated, {'real time' if realtime else 'lockstep'}, "
             f"{lease.describe()}, logs in {log_dir}")
@@ -222,8 +220,10 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     except KeyboardInterrupt:
         problems.append("interrupted (Ctrl-C): the bag holds what was recorded until then")
     finally:
-        order = [clock, "cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_viz", "pa10_platform",
-                 "pa10_controller", "graph_watch", "recorder"]
+        # the recorder has every message (the drain): the nodes stop together, then the watch and
+        # the recorder (which records until the last node is gone)
+        order = [[clock], ["cuesim_bridge", "cuesim_emulator", "base_sensors", "pa10_viz", "pa10_platform",
+                           "pa10_controller"], ["graph_watch"], ["recorder"]]
         codes = group.stop_all(order)
     wall = time.monotonic() - start
     if codes.get(clock) not in (0, None) and not problems:
