@@ -128,6 +128,10 @@ def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool 
         lease.release()
 
 
+class _StartupFailed(Exception):
+    """The graph did not come up (the message says which process died or that time ran out)."""
+
+
 def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, realtime: bool, overwrite: bool,
                    log, startup_timeout_s: float, on_running, loop_priority: bool, compose: str,
                    viz: bool) -> ExperimentOutcome:
@@ -172,6 +176,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
                      extra_args=["--out", str(watch_file), *WATCHED_TOPICS], nice=RECORDER_NICE)
     group = ProcessGroup([recorder, watch, *peers, sim], log_dir, env=lease.environment())
     problems = []
+    started = True  # the graph came up (else the counts and stamps below say nothing new)
     start = time.monotonic()
     try:
         group.start(recorder)
@@ -181,9 +186,11 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
         group.start(sim)
         if not wait_until(lambda: ready.exists() or group.dead(), startup_timeout_s) or not ready.exists():
             dead = group.dead()
-            raise ExperimentError(f"the graph did not come up within {startup_timeout_s} s"
-                                  + "".join(f"\n{name} exited {code}:\n{group.log_tail(name)}"
-                                            for name, code in dead.items()))
+            # a failed start-up is a failed run with its summary (the graph watch may name an
+            # intruder that held it up), not an input refusal
+            raise _StartupFailed(f"the graph did not come up within {startup_timeout_s} s"
+                                 + "".join(f"\n{name} exited {code}:\n{group.log_tail(name)}"
+                                           for name, code in dead.items()))
         unmatched = json.loads(ready.read_text()).get("unmatched")
         if unmatched:
             problems.append(f"the recorder never saw a publisher of {unmatched}")
@@ -217,6 +224,9 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
                 on_running(group, time.monotonic() - sim_started)
             time.sleep(0.1)
         _drain(status, expected_counts(config, nodes) if not (realtime or problems) else None)
+    except _StartupFailed as failure:
+        problems.append(str(failure))
+        started = False
     except KeyboardInterrupt:
         problems.append("interrupted (Ctrl-C): the bag holds what was recorded until then")
     finally:
@@ -238,7 +248,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     except BagError as error:
         problems.append(f"the bag is not readable: {error}")
     expected = config.steps + 1
-    if not realtime and counts:
+    if not realtime and counts and started:
         for topic, count in expected_counts(config, nodes).items():
             if counts.get(topic, 0) < count:
                 problems.append(f"{topic}: {counts.get(topic, 0)} messages recorded, {count} expected")
@@ -250,7 +260,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     if publishers is None:
         intruders = [f"the graph watch wrote no list of publishers ({watch_file}):\n{group.log_tail('graph_watch')}"]
     problems.extend(intruders)
-    if counts:
+    if counts and started:
         problems.extend(stamp_problems(bag, config, realtime))
     return ExperimentOutcome(bag, codes, counts, expected, wall, problems, lease.domain_id, lease.isolated,
                              publishers or {})
