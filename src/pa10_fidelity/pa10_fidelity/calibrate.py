@@ -17,7 +17,8 @@ Optimisers (``OPTIMISERS``, chosen by name). ``profile`` (the default): a per-jo
 search. One campaign call runs 2K+1 candidates whose group values are the current ones shifted
 by the same offset d in {-K..K} h on every joint; each joint takes the offset of its own lowest
 loss (the loss of its own cells), the combination is run, and it is kept only when the whole
-loss falls (the coupling between joints is real but second-order). The grid re-centres when a
+loss falls by more than PROFILE_MIN_GAIN (the coupling between joints is real but second-order;
+a flat direction stops instead of drifting to its bounds). The grid re-centres when a
 joint's best offset is on its edge and halves h otherwise, down to ``PROFILE_MIN_STEP``. It needs
 no gradient: the cells are not smooth in the wrist friction (stiction: a joint either breaks
 away at a sine reversal or stays held), which is what stalled the gradient fit in 6
@@ -75,6 +76,9 @@ DEFAULT_OPTIMISER = "profile"
 PROFILE_STEP = 0.2  # ln units: the profile grid's first spacing (about 22 %)
 PROFILE_HALF_WIDTH = 3  # K: 2K+1 offsets per grid, +-0.6 ln (x0.55..x1.8) at the first spacing
 PROFILE_MIN_STEP = 0.025  # ln units: the grid stops refining at 2.5 % (below the cells' run-to-run noise)
+# A point is taken only when it lowers the loss by more than this share: a flat direction (a
+# parameter the cells do not identify) then refines and stops instead of drifting to its bounds.
+PROFILE_MIN_GAIN = 0.002
 PERTURBATION = 0.08  # ln units: the Jacobian's step, 8 % on every joint of a group
 MISSING_RESIDUAL = 2.0  # decades: a cell whose run failed under a candidate plant (100x off)
 
@@ -497,7 +501,7 @@ def _fit_profile(calibration: Calibration, x0: np.ndarray) -> bool:
             combined = x.copy()
             combined[part] = np.array([grid[k][part][j] for j, k in enumerate(choice)])
             trial = min([calibration.evaluate([combined])[0], *evaluations], key=lambda e: e.loss)
-            moved = trial.loss < best.loss
+            moved = trial.loss < best.loss * (1.0 - PROFILE_MIN_GAIN)
             if moved:
                 best = trial
             on_edge = bool(np.any(np.abs(offsets[choice]) == PROFILE_HALF_WIDTH))
