@@ -44,18 +44,23 @@ parameter_errors:
   # (4.3.2); the real joints' friction also differs by lubrication state, seal preload and wear of
   # each harmonic drive, and 4.3.3.4 names friction among the model's main errors. 1 = as identified
   # x friction_scale. Fitted by `pa10 calibrate` (a calibrated plant file), bounds below.
-  # CALIBRATED (issue 12): fitted by `pa10 calibrate` on the training tables E.1, E.2, E.5, E.6
-  # (zero and sin_r0p2 x sine, ssine; 8 controllers, 20 s, seed 0; 27 min, 6 campaigns of 32 runs):
-  # training-subset loss 0.232 -> 0.073, median factor 2.95 -> 1.63; better on the held-out tables
-  # E.7-E.14 too (bench/results/fidelity_calibration.md; the run's plant file with its provenance:
-  # bench/results/calibrated_plant_2026-12-17.yaml). The true friction is then 1.2-1.3x the
-  # identified table on S1-E1 and 1.7-1.8x on the wrist (with friction_scale 1.1).
-  joint_friction_scale: [1.15718, 1.08965, 1.14497, 1.54984, 1.62989, 1.50951]
+  # CALIBRATED (issue 12, second fit): `pa10 calibrate --base-plant uncalibrated --params
+  # friction,static --tables E.1,E.2,E.3,E.4,E.5,E.6` (all six training tables x 8 controllers, 20 s,
+  # seed 0; the profile search, 96 campaigns of 48 runs in 24.5 min, converged): training loss
+  # 0.223 -> 0.040, median factor 2.56 -> 1.29, 85 % of the 288 cells within 2x. Evaluated once on
+  # the held-out tables E.7-E.14: median factor 1.39, 77 % within 2x (bench/results/
+  # fidelity_calibration.md; the run's plant file with its provenance: bench/results/
+  # calibrated_plant_2026-12-17b.yaml). The true friction is then 0.78-0.81x the identified table
+  # on S1-E1 (a warm, run-in arm) and 1.34-1.68x on the wrist (with friction_scale 1.1).
+  joint_friction_scale: [0.704688, 0.704688, 0.740818, 1.31653, 1.52959, 1.2214]
   # Per joint, on the static (breakaway) levels only, on top of the two factors above: the ratio of
   # stiction to running friction depends on the lubricant film and dwell time at rest (a joint that
   # stops at each sine reversal breaks away from a thinner film than the identification's steady
-  # runs saw). 1 = the table's ratio. Bounds below.
-  joint_static_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+  # runs saw). 1 = the table's ratio. Bounds below. Fitted with the friction above, but NOT
+  # IDENTIFIED by the Appendix E cells: across the whole range 0.5-2.5 they move the training loss
+  # by at most 8 % (the friction by 80 %), so S2-W1 at the lower bound and W2 at the upper one say
+  # little about the real stiction.
+  joint_static_scale: [0.951229, 0.525636, 0.538942, 0.5, 0.512658, 2.5]
 
 # --- physical bounds of the fitted per-joint parameters (PlantConfig refuses values outside them;
 # `pa10 calibrate` searches inside them) ----------------------------------------------------------
