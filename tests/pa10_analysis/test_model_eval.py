@@ -51,10 +51,16 @@ def test_fixed_base_ordering_gravity_and_friction_matter(fixed):
     assert fixed.value("no gravity", "S2") > 3 * fixed.value("full", "S2")
     for joint in JOINTS:
         assert fixed.value("no friction", joint) > 3 * fixed.value("full", joint)
-    # the full model tracks the experiment's filtered torque to a few per cent on S1-E1; not on the
-    # wrist of the calibrated plant, whose friction is 1.7-1.8x the model's table (issue 12: the
-    # angle tables ask for it, Tables 7.x do not; bench/results/fidelity_calibration.md)
-    assert np.all(fixed.wmise[0][:3] < 0.1)
+
+
+def test_the_full_model_tracks_a_plant_with_the_models_friction_better_than_the_calibrated_one(fixed):
+    # On the uncalibrated plant (its friction the model's table x 1.1) the full model tracks the
+    # experiment's filtered torque to a few per cent on S1-E1. The default plant's per-joint friction
+    # is fitted to the angle tables (0.7-1.5x, issue 12) and the model's torque misses it further:
+    # the fitted friction is an effective parameter (bench/results/fidelity_calibration.md).
+    uncalibrated = evaluate_models("sine", "zero", duration_s=2.0, seed=0, jobs=2, plant="uncalibrated")
+    assert np.all(uncalibrated.wmise[0][:3] < 0.1)
+    assert np.all(fixed.wmise[0] > uncalibrated.wmise[0])
 
 
 def test_moving_base_platform_terms_matter_on_the_base_joints(moving):

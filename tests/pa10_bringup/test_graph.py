@@ -4,6 +4,7 @@ Each run starts six processes (recorder, controller, base sensors, platform emul
 arm simulator) on this test run's ROS domain (tests/conftest.py) and records a bag.
 """
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -97,41 +98,35 @@ def test_a_campaign_run_gives_the_numbers_of_the_graph_run(two_runs):
         assert c.wmcnr == pytest.approx(g.wmcnr, rel=1e-6)
 
 
-def test_the_controller_switches_through_its_parameter_during_a_run(tmp_path):
-    switched = {}
+def test_a_refused_parameter_leaves_the_running_law_and_a_valid_one_switches_it(tmp_path):
+    """One run, two `pa10 param set` as a user would type them: a bad law name (refused, naming
+    it), then a valid one (switched, without a torque jump). Every command before the switch's
+    cycle equals the unswitched in-process run's: the refusal left the running law untouched."""
+    answers = {}
 
-    switch = AfterFirstState(lambda group: switched.update(result=param_set("controller", "W-B_FULL_adap", group)), 0.5)
+    def refuse_then_switch(group):
+        answers["bad"] = param_set("controller", "no_such_law", group)
+        answers["good"] = param_set("controller", "W-B_FULL_adap", group)
 
     config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=10.0, seed=1)
-    outcome = run_graph_experiment(config, tmp_path / "switch", log=lambda *_: None, on_running=switch)
-    assert switched, "the run ended before the switch"
-    assert switched["result"].returncode == 0, switched["result"].stdout + switched["result"].stderr
+    outcome = run_graph_experiment(config, tmp_path / "switch", log=lambda *_: None,
+                                   on_running=AfterFirstState(refuse_then_switch, 0.5))
+    assert "good" in answers, "the run ended before the switch"
+    assert answers["bad"].returncode != 0 and "no_such_law" in answers["bad"].stdout + answers["bad"].stderr
+    assert answers["good"].returncode == 0, answers["good"].stdout + answers["good"].stderr
     assert outcome.ok, outcome.problems
     log = (tmp_path / "switch.logs" / "pa10_controller.log").read_text()
-    assert "grv_frc_PD -> W-B_FULL_adap" in log
+    (switched_at,) = re.findall(r"grv_frc_PD -> W-B_FULL_adap at t = ([0-9.]+) s", log)
+    run, unswitched = run_data_from_bag(outcome.bag), run_in_process(config)
+    before = run.command_stamp_s < float(switched_at) - 1e-6
+    assert before.sum() > 100  # the refusal came first, on a running law
+    np.testing.assert_allclose(run.command_torque[before], unswitched.command_torque[before], rtol=1e-9, atol=1e-9)
     # the law changed (the adaptive estimate moves the gravity in use) without a torque jump: no
     # cycle-to-cycle step larger than twice the largest of the same run without a switch
-    run = run_data_from_bag(outcome.bag)
     assert np.abs(run.gravity_estimate[-1] - run.gravity_estimate[0]).max() > 1e-3
-    unswitched = run_in_process(config)
     step = np.abs(np.diff(run.command_torque, axis=0)).max(axis=0)
     usual = np.abs(np.diff(unswitched.command_torque, axis=0)).max(axis=0)
     assert np.all(step <= 2.0 * usual + 0.5), f"torque jump at the switch: {step} against {usual}"
-
-
-def test_a_refused_parameter_leaves_the_running_law(tmp_path):
-    answers = {}
-
-    refuse = AfterFirstState(lambda group: answers.update(bad=param_set("controller", "no_such_law", group)), 0.5)
-
-    config = ExperimentConfig(controller="PD", arm="sine", platform="zero", duration_s=6.0, seed=2)
-    outcome = run_graph_experiment(config, tmp_path / "refuse", log=lambda *_: None, on_running=refuse)
-    assert answers and answers["bad"].returncode != 0
-    assert "no_such_law" in answers["bad"].stdout + answers["bad"].stderr
-    assert outcome.ok, outcome.problems
-    reference = analyze_run(run_in_process(config))
-    graph = analyze_run(run_data_from_bag(outcome.bag))
-    assert [r.wmise for r in graph] == pytest.approx([r.wmise for r in reference], rel=1e-9)
 
 
 def test_a_killed_controller_leaves_the_arm_on_its_safe_command_and_fails_the_run(tmp_path):

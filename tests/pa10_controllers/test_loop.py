@@ -139,7 +139,7 @@ def test_switching_is_blended_and_a_bad_request_changes_nothing(model: Any) -> N
     after = only(loop.on_state(0.0, 1004 * MS, Q0 + 0.01, np.zeros(6)))
     assert loop.controller is not None and loop.controller.name == "S-L_FULL"
     np.testing.assert_allclose(after.torque_nm, before.torque_nm, atol=1e-6)   # the blend starts at the old law
-    assert ("info", "controller grv_PD -> S-L_FULL") in log
+    assert ("info", "controller grv_PD -> S-L_FULL at t = 1.004 s") in log  # the first cycle of the new law
 
 
 def test_leaving_pa10_vel_blends_from_the_applied_torque(model: Any) -> None:

@@ -116,6 +116,16 @@ def test_the_profile_search_keeps_a_point_only_when_the_whole_loss_falls(tmp_pat
     np.testing.assert_allclose(result.plant.joint_friction_scale, TRUE_SCALES, rtol=0.03)
 
 
+def test_a_base_plant_on_its_bounds_starts_from_itself_with_either_optimiser(tmp_path):
+    # the default plant's static levels lie on their bounds (0.5 and 2.5); trf starts strictly
+    # inside them, and the loss before is still the base plant's own
+    for optimiser in ("trf", "profile"):
+        result = calibration(tmp_path / optimiser, SyntheticCampaign(), groups=("friction", "static"),
+                             max_evaluations=4, optimiser=optimiser).run()
+        assert result.before.x == pytest.approx(list(np.log(load_plant(None).joint_friction_scale
+                                                             + load_plant(None).joint_static_scale)))
+
+
 def test_an_unknown_optimiser_is_refused_listing_the_valid_ones(tmp_path):
     with pytest.raises(UnknownNameError, match="unknown optimiser 'lbfgs'; valid: profile, trf"):
         calibration(tmp_path, SyntheticCampaign(), optimiser="lbfgs")
@@ -202,7 +212,8 @@ def test_the_default_subset_is_training_only():
 
 def test_two_groups_fit_twelve_parameters_with_one_campaign_per_group_per_jacobian(tmp_path):
     campaign = SyntheticCampaign()
-    result = calibration(tmp_path, campaign, groups=("friction", "static"), max_evaluations=3, optimiser="trf").run()
+    result = calibration(tmp_path, campaign, groups=("friction", "static"), max_evaluations=3, optimiser="trf",
+                         base_plant="uncalibrated").run()
     assert result.evaluations == 3 == campaign.candidates  # the start and one perturbation per group
     assert campaign.calls == 2  # both groups' perturbations in ONE campaign call
     assert len(result.before.x) == 12 and result.plant.joint_static_scale != ()

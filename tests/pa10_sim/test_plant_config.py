@@ -91,8 +91,10 @@ def test_the_uncalibrated_preset_has_the_scalar_on_every_joint_and_the_default_t
     assert config.joint_friction_scale == (1.0,) * 6 and config.joint_static_scale == (1.0,) * 6
     assert config.friction_scales == (1.1,) * 6 and config.static_scales == pytest.approx((1.1,) * 6)
     default = PlantConfig.default()
-    assert default == replace(config, joint_friction_scale=default.joint_friction_scale)
-    assert min(default.joint_friction_scale[3:]) > max(default.joint_friction_scale[:3]) > 1.0  # wrist: more
+    assert default == replace(config, joint_friction_scale=default.joint_friction_scale,
+                              joint_static_scale=default.joint_static_scale)
+    # the fit (issue 12): the base joints below the identified table x 1.1, the wrist above it
+    assert min(default.joint_friction_scale[3:]) > 1.0 > max(default.joint_friction_scale[:3])
 
 
 def test_joint_friction_scale_scales_each_joints_table_and_static_levels():

@@ -7,10 +7,14 @@ import numpy as np
 import pytest
 
 from pa10_dynamics import BaseMotion
-from pa10_sim import ArmPlant, PlantConfig
+from pa10_sim import ArmPlant, load_plant
 
 DT = 0.002
-CONFIG = replace(PlantConfig.default().without("torque_noise", "velocity_noise", "encoder_quantisation"),
+# The uncalibrated plant: the oracle's friction slope is a finite difference (friction_and_slope),
+# off the exact segment slope within 1e-5 rad/s of a table point; a calibrated plant's velocities
+# happen to pass one there (W2, step 5 of the 50 below: 1.6e-9 rad, grown to 6e-8), the scheme
+# under test is the same.
+CONFIG = replace(load_plant("uncalibrated").without("torque_noise", "velocity_noise", "encoder_quantisation"),
                  substeps_min=1, substeps_max=1)
 BASE = BaseMotion.from_roll_pitch(0.1, -0.2, 0.4, 0.3, -1.5, 2.0)
 Q0 = np.array([0.3, 0.6, 0.9, -0.4, 0.7, 0.2])

@@ -390,7 +390,8 @@ class ControlLoop:
             new = make_controller(name, self.model, switch.active.trajectory, **params)
             old_name = switch.active.name
             switch.switch(new)
-            self._log("info", f"controller {old_name} -> {new.name}")
+            # the sim time of the first cycle of the new law: where a bag's commands start to change
+            self._log("info", f"controller {old_name} -> {new.name} at t = {stamp_ns / 1e9:.3f} s")
         return [self._answer(switch, stamp_ns, q, qd, tau, sample, bad_input)]
 
     def _answer(self, switch: LawSwitch, stamp_ns: int, q: Vec, qd: Vec, tau: Vec | None,

@@ -409,6 +409,7 @@ class Calibration:
         x0 = np.clip(self.x0, low, high)
         converged = False
         try:
+            self.evaluate([x0])  # the "before": an optimiser may start just inside a bound instead
             converged = OPTIMISERS[self.optimiser](self, x0)
         except _BudgetSpent:
             pass
