@@ -26,7 +26,15 @@ from common import per_call_us, write_table
 
 from pa10_dynamics import PA10Model
 from pa10_lab import batch
-from pa10_lab.campaign import THESIS_ARMS, make_batches, make_matrix, run_campaign, thesis_controllers, thesis_matrix
+from pa10_lab.campaign import (
+    DEFAULT_BATCH_SIZE,
+    THESIS_ARMS,
+    make_batches,
+    make_matrix,
+    run_campaign,
+    thesis_controllers,
+    thesis_matrix,
+)
 from pa10_lab.lab import ExperimentConfig, platform_side, run_in_process
 
 THESIS_RUNS, THESIS_CYCLES = 546, 10_001
@@ -112,18 +120,23 @@ def main() -> None:
              "CPU per run-cycle x runs x cycles / 2; target < 1 min."]
     if args.full:
         matrix = thesis_matrix(20.0, 0)
-        wall, cpu, outcomes = timed(lambda: run_campaign(matrix, jobs=2, progress=False))
-        failed = [o for o in outcomes if o.error]   # type: ignore[attr-defined]
         count = len(matrix) * THESIS_CYCLES
-        peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-        notes.append(f"Thesis matrix measured: peak resident memory of a worker process {peak_mib:.0f} MiB "
-                     f"(batches of up to {max(map(len, make_batches(matrix, jobs=2)))} runs; estimate "
-                     f"{batch.batch_bytes(matrix[:70]) / 2**20:.0f} MiB of recording per 70-run batch).")
-        rows.append([f"thesis matrix measured ({batch.DEFAULT_ENGINE.name} engine, --jobs 2, {len(failed)} failed)",
-                     f"{wall:.1f}", f"{cpu / count * 1e6:.1f}",
-                     f"{per_cycle['per-run loop, campaign'] / (cpu / count * 1e6):.2f}x",
-                     f"{wall / (count * floor_us * 1e-6):.1f}",
-                     f"{wall / 60:.2f} (measured)"])
+        # the former default batch size (80) first, then today's (the children's peak RSS is a
+        # running maximum: the second figure is the larger batches' own)
+        for size in (80, DEFAULT_BATCH_SIZE):
+            wall, cpu, outcomes = timed(lambda: run_campaign(matrix, jobs=2, progress=False, batch_size=size))
+            failed = [o for o in outcomes if o.error]   # type: ignore[attr-defined]
+            peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+            largest = max(map(len, make_batches(matrix, batch_size=size, jobs=2)))
+            notes.append(f"Thesis matrix measured, --batch-size {size}: batches of up to {largest} runs, peak "
+                         f"resident memory of a worker process {peak_mib:.0f} MiB (estimate "
+                         f"{batch.batch_bytes(matrix[:largest]) / 2**20:.0f} MiB of recording per batch).")
+            rows.append([f"thesis matrix measured ({batch.DEFAULT_ENGINE.name} engine, --jobs 2, --batch-size "
+                         f"{size}, {len(failed)} failed)",
+                         f"{wall:.1f}", f"{cpu / count * 1e6:.1f}",
+                         f"{per_cycle['per-run loop, campaign'] / (cpu / count * 1e6):.2f}x",
+                         f"{wall / (count * floor_us * 1e-6):.1f}",
+                         f"{wall / 60:.2f} (measured)"])
     write_table("batch", "pa10_lab.batch: batched runs next to the per-run loop (issue 11)",
                 ["path", "wall s", "CPU us per run-cycle", "speed-up vs per-run campaign (CPU)", "floor ratio",
                  "thesis matrix, min (extrapolated)"], rows, "\n".join(notes))

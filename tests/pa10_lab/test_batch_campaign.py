@@ -104,3 +104,16 @@ def test_the_default_is_batched():
     configs = [ExperimentConfig(controller="PD", duration_s=0.1)]
     assert campaign.make_batches(configs) == [[0]]
     assert run_campaign.__kwdefaults__["per_run"] is False
+
+
+def test_the_campaign_help_states_the_library_defaults():
+    import argparse
+
+    from pa10_bringup.verbs import campaign as verb
+    from pa10_lab.batch import DEFAULT_MEMORY_LIMIT_BYTES
+    from pa10_lab.campaign import DEFAULT_BATCH_SIZE
+
+    parser = argparse.ArgumentParser()
+    verb.register(parser)
+    text = parser.format_help()
+    assert f"(default {DEFAULT_BATCH_SIZE}:" in text and f"(default {DEFAULT_MEMORY_LIMIT_BYTES >> 20}:" in " ".join(text.split())

@@ -134,7 +134,7 @@ RECORD_BYTES_PER_CYCLE = (7 * 6 + 3) * 8 + 1
 # A run's plant (its true model), controller loop and law, measured with tracemalloc (~0.3 MB)
 # and rounded up; the finished run's own copy of its arrays is counted with the recording.
 RUN_OVERHEAD_BYTES = 1 << 20
-DEFAULT_MEMORY_LIMIT_BYTES = 2 << 30
+DEFAULT_MEMORY_LIMIT_BYTES = 3 << 30
 
 
 @dataclass(frozen=True)

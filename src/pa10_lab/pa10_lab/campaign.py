@@ -145,7 +145,7 @@ def run_batch_outcomes(configs: list[ExperimentConfig], bag_dir: str | None = No
 
 # Runs per batch unless told: per-cycle costs shared by the batch are spread over this many runs;
 # one platform motion of the thesis matrix is 78 runs.
-DEFAULT_BATCH_SIZE = 80
+DEFAULT_BATCH_SIZE = 300
 
 
 def make_batches(configs: list[ExperimentConfig], batch_size: int = DEFAULT_BATCH_SIZE, jobs: int = 1,

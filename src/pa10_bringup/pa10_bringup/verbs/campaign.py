@@ -163,9 +163,10 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cluster", type=cluster_address,
                         help="Dask scheduler address (tcp://host:port) instead of local processes")
     parser.add_argument("--batch-size", type=positive_int, metavar="N",
-                        help="runs stepped together per batch, at most (default 80)")
+                        help="runs stepped together per batch, at most (default 300: pa10_lab.campaign.DEFAULT_BATCH_SIZE)")
     parser.add_argument("--batch-memory", type=positive_int, metavar="MIB",
-                        help="memory one batch may take, MiB (default 2048); a longer run than fits is refused")
+                        help="memory one batch may take, MiB (default 3072: pa10_lab.batch.DEFAULT_MEMORY_LIMIT_BYTES); "
+                             "a longer run than fits is refused")
     parser.add_argument("--engine", choices=("vectorised", "reference"),
                         help="the batch classes: vectorised (default; numpy over the runs) or reference "
                              "(the scalar plant and controller loop per run, the test oracle)")
