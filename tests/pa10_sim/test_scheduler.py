@@ -69,6 +69,15 @@ def test_lockstep_waits_for_command_and_motion_then_steps_and_finishes() -> None
     assert "run complete at t = 0.010 s" in out.logs[-1][1]
 
 
+def test_a_motion_of_t0_already_here_at_the_start_is_not_waited_for_again() -> None:
+    loop, out = make_loop(duration_s=0.01)
+    loop.on_motion(0, BaseMotion.fixed(), 0.0)   # before the start-up wait is over
+    loop.tick(0.0)
+    assert [t for t, _ in out.states] == [0] and out.clocks == [0] and loop.state == "waiting"
+    loop.on_command(0, pd_gravity(out.states[-1][1], np.zeros(6), np.zeros(6)), 0.0)
+    assert loop.t_ns == PERIOD_NS
+
+
 def test_lockstep_missing_command_times_out_to_the_safe_command_logged_once() -> None:
     loop, out = make_loop(duration_s=0.01, platform=False, command_timeout_s=0.02)
     now = 0.0

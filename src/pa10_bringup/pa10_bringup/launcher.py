@@ -73,11 +73,13 @@ class NodeSpec:
 
     def command(self, params_file: Path | None) -> list[str]:
         module, function = self.entry_point.split(":")
-        # the same function the console script calls; sys.argv carries the ROS arguments
-        code = f"import sys; from {module} import {function} as main; sys.exit(main())"
+        # the same function the console script calls; sys.argv carries the ROS arguments; a held
+        # node imports first, then waits for its file (hold_until)
+        code, call = f"import sys; from {module} import {function} as main", "main()"
         if self.start_after is not None:
-            code = (f"import sys; from {module} import {function} as main; from pa10_bringup.launcher import "
-                    f"hold_until; sys.exit(main() if hold_until({str(self.start_after)!r}) else 0)")
+            code += "; from pa10_bringup.launcher import hold_until"
+            call = f"main() if hold_until({str(self.start_after)!r}) else 0"
+        code += f"; sys.exit({call})"
         cmd = [sys.executable, "-c", code, *map(str, self.extra_args)]
         if self.ros:
             cmd += ["--ros-args", "-r", f"__node:={self.name}", "-r", f"__ns:={self.namespace}"]
@@ -188,23 +190,10 @@ class ProcessGroup:
             return ""
         return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
 
-    def stop(self, name: str, timeout: float = 10.0, *, interrupted: bool = False) -> int | None:
-        """SIGINT (what Ctrl-C sends; not again when ``interrupted``: a second one would cut a
-        clean shutdown short), then SIGTERM, then SIGKILL; returns the exit code."""
-        process = self.processes[name]
-        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
-            if process.poll() is not None:
-                break
-            try:
-                if not (interrupted and sig == signal.SIGINT):
-                    process.send_signal(sig)
-            except ProcessLookupError:
-                break
-            try:
-                process.wait(wait)
-            except subprocess.TimeoutExpired:
-                continue
-        return process.poll()
+    def stop(self, name: str, timeout: float = 10.0) -> int | None:
+        """SIGINT (what Ctrl-C sends), then SIGTERM, then SIGKILL; returns the exit code."""
+        self._signal(name, signal.SIGINT)
+        return self._await(name, timeout)
 
     def stop_all(self, order: list[str] | list[list[str]] | None = None,
                  timeout: float = 10.0) -> dict[str, int | None]:
@@ -218,7 +207,7 @@ class ProcessGroup:
             for name in names:
                 self._signal(name, signal.SIGINT)
             for name in names:
-                codes[name] = self.stop(name, timeout, interrupted=True)  # waits, then escalates
+                codes[name] = self._await(name, timeout)
         for log in self._logs.values():
             log.close()
         return codes
@@ -230,6 +219,21 @@ class ProcessGroup:
                 process.send_signal(sig)
             except ProcessLookupError:
                 pass
+
+    def _await(self, name: str, timeout: float) -> int | None:
+        """Wait up to ``timeout`` for a process already sent SIGINT (never a second one: it would
+        cut a clean shutdown short), then SIGTERM, then SIGKILL; the exit code."""
+        process = self.processes[name]
+        for sig, wait in ((None, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            if process.poll() is not None:
+                break
+            if sig is not None:
+                self._signal(name, sig)
+            try:
+                process.wait(wait)
+            except subprocess.TimeoutExpired:
+                continue
+        return process.poll()
 
     def __enter__(self):
         return self

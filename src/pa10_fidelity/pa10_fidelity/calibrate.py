@@ -309,6 +309,7 @@ class Calibration:
                          "optimiser": optimiser}
         self.state = self._open_state()
         self._cache = {self._key(e.x): e for e in self.state.evaluations}
+        self._cell_joints = np.array([JOINTS.index(cell[4]) for cell in self._cells()])  # joint of each residual
         self._resumed = len(self.state.evaluations)
         self._clock = time.monotonic()
         self._elapsed0 = self.state.elapsed_s
@@ -396,8 +397,7 @@ class Calibration:
         jac = np.zeros((len(cells), len(x)))
         for g, (e, step) in enumerate(zip(evaluations, steps)):
             dr = np.array(e.residuals) - r0
-            for row, cell in enumerate(cells):
-                j = JOINTS.index(cell[4])
+            for row, j in enumerate(self._cell_joints):
                 if step[j] != 0.0:
                     jac[row, g * n + j] = dr[row] / step[j]
         return jac
@@ -425,8 +425,7 @@ class Calibration:
         """The soft-l1 loss of each joint's own cells, JOINTS order (the profile search's per-joint
         objective; their mean weighted by cell counts is ``e.loss``)."""
         r = np.array(e.residuals)
-        joint = np.array([JOINTS.index(cell[4]) for cell in self._cells()])
-        return np.array([soft_l1_loss(r[joint == j]) for j in range(len(JOINTS))])
+        return np.array([soft_l1_loss(r[self._cell_joints == j]) for j in range(len(JOINTS))])
 
     def _provenance(self, before: Evaluation, best: Evaluation, converged: bool) -> dict[str, Any]:
         s = self.subset
@@ -515,7 +514,8 @@ def _fit_profile(calibration: Calibration, x0: np.ndarray) -> bool:
 OPTIMISERS: dict[str, Callable[[Calibration, np.ndarray], bool]] = {"profile": _fit_profile, "trf": _fit_trf}
 OPTIMISER_DESCRIPTIONS = {
     "profile": f"per-joint profile search (2K+1 = {2 * PROFILE_HALF_WIDTH + 1} common offsets per grid, from "
-               f"{PROFILE_STEP} ln halving to {PROFILE_MIN_STEP}; a combination kept only when the loss falls)",
+               f"{PROFILE_STEP} ln halving to {PROFILE_MIN_STEP}; a point kept only when it lowers the loss by more "
+               f"than {100 * PROFILE_MIN_GAIN:g} %)",
     "trf": "scipy.optimize.least_squares (trf, bounds, soft_l1 loss, per-joint Jacobian)",
 }
 

@@ -291,7 +291,7 @@ class SimLoop:
         publishers hold them until their readers matched, pa10_ros.StartupGate) before the
         controller gets the state, so the controller's wait for the IMU sample of t_0
         (sensor_timeout_s, wall) never runs while the platform side is still coming up."""
-        if not self.config.platform:
+        if not self._motion_missing():  # a fixed base, or the motion of t_0 already here
             self._begin_cycle(now_s)
             return
         self._publish_clock()
