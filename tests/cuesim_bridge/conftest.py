@@ -1,5 +1,4 @@
 """Shared helpers of the cuesim_bridge tests: an MCAP rosbag2 writer for platform topics (rosbags)."""
-import socket
 import time
 
 import pytest
@@ -138,18 +137,9 @@ def bag_writer():
     return write_bag
 
 
-def free_udp_ports(n):
-    """n currently free UDP ports on 127.0.0.1 (bound, read, released)."""
-    sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
-    for s in sockets:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in sockets]
-    for s in sockets:
-        s.close()
-    return ports
-
-
 @pytest.fixture
 def free_ports():
-    """free_ports(n) -> n free UDP ports on 127.0.0.1."""
+    """free_ports(n) -> n free UDP ports on 127.0.0.1 (the launcher's: below the ephemeral range)."""
+    from pa10_bringup.launcher import free_udp_ports
+
     return free_udp_ports
