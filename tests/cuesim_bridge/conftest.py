@@ -12,6 +12,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from cuesim_bridge.config import free_udp_ports
 from cuesim_bridge.kinematics import quaternion_from_rpy
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
@@ -139,7 +140,5 @@ def bag_writer():
 
 @pytest.fixture
 def free_ports():
-    """free_ports(n) -> n free UDP ports on 127.0.0.1 (the launcher's: below the ephemeral range)."""
-    from pa10_bringup.launcher import free_udp_ports
-
+    """free_ports(n) -> n free UDP ports on 127.0.0.1 (the launchers' own: below the ephemeral range)."""
     return free_udp_ports

@@ -70,19 +70,3 @@ def test_a_node_gets_its_niceness_and_the_loop_its_fifo_priority_where_permitted
     assert group.fifo_denied == (["refused"] if permitted else ["loop", "refused"])
     assert int((tmp_path / "refused.log").read_text().split()[1]) == os.SCHED_OTHER
 
-
-def test_free_udp_ports_lie_below_the_kernels_ephemeral_range_and_skip_a_taken_one(monkeypatch):
-    import socket
-
-    from pa10_bringup import launcher
-
-    ports = launcher.free_udp_ports(3)
-    assert len(set(ports)) == 3 and all(launcher.PORT_SEARCH_LOW <= p < launcher._ephemeral_low() for p in ports)
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
-        taken.bind(("127.0.0.1", ports[0]))
-        monkeypatch.setattr(launcher.random.SystemRandom, "sample", lambda self, population, k: [ports[0], *ports[1:]])
-        assert launcher.free_udp_ports(2) == ports[1:]  # the bound one skipped
-    # no room below the ephemeral range: ports the kernel numbers (bound to port 0)
-    monkeypatch.setattr(launcher, "_ephemeral_low", lambda: launcher.PORT_SEARCH_LOW + 5)
-    fallback = launcher.free_udp_ports(2)
-    assert len(set(fallback)) == 2 and all(p > 0 for p in fallback)

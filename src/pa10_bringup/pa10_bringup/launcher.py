@@ -8,9 +8,7 @@ from __future__ import annotations
 
 import functools
 import os
-import random
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -18,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+
+from cuesim_bridge.config import free_udp_ports as free_udp_ports  # re-exported: the launchers' ports
 
 from .graph import GraphProcess, composition_document, write_params_file
 
@@ -112,49 +112,6 @@ def hold_until(path: str, timeout_s: float = HOLD_TIMEOUT_S, period_s: float = 0
         print(f"stopped by SIGINT (Ctrl-C) before the start (waiting for {path})", file=sys.stderr, flush=True)
         return False
     return True
-
-
-# Where free_udp_ports looks: below the kernel's ephemeral range, which it never hands out on its
-# own. A port taken from that range (bind to port 0) is free only at that instant: between the
-# launcher's check and the node's bind, any process's outgoing socket (DDS opens many while a
-# graph starts) may get it from the kernel (seen in CI: the bridge's bind failed, EADDRINUSE).
-PORT_SEARCH_LOW = 20000
-EPHEMERAL_RANGE_FILE = "/proc/sys/net/ipv4/ip_local_port_range"
-
-
-def _ephemeral_low() -> int:
-    try:
-        with open(EPHEMERAL_RANGE_FILE, encoding="ascii") as stream:
-            return int(stream.read().split()[0])
-    except (OSError, ValueError, IndexError):
-        return 32768  # Linux's default
-
-
-def free_udp_ports(count: int) -> list[int]:
-    """``count`` distinct UDP ports free on 127.0.0.1 now (for the emulator and the bridge), drawn
-    at random below the kernel's ephemeral range (PORT_SEARCH_LOW and above), so that no socket
-    the kernel numbers itself can take them before the nodes bind; ephemeral ones (port 0) where
-    that range leaves no room."""
-    low, high = PORT_SEARCH_LOW, _ephemeral_low()
-    candidates = random.SystemRandom().sample(range(low, high), min(high - low, 200)) if high - low >= 10 * count else []
-    ports: list[int] = []
-    for port in candidates:
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-            try:
-                probe.bind(("127.0.0.1", port))
-            except OSError:
-                continue  # taken by someone who bound it on purpose
-        ports.append(port)
-        if len(ports) == count:
-            return ports
-    sockets = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(count)]
-    try:
-        for s in sockets:
-            s.bind(("127.0.0.1", 0))
-        return [s.getsockname()[1] for s in sockets]
-    finally:
-        for s in sockets:
-            s.close()
 
 
 COMPOSED_ENTRY_POINT = "pa10_bringup.composed_node:main"
