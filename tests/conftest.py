@@ -3,9 +3,68 @@
 Tests that start DDS participants isolate themselves: one ROS_DOMAIN_ID per test run (derived
 from the process id, so two runs on one machine do not hear each other) and discovery restricted
 to this host. Set here, at import time, before any test module imports rclpy.
+
+`isolated_pair`: a shared pair of whole-graph runs, two `pa10 experiment` processes started
+together, one configuration and one seed, each isolated (a ROS domain of its own, the default).
+tests/pa10_bringup/test_isolation checks that both pass in domains of their own; test_graph that
+they recorded identical data (determinism across processes and domains) and uses them as the
+reference of the composed and campaign runs; tests/ros2_cli/test_launch that `ros2 launch` of the
+README records the same messages. One pair serves all: a graph run costs ~8-10 s of start-up here.
 """
+from __future__ import annotations
+
 import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+
+# (imported after the environment above: neither imports rclpy, but a later import may)
+from pa10_bags import read_bag
+from pa10_lab.lab import ExperimentConfig
+
+PAIR_CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)
+
+
+@dataclass(frozen=True)
+class GraphRun:
+    """One `pa10 experiment` process of the pair: exit status, output, its bag and the counts."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+    bag: Path
+
+    @property
+    def ok(self) -> bool:
+        return self.returncode == 0 and "result: OK" in self.stdout
+
+    @property
+    def counts(self) -> dict[str, int]:
+        return dict(read_bag(self.bag).message_counts)
+
+
+@dataclass(frozen=True)
+class Pair:
+    config: ExperimentConfig
+    runs: tuple[GraphRun, GraphRun]
+
+
+@pytest.fixture(scope="session")
+def isolated_pair(tmp_path_factory: pytest.TempPathFactory) -> Pair:
+    out = tmp_path_factory.mktemp("pair")
+    c = PAIR_CONFIG
+    args = ["experiment", "--controller", c.controller, "--arm", c.arm, "--platform", c.platform,
+            "--duration", str(c.duration_s), "--seed", str(c.seed)]
+    procs = [subprocess.Popen([sys.executable, "-m", "pa10_bringup.cli", *args, "--bag", str(out / f"run{i}")],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in (1, 2)]
+    outputs = [p.communicate(timeout=300) for p in procs]
+    runs = tuple(GraphRun(p.returncode, o, e, out / f"run{i}") for i, (p, (o, e)) in enumerate(zip(procs, outputs), 1))
+    assert len(runs) == 2
+    return Pair(c, (runs[0], runs[1]))

@@ -2,7 +2,7 @@
 
 In one ROS domain (isolation off: --ros-domain-id N for both) each graph joins the other: the
 runs fail, naming the intruding publisher. With isolation on (the default) each run takes a
-free domain of its own and both pass (the pair of conftest.py, which test_graph shares)."""
+free domain of its own and both pass (the pair of tests/conftest.py, which test_graph shares)."""
 import json
 import os
 import subprocess
@@ -39,7 +39,7 @@ def test_two_experiments_in_one_domain_detect_each_other(tmp_path):
 
 
 def test_two_isolated_experiments_both_pass(isolated_pair):
-    """The pair of conftest.py: two runs started together, each in a free domain of its own."""
+    """The pair of tests/conftest.py: two runs started together, each in a free domain of its own."""
     domains = set()
     for run in isolated_pair.runs:
         assert "result: OK" in run.stdout, run.stdout + run.stderr

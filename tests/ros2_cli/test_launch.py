@@ -1,12 +1,14 @@
 """`ros2 launch pa10_bringup lab.launch.py|arm.launch.py`: the graph `pa10 experiment` runs, from the
 same description (pa10_bringup.graph), ends by itself with exit status 0, every node exiting
-cleanly, and records a complete bag, message for message the bag of `pa10 experiment`.
+cleanly, and records a complete bag, message for message the bag of `pa10 experiment` (the
+`isolated_pair` of tests/conftest.py: the README launches its configuration and seed).
 
 The launches are the README's own (`readme_run`, conftest.py: its steps run once per session and
 test_readme checks that every node of them exited cleanly); the tests here check their bags."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 from ros2_cli_support import ReadmeRun
@@ -14,14 +16,14 @@ from ros2_cli_support import ReadmeRun
 from pa10_bags import read_bag
 from pa10_bags.schema import deserialize, leading_stamp_ns
 from pa10_bringup.graph import expected_counts, lab_graph
-from pa10_bringup.orchestrator import run_graph_experiment
 from pa10_lab.lab import CLOCK_EVERY, EMULATOR_LEAD_PERIODS, ExperimentConfig, run_in_process
 from pa10_metrics.run import analyze_run, run_data_from_bag
 
 pytestmark = pytest.mark.timeout(600)
 
-# the README's launches: lab.launch.py as written (bags/ros2_lab) and compose:=all (bags/ros2_composed)
-CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=3.0, seed=1)
+# the README's launches: lab.launch.py as written (bags/ros2_lab) and compose:=all (bags/ros2_composed),
+# in the configuration of tests/conftest.py's isolated_pair (two `pa10 experiment` runs)
+CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)
 STAMPED = ("/pa10/joint_states", "/pa10/command", "/pa10/reference", "/pa10/gravity_estimate", "/base/imu",
            "/platform/motion", "/platform/state")
 LEADING = ("/base/imu", "/platform/motion")  # the platform side leads the arm (the emulator's lead)
@@ -61,10 +63,11 @@ def test_lab_launch_ends_by_itself_with_status_0_and_a_complete_bag(launched: Pa
     assert {p.name for p in logs.glob("*.params.yaml")} == {f"{n.name}.params.yaml" for n in lab_graph(CONFIG)}
 
 
-def test_a_launch_run_records_what_pa10_experiment_records(launched: Path, tmp_path: Path) -> None:
-    outcome = run_graph_experiment(CONFIG, tmp_path / "experiment", log=lambda *_: None)
-    assert outcome.ok, outcome.problems
-    ours, theirs = messages(launched), messages(outcome.bag)
+def test_a_launch_run_records_what_pa10_experiment_records(launched: Path, isolated_pair: Any) -> None:
+    assert isolated_pair.config == CONFIG
+    experiment = isolated_pair.runs[0]
+    assert experiment.ok, experiment.stdout + experiment.stderr
+    ours, theirs = messages(launched), messages(experiment.bag)
     assert set(ours) == set(theirs)
     end_ns = round(CONFIG.duration_s * 1e9)
     for topic in ours:

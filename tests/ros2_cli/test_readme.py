@@ -24,7 +24,7 @@ def test_every_step_of_the_readme_runs_as_written(readme_run: ReadmeRun):
     assert not TRACEBACK.search(output), output[-6000:]
     started = output.count("process started with pid")  # every node of the three launches exits 0
     assert started and output.count("process has finished cleanly") == started, output[-6000:]
-    config = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r0p2", duration_s=3.0, seed=1)
+    config = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r0p2", duration_s=1.5, seed=3)
     for name in ("ros2_lab", "ros2_composed"):
         counts = read_bag(readme_run.bags / name).message_counts
         assert counts["/pa10/joint_states"] == counts["/pa10/command"] == config.steps + 1, name
