@@ -35,7 +35,7 @@ from pa10_lab.campaign import (
     thesis_controllers,
     thesis_matrix,
 )
-from pa10_lab.lab import ExperimentConfig, platform_side, run_in_process
+from pa10_lab.lab import ExperimentConfig, arm_plant, loop_settings, platform_side, run_in_process
 
 THESIS_RUNS, THESIS_CYCLES = 546, 10_001
 PLATFORMS = ("sin_r0p2", "sea_all_2")
@@ -59,6 +59,24 @@ def rnea_us(model: PA10Model) -> float:
     rng = np.random.default_rng(0)
     q, v, a = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6)
     return per_call_us(lambda: pin.rnea(model.pin_model, data, q, v, a))
+
+
+def setup_ms(configs: list[ExperimentConfig], model: PA10Model, *, shared: bool) -> float:
+    """Wall ms per run of what a batch builds per run at start-up (the controller's LoopSettings
+    and the plant), with the true models and default configs shared (today) or built afresh for
+    every run (before: the caches cleared before each run)."""
+    from pa10_controllers import config as controller_config
+    from pa10_sim import plant as sim_plant
+
+    start = time.perf_counter()
+    for c in configs:
+        if not shared:
+            sim_plant._TRUE_MODELS.clear()
+            sim_plant._LINK_MODELS.clear()
+            controller_config._defaults.cache_clear()
+        loop_settings(c, model)
+        arm_plant(c, model)
+    return (time.perf_counter() - start) / len(configs) * 1e3
 
 
 def engines() -> list[batch.BatchEngine]:
@@ -110,7 +128,11 @@ def main() -> None:
     for engine in engines():
         wall, cpu, _ = timed(lambda: batch.run_batch([one], model, [tapes[one.platform]], engine=engine))
         record(f"a batch of N = 1 ({engine.name} engine)", wall, cpu, cycles)
-    notes = [f"(a) {len(configs)} runs = {len(thesis_controllers())} controllers x {args.platforms} platform(s) "
+    fresh_ms, shared_ms = (setup_ms(configs, model, shared=False), setup_ms(configs, model, shared=True))
+    notes = [f"Start-up per run (LoopSettings + plant, the default calibrated plant): {fresh_ms:.1f} ms with every "
+             f"model built afresh (before), {shared_ms:.1f} ms with the true models and default configs shared "
+             f"(today); x 546 runs = {fresh_ms * 546e-3:.1f} s against {shared_ms * 546e-3:.1f} s of CPU.",
+             f"(a) {len(configs)} runs = {len(thesis_controllers())} controllers x {args.platforms} platform(s) "
              f"({', '.join(PLATFORMS[:args.platforms])}) x {len(THESIS_ARMS)} arms, {args.duration:g} s "
              f"({cycles} cycles) each, seed 0, one process; CPU per run-cycle = CPU s / (runs x cycles).",
              f"(b) one bare pinocchio.rnea of the arm: {floor_us:.2f} us (best of 7, this run). "

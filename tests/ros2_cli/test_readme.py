@@ -3,6 +3,8 @@ from the repository root, with this run's ROS domain): the session fixture `read
 conftest.py runs them; test_launch.py checks the bags of their launches further."""
 from __future__ import annotations
 
+import re
+
 import pytest
 from ros2_cli_support import ROOT, TRACEBACK, ReadmeRun, readme_steps
 
@@ -22,8 +24,13 @@ def test_every_step_of_the_readme_runs_as_written(readme_run: ReadmeRun):
     output = readme_run.output
     assert readme_run.returncode == 0, output[-6000:]
     assert not TRACEBACK.search(output), output[-6000:]
-    started = output.count("process started with pid")  # every node of the three launches exits 0
-    assert started and output.count("process has finished cleanly") == started, output[-6000:]
+    # every node of the three launches exits 0: launch says "process has finished cleanly" of each
+    started = re.findall(r"\[INFO\] \[([\w-]+)\]: process started with pid \[(\d+)\]", output)
+    clean = set(re.findall(r"\[INFO\] \[([\w-]+)\]: process has finished cleanly \[pid (\d+)\]", output))
+    unclean = [name for name, pid in started if (name, pid) not in clean]
+    assert started and not unclean, "\n".join(
+        [f"not finished cleanly: {unclean}"] + [line for line in output.splitlines()
+                                                if any(name in line for name in unclean)][-40:])
     config = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r0p2", duration_s=1.5, seed=3)
     for name in ("ros2_lab", "ros2_composed"):
         counts = read_bag(readme_run.bags / name).message_counts
@@ -34,8 +41,6 @@ def test_every_step_of_the_readme_runs_as_written(readme_run: ReadmeRun):
 
 
 def test_docs_ros2_md_gives_the_same_steps():
-    import re
-
     doc = (ROOT / "docs" / "ROS2.md").read_text().split("## On a ROS 2 machine", 1)[1]
     match = re.search(r"```\n(.*?)```", doc, re.S)
     assert match and match.group(1) == readme_steps(), "docs/ROS2.md and README.md differ in the ROS 2 steps"

@@ -68,7 +68,12 @@ class ControllerConfig:
 
     @classmethod
     def defaults(cls) -> ControllerConfig:
-        """The thesis values, from the data file."""
+        """The thesis values, from the data file (built once: the config is frozen, its arrays
+        read-only, and a campaign asks for it several times per run)."""
+        return _defaults()
+
+    @classmethod
+    def _from_data(cls) -> ControllerConfig:
         d = load_data()
         return cls.create(
             kp_motor=d["pid"]["kp_motor"], ki_motor=d["pid"]["ki_motor"],
@@ -132,7 +137,10 @@ class ControllerConfig:
         return cls(**v)
 
     def replace(self, **overrides: Any) -> ControllerConfig:
-        """A new validated config with some fields changed; unknown names raise."""
+        """A new validated config with some fields changed; unknown names raise (no change: this
+        config, which is frozen)."""
+        if not overrides:
+            return self
         unknown = sorted(set(overrides) - set(self.names()))
         if unknown:
             raise ControllerError(f"unknown controller parameter(s) {unknown}; "
@@ -140,3 +148,8 @@ class ControllerConfig:
         values = {name: getattr(self, name) for name in self.names()}
         values.update(overrides)
         return self.create(**values)
+
+
+@functools.cache
+def _defaults() -> ControllerConfig:
+    return ControllerConfig._from_data()

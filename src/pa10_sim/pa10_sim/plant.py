@@ -29,6 +29,7 @@ Units: joint side, rad, rad/s, N m; time s; base motion as ``pa10_dynamics.BaseM
 from __future__ import annotations
 
 import math
+import weakref
 from bisect import bisect_right
 from dataclasses import dataclass, replace
 from importlib import resources
@@ -347,6 +348,17 @@ class PlantStats:
     velocity_clamps: int = 0
 
 
+# The true models built so far, per nominal model and the plant settings that change the arm
+# (ArmPlant._build_true_model). A campaign builds hundreds of plants of one configuration and a
+# PA10Model costs ~10 ms (three Pinocchio models and their data): the plants share one, as every
+# plant without model errors already shares the nominal model (a model keeps no state of a run
+# between calls: its buffers are scratch of one call). A calibration tries many settings: only the
+# last TRUE_MODELS_KEPT are kept.
+TRUE_MODELS_KEPT = 8
+_TRUE_MODELS: weakref.WeakKeyDictionary[PA10Model, dict[tuple[Any, ...], PA10Model]] = weakref.WeakKeyDictionary()
+_LINK_MODELS: weakref.WeakKeyDictionary[PA10Model, PA10Model] = weakref.WeakKeyDictionary()  # motor inertia off
+
+
 class ArmPlant:
     """The true PA10 on its (moving) base. ``reset`` then ``step`` per 2 ms; ``measure`` reads it.
 
@@ -391,7 +403,10 @@ class ArmPlant:
                                    else np.zeros(6))
             if np.any(self._motor_inertia <= 0.0):
                 raise PlantError("compliance needs a positive motor inertia on every joint")
-            self._link_model = self.true_model.with_terms(motor_inertia=False)
+            link_model = _LINK_MODELS.get(self.true_model)
+            if link_model is None:
+                link_model = _LINK_MODELS[self.true_model] = self.true_model.with_terms(motor_inertia=False)
+            self._link_model = link_model
             self._stiffness = np.array(c.stiffness)
             link = np.diag(self._link_model.mass_matrix(np.zeros(6)))
             reduced = self._motor_inertia * link / (self._motor_inertia + link)
@@ -405,7 +420,21 @@ class ArmPlant:
         self.reset(np.zeros(6))
 
     def _build_true_model(self) -> PA10Model:
+        """The true arm: the nominal model with the plant's payload, link-mass and friction
+        errors; one model per (nominal model, those settings), shared by the plants built so."""
         c, nominal = self.config, self.model
+        key = (c.payload_mass, tuple(c.payload_com), c.payload_inertia, c.link_mass_scale, c.friction_scales,
+               c.joint_static_scale)
+        built = _TRUE_MODELS.setdefault(nominal, {})
+        model = built.get(key)
+        if model is None:
+            model = built[key] = self._true_model_of(nominal)
+            while len(built) > TRUE_MODELS_KEPT:
+                del built[next(iter(built))]
+        return model
+
+    def _true_model_of(self, nominal: PA10Model) -> PA10Model:
+        c = self.config
         params, friction = nominal.params, nominal.friction_table
         overrides: dict[str, Any] = {}
         if c.payload_mass > 0.0:
