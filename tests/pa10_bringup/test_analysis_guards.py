@@ -133,3 +133,18 @@ def test_the_experiment_summary_states_what_was_left_out(signals, tmp_path):
     text = summary(config, ExperimentOutcome(tmp_path / "late", {}, {}, config.steps + 1, 1.0, []))
     assert "samples    1000 of 1000 samples, complete, 1 messages stamped outside the run's span" in text
     assert "WMCNR" in text and "no metrics" not in text
+
+
+def test_the_experiment_summary_says_when_the_law_did_not_answer_every_state(signals, tmp_path):
+    """Real time on a machine that cannot keep up: states answered with the controller's safe
+    command carry no reference; the summary counts them (the metrics cover the others)."""
+    from pa10_bringup.orchestrator import ExperimentOutcome, summary
+    from pa10_lab.lab import ExperimentConfig
+
+    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=1.998, seed=4)
+    counts = {"/pa10/joint_states": 1000, "/pa10/command": 1000, "/pa10/reference": 734}
+    text = summary(config, ExperimentOutcome(tmp_path / "none", {}, counts, config.steps + 1, 1.0, []))
+    assert "controller: the law answered 734 of 1000 states; the other 266 got its safe command" in text
+    every = summary(config, ExperimentOutcome(tmp_path / "none", {}, {**counts, "/pa10/reference": 1000},
+                                              config.steps + 1, 1.0, []))
+    assert "the law answered" not in every

@@ -20,6 +20,7 @@ import json
 import re
 import shutil
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ from pa10_bags.reader import load_metadata, read_bag
 from pa10_bags.schema import leading_stamp_ns
 from pa10_graph.stamps import step_count
 from pa10_graph.topics import recorded_topics
+from pa10_graph.topics import topic as graph_topic
 from pa10_lab.lab import EMULATOR_LEAD_PERIODS, ExperimentConfig, ExperimentError
 from pa10_metrics.run import analyze_run, completeness, run_data_from_bag
 
@@ -380,6 +382,19 @@ def _run_phase(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
             f"{simulated_s / max(run_s, 1e-9):.2f}x real time)")
 
 
+def _law_answers(counts: Mapping[str, int]) -> list[str]:
+    """A line when the law did not answer every recorded state: the controller publishes a
+    reference only with a law's command, so the states without one got its safe command (in
+    real time on a machine that cannot keep up, e.g. IMU samples that come too late); the
+    metrics then cover only the answered states (the samples line says INCOMPLETE)."""
+    states, answered = counts.get(graph_topic("/pa10/joint_states").name, 0), counts.get(
+        graph_topic("/pa10/reference").name, 0)
+    if not states or answered >= states:
+        return []
+    return [f"  controller: the law answered {answered} of {states} states; the other {states - answered} got its "
+            f"safe command (its log, pa10_controller.log, says why)"]
+
+
 def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
     lines = [f"experiment {config.name}",
              f"  controller {config.controller}, arm {config.arm}, platform {config.platform}, seed {config.seed}",
@@ -391,6 +406,7 @@ def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
     if outcome.counts:
         shown = ", ".join(f"{t} {outcome.counts[t]}" for t in sorted(outcome.counts))
         lines.append(f"  messages: {shown}")
+        lines.extend(_law_answers(outcome.counts))
     try:
         rows = analyze_run(run_data_from_bag(outcome.bag))
         lines.append("  joint      " + "  ".join(f"{r.joint:>9}" for r in rows))
