@@ -46,12 +46,14 @@ class AfterFirstState:
             self.action(group)
 
 
-def sim_counters(log):
-    """The counters of the sim's final log line (``...; counters: {...}``)."""
+def sim_counters(log_dir):
+    """The counters of the sim's final log line (``[pa10.pa10_sim]: ...; counters: {...}``), in its
+    own log or its composed process's."""
     import ast
 
-    (line,) = [line for line in log.splitlines() if "; counters: {" in line][-1:]
-    return ast.literal_eval(line.split("; counters: ", 1)[1])
+    lines = [line for log in sorted(log_dir.glob("*.log")) for line in log.read_text().splitlines()
+             if "[pa10.pa10_sim]" in line and "; counters: {" in line]
+    return ast.literal_eval(lines[-1].split("; counters: ", 1)[1])
 
 
 def param_set(name, value, group):
@@ -152,28 +154,32 @@ def test_a_killed_controller_leaves_the_arm_on_its_safe_command_and_fails_the_ru
 
 def test_a_real_time_run_tracks_as_the_lockstep_run_does(tmp_path):
     """--realtime: wall-clock 500 Hz, the newest IMU sample, the platform side ahead; the arm tracks
-    the sine as in lockstep (late commands only hold the previous one for a cycle)."""
+    the sine as in lockstep (late commands only hold the previous one for a cycle). The graph
+    composed in one process (--compose all), as the README advises for real time on 2 cores: as
+    separate processes the platform side falls behind here (half the states without a recent IMU
+    sample, 2026-12-17), composed it keeps up (1498 of 1501 answered, the lockstep WMISE)."""
     config = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=3.0, seed=1)
     states = config.steps + 1
-    outcome = run_graph_experiment(config, tmp_path / "rt", realtime=True, log=lambda *_: None)
+    outcome = run_graph_experiment(config, tmp_path / "rt", realtime=True, log=lambda *_: None, compose="all")
     assert outcome.ok, outcome.problems
-    counters = sim_counters((tmp_path / "rt.logs" / "pa10_sim.log").read_text())
+    counters = sim_counters(tmp_path / "rt.logs")
     assert counters["cycles"] == states and "loop_latency_p50_us" in counters   # every tick, accounted
     graph = analyze_run(run_data_from_bag(outcome.bag))
     # The comparison holds for a machine that kept the 500 Hz. Ticks on the safe hold (no command
     # for 3 periods: the arm stops while the reference goes on) are the sim doing its job, and more
-    # than 5 of them (10 ms) cost as much tracking as the law's whole error; so do a tenth of the
-    # states answered late, a twentieth the controller answered without its law (its safe command:
-    # no reference; the platform side fell behind) and states the recorder could not keep. The run
-    # says so in its counters and in the analysis' completeness; the check is then skipped, naming
-    # them (on a loaded machine, CI included).
-    on_hold, unanswered = counters["missing_commands"], counters["late_answers"]
+    # than 5 of them (10 ms) cost as much tracking as the law's whole error; so do a twentieth of
+    # the states answered without the law (the controller's safe command: no reference; the
+    # platform side fell behind) and states the recorder could not keep. The run says so in its
+    # counters and in the analysis' completeness; the check is then skipped, naming them (on a
+    # loaded machine, CI included). Late answers are not a reason: a late command holds the
+    # previous one for a cycle, which is what this test checks the tracking against.
+    on_hold, late = counters["missing_commands"], counters["late_answers"]
     unseen, lost = states - graph[0].samples, states - outcome.counts["/pa10/joint_states"]
-    if on_hold > 5 or unanswered > 0.1 * states or unseen > 0.05 * states or lost:
+    if on_hold > 5 or unseen > 0.05 * states or lost:
         assert not graph[0].complete or not (unseen or lost), "a run with states missing must be flagged"
-        pytest.skip(f"the machine did not hold 500 Hz: {on_hold} ticks on the safe hold, {unanswered} late or "
-                    f"unanswered states, {unseen} states answered without the law and {lost} not recorded, "
-                    f"of {states} (counted by the sim, the recorder and the analysis, as they must be)")
+        pytest.skip(f"the machine did not hold 500 Hz: {on_hold} ticks on the safe hold, {unseen} states "
+                    f"answered without the law and {lost} not recorded, of {states} ({late} answered late; "
+                    f"counted by the sim, the recorder and the analysis, as they must be)")
     assert outcome.counts["/pa10/command"] >= 0.9 * states
     lockstep = analyze_run(run_in_process(config))
     for g, c in zip(graph, lockstep):
