@@ -69,6 +69,28 @@ def test_true_model_carries_payload_and_parameter_errors():
     assert clean.true_model is model
 
 
+def test_plants_of_one_setting_share_their_true_model_and_step_as_with_a_fresh_one():
+    """A campaign's plants share the true model of their (nominal model, model-changing settings):
+    the same numbers as a plant on a model built afresh, and another setting gets its own."""
+    from pa10_sim import plant as plant_module
+
+    model, config = PA10Model(), PlantConfig.default()
+    first, second = (ArmPlant(model, config, np.random.default_rng(0)) for _ in range(2))
+    assert second.true_model is first.true_model is not model
+    heavier = ArmPlant(model, replace(config, link_mass_scale=1.2), np.random.default_rng(0))
+    assert heavier.true_model is not first.true_model
+    plant_module._TRUE_MODELS.clear()
+    plant_module._LINK_MODELS.clear()
+    fresh = ArmPlant(model, config, np.random.default_rng(0))
+    assert fresh.true_model is not first.true_model
+    for k in range(200):
+        command = ArmCommand.torque(np.array([5.0, 30.0, 10.0, 1.0, 1.0, 0.5]) * np.sin(0.05 * k))
+        second.step(command, None, 0.002)
+        first.step(ArmCommand.torque(np.zeros(6)), None, 0.002)   # a plant sharing the model, between
+        fresh.step(command, None, 0.002)
+    assert second.measure().position.tolist() == fresh.measure().position.tolist()
+
+
 def test_plant_inputs_are_checked():
     with pytest.raises(PlantError, match="rng"):
         ArmPlant(PA10Model(), PlantConfig.clean(), rng=None)
