@@ -112,7 +112,9 @@ def graph_run(realtime: bool, out: Path, loop_priority: bool = True, compose: st
     counters = re.findall(r"counters: (\{.*?\})", log)
     counters = json.loads(counters[-1].replace("'", '"')) if counters else {}
     CPU.setdefault(key, []).append((_children_cpu_s() - cpu_before) / DURATION)
-    return phase, counters, key, len(state_t)
+    # the controller publishes a reference only with a law's command: the states without one got
+    # its safe command (in real time: no IMU sample recent enough, the platform side behind)
+    return phase, counters, key, len(state_t), outcome.counts.get("/pa10/reference", 0)
 
 
 def context_cell(runs) -> str:
@@ -128,11 +130,17 @@ def speed_cell(runs) -> str:
             f"{context_cell(runs)})")
 
 
+def answered_cell(runs) -> str:
+    """States answered by the law (not the controller's safe command), of the recorded states."""
+    answered, states = sum(run[4] for run in runs), sum(run[3] for run in runs)
+    return f"law answered {answered} of {states} states ({100 * answered / max(states, 1):.1f} %)"
+
+
 def lateness_cell(run) -> str:
     misses, cycles = run[1].get("deadline_misses", 0), run[3]
     return (f"{misses} of {cycles} ({100 * misses / max(cycles, 1):.2f} %); loop p50 / p99 "
             f"{run[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {run[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms; "
-            f"{context_cell([run])}")
+            f"{answered_cell([run])}; {context_cell([run])}")
 
 
 def main():
@@ -151,6 +159,7 @@ def main():
     realtime = []
     for _ in range(REPEATS):
         realtime.append(graph_run(True, out))
+    composed_realtime = graph_run(True, out, compose="all")   # what the README advises on 2 cores
     plain = graph_run(True, out, loop_priority=False)   # baseline: the normal scheduler
     composed_plain = {c: graph_run(True, out, loop_priority=False, compose=c) for c in COMPOSED}
     plain_misses, plain_cycles = plain[1].get("deadline_misses", 0), plain[3]
@@ -165,11 +174,13 @@ def main():
          f"{DURATION / in_process:.2f}x real time (median of {REPEATS}, one before each repeat)", ">= 1x"],
         ["real-time mode: cycles that missed their 2 ms deadline",
          f"{sum(misses)} of {cycles} ({100 * sum(misses) / max(cycles, 1):.2f} %; per run {misses}; "
-         f"{context_cell(realtime)})", "", "", "< 1 %"],
+         f"{answered_cell(realtime)}; {context_cell(realtime)})", "", "", "< 1 %"],
+        ["real-time mode, every node in one process (--compose all): missed deadlines",
+         lateness_cell(composed_realtime), "a process per node (the row above)", answered_cell(realtime), "< 1 %"],
         ["real-time mode without SCHED_FIFO (--no-loop-priority): missed deadlines",
          f"{plain_misses} of {plain_cycles} ({100 * plain_misses / max(plain_cycles, 1):.2f} %); loop p50 / p99 "
          f"{plain[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {plain[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms; "
-         f"{context_cell([plain])}", "", "", ""],
+         f"{answered_cell([plain])}; {context_cell([plain])}", "", "", ""],
         ["lockstep graph, sim and controller in one process (--compose arm)", speed_cell(composed_lockstep["arm"]),
          "lockstep graph, a process per node", speed_cell(lockstep), ">= 2x"],
         ["lockstep graph, arm in one process, platform side and viz in another (--compose sides)",
