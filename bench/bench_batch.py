@@ -71,8 +71,8 @@ def setup_ms(configs: list[ExperimentConfig], model: PA10Model, *, shared: bool)
     start = time.perf_counter()
     for c in configs:
         if not shared:
-            sim_plant._TRUE_MODELS.clear()
-            sim_plant._LINK_MODELS.clear()
+            sim_plant._true_model.cache_clear()
+            sim_plant._link_model.cache_clear()
             controller_config._defaults.cache_clear()
         loop_settings(c, model)
         arm_plant(c, model)

@@ -79,8 +79,8 @@ def test_plants_of_one_setting_share_their_true_model_and_step_as_with_a_fresh_o
     assert second.true_model is first.true_model is not model
     heavier = ArmPlant(model, replace(config, link_mass_scale=1.2), np.random.default_rng(0))
     assert heavier.true_model is not first.true_model
-    plant_module._TRUE_MODELS.clear()
-    plant_module._LINK_MODELS.clear()
+    plant_module._true_model.cache_clear()
+    plant_module._link_model.cache_clear()
     fresh = ArmPlant(model, config, np.random.default_rng(0))
     assert fresh.true_model is not first.true_model
     for k in range(200):

@@ -30,7 +30,6 @@ from pa10_bags.reader import load_metadata, read_bag
 from pa10_bags.schema import leading_stamp_ns
 from pa10_graph.stamps import step_count
 from pa10_graph.topics import recorded_topics
-from pa10_graph.topics import topic as graph_topic
 from pa10_lab.lab import EMULATOR_LEAD_PERIODS, ExperimentConfig, ExperimentError
 from pa10_metrics.run import analyze_run, completeness, run_data_from_bag
 
@@ -387,8 +386,7 @@ def _law_answers(counts: Mapping[str, int]) -> list[str]:
     reference only with a law's command, so the states without one got its safe command (in
     real time on a machine that cannot keep up, e.g. IMU samples that come too late); the
     metrics then cover only the answered states (the samples line says INCOMPLETE)."""
-    states, answered = counts.get(graph_topic("/pa10/joint_states").name, 0), counts.get(
-        graph_topic("/pa10/reference").name, 0)
+    states, answered = counts.get("/pa10/joint_states", 0), counts.get("/pa10/reference", 0)
     if not states or answered >= states:
         return []
     return [f"  controller: the law answered {answered} of {states} states; the other {states - answered} got its "

@@ -28,8 +28,8 @@ Units: joint side, rad, rad/s, N m; time s; base motion as ``pa10_dynamics.BaseM
 """
 from __future__ import annotations
 
+import functools
 import math
-import weakref
 from bisect import bisect_right
 from dataclasses import dataclass, replace
 from importlib import resources
@@ -348,15 +348,44 @@ class PlantStats:
     velocity_clamps: int = 0
 
 
-# The true models built so far, per nominal model and the plant settings that change the arm
-# (ArmPlant._build_true_model). A campaign builds hundreds of plants of one configuration and a
-# PA10Model costs ~10 ms (three Pinocchio models and their data): the plants share one, as every
-# plant without model errors already shares the nominal model (a model keeps no state of a run
-# between calls: its buffers are scratch of one call). A calibration tries many settings: only the
-# last TRUE_MODELS_KEPT are kept.
+# A campaign builds hundreds of plants of one configuration and a PA10Model costs ~10 ms (three
+# Pinocchio models and their data): the plants share the true model of their (nominal model,
+# model-changing settings), as every plant without model errors already shares the nominal model
+# (a model keeps no state of a run between calls: its buffers are scratch of one call). A
+# calibration tries many settings: the last TRUE_MODELS_KEPT are kept.
 TRUE_MODELS_KEPT = 8
-_TRUE_MODELS: weakref.WeakKeyDictionary[PA10Model, dict[tuple[Any, ...], PA10Model]] = weakref.WeakKeyDictionary()
-_LINK_MODELS: weakref.WeakKeyDictionary[PA10Model, PA10Model] = weakref.WeakKeyDictionary()  # motor inertia off
+
+
+@functools.lru_cache(maxsize=TRUE_MODELS_KEPT)
+def _true_model(nominal: PA10Model, payload_mass: float, payload_com: tuple[float, ...], payload_inertia: float,
+                link_mass_scale: float, friction_scales: tuple[float, ...],
+                joint_static_scale: tuple[float, ...]) -> PA10Model:
+    """The true arm: ``nominal`` with a payload (kg, COM m in DH frame 6, kg m^2), link masses
+    and inertias x link_mass_scale, the friction table x friction_scales and its static levels x
+    joint_static_scale (PlantConfig's fields); ``nominal`` itself when none changes it."""
+    params, friction = nominal.params, nominal.friction_table
+    overrides: dict[str, Any] = {}
+    if payload_mass > 0.0:
+        overrides.update(payload_mass=payload_mass, payload_com=np.array(payload_com), payload_inertia=payload_inertia)
+    if link_mass_scale != 1.0:
+        overrides.update(masses=params.masses * link_mass_scale, inertias_origin=params.inertias_origin * link_mass_scale)
+    if overrides:
+        params = params.with_overrides(**overrides)
+    if friction_scales != (1.0,) * 6:
+        friction = friction.scaled(friction_scales)
+    if joint_static_scale != (1.0,) * 6:
+        friction = FrictionTable(
+            [JointFriction(j.velocity, j.torque, j.static_positive * s, j.static_negative * s, j.samples)
+             for j, s in zip(friction.joints, joint_static_scale)], friction.stick_velocity)
+    if params is nominal.params and friction is nominal.friction_table:
+        return nominal
+    return PA10Model(params=params, friction=friction, terms=nominal.terms)
+
+
+@functools.lru_cache(maxsize=TRUE_MODELS_KEPT)
+def _link_model(true_model: PA10Model) -> PA10Model:
+    """The compliant plant's link side: the true arm without its motor inertia."""
+    return true_model.with_terms(motor_inertia=False)
 
 
 class ArmPlant:
@@ -377,7 +406,9 @@ class ArmPlant:
         if rng is None or not isinstance(rng, np.random.Generator):
             raise PlantError("rng must be a numpy.random.Generator (explicit, for determinism)")
         self._rng = rng
-        self.true_model = self._build_true_model()
+        c = self.config
+        self.true_model = _true_model(self.model, c.payload_mass, tuple(c.payload_com), c.payload_inertia,
+                                      c.link_mass_scale, tuple(c.friction_scales), tuple(c.joint_static_scale))
         params = self.true_model.params
         self._rated_torque = params.rated_torque.copy()
         self._velocity_limit = params.velocity_limit.copy()
@@ -393,7 +424,6 @@ class ArmPlant:
         self._stick_velocity = table.stick_velocity
         self._static_pos_list, self._static_neg_list = table.static_positive.tolist(), table.static_negative.tolist()
         self._velocity_limit_list = self._velocity_limit.tolist()
-        c = self.config
         self._kp_list, self._ki_list = list(c.velocity_loop_kp), list(c.velocity_loop_ki)
         self._torque_noise = np.array(c.torque_noise_std)
         self._velocity_noise = np.array(c.velocity_noise_std)
@@ -403,10 +433,7 @@ class ArmPlant:
                                    else np.zeros(6))
             if np.any(self._motor_inertia <= 0.0):
                 raise PlantError("compliance needs a positive motor inertia on every joint")
-            link_model = _LINK_MODELS.get(self.true_model)
-            if link_model is None:
-                link_model = _LINK_MODELS[self.true_model] = self.true_model.with_terms(motor_inertia=False)
-            self._link_model = link_model
+            self._link_model = _link_model(self.true_model)
             self._stiffness = np.array(c.stiffness)
             link = np.diag(self._link_model.mass_matrix(np.zeros(6)))
             reduced = self._motor_inertia * link / (self._motor_inertia + link)
@@ -418,42 +445,6 @@ class ArmPlant:
         self.stats = PlantStats()
         self.time = 0.0
         self.reset(np.zeros(6))
-
-    def _build_true_model(self) -> PA10Model:
-        """The true arm: the nominal model with the plant's payload, link-mass and friction
-        errors; one model per (nominal model, those settings), shared by the plants built so."""
-        c, nominal = self.config, self.model
-        key = (c.payload_mass, tuple(c.payload_com), c.payload_inertia, c.link_mass_scale, c.friction_scales,
-               c.joint_static_scale)
-        built = _TRUE_MODELS.setdefault(nominal, {})
-        model = built.get(key)
-        if model is None:
-            model = built[key] = self._true_model_of(nominal)
-            while len(built) > TRUE_MODELS_KEPT:
-                del built[next(iter(built))]
-        return model
-
-    def _true_model_of(self, nominal: PA10Model) -> PA10Model:
-        c = self.config
-        params, friction = nominal.params, nominal.friction_table
-        overrides: dict[str, Any] = {}
-        if c.payload_mass > 0.0:
-            overrides.update(payload_mass=c.payload_mass, payload_com=np.array(c.payload_com),
-                             payload_inertia=c.payload_inertia)
-        if c.link_mass_scale != 1.0:
-            overrides.update(masses=params.masses * c.link_mass_scale,
-                             inertias_origin=params.inertias_origin * c.link_mass_scale)
-        if overrides:
-            params = params.with_overrides(**overrides)
-        if c.friction_scales != (1.0,) * 6:
-            friction = friction.scaled(c.friction_scales)
-        if c.joint_static_scale != (1.0,) * 6:
-            friction = FrictionTable(
-                [JointFriction(j.velocity, j.torque, j.static_positive * s, j.static_negative * s, j.samples)
-                 for j, s in zip(friction.joints, c.joint_static_scale)], friction.stick_velocity)
-        if params is nominal.params and friction is nominal.friction_table:
-            return nominal
-        return PA10Model(params=params, friction=friction, terms=nominal.terms)
 
     # -- state ---------------------------------------------------------------------------------
     def reset(self, q0, qd0=None, t0: float = 0.0) -> None:
