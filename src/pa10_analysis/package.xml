@@ -21,6 +21,7 @@
   <test_depend>pa10_bringup</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>pa10_fidelity</test_depend>
+  <test_depend>pa10_sim</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -15,6 +15,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>pa10_lab</exec_depend>
   <exec_depend>pa10_sim</exec_depend>
+  <exec_depend>pa10_metrics</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>cuesim_bridge</test_depend>
   <test_depend>pa10_bringup</test_depend>

@@ -15,7 +15,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "matplotlib", "pa10_controllers", "pa10_lab", "pa10_sim"],
+    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "matplotlib", "pa10_controllers", "pa10_lab", "pa10_metrics", "pa10_sim"],
     extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=False,
     maintainer="PA10 moving-base project",

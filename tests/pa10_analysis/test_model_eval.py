@@ -155,3 +155,36 @@ def test_cli_prints_csv(capsys):
     rows = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
     assert {r["variant"] for r in rows} == set(FIG_5_4)
     assert all(np.isfinite(float(r["torque_wmise"])) for r in rows)
+
+
+def test_the_calibration_computes_the_torque_cells_as_model_eval_does(tmp_path):
+    # pa10 calibrate's torque cells (pa10_fidelity.calibrate.lab_torque: batched PID experiments)
+    # are pa10 model-eval's full-model row, number for number, on the same plant file
+    from pa10_fidelity import load_real_arm
+    from pa10_fidelity.calibrate import checked_subset, lab_torque
+    from pa10_sim import load_plant
+
+    plant = tmp_path / "plant.yaml"
+    load_plant(None).save(plant, "test: the default plant")
+    subset = checked_subset(["E.5"], ["PD"], duration_s=1.0, seed=0, torque_tables=["7.3"])
+    cells = lab_torque(jobs=1)([plant], subset, load_real_arm())[0]
+    full = evaluate_models("sine", "sin_r0p2", duration_s=1.0, seed=0, plant=str(plant)).joint_values("full model")
+    assert cells == {("7.3", joint): value for joint, value in full.items()}
+
+
+def test_the_cli_refuses_an_unknown_plant_in_one_line(capsys):
+    assert main(["model-eval", "--plant", "nope", "--duration", "0.2"]) == 2
+    error = capsys.readouterr().err.strip()
+    assert "neither a preset (default, uncalibrated, torque_fit) nor a file" in error and len(error.splitlines()) == 1
+
+
+def test_the_cli_runs_the_experiment_on_the_plant_it_is_given(capsys):
+    # the experiment is the "real arm": its plant changes the torque WMISE; the models do not move
+    values = {}
+    for plant in ("default", "uncalibrated"):
+        assert main(["model-eval", "--arm", "sine", "--platform", "sin_r0p2", "--duration", "0.5", "--format", "csv",
+                     "--jobs", "1", "--plant", plant]) == 0
+        rows = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
+        values[plant] = {(r["variant"], r["joint"]): float(r["torque_wmise"]) for r in rows}
+    assert values["default"].keys() == values["uncalibrated"].keys()
+    assert values["default"][("full model", "W1")] != values["uncalibrated"][("full model", "W1")]

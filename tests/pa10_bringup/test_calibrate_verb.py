@@ -13,6 +13,7 @@ def test_the_pa10_command_has_the_verb_with_the_training_defaults():
     args = build_parser("calibrate").parse_args(["calibrate", "--out", "p.yaml"])
     assert args.tables == "E.1,E.2,E.5,E.6" and args.params == "friction" and args.budget_min == 30.0
     assert "PD" in args.controllers.split(",") and callable(args.func)
+    assert args.torque_tables == "auto"  # the Tables 7.x of the training tables' motions
 
 
 @pytest.mark.parametrize("extra, message", [
@@ -20,6 +21,9 @@ def test_the_pa10_command_has_the_verb_with_the_training_defaults():
     (["--tables", "E.1,X.1"], "unknown table 'X.1'"),
     (["--controllers", "PD,Wen-Bayardo"], "unknown controller 'Wen-Bayardo'"),
     (["--params", "friction,backlash"], "unknown parameter group"),
+    (["--torque-tables", "7.1,7.6"], "7.6 (sin_r2p2/ssine) is held out"),
+    (["--torque-tables", "E.3"], "not one of Tables 7.1-7.12"),
+    (["--optimiser", "trf"], "trf optimiser fits the Appendix E cells only"),
     (["--base-plant", "/no/such/plant.yaml"], "neither a preset"),
 ])
 def test_bad_names_are_one_line_and_exit_2(tmp_path, capsys, extra, message):

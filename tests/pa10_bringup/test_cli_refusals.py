@@ -100,5 +100,5 @@ def test_a_bad_plant_is_one_line_and_exit_2_before_any_run(capsys, tmp_path, ver
     args = [verb[0], "--plant", str(tmp_path / "nope.yaml"), *verb[1:]]
     if verb[0] != "experiment":
         args += ["--out", str(tmp_path / "out")]
-    assert "neither a preset (default, uncalibrated) nor a file" in one_line(capsys, args, status=2)
+    assert "neither a preset (default, uncalibrated, torque_fit) nor a file" in one_line(capsys, args, status=2)
     assert not (tmp_path / "out" / "results.csv").exists()

@@ -2,7 +2,8 @@
 
 The campaign is replaced by a synthetic one (the one place a campaign is plugged in): every cell
 of joint j is the real arm's value times (s_j / s_true_j)^2, s the candidate plant's per-joint
-friction scale, so the answer is known: s_true."""
+friction scale, so the answer is known: s_true. The torque cells (Tables 7.x) likewise, through a
+synthetic torque function: the full-model row times (s_j / t_true_j)^2."""
 from __future__ import annotations
 
 import json
@@ -18,6 +19,7 @@ from pa10_fidelity.calibrate import (
     CalibrationError,
     StateFileError,
     Subset,
+    auto_torque_tables,
     checked_subset,
     soft_l1_loss,
     write_plant,
@@ -218,3 +220,101 @@ def test_two_groups_fit_twelve_parameters_with_one_campaign_per_group_per_jacobi
     assert campaign.calls == 2  # both groups' perturbations in ONE campaign call
     assert len(result.before.x) == 12 and result.plant.joint_static_scale != ()
     assert "joint_static_scale" in result.provenance["fitted"]
+
+
+# -- torque cells (Tables 7.x' full-model row) --------------------------------------------------
+TORQUE_SUBSET = Subset(tables=("E.1", "E.5"), controllers=("PD", "W-B_FULL"), duration_s=20.0, seed=0,
+                       torque_tables=("7.3", "7.4"))
+
+
+class SyntheticTorque:
+    """torque WMISE of joint j = the real full-model cell x (s_j / t_true_j)^2; fails the tables in ``fail``."""
+
+    def __init__(self, true_scales=TRUE_SCALES, fail: set[str] = frozenset()):
+        self.true_scales, self.fail, self.candidates = true_scales, fail, 0
+
+    def __call__(self, plant_files, subset, real):
+        out = []
+        for path in plant_files:
+            self.candidates += 1
+            scales = load_plant(str(path)).joint_friction_scale
+            out.append({(t, joint): real.value(t, "full model", joint) * (scales[j] / self.true_scales[j]) ** 2
+                        for t in subset.torque_tables if t not in self.fail for j, joint in enumerate(JOINTS)})
+        return out
+
+
+def torque_calibration(tmp_path, torque, **kwargs):
+    return Calibration(TORQUE_SUBSET, state_path=tmp_path / "state.json", budget_s=600.0,
+                       campaign=kwargs.pop("campaign", SyntheticCampaign()), torque=torque, **kwargs)
+
+
+def test_torque_cells_follow_the_angle_cells_and_weigh_half_the_loss(tmp_path):
+    # angle cells exact, every torque cell a factor 10 off: loss = 0.5 x soft_l1(1 decade)
+    far = SyntheticTorque(true_scales=tuple(s / math.sqrt(10.0) for s in TRUE_SCALES))
+    plant = PlantConfig.default()
+    start = tmp_path / "true.yaml"
+    replace_plant = plant.__class__(**{**plant.__dict__, "joint_friction_scale": TRUE_SCALES})
+    replace_plant.save(start, "test: the synthetic arm's friction")
+    result = torque_calibration(tmp_path, far, base_plant=str(start), max_evaluations=1).run()
+    residuals = np.array(result.before.residuals)
+    assert residuals.size == 2 * 2 * 6 + 2 * 6  # angle cells (2 tables x 2 controllers x 6), then torque
+    np.testing.assert_allclose(residuals[:24], 0.0, atol=1e-9)
+    np.testing.assert_allclose(residuals[24:], 1.0, atol=1e-9)
+    assert result.before.loss == pytest.approx(0.5 * soft_l1_loss(np.array([1.0])))
+    assert result.before.median_factor == pytest.approx(1.0) and result.before.torque_median_factor == pytest.approx(10.0)
+
+
+def test_the_fit_with_torque_cells_recovers_a_consistent_synthetic_arm(tmp_path):
+    result = torque_calibration(tmp_path, SyntheticTorque()).run()
+    np.testing.assert_allclose(result.plant.joint_friction_scale, TRUE_SCALES, rtol=0.02)
+    assert result.best.torque_median_factor == pytest.approx(1.0, abs=0.02)
+    assert result.provenance["torque_tables"] == ["7.3 (sin_r0p2/sine), row 'full model'",
+                                                  "7.4 (sin_r0p2/ssine), row 'full model'"]
+    assert result.provenance["loss"]["torque_cells"] == 12
+
+
+def test_angle_and_torque_cells_that_disagree_pull_the_fit_between_them(tmp_path):
+    # the torque cells' arm has the identified friction (1.0); the angle cells' arm TRUE_SCALES
+    result = torque_calibration(tmp_path, SyntheticTorque(true_scales=(1.0,) * 6)).run()
+    fitted = np.array(result.plant.joint_friction_scale)
+    low, high = np.minimum(1.0, TRUE_SCALES), np.maximum(1.0, TRUE_SCALES)
+    assert np.all(fitted >= low * 0.97) and np.all(fitted <= high * 1.03)
+    assert np.all(np.abs(np.log(fitted / np.sqrt(low * high))) < np.log(high / low) / 2 + 0.03)  # near the middle
+    assert 1.0 < result.best.median_factor and 1.0 < result.best.torque_median_factor
+
+
+def test_the_state_file_keeps_the_torque_figures_and_a_resume_replays_them(tmp_path):
+    first = SyntheticTorque()
+    torque_calibration(tmp_path, first, max_evaluations=8).run()
+    state = json.loads((tmp_path / "state.json").read_text())
+    assert state["settings"]["subset"]["torque_tables"] == ["7.3", "7.4"] and state["settings"]["torque_weight"] == 0.5
+    assert all(e["torque_median_factor"] > 0 for e in state["evaluations"])
+    second = SyntheticTorque()
+    resumed = torque_calibration(tmp_path, second, max_evaluations=8).run()
+    assert first.candidates == 8 and second.candidates == 0 and resumed.resumed == 8
+
+
+def test_a_failed_torque_run_counts_as_far_off(tmp_path):
+    result = torque_calibration(tmp_path, SyntheticTorque(fail={"7.4"}), max_evaluations=1).run()
+    assert sum(r == 2.0 for r in result.before.residuals[24:]) == len(JOINTS)
+
+
+def test_the_gradient_fit_refuses_torque_cells(tmp_path):
+    with pytest.raises(CalibrationError, match="trf optimiser fits the Appendix E cells only"):
+        torque_calibration(tmp_path, SyntheticTorque(), optimiser="trf")
+
+
+@pytest.mark.parametrize("torque_tables, error, message", [
+    (["7.5"], CalibrationError, r"7.5 \(sin_r2p2/sine\) is held out"),
+    (["E.3"], UnknownNameError, "not one of Tables 7.1-7.12"),
+    (["7.99"], UnknownNameError, "unknown table '7.99'"),
+])
+def test_the_subset_takes_training_torque_tables_only(torque_tables, error, message):
+    with pytest.raises(error, match=message):
+        checked_subset(["E.1"], ["PD"], torque_tables=torque_tables)
+
+
+def test_the_torque_tables_of_the_training_motions_are_found_from_the_angle_tables():
+    assert auto_torque_tables(["E.1", "E.2", "E.3", "E.4", "E.5", "E.6"]) == ("7.1", "7.2", "7.3", "7.4")
+    assert auto_torque_tables(["E.5"]) == ("7.3",)
+    assert auto_torque_tables(["E.1", "E.2"]) == ()  # the fixed base has no Table 7.x

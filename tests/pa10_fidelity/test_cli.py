@@ -94,3 +94,49 @@ def test_bad_plot_format_and_unwritable_out(results, tmp_path, capsys):
     assert main([str(results), "--out", str(blocker / "sub")]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith("pa10 fidelity: ")
+
+
+def _model_eval_csv(path, table, factor):
+    """A model_eval.csv with every cell of Table `table` = factor x the real arm's."""
+    from pa10_fidelity import JOINTS, load_real_arm
+
+    t = load_real_arm().table(table)
+    lines = ["arm,platform,variant,joint,torque_wmise"]
+    lines += [f"{t.arm},{t.platform},{v},{j},{factor * t.value(v, j):.6e}" for v in t.row_names for j in JOINTS]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_model_eval_files_add_the_torque_tables_train_and_held_out_apart(results, tmp_path, capsys):
+    train = _model_eval_csv(tmp_path / "me_7.1.csv", "7.1", 3.0)
+    heldout = _model_eval_csv(tmp_path / "me_7.5.csv", "7.5", 1.5)
+    assert main([str(results), "--model-eval", str(train), "--model-eval", str(heldout)]) == 0
+    out = capsys.readouterr().out
+    assert "## Torque: Tables 7.1-7.12" in out
+    assert "| train, every variant | 30 | 0 | 3.00 | 0 % | 100 % | +0.48 |" in out
+    assert "| heldout, full model | 6 | 0 | 1.50 | 100 % | 100 % | +0.18 |" in out
+    assert "| 7.5 sin_r2p2/sine (heldout) | 6 | 0 | 1.50 |" in out
+    assert main([str(results), "--model-eval", str(train), "--out", str(tmp_path / "fid")]) == 0
+    assert "torque.md" in capsys.readouterr().out
+    assert (tmp_path / "fid" / "torque.md").read_text().startswith("## Torque")
+
+
+@pytest.mark.parametrize("content, message", [
+    (None, "cannot read"),
+    ("a,b\n", "expected the header"),
+    ("arm,platform,variant,joint,torque_wmise\nsine,sin_r2p0,full model,S1,-1\n", "must be finite and > 0"),
+])
+def test_a_bad_model_eval_file_is_one_line_and_exit_2(results, tmp_path, capsys, content, message):
+    path = tmp_path / "me.csv"
+    if content is not None:
+        path.write_text(content)
+    assert main([str(results), "--model-eval", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_cell_in_two_model_eval_files_is_refused(results, tmp_path, capsys):
+    a = _model_eval_csv(tmp_path / "a.csv", "7.1", 2.0)
+    b = _model_eval_csv(tmp_path / "b.csv", "7.1", 2.0)
+    assert main([str(results), "--model-eval", str(a), "--model-eval", str(b)]) == 2
+    assert "also in an earlier --model-eval file" in capsys.readouterr().err

@@ -119,6 +119,17 @@ def test_the_uncalibrated_preset_has_the_scalar_on_every_joint_and_the_default_t
     assert min(default.joint_friction_scale[3:]) > 1.0 > max(default.joint_friction_scale[:3])
 
 
+def test_the_torque_fit_preset_differs_from_the_default_only_in_the_fitted_friction_and_says_where_it_came_from():
+    from importlib import resources
+
+    config, default = load_plant("torque_fit"), PlantConfig.default()
+    assert config == replace(default, joint_friction_scale=config.joint_friction_scale,
+                             joint_static_scale=config.joint_static_scale)
+    assert config.joint_friction_scale != default.joint_friction_scale
+    text = resources.files("pa10_sim").joinpath(PLANT_PRESETS["torque_fit"]).read_text()
+    assert text.startswith("# PRESET 'torque_fit'") and "torque_tables:" in text and "split: train" in text
+
+
 def test_joint_friction_scale_scales_each_joints_table_and_static_levels():
     model = PA10Model()
     scales = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)

@@ -38,8 +38,10 @@ import numpy as np
 import yaml
 
 from pa10_dynamics import JOINT_NAMES, ModelTerms, PA10Model
+from pa10_fidelity.torque import EXPERIMENT_CONTROLLER
 from pa10_lab.lab import ExperimentConfig, ExperimentError, run_in_process
-from pa10_metrics import MetricsError, metrics
+from pa10_metrics import MetricsError
+from pa10_metrics import run as run_metrics
 from pa10_metrics.run import RunData
 
 from .errors import ModelEvalError
@@ -66,19 +68,10 @@ def default_variant_set(platform: str) -> str:
 
 
 def torque_wmise(experiment: RunData, simulation: RunData) -> np.ndarray:
-    """(joints,) torque WMISE (eq. 5.22) of the simulation's commanded torque [N m] against the
-    section 5.2 low-pass of the experiment's commanded torque, sample by sample on the 2 ms grid."""
-    for name, run in (("experiment", experiment), ("simulation", simulation)):
-        if run.command_torque.ndim != 2 or run.command_torque.shape[1] == 0:
-            raise ModelEvalError(f"{name} run {run.name}: no commanded torque (a velocity-mode run?)")
-    if (experiment.command_torque.shape != simulation.command_torque.shape
-            or not np.array_equal(experiment.command_stamp_s, simulation.command_stamp_s)):
-        raise ModelEvalError(f"runs {experiment.name} and {simulation.name} are not on the same time grid: "
-                             f"{experiment.command_torque.shape} vs {simulation.command_torque.shape}")
+    """pa10_metrics.run.torque_wmise (the experiment's filtered commanded torque against the
+    simulation's), its MetricsError as a ModelEvalError."""
     try:
-        metrics.check_uniform(experiment.command_stamp_s)
-        filtered = metrics.filter_torque(experiment.command_torque)
-        return np.asarray(metrics.wmise(filtered, simulation.command_torque, experiment.command_stamp_s))
+        return run_metrics.torque_wmise(experiment, simulation)
     except MetricsError as error:
         raise ModelEvalError(f"torque WMISE of {simulation.name}: {error}") from None
 
@@ -156,7 +149,7 @@ def evaluate_models(arm: str = "sine", platform: str = "sin_r2p0", *, duration_s
         raise ModelEvalError(f"unknown variant set {variant_set!r}; valid: {', '.join(sets)}")
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ModelEvalError(f"jobs must be an integer >= 1, got {jobs!r}")
-    controller = load_data()["model_eval"]["controller"]
+    controller = EXPERIMENT_CONTROLLER
     try:
         experiment = ExperimentConfig(controller=controller, arm=arm, platform=platform, duration_s=duration_s,
                                       seed=seed, plant_effects=plant_effects, plant=plant,

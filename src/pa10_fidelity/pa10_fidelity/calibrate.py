@@ -13,6 +13,16 @@ ssine) and controllers (default one or two per family, ``DEFAULT_CONTROLLERS``),
 off weighs about r^2, a cell no friction can fix weighs about |r|, not r^2):
 loss = mean(2 (sqrt(1 + (r/f)^2) - 1)) f^2, f = log10 2 (scipy's soft_l1).
 
+Torque cells (``Subset.torque_tables``, default the training Tables 7.x of the subset's platform
+motions: 7.1-7.4). The real arm's model matched its torques (section 7.4) to within Tables 7.x'
+full-model row; a plant whose friction is far from the identified table cannot. Per table, the
+PID experiment (sections 5.2.1, 7.4) runs on every candidate plant and the full model once on a
+clean plant under the same PID (it does not depend on the candidate); r = log10(sim / real) of
+the torque WMISE per joint (pa10_metrics.run.torque_wmise, as `pa10 model-eval`). The loss is
+then the mean of the angle cells' soft-l1 and the torque cells' soft-l1, weighted
+(1 - TORQUE_WEIGHT, TORQUE_WEIGHT): the two kinds of measurement count alike, however many
+cells each has (288 angle cells against 24 torque cells for all six training tables).
+
 Optimisers (``OPTIMISERS``, chosen by name). ``profile`` (the default): a per-joint profile
 search. One campaign call runs 2K+1 candidates whose group values are the current ones shifted
 by the same offset d in {-K..K} h on every joint; each joint takes the offset of its own lowest
@@ -61,6 +71,7 @@ from .errors import FidelityError, UnknownNameError
 from .real_arm import DATA_FILE, JOINTS, RealArmData
 from .real_arm import load as load_real_arm
 from .results import SimResults, results_from_rows
+from .torque import EXPERIMENT_CONTROLLER, FULL_MODEL_ROW
 
 STATE_FORMAT = "pa10_fidelity.calibrate_state/1"
 # The parameter groups (PlantConfig fields, six joints each) `pa10 calibrate` can fit.
@@ -81,6 +92,9 @@ PROFILE_MIN_STEP = 0.025  # ln units: the grid stops refining at 2.5 % (below th
 PROFILE_MIN_GAIN = 0.002
 PERTURBATION = 0.08  # ln units: the Jacobian's step, 8 % on every joint of a group
 MISSING_RESIDUAL = 2.0  # decades: a cell whose run failed under a candidate plant (100x off)
+# The torque cells' share of the loss (module docstring): the angle and the torque measurements
+# of the real arm count alike.
+TORQUE_WEIGHT = 0.5
 
 
 class CalibrationError(FidelityError):
@@ -99,17 +113,42 @@ class Subset:
     controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
     duration_s: float = 20.0
     seed: int = 0
+    torque_tables: tuple[str, ...] = ()  # training Tables 7.x ("7.1".."7.4"): their full-model row
 
     def runs(self, real: RealArmData) -> list[tuple[str, str, str]]:
         """(controller, platform, arm) of every run."""
         return [(c, real.table(t).platform or "", real.table(t).arm) for t in self.tables for c in self.controllers]
 
+    def torque_cases(self, real: RealArmData) -> list[tuple[str, str, str]]:
+        """(table, platform, arm) of every torque table."""
+        return [(t, real.table(t).platform or "", real.table(t).arm) for t in self.torque_tables]
+
+
+def auto_torque_tables(tables: Sequence[str], real: RealArmData | None = None) -> tuple[str, ...]:
+    """The training Tables 7.x of the platform motions and arm trajectories of Appendix E tables
+    ``tables`` (E.3-E.6 -> 7.1-7.4; the fixed base, E.1/E.2, has none)."""
+    real = load_real_arm() if real is None else real
+    cases = {(real.table(t).platform, real.table(t).arm) for t in tables}
+    return tuple(t.number for t in real.tables_of("torque_wmise", "train") if (t.platform, t.arm) in cases)
+
 
 def checked_subset(tables: Sequence[str], controllers: Sequence[str], duration_s: float = 20.0, seed: int = 0,
-                   real: RealArmData | None = None) -> Subset:
-    """A Subset of training tables (numbers "E.1".."E.6") and Appendix E controllers (thesis
-    spellings accepted); UnknownNameError / CalibrationError naming a bad or held-out one."""
+                   real: RealArmData | None = None, torque_tables: Sequence[str] = ()) -> Subset:
+    """A Subset of training tables (numbers "E.1".."E.6"), Appendix E controllers (thesis
+    spellings accepted) and training torque tables ("7.1".."7.4"); UnknownNameError /
+    CalibrationError naming a bad or held-out one."""
     real = load_real_arm() if real is None else real
+    torque_training = [t.number for t in real.tables_of("torque_wmise", "train")]
+    torque_numbers = []
+    for name in torque_tables:
+        table = real.table(name)  # UnknownNameError listing the tables
+        if table.kind != "torque_wmise":
+            raise UnknownNameError(f"table {name!r} is not one of Tables 7.1-7.12; training torque tables: "
+                                   f"{', '.join(torque_training)}")
+        if table.split != "train":
+            raise CalibrationError(f"table {table.number} ({table.platform}/{table.arm}) is held out: the "
+                                   f"calibration fits on the training tables only ({', '.join(torque_training)})")
+        torque_numbers.append(table.number)
     training = [t.number for t in real.appendix_e("train")]
     numbers = []
     for name in tables:
@@ -136,7 +175,8 @@ def checked_subset(tables: Sequence[str], controllers: Sequence[str], duration_s
         raise CalibrationError("the subset needs at least one table and one controller")
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise CalibrationError(f"duration must be > 0 s, got {duration_s}")
-    return Subset(tuple(dict.fromkeys(numbers)), tuple(dict.fromkeys(names)), float(duration_s), int(seed))
+    return Subset(tuple(dict.fromkeys(numbers)), tuple(dict.fromkeys(names)), float(duration_s), int(seed),
+                  tuple(dict.fromkeys(torque_numbers)))
 
 
 # -- the one place a campaign is run -----------------------------------------------------------
@@ -164,6 +204,68 @@ def lab_campaign(jobs: int = 2) -> CampaignFunction:
         return [results_from_rows(rows_of(o), str(f)) for o, f in zip(per_candidate, plant_files)]
 
     return run
+
+
+# (plant files, one per candidate; subset) -> per candidate {(torque table, joint): torque WMISE}
+# of the subset's torque tables (a failed run: its table's cells missing).
+TorqueFunction = Callable[[Sequence[Path], Subset, RealArmData], list[dict[tuple[str, str], float]]]
+
+
+def lab_torque(jobs: int = 2) -> TorqueFunction:
+    """Tables 7.x' full-model cells as `pa10 model-eval` computes them: per torque table, the PID
+    experiment on every candidate plant (batched, ``jobs`` processes) against the full model
+    simulated once under the same PID on a clean plant (kept for the calibration's life)."""
+    models: dict[tuple[str, str, float, int], Any] = {}
+
+    def run(plant_files: Sequence[Path], subset: Subset, real: RealArmData) -> list[dict[tuple[str, str], float]]:
+        from pa10_lab.lab import ExperimentConfig, run_in_process
+        from pa10_metrics.run import torque_wmise
+
+        cases = subset.torque_cases(real)
+        for _, platform, arm in cases:
+            key = (platform, arm, subset.duration_s, subset.seed)
+            if key not in models:  # the model's run: same PID, reference, platform and seed, clean plant
+                models[key] = run_in_process(ExperimentConfig(
+                    controller=EXPERIMENT_CONTROLLER, platform=platform, arm=arm, duration_s=subset.duration_s,
+                    seed=subset.seed, plant_effects=(), name=f"calibrate__model__{platform}__{arm}"))
+        configs = [ExperimentConfig(controller=EXPERIMENT_CONTROLLER, platform=p, arm=a, duration_s=subset.duration_s,
+                                    seed=subset.seed, plant=str(f), name=f"calibrate__experiment__{p}__{a}__{i}")
+                   for i, f in enumerate(plant_files) for _, p, a in cases]
+        runs = _run_batches(configs, jobs)
+        out: list[dict[tuple[str, str], float]] = [{} for _ in plant_files]
+        for n, run_data in enumerate(runs):
+            i, c = divmod(n, len(cases))
+            table, platform, arm = cases[c]
+            if run_data is None:
+                continue
+            values = torque_wmise(run_data, models[(platform, arm, subset.duration_s, subset.seed)])
+            for joint, value in zip(JOINTS, values.tolist()):
+                if math.isfinite(value) and value > 0.0:
+                    out[i][(table, joint)] = float(value)
+        return out
+
+    return run
+
+
+def _run_batch_chunk(configs: list[Any]) -> list[Any]:
+    """One process's share of lab_torque's experiments: their RunData (None for a failed run)."""
+    from pa10_lab.batch import BatchFailure, run_batch
+
+    return [None if isinstance(r, BatchFailure) else r for r in run_batch(configs)]
+
+
+def _run_batches(configs: list[Any], jobs: int) -> list[Any]:
+    if jobs <= 1 or len(configs) < 2:
+        return _run_batch_chunk(configs)
+    from concurrent.futures import ProcessPoolExecutor
+
+    n = min(jobs, len(configs))
+    with ProcessPoolExecutor(max_workers=n) as pool:
+        parts = list(pool.map(_run_batch_chunk, [configs[k::n] for k in range(n)]))
+    out: list[Any] = [None] * len(configs)
+    for k, part in enumerate(parts):
+        out[k::n] = part
+    return out
 
 
 # -- the parameter vector -------------------------------------------------------------------------
@@ -207,11 +309,15 @@ def soft_l1_loss(residuals: np.ndarray) -> float:
 
 @dataclass
 class Evaluation:
+    """One candidate: x, its residuals (the angle cells, then the torque cells), the loss, and the
+    angle cells' median factor and share within 2x (the torque cells' median factor, if any)."""
+
     x: list[float]
     residuals: list[float]
     loss: float
     median_factor: float
     within_2x: float
+    torque_median_factor: float | None = None
 
 
 @dataclass
@@ -236,7 +342,9 @@ class CalibrationState:
             if not isinstance(doc, dict) or doc.get("format") != STATE_FORMAT:
                 raise ValueError(f"not a {STATE_FORMAT} file")
             evaluations = [Evaluation([float(v) for v in e["x"]], [float(v) for v in e["residuals"]],
-                                      float(e["loss"]), float(e["median_factor"]), float(e["within_2x"]))
+                                      float(e["loss"]), float(e["median_factor"]), float(e["within_2x"]),
+                                      None if e.get("torque_median_factor") is None
+                                      else float(e["torque_median_factor"]))
                            for e in doc["evaluations"]]
             return cls(dict(doc["settings"]), evaluations, float(doc["elapsed_s"]), str(doc["started"]),
                        bool(doc["finished"]))
@@ -275,7 +383,7 @@ class Calibration:
 
     def __init__(self, subset: Subset, groups: Sequence[str] = DEFAULT_GROUPS, *, base_plant: str | None = None,
                  state_path: str | Path, budget_s: float, campaign: CampaignFunction | None = None,
-                 jobs: int = 2, max_evaluations: int = 200, real: RealArmData | None = None,
+                 torque: TorqueFunction | None = None, jobs: int = 2, max_evaluations: int = 200, real: RealArmData | None = None,
                  progress: Callable[[Evaluation, int, float], None] | None = None,
                  optimiser: str = DEFAULT_OPTIMISER) -> None:
         from pa10_sim import PlantError, load_plant
@@ -287,6 +395,10 @@ class Calibration:
             raise CalibrationError(f"the budget must be > 0, got {budget_s} s")
         if optimiser not in OPTIMISERS:
             raise UnknownNameError(f"unknown optimiser {optimiser!r}; valid: {', '.join(OPTIMISERS)}")
+        if optimiser == "trf" and subset.torque_tables:
+            # least_squares has one loss over all residuals; it cannot weigh the two kinds alike.
+            raise CalibrationError("the trf optimiser fits the Appendix E cells only: give no torque tables "
+                                   "(--torque-tables none) or use --optimiser profile")
         self.optimiser = optimiser
         self.real = load_real_arm() if real is None else real
         self.subset = subset
@@ -301,15 +413,23 @@ class Calibration:
         self.work_dir = self.state_path.with_name(self.state_path.name + ".plants")
         self.budget_s = float(budget_s)
         self.campaign = campaign if campaign is not None else lab_campaign(jobs)
+        self.torque = torque if torque is not None else lab_torque(jobs)
         self.max_evaluations = int(max_evaluations)
         self.progress = progress
         self.settings = {"subset": asdict(subset), "groups": list(self.space.groups), "base_plant": self.base_plant,
                          "x0": [round(float(v), 12) for v in self.x0], "data_sha256": data_sha256(),
                          "perturbation": PERTURBATION, "loss": "soft_l1", "loss_scale": SOFT_L1_SCALE,
                          "optimiser": optimiser}
+        if subset.torque_tables:
+            self.settings["torque_weight"] = TORQUE_WEIGHT
         self.state = self._open_state()
         self._cache = {self._key(e.x): e for e in self.state.evaluations}
-        self._cell_joints = np.array([JOINTS.index(cell[4]) for cell in self._cells()])  # joint of each residual
+        # The joint and the weight of each residual (angle cells, then torque cells): the loss is
+        # sum(weight * soft_l1(r)), the two kinds averaged alike (module docstring).
+        angle_cells, torque_cells = self._cells(), self._torque_cells()
+        self._cell_joints = np.array([JOINTS.index(c[4]) for c in angle_cells]
+                                     + [JOINTS.index(c[1]) for c in torque_cells])
+        self._is_torque: np.ndarray = np.array([False] * len(angle_cells) + [True] * len(torque_cells), dtype=bool)
         self._resumed = len(self.state.evaluations)
         self._clock = time.monotonic()
         self._elapsed0 = self.state.elapsed_s
@@ -344,6 +464,20 @@ class Calibration:
         return [(t, c, self.real.table(t).platform or "", self.real.table(t).arm, j)
                 for t in self.subset.tables for c in self.subset.controllers for j in JOINTS]
 
+    def _torque_cells(self) -> list[tuple[str, str]]:
+        """(torque table, joint) of every torque residual, after the angle cells."""
+        return [(t, j) for t in self.subset.torque_tables for j in JOINTS]
+
+    def _loss(self, r: np.ndarray, is_torque: np.ndarray) -> float:
+        """(1 - w) mean soft-l1 of the angle residuals + w that of the torque residuals (w =
+        TORQUE_WEIGHT; the angle mean alone without torque cells)."""
+        angle, torque = r[~is_torque], r[is_torque]
+        if torque.size == 0:
+            return soft_l1_loss(angle)
+        if angle.size == 0:
+            return soft_l1_loss(torque)
+        return (1.0 - TORQUE_WEIGHT) * soft_l1_loss(angle) + TORQUE_WEIGHT * soft_l1_loss(torque)
+
     def evaluate(self, xs: Sequence[np.ndarray]) -> list[Evaluation]:
         """The residuals of each candidate (cached ones from the state file; the others in ONE
         campaign call); _BudgetSpent when the budget (time or evaluations) is spent before new
@@ -361,8 +495,10 @@ class Calibration:
                 self.space.plant_of(self.base, xs[i]).save(path, "pa10 calibrate: a candidate plant")
                 files.append(path)
             results = self.campaign(files, self.subset, self.real)
-            for i, sim in zip(todo, results):
-                e = self._evaluation(xs[i], sim)
+            torques = (self.torque(files, self.subset, self.real) if self.subset.torque_tables
+                       else [{} for _ in files])
+            for i, sim, torque in zip(todo, results, torques):
+                e = self._evaluation(xs[i], sim, torque)
                 self.state.evaluations.append(e)
                 self._cache[keys[i]] = e
                 if self.progress is not None:
@@ -370,13 +506,19 @@ class Calibration:
             self._save()
         return [self._cache[k] for k in keys]
 
-    def _evaluation(self, x: np.ndarray, sim: SimResults) -> Evaluation:
+    def _evaluation(self, x: np.ndarray, sim: SimResults, torque: dict[tuple[str, str], float]) -> Evaluation:
         report = compare(sim, self.real)
         found = {(c.table, c.controller, c.joint): c.log_ratio for c in report.cells}
         residuals = [found.get((t, c, j), MISSING_RESIDUAL) for t, c, _, _, j in self._cells()]
+        for table, joint in self._torque_cells():
+            value = torque.get((table, joint))
+            real = self.real.value(table, FULL_MODEL_ROW, joint)
+            residuals.append(MISSING_RESIDUAL if value is None else math.log10(value / real))
         r = np.array(residuals)
-        return Evaluation([float(v) for v in x], residuals, soft_l1_loss(r), float(10.0 ** np.median(np.abs(r))),
-                          float(np.mean(np.abs(r) <= SOFT_L1_SCALE + 1e-9)))
+        angle, torque_r = np.abs(r[~self._is_torque]), np.abs(r[self._is_torque])
+        return Evaluation([float(v) for v in x], residuals, self._loss(r, self._is_torque),
+                          float(10.0 ** np.median(angle)), float(np.mean(angle <= SOFT_L1_SCALE + 1e-9)),
+                          float(10.0 ** np.median(torque_r)) if torque_r.size else None)
 
     def _jacobian(self, x: np.ndarray, at: Evaluation) -> np.ndarray:
         """Per-joint Jacobian d r / d x (module docstring): one perturbed campaign per group."""
@@ -425,7 +567,8 @@ class Calibration:
         """The soft-l1 loss of each joint's own cells, JOINTS order (the profile search's per-joint
         objective; their mean weighted by cell counts is ``e.loss``)."""
         r = np.array(e.residuals)
-        return np.array([soft_l1_loss(r[self._cell_joints == j]) for j in range(len(JOINTS))])
+        return np.array([self._loss(r[self._cell_joints == j], self._is_torque[self._cell_joints == j])
+                         for j in range(len(JOINTS))])
 
     def _provenance(self, before: Evaluation, best: Evaluation, converged: bool) -> dict[str, Any]:
         s = self.subset
@@ -442,12 +585,18 @@ class Calibration:
             "fitted": {GROUPS[g]: list(getattr(self.space.plant_of(self.base, np.array(best.x)), GROUPS[g]))
                        for g in self.space.groups},
             "optimiser": OPTIMISER_DESCRIPTIONS[self.optimiser],
-            "loss": {"definition": "mean soft_l1 of log10(sim/real), scale log10(2) decades",
+            "loss": {"definition": ("mean soft_l1 of log10(sim/real), scale log10(2) decades" if not s.torque_tables
+                                    else f"{1 - TORQUE_WEIGHT:g} x mean soft_l1 of the angle cells' log10(sim/real) + "
+                                         f"{TORQUE_WEIGHT:g} x that of the torque cells, scale log10(2) decades"),
                      "before": round(before.loss, 6), "after": round(best.loss, 6),
                      "median_factor_before": round(before.median_factor, 4),
                      "median_factor_after": round(best.median_factor, 4),
                      "within_2x_before": round(before.within_2x, 4), "within_2x_after": round(best.within_2x, 4),
-                     "cells": len(before.residuals)},
+                     "cells": len(self._cells()),
+                     **({"torque_median_factor_before": round(before.torque_median_factor or 0.0, 4),
+                         "torque_median_factor_after": round(best.torque_median_factor or 0.0, 4),
+                         "torque_cells": len(self._torque_cells())} if s.torque_tables else {})},
+            "torque_tables": [f"{t} ({p}/{a}), row {FULL_MODEL_ROW!r}" for t, p, a in s.torque_cases(self.real)],
             "budget_min": round(self.budget_s / 60.0, 3),
             "elapsed_min": round(self.elapsed() / 60.0, 3),
             "evaluations": len(self.state.evaluations),

@@ -2,6 +2,7 @@
 
     pa10 fidelity results/results.csv                       # summary on stdout
     pa10 fidelity results/ --out fid/ --plot fid/fidelity.png --split heldout
+    pa10 fidelity results/ --model-eval me_7.1.csv --model-eval me_7.5.csv   # + Tables 7.x (torque)
 
 Wiring: the `pa10` command's verb table (pa10_bringup.cli.VERBS) names this module; ``register(parser)``.
 Exit status 0, or 2 with one line on stderr for a bad input (never a traceback).
@@ -17,11 +18,19 @@ def _fidelity(args: argparse.Namespace) -> int:
     from .errors import FidelityError
     from .report import to_markdown, write_report
     from .results import read_results
+    from .torque import compare_torque, read_model_evals, torque_markdown
 
     try:
         report = compare(read_results(args.results), exclude=tuple(args.exclude.split(",")) if args.exclude else ())
-        text = to_markdown(report, args.split)
+        torque = torque_markdown(compare_torque(read_model_evals(args.model_eval))) if args.model_eval else ""
+        text = to_markdown(report, args.split) + ("\n" + torque if torque else "")
         written = write_report(report, args.out, args.split) if args.out else []
+        if args.out and torque:
+            from pathlib import Path
+
+            path = Path(args.out) / "torque.md"
+            path.write_text(torque, encoding="utf-8")
+            written.append(path)
         if args.plot:
             from .plot import plot_fidelity
 
@@ -50,6 +59,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", help="image file: simulated vs measured, log-log, one colour per family")
     parser.add_argument("--split", choices=("train", "heldout", "all"), default="all",
                         help="training tables E.1-E.6, held-out E.7-E.14, or all (both reported separately)")
+    parser.add_argument("--model-eval", action="append", default=[], metavar="CSV",
+                        help="a model_eval.csv of `pa10 model-eval --format csv` (repeatable): its cells against "
+                             "Tables 7.x (torque), train and held-out apart")
     parser.add_argument("--exclude", default="PA10_vel",
                         help="comma-separated controllers left out (default PA10_vel; '' for none)")
     parser.set_defaults(func=_fidelity)

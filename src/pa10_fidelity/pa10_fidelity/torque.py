@@ -18,6 +18,12 @@ from .real_arm import JOINTS, RealArmData
 from .real_arm import load as load_real_arm
 
 COLUMNS: tuple[str, ...] = ("arm", "platform", "variant", "joint", "torque_wmise")
+# Sections 5.2.1 and 7.4: the experiment of Tables 7.1-7.12 (and Fig. 5.4) is the arm under a PID
+# controller with the Table 5.1 gains; the model is simulated in closed loop under the same PID.
+EXPERIMENT_CONTROLLER = "PID"
+# The row of Tables 7.x that compares the real arm with the thesis' whole model (the others leave
+# platform terms out of the model): the one `pa10 calibrate` fits the plant's torques to.
+FULL_MODEL_ROW = "full model"
 
 
 @dataclass(frozen=True)
@@ -89,3 +95,50 @@ def compare_torque(sim: dict[tuple[str, str, str, str], float],
             stats.append(TorqueTableStats(table.number, table.arm, platform, table.split or "heldout",
                                           figures(cells, table.cell_count - len(cells)), tuple(cells)))
     return tuple(stats)
+
+
+def read_model_evals(paths: list[str]) -> dict[tuple[str, str, str, str], float]:
+    """The cells of several model_eval.csv files (`pa10 model-eval --format csv`), one dict;
+    ResultsFileError for an unreadable file, a bad row or a cell given twice."""
+    merged: dict[tuple[str, str, str, str], float] = {}
+    for path in paths:
+        try:
+            with open(path, encoding="utf-8") as handle:
+                text = handle.read()
+        except (OSError, UnicodeDecodeError) as error:
+            raise ResultsFileError(f"{path}: cannot read ({getattr(error, 'strerror', None) or error})") from None
+        for key, value in parse_model_eval(text, path).items():
+            if key in merged:
+                raise ResultsFileError(f"{path}: {'/'.join(key)} is also in an earlier --model-eval file")
+            merged[key] = value
+    return merged
+
+
+def torque_markdown(stats: tuple[TorqueTableStats, ...]) -> str:
+    """Markdown: the torque cells against Tables 7.x, per split (every variant, and the
+    full-model row alone: the real arm against the thesis' whole model) and per table."""
+    def row(label: str, f: Figures) -> str:
+        def num(v: float | None, fmt: str) -> str:
+            return "n/a" if v is None else fmt.format(v)
+        return (f"| {label} | {f.cells} | {f.missing} | {num(f.median_factor, '{:.2f}')} | "
+                f"{num(None if f.within_2x is None else 100 * f.within_2x, '{:.0f} %')} | "
+                f"{num(None if f.within_3x is None else 100 * f.within_3x, '{:.0f} %')} | {num(f.bias, '{:+.2f}')} |")
+
+    head = "| {} | cells | missing | median factor | within 2x | within 3x | bias |\n|---|---|---|---|---|---|---|"
+    out = ["## Torque: Tables 7.1-7.12 (torque WMISE of the model against the PID experiment)\n",
+           "r = log10(sim / real) of each model variant's torque WMISE (`pa10 model-eval`) against the "
+           "thesis' Table 7.x cell; training Tables 7.1-7.4 (sin_r2p0, sin_r0p2), held-out 7.5-7.12.\n",
+           head.format("split, rows")]
+    for split in ("train", "heldout"):
+        tables = [t for t in stats if t.split == split]
+        if not tables:
+            continue
+        every = [c for t in tables for c in t.cells]
+        full = [c for c in every if c.variant == FULL_MODEL_ROW]
+        out.append(row(f"{split}, every variant", figures(every)))
+        out.append(row(f"{split}, {FULL_MODEL_ROW}", figures(full)))
+    out += ["", head.format("table (split), full model row")]
+    for t in stats:
+        full = [c for c in t.cells if c.variant == FULL_MODEL_ROW]
+        out.append(row(f"{t.table} {t.platform}/{t.arm} ({t.split})", figures(full)))
+    return "\n".join(out) + "\n"

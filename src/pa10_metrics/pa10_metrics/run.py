@@ -292,6 +292,24 @@ def analyze_run(run: RunData) -> list[ResultRow]:
             for j, joint in enumerate(run.joint_names)]
 
 
+def torque_wmise(experiment: RunData, simulation: RunData) -> np.ndarray:
+    """(joints,) torque WMISE (eq. 5.22) of the simulation's commanded torque [N m] against the
+    section 5.2 low-pass of the experiment's commanded torque, sample by sample on the 2 ms grid
+    (sections 5.2.1 and 7.4: the PID experiment's filtered torques against a model's simulation
+    under the same PID; the model's torques are not filtered, it has no control noise).
+    MetricsError naming the run when either has no torque or they are not on one time grid."""
+    for name, run in (("experiment", experiment), ("simulation", simulation)):
+        if run.command_torque.ndim != 2 or run.command_torque.shape[1] == 0:
+            raise MetricsError(f"{name} run {run.name}: no commanded torque (a velocity-mode run?)")
+    if (experiment.command_torque.shape != simulation.command_torque.shape
+            or not np.array_equal(experiment.command_stamp_s, simulation.command_stamp_s)):
+        raise MetricsError(f"runs {experiment.name} and {simulation.name} are not on the same time grid: "
+                           f"{experiment.command_torque.shape} vs {simulation.command_torque.shape}")
+    metrics.check_uniform(experiment.command_stamp_s)
+    filtered = metrics.filter_torque(experiment.command_torque)
+    return np.asarray(metrics.wmise(filtered, simulation.command_torque, experiment.command_stamp_s))
+
+
 def completeness(rows: list[ResultRow]) -> str:
     """One line of a run's rows: samples used of expected, complete or not, what was left out."""
     if not rows:

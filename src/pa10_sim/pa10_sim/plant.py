@@ -285,8 +285,10 @@ class PlantConfig:
 
 
 # Named plants (``load_plant``): package data files of the layout of data/plant.yaml. "uncalibrated":
-# the default before issue 12's calibration (per-joint friction factors 1).
-PLANT_PRESETS: dict[str, str] = {"default": PLANT_FILE, "uncalibrated": "data/plant_uncalibrated.yaml"}
+# the default before issue 12's calibration (per-joint friction factors 1); "torque_fit": fitted to
+# the training angle and torque tables together (its file says how, and how it did held out).
+PLANT_PRESETS: dict[str, str] = {"default": PLANT_FILE, "uncalibrated": "data/plant_uncalibrated.yaml",
+                                 "torque_fit": "data/plant_torque_fit.yaml"}
 
 
 def load_plant(spec: str | None = None) -> PlantConfig:

@@ -3,8 +3,8 @@
 
 model_eval:
   # Sections 5.2.1 and 7.4: the "experiment" is the PID-controlled arm (Table 5.1 gains), the
-  # models are simulated under the same PID along the same reference and platform motion.
-  controller: PID
+  # models are simulated under the same PID along the same reference and platform motion (the
+  # controller's name: pa10_fidelity.torque.EXPERIMENT_CONTROLLER, with Tables 7.x).
   # Platform "zero" evaluates the fixed-base set (Fig. 5.4), any other platform the moving-base set.
   fixed_base_platform: zero
   variant_sets:

@@ -2,7 +2,8 @@
 
     pa10 calibrate --out plants/calibrated.yaml --budget-min 30              # defaults: E.1,E.2,E.5,E.6
     pa10 calibrate --out p.yaml --tables E.1,E.3 --controllers PD,W-B_FULL --params friction,static
-    pa10 calibrate --out p.yaml --optimiser trf                              # the gradient fit
+    pa10 calibrate --out p.yaml --optimiser trf --torque-tables none         # the gradient fit
+    pa10 calibrate --out p.yaml --tables E.1,E.2,E.3,E.4,E.5,E.6 --torque-tables auto   # + Tables 7.1-7.4
     pa10 campaign --plant plants/calibrated.yaml ...                          # use the fitted plant
 
 The engine is pa10_fidelity.calibrate (its docstring: loss, optimiser, Jacobian, state). The state
@@ -24,7 +25,7 @@ def _names(text: str) -> list[str]:
 
 def _calibrate(args: argparse.Namespace) -> int:
     from pa10_fidelity import FidelityError
-    from pa10_fidelity.calibrate import Calibration, Evaluation, checked_subset, write_plant
+    from pa10_fidelity.calibrate import Calibration, Evaluation, auto_torque_tables, checked_subset, write_plant
 
     out = Path(args.out)
     state = Path(args.state) if args.state else out.with_name(out.name + ".state.json")
@@ -32,7 +33,11 @@ def _calibrate(args: argparse.Namespace) -> int:
     try:
         if out.exists() and out.is_dir():
             raise FidelityError(f"--out {out} is a directory; give the plant file to write")
-        subset = checked_subset(_names(args.tables), _names(args.controllers), args.duration, args.seed)
+        tables = _names(args.tables)
+        torque_tables = (auto_torque_tables(tables) if args.torque_tables.strip() == "auto"
+                         else [] if args.torque_tables.strip() == "none" else _names(args.torque_tables))
+        subset = checked_subset(tables, _names(args.controllers), args.duration, args.seed,
+                                torque_tables=torque_tables)
         calibration_args = dict(groups=_names(args.params), base_plant=args.base_plant, state_path=state,
                                 budget_s=60.0 * args.budget_min, jobs=args.jobs, max_evaluations=args.max_evaluations,
                                 optimiser=args.optimiser)
@@ -48,7 +53,9 @@ def _calibrate(args: argparse.Namespace) -> int:
                 best.append(e.loss)
                 bar.n = min(elapsed, bar.total)
                 bar.set_postfix_str(f"eval {count}, loss {e.loss:.4f} (best {min(best):.4f}), "
-                                    f"median factor {e.median_factor:.2f}", refresh=True)
+                                    f"median factor {e.median_factor:.2f}"
+                                    + ("" if e.torque_median_factor is None
+                                       else f", torque {e.torque_median_factor:.2f}"), refresh=True)
 
             calibration.progress = progress
         if calibration.state.evaluations:
@@ -75,7 +82,11 @@ def _calibrate(args: argparse.Namespace) -> int:
           f"{'converged' if result.converged else 'budget or evaluation limit reached'}; loss {loss['before']:.4f} -> "
           f"{loss['after']:.4f}, median factor {loss['median_factor_before']:.2f} -> {loss['median_factor_after']:.2f}, "
           f"within 2x {100 * loss['within_2x_before']:.0f} % -> {100 * loss['within_2x_after']:.0f} % "
-          f"({loss['cells']} training cells); {fitted}; wrote {path}")
+          f"({loss['cells']} training cells)"
+          + ("" if "torque_cells" not in loss else
+             f", torque median factor {loss['torque_median_factor_before']:.2f} -> "
+             f"{loss['torque_median_factor_after']:.2f} ({loss['torque_cells']} Tables 7.x cells)")
+          + f"; {fitted}; wrote {path}")
     return 0
 
 
@@ -105,6 +116,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="plant file to write (YAML, loadable with --plant FILE)")
     parser.add_argument("--tables", default=",".join(DEFAULT_TABLES),
                         help="training tables of the loss, comma-separated (of E.1-E.6; held-out ones are refused)")
+    parser.add_argument("--torque-tables", default="auto", metavar="auto|none|LIST",
+                        help="training Tables 7.x whose full-model row joins the loss (of 7.1-7.4; held-out ones are "
+                             "refused); auto (default): those of the --tables' platform motions; none: angles only")
     parser.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
                         help="controllers of the loss, comma-separated (Appendix E rows, PA10_vel excluded)")
     parser.add_argument("--params", default=",".join(DEFAULT_GROUPS),

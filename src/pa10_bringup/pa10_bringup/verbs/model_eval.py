@@ -1,11 +1,13 @@
 """`pa10 model-eval` (issue 5 section 3).
 
     pa10 model-eval --arm sine --platform sin_r2p0 [--duration 20] [--seed 0] [--variants fixed|moving]
-                    [--jobs 2] [--format md|csv]
+                    [--jobs 2] [--format md|csv] [--plant PRESET|FILE]
 
 The PID experiment and each model variant simulated in closed loop under the same PID,
 reference and platform motion (thesis 5.2.1, 7.4); prints torque WMISE with variants as rows and
 joints as columns (Fig. 5.4 set on the zero platform, Tables 7.1-7.12 set on a moving one).
+--plant is the experiment's plant (the "real arm"); the models are always the model itself.
+`pa10 fidelity RESULTS --model-eval FILE.csv` compares the csv with Tables 7.x.
 """
 from __future__ import annotations
 
@@ -33,7 +35,7 @@ def _model_eval(args) -> int:
             return 2
     try:
         result = evaluate_models(args.arm, args.platform, duration_s=args.duration, seed=args.seed,
-                                 variant_set=args.variants, jobs=args.jobs)
+                                 variant_set=args.variants, jobs=args.jobs, plant=args.plant)
     except (ModelEvalError, ValueError) as error:
         print(f"pa10 model-eval: {error}", file=sys.stderr)
         return 2
@@ -52,4 +54,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="fixed (Fig. 5.4) or moving (Tables 7.1-7.12); default: fixed on zero, else moving")
     parser.add_argument("--jobs", type=positive_int, default=2, help="worker processes (default 2)")
     parser.add_argument("--format", choices=("md", "csv"), default="md")
+    parser.add_argument("--plant", metavar="PRESET|FILE",
+                        help="the experiment's plant: a preset (pa10_sim.PLANT_PRESETS) or a plant file, e.g. of "
+                             "`pa10 calibrate` (default: pa10_sim/data/plant.yaml)")
     parser.set_defaults(func=_model_eval)

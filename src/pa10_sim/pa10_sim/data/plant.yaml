@@ -28,6 +28,13 @@ integrator:
 payload:
   # GUESS: an unmodelled tool on the flange (the thesis gives none), so that the plant's gravity
   # differs from the model's, the error the adaptive-gravity controllers of 8.2 absorb (8.4.3).
+  # CONTRADICTED by the torque tables (issue 12, session 7; bench/results/fidelity_calibration.md):
+  # on the torque-aware fit (preset torque_fit), taking this payload out brings the model's torque
+  # WMISE in Table 7.1's case from 0.025 to 0.0081 on W1 (real arm 0.0089) and 0.0086 to 0.0031 on
+  # S2 (0.0055): the real arm's model matched its torques, so it carried no unmodelled tool of this
+  # size. Kept in the default plant: it is part of the angle fit that the decision rule keeps, and
+  # taking it out moves the wrist's angle cells further from the real arm (it is not the wrist's
+  # angle-error floor either).
   mass: 0.5                    # kg
   com: [0.0, 0.0, 0.05]        # m, DH frame 6 (50 mm out along the tool axis)
   inertia: 1.0e-4              # kg m^2, isotropic, about its centre of mass
