@@ -155,3 +155,32 @@ def test_in_process_recorder_discovers_new_topics(tmp_path):
                    for t in bag.metadata["topics_with_message_count"]
                    if t["topic_metadata"]["name"] == "/extra/status")
     assert offered[0]["reliability"] == "best_effort"  # (DDS discovery does not carry the depth)
+
+
+def test_the_bag_is_whole_on_disk_before_the_dds_teardown_starts(tmp_path, monkeypatch):
+    # a DDS teardown that hangs (a launch then SIGKILLs the recorder) must not cost the bag
+    from pa10_bringup import recorder_node
+
+    seen = []
+    destroy = recorder_node.RecorderNode.destroy_node
+
+    def destroy_node(self):
+        seen.append((tmp_path / "bag" / "metadata.yaml").exists())
+        return destroy(self)
+
+    monkeypatch.setattr(recorder_node.RecorderNode, "destroy_node", destroy_node)
+    stop = threading.Event()
+    reports = []
+    ready = tmp_path / "ready"
+    thread = threading.Thread(target=lambda: reports.append(recorder_node.record(
+        tmp_path / "bag", {topic: "sensor_msgs/msg/JointState" for topic in TOPICS}, config=CONFIG,
+        ready_file=ready, stop_event=stop)))
+    thread.start()
+    deadline = time.monotonic() + 60
+    while not ready.exists() and thread.is_alive():
+        assert time.monotonic() < deadline, "recorder never became ready"
+        time.sleep(0.05)
+    stop.set()
+    thread.join(timeout=60)
+    assert seen == [True] and reports and reports[0]["stopped_by"] == "stop_event"
+    assert read_bag(tmp_path / "bag").config == CONFIG

@@ -17,6 +17,7 @@ The ready and status files are written atomically (pa10_bags.write_text_atomical
 """
 from __future__ import annotations
 
+import faulthandler
 import importlib
 import json
 import signal
@@ -180,6 +181,10 @@ class RecorderNode(Node):
         return sum(self.received.values())
 
 
+# [s] a DDS teardown longer than this dumps every thread's stack to stderr (the recorder's log).
+TEARDOWN_REPORT_S = 10.0
+
+
 def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | None = None,
            discover: bool = False, max_messages: int | None = None,
            duration_s: float | None = None, ready_file=None, overwrite: bool = False,
@@ -215,6 +220,7 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
                signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     spin_timeout = float(load_settings()["recorder"]["spin_timeout_s"])
     batch_period = float(load_settings()["recorder"].get("batch_period_s", 0.0))
+    node = executor = None
     try:
         with BagWriter(path, overwrite=overwrite) as writer:
             if config is not None:
@@ -250,12 +256,22 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
                         break
             finally:
                 received = dict(node.received)
-                executor.shutdown()
-                node.destroy_node()
+        # Leaving the `with` wrote the bag whole (metadata.yaml) before any DDS teardown: nothing
+        # runs a callback after the loop (one thread, no more spins), and a teardown that hangs
+        # (twice, under load, a launch had to SIGKILL the recorder after its SIGINT) loses no message.
         return {"bag": str(path), **reason, "message_counts": received,
                 "message_count": sum(received.values())}
     finally:
-        if context.ok():
-            rclpy.shutdown(context=context)
-        for signum, handler in previous_handlers.items():
-            signal.signal(signum, handler)
+        # Should the teardown hang again, say where (faulthandler's watchdog needs no GIL).
+        faulthandler.dump_traceback_later(TEARDOWN_REPORT_S, exit=False)
+        try:
+            if executor is not None:
+                executor.shutdown()
+            if node is not None:
+                node.destroy_node()
+            if context.ok():
+                rclpy.shutdown(context=context)
+        finally:
+            faulthandler.cancel_dump_traceback_later()
+            for signum, handler in previous_handlers.items():
+                signal.signal(signum, handler)
