@@ -258,7 +258,7 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
                 received = dict(node.received)
         # Leaving the `with` wrote the bag whole (metadata.yaml) before any DDS teardown: nothing
         # runs a callback after the loop (one thread, no more spins), and a teardown that hangs
-        # (twice, under load, a launch had to SIGKILL the recorder after its SIGINT) loses no message.
+        # (seen once, 2026-12-17: a launch had to SIGKILL the recorder after its SIGINT) loses no message.
         return {"bag": str(path), **reason, "message_counts": received,
                 "message_count": sum(received.values())}
     finally:
