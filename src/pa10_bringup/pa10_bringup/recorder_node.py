@@ -21,6 +21,7 @@ import faulthandler
 import importlib
 import json
 import signal
+import sys
 import threading
 import time
 from collections.abc import Mapping
@@ -185,6 +186,17 @@ class RecorderNode(Node):
 TEARDOWN_REPORT_S = 10.0
 
 
+def _watch_teardown() -> bool:
+    """Should the DDS teardown hang, dump every thread's stack to the process's own stderr after
+    TEARDOWN_REPORT_S (faulthandler's watchdog thread needs no GIL); False where there is no real
+    stderr to write to (a captured or closed one), which must not replace the error being raised."""
+    try:
+        faulthandler.dump_traceback_later(TEARDOWN_REPORT_S, exit=False, file=sys.__stderr__)
+    except (AttributeError, TypeError, ValueError, OSError):
+        return False
+    return True
+
+
 def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | None = None,
            discover: bool = False, max_messages: int | None = None,
            duration_s: float | None = None, ready_file=None, overwrite: bool = False,
@@ -262,8 +274,7 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
         return {"bag": str(path), **reason, "message_counts": received,
                 "message_count": sum(received.values())}
     finally:
-        # Should the teardown hang again, say where (faulthandler's watchdog needs no GIL).
-        faulthandler.dump_traceback_later(TEARDOWN_REPORT_S, exit=False)
+        watching = _watch_teardown()
         try:
             if executor is not None:
                 executor.shutdown()
@@ -272,6 +283,7 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
             if context.ok():
                 rclpy.shutdown(context=context)
         finally:
-            faulthandler.cancel_dump_traceback_later()
+            if watching:
+                faulthandler.cancel_dump_traceback_later()
             for signum, handler in previous_handlers.items():
                 signal.signal(signum, handler)
