@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from types import MappingProxyType
 
 import numpy as np
@@ -251,10 +252,8 @@ def torque_calibration(tmp_path, torque, **kwargs):
 def test_torque_cells_follow_the_angle_cells_and_weigh_half_the_loss(tmp_path):
     # angle cells exact, every torque cell a factor 10 off: loss = 0.5 x soft_l1(1 decade)
     far = SyntheticTorque(true_scales=tuple(s / math.sqrt(10.0) for s in TRUE_SCALES))
-    plant = PlantConfig.default()
     start = tmp_path / "true.yaml"
-    replace_plant = plant.__class__(**{**plant.__dict__, "joint_friction_scale": TRUE_SCALES})
-    replace_plant.save(start, "test: the synthetic arm's friction")
+    replace(PlantConfig.default(), joint_friction_scale=TRUE_SCALES).save(start, "test: the synthetic arm's friction")
     result = torque_calibration(tmp_path, far, base_plant=str(start), max_evaluations=1).run()
     residuals = np.array(result.before.residuals)
     assert residuals.size == 2 * 2 * 6 + 2 * 6  # angle cells (2 tables x 2 controllers x 6), then torque
