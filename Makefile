@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench venv clean
+.PHONY: demo test bench venv clean foxglove
 
 $(STAMP): requirements.txt constraints.txt $(wildcard src/*/setup.py)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,7 +24,15 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/run_all.py
 
+# Foxglove's own MCAP and ROS 2 message libraries, for tools/foxglove/check_bag.mjs and the tests
+# that read our bags with them (tests/pa10_bags/test_foxglove_reads_bags.py; skipped without).
+FOXGLOVE := tools/foxglove
+foxglove: $(FOXGLOVE)/node_modules/.package-lock.json
+
+$(FOXGLOVE)/node_modules/.package-lock.json: $(FOXGLOVE)/package-lock.json
+	npm ci --prefix $(FOXGLOVE) --no-audit --no-fund --loglevel=error
+
 include mk/ament.mk
 
 clean:
-	rm -rf $(VENV) build .pytest_cache
+	rm -rf $(VENV) build .pytest_cache $(FOXGLOVE)/node_modules
