@@ -25,7 +25,7 @@ bench: $(STAMP)
 	$(PY) bench/run_all.py
 
 # Foxglove's own MCAP and ROS 2 message libraries, for tools/foxglove/check_bag.mjs and the tests
-# that read our bags with them (tests/pa10_bags/test_foxglove_reads_bags.py; skipped without).
+# that read our bags with them (tests/pa10_bringup/test_foxglove_reads_bags.py; skipped without).
 FOXGLOVE := tools/foxglove
 foxglove: $(FOXGLOVE)/node_modules/.package-lock.json
 

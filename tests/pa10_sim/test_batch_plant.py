@@ -208,6 +208,26 @@ def test_extrapolated_array_batch_equals_each_base_motion_extrapolated():
         assert batch.motion(4) is None and np.array_equal(batch.ff_acceleration[4], np.zeros(6))
 
 
+def test_a_gathered_batch_is_the_stack_of_its_rows():
+    """gather(motions, index) (the lab's cycle) is stack([motions[k] for k in index]), row for row."""
+    motions = [platform(1, 0.1), None, platform(2, 0.3), BaseMotion.fixed()]
+    index = np.array([2, 0, 0, 1, 3, 2, 2])
+    gathered = BaseMotionBatch.gather(motions, index)
+    stacked = BaseMotionBatch.stack([motions[k] for k in index.tolist()])
+    assert list(gathered.moving) == list(stacked.moving) == [True, True, True, False, False, True, True]
+    for name in ("rotation", "position", "ff_velocity", "ff_acceleration"):
+        assert np.array_equal(getattr(gathered, name), getattr(stacked, name)), name
+    later, stacked_later = gathered.extrapolate(0.001), stacked.extrapolate(0.001)
+    assert np.array_equal(later.ff_acceleration, stacked_later.ff_acceleration)
+    assert gathered.motion(0) is motions[2] and gathered.motion(3) is None
+    with pytest.raises(PlantError, match="index out of range 0..3"):
+        BaseMotionBatch.gather(motions, np.array([0, 4]))
+    with pytest.raises(PlantError, match="non-empty 1-D integer array"):
+        BaseMotionBatch.gather(motions, np.array([0.5]))
+    with pytest.raises(PlantError, match="motion 1 must be a BaseMotion or None"):
+        BaseMotionBatch.gather([motions[0], "sea"], np.array([0, 1]))  # type: ignore[list-item]
+
+
 def test_bad_batches_and_inputs_are_refused_with_one_clear_error():
     plants = make(RUNS[:2])
     with pytest.raises(PlantError, match="own numpy Generator"):

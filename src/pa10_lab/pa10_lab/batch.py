@@ -106,16 +106,17 @@ class _Control(Protocol):
 class BatchEngine:
     """The batch classes a batch runs on: ``plant(plants)`` (pa10_sim.batch.BatchPlant's
     interface), ``control(settings, model)`` (pa10_controllers.batch.BatchControlLoop's) and
-    ``stack(motions)`` (BaseMotionBatch.stack: N base motions, None = fixed level base)."""
+    ``gather(motions, index)`` (BaseMotionBatch.gather: row i the base motion
+    ``motions[index[i]]``, None = fixed level base)."""
 
     name: str
     plant: Callable[[Sequence[ArmPlant]], _Plant]
     control: Callable[[Sequence[LoopSettings], PA10Model], _Control]
-    stack: Callable[[Sequence[BaseMotion | None]], Any]
+    gather: Callable[[Sequence[BaseMotion | None], np.ndarray], Any]
 
 
-REFERENCE = BatchEngine("reference", ReferenceBatchPlant, ReferenceBatchControlLoop, ReferenceBaseMotionBatch.stack)
-VECTORISED = BatchEngine("vectorised", BatchPlant, BatchControlLoop, BaseMotionBatch.stack)
+REFERENCE = BatchEngine("reference", ReferenceBatchPlant, ReferenceBatchControlLoop, ReferenceBaseMotionBatch.gather)
+VECTORISED = BatchEngine("vectorised", BatchPlant, BatchControlLoop, BaseMotionBatch.gather)
 ENGINES = {REFERENCE.name: REFERENCE, VECTORISED.name: VECTORISED}
 DEFAULT_ENGINE = VECTORISED
 
@@ -286,7 +287,6 @@ class _Batch:
             force[t, :tape.steps + 1], roll_pitch[t, :tape.steps + 1] = tape.specific_force_platform, tape.roll_pitch_rad
         bases = [tape.base for tape in tapes]
         last = [tape.steps for tape in tapes]
-        row_tapes = tape_of_row.tolist()
         one_tape = len(tapes) == 1
         # the recording, time-major: each cycle writes one contiguous (N, 6) block
         position, velocity, effort = (np.empty((cycles, n, 6)) for _ in range(3))
@@ -311,15 +311,11 @@ class _Batch:
                 if not active.any():
                     return
             if one_tape:
-                sf, rp = force[0, k], roll_pitch[0, k]
-                command = control.step(k * period_ns, state.position, state.velocity, state.effort,
-                                       np.broadcast_to(sf, (n, 3)), np.broadcast_to(rp, (n, 2)), active)
-                motion = bases[0][min(k, last[0])]
-                base = engine.stack([motion] * n)
+                sf, rp = np.broadcast_to(force[0, k], (n, 3)), np.broadcast_to(roll_pitch[0, k], (n, 2))
             else:
-                command = control.step(k * period_ns, state.position, state.velocity, state.effort,
-                                       force[tape_of_row, k], roll_pitch[tape_of_row, k], active)
-                base = engine.stack([bases[t][min(k, last[t])] for t in row_tapes])
+                sf, rp = force[tape_of_row, k], roll_pitch[tape_of_row, k]
+            command = control.step(k * period_ns, state.position, state.velocity, state.effort, sf, rp, active)
+            base = engine.gather([bases[t][min(k, last[t])] for t in range(len(tapes))], tape_of_row)
             torque[k], velocity_command[k] = command.torque_nm, command.velocity_radps
             q_ref[k], qd_ref[k], gravity[k] = command.q_desired_rad, command.qd_desired_radps, command.gravity_base_mps2
             answered[k] = command.answered

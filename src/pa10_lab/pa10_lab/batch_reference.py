@@ -36,6 +36,11 @@ class ReferenceBaseMotionBatch:
     def stack(cls, motions: Sequence[BaseMotion | None]) -> ReferenceBaseMotionBatch:
         return cls(tuple(motions))
 
+    @classmethod
+    def gather(cls, motions: Sequence[BaseMotion | None], index: np.ndarray) -> ReferenceBaseMotionBatch:
+        """Row i is ``motions[index[i]]``."""
+        return cls(tuple(motions[k] for k in np.asarray(index).tolist()))
+
     @property
     def n(self) -> int:
         return len(self.motions)

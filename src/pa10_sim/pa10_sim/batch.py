@@ -108,28 +108,41 @@ class BaseMotionBatch:
         the fixed level base."""
         if len(motions) == 0:
             raise PlantError("BaseMotionBatch.stack needs at least one motion")
-        n, first = len(motions), motions[0]
+        first = motions[0]
         if all(motion is first for motion in motions):  # one motion for every run: the common case
-            motions = motions[:1]
+            return cls.gather([first], np.zeros(len(motions), dtype=int))
+        distinct: dict[int, int] = {}
+        index = np.array([distinct.setdefault(id(motion), len(distinct)) for motion in motions])
+        unique = list({id(motion): motion for motion in motions}.values())
+        return cls.gather(unique, index)
+
+    @classmethod
+    def gather(cls, motions: Sequence[BaseMotion | None], index: np.ndarray) -> BaseMotionBatch:
+        """The batch whose row i is ``motions[index[i]]``: ``stack([motions[k] for k in index])``
+        without a Python pass over the rows (the lab's cycle: a few platform motions, hundreds of
+        runs). None (or a ``BaseMotion.is_fixed`` one) is the fixed level base."""
+        index = np.asarray(index)
+        if index.ndim != 1 or index.size == 0 or index.dtype.kind not in "iu":
+            raise PlantError(f"BaseMotionBatch.gather: index must be a non-empty 1-D integer array, got {index!r}")
+        if int(index.min()) < 0 or int(index.max()) >= len(motions):
+            raise PlantError(f"BaseMotionBatch.gather: index out of range 0..{len(motions) - 1}")
         objects: list[BaseMotion] = []
         seen: dict[int, int] = {}
-        index = np.full(len(motions), -1)
-        for i, motion in enumerate(motions):
+        remap = np.full(len(motions), -1)
+        for k, motion in enumerate(motions):
             if motion is None:
                 continue
             if not isinstance(motion, BaseMotion):
-                raise PlantError(f"BaseMotionBatch.stack: row {i} must be a BaseMotion or None, "
+                raise PlantError(f"BaseMotionBatch: motion {k} must be a BaseMotion or None, "
                                  f"got {type(motion).__name__}")
             if motion.is_fixed:
                 continue  # ArmPlant's fixed-base path: the same motion
-            k = seen.get(id(motion))
-            if k is None:
-                k = seen[id(motion)] = len(objects)
+            j = seen.get(id(motion))
+            if j is None:
+                j = seen[id(motion)] = len(objects)
                 objects.append(motion)
-            index[i] = k
-        if index.size != n:
-            index = np.full(n, index[0])
-        return cls._of_objects(objects, index)
+            remap[k] = j
+        return cls._of_objects(objects, remap[index])
 
     @classmethod
     def _of_objects(cls, objects: list[BaseMotion], index: np.ndarray) -> BaseMotionBatch:
