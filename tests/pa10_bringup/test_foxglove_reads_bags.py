@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -114,6 +115,27 @@ def test_a_payload_its_schema_does_not_describe_is_reported(tmp_path):
     rc, report, _ = foxglove_check(damaged)
     assert rc == 1 and report["broken_topics"] >= 1
     assert "bytes left after the message" in report["topics"]["/pa10/joint_states"]["first_error"]
+
+
+def test_a_bag_cut_short_is_refused_and_its_recovered_copy_reads_whole(tmp_path):
+    """A recorder killed mid-run leaves an MCAP without summary or index: refused in one line that
+    names the way out; what `pa10 bag recover` writes from it, Foxglove reads whole."""
+    config = ExperimentConfig(controller="PD", arm="sine", platform="sin_r0p2", duration_s=4.0, seed=2)  # chunks of 1 MiB: several
+    bag = tmp_path / "cut"
+    write_run_bag(bag, run_in_process(config))
+    [mcap_file] = sorted(bag.glob("*.mcap"))
+    data = mcap_file.read_bytes()
+    mcap_file.write_bytes(data[: len(data) * 2 // 3])
+    rc, _, stderr = foxglove_check(bag)
+    assert rc == 2 and "pa10 bag recover" in stderr and stderr.count("\n") == 1, stderr
+    done = subprocess.run([sys.executable, "-m", "pa10_bringup.cli", "bag", "recover", str(bag)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    recovered = tmp_path / "cut.recovered"
+    rc, report, stderr = foxglove_check(recovered)
+    assert rc == 0, (stderr, report)
+    assert 0 < report["topics"]["/pa10/joint_states"]["count"] <= config.steps + 1
+    assert {t: e["count"] for t, e in report["topics"].items()} == dict(read_bag(recovered).message_counts)
 
 
 def test_bad_input_is_one_line_and_exit_2(tmp_path):

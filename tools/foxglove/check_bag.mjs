@@ -99,7 +99,10 @@ async function main() {
       reader = await McapIndexedReader.Initialize({ readable: new FileReadable(handle), decompressHandlers });
     } catch (error) {
       await handle.close();
-      fail(`${file}: not a readable indexed MCAP file (${error.message})`);
+      // (Foxglove itself would read such a file from start to end; a bag cut short, e.g. by a
+      // killed recorder, has no summary and no index: pa10 bag recover writes a whole copy)
+      fail(`${file}: not a readable indexed MCAP file (${error.message}); ` +
+           "if the bag was cut short, `pa10 bag recover BAG` writes a whole copy beside it");
     }
     const channels = new Map();
     for (const [id, channel] of reader.channelsById) {
