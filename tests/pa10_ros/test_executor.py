@@ -4,11 +4,13 @@ import time
 
 import pytest
 import rclpy
+import rclpy.node
 from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import Parameter
 from std_msgs.msg import Int32
 
 from pa10_ros import LeanExecutor, spin
+from pa10_ros.executor import MAX_FIRST_PASSES
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -52,6 +54,60 @@ def test_a_stock_pass_that_ran_a_callback_does_not_call_for_another_at_once(cont
     assert len(got) > 50
     assert executor.housekeeping_passes - passes <= 0.5 / 0.05 + 2
     for node in (sender, receiver):
+        node.destroy_node()
+
+
+class _LoopNode(rclpy.node.Node):
+    serve_first = True  # as pa10_sim's and pa10_controller's nodes
+
+
+def test_the_arm_loop_is_served_first_and_its_answer_taken_in_the_same_pass(context, spin_until):
+    """serve_first nodes (sim, controller) before the others in one executor; a reply their
+    callback publishes to another serve_first node is taken in the same spin_once; the passes are
+    bounded, so a chain that never ends cannot starve the other nodes."""
+    other = rclpy.create_node("platform_side", context=context)
+    controller = _LoopNode("controller", context=context)
+    sim = _LoopNode("sim", context=context)
+    order: list[str] = []
+    state_out = sim.create_publisher(Int32, "state", 1000)
+    command_out = controller.create_publisher(Int32, "command", 1000)
+    other.create_subscription(Int32, "state", lambda m: order.append(f"other {m.data}"), 1000)
+    controller.create_subscription(Int32, "state", lambda m: (order.append(f"controller {m.data}"),
+                                                              command_out.publish(m)), 1000)
+    chain = {"on": False}
+
+    def on_command(m):
+        order.append(f"sim {m.data}")
+        if chain["on"]:  # lockstep: the sim steps on the command and sends the next state at once
+            state_out.publish(Int32(data=m.data + 1))
+
+    sim.create_subscription(Int32, "command", on_command, 1000)
+    # one stock pass (the first spin_once's), then none: a stock pass serves one ready callback in
+    # the stock executor's own order, once per housekeeping period
+    executor = LeanExecutor(context=context, housekeeping_period_s=60.0)
+    for node in (other, controller, sim):  # the other node first in node order, as composed
+        executor.add_node(node)
+    assert spin_until(executor, lambda: state_out.get_subscription_count() == 2 and
+                      command_out.get_subscription_count() == 1)
+    executor.spin_once(timeout_sec=0.01)  # the first spin_once's stock pass, over with
+    passes = executor.housekeeping_passes
+    state_out.publish(Int32(data=0))
+    time.sleep(0.1)
+    executor.spin_once(timeout_sec=1.0)
+    assert order == ["controller 0", "sim 0", "other 0"]
+    order.clear()
+    chain["on"] = True
+    state_out.publish(Int32(data=10))
+    time.sleep(0.1)
+    executor.spin_once(timeout_sec=1.0)
+    served = [entry for entry in order if not entry.startswith("other")]
+    # MAX_FIRST_PASSES passes over the loop's subscriptions (in either node order: one served
+    # pair fewer when the sim's comes first), then the other node, not starved
+    assert served[:2] == ["controller 10", "sim 10"]
+    assert 2 * MAX_FIRST_PASSES - 1 <= len(served) <= 2 * MAX_FIRST_PASSES
+    assert order[:len(served)] == served and order[len(served)] == "other 10"
+    assert executor.housekeeping_passes == passes
+    for node in (other, controller, sim):
         node.destroy_node()
 
 

@@ -93,6 +93,9 @@ def command_message(command: Command, msg: JointState | None = None) -> JointSta
 class ControllerNode(Node):
     """Node `pa10_controller` (see the module docstring)."""
 
+    # closes the arm loop: served first when it shares an executor (pa10_ros.executor)
+    serve_first = True
+
     def __init__(self, model: Any = None, **kwargs: Any) -> None:
         super().__init__(parameters.NODE_NAME, **kwargs)
         self._model = default_model() if model is None else model

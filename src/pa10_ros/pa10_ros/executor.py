@@ -17,6 +17,14 @@ pending tasks) is left to one ``SingleThreadedExecutor.spin_once(0)`` pass every
 ``housekeeping_period_s`` of wall time (and at once when a node guard condition fires), so
 ``ros2 param`` answers within that period.
 
+Nodes that close the arm loop (a class attribute ``serve_first = True``: the sim and the
+controller) are served first when several nodes share the executor (composition): on every wake
+their subscriptions are drained before any other node's, and again until none of them takes a
+message, so a state the sim publishes is answered, and the controller's command reaches the sim,
+in one pass, ahead of the platform side's callbacks (which run ahead of the arm, EMULATOR_LEAD
+periods, and can wait). The passes are bounded (``MAX_FIRST_PASSES``): a lockstep chain of
+state, command, next state cannot starve the others.
+
 Callbacks run in the spinning thread, one at a time (a single-threaded executor: callback groups
 have nothing to arbitrate); an exception in a callback propagates out of ``spin_once`` as with
 rclpy's executors. This module uses rclpy's wait-set binding and the executor's guard conditions
@@ -36,6 +44,8 @@ from rclpy.utilities import timeout_sec_to_nsec
 # Messages taken from one subscription per wait at most, so that one flooded topic cannot starve
 # the others (and the services) forever.
 MAX_TAKEN_PER_WAIT = 1000
+# Passes over the serve-first subscriptions per wake, at most (each pass drains all of them).
+MAX_FIRST_PASSES = 4
 
 
 def _synchronous(entity) -> bool:
@@ -47,7 +57,12 @@ class _Entities:
 
     def __init__(self, key, nodes, own_guards, context):
         self.key = key
-        self.subscriptions = [s for node in nodes for s in node.subscriptions if _synchronous(s)]
+        # the arm loop's nodes first (serve_first: the module docstring), the others in node order
+        ordered = [node for node in nodes if getattr(node, "serve_first", False)]
+        ordered += [node for node in nodes if node not in ordered]
+        self.first = [s for node in ordered if getattr(node, "serve_first", False)
+                      for s in node.subscriptions if _synchronous(s)]
+        self.subscriptions = [s for node in ordered for s in node.subscriptions if _synchronous(s)]
         self.timers = [t for node in nodes for t in node.timers if _synchronous(t)]
         self.guards = [g for node in nodes for g in node.guards]
         self.subscription_handles = [s.handle for s in self.subscriptions]
@@ -149,7 +164,14 @@ class LeanExecutor(SingleThreadedExecutor):
         # Messages first: one that arrived before a timer fell due is in when the timer runs (a
         # real-time tick sees the answer that made its deadline).
         if ready_subscriptions:
-            for sub in plan.subscriptions:
+            first = plan.first
+            if first and any(sub.handle.pointer in ready_subscriptions for sub in first):
+                # the arm loop until it has nothing left: the answer its callbacks published is
+                # taken in the same pass (see the module docstring)
+                for _ in range(MAX_FIRST_PASSES):
+                    if not sum(self._drain(sub) for sub in first):
+                        break
+            for sub in plan.subscriptions[len(first):]:
                 if sub.handle.pointer in ready_subscriptions:
                     self._drain(sub)
         if ready_timers:
@@ -163,18 +185,22 @@ class LeanExecutor(SingleThreadedExecutor):
         if hand_over:
             self._stock_pass()
 
-    def _drain(self, sub) -> None:
+    def _drain(self, sub) -> int:
+        """Take and serve every message queued on ``sub`` (at most MAX_TAKEN_PER_WAIT); how many."""
         message_only = sub._callback_type is Subscription.CallbackType.MessageOnly
+        count = 0
         for _ in range(MAX_TAKEN_PER_WAIT):
             with sub.handle:
                 taken = sub.handle.take_message(sub.msg_type, sub.raw)
             if taken is None:
-                return
+                return count
+            count += 1
             self.messages_taken += 1
             if message_only:
                 sub.callback(taken[0])
             else:
                 sub.callback(*taken)
+        return count
 
 
 def spin(node, executor: LeanExecutor | None = None) -> None:

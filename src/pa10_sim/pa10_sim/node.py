@@ -87,6 +87,9 @@ def command_from_message(msg: Any) -> ArmCommand:
 class ArmSimNode(Node):
     """The arm simulator node: parameters, message conversion and publishing around a SimLoop."""
 
+    # closes the arm loop: served first when it shares an executor (pa10_ros.executor)
+    serve_first = True
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("pa10_sim", **kwargs)
         if self.get_parameter("use_sim_time").value:
