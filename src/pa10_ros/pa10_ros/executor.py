@@ -60,8 +60,9 @@ class _Entities:
         # the arm loop's nodes first (serve_first: the module docstring), the others in node order
         ordered = [node for node in nodes if getattr(node, "serve_first", False)]
         ordered += [node for node in nodes if node not in ordered]
+        # (a node alone has nothing to go before, and no answer of another node to take)
         self.first = [s for node in ordered if getattr(node, "serve_first", False)
-                      for s in node.subscriptions if _synchronous(s)]
+                      for s in node.subscriptions if _synchronous(s)] if len(nodes) > 1 else []
         self.subscriptions = [s for node in ordered for s in node.subscriptions if _synchronous(s)]
         self.timers = [t for node in nodes for t in node.timers if _synchronous(t)]
         self.guards = [g for node in nodes for g in node.guards]
