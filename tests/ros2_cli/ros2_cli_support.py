@@ -95,7 +95,9 @@ def run_ros2(ros2: str, env: dict[str, str], *args: str, timeout: float = COMMAN
                           preexec_fn=_default_sigint)
 
 
-DISCOVERY = ("--no-daemon", "--spin-time", "3")  # no daemon left behind; time to discover on a busy host
+# no daemon left behind; 1.5 s to discover the graph (localhost: well under a second when idle),
+# and run_discovering tries again while the answer lacks what it waits for (a busy host)
+DISCOVERY = ("--no-daemon", "--spin-time", "1.5")
 
 
 def run_discovering(ros2: str, env: dict[str, str], *args: str, until: Callable[[str], bool],
@@ -147,6 +149,13 @@ class Ros2Process:
             raise RuntimeError(f"{self.name}: `ros2 run` has no child process")
         for pid in pids:
             os.kill(pid, signum)
+        try:
+            return self.process.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def wait(self, timeout: float) -> int | None:
+        """The exit status within `timeout` s, None if still running."""
         try:
             return self.process.wait(timeout=timeout)
         except subprocess.TimeoutExpired:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import pytest
 from ros2_cli_support import GraphProbe, Ros2Process, run_discovering
@@ -15,16 +15,28 @@ SIM = "/pa10/pa10_sim"
 CONTROLLER = "/pa10/pa10_controller"
 
 
-@pytest.fixture
-def small_graph(start: Callable[..., Ros2Process], probe: GraphProbe) -> dict[str, Ros2Process]:
-    controller = start("controller", "run", "pa10_controllers", "pa10_controller_node",
-                       "--ros-args", "-r", "__ns:=/pa10", "-p", "controller:=PD")
-    sim = start("sim", "run", "pa10_sim", "pa10_sim_node",
-                "--ros-args", "-r", "__ns:=/pa10", "-p", "platform:=false")
-    for name, process in ((CONTROLLER, controller), (SIM, sim)):
-        assert probe.wait_for_node(name, 45.0, lambda p=process: p.running), (
-            f"{name} did not appear:\n{process.output()[-3000:]}")
-    return {"sim": sim, "controller": controller}
+@pytest.fixture(scope="module")
+def small_graph(ros2: str, ros_env: dict[str, str],
+                tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Ros2Process]]:
+    """One small graph for the module's tests (each only reads it or sets a law parameter): a
+    graph costs several seconds of start-up here. The sim runs until it is stopped (duration 0)."""
+    logs = tmp_path_factory.mktemp("small_graph")
+    controller = Ros2Process(ros2, ros_env, ["run", "pa10_controllers", "pa10_controller_node",
+                                             "--ros-args", "-r", "__ns:=/pa10", "-p", "controller:=PD"], logs, "controller")
+    sim = Ros2Process(ros2, ros_env, ["run", "pa10_sim", "pa10_sim_node",
+                                      "--ros-args", "-r", "__ns:=/pa10", "-p", "platform:=false"], logs, "sim")
+    probe = GraphProbe()
+    try:
+        for name, process in ((CONTROLLER, controller), (SIM, sim)):
+            assert probe.wait_for_node(name, 45.0, lambda p=process: p.running), (
+                f"{name} did not appear:\n{process.output()[-3000:]}")
+        yield {"sim": sim, "controller": controller}
+    finally:
+        probe.close()
+        for process in (sim, controller):
+            if process.running:
+                process.interrupt(timeout=5.0)
+            process.kill()
 
 
 def test_node_and_topic_list(ros2: str, ros_env: dict[str, str], small_graph: dict[str, Ros2Process]) -> None:

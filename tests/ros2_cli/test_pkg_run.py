@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -34,10 +35,12 @@ def test_pkg_list_shows_every_project_package(ros2: str, ros_env: dict[str, str]
 
 
 def test_pkg_prefix_is_the_venv(ros2: str, ros_env: dict[str, str]) -> None:
-    for package in project_packages():
-        result = run_ros2(ros2, ros_env, "pkg", "prefix", package.name)
-        assert result.returncode == 0, result.stderr
-        assert Path(result.stdout.strip()) == VENV
+    packages = [package.name for package in project_packages()]
+    with ThreadPoolExecutor(max_workers=4) as pool:  # one `ros2` start-up each: run them side by side
+        results = list(pool.map(lambda name: run_ros2(ros2, ros_env, "pkg", "prefix", name), packages))
+    for name, result in zip(packages, results):
+        assert result.returncode == 0, (name, result.stderr)
+        assert Path(result.stdout.strip()) == VENV, name
 
 
 def test_pkg_executables_are_the_console_scripts(ros2: str, ros_env: dict[str, str]) -> None:
@@ -90,11 +93,14 @@ def test_ros2_run_starts_every_node_and_a_signal_stops_it(start, probe, stop: st
     time.sleep(1.0)  # let them spin
     for (package, executable), (_, process) in runs.items():
         assert process.running, f"{executable} stopped by itself:\n{process.output()[-3000:]}"
-    for (package, executable), (_, process) in runs.items():
+    for (package, executable), (_, process) in runs.items():  # all at once, as a launch shutdown
         if stop == "ctrl-c":
-            status = process.interrupt(timeout=20.0)
+            process.interrupt(timeout=0.0)
         else:
-            status = process.signal_child(signal.SIGINT if stop == "sigint" else signal.SIGTERM, timeout=20.0)
+            process.signal_child(signal.SIGINT if stop == "sigint" else signal.SIGTERM, timeout=0.0)
+    deadline = time.monotonic() + 20.0
+    for (package, executable), (_, process) in runs.items():
+        status = process.wait(timeout=max(deadline - time.monotonic(), 0.1))
         output = process.output()
         assert status is not None, f"{executable} still running 20 s after {STOPS[stop]}:\n{output[-3000:]}"
         assert not process.running
