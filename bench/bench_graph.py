@@ -204,7 +204,8 @@ def main():
     write_table("graph", "The ROS graph: lockstep speed, real-time deadlines, latency",
                 ["measure", "value", "baseline", "baseline value", "target"], rows,
                 f"{CONFIG.name}, {DURATION:g} s per run, {REPEATS} runs per mode. In real time `pa10 experiment` runs "
-                "the sim and the controller SCHED_FIFO (priority 10) where permitted (here: root). "
+                "the sim and the controller SCHED_FIFO (priority 10) and the platform side below them (5) "
+                "where permitted (here: root). "
                 "Composition rows: `--compose arm` runs pa10_sim and pa10_controller in one `pa10_composed` "
                 "process (one LeanExecutor), `--compose sides` also the platform side and the viz node in a second one, `--compose all` every node but the recorder; the same nodes and "
                 "numbers (tests/pa10_bringup/test_graph.py). The real-time rows come from "

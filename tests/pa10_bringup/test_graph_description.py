@@ -140,3 +140,18 @@ def test_a_bad_composition_file_is_refused_in_one_line(tmp_path: Path):
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "no.such:Node" in result.stderr
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_in_real_time_the_loop_and_below_it_the_platform_side_ask_for_sched_fifo():
+    """The sim and the controller at LOOP_FIFO_PRIORITY, the platform side (which must deliver
+    each state's IMU sample in time) below them; the viz node never; lockstep or
+    loop_priority=False: nobody."""
+    from pa10_lab.lab import LOOP_FIFO_PRIORITY, PLATFORM_FIFO_PRIORITY
+
+    assert 0 < PLATFORM_FIFO_PRIORITY < LOOP_FIFO_PRIORITY
+    fifo = {n.name: n.fifo_priority for n in lab_graph(CONFIG, realtime=True)}
+    assert fifo == {"pa10_controller": LOOP_FIFO_PRIORITY, "pa10_sim": LOOP_FIFO_PRIORITY,
+                    "base_sensors": PLATFORM_FIFO_PRIORITY, "cuesim_emulator": PLATFORM_FIFO_PRIORITY,
+                    "cuesim_bridge": PLATFORM_FIFO_PRIORITY, "pa10_viz": 0}
+    for graph in (lab_graph(CONFIG), lab_graph(CONFIG, realtime=True, loop_priority=False)):
+        assert {n.fifo_priority for n in graph} == {0}

@@ -36,6 +36,7 @@ from pa10_lab.lab import (
     LOOP_FIFO_PRIORITY,
     NS_PER_S,
     PERIOD_NS,
+    PLATFORM_FIFO_PRIORITY,
     PLATFORM_SIDE_NICE,
     SEND_AHEAD_S,
     SENSOR_SEED_OFFSET,
@@ -223,19 +224,22 @@ def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port
     effects = set(config.plant_config().active_effects())
     plant = {f"plant.{effect}": effect in effects for effect in EFFECTS}
     fifo = LOOP_FIFO_PRIORITY if realtime and loop_priority else 0
+    platform_fifo = PLATFORM_FIFO_PRIORITY if realtime and loop_priority else 0
     law_params = {k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}
     controller = GraphNode("pa10_controller", "/pa10", {
         **sim_time, "controller": config.controller, "trajectory": config.arm, "trajectory_joint": config.arm_joint,
         "imu_pairing": "latest" if realtime or not platform else "stamp", **law_params}, fifo_priority=fifo)
     sensors = GraphNode("base_sensors", "/base", {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET},
-                        nice=PLATFORM_SIDE_NICE)
+                        nice=PLATFORM_SIDE_NICE, fifo_priority=platform_fifo)
     emulator = GraphNode("cuesim_emulator", "/platform", {
         **sim_time, "port": emulator_port, "peer_port": bridge_port,
         # the platform side of cycles k+1.. runs while the arm answers cycle k
-        "lead": EMULATOR_LEAD_PERIODS * PERIOD_NS / NS_PER_S, "tick": PERIOD_NS / NS_PER_S}, nice=PLATFORM_SIDE_NICE)
+        "lead": EMULATOR_LEAD_PERIODS * PERIOD_NS / NS_PER_S, "tick": PERIOD_NS / NS_PER_S}, nice=PLATFORM_SIDE_NICE,
+        fifo_priority=platform_fifo)
     bridge = GraphNode("cuesim_bridge", "/platform", {
         **sim_time, "trajectory": config.platform, "seed": config.seed, "duration": float(config.duration_s),
-        "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S}, nice=PLATFORM_SIDE_NICE)
+        "port": bridge_port, "emulator_port": emulator_port, "send_ahead": SEND_AHEAD_S}, nice=PLATFORM_SIDE_NICE,
+        fifo_priority=platform_fifo)
     viz_node = GraphNode("pa10_viz", "/pa10", {"platform": platform, "rate": MARKER_RATE_HZ},
                          nice=PLATFORM_SIDE_NICE)
     sim = GraphNode("pa10_sim", "/pa10", {

@@ -73,7 +73,7 @@ LAB_ARGUMENTS: dict[str, tuple[str, str]] = {
     "seed": ("0", "seed of every noise"),
     "clean": ("false", "switch every plant effect off"),
     "realtime": ("false", "wall-clock 500 Hz instead of lockstep"),
-    "loop_priority": ("true", "real time: ask SCHED_FIFO for the sim and the controller where permitted"),
+    "loop_priority": ("true", "real time: ask SCHED_FIFO for the sim and the controller (and, below them, the platform side) where permitted"),
     "bag": ("", "record the run into this bag directory (empty: no recorder)"),
     "overwrite": ("false", "replace an existing bag"),
     "compose": ("none", "none: a process per node; arm: sim and controller in one process; sides: that and "

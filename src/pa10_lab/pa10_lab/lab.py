@@ -71,6 +71,11 @@ PLATFORM_SIDE_NICE = 5
 # In real time the sim and the controller, the 2 ms loop itself, run SCHED_FIFO where permitted, as
 # a real-time control loop would (both block between messages; the kernel's RT throttling applies).
 LOOP_FIFO_PRIORITY = 10
+# ... and the platform side's processes (base sensors, emulator, bridge) SCHED_FIFO below them: the
+# controller needs each state's IMU sample in time, and under the normal scheduler (niced) they
+# lose the CPU to anything else on the machine, the SCHED_FIFO loop first (measured, bench_graph
+# 2026-12-17 14:34: the law answered 51.5 % of the states on 2 loaded cores).
+PLATFORM_FIFO_PRIORITY = 5
 EMULATOR_LEAD_PERIODS = 10
 
 

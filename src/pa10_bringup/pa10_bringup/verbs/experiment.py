@@ -71,7 +71,8 @@ def register(experiment: argparse.ArgumentParser) -> None:
     experiment.add_argument("--bag", help="bag directory (default bags/<name>)")
     experiment.add_argument("--realtime", action="store_true", help="wall-clock 500 Hz instead of lockstep")
     experiment.add_argument("--no-loop-priority", action="store_true",
-                            help="real time: do not ask SCHED_FIFO for the sim and the controller")
+                            help="real time: do not ask SCHED_FIFO for the sim and the controller "
+                                 "(and, below them, the platform side)")
     experiment.add_argument("--compose", choices=("none", "arm", "sides", "all"), default="none",
                             help="none: a process per node; arm: the sim and the controller in one process "
                                  "(one executor); sides: that and the platform side with the viz node in "
