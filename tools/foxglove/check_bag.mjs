@@ -117,10 +117,10 @@ async function main() {
         entry.first_error ??= `channel ${channel.topic}: ${channel.messageEncoding}/${schema?.encoding}, not cdr/ros2msg`;
       } else {
         try {
-          const reader2 = new MessageReader(parse(new TextDecoder().decode(schema.data), { ros2: true }));
+          const messageReader = new MessageReader(parse(new TextDecoder().decode(schema.data), { ros2: true }));
           decode = (data) => {
-            const message = reader2.readMessage(data);
-            return [message, reader2.lastReadHadTrailingBytes() ? data.subarray(reader2.lastReadByteLength()) : null];
+            const message = messageReader.readMessage(data);
+            return [message, messageReader.lastReadHadTrailingBytes() ? data.subarray(messageReader.lastReadByteLength()) : null];
           };
         } catch (error) {
           entry.first_error ??= `schema ${schema.name}: ${error.message}`;

@@ -28,7 +28,9 @@ def _splits(split: str) -> tuple[str, ...]:
     return ("train", "heldout", "all") if split == "all" else (split,)
 
 
-def _figures_cells(f: Figures) -> list[str]:
+def figures_cells(f: Figures) -> list[str]:
+    """A Figures' table cells as `pa10 fidelity` prints them: cells, missing, median factor,
+    within 2x, within 3x, bias (also the torque section's, pa10_fidelity.torque)."""
     return [str(f.cells), str(f.missing), _f(f.median_factor), _pct(f.within_2x), _pct(f.within_3x),
             _f(f.bias, "{:+.2f}")]
 
@@ -53,13 +55,13 @@ def to_markdown(report: FidelityReport, split: str = "all") -> str:
             "bias | Spearman (sum) | Spearman (S1+S2+E1) |", "|---|---|---|---|---|---|---|---|---|---|"]
     for s in splits:
         m = report.summary(s)
-        out.append(f"| {SPLIT_TITLES[s]} | {len(m.tables)} | " + " | ".join(_figures_cells(m.figures))
+        out.append(f"| {SPLIT_TITLES[s]} | {len(m.tables)} | " + " | ".join(figures_cells(m.figures))
                    + f" | {_f(m.mean_spearman_sum)} | {_f(m.mean_spearman_base)} |")
     out += ["\n## Per table\n", "| table | platform | arm | split | cells | missing | median factor | "
             "within 2x | within 3x | bias | Spearman (sum) | Spearman (S1+S2+E1) |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in report.tables_of(split):
-        out.append(f"| {t.table} | {t.platform} | {t.arm} | {t.split} | " + " | ".join(_figures_cells(t.figures))
+        out.append(f"| {t.table} | {t.platform} | {t.arm} | {t.split} | " + " | ".join(figures_cells(t.figures))
                    + f" | {_f(t.spearman_sum)} | {_f(t.spearman_base)} |")
     for title, attr, names in (("joint", "bias_per_joint", JOINTS), ("family", "bias_per_family", None),
                                ("gravity source", "bias_per_gravity", None)):

@@ -16,7 +16,7 @@ from .compare import Figures, figures
 from .errors import ResultsFileError
 from .real_arm import JOINTS, RealArmData
 from .real_arm import load as load_real_arm
-from .report import _figures_cells  # the figures' cells as `pa10 fidelity` prints them
+from .report import figures_cells
 
 COLUMNS: tuple[str, ...] = ("arm", "platform", "variant", "joint", "torque_wmise")
 # Sections 5.2.1 and 7.4: the experiment of Tables 7.1-7.12 (and Fig. 5.4) is the arm under a PID
@@ -119,7 +119,7 @@ def torque_markdown(stats: tuple[TorqueTableStats, ...]) -> str:
     """Markdown: the torque cells against Tables 7.x, per split (every variant, and the
     full-model row alone: the real arm against the thesis' whole model) and per table."""
     def row(label: str, f: Figures) -> str:
-        return f"| {label} | " + " | ".join(_figures_cells(f)) + " |"
+        return f"| {label} | " + " | ".join(figures_cells(f)) + " |"
 
     head = "| {} | cells | missing | median factor | within 2x | within 3x | bias |\n|---|---|---|---|---|---|---|"
     out = ["## Torque: Tables 7.1-7.12 (torque WMISE of the model against the PID experiment)\n",

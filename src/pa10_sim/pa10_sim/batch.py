@@ -108,13 +108,7 @@ class BaseMotionBatch:
         the fixed level base."""
         if len(motions) == 0:
             raise PlantError("BaseMotionBatch.stack needs at least one motion")
-        first = motions[0]
-        if all(motion is first for motion in motions):  # one motion for every run: the common case
-            return cls.gather([first], np.zeros(len(motions), dtype=int))
-        distinct: dict[int, int] = {}
-        index = np.array([distinct.setdefault(id(motion), len(distinct)) for motion in motions])
-        unique = list({id(motion): motion for motion in motions}.values())
-        return cls.gather(unique, index)
+        return cls.gather(motions, np.arange(len(motions)))  # gather keeps each distinct motion once
 
     @classmethod
     def gather(cls, motions: Sequence[BaseMotion | None], index: np.ndarray) -> BaseMotionBatch:
