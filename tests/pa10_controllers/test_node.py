@@ -280,6 +280,17 @@ def test_nan_input_gives_a_finite_safe_command(rig_factory, model, field):
     assert "non-finite" in rig.node.loop.fault
 
 
+def test_state_bytes_that_do_not_decode_are_dropped_and_the_next_state_is_answered(rig_factory, model):
+    rig = rig_factory()
+    rig.state_pub.publish(b"\x00\x01\x00\x00\x03\x00\x00")  # a CDR header, then 3 bytes of a stamp
+    rig.spin(0.2)
+    assert not rig.commands and rig.node.loop.fault is None  # nothing to answer, no fault
+    rig.publish_state(1.0, Q0)
+    assert rig.spin_until(lambda: rig.commands)
+    assert stamp_s(rig.commands[0]) == 1.0
+    np.testing.assert_allclose(rig.commands[0].effort, model.gravity(Q0), atol=1e-9)
+
+
 def test_velocity_mode_fills_the_velocity_field(rig_factory):
     rig = rig_factory(controller="PA10_vel")
     rig.publish_state(1.0, Q0)
@@ -354,20 +365,23 @@ def test_main_exits_zero_on_a_stop_and_two_on_a_bad_parameter(tmp_path):
     assert done.returncode == 2 and "kp_motr" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_a_refilled_command_message_serializes_as_a_new_one_whatever_the_mode_before():
-    from rclpy.serialization import deserialize_message, serialize_message
+def test_a_command_message_carries_the_mode_it_commands_whatever_the_mode_before():
+    from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
     from pa10_controllers.loop import Command
     from pa10_controllers.node import command_message
+    from pa10_dynamics import JOINT_NAMES
+    from pa10_graph.cdr import JointStateWriter
 
+    writer = JointStateWriter(JOINT_NAMES)  # one writer for both modes, as the node has
     torque = Command(2_000_000, np.arange(6.0), None, None)
     velocity = Command(4_000_000, None, np.full(6, 0.25), None)
-    reused = command_message(torque)
-    for command in (velocity, torque, velocity):
-        refilled = command_message(command, reused)
-        assert refilled is reused
-        # as a reader gets it (CDR's alignment padding is not zeroed: raw bytes may differ there)
-        assert deserialize_message(serialize_message(refilled), JointState) == deserialize_message(
-            serialize_message(command_message(command)), JointState)
-    assert list(command_message(velocity).effort) == [] and list(command_message(torque).velocity) == []
+    for command in (torque, velocity, torque, velocity):
+        msg = deserialize_message(command_message(command, writer), JointState)   # as a reader gets it
+        assert list(msg.name) == list(JOINT_NAMES) and list(msg.position) == []
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == divmod(command.stamp_ns, 1_000_000_000)
+        if command is torque:
+            assert list(msg.effort) == list(range(6)) and list(msg.velocity) == []
+        else:
+            assert list(msg.velocity) == [0.25] * 6 and list(msg.effort) == []

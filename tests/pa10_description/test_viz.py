@@ -48,35 +48,41 @@ def test_bad_settings_are_refused():
         MarkerSchedule(EVERY, max_pending=0)
 
 
-def test_a_marker_array_message_holds_the_specs_of_one_frame():
-    from rclpy.serialization import serialize_message
+def _marker_array_message(specs, stamp_ns):
+    """The MarkerArray of the specs built field by field with rclpy's classes (the reference)."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    array = MarkerArray()
+    for spec in specs:
+        marker = Marker()
+        marker.header.stamp.sec, marker.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        marker.header.frame_id, marker.ns, marker.id, marker.type = spec.frame_id, spec.ns, spec.id, spec.type
+        marker.action = Marker.ADD
+        p, o, s, c = marker.pose.position, marker.pose.orientation, marker.scale, marker.color
+        p.x, p.y, p.z = spec.position
+        o.x, o.y, o.z, o.w = spec.orientation
+        s.x, s.y, s.z = spec.scale
+        c.r, c.g, c.b, c.a = spec.color
+        array.markers.append(marker)
+    return array
+
+
+def test_the_serialized_marker_array_is_the_message_of_the_specs_of_one_frame():
+    from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import JointState
+    from visualization_msgs.msg import MarkerArray
 
-    from pa10_description.viz_node import leading_stamp_ns, marker_array
+    from pa10_description.viz_node import leading_stamp_ns, serialize_marker_array
 
-    specs = arm_markers(Q, POSE)
-    array = marker_array(specs, 1_234_000_000)
-    assert [(m.id, m.type) for m in array.markers] == [(s.id, s.type) for s in specs]
-    first = array.markers[0]
-    assert first.header.frame_id == "world" and (first.header.stamp.sec, first.header.stamp.nanosec) == (1, 234_000_000)
-    assert first.pose.position.z == pytest.approx(specs[0].position[2]) and first.color.a == specs[0].color[3]
+    for q, stamp_ns in ((Q, 1_234_000_000), ([x + 0.3 for x in Q], 1_274_000_000)):
+        specs = arm_markers(q, POSE)
+        data = serialize_marker_array(specs, stamp_ns)
+        theirs = serialize_message(_marker_array_message(specs, stamp_ns))
+        # what rclpy (and RViz) reads: the same message (colours float32 on both sides)
+        assert deserialize_message(data, MarkerArray) == deserialize_message(theirs, MarkerArray)
+        assert len(data) == len(theirs) and all(a == b for a, b in zip(data, theirs) if a)  # rclpy's bytes
+        first = deserialize_message(data, MarkerArray).markers[0]
+        assert first.header.frame_id == "world" and first.color.a == pytest.approx(specs[0].color[3])
     state = JointState()
     state.header.stamp.sec, state.header.stamp.nanosec = 3, 40_000_000
     assert leading_stamp_ns(serialize_message(state)) == 3_040_000_000
-
-
-def test_a_refilled_marker_array_serializes_as_a_new_one():
-    from rclpy.serialization import deserialize_message, serialize_message
-    from visualization_msgs.msg import MarkerArray
-
-    from pa10_description.viz_node import marker_array
-
-    reused = marker_array(arm_markers(Q, POSE), 1_000_000_000)
-    later_q = [q + 0.3 for q in Q]
-    refilled = marker_array(arm_markers(later_q, POSE), 1_040_000_000, reused)
-    assert refilled is reused
-    # compared as what a reader gets: CDR's alignment padding is not zeroed, so the bytes of two
-    # serializations of one message may differ there (seen in CI)
-    fresh = marker_array(arm_markers(later_q, POSE), 1_040_000_000)
-    assert deserialize_message(serialize_message(refilled), MarkerArray) == deserialize_message(
-        serialize_message(fresh), MarkerArray)

@@ -5,11 +5,38 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from cuesim_bridge.emulator_node import MOTION_TYPES
-from pa10_graph import GraphError, PlatformMotionSample, decode_platform_motion, encode_platform_motion
-from pa10_graph.cdr import read_imu, read_joint_state, read_multi_dof_joint_trajectory
+from pa10_graph import (
+    GraphError,
+    MotionTypes,
+    PlatformMotionSample,
+    decode_platform_motion,
+    encode_platform_motion,
+    serialize_platform_motion,
+)
+from pa10_graph.cdr import (
+    ClockWriter,
+    ImuWriter,
+    JointStateWriter,
+    Vector3StampedWriter,
+    read_imu,
+    read_joint_state,
+    read_multi_dof_joint_trajectory,
+)
 
 RNG = np.random.default_rng(7)
+
+
+def _rclpy_motion_types() -> MotionTypes:
+    from builtin_interfaces.msg import Duration, Time
+    from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3
+    from std_msgs.msg import Header
+    from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
+
+    return MotionTypes(MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint, Transform, Twist, Vector3, Quaternion,
+                       Header, Time, Duration)
+
+
+MOTION_TYPES = _rclpy_motion_types()
 
 
 def _vector():
@@ -71,3 +98,71 @@ def test_a_count_beyond_the_payload_is_refused():
     data[12:16] = (10**6).to_bytes(4, "little")  # the frame_id length
     with pytest.raises(GraphError, match="malformed"):
         read_joint_state(bytes(data))
+
+
+# -- writers: what rclpy reads back, byte for byte what it writes (but its uninitialised padding) --
+def _same_bytes_but_padding(ours: bytes, message) -> bool:
+    """rclpy reads ``ours`` as ``message``; every byte we set equals rclpy's own serialization,
+    which is longer by up to 4 bytes per empty float64 sequence (its buffer's size estimate)."""
+    theirs = serialize_message(message)
+    return (deserialize_message(ours, type(message)) == message and len(theirs) - 8 <= len(ours) <= len(theirs)
+            and all(a == b for a, b in zip(ours, theirs) if a))
+
+
+NAMES = ["S1", "S2", "E1", "E2", "W1", "W2"]
+
+
+@pytest.mark.parametrize("sizes", [(6, 6, 6), (6, 6, 0), (6, 0, 6), (0, 6, 0), (0, 0, 6), (0, 0, 0)])
+@pytest.mark.parametrize("frame_id", ["", "arm_base"])
+def test_a_joint_state_writer_writes_what_rclpy_reads_back(sizes, frame_id):
+    writer = JointStateWriter(NAMES, frame_id)
+    values = [[float(x) for x in RNG.normal(size=n)] for n in sizes]
+    data = writer.write(1_234_567_890_123, *values)
+    msg = JointState(name=NAMES, position=values[0], velocity=values[1], effort=values[2])
+    msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = 1234, 567_890_123, frame_id
+    assert _same_bytes_but_padding(data, msg)
+    view = read_joint_state(data)
+    assert [list(view.position), list(view.velocity), list(view.effort)] == values
+
+
+def test_a_joint_state_writer_takes_numpy_arrays_and_refuses_a_wrong_length():
+    writer = JointStateWriter(NAMES)
+    position = RNG.normal(size=6)
+    assert read_joint_state(writer.write(2_000_000, position)).position == tuple(position.tolist())
+    with pytest.raises(GraphError, match="0 or 6 values"):
+        writer.write(0, [1.0, 2.0])
+    with pytest.raises(GraphError, match="int32 seconds"):
+        writer.write(2**31 * 1_000_000_000, position)
+
+
+def test_clock_vector3_imu_and_motion_writers_write_what_rclpy_reads_back():
+    from geometry_msgs.msg import Vector3Stamped
+    from rosgraph_msgs.msg import Clock
+
+    clock = Clock()
+    clock.clock.sec, clock.clock.nanosec = 7, 8_000_000
+    assert _same_bytes_but_padding(ClockWriter().write(7_008_000_000), clock)
+
+    vector = _vector()
+    msg = Vector3Stamped()
+    msg.header.stamp.sec, msg.header.frame_id = 3, "pa10_base"
+    msg.vector.x, msg.vector.y, msg.vector.z = vector
+    assert _same_bytes_but_padding(Vector3StampedWriter("pa10_base").write(3_000_000_000, vector), msg)
+
+    imu = Imu()
+    imu.header.stamp.sec, imu.header.stamp.nanosec, imu.header.frame_id = 1, 2, "platform"
+    orientation, rate, force = (0.01, -0.02, 0.0003, 0.9997), _vector(), _vector()
+    covariances = [[float(x) for x in RNG.normal(size=9)] for _ in range(3)]
+    imu.orientation.x, imu.orientation.y, imu.orientation.z, imu.orientation.w = orientation
+    imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = rate
+    imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = force
+    imu.orientation_covariance, imu.angular_velocity_covariance, imu.linear_acceleration_covariance = covariances
+    data = ImuWriter("platform").write(1_000_000_002, orientation, covariances[0], rate, covariances[1], force,
+                                       covariances[2])
+    assert _same_bytes_but_padding(data, imu)
+
+    sample = PlatformMotionSample(1_234_567_890, _vector(), (0.1, -0.2, 0.3, 0.9), _vector(), _vector(), _vector(),
+                                  _vector())
+    data = serialize_platform_motion(sample)
+    assert _same_bytes_but_padding(data, encode_platform_motion(sample, MOTION_TYPES))
+    assert decode_platform_motion(read_multi_dof_joint_trajectory(data)) == sample

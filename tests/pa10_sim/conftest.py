@@ -64,9 +64,10 @@ class FakePlatform(Node):
 class FakeController(Node):
     """Answers joint_states t with a PD + constant command stamped t (or a scripted bad one)."""
 
-    def __init__(self, context, gravity_model=None, answer=True, bad_every=0, velocity_mode=False):
+    def __init__(self, context, gravity_model=None, answer=True, bad_every=0, velocity_mode=False, garbage_every=0):
         super().__init__("fake_controller", context=context)
         self.model, self.answer, self.bad_every = gravity_model, answer, bad_every
+        self.garbage_every = garbage_every  # every k-th state: bytes that are no JointState first
         self.velocity_mode = velocity_mode
         self.pub = self.create_publisher(JointState, "/pa10/command", RELIABLE)
         self.create_subscription(JointState, "/pa10/joint_states", self.on_state, RELIABLE)
@@ -94,6 +95,8 @@ class FakeController(Node):
             out.effort = torque.tolist()
             if self.bad_every and len(self.states) % self.bad_every == 0:
                 out.effort = [float("nan")] * 6
+        if self.garbage_every and len(self.states) % self.garbage_every == 0:
+            self.pub.publish(b"\x00\x01\x00\x00\x07\x00")  # a CDR header, then 2 bytes of a stamp
         self.pub.publish(out)
 
 

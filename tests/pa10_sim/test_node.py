@@ -116,6 +116,15 @@ def test_malformed_commands_are_dropped_counted_and_never_applied(fakes):
         assert np.all(np.isfinite(position + velocity + effort))
 
 
+def test_command_bytes_that_do_not_decode_are_counted_and_change_nothing(fakes):
+    params = {"duration": 0.04, "plant.clean": True}
+    clean, reference = run_graph(fakes, params)
+    sim, controller = run_graph(fakes, params, controller={"gravity_model": PA10Model(), "garbage_every": 3})
+    assert sim.exit_code == 0 and sim.counters["bad_commands"] == 7  # states 3, 6, ..., 21 of 21
+    assert sim.counters["missing_commands"] == sim.counters["stale_messages"] == 0
+    assert controller.states == reference.states  # the good answer that followed was applied
+
+
 def test_velocity_mode_commands_reach_the_servo_loop(fakes):
     sim, controller = run_graph(fakes, {"duration": 0.3, "plant.clean": True},
                                 controller={"velocity_mode": True}, platform=False)

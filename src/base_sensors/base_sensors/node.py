@@ -19,12 +19,13 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from base_sensors.sensors import BaseSensorFilter, BaseSensorReading, SensorConfig, SensorError, SimulatedAdcSource
 from pa10_graph import RECORDED_QOS_DEPTH, GraphError, ParameterSchema, decode_platform_motion, rotation_from_quaternion
-from pa10_graph.cdr import read_multi_dof_joint_trajectory
+from pa10_graph.cdr import ImuWriter, read_multi_dof_joint_trajectory
 from pa10_ros import StartupGate, declare_from_schema, run_node
 
 SCHEMA = ParameterSchema.load(Path(__file__).with_name("node.params.yaml"))
 # Variance of a yaw angle nobody measured: a uniform distribution over [-pi, pi).
 UNMEASURED_YAW_VARIANCE = math.pi ** 2 / 3.0
+NO_GYROSCOPE_COVARIANCE = (-1.0,) + (0.0,) * 8  # REP 145: angular velocity not provided
 
 
 def quaternion_from_roll_pitch(roll: float, pitch: float) -> tuple[float, float, float, float]:
@@ -46,27 +47,21 @@ def motion_from_message(msg: Any) -> tuple[int, np.ndarray, np.ndarray]:
     return sample.stamp_ns, rotation, np.array(sample.linear_acceleration_in_world)
 
 
-def imu_message(reading: BaseSensorReading, variance: np.ndarray, stamp, frame_id: str,
-                msg: Imu | None = None) -> Imu:
-    """sensor_msgs/Imu of one reading; covariances from the per-channel reading variances.
-    ``msg``: an Imu to refill instead of building a new one (~0.1 ms saved per sample)."""
-    msg = Imu() if msg is None else msg
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    x, y, z, w = quaternion_from_roll_pitch(reading.roll_rad, reading.pitch_rad)
-    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
-    # Small-angle covariance of (roll, pitch, yaw); yaw is not measured at all.
-    msg.orientation_covariance = [float(variance[3]), 0.0, 0.0,
-                                  0.0, float(variance[4]), 0.0,
-                                  0.0, 0.0, UNMEASURED_YAW_VARIANCE]
-    msg.angular_velocity_covariance = [-1.0] + [0.0] * 8  # no gyroscope (REP 145)
+def imu_message(reading: BaseSensorReading, variance: np.ndarray, stamp_ns: int, writer: ImuWriter) -> bytes:
+    """The serialized sensor_msgs/Imu of one reading (``writer``: its frame), stamped
+    ``stamp_ns``: orientation the clinometer's roll and pitch (yaw 0), linear_acceleration the
+    specific force m/s^2 in the platform frame; covariances from the per-channel reading variances
+    (small-angle (roll, pitch, yaw), yaw not measured); no gyroscope (REP 145: covariance -1)."""
+    orientation_covariance = (float(variance[3]), 0.0, 0.0,
+                              0.0, float(variance[4]), 0.0,
+                              0.0, 0.0, UNMEASURED_YAW_VARIANCE)
+    acceleration_covariance = (float(variance[0]), 0.0, 0.0,
+                               0.0, float(variance[1]), 0.0,
+                               0.0, 0.0, float(variance[2]))
     f = reading.specific_force_platform
-    msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = (
-        float(f[0]), float(f[1]), float(f[2]))
-    msg.linear_acceleration_covariance = [float(variance[0]), 0.0, 0.0,
-                                          0.0, float(variance[1]), 0.0,
-                                          0.0, 0.0, float(variance[2])]
-    return msg
+    return writer.write(stamp_ns, quaternion_from_roll_pitch(reading.roll_rad, reading.pitch_rad),
+                        orientation_covariance, (0.0, 0.0, 0.0), NO_GYROSCOPE_COVARIANCE,
+                        (float(f[0]), float(f[1]), float(f[2])), acceleration_covariance)
 
 
 class BaseSensorsNode(Node):
@@ -85,7 +80,7 @@ class BaseSensorsNode(Node):
         self._variance = self._config.reading_variance(n_avg)
         self.published = 0
         self.rejected = 0
-        self._imu = Imu()
+        self._imu_writer = ImuWriter(self._frame_id)  # published pre-serialized (pa10_graph.cdr)
         self._publisher = self.create_publisher(Imu, "imu", RECORDED_QOS_DEPTH)
         self._gate = StartupGate(self, p["startup_subscribers"], [self._publisher])
         # not gated by lockstep: may lag. Raw: the motion is read from its bytes (pa10_graph.cdr)
@@ -107,9 +102,7 @@ class BaseSensorsNode(Node):
             self.get_logger().warning(f"platform motion sample dropped ({error}); further drops are counted",
                                       once=True)
             return
-        stamp = self._imu.header.stamp
-        stamp.sec, stamp.nanosec = msg.header.stamp  # the motion's stamp, into the refilled Imu
-        self._gate.publish(self._publisher, imu_message(reading, self._variance, stamp, self._frame_id, self._imu))
+        self._gate.publish(self._publisher, imu_message(reading, self._variance, stamp_ns, self._imu_writer))
         self.published += 1
 
 

@@ -20,25 +20,20 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Header
-from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from pa10_graph import (
     CLOCK_SUBSCRIPTION_DEPTH,
     DIAGNOSTICS_QOS_DEPTH,
     RECORDED_QOS_DEPTH,
-    MotionTypes,
     ParameterSchema,
     PlatformMotionSample,
-    encode_platform_motion,
-    fill_platform_motion,
+    serialize_platform_motion,
     stamp_to_ns,
 )
 from pa10_ros import StartupGate, declare_from_schema, run_node
@@ -51,8 +46,6 @@ from .protocol import TYPE_COMMAND
 from .server import EmulatorServer
 
 SCHEMA = ParameterSchema.load(Path(__file__).with_name("emulator_node.params.yaml"))
-MOTION_TYPES = MotionTypes(MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint, Transform, Twist, Vector3,
-                           Quaternion, Header, Time, Duration)
 LOG_THROTTLE_S = 5.0  # at most one line per this many wall seconds for each repeated warning
 
 
@@ -67,11 +60,6 @@ def motion_sample(motion: PlatformMotion) -> PlatformMotionSample:
         motion.stamp_ns, _xyz(motion.position_platform_in_world), (float(q[0]), float(q[1]), float(q[2]), float(q[3])),
         _xyz(motion.linear_velocity_in_world), _xyz(motion.angular_velocity_in_world),
         _xyz(motion.linear_acceleration_in_world), _xyz(motion.angular_acceleration_in_world))
-
-
-def motion_message(motion: PlatformMotion) -> MultiDOFJointTrajectory:
-    """PlatformMotion -> a new /platform/motion message."""
-    return encode_platform_motion(motion_sample(motion), MOTION_TYPES)
 
 
 class CueSimEmulatorNode(Node):
@@ -92,7 +80,6 @@ class CueSimEmulatorNode(Node):
             max_ahead_ns=round(p["max_ahead"] * NS_PER_S), warn=self._warn, error=self._error)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._next_diagnostics_ns = 0
-        self._motion_msg: MultiDOFJointTrajectory | None = None  # refilled for every publish
         self.motion_publisher = self.create_publisher(MultiDOFJointTrajectory, "motion", RECORDED_QOS_DEPTH)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", DIAGNOSTICS_QOS_DEPTH)
         self._gate = StartupGate(self, p["startup_subscribers"], [self.motion_publisher])
@@ -126,11 +113,8 @@ class CueSimEmulatorNode(Node):
 
     def _on_clock(self, msg: Clock) -> None:
         for motion in self.server.on_clock(stamp_to_ns(msg.clock)):
-            if self._motion_msg is None:
-                self._motion_msg = motion_message(motion)
-            else:
-                fill_platform_motion(self._motion_msg, motion_sample(motion))
-            self._gate.publish(self.motion_publisher, self._motion_msg)
+            # pre-serialized (pa10_graph.cdr): rclpy's conversion of this nested message costs more
+            self._gate.publish(self.motion_publisher, serialize_platform_motion(motion_sample(motion)))
             t_ns = motion.stamp_ns
             if t_ns >= self._next_diagnostics_ns:
                 self._next_diagnostics_ns = t_ns + int(self.params["diagnostics_period"] * NS_PER_S)

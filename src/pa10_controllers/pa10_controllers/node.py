@@ -32,8 +32,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
 
 from pa10_dynamics import JOINT_NAMES
-from pa10_graph import RECORDED_QOS_DEPTH, GraphError, SchemaError, set_stamp, stamp_to_ns
-from pa10_graph.cdr import read_imu
+from pa10_graph import RECORDED_QOS_DEPTH, GraphError, SchemaError, stamp_to_ns
+from pa10_graph.cdr import JointStateWriter, Vector3StampedWriter, read_imu, read_joint_state
 from pa10_ros import StartupGate, declare_from_schema, run_node
 
 from . import parameters
@@ -78,16 +78,13 @@ def imu_arrays(msg: Any) -> tuple[Vec, Vec]:
     return np.array([a.x, a.y, a.z], dtype=float), np.array([roll, pitch])
 
 
-def command_message(command: Command, msg: JointState | None = None) -> JointState:
-    """The /pa10/command JointState of a Command (effort N m, or velocity rad/s). ``msg``: one to
-    refill instead of building a new one (~10 us saved per message, three per cycle); every field
-    a command sets is written, so a refilled message serializes as a new one."""
-    msg = JointState(name=list(JOINT_NAMES)) if msg is None else msg
-    set_stamp(msg.header.stamp, command.stamp_ns)
-    velocity_mode = command.velocity_radps is not None
-    msg.velocity = command.velocity_radps.tolist() if command.velocity_radps is not None else []
-    msg.effort = command.torque_nm.tolist() if not velocity_mode and command.torque_nm is not None else []
-    return msg
+def command_message(command: Command, writer: JointStateWriter) -> bytes:
+    """The serialized /pa10/command JointState of a Command: effort N m (torque mode), or
+    velocity rad/s with effort empty (velocity mode); names JOINT_NAMES."""
+    if command.velocity_radps is not None:
+        return writer.write(command.stamp_ns, (), command.velocity_radps.tolist())
+    effort = command.torque_nm.tolist() if command.torque_nm is not None else ()
+    return writer.write(command.stamp_ns, (), (), effort)
 
 
 class ControllerNode(Node):
@@ -102,16 +99,16 @@ class ControllerNode(Node):
         self._values = declare_from_schema(self, parameters.schema())
         self.loop = ControlLoop(parameters.settings(self._values, self._model), self._model, self._log)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self._command_msg = JointState(name=list(JOINT_NAMES))
-        self._reference_msg = JointState(name=list(JOINT_NAMES))
-        self._gravity_msg = Vector3Stamped()
-        self._gravity_msg.header.frame_id = GRAVITY_FRAME_ID
+        # published pre-serialized, read from their bytes (pa10_graph.cdr): filling a message and
+        # letting rclpy convert it costs ~60 us of CPU per message, three per cycle
+        self._joint_state_writer = JointStateWriter(JOINT_NAMES)
+        self._gravity_writer = Vector3StampedWriter(GRAVITY_FRAME_ID)
         self._command_pub = self.create_publisher(JointState, "command", RECORDED_QOS_DEPTH)
         self._reference_pub = self.create_publisher(JointState, "reference", RECORDED_QOS_DEPTH)
         self._gravity_pub = self.create_publisher(Vector3Stamped, "gravity_estimate", RECORDED_QOS_DEPTH)
         self._gate = StartupGate(self, self._values["startup_subscribers"],
                                  [self._command_pub, self._reference_pub, self._gravity_pub])
-        self.create_subscription(JointState, "joint_states", self._on_joint_state, 10)
+        self.create_subscription(JointState, "joint_states", self._on_joint_state, 10, raw=True)
         # a sensorless law does not wait for the IMU: its queue must hold a lagging sensor stream
         # raw: the sample is read from its bytes (pa10_graph.cdr), a third of rclpy's deserialization
         self.create_subscription(Imu, self._values["imu_topic"], self._on_imu, RECORDED_QOS_DEPTH, raw=True)
@@ -164,8 +161,14 @@ class ControllerNode(Node):
             specific_force, roll_pitch = np.full(3, np.nan), np.full(2, np.nan)
         self._publish(self.loop.on_imu(time.monotonic(), stamp_to_ns(msg.header.stamp), specific_force, roll_pitch))
 
-    def _on_joint_state(self, msg: JointState) -> None:
-        now, stamp = time.monotonic(), stamp_to_ns(msg.header.stamp)
+    def _on_joint_state(self, data: bytes) -> None:
+        now = time.monotonic()
+        try:
+            msg = read_joint_state(data)
+        except GraphError as error:  # no stamp to answer: dropped, as a message rclpy could not read
+            self.get_logger().warning(f"joint state dropped: {error}", throttle_duration_sec=5.0)
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
         try:
             q, qd, tau = joint_state_arrays(msg)
         except ControllerError as exc:
@@ -177,21 +180,16 @@ class ControllerNode(Node):
         self._publish(self.loop.tick(time.monotonic()))
 
     def _publish(self, commands: list[Command]) -> None:
-        # the three messages are refilled for every command (the gate holds copies while closed)
+        writer = self._joint_state_writer
         for command in commands:
-            self._gate.publish(self._command_pub, command_message(command, self._command_msg))
+            self._gate.publish(self._command_pub, command_message(command, writer))
             result = command.result
             if result is None:
                 continue
-            reference = self._reference_msg
-            set_stamp(reference.header.stamp, command.stamp_ns)
-            reference.position = result.q_desired_rad.tolist()
-            reference.velocity = result.qd_desired_radps.tolist()
-            self._gate.publish(self._reference_pub, reference)
-            gravity = self._gravity_msg
-            set_stamp(gravity.header.stamp, command.stamp_ns)
-            gravity.vector.x, gravity.vector.y, gravity.vector.z = result.gravity_base_mps2.tolist()
-            self._gate.publish(self._gravity_pub, gravity)
+            stamp = command.stamp_ns
+            self._gate.publish(self._reference_pub, writer.write(stamp, result.q_desired_rad.tolist(),
+                                                                 result.qd_desired_radps.tolist()))
+            self._gate.publish(self._gravity_pub, self._gravity_writer.write(stamp, result.gravity_base_mps2.tolist()))
 
 
 def main(args: Sequence[str] | None = None) -> int:

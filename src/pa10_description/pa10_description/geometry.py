@@ -107,12 +107,18 @@ def _cylinder(ns: str, marker_id: int, start: NDArray[np.float64], end: NDArray[
     if length < 1e-9:
         return None
     z = axis / length
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
+    helper = (1.0, 0.0, 0.0) if abs(z[0]) < 0.9 else (0.0, 1.0, 0.0)
+    x = _cross(helper, z)
     x /= np.linalg.norm(x)
-    rotation = np.column_stack([x, np.cross(z, x), z])
+    rotation = np.empty((3, 3))
+    rotation[:, 0], rotation[:, 1], rotation[:, 2] = x, _cross(z, x), z
     return MarkerSpec(ns, marker_id, "cylinder", WORLD_FRAME, _t((start + end) / 2.0),
                       _t(matrix_to_quaternion(rotation)), (2 * radius, 2 * radius, length), color)
+
+
+def _cross(a: Sequence[float] | NDArray[np.float64], b: Sequence[float] | NDArray[np.float64]) -> NDArray[np.float64]:
+    """a x b of two 3-vectors, written out (np.cross costs ~20x more on 3-vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _t(values: ArrayLike) -> tuple[Any, ...]:  # the caller's fixed length

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import struct
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,13 +29,14 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from pa10_dynamics import JOINT_NAMES
-from pa10_graph import NS_PER_S, RECORDED_QOS_DEPTH, GraphError, ParameterSchema, decode_platform_motion, set_stamp
+from pa10_graph import NS_PER_S, RECORDED_QOS_DEPTH, GraphError, ParameterSchema, decode_platform_motion
+from pa10_graph.cdr import CdrBuilder
 from pa10_ros import StartupGate, declare_from_schema, run_node
 
-from .geometry import MarkerSpec, arm_markers
+from .geometry import MARKER_ADD, MarkerSpec, arm_markers
 from .urdf import robot_description
 from .viz import Frame, MarkerSchedule
 
@@ -56,28 +58,39 @@ def latched_qos() -> QoSProfile:
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def fill_marker(marker: Marker, spec: MarkerSpec, stamp_ns: int) -> None:
-    """Write one MarkerSpec into a visualization_msgs/Marker (ADD, lifetime 0: until replaced)."""
-    set_stamp(marker.header.stamp, stamp_ns)
-    marker.header.frame_id = spec.frame_id
-    marker.ns, marker.id, marker.type, marker.action = spec.ns, spec.id, spec.type, Marker.ADD
-    p, o, s, c = marker.pose.position, marker.pose.orientation, marker.scale, marker.color
-    p.x, p.y, p.z = spec.position
-    o.x, o.y, o.z, o.w = spec.orientation
-    s.x, s.y, s.z = spec.scale
-    c.r, c.g, c.b, c.a = spec.color
-
-
-def marker_array(specs: list[MarkerSpec], stamp_ns: int, array: MarkerArray | None = None) -> MarkerArray:
-    """The MarkerArray of one frame's specs. ``array``: one to refill instead (its markers reused
-    where there are as many; fill_marker writes every field a spec sets, the others keep their
-    defaults): building ~20 Markers costs ~1 ms in rclpy, once per drawn frame."""
-    array = MarkerArray() if array is None else array
-    if len(array.markers) != len(specs):
-        array.markers = [Marker() for _ in specs]
-    for marker, spec in zip(array.markers, specs):
-        fill_marker(marker, spec, stamp_ns)
-    return array
+def serialize_marker_array(specs: Sequence[MarkerSpec], stamp_ns: int) -> bytes:
+    """The CDR bytes of the visualization_msgs/MarkerArray of one frame's specs, every marker
+    stamped ``stamp_ns``, ADD, lifetime 0 (until replaced), no points, texture, text or mesh: what
+    rclpy would send for that message (tests/pa10_description/test_viz.py reads it back with
+    rclpy). Written directly (pa10_graph.cdr.CdrBuilder): rclpy's conversion of ~12 nested
+    Markers costs ~1 ms per drawn frame, in the arm loop's thread when the graph is composed."""
+    out = CdrBuilder()
+    out.count(len(specs))
+    for spec in specs:
+        out.time(stamp_ns)                  # header
+        out.string(spec.frame_id)
+        out.string(spec.ns)
+        for value in (spec.id, spec.type, MARKER_ADD):
+            out.int32(value)
+        out.float64s(spec.position + spec.orientation)   # pose
+        out.float64s(spec.scale)
+        out.float32s(spec.color)            # std_msgs/ColorRGBA: float32 r, g, b, a
+        out.time(0)                         # lifetime
+        out.boolean(False)                  # frame_locked
+        out.count(0)                        # points
+        out.count(0)                        # colors
+        out.string("")                      # texture_resource
+        out.time(0)                         # texture: sensor_msgs/CompressedImage header, format, data
+        out.string("")
+        out.string("")
+        out.count(0)
+        out.count(0)                        # uv_coordinates
+        out.string("")                      # text
+        out.string("")                      # mesh_resource
+        out.string("")                      # mesh_file: filename, data
+        out.count(0)
+        out.boolean(False)                  # mesh_use_embedded_materials
+    return bytes(out)
 
 
 class VizNode(Node):
@@ -92,7 +105,6 @@ class VizNode(Node):
             raise ValueError(f"rate {p['rate']} Hz: 1 / rate must be a whole number of periods of {p['period']} s")
         self.schedule = MarkerSchedule(every_ns, platform=p["platform"])
         self.published = 0
-        self._markers = MarkerArray()  # refilled for every frame
         self._description_pub = self.create_publisher(String, ROBOT_DESCRIPTION_TOPIC, latched_qos())
         self._description_pub.publish(String(data=robot_description()))
         self._markers_pub = self.create_publisher(MarkerArray, "markers", RECORDED_QOS_DEPTH)
@@ -135,7 +147,7 @@ class VizNode(Node):
 
     def _publish(self, frames: list[Frame]) -> None:
         for frame in frames:
-            markers = marker_array(arm_markers(frame.q, frame.platform_pose), frame.stamp_ns, self._markers)
+            markers = serialize_marker_array(arm_markers(frame.q, frame.platform_pose), frame.stamp_ns)
             self._gate.publish(self._markers_pub, markers)
             self.published += 1
 

@@ -1,7 +1,7 @@
 """The graph contract of the lab, pure Python (never imports rclpy): the topic table and QoS
 depths (``topics``), stamps (``stamps``), the /platform/motion layout (``motion``), the valid seeds
-(``seeds``), the parameter schemas (``schema``) and views of the 500 Hz messages read straight from
-their serialized bytes (``cdr``, for raw subscriptions)."""
+(``seeds``), the parameter schemas (``schema``), and the 500 Hz messages read straight from their
+serialized bytes and written as bytes (``cdr``: raw subscriptions, pre-serialized publishing)."""
 from .errors import GraphError, SchemaError
 from .motion import (
     MotionTypes,
@@ -10,6 +10,7 @@ from .motion import (
     encode_platform_motion,
     fill_platform_motion,
     rotation_from_quaternion,
+    serialize_platform_motion,
 )
 from .schema import ParameterSchema, ParameterSpec
 from .seeds import EXPERIMENT_SEED_MAX, SEED_MAX, SEED_MIN, SENSOR_SEED_OFFSET, check_experiment_seed, sensor_seed
@@ -43,5 +44,5 @@ __all__ = [
     "MotionTypes", "ParameterSchema", "ParameterSpec", "PlatformMotionSample", "SchemaError", "Topic",
     "check_experiment_seed", "decode_platform_motion", "encode_platform_motion", "fill_platform_motion", "ns_to_sec_nanosec",
     "ns_to_seconds", "parse_subscriber_counts", "period_ns", "recorded_topics", "rotation_from_quaternion", "seconds_to_ns",
-    "sensor_seed", "set_stamp", "stamp_to_ns", "step_count", "subscriber_count", "topic",
+    "sensor_seed", "serialize_platform_motion", "set_stamp", "stamp_to_ns", "step_count", "subscriber_count", "topic",
 ]

@@ -1,4 +1,4 @@
-"""Read the graph's 500 Hz messages straight from their serialized bytes (CDR), without rclpy.
+"""Read and write the graph's 500 Hz messages as their serialized bytes (CDR), without rclpy.
 
 Why: a node that subscribes ``raw=True`` gets the bytes the writer sent; rclpy's own
 deserialization builds one Python object per nested message through the generated classes (a
@@ -9,16 +9,31 @@ with the field names of the ROS messages (``view.header.stamp.sec``, ``view.posi
 (``decode_platform_motion``, the controller's ``joint_state_arrays``, ...) read a view exactly as
 they read a message: the same numbers (IEEE doubles copied bit for bit), the same checks.
 
+Writers (``JointStateWriter``, ``ClockWriter``, ``Vector3StampedWriter``, ``ImuWriter``,
+``PlatformMotionWriter``; ``CdrBuilder`` for any other message, field by field): the bytes rclpy
+would serialize for the same message, for a node to publish pre-serialized
+(``Publisher.publish(bytes)``). Why: filling a message object and letting rclpy convert and
+serialize it costs tens of microseconds of CPU per publish more than packing the numbers into a
+template of the message's fixed layout (bench/results/pa10_ros.md). Each writer builds its
+template once (the constant fields: frame, names, counts); ``write`` fills the stamp and the
+numbers. rclpy reads the bytes back as the same message, and they equal the bytes of rclpy's
+``serialize_message`` up to where the message ends, but for the alignment padding, which Fast CDR
+leaves uninitialised and these writers zero (tests/pa10_graph/test_cdr.py).
+
 Layout: the OMG CDR (XCDR1, plain) of ROS 2: a 4-byte encapsulation header (0x00 0x01 =
 little-endian), then every primitive aligned to its size relative to the end of that header;
 strings are a uint32 length (terminating NUL included) and the bytes; sequences a uint32 count and
-the elements; fixed arrays (the Imu covariances) the elements only. Only little-endian payloads are
-read (what every x86 and ARM writer sends); anything else, or a payload too short for its counts,
-is a GraphError naming the message type.
+the elements (aligned to their size only when there are any); fixed arrays (the Imu covariances)
+the elements only. rclpy may send a few bytes more than the message (its buffer is sized as if
+every empty float64 sequence were aligned): the readers ignore bytes after the message, and the
+writers here end where the message ends. Only little-endian payloads are read (what every x86 and ARM writer sends); anything else, or a payload too short for
+its counts, is a GraphError naming the message type. A writer given a stamp outside the message's
+int32 seconds, or the wrong number of values for a fixed field, raises GraphError.
 """
 from __future__ import annotations
 
 import struct
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 from .errors import GraphError
@@ -203,3 +218,209 @@ def read_multi_dof_joint_trajectory(data: bytes) -> MultiDOFJointTrajectoryView:
         names = tuple(r.string() for _ in range(r.count()))
         return MultiDOFJointTrajectoryView(header, names, tuple(point(r) for _ in range(r.count())))
     return _read("trajectory_msgs/MultiDOFJointTrajectory", data, body)  # type: ignore[no-any-return]
+
+
+# -- writers ---------------------------------------------------------------------------------------
+_NS_PER_S = 1_000_000_000
+_STAMP_OFFSET = _HEADER  # every stamped message here starts with its header's stamp
+
+
+def _doubles_struct(n: int) -> struct.Struct:
+    layout = _DOUBLES.get(n)
+    if layout is None:
+        layout = _DOUBLES.setdefault(n, struct.Struct(f"<{n}d"))
+    return layout
+
+
+_I32 = struct.Struct("<i")
+_FLOATS: dict[int, struct.Struct] = {}  # "<nf" by n
+
+
+class CdrBuilder:
+    """A message's CDR bytes built field by field, in the order of its definition (alignment as
+    Fast CDR writes it; padding zeroed): values appended (``time``, ``string``, ``int32``,
+    ``float64s``, ``float32s``, ``boolean``, ``count``), or room reserved for numbers filled later
+    (``stamp``, ``doubles``: they return the field's offset). ``bytes()`` is the message. A
+    nested message is its fields in order; a sequence its ``count`` and then its elements."""
+
+    def __init__(self) -> None:
+        self.data = bytearray(_LITTLE_ENDIAN_CDR + b"\x00\x00")
+
+    def __bytes__(self) -> bytes:
+        return bytes(self.data)
+
+    def time(self, stamp_ns: int) -> None:
+        """builtin_interfaces/Time (or Duration) of integer ns."""
+        self._align(4)
+        self.data += _STAMP.pack(*_stamp(stamp_ns))
+
+    def int32(self, value: int) -> None:
+        self._align(4)
+        self.data += _I32.pack(value)
+
+    def boolean(self, value: bool) -> None:
+        self.data.append(1 if value else 0)
+
+    def float64s(self, values: Sequence[float]) -> None:
+        """Fixed float64 fields (a Vector3, a Pose, an array) or a sequence's elements."""
+        if values:
+            self._align(8)
+            self.data += _doubles_struct(len(values)).pack(*values)
+
+    def float32s(self, values: Sequence[float]) -> None:
+        if values:
+            self._align(4)
+            layout = _FLOATS.get(len(values)) or _FLOATS.setdefault(len(values), struct.Struct(f"<{len(values)}f"))
+            self.data += layout.pack(*values)
+
+    def _align(self, size: int) -> None:
+        self.data += bytes(-(len(self.data) - _HEADER) % size)
+
+    def stamp(self) -> int:
+        self._align(4)
+        offset = len(self.data)
+        self.data += bytes(8)
+        return offset
+
+    def count(self, n: int) -> None:
+        self._align(4)
+        self.data += _U32.pack(n)
+
+    def string(self, text: str) -> None:
+        encoded = text.encode() + b"\x00"
+        self.count(len(encoded))
+        self.data += encoded
+
+    def header(self, frame_id: str) -> None:
+        self.stamp()
+        self.string(frame_id)
+
+    def doubles(self, n: int) -> int:
+        """Room for n float64, 8-aligned when n > 0 (an empty sequence is its count alone)."""
+        if n:
+            self._align(8)
+        offset = len(self.data)
+        self.data += bytes(8 * n)
+        return offset
+
+
+def _stamp(stamp_ns: int) -> tuple[int, int]:
+    sec, nanosec = divmod(int(stamp_ns), _NS_PER_S)
+    if not -2**31 <= sec < 2**31:
+        raise GraphError(f"stamp {stamp_ns} ns is outside a message's int32 seconds")
+    return sec, nanosec
+
+
+class _Writer:
+    """A template and the (offset, float64 count) of its number fields, filled by ``_fill``."""
+
+    def __init__(self, template: CdrBuilder, fields: Sequence[tuple[int, int]], what: str) -> None:
+        self._data = bytes(template.data)
+        self._fields = [(offset, n, _doubles_struct(n)) for offset, n in fields]
+        self._what = what
+
+    def _fill(self, stamp_ns: int, values: Sequence[Sequence[float]]) -> bytes:
+        data = bytearray(self._data)
+        _STAMP.pack_into(data, _STAMP_OFFSET, *_stamp(stamp_ns))
+        for (offset, n, layout), field in zip(self._fields, values):
+            if len(field) != n:
+                raise GraphError(f"{self._what}: expected {n} numbers, got {len(field)}")
+            layout.pack_into(data, offset, *field)
+        return bytes(data)
+
+
+class JointStateWriter:
+    """sensor_msgs/JointState with fixed names and frame: ``write(stamp_ns, position rad, velocity
+    rad/s, effort N m)`` -> bytes; each array empty or one value per name (a template per
+    combination of empty and full arrays, built on first use)."""
+
+    def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
+        self.names, self.frame_id = tuple(names), frame_id
+        self._writers: dict[tuple[int, int, int], _Writer] = {}
+
+    def _writer(self, sizes: tuple[int, int, int]) -> _Writer:
+        width = len(self.names)
+        if any(n not in (0, width) for n in sizes):
+            raise GraphError(f"sensor_msgs/JointState: each array must have 0 or {width} values, got {list(sizes)}")
+        t = CdrBuilder()
+        t.header(self.frame_id)
+        t.count(width)
+        for name in self.names:
+            t.string(name)
+        fields = []
+        for n in sizes:
+            t.count(n)
+            fields.append((t.doubles(n), n))
+        writer = self._writers[sizes] = _Writer(t, fields, "sensor_msgs/JointState")
+        return writer
+
+    def write(self, stamp_ns: int, position: Sequence[float] = (), velocity: Sequence[float] = (),
+              effort: Sequence[float] = ()) -> bytes:
+        sizes = (len(position), len(velocity), len(effort))
+        writer = self._writers.get(sizes) or self._writer(sizes)
+        return writer._fill(stamp_ns, (position, velocity, effort))
+
+
+class ClockWriter:
+    """rosgraph_msgs/Clock: ``write(stamp_ns)`` -> bytes."""
+
+    def __init__(self) -> None:
+        t = CdrBuilder()
+        t.stamp()
+        self._writer = _Writer(t, (), "rosgraph_msgs/Clock")
+
+    def write(self, stamp_ns: int) -> bytes:
+        return self._writer._fill(stamp_ns, ())
+
+
+class Vector3StampedWriter:
+    """geometry_msgs/Vector3Stamped in a fixed frame: ``write(stamp_ns, (x, y, z))`` -> bytes."""
+
+    def __init__(self, frame_id: str = "") -> None:
+        t = CdrBuilder()
+        t.header(frame_id)
+        self._writer = _Writer(t, [(t.doubles(3), 3)], "geometry_msgs/Vector3Stamped")
+
+    def write(self, stamp_ns: int, vector: Sequence[float]) -> bytes:
+        return self._writer._fill(stamp_ns, (vector,))
+
+
+class ImuWriter:
+    """sensor_msgs/Imu in a fixed frame: ``write(stamp_ns, orientation (x, y, z, w), its 9
+    covariances, angular_velocity rad/s (3), its 9, linear_acceleration m/s^2 (3), its 9)``."""
+
+    def __init__(self, frame_id: str = "") -> None:
+        t = CdrBuilder()
+        t.header(frame_id)
+        self._writer = _Writer(t, [(t.doubles(n), n) for n in (4, 9, 3, 9, 3, 9)], "sensor_msgs/Imu")
+
+    def write(self, stamp_ns: int, orientation_xyzw: Sequence[float], orientation_covariance: Sequence[float],
+              angular_velocity: Sequence[float], angular_velocity_covariance: Sequence[float],
+              linear_acceleration: Sequence[float], linear_acceleration_covariance: Sequence[float]) -> bytes:
+        return self._writer._fill(stamp_ns, (orientation_xyzw, orientation_covariance, angular_velocity,
+                                             angular_velocity_covariance, linear_acceleration,
+                                             linear_acceleration_covariance))
+
+
+class PlatformMotionWriter:
+    """trajectory_msgs/MultiDOFJointTrajectory of the /platform/motion layout (pa10_graph.motion:
+    one joint, one point with one transform, velocity and acceleration, time_from_start 0):
+    ``write(stamp_ns, transform (x, y, z, qx, qy, qz, qw), velocity (linear, angular: 6),
+    acceleration (6))`` -> bytes."""
+
+    def __init__(self, frame_id: str, joint_name: str) -> None:
+        t = CdrBuilder()
+        t.header(frame_id)
+        t.count(1)
+        t.string(joint_name)
+        t.count(1)  # points
+        fields = []
+        for n in (7, 6, 6):  # transforms, velocities, accelerations: one each
+            t.count(1)
+            fields.append((t.doubles(n), n))
+        t.stamp()  # time_from_start, left 0
+        self._writer = _Writer(t, fields, "trajectory_msgs/MultiDOFJointTrajectory")
+
+    def write(self, stamp_ns: int, transform: Sequence[float], velocity: Sequence[float],
+              acceleration: Sequence[float]) -> bytes:
+        return self._writer._fill(stamp_ns, (transform, velocity, acceleration))

@@ -7,8 +7,9 @@ accelerations[0] = (linear m/s^2, angular rad/s^2) likewise; header.stamp = sim 
 
 Duck-typed: ``decode_platform_motion`` reads any object with those attributes (rclpy messages and
 rosbags messages alike); ``encode_platform_motion`` builds one with the message classes it is
-given (``MotionTypes``: rclpy's classes in a node, rosbags' in a bag writer), every field passed
-by keyword so both kinds construct.
+given (``MotionTypes``: rclpy's classes, rosbags' ...), every field passed by keyword so both
+kinds construct; ``serialize_platform_motion`` writes its CDR bytes directly (what the emulator
+node publishes, pre-serialized: pa10_graph.cdr).
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .cdr import PlatformMotionWriter
 from .errors import GraphError
 from .stamps import ns_to_sec_nanosec, stamp_to_ns
 
@@ -97,6 +99,17 @@ def encode_platform_motion(sample: PlatformMotionSample, types: MotionTypes) -> 
     msg = types.MultiDOFJointTrajectory(header=types.Header(stamp=types.Time(sec=0, nanosec=0), frame_id=FRAME_ID),
                                         joint_names=[JOINT_NAME], points=[point])
     return fill_platform_motion(msg, sample)
+
+
+_WRITER = PlatformMotionWriter(FRAME_ID, JOINT_NAME)
+
+
+def serialize_platform_motion(sample: PlatformMotionSample) -> bytes:
+    """The CDR bytes of the /platform/motion message of ``sample`` (what rclpy would send for
+    ``encode_platform_motion(sample, ...)``; tests/pa10_graph/test_cdr.py)."""
+    return _WRITER.write(sample.stamp_ns, sample.position_in_world + sample.orientation_xyzw,
+                         sample.linear_velocity_in_world + sample.angular_velocity_in_world,
+                         sample.linear_acceleration_in_world + sample.angular_acceleration_in_world)
 
 
 def fill_platform_motion(msg: Any, sample: PlatformMotionSample) -> Any:

@@ -38,10 +38,9 @@ from pa10_graph import (
     parse_subscriber_counts,
     period_ns,
     rotation_from_quaternion,
-    set_stamp,
     stamp_to_ns,
 )
-from pa10_graph.cdr import read_multi_dof_joint_trajectory
+from pa10_graph.cdr import ClockWriter, JointStateWriter, read_joint_state, read_multi_dof_joint_trajectory
 from pa10_ros import declare_from_schema, run_node
 from pa10_sim.plant import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantError, load_plant
 from pa10_sim.scheduler import SimLoop, SimLoopConfig
@@ -115,13 +114,14 @@ class ArmSimNode(Node):
             self, graph_ready=self._graph_ready)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
-        self._clock_msg = ClockMsg()
-        self._state_msg = JointState()
-        self._state_msg.name = list(JOINT_NAMES)
+        # published pre-serialized and read from their bytes (pa10_graph.cdr): filling a message
+        # and letting rclpy convert it costs ~60 us of CPU per message
+        self._clock_writer = ClockWriter()
+        self._state_writer = JointStateWriter(JOINT_NAMES)
         reliable = QoSProfile(depth=RECORDED_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", reliable)
         self._state_pub = self.create_publisher(JointState, "joint_states", reliable)
-        self._command_sub = self.create_subscription(JointState, "command", self._on_command, reliable)
+        self._command_sub = self.create_subscription(JointState, "command", self._on_command, reliable, raw=True)
         # raw: the motion is read from its bytes (pa10_graph.cdr), a third of rclpy's deserialization
         self._motion_sub = (self.create_subscription(MultiDOFJointTrajectory, self._motion_topic, self._on_motion,
                                                      reliable, raw=True) if self.platform else None)
@@ -157,15 +157,11 @@ class ArmSimNode(Node):
 
     # -- SimOutputs ---------------------------------------------------------------------------------
     def publish_state(self, t_ns: int, m: ArmMeasurement) -> None:
-        # One message object, refilled each cycle: building a JointState costs ~0.1 ms in Python.
-        msg = self._state_msg
-        set_stamp(msg.header.stamp, t_ns)
-        msg.position, msg.velocity, msg.effort = m.position.tolist(), m.velocity.tolist(), m.effort.tolist()
-        self._state_pub.publish(msg)
+        self._state_pub.publish(self._state_writer.write(t_ns, m.position.tolist(), m.velocity.tolist(),
+                                                         m.effort.tolist()))
 
     def publish_clock(self, t_ns: int) -> None:
-        set_stamp(self._clock_msg.clock, t_ns)
-        self._clock_pub.publish(self._clock_msg)
+        self._clock_pub.publish(self._clock_writer.write(t_ns))
 
     def log(self, level: str, text: str) -> None:
         # one call per severity: rclpy refuses two severities from one call site
@@ -207,8 +203,14 @@ class ArmSimNode(Node):
             return
         self.loop.on_motion(stamp_to_ns(msg.header.stamp), base, time.monotonic())
 
-    def _on_command(self, msg: JointState) -> None:
-        stamp_ns, now = stamp_to_ns(msg.header.stamp), time.monotonic()
+    def _on_command(self, data: bytes) -> None:
+        now = time.monotonic()
+        try:
+            msg = read_joint_state(data)
+        except GraphError as error:  # unreadable bytes carry no stamp: counted, answering no state
+            self.loop.on_bad_command(None, PlantError(str(error)), now)
+            return
+        stamp_ns = stamp_to_ns(msg.header.stamp)
         try:
             command = command_from_message(msg)
         except PlantError as error:

@@ -207,11 +207,12 @@ class SimLoop:
         else:
             self._realtime_tick(now_s)
 
-    def on_bad_command(self, stamp_ns: int, error: Exception, now_s: float) -> None:
-        """A malformed command message (wrong length, names, NaN/Inf) stamped ``stamp_ns``:
-        counted, never applied; in lockstep the answer to t_k is then the safe command."""
+    def on_bad_command(self, stamp_ns: int | None, error: Exception, now_s: float) -> None:
+        """A malformed command message (wrong length, names, NaN/Inf) stamped ``stamp_ns`` (None:
+        bytes that do not decode, answering no state): counted, never applied; in lockstep the
+        answer to t_k is then the safe command."""
         self._count("bad_commands", f"malformed command dropped: {error}")
-        if self.config.mode != "lockstep":
+        if self.config.mode != "lockstep" or stamp_ns is None:
             return
         if self.state != "waiting" or self._command is not None or stamp_ns != self.t_ns:
             self.counters["stale_messages"] += 1
