@@ -19,6 +19,7 @@
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>cuesim_bridge</test_depend>
   <test_depend>rclpy</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <export>
     <build_type>ament_python</build_type>

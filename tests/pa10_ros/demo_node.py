@@ -1,6 +1,7 @@
 """A tiny node for the pa10_ros tests: declares the schema demo_node.yaml, runs with run_node."""
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -8,6 +9,7 @@ from rclpy.node import Node
 
 from pa10_graph import ParameterSchema
 from pa10_ros import declare_from_schema, run_node
+from pa10_ros.dds import PROFILES_VARIABLE
 
 SCHEMA = ParameterSchema.load(Path(__file__).with_name("demo_node.yaml"))
 
@@ -21,7 +23,7 @@ class DemoNode(Node):
         self.ticks = 0
         if self.values["ticks"]:
             self.create_timer(0.01, self._tick)
-        self.get_logger().info("ready")
+        self.get_logger().info(f"ready; profiles: {os.environ.get(PROFILES_VARIABLE)}")
 
     def _tick(self) -> None:
         self.ticks += 1

@@ -33,6 +33,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from .dds import use_lab_profiles
 from .executor import LeanExecutor
 
 EXIT_OK = 0
@@ -109,6 +110,7 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] 
         if problem:
             print(f"{label}: {problem}", file=sys.stderr)
             return EXIT_BAD_PARAMETERS
+        use_lab_profiles()  # before the first participant: Fast DDS reads its profiles then
         try:
             rclpy.init(args=list(args) if args is not None else None)
         except _RCL_ERRORS as error:
