@@ -95,21 +95,23 @@ def run_ros2(ros2: str, env: dict[str, str], *args: str, timeout: float = COMMAN
                           preexec_fn=_default_sigint)
 
 
-# no daemon left behind; 1.5 s to discover the graph (localhost: well under a second when idle),
-# and run_discovering tries again while the answer lacks what it waits for (a busy host)
-DISCOVERY = ("--no-daemon", "--spin-time", "1.5")
+# no daemon left behind; each attempt of run_discovering spins longer: 1.5 s discovers the graph
+# when the host is idle (well under a second there), and a fresh `ros2` participant on a loaded
+# host can miss a node's announcement for several seconds (seen in CI: five 1.5 s attempts in a row)
+DISCOVERY_SPIN_S = (1.5, 3.0, 5.0, 8.0, 8.0)
 
 
 def run_discovering(ros2: str, env: dict[str, str], *args: str, until: Callable[[str], bool],
-                    attempts: int = 5) -> subprocess.CompletedProcess:
-    """`ros2 VERB ... --no-daemon --spin-time 3`, again (at most `attempts` times) while its output
-    does not satisfy `until` (discovery of a just-started graph takes a moment)."""
-    result = run_ros2(ros2, env, *args, *DISCOVERY)
-    for _ in range(attempts - 1):
+                    attempts: int = len(DISCOVERY_SPIN_S)) -> subprocess.CompletedProcess:
+    """`ros2 VERB ... --no-daemon --spin-time S`, again with a longer S (at most `attempts` times)
+    while its output does not satisfy `until` (discovery of a just-started graph takes a moment)."""
+    spins = [DISCOVERY_SPIN_S[min(i, len(DISCOVERY_SPIN_S) - 1)] for i in range(attempts)]
+    result = run_ros2(ros2, env, *args, "--no-daemon", "--spin-time", str(spins[0]))
+    for spin in spins[1:]:
         if until(result.stdout + result.stderr):
             break
         time.sleep(1.0)
-        result = run_ros2(ros2, env, *args, *DISCOVERY)
+        result = run_ros2(ros2, env, *args, "--no-daemon", "--spin-time", str(spin))
     return result
 
 
