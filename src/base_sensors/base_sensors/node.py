@@ -47,21 +47,25 @@ def motion_from_message(msg: Any) -> tuple[int, np.ndarray, np.ndarray]:
     return sample.stamp_ns, rotation, np.array(sample.linear_acceleration_in_world)
 
 
-def imu_message(reading: BaseSensorReading, variance: np.ndarray, stamp_ns: int, writer: ImuWriter) -> bytes:
+def imu_covariances(variance: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(orientation, linear_acceleration) covariances (row-major 3x3) of the per-channel reading
+    variances (specific force x y z m^2/s^4, roll, pitch rad^2): small-angle (roll, pitch, yaw),
+    yaw not measured."""
+    v = [float(x) for x in variance]
+    return ((v[3], 0.0, 0.0, 0.0, v[4], 0.0, 0.0, 0.0, UNMEASURED_YAW_VARIANCE),
+            (v[0], 0.0, 0.0, 0.0, v[1], 0.0, 0.0, 0.0, v[2]))
+
+
+def imu_message(reading: BaseSensorReading, covariances: tuple[tuple[float, ...], tuple[float, ...]],
+                stamp_ns: int, writer: ImuWriter) -> bytes:
     """The serialized sensor_msgs/Imu of one reading (``writer``: its frame), stamped
     ``stamp_ns``: orientation the clinometer's roll and pitch (yaw 0), linear_acceleration the
-    specific force m/s^2 in the platform frame; covariances from the per-channel reading variances
-    (small-angle (roll, pitch, yaw), yaw not measured); no gyroscope (REP 145: covariance -1)."""
-    orientation_covariance = (float(variance[3]), 0.0, 0.0,
-                              0.0, float(variance[4]), 0.0,
-                              0.0, 0.0, UNMEASURED_YAW_VARIANCE)
-    acceleration_covariance = (float(variance[0]), 0.0, 0.0,
-                               0.0, float(variance[1]), 0.0,
-                               0.0, 0.0, float(variance[2]))
+    specific force m/s^2 in the platform frame, ``covariances`` (``imu_covariances``, once per
+    node); no gyroscope (REP 145: covariance -1)."""
     f = reading.specific_force_platform
     return writer.write(stamp_ns, quaternion_from_roll_pitch(reading.roll_rad, reading.pitch_rad),
-                        orientation_covariance, (0.0, 0.0, 0.0), NO_GYROSCOPE_COVARIANCE,
-                        (float(f[0]), float(f[1]), float(f[2])), acceleration_covariance)
+                        covariances[0], (0.0, 0.0, 0.0), NO_GYROSCOPE_COVARIANCE,
+                        (float(f[0]), float(f[1]), float(f[2])), covariances[1])
 
 
 class BaseSensorsNode(Node):
@@ -77,7 +81,7 @@ class BaseSensorsNode(Node):
         self._filter = BaseSensorFilter(self._source, n_avg)
         # Zero reference over the level, still second before the run (6.4).
         self._filter.calibrate(-self._config.sample_period_s)
-        self._variance = self._config.reading_variance(n_avg)
+        self._covariances = imu_covariances(self._config.reading_variance(n_avg))  # constant: once
         self.published = 0
         self.rejected = 0
         self._imu_writer = ImuWriter(self._frame_id)  # published pre-serialized (pa10_graph.cdr)
@@ -102,7 +106,7 @@ class BaseSensorsNode(Node):
             self.get_logger().warning(f"platform motion sample dropped ({error}); further drops are counted",
                                       once=True)
             return
-        self._gate.publish(self._publisher, imu_message(reading, self._variance, stamp_ns, self._imu_writer))
+        self._gate.publish(self._publisher, imu_message(reading, self._covariances, stamp_ns, self._imu_writer))
         self.published += 1
 
 

@@ -238,10 +238,10 @@ _FLOATS: dict[int, struct.Struct] = {}  # "<nf" by n
 
 class CdrBuilder:
     """A message's CDR bytes built field by field, in the order of its definition (alignment as
-    Fast CDR writes it; padding zeroed): values appended (``time``, ``string``, ``int32``,
-    ``float64s``, ``float32s``, ``boolean``, ``count``), or room reserved for numbers filled later
-    (``stamp``, ``doubles``: they return the field's offset). ``bytes()`` is the message. A
-    nested message is its fields in order; a sequence its ``count`` and then its elements."""
+    Fast CDR writes it; padding zeroed): ``time``, ``string``, ``int32``, ``float64s``,
+    ``float32s``, ``boolean``, ``count``. ``time`` and ``float64s`` return the field's offset, so a
+    template's numbers can be filled later (``_Writer``). ``bytes()`` is the message. A nested
+    message is its fields in order; a sequence its ``count`` and then its elements."""
 
     def __init__(self) -> None:
         self.data = bytearray(_LITTLE_ENDIAN_CDR + b"\x00\x00")
@@ -249,10 +249,12 @@ class CdrBuilder:
     def __bytes__(self) -> bytes:
         return bytes(self.data)
 
-    def time(self, stamp_ns: int) -> None:
-        """builtin_interfaces/Time (or Duration) of integer ns."""
+    def time(self, stamp_ns: int = 0) -> int:
+        """builtin_interfaces/Time (or Duration) of integer ns; its offset."""
         self._align(4)
+        offset = len(self.data)
         self.data += _STAMP.pack(*_stamp(stamp_ns))
+        return offset
 
     def int32(self, value: int) -> None:
         self._align(4)
@@ -261,11 +263,15 @@ class CdrBuilder:
     def boolean(self, value: bool) -> None:
         self.data.append(1 if value else 0)
 
-    def float64s(self, values: Sequence[float]) -> None:
-        """Fixed float64 fields (a Vector3, a Pose, an array) or a sequence's elements."""
+    def float64s(self, values: Sequence[float]) -> int:
+        """Fixed float64 fields (a Vector3, a Pose, an array) or a sequence's elements, 8-aligned
+        when there are any (an empty sequence is its count alone); their offset."""
         if values:
             self._align(8)
+        offset = len(self.data)
+        if values:
             self.data += _doubles_struct(len(values)).pack(*values)
+        return offset
 
     def float32s(self, values: Sequence[float]) -> None:
         if values:
@@ -275,12 +281,6 @@ class CdrBuilder:
 
     def _align(self, size: int) -> None:
         self.data += bytes(-(len(self.data) - _HEADER) % size)
-
-    def stamp(self) -> int:
-        self._align(4)
-        offset = len(self.data)
-        self.data += bytes(8)
-        return offset
 
     def count(self, n: int) -> None:
         self._align(4)
@@ -292,16 +292,12 @@ class CdrBuilder:
         self.data += encoded
 
     def header(self, frame_id: str) -> None:
-        self.stamp()
+        self.time()
         self.string(frame_id)
 
-    def doubles(self, n: int) -> int:
-        """Room for n float64, 8-aligned when n > 0 (an empty sequence is its count alone)."""
-        if n:
-            self._align(8)
-        offset = len(self.data)
-        self.data += bytes(8 * n)
-        return offset
+    def zeros(self, n: int) -> int:
+        """Room for n float64 to fill later (``float64s`` of zeros); their offset."""
+        return self.float64s((0.0,) * n)
 
 
 def _stamp(stamp_ns: int) -> tuple[int, int]:
@@ -350,7 +346,7 @@ class JointStateWriter:
         fields = []
         for n in sizes:
             t.count(n)
-            fields.append((t.doubles(n), n))
+            fields.append((t.zeros(n), n))
         writer = self._writers[sizes] = _Writer(t, fields, "sensor_msgs/JointState")
         return writer
 
@@ -366,7 +362,7 @@ class ClockWriter:
 
     def __init__(self) -> None:
         t = CdrBuilder()
-        t.stamp()
+        t.time()
         self._writer = _Writer(t, (), "rosgraph_msgs/Clock")
 
     def write(self, stamp_ns: int) -> bytes:
@@ -379,7 +375,7 @@ class Vector3StampedWriter:
     def __init__(self, frame_id: str = "") -> None:
         t = CdrBuilder()
         t.header(frame_id)
-        self._writer = _Writer(t, [(t.doubles(3), 3)], "geometry_msgs/Vector3Stamped")
+        self._writer = _Writer(t, [(t.zeros(3), 3)], "geometry_msgs/Vector3Stamped")
 
     def write(self, stamp_ns: int, vector: Sequence[float]) -> bytes:
         return self._writer._fill(stamp_ns, (vector,))
@@ -392,7 +388,7 @@ class ImuWriter:
     def __init__(self, frame_id: str = "") -> None:
         t = CdrBuilder()
         t.header(frame_id)
-        self._writer = _Writer(t, [(t.doubles(n), n) for n in (4, 9, 3, 9, 3, 9)], "sensor_msgs/Imu")
+        self._writer = _Writer(t, [(t.zeros(n), n) for n in (4, 9, 3, 9, 3, 9)], "sensor_msgs/Imu")
 
     def write(self, stamp_ns: int, orientation_xyzw: Sequence[float], orientation_covariance: Sequence[float],
               angular_velocity: Sequence[float], angular_velocity_covariance: Sequence[float],
@@ -417,8 +413,8 @@ class PlatformMotionWriter:
         fields = []
         for n in (7, 6, 6):  # transforms, velocities, accelerations: one each
             t.count(1)
-            fields.append((t.doubles(n), n))
-        t.stamp()  # time_from_start, left 0
+            fields.append((t.zeros(n), n))
+        t.time()  # time_from_start, 0
         self._writer = _Writer(t, fields, "trajectory_msgs/MultiDOFJointTrajectory")
 
     def write(self, stamp_ns: int, transform: Sequence[float], velocity: Sequence[float],
