@@ -1,5 +1,5 @@
-"""The compliant sub-step on Python floats (cached inverse of Q + h S, friction on line segments) is
-the dense vector form of its equations (plant.py ``_substep_compliant``), to rounding: the link
+"""The compliant sub-step (substeps.py ``_substep_compliant``: cached inverse of Q + h S, friction on
+line segments) is the dense vector form of its equations, to rounding: the link
 inertia matrix formed and solved with numpy, the friction slope taken from the table itself."""
 from dataclasses import replace
 
@@ -8,6 +8,7 @@ import pytest
 
 from pa10_dynamics import BaseMotion
 from pa10_sim import ArmPlant, load_plant
+from pa10_sim.substeps import friction_at
 
 DT = 0.002
 # The uncalibrated plant: the oracle's friction slope is a finite difference (friction_and_slope),
@@ -63,11 +64,11 @@ def test_friction_segments_are_the_friction_table():
     rng = np.random.default_rng(3)
     for scale in (0.005, 0.3, 3.0, 40.0):  # the steep part at rest, the curves, far outside (extrapolated)
         vm = scale * rng.standard_normal(6)
-        values, slopes = plant._friction.evaluate(vm.tolist())
+        values, slopes = friction_at(plant.substep_constants, 0, vm)
         want, want_slope = friction_and_slope(table, vm)
         np.testing.assert_allclose(values, want, rtol=1e-9, atol=1e-12)  # (the table pads at 1e6 rad/s)
         np.testing.assert_allclose(slopes, want_slope, rtol=1e-4, atol=1e-3)
-    assert plant._friction.evaluate([0.0] * 6)[0] == [0.0] * 6
+    assert friction_at(plant.substep_constants, 0, np.zeros(6))[0].tolist() == [0.0] * 6
 
 
 @pytest.mark.parametrize("qd0, expect_stuck", [
@@ -103,8 +104,7 @@ def test_many_substeps_stay_on_the_dense_solve():
         bias, mass = step_terms(twin, base.extrapolate(DT / 2), DT)
         for _ in range(2):
             theta, vm, q, vl, _ = dense_substep(twin, u, bias, mass, DT / 2)
-            twin._motor_q, twin._motor_qd, twin._link_q, twin._link_qd = (
-                theta.tolist(), vm.tolist(), q.tolist(), vl.tolist())
+            twin._motor_q[0], twin._motor_qd[0], twin._link_q[0], twin._link_qd[0] = theta, vm, q, vl
     np.testing.assert_allclose(plant.position, twin.position, rtol=0, atol=1e-10)
     np.testing.assert_allclose(plant.link_velocity, twin.link_velocity, rtol=0, atol=1e-8)
     assert plant.stats.stuck_substeps > 0

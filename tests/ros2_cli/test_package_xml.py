@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 NO_KEY = None
 MODULE_KEYS: dict[str, str | None] = {
     "numpy": "python3-numpy",
+    "numba": "python3-numba",
     "yaml": "python3-yaml",
     "scipy": "python3-scipy",
     "matplotlib": "python3-matplotlib",
@@ -46,7 +47,7 @@ ROS_PACKAGES = {
 }
 # keys verified in rosdistro (see the module docstring)
 VERIFIED_KEYS = ROS_PACKAGES | {
-    "python3-numpy", "python3-yaml", "python3-scipy", "python3-matplotlib", "python3-pil", "python3-tqdm",
+    "python3-numpy", "python3-numba", "python3-yaml", "python3-scipy", "python3-matplotlib", "python3-pil", "python3-tqdm",
     "python3-psutil", "python3-pytest", "python3-pytest-timeout", "pinocchio", "python3-rosbags-pip",
     "mcap-ros2-support",
 }

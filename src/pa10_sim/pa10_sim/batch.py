@@ -14,27 +14,23 @@ on the functions below), in numpy over the runs instead of Python floats over th
   ``rneaInParallel`` per group of equal arms and one crba per run, Pinocchio's own numbers;
   ``"numpy"``: a vectorised RNEA + CRBA, equal to rounding); a run whose model has ablated terms
   takes its own ``PA10Model.rigid_body_terms``;
-- Appendix C.1 per run: 2^n sub-steps, n doubled while a sub-step changes a state by more than
-  the run's tolerance, the next step trying half. Runs are grouped by their own n (and by
-  rigid / compliant): a run's retry re-integrates that run only;
-- per sub-step: the servo's PI velocity loop (velocity rows), the implicit friction on each run's
-  own table segments (``plant._FrictionSegments``, the same segments ``ArmPlant`` uses), C.2's
-  stiction with the break-away loop, velocity limits, the rigid sub-step or the compliant
-  two-mass sub-step with each run's spring-damper constants (``ArmPlant._compliant_constants``);
-  the implicit systems solved with each run's cached 6x6 inverse (LAPACK dgesv, as ArmPlant);
+- the sub-steps of the step (Appendix C.1's 2^n with retries, the servo's PI loop, implicit
+  friction, C.2's stiction, limits, the rigid or the compliant two-mass sub-step):
+  ``substeps.integrate``, the compiled integrator ``ArmPlant.step`` calls with N = 1, here one
+  call for every row (each row its own loop, so a retry re-integrates that run only);
 - the servo's report (encoder quantisation, velocity noise drawn after the torque noise).
 
 Contract (tests/pa10_sim/test_batch_plant.py): row i equals ``ArmPlant`` i stepped alone on the
 same inputs, whatever the other rows: bit for bit with the default backend and stacked bases
-(the sub-steps are the same IEEE operations in the same order), to 1e-12 of each quantity's
+(the sub-steps are the same compiled function), to 1e-12 of each quantity's
 scale with the numpy backend or bases built from arrays (their extrapolation and rigid-body
 terms agree with Pinocchio's to rounding). Every run draws its noise from its own generator in
 ArmPlant's order (blocks of draws, see ``_NoiseBlocks``) and every sum over joints or
 components is written out, so a run's numbers are bit for bit the same alone or at any position
 of any batch. A run whose command, base or state is not finite, or whose step raises (a
 singular inertia), is marked failed (``failed[i]``: the reason) and is not stepped again; the
-others go on. ``ArmPlant`` stays the scalar path (the node's, N = 1): on Python floats it is
-about 4x cheaper than a batch of one (bench/results/batch_plant.md).
+others go on. ``ArmPlant`` stays the node's path (N = 1): it shares the sub-steps and saves the
+batch's gathers, so it is cheaper than a batch of one (bench/results/batch_plant.md).
 
 Units as plant.py: joint side rad, rad/s, N m; time s.
 """
@@ -49,7 +45,8 @@ import numpy as np
 
 from pa10_dynamics import BaseMotion
 from pa10_dynamics.batch import BatchRigidBody, PinocchioBatchRigidBody
-from pa10_sim.plant import ArmMeasurement, ArmPlant, PlantError, PlantStats, _FrictionSegments
+from pa10_sim.plant import ArmMeasurement, ArmPlant, PlantError, PlantStats
+from pa10_sim.substeps import STATUS_SINGULAR, SubstepConstants, SubstepCounters, integrate
 
 _DIAG = np.arange(6)
 _EYE = np.eye(6)
@@ -399,76 +396,10 @@ class _NoiseBlocks:
             self.used[i] = _NOISE_BLOCK
 
 
-# -- friction --------------------------------------------------------------------------------
-class _BatchFriction:
-    """Every run's ``_FrictionSegments`` (the friction table F of eq. 3.19 as line segments with
-    (0, 0) inserted, both end segments extended): value and implicit slope (the slope's positive
-    part) at (M, 6) velocities. The segment is found as ``bisect_right`` finds it (the number of
-    inner breakpoints <= v, by ``searchsorted`` per joint over the runs sharing those breakpoints:
-    scaled tables share them); the segments' numbers are gathered from (N, 6, W) tables."""
-
-    def __init__(self, segments: Sequence[_FrictionSegments]):
-        curves = [s._curves for s in segments]
-        width = max(last for joints in curves for (_, _, _, _, last) in joints)
-        n = len(curves)
-        self._width = width
-        start, value, slope, implicit = (np.zeros((n, 6, width)) for _ in range(4))
-        self._breakpoints: list[list[np.ndarray]] = [[] for _ in range(6)]  # per joint: distinct inner sets
-        self._set = np.zeros((6, n), dtype=int)  # the set each run's joint uses
-        for j in range(6):
-            seen: dict[bytes, int] = {}
-            for i, joints in enumerate(curves):
-                v, f, sl, imp, last = joints[j]
-                start[i, j, :last], value[i, j, :last] = v[:last], f[:last]
-                slope[i, j, :last], implicit[i, j, :last] = sl, imp
-                inner = np.array(v[1:last])
-                k = seen.setdefault(inner.tobytes(), len(seen))
-                if k == len(self._breakpoints[j]):
-                    self._breakpoints[j].append(inner)
-                self._set[j, i] = k
-        self._start, self._value = start.ravel(), value.ravel()
-        self._slope, self._implicit = slope.ravel(), implicit.ravel()
-        self._flat = (np.arange(n)[:, None] * 6 + np.arange(6)) * width  # each run's joints' first segment
-
-    def evaluate(self, rows: np.ndarray | slice, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(F (M, 6) N m, implicit slope (M, 6) N m s/rad) of the runs ``rows`` at qd (M, 6) rad/s."""
-        segment = np.empty(qd.shape, dtype=int)
-        for j, sets in enumerate(self._breakpoints):
-            if len(sets) == 1:
-                segment[:, j] = np.searchsorted(sets[0], qd[:, j], side="right")
-                continue
-            which = self._set[j, rows]
-            for k in np.unique(which).tolist():
-                picked = which == k
-                segment[picked, j] = np.searchsorted(sets[k], qd[picked, j], side="right")
-        flat = self._flat[rows] + segment
-        return (self._value.take(flat) + self._slope.take(flat) * (qd - self._start.take(flat)),
-                self._implicit.take(flat))
-
-
-def _dot_rows(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """matrix @ x for (M, 6, 6) and (M, 6), each row's sum written out left to right as
-    ``ArmPlant._solve`` sums it (c0 r0 + c1 r1 + ... + c5 r5)."""
-    return (matrix[:, :, 0] * x[:, 0, None] + matrix[:, :, 1] * x[:, 1, None] + matrix[:, :, 2] * x[:, 2, None]
-            + matrix[:, :, 3] * x[:, 3, None] + matrix[:, :, 4] * x[:, 4, None]
-            + matrix[:, :, 5] * x[:, 5, None])
-
-
-def _any_per_row(flags: np.ndarray) -> np.ndarray:
-    """flags.any(axis=1) of (M, 6) bools; one contiguous reduction when none is set (the usual case)."""
-    return np.asarray(flags.any(axis=1)) if flags.any() else np.zeros(flags.shape[0], dtype=bool)
-
-
 def _ix(rows: np.ndarray, n: int) -> np.ndarray | slice:
     """The index of the (sorted, distinct) rows of an n-row array: a slice (views, no gather) when
     they are all of them, the common case of a batch where every run is stepped."""
     return slice(None) if rows.size == n else rows
-
-
-class _Singular(Exception):
-    def __init__(self, rows: np.ndarray):
-        super().__init__("singular")
-        self.rows = rows
 
 
 # -- the batch -------------------------------------------------------------------------------
@@ -503,26 +434,11 @@ class BatchPlant:
         # per-run constants, (N, 6) unless named
         self._rated_torque = np.array([p._rated_torque for p in plants])
         self._rated_velocity = np.array([p._rated_velocity for p in plants])
-        self._velocity_limit = np.array([p._velocity_limit for p in plants])
-        self._kp = np.array([p._kp_list for p in plants])
-        self._ki = np.array([p._ki_list for p in plants])
         self._torque_noise = np.array([p._torque_noise for p in plants])
         self._velocity_noise = np.array([p._velocity_noise for p in plants])
         self._resolution = np.array([c.encoder_resolution for c in configs])
-        self._stick_velocity = np.array([p._stick_velocity for p in plants])
-        self._static_pos = np.array([p._static_pos_list for p in plants])
-        self._static_neg = np.array([p._static_neg_list for p in plants])
-        self._substeps_min = np.array([c.substeps_min for c in configs])
-        self._substeps_max = np.array([c.substeps_max for c in configs])
-        self._tolerance = np.array([c.substep_tolerance for c in configs])
-        zeros = np.zeros((n, 6))
-        self._stiffness, self._damping, self._motor_inertia = zeros.copy(), zeros.copy(), zeros.copy()
-        for i, p in enumerate(plants):
-            if p.config.compliance:
-                self._stiffness[i], self._damping[i] = p._stiffness, p._damping
-                self._motor_inertia[i] = p._motor_inertia
-        self._compliant_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        self._friction = _BatchFriction([p._friction for p in plants])
+        self._motor_inertia = np.array([p._motor_inertia for p in plants])
+        self._constants = SubstepConstants.stack([p.substep_constants for p in plants]).as_tuple()
         # rigid-body terms: the vectorised RNEA/CRBA for full models, the run's own call otherwise
         self._full = np.array([p.true_model.terms.is_full for p in plants])
         self._full_rows = np.flatnonzero(self._full)
@@ -532,14 +448,16 @@ class BatchPlant:
         self._full_index[self._full_rows] = np.arange(self._full_rows.size)
         self._noise = _NoiseBlocks([p._rng for p in plants])
         # the state, from each plant
-        self.motor_q = np.array([p._motor_q for p in plants])
-        self.motor_qd = np.array([p._motor_qd for p in plants])
-        self.link_q = np.array([p._link_q if p.config.compliance else p._motor_q for p in plants])
-        self.link_qd = np.array([p._link_qd if p.config.compliance else p._motor_qd for p in plants])
-        self.integral = np.array([p._integral for p in plants])
-        self.applied = np.array([p._applied for p in plants])
-        self.stuck = np.array([p._stuck for p in plants], dtype=bool)
-        self.substeps = np.array([p._substeps for p in plants])
+        self.motor_q = np.concatenate([p._motor_q for p in plants])
+        self.motor_qd = np.concatenate([p._motor_qd for p in plants])
+        self.link_q = np.concatenate([p._link_q for p in plants])
+        self.link_qd = np.concatenate([p._link_qd for p in plants])
+        self.integral = np.concatenate([p._integral for p in plants])
+        self.applied = np.concatenate([p._applied for p in plants])
+        self.stuck = np.concatenate([p._stuck for p in plants])
+        self._state = (self.motor_q, self.motor_qd, self.link_q, self.link_qd, self.integral, self.applied,
+                       self.stuck)
+        self.substeps = np.concatenate([p._substeps for p in plants])
         self.time = np.array([p.time for p in plants])
         self._position = np.array([p._measurement.position for p in plants])
         self._velocity = np.array([p._measurement.velocity for p in plants])
@@ -547,17 +465,14 @@ class BatchPlant:
         # PlantStats per run, as arrays
         stats = [p.stats for p in plants]
         self.steps = np.array([s.steps for s in stats])
-        self.last_substeps = np.array([s.last_substeps for s in stats])
-        self.substep_limit_hits = np.array([s.substep_limit_hits for s in stats])
-        self.stuck_substeps = np.array([s.stuck_substeps for s in stats])
         self.torque_saturations = np.array([s.torque_saturations for s in stats])
-        self.velocity_clamps = np.array([s.velocity_clamps for s in stats])
+        self._counters = SubstepCounters(*(np.array([getattr(s, name) for s in stats], dtype=np.int64) for name in (
+            "stuck_substeps", "velocity_clamps", "substep_limit_hits", "last_substeps")))
+        # (the counters' arrays, by their PlantStats names)
+        self.stuck_substeps, self.velocity_clamps = self._counters.stuck_substeps, self._counters.velocity_clamps
+        self.substep_limit_hits, self.last_substeps = self._counters.substep_limit_hits, self._counters.last_substeps
         self.failed: list[str | None] = [None] * n
         self._failed_mask = np.zeros(n, dtype=bool)
-        # _solve's cache per run: the inverse of (inertia + diag(added)), stuck rows -> identity
-        self._inverse = np.zeros((n, 6, 6))
-        self._key_added = np.full((n, 6), np.nan)  # NaN: no inverse (never equal)
-        self._key_stuck = np.zeros((n, 6), dtype=bool)
 
     # -- reading ---------------------------------------------------------------------------
     def measure(self) -> BatchMeasurement:
@@ -589,18 +504,13 @@ class BatchPlant:
         """Every run's state, measurement, counters and generator into its ``ArmPlant``."""
         self._noise.sync()
         for i, p in enumerate(self.plants):
-            p._motor_q, p._motor_qd = self.motor_q[i].tolist(), self.motor_qd[i].tolist()
-            if p.config.compliance:
-                p._link_q, p._link_qd = self.link_q[i].tolist(), self.link_qd[i].tolist()
-            p._integral = self.integral[i].tolist()
-            p._applied = self.applied[i].tolist()
-            p._stuck = self.stuck[i].tolist()
-            p._substeps = int(self.substeps[i])
+            for mine, theirs in zip(self._state, p._state):
+                theirs[0] = mine[i]
+            p._substeps[0] = self.substeps[i]
             p.time = float(self.time[i])
             p._measurement = ArmMeasurement(self._position[i].copy(), self._velocity[i].copy(),
                                             self._effort[i].copy())
             p.stats = self.stats(i)
-            p._solve_key = None  # its cached inverse belongs to an older state
 
     def _fail(self, rows: np.ndarray, reason: str) -> None:
         for i in np.asarray(rows).tolist():
@@ -679,13 +589,7 @@ class BatchPlant:
             else:
                 base = None
         compliant = self.compliant[ix]
-        if compliant.all():
-            q, v = self.link_q[ix], self.link_qd[ix]
-        elif not compliant.any():
-            q, v = self.motor_q[ix], self.motor_qd[ix]
-        else:
-            q = np.where(compliant[:, None], self.link_q[ix], self.motor_q[ix])
-            v = np.where(compliant[:, None], self.link_qd[ix], self.motor_qd[ix])
+        q, v = self.link_q[ix], self.link_qd[ix]  # (a rigid run's link state is its motor's)
         bias, inertia, ok = self._rigid_body_terms(rows, q + (0.5 * dt) * v, v, base)
         if not ok.all():
             keep = ok
@@ -697,39 +601,14 @@ class BatchPlant:
                 return
         if compliant.any():  # the link side: Q + Q_M - Q_M
             inertia[:, _DIAG, _DIAG] -= np.where(compliant[:, None], self._motor_inertia[ix], 0.0)
-        self._key_added[ix] = np.nan  # a new inertia: the cached inverses are stale
-        # C.1 per run: n sub-steps, doubled while a sub-step exceeds the tolerance
-        substeps = np.maximum(self.substeps[ix], self._substeps_min[ix])
-        done = np.zeros(rows.size, dtype=bool)
-        exceeded = np.zeros(rows.size, dtype=bool)
-        alive = np.ones(rows.size, dtype=bool)
-        while True:
-            pending = ~done & alive
-            if not pending.any():
-                break
-            keys = substeps * 2 + compliant  # one group per (n, rigid | compliant)
-            for key in np.unique(keys[pending]).tolist():
-                group = np.flatnonzero(pending & (keys == key))
-                g = _ix(group, rows.size)
-                n_group, compliant_group = key // 2, bool(key % 2)
-                try:
-                    finished, over = self._integrate(rows[g], mode[g], target[g], noise[g], bias[g], inertia[g],
-                                                     dt, n_group, compliant_group)
-                except _Singular as singular:
-                    lost = group[singular.rows]
-                    self._fail(rows[lost], "singular inertia at the step's configuration")
-                    alive[lost] = False
-                    continue
-                done[group[finished]] = True
-                exceeded[group[finished]] = over[finished]
-                substeps[group[~finished]] *= 2
-        if not alive.all():
-            rows, substeps, exceeded, draws = rows[alive], substeps[alive], exceeded[alive], draws[alive]
+        status = integrate(rows, mode, target, noise, bias, inertia, dt, self._state, self.substeps,
+                           self._constants, self._counters)
+        singular = status == STATUS_SINGULAR
+        if singular.any():
+            self._fail(rows[singular], "singular inertia at the step's configuration")
+            rows, draws = rows[~singular], draws[~singular]
             ix = rows
-        self.substep_limit_hits[ix] += exceeded
-        self.last_substeps[ix] = substeps
         self.steps[ix] += 1
-        self.substeps[ix] = np.maximum(substeps // 2, self._substeps_min[ix])  # C.1: next step tries half
         self.time[ix] += dt
         # the servo unit's report
         position = self.motor_q[ix]
@@ -783,228 +662,3 @@ class BatchPlant:
             self._fail(rows[bad], "rigid-body terms not finite (state or base out of range)")
             ok &= finite
         return bias, inertia, ok
-
-    def _solve(self, rows: np.ndarray | slice, inertia: np.ndarray, added: np.ndarray, rhs: np.ndarray,
-               stuck: np.ndarray) -> np.ndarray:
-        """x with (inertia + diag(added)) x = rhs per row, the rows and columns of ``stuck``
-        joints replaced by the identity (``ArmPlant._solve``): each run's inverse kept while its
-        diagonal and stuck set stay the same, the product summed as ArmPlant sums it."""
-        stale = ((self._key_added[rows] != added) | (self._key_stuck[rows] != stuck)).any(axis=1)  # NaN: stale
-        if stale.any():
-            local = np.flatnonzero(stale)
-            matrix = inertia[local].copy()
-            matrix[:, _DIAG, _DIAG] += added[local]
-            held = stuck[local]
-            if held.any():
-                matrix[held[:, :, None] & np.ones((1, 1, 6), dtype=bool)] = 0.0  # rows
-                matrix[held[:, None, :] & np.ones((1, 6, 1), dtype=bool)] = 0.0  # columns
-                matrix[:, _DIAG, _DIAG] = np.where(held, 1.0, matrix[:, _DIAG, _DIAG])
-            try:
-                inverse = np.linalg.inv(matrix)  # LAPACK dgesv per matrix, as ArmPlant's
-            except np.linalg.LinAlgError:
-                singular = np.array([np.linalg.matrix_rank(x) < 6 for x in matrix])
-                raise _Singular(local[singular]) from None
-            target = local if isinstance(rows, slice) else rows[local]
-            self._inverse[target] = inverse
-            self._key_added[target] = added[local]
-            self._key_stuck[target] = held
-        return _dot_rows(self._inverse[rows], rhs)
-
-    def _constants(self, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """(s = h K + D, B / h) (N, 6) for sub-step length h: each compliant run's own
-        ``ArmPlant._compliant_constants(h)`` (zeros for the rigid runs)."""
-        constants = self._compliant_cache.get(h)
-        if constants is None:
-            s, b_over_h = np.zeros((self.n, 6)), np.zeros((self.n, 6))
-            for i, p in enumerate(self.plants):
-                if p.config.compliance:
-                    s[i], b_over_h[i] = p._compliant_constants(h)
-            constants = self._compliant_cache[h] = (s, b_over_h)
-        return constants
-
-    def _integrate(self, rows: np.ndarray, mode: np.ndarray, target: np.ndarray, noise: np.ndarray,
-                   bias: np.ndarray, inertia: np.ndarray, dt: float, n: int, compliant: bool
-                   ) -> tuple[np.ndarray, np.ndarray]:
-        """n sub-steps of dt / n for the runs ``rows`` (all of one n, all rigid or all compliant),
-        as ``ArmPlant._integrate``: (finished (M,), exceeded (M,)). A run whose sub-step changes a
-        state by more than its tolerance is not finished (C.1: the caller doubles its n; its
-        state here is discarded) unless it is at its substeps_max, where every sub-step runs and
-        ``exceeded`` records it. Finished runs' states are written; counters count every
-        sub-step ArmPlant runs (up to and including the one that exceeds)."""
-        h = dt / n
-        ix = _ix(rows, self.n)
-        tolerance = self._tolerance[ix]
-        at_limit = n >= self._substeps_max[ix]
-        velocity_rows = mode
-        any_velocity = bool(velocity_rows.any())
-        held = target + noise  # the torque rows' torque, held over the step
-        friction_on = self.friction_on[ix]
-        state = {
-            "q": self.motor_q[ix], "qd": self.motor_qd[ix], "integral": self.integral[ix],
-            "applied": self.applied[ix], "stuck": self.stuck[ix],
-        }
-        if compliant:
-            state["lq"], state["lqd"] = self.link_q[ix], self.link_qd[ix]
-            s, b_over_h = self._constants(h)
-            s, b_over_h = s[ix], b_over_h[ix]
-        # the rows' constants, gathered once for the n sub-steps
-        c = {"low": self._static_neg[ix], "high": self._static_pos[ix], "lim": self._velocity_limit[ix],
-             "at_rest": self._stick_velocity[ix][:, None], "friction_on": friction_on, "ix": ix,
-             "all_friction": bool(friction_on.all()), "any_friction": bool(friction_on.any())}
-        if compliant:
-            c["stiffness"], c["damping"] = self._stiffness[ix], self._damping[ix]
-        live = np.ones(rows.size, dtype=bool)
-        exceeded = np.zeros(rows.size, dtype=bool)
-        stuck_count, clamp_count = np.zeros(rows.size, dtype=int), np.zeros(rows.size, dtype=int)
-        rated = self._rated_torque[ix]
-        kp, ki = self._kp[ix], self._ki[ix]
-        for _ in range(n):
-            if any_velocity:
-                # the servo's PI velocity loop on the motor velocity (anti-windup: no
-                # integration while saturated), ArmPlant._actuator
-                error = target - state["qd"]
-                increment = ki * error * h
-                raw = kp * error + state["integral"] + increment
-                saturated = (raw >= rated) | (raw <= -rated)
-                pi = np.where(saturated, np.where(raw > 0.0, rated, -rated) + noise, raw + noise)
-                state["integral"] = np.where(velocity_rows[:, None] & ~saturated, state["integral"] + increment,
-                                             state["integral"])
-                u = np.where(velocity_rows[:, None], pi, held)
-            else:
-                u = held
-            if compliant:
-                change, any_stuck, clamped = self._substep_compliant(rows, state, u, bias, inertia, h, s, b_over_h, c)
-            else:
-                change, any_stuck, clamped = self._substep_rigid(rows, state, u, bias, inertia, h, c)
-            state["applied"] = u
-            stuck_count += live & any_stuck
-            clamp_count += live & clamped
-            over = change > tolerance
-            exceeded |= live & over & at_limit
-            live &= ~(over & ~at_limit)
-            if not live.any():
-                break
-        self.stuck_substeps[ix] += stuck_count
-        self.velocity_clamps[ix] += clamp_count
-        done: np.ndarray | slice
-        pick: np.ndarray | slice
-        done, pick = (ix, slice(None)) if live.all() else (rows[live], live)
-        self.motor_q[done], self.motor_qd[done] = state["q"][pick], state["qd"][pick]
-        if compliant:
-            self.link_q[done], self.link_qd[done] = state["lq"][pick], state["lqd"][pick]
-        else:
-            self.link_q[done], self.link_qd[done] = state["q"][pick], state["qd"][pick]
-        self.integral[done] = state["integral"][pick]
-        self.applied[done] = state["applied"][pick]
-        self.stuck[done] = state["stuck"][pick]
-        return live, exceeded
-
-    def _substep_rigid(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray, bias: np.ndarray,
-                       inertia: np.ndarray, h: float, c: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One rigid sub-step, friction implicit (linearised about the current velocity):
-            (Q + Q_M + h F'(v)) (v' - v) / h = u - bias - F(v),   q' = q + h (v + v') / 2
-        with C.2's stiction: joints at rest whose driving torque u - bias lies in the static band
-        are held (v' = 0) as long as the torque holding them, given the free joints'
-        accelerations, stays in the band (``ArmPlant._substep_rigid``). Returns (largest change
-        of a state (M,), any joint stuck (M,), a velocity clamped (M,))."""
-        q, v = state["q"], state["qd"]
-        driving = u - bias  # the "internal part" of C.2: all but friction
-        low, high, friction_on = c["low"], c["high"], c["friction_on"]
-        if c["any_friction"]:
-            friction, slope = self._friction.evaluate(c["ix"], v)
-            at_rest = c["at_rest"]
-            stuck = (-at_rest < v) & (v < at_rest) & (low < driving) & (driving < high)
-            if c["all_friction"]:
-                rhs, added = driving - friction, h * slope
-            else:
-                on = friction_on[:, None]
-                stuck &= on
-                rhs = np.where(on, driving - friction, driving)
-                added = np.where(on, h * slope, 0.0)
-        else:
-            stuck = np.zeros(v.shape, dtype=bool)
-            rhs, added = driving, np.zeros(v.shape)
-        acceleration = self._solve(c["ix"], inertia, added, np.where(stuck, 0.0, rhs), stuck)
-        resolving = np.flatnonzero(stuck.any(axis=1))
-        while resolving.size:  # terminates: every pass either stops or releases a joint of each row
-            # torque friction must supply to keep the stuck joints still, given the free joints'
-            # accelerations; a joint whose holding torque leaves the static band breaks away
-            holding = driving[resolving] - _dot_rows(inertia[resolving], acceleration[resolving])
-            held = stuck[resolving]
-            release = held & ((holding <= low[resolving]) | (holding >= high[resolving]))
-            breaking = release.any(axis=1)
-            resolving = resolving[breaking]
-            if not resolving.size:
-                break
-            stuck[resolving] &= ~release[breaking]
-            acceleration[resolving] = self._solve(rows[resolving], inertia[resolving], added[resolving],
-                                                  np.where(stuck[resolving], 0.0, rhs[resolving]), stuck[resolving])
-            resolving = resolving[stuck[resolving].any(axis=1)]
-        any_stuck = _any_per_row(stuck)
-        lim = c["lim"]
-        new_v = np.where(stuck, 0.0, v + h * acceleration)
-        if c["any_friction"]:
-            new_v = np.where(friction_on[:, None] & (v * new_v < 0.0), 0.0, new_v)  # C.1: a sign change stops it
-        over = (new_v > lim) | (new_v < -lim)  # C.2 velocity limit
-        new_v = np.where(over, np.where(new_v > 0.0, lim, -lim), new_v)
-        new_q = q + (0.5 * h) * (v + new_v)  # trapezoid: exact for the velocity's linear ramp
-        change = np.maximum(np.abs(new_v - v), np.abs(new_q - q)).max(axis=1)
-        state["q"], state["qd"], state["stuck"] = new_q, new_v, stuck
-        return change, any_stuck, _any_per_row(over)
-
-    def _substep_compliant(self, rows: np.ndarray, state: dict[str, np.ndarray], u: np.ndarray,
-                           bias: np.ndarray, inertia: np.ndarray, h: float, s: np.ndarray,
-                           b_over_h: np.ndarray, c: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Two-mass joint (``ArmPlant._substep_compliant``): B th'' = u - F(th') - tau_s;
-        Q(q) q'' + bias(q, q') = tau_s, tau_s = K (th - q) + D (th' - q'); the spring-damper at
-        the end of the sub-step (backward Euler), friction linearised about the motor velocity.
-        Implicit in the new velocities (w = th', v = q', d = th - q, s = h K + D, f = F'(w)):
-            B (w' - w) / h = u - F(w) - f (w' - w) - K d - s (w' - v')
-            Q (v' - v) / h + bias = K d + s (w' - v')
-        The motor row gives w' = (r_m + s v') / a_m with r_m = B w / h + u - F + f w - K d,
-        a_m = B / h + s + f (a stuck motor: w' = 0); in the link row it leaves
-            (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,   S = s - free s^2 / a_m.
-        Positions by the trapezoid rule. Returns (largest change (M,), stuck (M,), clamped (M,))."""
-        theta, vm, q, vl = state["q"], state["qd"], state["lq"], state["lqd"]
-        on = c["friction_on"][:, None]
-        if c["any_friction"]:
-            friction, slope = self._friction.evaluate(c["ix"], vm)
-            if not c["all_friction"]:
-                friction, slope = np.where(on, friction, 0.0), np.where(on, slope, 0.0)
-        else:
-            friction = slope = np.zeros(vm.shape)
-        low, high, at_rest = c["low"], c["high"], c["at_rest"]
-        k_deflection = c["stiffness"] * (theta - q)
-        net = u - (k_deflection + c["damping"] * (vm - vl))
-        held = (-at_rest < vm) & (vm < at_rest) & (low < net) & (net < high)  # C.2 on the motor
-        if not c["all_friction"]:
-            held &= on
-        a = b_over_h + s + slope
-        r = b_over_h * vm + (u - friction) + slope * vm - k_deflection
-        s_free = s - s * s / a
-        any_held = bool(held.any())
-        if any_held:
-            r_m = np.where(held, 0.0, r)
-            a_m = np.where(held, 1.0, a)
-            r_l = np.where(held, k_deflection - bias - s * vl, k_deflection - bias + s * r / a - s_free * vl)
-            added = np.where(held, h * s, h * s_free)
-        else:
-            r_m, a_m = r, a
-            r_l = k_deflection - bias + s * r / a - s_free * vl
-            added = h * s_free
-        acceleration = self._solve(c["ix"], inertia, added, r_l, np.zeros(vm.shape, dtype=bool))
-        v_new = vl + h * acceleration
-        w_new = (r_m + s * v_new) / a_m
-        if any_held:
-            w_new = np.where(held, 0.0, w_new)
-        if c["any_friction"]:
-            w_new = np.where(on & (vm * w_new < 0.0), 0.0, w_new)  # C.1: a sign change stops the motor
-        lim = c["lim"]
-        over = (w_new > lim) | (w_new < -lim)  # C.2 velocity limit
-        w_new = np.where(over, np.where(w_new > 0.0, lim, -lim), w_new)
-        half = 0.5 * h
-        th_new, x_new = theta + half * (vm + w_new), q + half * (vl + v_new)
-        change = np.maximum(np.maximum(np.abs(th_new - theta), np.abs(w_new - vm)),
-                            np.maximum(np.abs(x_new - q), np.abs(v_new - vl))).max(axis=1)
-        state["q"], state["qd"], state["lq"], state["lqd"], state["stuck"] = th_new, w_new, x_new, v_new, held
-        return change, (held.any(axis=1) if any_held else np.zeros(rows.size, dtype=bool)), _any_per_row(over)

@@ -16,7 +16,7 @@ the model's own forward dynamics plus stiction, limits and saturation.
 Inner stepper (multi-rate). Once per 2 ms step the slow rigid-body terms, bias (Coriolis,
 gravity, PF, PV) and link inertia Q(q) (+ Q_M when rigid), come from one rnea and one crba at the
 step-midpoint configuration q + dt/2 q' with the step-start velocity, on the base motion at the
-step midpoint, ``base.extrapolate(dt / 2)``. In each sub-step h, on Python floats: the
+step midpoint, ``base.extrapolate(dt / 2)``. In each sub-step h (``substeps.integrate``, compiled): the
 transmission spring-damper at the end of the sub-step (backward Euler: the stiff modes, up to
 ~400 Hz for W2, stay stable at any h), the friction implicit, linearised about the current
 velocity on its table segment (stable at C.1's h = 1 ms although its slope near rest is steep),
@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import functools
 import math
-from bisect import bisect_right
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -38,9 +37,10 @@ from typing import Any
 
 import numpy as np
 import yaml
-from scipy.linalg import lapack
 
 from pa10_dynamics import BaseMotion, FrictionTable, JointFriction, PA10Model
+
+from .substeps import STATUS_SINGULAR, SubstepConstants, SubstepCounters, friction_segments, integrate
 
 EFFECTS = ("payload", "parameter_errors", "compliance", "torque_noise", "velocity_noise",
            "encoder_quantisation")
@@ -415,20 +415,13 @@ class ArmPlant:
         self._rated_torque = params.rated_torque.copy()
         self._velocity_limit = params.velocity_limit.copy()
         self._rated_velocity = params.rated_velocity.copy()
-        # The sub-steps run on Python floats (for six joints cheaper than numpy calls): lists.
-        self._rated_torque_list = self._rated_torque.tolist()
-        self._neg_rated_torque_list = (-self._rated_torque).tolist()
-        self._rated_velocity_list = self._rated_velocity.tolist()
-        self._neg_rated_velocity_list = (-self._rated_velocity).tolist()
         table = self.true_model.friction_table
-        self._friction = _FrictionSegments(table)
         self._friction_on = self.true_model.terms.friction
         self._stick_velocity = table.stick_velocity
-        self._static_pos_list, self._static_neg_list = table.static_positive.tolist(), table.static_negative.tolist()
-        self._velocity_limit_list = self._velocity_limit.tolist()
-        self._kp_list, self._ki_list = list(c.velocity_loop_kp), list(c.velocity_loop_ki)
         self._torque_noise = np.array(c.torque_noise_std)
         self._velocity_noise = np.array(c.velocity_noise_std)
+        zeros = np.zeros(6)
+        self._stiffness, self._damping, self._motor_inertia = zeros, zeros, zeros
         if c.compliance:
             # Motor side: reflected rotor inertia (Table 4.9); link side: the rest of the model.
             self._motor_inertia = (params.motor_inertia.copy() if self.true_model.terms.motor_inertia
@@ -440,10 +433,22 @@ class ArmPlant:
             link = np.diag(self._link_model.mass_matrix(np.zeros(6)))
             reduced = self._motor_inertia * link / (self._motor_inertia + link)
             self._damping = 2.0 * c.damping_ratio * np.sqrt(self._stiffness * reduced)
-            self._compliant_cache: dict[float, Any] = {}  # sub-step length h -> _compliant_constants(h)
-            self._stiffness_list, self._damping_list = self._stiffness.tolist(), self._damping.tolist()
-        self._solve_key: Any = None  # _solve's cached inverse, and the key it belongs to
-        self._solve_inverse: Any = None
+        self.substep_constants = SubstepConstants(
+            np.array([c.compliance]), np.array([self._friction_on]), np.array([self._stick_velocity]),
+            np.array([c.substep_tolerance]), np.array([c.substeps_min], dtype=np.int64),
+            np.array([c.substeps_max], dtype=np.int64), self._rated_torque[None], self._velocity_limit[None],
+            np.array([c.velocity_loop_kp]), np.array([c.velocity_loop_ki]), table.static_negative[None].copy(),
+            table.static_positive[None].copy(), self._stiffness[None], self._damping[None],
+            self._motor_inertia[None], *friction_segments(*_segment_points(table)))
+        self._constants = self.substep_constants.as_tuple()
+        # the state, (1, 6) arrays updated in place by substeps.integrate (N = 1)
+        self._motor_q, self._motor_qd, self._link_q, self._link_qd, self._integral, self._applied = (
+            np.zeros((1, 6)) for _ in range(6))
+        self._stuck = np.zeros((1, 6), dtype=bool)
+        self._state = (self._motor_q, self._motor_qd, self._link_q, self._link_qd, self._integral, self._applied,
+                       self._stuck)
+        self._substeps = np.zeros(1, dtype=np.int64)
+        self._row = np.zeros(1, dtype=np.int64)
         self.stats = PlantStats()
         self.time = 0.0
         self.reset(np.zeros(6))
@@ -458,49 +463,48 @@ class ArmPlant:
         if not math.isfinite(t0):
             raise PlantError(f"t0 must be finite, got {t0}")
         self.time = float(t0)
-        # The state as Python float lists, never modified in place (see _save).
-        self._motor_q = q0.tolist()
-        self._motor_qd = np.clip(qd0, -self._velocity_limit, self._velocity_limit).tolist()
+        self._motor_q[0] = q0
+        self._motor_qd[0] = np.clip(qd0, -self._velocity_limit, self._velocity_limit)
+        self._link_q[0], self._link_qd[0] = self._motor_q[0], self._motor_qd[0]
         if self.config.compliance:
             link_q = q0.copy()
             for _ in range(3):  # fixed point; the deflection is ~1e-3 rad, converges at once
                 link_q = q0 - self._link_model.gravity(link_q) / self._stiffness
-            self._link_q = link_q.tolist()
-            self._link_qd = list(self._motor_qd)
-        self._integral = [0.0] * 6  # velocity-loop integrator, N m
-        self._substeps = self.config.substeps_min  # a reset plant integrates like a new one
-        self._applied = [0.0] * 6
-        self._stuck = [False] * 6
+            self._link_q[0] = link_q
+        self._integral[0] = 0.0  # velocity-loop integrator, N m
+        self._substeps[0] = self.config.substeps_min  # a reset plant integrates like a new one
+        self._applied[0] = 0.0
+        self._stuck[0] = False
         self._measurement = self._measure_now()
 
     @property
     def position(self) -> np.ndarray:
         """True motor-side joint position (6,) rad (equals the link position without compliance)."""
-        return np.array(self._motor_q)
+        return self._motor_q[0].copy()
 
     @property
     def velocity(self) -> np.ndarray:
         """True motor-side joint velocity (6,) rad/s."""
-        return np.array(self._motor_qd)
+        return self._motor_qd[0].copy()
 
     @property
     def link_position(self) -> np.ndarray:
         """True link-side joint position (6,) rad (after the transmission spring)."""
-        return np.array(self._link_q if self.config.compliance else self._motor_q)
+        return self._link_q[0].copy()
 
     @property
     def link_velocity(self) -> np.ndarray:
-        return np.array(self._link_qd if self.config.compliance else self._motor_qd)
+        return self._link_qd[0].copy()
 
     @property
     def applied_torque(self) -> np.ndarray:
         """Joint torque (6,) N m the motors applied in the last sub-step (saturated, with noise)."""
-        return np.array(self._applied)
+        return self._applied[0].copy()
 
     @property
     def stuck(self) -> np.ndarray:
         """(6,) bool: joints held by stiction in the last sub-step."""
-        return np.array(self._stuck, dtype=bool)  # the sub-step's list of flags
+        return self._stuck[0].copy()
 
     def measure(self) -> ArmMeasurement:
         """The servo unit's report of the current state (the same until the next step/reset)."""
@@ -508,12 +512,12 @@ class ArmPlant:
         return ArmMeasurement(m.position.copy(), m.velocity.copy(), m.effort.copy())
 
     def _measure_now(self) -> ArmMeasurement:
-        position = np.array(self._motor_q)
+        position = self._motor_q[0].copy()
         resolution = self.config.encoder_resolution
         if resolution > 0.0:
             position = np.rint(position / resolution) * resolution  # = np.round, without its wrapper
-        velocity = self._velocity_noise * self._rng.standard_normal(6) + self._motor_qd
-        return ArmMeasurement(position, velocity, np.array(self._applied))
+        velocity = self._velocity_noise * self._rng.standard_normal(6) + self._motor_qd[0]
+        return ArmMeasurement(position, velocity, self._applied[0].copy())
 
     # -- stepping ------------------------------------------------------------------------------
     def step(self, command, base: BaseMotion | None = None, dt: float = 0.002) -> ArmMeasurement:
@@ -522,7 +526,8 @@ class ArmPlant:
         midpoint, ``base.extrapolate(dt / 2)``; None = fixed level base). Returns ``measure()``.
 
         Torque commands saturate at the rated torque (App. D); velocity commands are clipped at
-        the rated velocity (Table 8.2) and tracked by the servo's PI loop (data/plant.yaml).
+        the rated velocity (Table 8.2) and tracked by the servo's PI loop (data/plant.yaml). The
+        sub-steps (C.1, C.2) are ``substeps.integrate``'s, the batch's own.
         """
         if not isinstance(command, ArmCommand):
             command = ArmCommand.torque(command)
@@ -533,301 +538,55 @@ class ArmPlant:
         if base is not None and base.is_fixed:
             base = None  # the model's level fixed-base path is the same motion, and faster
         # Noise drawn once per step, before any retry, so the draws never depend on sub-steps.
-        noise = (self._torque_noise * self._rng.standard_normal(6)).tolist()
-        value = command.value.tolist()
-        if command.mode == "torque":
-            target = [min(max(x, lo), hi) for x, lo, hi in zip(value, self._neg_rated_torque_list,
-                                                               self._rated_torque_list)]
-            if target != value:  # (values are finite: ArmCommand checks)
-                self.stats.torque_saturations += 1
-        else:
-            target = [min(max(x, lo), hi) for x, lo, hi in zip(value, self._neg_rated_velocity_list,
-                                                               self._rated_velocity_list)]
+        noise = self._torque_noise * self._rng.standard_normal(6)
+        value = command.value
+        velocity_mode = command.mode != "torque"
+        rated = self._rated_velocity if velocity_mode else self._rated_torque
+        target = np.minimum(np.maximum(value, -rated), rated)  # (values are finite: ArmCommand checks)
+        if not velocity_mode and (target != value).any():
+            self.stats.torque_saturations += 1
         if base is not None:
             # The base forcing of the whole step is taken at the step's midpoint (midpoint rule,
             # second order in dt): one extrapolation per step instead of one per sub-step.
             base = base.extrapolate(0.5 * dt)
-        start = self._save()
-        terms = self._rigid_body_terms(base, dt)  # once per step, shared by every retry
-        n = max(self._substeps, self.config.substeps_min)
-        while True:
-            ok = self._integrate(command.mode, target, noise, terms, dt, n)
-            if ok or n >= self.config.substeps_max:
-                break
-            n *= 2
-            self._restore(start)
-        if self._limit_exceeded:
-            self.stats.substep_limit_hits += 1
-        self.stats.last_substeps = n
-        self.stats.steps += 1
-        self._substeps = max(n // 2, self.config.substeps_min)  # C.1: next step tries half
-        self.time = start[-1] + dt
+        bias, inertia = self._rigid_body_terms(base, dt)
+        counters = SubstepCounters.zeros(1)
+        status = integrate(self._row, np.array([velocity_mode]), target[None], noise[None], bias, inertia, float(dt),
+                           self._state, self._substeps, self._constants, counters)
+        if status[0] == STATUS_SINGULAR:
+            raise PlantError("singular inertia at the step's configuration")
+        s = self.stats
+        s.stuck_substeps += int(counters.stuck_substeps[0])
+        s.velocity_clamps += int(counters.velocity_clamps[0])
+        s.substep_limit_hits += int(counters.substep_limit_hits[0])
+        s.last_substeps = int(counters.last_substeps[0])
+        s.steps += 1
+        self.time += dt
         self._measurement = self._measure_now()
         return self.measure()
-
-    # The state lists are never modified in place (every sub-step makes new ones), so saving and
-    # restoring them for a C.1 retry needs no copies.
-    def _save(self) -> tuple:
-        c = self.config.compliance
-        return (self._motor_q, self._motor_qd, self._link_q if c else None, self._link_qd if c else None,
-                self._integral, self.time)
-
-    def _restore(self, saved: tuple) -> None:
-        self._motor_q, self._motor_qd = saved[0], saved[1]
-        if self.config.compliance:
-            self._link_q, self._link_qd = saved[2], saved[3]
-        self._integral = saved[4]
 
     def _rigid_body_terms(self, base, dt) -> tuple:
         """The slow rigid-body terms of one step (multi-rate: they change little in 2 ms), at the
         step-midpoint configuration q + dt/2 q' and the step-start velocity q', on the midpoint
-        base: (bias list (6,) N m = PF + PV q' + C q' + g_p of eq. 7.32, inertia (6, 6) array
-        kg m^2, the same as nested lists). The inertia is the link's Q(q) with compliance (the
-        motor inertia sits on the motor side) and Q(q) + Q_M without. One rnea + one crba."""
-        if self.config.compliance:
-            q, v = self._link_q, self._link_qd
-        else:
-            q, v = self._motor_q, self._motor_qd
-        half = 0.5 * dt
-        midpoint = np.array([x + half * w for x, w in zip(q, v)])
-        bias, inertia = self.true_model.rigid_body_terms(midpoint, np.array(v), base)
+        base: (bias (1, 6) N m = PF + PV q' + C q' + g_p of eq. 7.32, inertia (1, 6, 6) kg m^2).
+        The inertia is the link's Q(q) with compliance (the motor inertia sits on the motor side)
+        and Q(q) + Q_M without. One rnea + one crba."""
+        q, v = self._link_q[0], self._link_qd[0]  # (the motor's, for a rigid arm)
+        midpoint = q + (0.5 * dt) * v
+        bias, inertia = self.true_model.rigid_body_terms(midpoint, v.copy(), base)
         if self.config.compliance:
             inertia.flat[::7] -= self._motor_inertia  # Q(q) + Q_M - Q_M, the link side
-        self._solve_key = None  # a new inertia: the cached inverse is stale
-        return bias.tolist(), inertia, inertia.tolist()
-
-    def _solve(self, inertia, added, rhs, stuck=None) -> list:
-        """x with (inertia + diag(added)) x = rhs; the rows and columns of ``stuck`` joints
-        replaced by the identity (their x = rhs = 0). The inverse is kept while the diagonal and
-        the stuck set stay the same, which they do over most sub-steps: one 6x6 inverse per step,
-        then a 36-term product per sub-step on Python floats."""
-        key = (added, stuck)
-        if key != self._solve_key:
-            matrix = inertia + np.diag(added)
-            if stuck is not None:
-                for j, held in enumerate(stuck):
-                    if held:
-                        matrix[j, :] = 0.0
-                        matrix[:, j] = 0.0
-                        matrix[j, j] = 1.0
-            # LAPACK's dgesv directly: a third of np.linalg.inv's cost, whose wrappers dominate at 6x6
-            inverse, info = lapack.dgesv(matrix, _IDENTITY)[2:]
-            if info != 0:
-                raise PlantError(f"singular inertia at the step's configuration (dgesv info {info})")
-            self._solve_key, self._solve_inverse = key, inverse.tolist()
-        r0, r1, r2, r3, r4, r5 = rhs
-        return [c0 * r0 + c1 * r1 + c2 * r2 + c3 * r3 + c4 * r4 + c5 * r5
-                for c0, c1, c2, c3, c4, c5 in self._solve_inverse]
-
-    def _actuator(self, target: list, noise: list, h: float) -> list:
-        """Applied joint torque for one sub-step of the servo's PI velocity loop on the motor
-        velocity (anti-windup: no integration while saturated), N m."""
-        applied, integral = [], []
-        for goal, w, i, kp, ki, rated, e in zip(target, self._motor_qd, self._integral, self._kp_list,
-                                                 self._ki_list, self._rated_torque_list, noise):
-            error = goal - w
-            increment = ki * error * h
-            raw = kp * error + i + increment
-            if raw >= rated or raw <= -rated:
-                applied.append((rated if raw > 0.0 else -rated) + e)
-                integral.append(i)
-            else:
-                applied.append(raw + e)
-                integral.append(i + increment)
-        self._integral = integral
-        return applied
-
-    def _integrate(self, mode, target, noise, terms, dt, n) -> bool:
-        """n sub-steps of dt / n; False as soon as one changes a state by more than the
-        tolerance (C.1's signal to double n). At substeps_max every sub-step runs whatever the
-        change (C.1 goes on at MAX_SUB_STEPS: the step always covers the whole dt), and
-        ``_limit_exceeded`` records whether one went past the tolerance."""
-        h = dt / n
-        tolerance = self.config.substep_tolerance
-        at_limit = n >= self.config.substeps_max
-        substep = self._substep_compliant if self.config.compliance else self._substep_rigid
-        held = [t + e for t, e in zip(target, noise)] if mode == "torque" else None  # held over the step
-        self._limit_exceeded = False
-        for _ in range(n):
-            u = held if held is not None else self._actuator(target, noise, h)
-            change = substep(u, terms, h)
-            self._applied = u
-            if change > tolerance:
-                if not at_limit:
-                    return False
-                self._limit_exceeded = True
-        return True
-
-    def _substep_rigid(self, u, terms, h) -> float:
-        """One rigid sub-step, friction implicit (linearised about the current velocity):
-            (Q + Q_M + h F'(v)) (v' - v) / h = u - bias - F(v),   q' = q + h (v + v') / 2
-        with C.2's stiction: joints at rest whose driving torque u - bias lies in the static band
-        are held (v' = 0) as long as the torque holding them, given the free joints'
-        accelerations, stays in the band. Returns the largest change of a state (rad, rad/s)."""
-        bias, inertia, inertia_rows = terms
-        q, v = self._motor_q, self._motor_qd
-        driving = [tau - b for tau, b in zip(u, bias)]  # the "internal part" of C.2: all but friction
-        friction_on = self._friction_on
-        if friction_on:
-            friction, slope = self._friction.evaluate(v)
-            at_rest, low, high = self._stick_velocity, self._static_neg_list, self._static_pos_list
-            stuck = [-at_rest < w < at_rest and lo < x < hi for w, x, lo, hi in zip(v, driving, low, high)]
-            rhs = [x - f for x, f in zip(driving, friction)]
-            added = tuple(h * fp for fp in slope)
-        else:
-            stuck, rhs, added = _NOT_STUCK, driving, _NO_ADDED
-        while True:  # terminates: every pass either stops or releases at least one joint
-            if not any(stuck):
-                acceleration = self._solve(inertia, added, rhs)
-                break
-            key = tuple(stuck)
-            acceleration = self._solve(inertia, added, [0.0 if held else r for held, r in zip(stuck, rhs)], key)
-            # Torque friction must supply to keep the stuck joints still, given the free joints'
-            # accelerations; a joint whose holding torque leaves the static band breaks away.
-            a0, a1, a2, a3, a4, a5 = acceleration
-            breaking = False
-            for j, held in enumerate(stuck):
-                if held:
-                    m0, m1, m2, m3, m4, m5 = inertia_rows[j]
-                    holding = driving[j] - (m0 * a0 + m1 * a1 + m2 * a2 + m3 * a3 + m4 * a4 + m5 * a5)
-                    if holding <= low[j] or holding >= high[j]:
-                        stuck[j], breaking = False, True
-            if not breaking:
-                break
-        if any(stuck):
-            self.stats.stuck_substeps += 1
-        self._stuck = stuck
-        new_v, new_q, change, clamped, half = [], [], 0.0, False, 0.5 * h
-        for x, w, acc, held, lim in zip(q, v, acceleration, stuck, self._velocity_limit_list):
-            w_new = 0.0 if held else w + h * acc
-            if friction_on and w * w_new < 0.0:
-                w_new = 0.0  # C.1 (stop_vect > 6): a sign change within one sub-step stops the joint there
-            if w_new > lim or w_new < -lim:  # C.2 velocity limit
-                w_new, clamped = (lim if w_new > 0.0 else -lim), True
-            x_new = x + half * (w + w_new)  # trapezoid: exact for the velocity's linear ramp
-            new_v.append(w_new)
-            new_q.append(x_new)
-            for delta in (w_new - w, x_new - x):
-                if delta > change or -delta > change:
-                    change = delta if delta > 0.0 else -delta
-        if clamped:
-            self.stats.velocity_clamps += 1
-        self._motor_q, self._motor_qd = new_q, new_v
-        return change
-
-    def _compliant_constants(self, h: float) -> tuple:
-        """Per sub-step length h, as Python float lists: s = h K + D (the implicit spring-damper
-        per unit velocity) and B / h."""
-        constants = self._compliant_cache.get(h)
-        if constants is None:
-            s = h * self._stiffness + self._damping
-            constants = self._compliant_cache[h] = (s.tolist(), (self._motor_inertia / h).tolist())
-        return constants
-
-    def _substep_compliant(self, u, terms, h) -> float:
-        """Two-mass joint: B th'' = u - F(th') - tau_s; Q(q) q'' + bias(q, q') = tau_s,
-        tau_s = K (th - q) + D (th' - q'); the spring-damper taken at the end of the sub-step
-        (backward Euler), friction linearised about the current motor velocity (implicit), the
-        rigid-body terms Q and bias of the step (``_rigid_body_terms``). Returns the largest change
-        of a state (rad, rad/s).
-
-        Implicit in the new velocities (w = th', v = q', d = th - q, s = h K + D, f = F'(w)):
-            B (w' - w) / h = u - F(w) - f (w' - w) - K d - s (w' - v')
-            Q (v' - v) / h + bias = K d + s (w' - v')
-        The motor row gives w' = (r_m + s v') / a_m with r_m = B w / h + u - F + f w - K d,
-        a_m = B / h + s + f (a stuck motor: w' = 0); put in the link row it leaves
-            (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,   S = s - free s^2 / a_m:
-        the link inertia plus a diagonal, whose inverse ``_solve`` keeps while S stays the same.
-        Positions by the trapezoid rule, th' = th + h (w + w') / 2, q' = q + h (v + v') / 2.
-        The per-joint arithmetic runs on Python floats in two fused loops: for six joints that
-        costs a third of the two dozen numpy calls of the vector form (same equations).
-        """
-        bias, inertia, _ = terms
-        theta, vm, q, vl = self._motor_q, self._motor_qd, self._link_q, self._link_qd
-        friction_on = self._friction_on
-        if friction_on:
-            friction, slope = self._friction.evaluate(vm)
-        else:
-            friction = slope = _ZEROS
-        s, b_over_h = self._compliant_constants(h)
-        low, high, at_rest = self._static_neg_list, self._static_pos_list, self._stick_velocity
-        stuck, r_m, a_m, r_l, added, any_stuck = [], [], [], [], [], False
-        for th, w, x, v, tau, f, fp, bias_j, k_j, d_j, b_h, s_j, lo, hi in zip(
-                theta, vm, q, vl, u, friction, slope, bias, self._stiffness_list, self._damping_list,
-                b_over_h, s, low, high):
-            k_deflection = k_j * (th - x)
-            # C.2: a motor at rest whose net driving torque u - tau_s lies in the static band sticks
-            held = friction_on and -at_rest < w < at_rest and lo < tau - (k_deflection + d_j * (w - v)) < hi
-            stuck.append(held)
-            if held:
-                any_stuck = True
-                r_m.append(0.0)
-                a_m.append(1.0)
-                r_l.append(k_deflection - bias_j - s_j * v)
-                added.append(h * s_j)
-            else:
-                a = b_h + s_j + fp
-                r = b_h * w + (tau - f) + fp * w - k_deflection
-                s_free = s_j - s_j * s_j / a
-                r_m.append(r)
-                a_m.append(a)
-                r_l.append(k_deflection - bias_j + s_j * r / a - s_free * v)
-                added.append(h * s_free)
-        if any_stuck:
-            self.stats.stuck_substeps += 1
-        self._stuck = stuck  # as a list: made an array only when asked (``stuck``)
-        acceleration = self._solve(inertia, tuple(added), r_l)
-        new_theta, new_vm, new_q, new_vl, change = [], [], [], [], 0.0
-        clamped, half = False, 0.5 * h
-        for th, w, x, v, acc, held, r, s_j, a_j, lim in zip(theta, vm, q, vl, acceleration, stuck, r_m, s, a_m,
-                                                             self._velocity_limit_list):
-            v_new = v + h * acc
-            w_new = 0.0 if held else (r + s_j * v_new) / a_j
-            if friction_on and w * w_new < 0.0:
-                w_new = 0.0  # C.1: a sign change within one sub-step stops the motor there
-            if w_new > lim or w_new < -lim:  # C.2 velocity limit
-                w_new, clamped = (lim if w_new > 0.0 else -lim), True
-            th_new, x_new = th + half * (w + w_new), x + half * (v + v_new)  # trapezoid (see the module doc)
-            new_theta.append(th_new)
-            new_vm.append(w_new)
-            new_q.append(x_new)
-            new_vl.append(v_new)
-            for delta in (th_new - th, w_new - w, x_new - x, v_new - v):  # (cheaper than max/abs calls)
-                if delta > change or -delta > change:
-                    change = delta if delta > 0.0 else -delta
-        if clamped:
-            self.stats.velocity_clamps += 1
-        self._motor_q, self._motor_qd, self._link_q, self._link_qd = new_theta, new_vm, new_q, new_vl
-        return change
+        return bias[None], inertia[None]
 
 
-_IDENTITY = np.eye(6)
-_ZEROS = (0.0,) * 6
-_NO_ADDED = (0.0,) * 6
-_NOT_STUCK = [False] * 6  # never modified: the stiction loop only clears flags that are set
-
-
-class _FrictionSegments:
-    """The friction table F (eq. 3.19) as per-joint line segments, for the implicit sub-steps:
-    value and slope dF/dv at six velocities. Built from the table's measured points with (0, 0)
-    inserted, both end segments extended (the table's own extrapolation), so the values are the
-    table's (tests/pa10_sim/test_substep_scheme.py). The implicit term uses the slope's positive
-    part: a falling (Stribeck) segment stays explicit, so the solved matrix stays positive definite."""
-
-    def __init__(self, table):
-        self._curves = []
-        for joint in table.joints:
-            v, f = joint.velocity, joint.torque
-            points = sorted(list(zip(v.tolist(), f.tolist())) + [(0.0, 0.0)])  # F(0) = 0 (4.3.2)
-            velocity, torque = [p[0] for p in points], [p[1] for p in points]
-            slope = [(f1 - f0) / (v1 - v0) for v0, v1, f0, f1 in zip(velocity, velocity[1:], torque, torque[1:])]
-            self._curves.append((velocity, torque, slope, [max(x, 0.0) for x in slope], len(velocity) - 1))
-
-    def evaluate(self, qd: list) -> tuple:
-        """(F list N m, implicit slope list N m s/rad) at six velocities rad/s."""
-        values, slopes = [], []
-        for x, (v, f, slope, implicit, last) in zip(qd, self._curves):
-            k = bisect_right(v, x, 1, last) - 1  # segment [v_k, v_k+1] holding x; the end ones extrapolate
-            values.append(f[k] + slope[k] * (x - v[k]))
-            slopes.append(implicit[k])
-        return values, slopes
+def _segment_points(table: FrictionTable) -> tuple[list[list[float]], list[list[float]]]:
+    """Each joint's friction table (eq. 3.19) as sorted points (velocity rad/s, torque N m) with
+    (0, 0) inserted (F(0) = 0, 4.3.2): the segments' ends, both end segments extended (the table's
+    own extrapolation), so the values between and beyond are the table's
+    (tests/pa10_sim/test_substep_scheme.py)."""
+    velocities, torques = [], []
+    for joint in table.joints:
+        points = sorted(list(zip(joint.velocity.tolist(), joint.torque.tolist())) + [(0.0, 0.0)])
+        velocities.append([p[0] for p in points])
+        torques.append([p[1] for p in points])
+    return velocities, torques

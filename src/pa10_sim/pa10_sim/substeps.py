@@ -1,0 +1,449 @@
+"""The plant's one integrator of a 2 ms step (Appendix C), compiled, for one run or a batch.
+
+``integrate(rows, ...)`` advances the runs ``rows`` of (N, 6) state arrays by one control period
+under torques held over the step (or the servo's PI velocity loop), given each run's rigid-body
+terms of the step (bias, inertia: ``ArmPlant._rigid_body_terms``). ``ArmPlant`` calls it with
+N = 1 and ``BatchPlant`` with its N rows: one implementation, so a run's numbers do not depend on
+whether it was stepped alone or in a batch, nor on its place in one (each row is its own loop).
+
+Per run, the structure of the thesis' Matlab solver:
+- C.1: 2^n sub-steps of h = dt / n, n doubled (the attempt discarded, the state restored) while a
+  sub-step changes a state by more than the run's tolerance (rad, rad/s), up to substeps_max,
+  where every sub-step runs and the step counts a limit hit; the next step starts at n / 2.
+- rigid joints (``_substep_rigid``): friction implicit, linearised about the current velocity on
+  its table segment, C.2's stiction (a joint at rest whose driving torque lies in its static
+  band is held while the torque holding it stays in the band), the sign-change stop (C.1), the
+  velocity limit (C.2), positions by the trapezoid rule.
+- compliant joints (``_substep_compliant``): the two-mass joint with the transmission
+  spring-damper at the end of the sub-step (backward Euler), the same friction, stiction on the
+  motor, limits and trapezoid rule.
+The per-run inverse of (inertia + diag(added)), stuck rows and columns replaced by the
+identity, is kept while its diagonal and stuck set stay the same (most sub-steps).
+
+Units: rad, rad/s, N m, kg m^2, s. Compiled by numba (``cache=True``: the machine code is kept
+in ``__pycache__`` after the first use); ``PA10_NO_JIT=1`` in the environment runs the same
+functions as plain Python (slow: for debugging).
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+STATUS_OK, STATUS_SINGULAR = 0, 1
+
+if os.environ.get("PA10_NO_JIT") == "1":
+    def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
+        return function
+else:
+    import numba
+
+    def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
+        # error_model="numpy": a division by zero gives inf/nan as numpy does (no exception
+        # check per division); no fastmath: the arithmetic is IEEE, in the order written
+        return numba.njit(cache=True, nogil=True, error_model="numpy")(function)
+
+
+@dataclass(frozen=True)
+class SubstepConstants:
+    """Each run's constants of the integrator, row i = run i (N runs).
+
+    (N, 6): rated_torque N m, velocity_limit rad/s, kp N m s/rad and ki N m/rad (the velocity
+    loop), static_neg / static_pos N m (the static band of C.2), stiffness N m/rad, damping
+    N m s/rad and motor_inertia kg m^2 (compliance; zeros for rigid runs). (N,): compliant,
+    friction_on (bool), stick_velocity rad/s, tolerance, substeps_min, substeps_max.
+    The friction table (eq. 3.19) as line segments per joint (``ArmPlant``'s ``_FrictionSegments``):
+    friction_velocity (N, 6, W + 1) breakpoints rad/s with (0, 0) inserted, friction_torque (N, 6,
+    W + 1) N m, friction_slope (N, 6, W) and its positive part friction_implicit N m s/rad,
+    friction_last (N, 6) the number of segments of each joint's table.
+    """
+
+    compliant: np.ndarray
+    friction_on: np.ndarray
+    stick_velocity: np.ndarray
+    tolerance: np.ndarray
+    substeps_min: np.ndarray
+    substeps_max: np.ndarray
+    rated_torque: np.ndarray
+    velocity_limit: np.ndarray
+    kp: np.ndarray
+    ki: np.ndarray
+    static_neg: np.ndarray
+    static_pos: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    motor_inertia: np.ndarray
+    friction_velocity: np.ndarray
+    friction_torque: np.ndarray
+    friction_slope: np.ndarray
+    friction_implicit: np.ndarray
+    friction_last: np.ndarray
+
+    @classmethod
+    def stack(cls, runs: Sequence[SubstepConstants]) -> SubstepConstants:
+        """The rows of several runs' constants in one (their friction tables padded to the widest)."""
+        width = max(r.friction_slope.shape[2] for r in runs)
+        fields: dict[str, np.ndarray] = {}
+        for name in cls.__dataclass_fields__:
+            parts = [getattr(r, name) for r in runs]
+            if name.startswith("friction_") and name not in ("friction_on", "friction_last"):
+                extra = 1 if name in ("friction_velocity", "friction_torque") else 0
+                parts = [np.pad(p, ((0, 0), (0, 0), (0, width + extra - p.shape[2]))) for p in parts]
+            fields[name] = np.ascontiguousarray(np.concatenate(parts))
+        return cls(**fields)
+
+    def as_tuple(self) -> tuple[np.ndarray, ...]:
+        return tuple(getattr(self, name) for name in self.__dataclass_fields__)
+
+
+def friction_segments(velocity: Sequence[Sequence[float]], torque: Sequence[Sequence[float]]
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One run's friction arrays of ``SubstepConstants`` (shapes (1, 6, W + 1), (1, 6, W + 1),
+    (1, 6, W), (1, 6, W), (1, 6)) from each joint's sorted breakpoints (rad/s) and torques (N m),
+    (0, 0) included. The slope of each segment is (f1 - f0) / (v1 - v0); its positive part is the
+    implicit one (a falling, Stribeck, segment stays explicit: the solved matrix stays positive
+    definite)."""
+    width = max(len(v) for v in velocity) - 1
+    v_out, f_out = np.zeros((1, 6, width + 1)), np.zeros((1, 6, width + 1))
+    slope_out, implicit_out = np.zeros((1, 6, width)), np.zeros((1, 6, width))
+    last = np.zeros((1, 6), dtype=np.int64)
+    for j, (v, f) in enumerate(zip(velocity, torque)):
+        slope = [(f1 - f0) / (v1 - v0) for v0, v1, f0, f1 in zip(v, v[1:], f, f[1:])]
+        v_out[0, j, :len(v)], f_out[0, j, :len(f)] = v, f
+        slope_out[0, j, :len(slope)] = slope
+        implicit_out[0, j, :len(slope)] = [max(x, 0.0) for x in slope]
+        last[0, j] = len(v) - 1
+    return v_out, f_out, slope_out, implicit_out, last
+
+
+@dataclass
+class SubstepCounters:
+    """Each run's counters (N,) int64, added to by ``integrate``: sub-steps with a joint stuck,
+    sub-steps with a velocity clamped, steps that went past the tolerance at substeps_max; and
+    last_substeps, the n of the last step (set)."""
+
+    stuck_substeps: np.ndarray
+    velocity_clamps: np.ndarray
+    substep_limit_hits: np.ndarray
+    last_substeps: np.ndarray
+
+    @classmethod
+    def zeros(cls, n: int) -> SubstepCounters:
+        return cls(*(np.zeros(n, dtype=np.int64) for _ in range(4)))
+
+
+def integrate(rows: np.ndarray, velocity_mode: np.ndarray, target: np.ndarray, noise: np.ndarray,
+              bias: np.ndarray, inertia: np.ndarray, dt: float, state: tuple[np.ndarray, ...],
+              substeps: np.ndarray, constants: tuple[np.ndarray, ...], counters: SubstepCounters) -> np.ndarray:
+    """Step the runs ``rows`` (M,) int64 of the (N, ...) arrays by dt [s]; returns each row's
+    status (M,) (``STATUS_OK``, ``STATUS_SINGULAR``: its inertia could not be inverted, its state
+    left at the step's start).
+
+    velocity_mode (M,) bool: the row's target is a joint velocity rad/s for the servo's PI loop
+    (else a torque N m); target and noise (M, 6): the saturated command and the torque noise N m
+    of the step; bias (M, 6) N m and inertia (M, 6, 6) kg m^2: the step's rigid-body terms (the
+    link inertia Q(q) with compliance, Q(q) + Q_M without). state: (motor_q, motor_qd, link_q,
+    link_qd, integral, applied, stuck), (N, 6) each, updated in place (link_* ignored for rigid
+    runs: the caller mirrors them); substeps (N,) int64: each run's first n (set to the next's).
+    constants: ``SubstepConstants.as_tuple()``.
+    """
+    status = np.zeros(rows.size, dtype=np.int64)
+    c = np.ascontiguousarray  # one compiled specialisation: C-contiguous, writable inputs
+    _integrate_rows(c(rows, dtype=np.int64), c(velocity_mode, dtype=np.bool_), c(target, dtype=float),
+                    c(noise, dtype=float), c(bias, dtype=float), c(inertia, dtype=float), float(dt), state, substeps,
+                    constants,
+                    counters.stuck_substeps, counters.velocity_clamps, counters.substep_limit_hits,
+                    counters.last_substeps, status)
+    return status
+
+
+def friction_at(constants: SubstepConstants, run: int, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(F (6,) N m, implicit slope (6,) N m s/rad) of run ``run``'s friction segments at six joint
+    velocities rad/s: what the sub-steps use."""
+    c = constants
+    values, slopes = np.empty(6), np.empty(6)
+    for j in range(6):
+        values[j], slopes[j] = _friction(run, j, float(velocity[j]), c.friction_velocity, c.friction_torque,
+                                         c.friction_slope, c.friction_implicit, c.friction_last)
+    return values, slopes
+
+
+@_jit
+def _invert(matrix: np.ndarray, inverse: np.ndarray) -> bool:
+    """inverse = matrix^-1 (6, 6) by Gauss-Jordan elimination with partial pivoting (matrix is
+    overwritten); False when a pivot is exactly zero (singular, as LAPACK's dgesv reports it)."""
+    n = 6
+    for r in range(n):
+        for c in range(n):
+            inverse[r, c] = 1.0 if r == c else 0.0
+    for col in range(n):
+        pivot_row = col
+        largest = abs(matrix[col, col])
+        for r in range(col + 1, n):
+            if abs(matrix[r, col]) > largest:
+                largest, pivot_row = abs(matrix[r, col]), r
+        if matrix[pivot_row, col] == 0.0:
+            return False
+        if pivot_row != col:
+            for c in range(n):
+                matrix[col, c], matrix[pivot_row, c] = matrix[pivot_row, c], matrix[col, c]
+                inverse[col, c], inverse[pivot_row, c] = inverse[pivot_row, c], inverse[col, c]
+        pivot = matrix[col, col]
+        for c in range(n):
+            matrix[col, c] /= pivot
+            inverse[col, c] /= pivot
+        for r in range(n):
+            if r != col:
+                factor = matrix[r, col]
+                if factor != 0.0:
+                    for c in range(n):
+                        matrix[r, c] -= factor * matrix[col, c]
+                        inverse[r, c] -= factor * inverse[col, c]
+    return True
+
+
+@_jit
+def _solve(inertia: np.ndarray, added: np.ndarray, stuck: np.ndarray, rhs: np.ndarray, out: np.ndarray,
+           cache: np.ndarray, key_added: np.ndarray, key_stuck: np.ndarray, scratch: np.ndarray) -> bool:
+    """out = (inertia + diag(added))^-1 rhs, the rows and columns of the ``stuck`` joints replaced
+    by the identity (their out = rhs, which the callers zero). The inverse ``cache`` is kept while
+    ``added`` and ``stuck`` equal its key (key_added[0] NaN: none yet). False: singular."""
+    fresh = False
+    for j in range(6):
+        if key_added[j] != added[j] or key_stuck[j] != stuck[j]:
+            fresh = True
+    if fresh:
+        for r in range(6):
+            for c in range(6):
+                scratch[r, c] = inertia[r, c]
+            scratch[r, r] += added[r]
+        for j in range(6):
+            if stuck[j]:
+                for c in range(6):
+                    scratch[j, c] = 0.0
+                    scratch[c, j] = 0.0
+                scratch[j, j] = 1.0
+        if not _invert(scratch, cache):
+            return False
+        for j in range(6):
+            key_added[j], key_stuck[j] = added[j], stuck[j]
+    for r in range(6):
+        out[r] = (cache[r, 0] * rhs[0] + cache[r, 1] * rhs[1] + cache[r, 2] * rhs[2] + cache[r, 3] * rhs[3]
+                  + cache[r, 4] * rhs[4] + cache[r, 5] * rhs[5])
+    return True
+
+
+@_jit
+def _friction(i: int, j: int, velocity: float, fv: np.ndarray, ff: np.ndarray, fs: np.ndarray, fi: np.ndarray,
+              last: np.ndarray) -> tuple[float, float]:
+    """(F N m, implicit slope N m s/rad) of run i's joint j at ``velocity`` rad/s: the segment
+    [v_k, v_k+1] holding it, the end segments extended (``bisect_right(v, x, 1, last) - 1``)."""
+    k = 0
+    for m in range(1, last[i, j]):
+        if fv[i, j, m] <= velocity:
+            k = m
+        else:
+            break
+    return ff[i, j, k] + fs[i, j, k] * (velocity - fv[i, j, k]), fi[i, j, k]
+
+
+@_jit
+def _integrate_rows(rows, velocity_mode, target, noise, bias, inertia, dt, state, substeps,
+                    constants, stuck_substeps, velocity_clamps, substep_limit_hits, last_substeps, status):
+    motor_q, motor_qd, link_q, link_qd, integral, applied, stuck = state
+    (compliant, friction_on, stick_velocity, tolerance, substeps_min, substeps_max, rated_torque, velocity_limit,
+     kp, ki, static_neg, static_pos, stiffness, damping, motor_inertia, fv, ff, fs, fi, last) = constants
+    # per-row work arrays, reused: the attempt's state and the solver's cache
+    q, w, lq, lv, integ, u = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    held_now, no_stuck = np.zeros(6, dtype=np.bool_), np.zeros(6, dtype=np.bool_)
+    driving, rhs, added, acc, masked = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    r_m, a_m, s, b_h = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    cache, scratch = np.empty((6, 6)), np.empty((6, 6))
+    key_added, key_stuck = np.empty(6), np.zeros(6, dtype=np.bool_)
+    for m in range(rows.size):
+        i = rows[m]
+        key_added[0] = np.nan  # a new inertia: no inverse yet
+        n = max(substeps[i], substeps_min[i])
+        mode = velocity_mode[m]
+        singular = False
+        while True:
+            h = dt / n
+            half = 0.5 * h
+            at_limit = n >= substeps_max[i]
+            for j in range(6):
+                q[j], w[j], integ[j] = motor_q[i, j], motor_qd[i, j], integral[i, j]
+                lq[j], lv[j] = link_q[i, j], link_qd[i, j]
+                if compliant[i]:
+                    s[j] = h * stiffness[i, j] + damping[i, j]
+                    b_h[j] = motor_inertia[i, j] / h
+            finished, exceeded = True, False
+            for _ in range(n):
+                # the applied torque of the sub-step: held, or the servo's PI velocity loop on the
+                # motor velocity (anti-windup: no integration while saturated)
+                for j in range(6):
+                    if mode:
+                        error = target[m, j] - w[j]
+                        increment = ki[i, j] * error * h
+                        raw = kp[i, j] * error + integ[j] + increment
+                        rated = rated_torque[i, j]
+                        if raw >= rated or raw <= -rated:
+                            u[j] = (rated if raw > 0.0 else -rated) + noise[m, j]
+                        else:
+                            u[j] = raw + noise[m, j]
+                            integ[j] = integ[j] + increment
+                    else:
+                        u[j] = target[m, j] + noise[m, j]
+                if compliant[i]:
+                    change, any_stuck, clamped, ok = _substep_compliant(
+                        i, m, h, half, q, w, lq, lv, u, bias, inertia, s, b_h, held_now, no_stuck, r_m, a_m, rhs,
+                        added, acc,
+                        friction_on, stick_velocity, static_neg, static_pos, stiffness, damping, velocity_limit,
+                        fv, ff, fs, fi, last, cache, key_added, key_stuck, scratch)
+                else:
+                    change, any_stuck, clamped, ok = _substep_rigid(
+                        i, m, h, half, q, w, u, bias, inertia, held_now, driving, rhs, added, acc, masked,
+                        friction_on, stick_velocity, static_neg, static_pos, velocity_limit,
+                        fv, ff, fs, fi, last, cache, key_added, key_stuck, scratch)
+                if not ok:
+                    singular = True
+                    break
+                stuck_substeps[i] += any_stuck
+                velocity_clamps[i] += clamped
+                if change > tolerance[i]:
+                    if not at_limit:
+                        finished = False
+                        break
+                    exceeded = True
+            if singular or finished or at_limit:
+                break
+            n *= 2
+        if singular:
+            status[m] = 1
+            continue
+        for j in range(6):  # the last attempt's end state; applied and stuck: its last sub-step's
+            motor_q[i, j], motor_qd[i, j], integral[i, j] = q[j], w[j], integ[j]
+            applied[i, j], stuck[i, j] = u[j], held_now[j]
+            link_q[i, j], link_qd[i, j] = (lq[j], lv[j]) if compliant[i] else (q[j], w[j])
+        substep_limit_hits[i] += exceeded
+        last_substeps[i] = n
+        substeps[i] = max(n // 2, substeps_min[i])  # C.1: the next step tries half
+
+
+@_jit
+def _substep_rigid(i, m, h, half, q, w, u, bias, inertia, held, driving, rhs, added, acc, masked,
+                   friction_on, stick_velocity, static_neg, static_pos, velocity_limit,
+                   fv, ff, fs, fi, last, cache, key_added, key_stuck, scratch):
+    """One rigid sub-step, friction implicit (linearised about the current velocity v = w):
+        (Q + Q_M + h F'(v)) (v' - v) / h = u - bias - F(v),   q' = q + h (v + v') / 2
+    with C.2's stiction: joints at rest whose driving torque u - bias lies in the static band are
+    held (v' = 0) as long as the torque holding them, given the free joints' accelerations, stays
+    in the band. Returns (largest change of a state, any joint stuck, a velocity clamped, not singular)."""
+    on = friction_on[i]
+    at_rest = stick_velocity[i]
+    any_held = False
+    for j in range(6):
+        driving[j] = u[j] - bias[m, j]  # the "internal part" of C.2: all but friction
+        if on:
+            f, slope = _friction(i, j, w[j], fv, ff, fs, fi, last)
+            held[j] = (-at_rest < w[j]) and (w[j] < at_rest) and (static_neg[i, j] < driving[j]) \
+                and (driving[j] < static_pos[i, j])
+            rhs[j] = driving[j] - f
+            added[j] = h * slope
+        else:
+            held[j] = False
+            rhs[j] = driving[j]
+            added[j] = 0.0
+        any_held = any_held or held[j]
+    while True:  # terminates: every pass either stops or releases at least one joint
+        for j in range(6):
+            masked[j] = 0.0 if held[j] else rhs[j]
+        if not _solve(inertia[m], added, held, masked, acc, cache, key_added, key_stuck, scratch):
+            return 0.0, False, False, False
+        if not any_held:
+            break
+        # torque friction must supply to keep the stuck joints still, given the free joints'
+        # accelerations; a joint whose holding torque leaves the static band breaks away
+        breaking = False
+        for j in range(6):
+            if held[j]:
+                holding = driving[j] - (inertia[m, j, 0] * acc[0] + inertia[m, j, 1] * acc[1]
+                                        + inertia[m, j, 2] * acc[2] + inertia[m, j, 3] * acc[3]
+                                        + inertia[m, j, 4] * acc[4] + inertia[m, j, 5] * acc[5])
+                if holding <= static_neg[i, j] or holding >= static_pos[i, j]:
+                    held[j], breaking = False, True
+        if not breaking:
+            break
+        any_held = False
+        for j in range(6):
+            any_held = any_held or held[j]
+    change, clamped = 0.0, False
+    for j in range(6):
+        w_new = 0.0 if held[j] else w[j] + h * acc[j]
+        if on and w[j] * w_new < 0.0:
+            w_new = 0.0  # C.1 (stop_vect > 6): a sign change within one sub-step stops the joint there
+        lim = velocity_limit[i, j]
+        if w_new > lim or w_new < -lim:  # C.2 velocity limit
+            w_new, clamped = (lim if w_new > 0.0 else -lim), True
+        x_new = q[j] + half * (w[j] + w_new)  # trapezoid: exact for the velocity's linear ramp
+        change = max(change, abs(w_new - w[j]), abs(x_new - q[j]))
+        q[j], w[j] = x_new, w_new
+    return change, any_held, clamped, True
+
+
+@_jit
+def _substep_compliant(i, m, h, half, theta, vm, q, vl, u, bias, inertia, s, b_h, held, no_stuck, r_m, a_m, r_l,
+                       added, acc, friction_on, stick_velocity, static_neg, static_pos, stiffness, damping,
+                       velocity_limit, fv, ff, fs, fi, last, cache, key_added, key_stuck, scratch):
+    """Two-mass joint: B th'' = u - F(th') - tau_s; Q(q) q'' + bias(q, q') = tau_s,
+    tau_s = K (th - q) + D (th' - q'); the spring-damper at the end of the sub-step (backward
+    Euler), friction linearised about the motor velocity (implicit). Implicit in the new
+    velocities (w = th', v = q', d = th - q, s = h K + D, f = F'(w)):
+        B (w' - w) / h = u - F(w) - f (w' - w) - K d - s (w' - v')
+        Q (v' - v) / h + bias = K d + s (w' - v')
+    The motor row gives w' = (r_m + s v') / a_m with r_m = B w / h + u - F + f w - K d,
+    a_m = B / h + s + f (a stuck motor: w' = 0); put in the link row it leaves
+        (Q + h S) (v' - v) / h = K d - bias + free s r_m / a_m - S v,   S = s - free s^2 / a_m.
+    Positions by the trapezoid rule. Returns (largest change, any motor stuck, clamped, not singular)."""
+    on = friction_on[i]
+    at_rest = stick_velocity[i]
+    any_held = False
+    for j in range(6):
+        if on:
+            f, slope = _friction(i, j, vm[j], fv, ff, fs, fi, last)
+        else:
+            f, slope = 0.0, 0.0
+        k_deflection = stiffness[i, j] * (theta[j] - q[j])
+        net = u[j] - (k_deflection + damping[i, j] * (vm[j] - vl[j]))
+        # C.2: a motor at rest whose net driving torque u - tau_s lies in the static band sticks
+        held[j] = on and (-at_rest < vm[j]) and (vm[j] < at_rest) and (static_neg[i, j] < net) \
+            and (net < static_pos[i, j])
+        if held[j]:
+            any_held = True
+            r_m[j], a_m[j] = 0.0, 1.0
+            r_l[j] = k_deflection - bias[m, j] - s[j] * vl[j]
+            added[j] = h * s[j]
+        else:
+            a = b_h[j] + s[j] + slope
+            r = b_h[j] * vm[j] + (u[j] - f) + slope * vm[j] - k_deflection
+            s_free = s[j] - s[j] * s[j] / a
+            r_m[j], a_m[j] = r, a
+            r_l[j] = k_deflection - bias[m, j] + s[j] * r / a - s_free * vl[j]
+            added[j] = h * s_free
+    if not _solve(inertia[m], added, no_stuck, r_l, acc, cache, key_added, key_stuck, scratch):
+        return 0.0, False, False, False
+    change, clamped = 0.0, False
+    for j in range(6):
+        v_new = vl[j] + h * acc[j]
+        w_new = 0.0 if held[j] else (r_m[j] + s[j] * v_new) / a_m[j]
+        if on and vm[j] * w_new < 0.0:
+            w_new = 0.0  # C.1: a sign change within one sub-step stops the motor there
+        lim = velocity_limit[i, j]
+        if w_new > lim or w_new < -lim:  # C.2 velocity limit
+            w_new, clamped = (lim if w_new > 0.0 else -lim), True
+        th_new, x_new = theta[j] + half * (vm[j] + w_new), q[j] + half * (vl[j] + v_new)
+        change = max(change, abs(th_new - theta[j]), abs(w_new - vm[j]), abs(x_new - q[j]), abs(v_new - vl[j]))
+        theta[j], vm[j], q[j], vl[j] = th_new, w_new, x_new, v_new
+    return change, any_held, clamped, True
