@@ -9,6 +9,8 @@ STAMP := $(VENV)/.installed
 $(STAMP): requirements.txt constraints.txt $(wildcard src/*/setup.py)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -r requirements.txt
+	@# compile the plant's integrator once (numba caches it), not inside a node's start-up
+	$(PY) -c "from pa10_sim.substeps import compile_ahead; compile_ahead()"
 	@touch $(STAMP)
 
 venv: $(STAMP)

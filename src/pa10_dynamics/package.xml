@@ -11,6 +11,7 @@
   <!-- pinocchio: the ROS package of the Jazzy distribution (ros-jazzy-pinocchio, Python bindings -->
   <!-- included); pip installs the same library as 'pin' -->
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <test_depend>python3-pytest</test_depend>

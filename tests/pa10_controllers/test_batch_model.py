@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pa10_controllers import ControllerError
-from pa10_controllers.batch_model import PER_ROW, ModelRows
+from pa10_controllers.batch_model import ModelRows
 
 TOL = 1e-12
 
@@ -19,7 +19,7 @@ def states(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return rng.uniform(-3.0, 3.0, (n, 6)), rng.uniform(-2.0, 2.0, (n, 6)), rng.uniform(-5.0, 5.0, (n, 6))
 
 
-@pytest.mark.parametrize("n", [1, PER_ROW + 1, 64])
+@pytest.mark.parametrize("n", [1, 4, 64])
 def test_every_term_equals_the_model_row_by_row(model: Any, n: int) -> None:
     rows = ModelRows(model)
     q, v, a = states(n, seed=n)

@@ -5,8 +5,8 @@ on (N, 6) joint states (rad, rad/s, rad/s^2) instead of (6,): row i equals PA10M
 row i to rounding (1e-12; the contract test of tests/pa10_controllers/test_batch.py).
 
 How each term is evaluated for the whole batch in a few calls (Pinocchio 4.1; crba is not needed):
-- G(q) (N, 6, 3) of eq. 8.1: numpy on all rows at once, the kinematics of the same Pinocchio
-  model (`gravity_matrix`; 1.5x cheaper than three rneaInParallel calls with unit gravities);
+- G(q) (N, 6, 3) of eq. 8.1: the kinematics of the same Pinocchio model, compiled per row
+  (`pa10_dynamics.compiled.gravity_matrix_rows`; ~1 us a row);
 - inverse dynamics (eq. 3.9, level base): one rneaInParallel on the arm with level gravity (the
   model PA10Model.inverse_dynamics uses when every term is on);
 - C(q, v) w, the Christoffel form of PA10Model.coriolis_matrix: C(q, v) w = C(q, w) v (the
@@ -23,6 +23,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from pa10_dynamics.compiled import chain_arrays, gravity_matrix_rows
+
 from .errors import ControllerError
 from .terms import Vec
 
@@ -30,9 +32,6 @@ if TYPE_CHECKING:
     from pa10_dynamics import PA10Model
 
 THREADS = 1   # rneaInParallel threads: one, the batch runs in one process per core (--jobs)
-# Up to this many rows G(q) is PA10Model.gravity_matrix row by row: a few numpy operations on
-# (N, 6, 3, 3) arrays cost more than a Pinocchio call per row until N is about this.
-PER_ROW = 3
 
 
 class _Rnea:
@@ -69,54 +68,22 @@ class ModelRows:
         self._no_gravity = _Rnea(pin.Model(arm))   # build_pinocchio_model: gravity zero
         # G(q) by the kinematics of the chain (gravity_matrix): joint placements, link masses and
         # centres of mass of the same Pinocchio model
-        self._placements = [(arm.jointPlacements[j].rotation.copy(), arm.jointPlacements[j].translation.copy())
-                            for j in range(1, arm.njoints)]
-        self._placed = [np.column_stack([rotation, translation]) for rotation, translation in self._placements]
-        self._lever_lists = [[float(x) for x in arm.inertias[j].lever] for j in range(1, arm.njoints)]
-        self._masses = np.array([float(arm.inertias[j].mass) for j in range(1, arm.njoints)])
-        self._tail_mass = np.cumsum(self._masses[::-1])[::-1].copy()
-        if len(self._placements) != 6 or arm.nq != 6:
+        if arm.njoints != 7 or arm.nq != 6:
             raise ControllerError(f"ModelRows: expected the 6-joint arm, got {arm.njoints - 1} joints")
+        self._chain = chain_arrays(arm)
 
     def gravity_matrix(self, q: Vec) -> Vec:
         """G(q) (N, 6, 3) joint N m per m/s^2 (eq. 8.1; independent of ModelTerms, as PA10Model).
 
         G(q) = -M J_c(q)^T (PA10Model.gravity_matrix), row j: dV/dq_j = -g . (z_j x (S_j - M_j p_j))
         for V = -sum_i m_i g . c_i, with z_j, p_j the axis and origin of joint j, S_j the sum of
-        m_i c_i and M_j the mass of links j..6 (base frame); the chain's placements composed on
-        (N, 3, 3) rotations, all rows at once."""
+        m_i c_i and M_j the mass of links j..6 (base frame); the chain's placements composed per
+        row by the compiled kernel ``pa10_dynamics.compiled.gravity_matrix_rows``."""
         q = _rows("q", q)
         n = q.shape[0]
-        if n <= PER_ROW:     # a few rows: PA10Model's own call per row is cheaper than the chain
-            return np.array([self.model.gravity_matrix(row) for row in q]).reshape(n, 6, 3)
-        cos, sin = np.cos(q), np.sin(q)
-        # joint j: (X | Y | Z | T) = R_j-1 (placement rotation | translation), one matrix product
-        # (3N x 3) (3 x 4) for all rows; then R_j = (X c + Y s, Y c - X s, Z) (Rz(q_j)), the origin
-        # p_j = p_j-1 + T, the centre of mass c_j = p_j + R_j lever_j
-        axes, origin_list, centre_list = [], [], []
-        rotation_rows: Vec | None = None          # R_j-1 as (3N, 3)
-        origin = np.zeros((n, 3))
-        for j in range(6):
-            c, s = cos[:, j, None], sin[:, j, None]
-            placed = (np.broadcast_to(self._placed[0], (n, 3, 4)) if rotation_rows is None
-                      else (rotation_rows @ self._placed[j]).reshape(n, 3, 4))
-            x_axis, y_axis, z_axis = placed[:, :, 0], placed[:, :, 1], placed[:, :, 2]
-            x = x_axis * c + y_axis * s
-            y = y_axis * c - x_axis * s
-            origin = origin + placed[:, :, 3]
-            lever_x, lever_y, lever_z = self._lever_lists[j]
-            centre_list.append(origin + lever_x * x + lever_y * y + lever_z * z_axis)
-            axes.append(z_axis)
-            origin_list.append(origin)
-            rotation_rows = np.stack([x, y, z_axis], axis=2).reshape(3 * n, 3)
-        centres = np.stack(centre_list, axis=1)                                 # (N, 6, 3)
-        origins = np.stack(origin_list, axis=1)
-        axes_rows = np.stack(axes, axis=1)                                      # z_j
-        moments = centres * self._masses[:, None]
-        tail_moment = np.cumsum(moments[:, ::-1], axis=1)[:, ::-1]          # (N, 6, 3): S_j
-        arm = tail_moment - self._tail_mass[:, None] * origins
-        gravity_rows: Vec = -np.cross(axes_rows, arm)
-        return gravity_rows
+        out: Vec = np.empty((n, 6, 3))
+        gravity_matrix_rows(np.ascontiguousarray(q), *self._chain, out)
+        return out
 
     def friction(self, qd: Vec) -> Vec:
         """F(qd) (N, 6) N m (eq. 3.19); zero when the model's friction term is off."""

@@ -466,9 +466,9 @@ class BatchPlant:
         stats = [p.stats for p in plants]
         self.steps = np.array([s.steps for s in stats])
         self.torque_saturations = np.array([s.torque_saturations for s in stats])
-        self._counters = SubstepCounters(*(np.array([getattr(s, name) for s in stats], dtype=np.int64) for name in (
-            "stuck_substeps", "velocity_clamps", "substep_limit_hits", "last_substeps")))
-        # (the counters' arrays, by their PlantStats names)
+        self._counters = SubstepCounters(np.array([[getattr(s, name) for s in stats] for name in (
+            "stuck_substeps", "velocity_clamps", "substep_limit_hits", "last_substeps")], dtype=np.int64))
+        # (the counters' rows, by their PlantStats names)
         self.stuck_substeps, self.velocity_clamps = self._counters.stuck_substeps, self._counters.velocity_clamps
         self.substep_limit_hits, self.last_substeps = self._counters.substep_limit_hits, self._counters.last_substeps
         self.failed: list[str | None] = [None] * n

@@ -449,6 +449,7 @@ class ArmPlant:
                        self._stuck)
         self._substeps = np.zeros(1, dtype=np.int64)
         self._row = np.zeros(1, dtype=np.int64)
+        self._counters = SubstepCounters.zeros(1)  # one step's, added to ``stats``
         self.stats = PlantStats()
         self.time = 0.0
         self.reset(np.zeros(6))
@@ -550,7 +551,8 @@ class ArmPlant:
             # second order in dt): one extrapolation per step instead of one per sub-step.
             base = base.extrapolate(0.5 * dt)
         bias, inertia = self._rigid_body_terms(base, dt)
-        counters = SubstepCounters.zeros(1)
+        counters = self._counters
+        counters.values.fill(0)
         status = integrate(self._row, np.array([velocity_mode]), target[None], noise[None], bias, inertia, float(dt),
                            self._state, self._substeps, self._constants, counters)
         if status[0] == STATUS_SINGULAR:

@@ -17,35 +17,24 @@ Per run, the structure of the thesis' Matlab solver:
 - compliant joints (``_substep_compliant``): the two-mass joint with the transmission
   spring-damper at the end of the sub-step (backward Euler), the same friction, stiction on the
   motor, limits and trapezoid rule.
-The per-run inverse of (inertia + diag(added)), stuck rows and columns replaced by the
-identity, is kept while its diagonal and stuck set stay the same (most sub-steps).
+The per-run LU factors of (inertia + diag(added)), stuck rows and columns replaced by the
+identity, are kept while its diagonal and stuck set stay the same (most sub-steps).
 
-Units: rad, rad/s, N m, kg m^2, s. Compiled by numba (``cache=True``: the machine code is kept
-in ``__pycache__`` after the first use); ``PA10_NO_JIT=1`` in the environment runs the same
-functions as plain Python (slow: for debugging).
+Units: rad, rad/s, N m, kg m^2, s. Compiled by numba (``pa10_dynamics.compiled.jit``: the
+machine code is cached in ``__pycache__`` after the first use; ``PA10_NO_JIT=1`` in the
+environment runs the same functions as plain Python, slow: for debugging).
 """
 from __future__ import annotations
 
-import os
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
+from pa10_dynamics import compiled
+from pa10_dynamics.compiled import jit as _jit
+
 STATUS_OK, STATUS_SINGULAR = 0, 1
-
-if os.environ.get("PA10_NO_JIT") == "1":
-    def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
-        return function
-else:
-    import numba
-
-    def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
-        # error_model="numpy": a division by zero gives inf/nan as numpy does (no exception
-        # check per division); no fastmath: the arithmetic is IEEE, in the order written
-        return numba.njit(cache=True, nogil=True, error_model="numpy")(function)
-
 
 @dataclass(frozen=True)
 class SubstepConstants:
@@ -119,20 +108,19 @@ def friction_segments(velocity: Sequence[Sequence[float]], torque: Sequence[Sequ
     return v_out, f_out, slope_out, implicit_out, last
 
 
-@dataclass
 class SubstepCounters:
-    """Each run's counters (N,) int64, added to by ``integrate``: sub-steps with a joint stuck,
-    sub-steps with a velocity clamped, steps that went past the tolerance at substeps_max; and
-    last_substeps, the n of the last step (set)."""
+    """Each run's counters (N,) int64, added to by ``integrate``: stuck_substeps (sub-steps with a
+    joint stuck), velocity_clamps (sub-steps with a velocity clamped), substep_limit_hits (steps
+    that went past the tolerance at substeps_max); and last_substeps, the n of the last step (set).
+    Rows of one (4, N) array, so that zeroing them is one call."""
 
-    stuck_substeps: np.ndarray
-    velocity_clamps: np.ndarray
-    substep_limit_hits: np.ndarray
-    last_substeps: np.ndarray
+    def __init__(self, values: np.ndarray) -> None:
+        self.values = values
+        self.stuck_substeps, self.velocity_clamps, self.substep_limit_hits, self.last_substeps = values
 
     @classmethod
     def zeros(cls, n: int) -> SubstepCounters:
-        return cls(*(np.zeros(n, dtype=np.int64) for _ in range(4)))
+        return cls(np.zeros((4, n), dtype=np.int64))
 
 
 def integrate(rows: np.ndarray, velocity_mode: np.ndarray, target: np.ndarray, noise: np.ndarray,
@@ -151,13 +139,30 @@ def integrate(rows: np.ndarray, velocity_mode: np.ndarray, target: np.ndarray, n
     constants: ``SubstepConstants.as_tuple()``.
     """
     status = np.zeros(rows.size, dtype=np.int64)
-    c = np.ascontiguousarray  # one compiled specialisation: C-contiguous, writable inputs
-    _integrate_rows(c(rows, dtype=np.int64), c(velocity_mode, dtype=np.bool_), c(target, dtype=float),
-                    c(noise, dtype=float), c(bias, dtype=float), c(inertia, dtype=float), float(dt), state, substeps,
+    c = np.ascontiguousarray  # one compiled specialisation: C-contiguous inputs (rows int64, mode bool)
+    _integrate_rows(c(rows), c(velocity_mode), c(target), c(noise), c(bias), c(inertia), float(dt), state, substeps,
                     constants,
                     counters.stuck_substeps, counters.velocity_clamps, counters.substep_limit_hits,
                     counters.last_substeps, status)
     return status
+
+
+def compile_ahead() -> None:
+    """Compile the integrator now (or load it from numba's cache, ``__pycache__``): one step of a
+    dummy rigid run (and pa10_dynamics' kernels). The first use after an install or an edit
+    compiles for about 10 s; `make` calls this once so that no node or test pays it inside a
+    start-up timeout."""
+    compiled.compile_ahead()
+    f = np.zeros
+    constants = SubstepConstants(
+        f(1, dtype=bool), f(1, dtype=bool), f(1), np.ones(1), np.ones(1, dtype=np.int64), np.ones(1, dtype=np.int64),
+        np.ones((1, 6)), np.ones((1, 6)), f((1, 6)), f((1, 6)), -np.ones((1, 6)), np.ones((1, 6)), f((1, 6)),
+        f((1, 6)), f((1, 6)), *friction_segments([[-1.0, 0.0, 1.0]] * 6, [[-1.0, 0.0, 1.0]] * 6))
+    state = (f((1, 6)), f((1, 6)), f((1, 6)), f((1, 6)), f((1, 6)), f((1, 6)), f((1, 6), dtype=bool))
+    integrate(np.zeros(1, dtype=np.int64), f(1, dtype=bool), f((1, 6)), f((1, 6)), f((1, 6)),
+              np.eye(6)[None].copy(), 0.002, state, np.ones(1, dtype=np.int64), constants.as_tuple(),
+              SubstepCounters.zeros(1))
+    friction_at(constants, 0, f(6))
 
 
 def friction_at(constants: SubstepConstants, run: int, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -172,45 +177,37 @@ def friction_at(constants: SubstepConstants, run: int, velocity: np.ndarray) -> 
 
 
 @_jit
-def _invert(matrix: np.ndarray, inverse: np.ndarray) -> bool:
-    """inverse = matrix^-1 (6, 6) by Gauss-Jordan elimination with partial pivoting (matrix is
-    overwritten); False when a pivot is exactly zero (singular, as LAPACK's dgesv reports it)."""
-    n = 6
-    for r in range(n):
-        for c in range(n):
-            inverse[r, c] = 1.0 if r == c else 0.0
-    for col in range(n):
+def _factor(matrix: np.ndarray, pivots: np.ndarray) -> bool:
+    """LU factorisation with partial pivoting of a (6, 6) matrix in place (L unit lower, U upper,
+    as LAPACK's dgetrf): row k was swapped with row pivots[k]. False when a pivot is exactly zero
+    (singular, as dgesv reports it)."""
+    for col in range(6):
         pivot_row = col
         largest = abs(matrix[col, col])
-        for r in range(col + 1, n):
+        for r in range(col + 1, 6):
             if abs(matrix[r, col]) > largest:
                 largest, pivot_row = abs(matrix[r, col]), r
+        pivots[col] = pivot_row
         if matrix[pivot_row, col] == 0.0:
             return False
         if pivot_row != col:
-            for c in range(n):
+            for c in range(6):
                 matrix[col, c], matrix[pivot_row, c] = matrix[pivot_row, c], matrix[col, c]
-                inverse[col, c], inverse[pivot_row, c] = inverse[pivot_row, c], inverse[col, c]
         pivot = matrix[col, col]
-        for c in range(n):
-            matrix[col, c] /= pivot
-            inverse[col, c] /= pivot
-        for r in range(n):
-            if r != col:
-                factor = matrix[r, col]
-                if factor != 0.0:
-                    for c in range(n):
-                        matrix[r, c] -= factor * matrix[col, c]
-                        inverse[r, c] -= factor * inverse[col, c]
+        for r in range(col + 1, 6):
+            factor = matrix[r, col] / pivot
+            matrix[r, col] = factor
+            for c in range(col + 1, 6):
+                matrix[r, c] -= factor * matrix[col, c]
     return True
 
 
 @_jit
 def _solve(inertia: np.ndarray, added: np.ndarray, stuck: np.ndarray, rhs: np.ndarray, out: np.ndarray,
-           cache: np.ndarray, key_added: np.ndarray, key_stuck: np.ndarray, scratch: np.ndarray) -> bool:
+           lu: np.ndarray, pivots: np.ndarray, key_added: np.ndarray, key_stuck: np.ndarray) -> bool:
     """out = (inertia + diag(added))^-1 rhs, the rows and columns of the ``stuck`` joints replaced
-    by the identity (their out = rhs, which the callers zero). The inverse ``cache`` is kept while
-    ``added`` and ``stuck`` equal its key (key_added[0] NaN: none yet). False: singular."""
+    by the identity (their out = rhs, which the callers zero). The LU factors are kept while
+    ``added`` and ``stuck`` equal their key (key_added[0] NaN: none yet). False: singular."""
     fresh = False
     for j in range(6):
         if key_added[j] != added[j] or key_stuck[j] != stuck[j]:
@@ -218,21 +215,32 @@ def _solve(inertia: np.ndarray, added: np.ndarray, stuck: np.ndarray, rhs: np.nd
     if fresh:
         for r in range(6):
             for c in range(6):
-                scratch[r, c] = inertia[r, c]
-            scratch[r, r] += added[r]
+                lu[r, c] = inertia[r, c]
+            lu[r, r] += added[r]
         for j in range(6):
             if stuck[j]:
                 for c in range(6):
-                    scratch[j, c] = 0.0
-                    scratch[c, j] = 0.0
-                scratch[j, j] = 1.0
-        if not _invert(scratch, cache):
+                    lu[j, c] = 0.0
+                    lu[c, j] = 0.0
+                lu[j, j] = 1.0
+        if not _factor(lu, pivots):
+            key_added[0] = np.nan
             return False
         for j in range(6):
             key_added[j], key_stuck[j] = added[j], stuck[j]
     for r in range(6):
-        out[r] = (cache[r, 0] * rhs[0] + cache[r, 1] * rhs[1] + cache[r, 2] * rhs[2] + cache[r, 3] * rhs[3]
-                  + cache[r, 4] * rhs[4] + cache[r, 5] * rhs[5])
+        out[r] = rhs[r]
+    for r in range(6):  # P rhs (the row swaps in order), then L y = P rhs, then U out = y
+        p = pivots[r]
+        if p != r:
+            out[r], out[p] = out[p], out[r]
+    for r in range(1, 6):
+        for c in range(r):
+            out[r] -= lu[r, c] * out[c]
+    for r in range(5, -1, -1):
+        for c in range(r + 1, 6):
+            out[r] -= lu[r, c] * out[c]
+        out[r] /= lu[r, r]
     return True
 
 
@@ -241,12 +249,14 @@ def _friction(i: int, j: int, velocity: float, fv: np.ndarray, ff: np.ndarray, f
               last: np.ndarray) -> tuple[float, float]:
     """(F N m, implicit slope N m s/rad) of run i's joint j at ``velocity`` rad/s: the segment
     [v_k, v_k+1] holding it, the end segments extended (``bisect_right(v, x, 1, last) - 1``)."""
-    k = 0
-    for m in range(1, last[i, j]):
-        if fv[i, j, m] <= velocity:
-            k = m
+    lo, hi = 1, last[i, j]
+    while lo < hi:  # bisect_right over the inner breakpoints v_1 .. v_last-1
+        mid = (lo + hi) // 2
+        if velocity < fv[i, j, mid]:
+            hi = mid
         else:
-            break
+            lo = mid + 1
+    k = lo - 1
     return ff[i, j, k] + fs[i, j, k] * (velocity - fv[i, j, k]), fi[i, j, k]
 
 
@@ -256,16 +266,16 @@ def _integrate_rows(rows, velocity_mode, target, noise, bias, inertia, dt, state
     motor_q, motor_qd, link_q, link_qd, integral, applied, stuck = state
     (compliant, friction_on, stick_velocity, tolerance, substeps_min, substeps_max, rated_torque, velocity_limit,
      kp, ki, static_neg, static_pos, stiffness, damping, motor_inertia, fv, ff, fs, fi, last) = constants
-    # per-row work arrays, reused: the attempt's state and the solver's cache
+    # per-row work arrays, reused: the attempt's state and the solver's factors
     q, w, lq, lv, integ, u = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     held_now, no_stuck = np.zeros(6, dtype=np.bool_), np.zeros(6, dtype=np.bool_)
     driving, rhs, added, acc, masked = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     r_m, a_m, s, b_h = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
-    cache, scratch = np.empty((6, 6)), np.empty((6, 6))
+    lu, pivots = np.empty((6, 6)), np.zeros(6, dtype=np.int64)
     key_added, key_stuck = np.empty(6), np.zeros(6, dtype=np.bool_)
     for m in range(rows.size):
         i = rows[m]
-        key_added[0] = np.nan  # a new inertia: no inverse yet
+        key_added[0] = np.nan  # a new inertia: no factors yet
         n = max(substeps[i], substeps_min[i])
         mode = velocity_mode[m]
         singular = False
@@ -301,12 +311,12 @@ def _integrate_rows(rows, velocity_mode, target, noise, bias, inertia, dt, state
                         i, m, h, half, q, w, lq, lv, u, bias, inertia, s, b_h, held_now, no_stuck, r_m, a_m, rhs,
                         added, acc,
                         friction_on, stick_velocity, static_neg, static_pos, stiffness, damping, velocity_limit,
-                        fv, ff, fs, fi, last, cache, key_added, key_stuck, scratch)
+                        fv, ff, fs, fi, last, lu, pivots, key_added, key_stuck)
                 else:
                     change, any_stuck, clamped, ok = _substep_rigid(
                         i, m, h, half, q, w, u, bias, inertia, held_now, driving, rhs, added, acc, masked,
                         friction_on, stick_velocity, static_neg, static_pos, velocity_limit,
-                        fv, ff, fs, fi, last, cache, key_added, key_stuck, scratch)
+                        fv, ff, fs, fi, last, lu, pivots, key_added, key_stuck)
                 if not ok:
                     singular = True
                     break
@@ -335,7 +345,7 @@ def _integrate_rows(rows, velocity_mode, target, noise, bias, inertia, dt, state
 @_jit
 def _substep_rigid(i, m, h, half, q, w, u, bias, inertia, held, driving, rhs, added, acc, masked,
                    friction_on, stick_velocity, static_neg, static_pos, velocity_limit,
-                   fv, ff, fs, fi, last, cache, key_added, key_stuck, scratch):
+                   fv, ff, fs, fi, last, lu, pivots, key_added, key_stuck):
     """One rigid sub-step, friction implicit (linearised about the current velocity v = w):
         (Q + Q_M + h F'(v)) (v' - v) / h = u - bias - F(v),   q' = q + h (v + v') / 2
     with C.2's stiction: joints at rest whose driving torque u - bias lies in the static band are
@@ -360,7 +370,7 @@ def _substep_rigid(i, m, h, half, q, w, u, bias, inertia, held, driving, rhs, ad
     while True:  # terminates: every pass either stops or releases at least one joint
         for j in range(6):
             masked[j] = 0.0 if held[j] else rhs[j]
-        if not _solve(inertia[m], added, held, masked, acc, cache, key_added, key_stuck, scratch):
+        if not _solve(inertia[m], added, held, masked, acc, lu, pivots, key_added, key_stuck):
             return 0.0, False, False, False
         if not any_held:
             break
@@ -396,7 +406,7 @@ def _substep_rigid(i, m, h, half, q, w, u, bias, inertia, held, driving, rhs, ad
 @_jit
 def _substep_compliant(i, m, h, half, theta, vm, q, vl, u, bias, inertia, s, b_h, held, no_stuck, r_m, a_m, r_l,
                        added, acc, friction_on, stick_velocity, static_neg, static_pos, stiffness, damping,
-                       velocity_limit, fv, ff, fs, fi, last, cache, key_added, key_stuck, scratch):
+                       velocity_limit, fv, ff, fs, fi, last, lu, pivots, key_added, key_stuck):
     """Two-mass joint: B th'' = u - F(th') - tau_s; Q(q) q'' + bias(q, q') = tau_s,
     tau_s = K (th - q) + D (th' - q'); the spring-damper at the end of the sub-step (backward
     Euler), friction linearised about the motor velocity (implicit). Implicit in the new
@@ -432,7 +442,7 @@ def _substep_compliant(i, m, h, half, theta, vm, q, vl, u, bias, inertia, s, b_h
             r_m[j], a_m[j] = r, a
             r_l[j] = k_deflection - bias[m, j] + s[j] * r / a - s_free * vl[j]
             added[j] = h * s_free
-    if not _solve(inertia[m], added, no_stuck, r_l, acc, cache, key_added, key_stuck, scratch):
+    if not _solve(inertia[m], added, no_stuck, r_l, acc, lu, pivots, key_added, key_stuck):
         return 0.0, False, False, False
     change, clamped = 0.0, False
     for j in range(6):
