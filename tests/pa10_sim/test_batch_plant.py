@@ -12,7 +12,7 @@ MODEL = PA10Model()
 ROUGH = PA10Model(friction=MODEL.friction_table.scaled([1.3, 0.8, 1.1, 0.9, 1.2, 0.7]))  # per-joint table
 NO_CORIOLIS = MODEL.with_terms(coriolis=False)  # an ablated model: its own rigid_body_terms
 Q0 = np.array([0.1, 0.5, 0.8, 0.1, 0.5, 0.1])
-BACKENDS = ("pinocchio", "numpy")
+BACKENDS = ("compiled", "pinocchio", "numpy")
 
 
 def platform(k, amplitude=0.27):
@@ -89,7 +89,7 @@ def test_each_row_equals_its_arm_plant_stepped_alone(backend):
         batch.step(np.array([c.value for c in commands]), modes, BaseMotionBatch.stack(bases))
         for i, plant in enumerate(reference):
             expected, got = row_of(plant), rows_of(batch, i)
-            if backend == "pinocchio":  # the very same operations: bit for bit
+            if backend == "compiled":  # ArmPlant's own terms, the very same operations: bit for bit
                 assert np.array_equal(got, expected), (k, i)
             else:
                 assert np.all(np.abs(got - expected) <= 1e-12 * scale_of(expected)), (k, i)

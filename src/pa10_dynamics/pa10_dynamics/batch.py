@@ -35,6 +35,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
+from . import compiled
 from .errors import DynamicsError
 from .model import PA10Model
 
@@ -280,6 +281,53 @@ class PinocchioBatchRigidBody:
                     block[j] = crba(model, data, row)
                 inertia[local] = block
         inertia[:, _LOWER_MASK] = np.swapaxes(inertia, 1, 2)[:, _LOWER_MASK]  # crba fills the upper triangle
+        return bias, inertia
+
+
+class CompiledBatchRigidBody:
+    """``BatchRigidBody``'s ``terms`` by the compiled per-row RNEA + CRBA of
+    ``pa10_dynamics.compiled.rigid_body_terms_rows`` (the same algorithm, written per row; ~1 us a
+    row): each run's arm parameters read from its model's own Pinocchio model, equal to
+    Pinocchio's rnea / crba to rounding (1e-12). The plant's default: ``ArmPlant`` takes its
+    terms from it with one row, so a run's numbers are the same alone or in a batch."""
+
+    def __init__(self, models: Sequence[PA10Model]):
+        if len(models) == 0:
+            raise DynamicsError("CompiledBatchRigidBody needs at least one model")
+        parts = []
+        for model in models:
+            if not isinstance(model, PA10Model) or not model.terms.is_full:
+                raise DynamicsError("CompiledBatchRigidBody needs PA10Model objects with every term on")
+            if model.pin_model.njoints != 7:
+                raise DynamicsError(f"CompiledBatchRigidBody: expected the 6-joint arm, got "
+                                    f"{model.pin_model.njoints - 1} joints")
+            parts.append(compiled.arm_arrays(model.pin_model, model.params.gravity))
+        self.n = len(models)
+        self._arm = tuple(np.ascontiguousarray(np.concatenate(column)) for column in zip(*parts))
+        self._all = np.arange(self.n)
+        self._fixed: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}  # M -> a fixed base's inputs
+
+    def terms(self, q: np.ndarray, qd: np.ndarray, rotation: np.ndarray | None = None,
+              ff_velocity: np.ndarray | None = None, ff_acceleration: np.ndarray | None = None,
+              rows: np.ndarray | None = None, moving: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """As ``BatchRigidBody.terms``: (bias (M, 6) N m, inertia (M, 6, 6) kg m^2)."""
+        m = q.shape[0]
+        which = self._all[:m] if rows is None else np.ascontiguousarray(rows, dtype=np.int64)
+        if rotation is None:  # (never written: the kernel reads a moving row's base only)
+            fixed = self._fixed.get(m)
+            if fixed is None:
+                fixed = self._fixed[m] = (np.zeros(m, dtype=bool), np.zeros((m, 3, 3)), np.zeros((m, 6)))
+            on_base, rotation, ff_velocity = fixed
+            ff_acceleration = ff_velocity
+        else:
+            if ff_velocity is None or ff_acceleration is None:
+                raise DynamicsError("terms: a moving base needs rotation, ff_velocity and ff_acceleration")
+            on_base = np.ones(m, dtype=bool) if moving is None else np.ascontiguousarray(moving, dtype=bool)
+        bias, inertia = np.empty((m, 6)), np.empty((m, 6, 6))
+        c = np.ascontiguousarray
+        compiled.rigid_body_terms_rows(c(q, dtype=float), c(qd, dtype=float), which, on_base, c(rotation, dtype=float),
+                                       c(ff_velocity, dtype=float), c(ff_acceleration, dtype=float), self._arm,
+                                       bias, inertia)
         return bias, inertia
 
 

@@ -101,3 +101,175 @@ def compile_ahead() -> None:
     """Compile this module's kernels now (or load them from numba's cache): `make` calls it."""
     gravity_matrix_rows(np.zeros((1, 6)), np.zeros((6, 3, 4)), np.zeros((6, 3)), np.zeros(6), np.zeros(6),
                         np.empty((1, 6, 3)))
+
+
+def arm_arrays(pin_model: Any, gravity: float) -> tuple[np.ndarray, ...]:
+    """The rigid-body parameters of a 6-joint Pinocchio arm as one run's rows of the arguments of
+    ``rigid_body_terms_rows`` (shapes with a leading 1): placement rotations (1, 6, 3, 3) and
+    translations (1, 6, 3) m, link masses (1, 6) kg, centres of mass (1, 6, 3) m in the joint
+    frames, rotational inertias about the centres of mass (1, 6, 3, 3) kg m^2, the armature Q_M
+    (1, 6) kg m^2 and gravity (1,) m/s^2."""
+    joints = range(1, pin_model.njoints)
+    placements = [pin_model.jointPlacements[k] for k in joints]
+    bodies = [pin_model.inertias[k] for k in joints]
+    return (np.array([[p.rotation for p in placements]]), np.array([[p.translation for p in placements]]),
+            np.array([[b.mass for b in bodies]]), np.array([[b.lever for b in bodies]]),
+            np.array([[b.inertia for b in bodies]]), np.array([pin_model.armature]), np.array([float(gravity)]))
+
+
+@jit
+def rigid_body_terms_rows(q: np.ndarray, qd: np.ndarray, which: np.ndarray, moving: np.ndarray,
+                          rotation: np.ndarray, ff_velocity: np.ndarray, ff_acceleration: np.ndarray,
+                          arm: tuple[np.ndarray, ...], bias: np.ndarray, inertia: np.ndarray) -> None:
+    """bias[m] (6,) N m = PF + PV qd + C qd + g_p and inertia[m] (6, 6) kg m^2 = Q(q) + Q_M of
+    eq. 7.32 (every term on) for the rows m of q, qd (M, 6): one RNEA at qdd = 0 and one CRBA, per
+    row, in the arm base frame 0 as spatial (Plucker) vectors at its origin (linear, angular):
+
+        R_k = R_k-1 P_k Rz(q_k), o_k = o_k-1 + R_k-1 p_k, S_k = (o_k x z_k, z_k)
+        v_k = v_0 + sum_{i<=k} S_i qd_i,   a_k = a_0 + sum_{i<=k} v_i x S_i qd_i
+        f_k = I_k a_k + v_k x* I_k v_k,    bias_i = S_i . sum_{k>=i} f_k
+        M_ij = S_i . (sum_{k>=max(i,j)} I_k) S_max(i,j) + Q_M,i delta_ij
+
+    Row m uses arm parameters ``which[m]`` of ``arm`` (``arm_arrays``, stacked). Its base: when
+    ``moving[m]``, v_0 = ff_velocity[m] (the body twist in frame 0) and a_0 = ff_acceleration[m]
+    with gravity as the base accelerating upwards, a_0,lin += g R[m]^T e_z (rotation (M, 3, 3) of
+    frame 0 in the world: ``BaseMotion``); else the fixed level base, v_0 = 0, a_0 = (0, 0, g, 0,
+    0, 0). What ``PA10Model.rigid_body_terms`` gets from Pinocchio's rnea and crba, to rounding
+    (tests/pa10_dynamics/test_compiled.py: 1e-12)."""
+    placement_r, placement_p, masses, levers, inertias_com, armature, gravity = arm
+    r = np.empty((6, 3, 3))
+    o, z, s_lin, com, hm = np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3))
+    ibar = np.empty((6, 3, 3))
+    a = np.empty((3, 3))
+    tmp, ic = np.empty((3, 3)), np.empty((3, 3))
+    f_lin, f_ang = np.empty((6, 3)), np.empty((6, 3))
+    g_lin, g_ang = np.empty((6, 3)), np.empty((6, 3))
+    v_lin, v_ang, ac_lin, ac_ang = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for m in range(q.shape[0]):
+        p = which[m]
+        g = gravity[p]
+        if moving[m]:
+            for i in range(3):
+                v_lin[i], v_ang[i] = ff_velocity[m, i], ff_velocity[m, 3 + i]
+                ac_lin[i] = ff_acceleration[m, i] + g * rotation[m, 2, i]
+                ac_ang[i] = ff_acceleration[m, 3 + i]
+        else:
+            for i in range(3):
+                v_lin[i] = v_ang[i] = ac_lin[i] = ac_ang[i] = 0.0
+            ac_lin[2] = g
+        # forward kinematics of the joint frames in frame 0
+        for k in range(6):
+            c, s = math.cos(q[m, k]), math.sin(q[m, k])
+            for i in range(3):
+                if k == 0:
+                    for j in range(3):
+                        a[i, j] = placement_r[p, 0, i, j]
+                    o[0, i] = placement_p[p, 0, i]
+                else:
+                    for j in range(3):
+                        a[i, j] = (r[k - 1, i, 0] * placement_r[p, k, 0, j] + r[k - 1, i, 1] * placement_r[p, k, 1, j]
+                                   + r[k - 1, i, 2] * placement_r[p, k, 2, j])
+                    o[k, i] = o[k - 1, i] + (r[k - 1, i, 0] * placement_p[p, k, 0] + r[k - 1, i, 1]
+                                             * placement_p[p, k, 1] + r[k - 1, i, 2] * placement_p[p, k, 2])
+            for i in range(3):
+                r[k, i, 0] = a[i, 0] * c + a[i, 1] * s
+                r[k, i, 1] = a[i, 1] * c - a[i, 0] * s
+                r[k, i, 2] = a[i, 2]
+                z[k, i] = a[i, 2]
+            s_lin[k, 0] = o[k, 1] * z[k, 2] - o[k, 2] * z[k, 1]
+            s_lin[k, 1] = o[k, 2] * z[k, 0] - o[k, 0] * z[k, 2]
+            s_lin[k, 2] = o[k, 0] * z[k, 1] - o[k, 1] * z[k, 0]
+            # the link's inertia in frame 0: mass, first moment h = m c, rotational inertia at 0
+            mass = masses[p, k]
+            for i in range(3):
+                com[k, i] = o[k, i] + (r[k, i, 0] * levers[p, k, 0] + r[k, i, 1] * levers[p, k, 1]
+                                       + r[k, i, 2] * levers[p, k, 2])
+                hm[k, i] = mass * com[k, i]
+            for i in range(3):
+                for j in range(3):
+                    tmp[i, j] = (r[k, i, 0] * inertias_com[p, k, 0, j] + r[k, i, 1] * inertias_com[p, k, 1, j]
+                                 + r[k, i, 2] * inertias_com[p, k, 2, j])
+            square = mass * (com[k, 0] * com[k, 0] + com[k, 1] * com[k, 1] + com[k, 2] * com[k, 2])
+            for i in range(3):
+                for j in range(3):
+                    ibar[k, i, j] = (tmp[i, 0] * r[k, j, 0] + tmp[i, 1] * r[k, j, 1] + tmp[i, 2] * r[k, j, 2]
+                                     - mass * (com[k, i] * com[k, j]))
+                ibar[k, i, i] += square
+        # RNEA at qdd = 0, forward: velocities and accelerations; the links' forces
+        for k in range(6):
+            w = qd[m, k]
+            jl0, jl1, jl2 = s_lin[k, 0] * w, s_lin[k, 1] * w, s_lin[k, 2] * w
+            ja0, ja1, ja2 = z[k, 0] * w, z[k, 1] * w, z[k, 2] * w
+            v_lin[0] += jl0
+            v_lin[1] += jl1
+            v_lin[2] += jl2
+            v_ang[0] += ja0
+            v_ang[1] += ja1
+            v_ang[2] += ja2
+            # v_k x S_k qd_k = (w x l + v x a, w x a)
+            ac_lin[0] += (v_ang[1] * jl2 - v_ang[2] * jl1) + (v_lin[1] * ja2 - v_lin[2] * ja1)
+            ac_lin[1] += (v_ang[2] * jl0 - v_ang[0] * jl2) + (v_lin[2] * ja0 - v_lin[0] * ja2)
+            ac_lin[2] += (v_ang[0] * jl1 - v_ang[1] * jl0) + (v_lin[0] * ja1 - v_lin[1] * ja0)
+            ac_ang[0] += v_ang[1] * ja2 - v_ang[2] * ja1
+            ac_ang[1] += v_ang[2] * ja0 - v_ang[0] * ja2
+            ac_ang[2] += v_ang[0] * ja1 - v_ang[1] * ja0
+            mass = masses[p, k]
+            h0, h1, h2 = hm[k, 0], hm[k, 1], hm[k, 2]
+            # I v = (m v - h x w, Ibar w + h x v); f = I a + v x* (I v)
+            pl0 = mass * v_lin[0] - (h1 * v_ang[2] - h2 * v_ang[1])
+            pl1 = mass * v_lin[1] - (h2 * v_ang[0] - h0 * v_ang[2])
+            pl2 = mass * v_lin[2] - (h0 * v_ang[1] - h1 * v_ang[0])
+            pa0 = (ibar[k, 0, 0] * v_ang[0] + ibar[k, 0, 1] * v_ang[1] + ibar[k, 0, 2] * v_ang[2]
+                   + (h1 * v_lin[2] - h2 * v_lin[1]))
+            pa1 = (ibar[k, 1, 0] * v_ang[0] + ibar[k, 1, 1] * v_ang[1] + ibar[k, 1, 2] * v_ang[2]
+                   + (h2 * v_lin[0] - h0 * v_lin[2]))
+            pa2 = (ibar[k, 2, 0] * v_ang[0] + ibar[k, 2, 1] * v_ang[1] + ibar[k, 2, 2] * v_ang[2]
+                   + (h0 * v_lin[1] - h1 * v_lin[0]))
+            f_lin[k, 0] = mass * ac_lin[0] - (h1 * ac_ang[2] - h2 * ac_ang[1]) + (v_ang[1] * pl2 - v_ang[2] * pl1)
+            f_lin[k, 1] = mass * ac_lin[1] - (h2 * ac_ang[0] - h0 * ac_ang[2]) + (v_ang[2] * pl0 - v_ang[0] * pl2)
+            f_lin[k, 2] = mass * ac_lin[2] - (h0 * ac_ang[1] - h1 * ac_ang[0]) + (v_ang[0] * pl1 - v_ang[1] * pl0)
+            f_ang[k, 0] = (ibar[k, 0, 0] * ac_ang[0] + ibar[k, 0, 1] * ac_ang[1] + ibar[k, 0, 2] * ac_ang[2]
+                           + (h1 * ac_lin[2] - h2 * ac_lin[1]) + (v_ang[1] * pa2 - v_ang[2] * pa1)
+                           + (v_lin[1] * pl2 - v_lin[2] * pl1))
+            f_ang[k, 1] = (ibar[k, 1, 0] * ac_ang[0] + ibar[k, 1, 1] * ac_ang[1] + ibar[k, 1, 2] * ac_ang[2]
+                           + (h2 * ac_lin[0] - h0 * ac_lin[2]) + (v_ang[2] * pa0 - v_ang[0] * pa2)
+                           + (v_lin[2] * pl0 - v_lin[0] * pl2))
+            f_ang[k, 2] = (ibar[k, 2, 0] * ac_ang[0] + ibar[k, 2, 1] * ac_ang[1] + ibar[k, 2, 2] * ac_ang[2]
+                           + (h0 * ac_lin[1] - h1 * ac_lin[0]) + (v_ang[0] * pa1 - v_ang[1] * pa0)
+                           + (v_lin[0] * pl1 - v_lin[1] * pl0))
+        # backward: bias_i = S_i . (sum of the forces of links i..6); the composite inertias
+        tl0 = tl1 = tl2 = ta0 = ta1 = ta2 = 0.0
+        mc = hc0 = hc1 = hc2 = 0.0
+        ic[:, :] = 0.0
+        for k in range(5, -1, -1):
+            tl0 += f_lin[k, 0]
+            tl1 += f_lin[k, 1]
+            tl2 += f_lin[k, 2]
+            ta0 += f_ang[k, 0]
+            ta1 += f_ang[k, 1]
+            ta2 += f_ang[k, 2]
+            bias[m, k] = (s_lin[k, 0] * tl0 + s_lin[k, 1] * tl1 + s_lin[k, 2] * tl2) + (z[k, 0] * ta0 + z[k, 1] * ta1
+                                                                                         + z[k, 2] * ta2)
+            mc += masses[p, k]
+            hc0 += hm[k, 0]
+            hc1 += hm[k, 1]
+            hc2 += hm[k, 2]
+            for i in range(3):
+                for j in range(3):
+                    ic[i, j] += ibar[k, i, j]
+            # F_k = Ic_k S_k = (mc s_lin - hc x z, ic z + hc x s_lin)
+            g_lin[k, 0] = mc * s_lin[k, 0] - (hc1 * z[k, 2] - hc2 * z[k, 1])
+            g_lin[k, 1] = mc * s_lin[k, 1] - (hc2 * z[k, 0] - hc0 * z[k, 2])
+            g_lin[k, 2] = mc * s_lin[k, 2] - (hc0 * z[k, 1] - hc1 * z[k, 0])
+            for i in range(3):
+                g_ang[k, i] = ic[i, 0] * z[k, 0] + ic[i, 1] * z[k, 1] + ic[i, 2] * z[k, 2]
+            g_ang[k, 0] += hc1 * s_lin[k, 2] - hc2 * s_lin[k, 1]
+            g_ang[k, 1] += hc2 * s_lin[k, 0] - hc0 * s_lin[k, 2]
+            g_ang[k, 2] += hc0 * s_lin[k, 1] - hc1 * s_lin[k, 0]
+        for i in range(6):
+            for j in range(i, 6):  # M_ij = S_i . F_j for i <= j, symmetric
+                value = (s_lin[i, 0] * g_lin[j, 0] + s_lin[i, 1] * g_lin[j, 1] + s_lin[i, 2] * g_lin[j, 2]
+                         + z[i, 0] * g_ang[j, 0] + z[i, 1] * g_ang[j, 1] + z[i, 2] * g_ang[j, 2])
+                inertia[m, i, j] = value
+                inertia[m, j, i] = value
+            inertia[m, i, i] += armature[p, i]

@@ -44,13 +44,15 @@ from typing import Any
 import numpy as np
 
 from pa10_dynamics import BaseMotion
-from pa10_dynamics.batch import BatchRigidBody, PinocchioBatchRigidBody
+from pa10_dynamics.batch import BatchRigidBody, CompiledBatchRigidBody, PinocchioBatchRigidBody
 from pa10_sim.plant import ArmMeasurement, ArmPlant, PlantError, PlantStats
 from pa10_sim.substeps import STATUS_SINGULAR, SubstepConstants, SubstepCounters, integrate
 
 _DIAG = np.arange(6)
 _EYE = np.eye(6)
-RIGID_BODY: dict[str, type[PinocchioBatchRigidBody] | type[BatchRigidBody]] = {"pinocchio": PinocchioBatchRigidBody, "numpy": BatchRigidBody}  # bench/bench_batch_plant.py
+# the rigid-body backends by name (bench/bench_batch_plant.py); "compiled" is ArmPlant's own
+RIGID_BODY: dict[str, type[CompiledBatchRigidBody] | type[PinocchioBatchRigidBody] | type[BatchRigidBody]] = {
+    "compiled": CompiledBatchRigidBody, "pinocchio": PinocchioBatchRigidBody, "numpy": BatchRigidBody}
 _NOISE_BLOCK = 64  # steps of draws (12 numbers each) taken from a run's generator at a time
 
 
@@ -413,7 +415,7 @@ class BatchPlant:
     and current states (after ``reset`` or any number of steps).
     """
 
-    def __init__(self, plants: Sequence[ArmPlant], rigid_body: str = "pinocchio"):
+    def __init__(self, plants: Sequence[ArmPlant], rigid_body: str = "compiled"):
         if rigid_body not in RIGID_BODY:
             raise PlantError(f"rigid_body must be one of {list(RIGID_BODY)}, got {rigid_body!r}")
         plants = list(plants)

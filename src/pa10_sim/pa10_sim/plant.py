@@ -39,6 +39,7 @@ import numpy as np
 import yaml
 
 from pa10_dynamics import BaseMotion, FrictionTable, JointFriction, PA10Model
+from pa10_dynamics.batch import CompiledBatchRigidBody
 
 from .substeps import STATUS_SINGULAR, SubstepConstants, SubstepCounters, friction_segments, integrate
 
@@ -441,6 +442,8 @@ class ArmPlant:
             table.static_positive[None].copy(), self._stiffness[None], self._damping[None],
             self._motor_inertia[None], *friction_segments(*_segment_points(table)))
         self._constants = self.substep_constants.as_tuple()
+        # the rigid-body terms of a full model: the batch's compiled RNEA + CRBA, one row
+        self._rigid_body = CompiledBatchRigidBody([self.true_model]) if self.true_model.terms.is_full else None
         # the state, (1, 6) arrays updated in place by substeps.integrate (N = 1)
         self._motor_q, self._motor_qd, self._link_q, self._link_qd, self._integral, self._applied = (
             np.zeros((1, 6)) for _ in range(6))
@@ -572,13 +575,25 @@ class ArmPlant:
         step-midpoint configuration q + dt/2 q' and the step-start velocity q', on the midpoint
         base: (bias (1, 6) N m = PF + PV q' + C q' + g_p of eq. 7.32, inertia (1, 6, 6) kg m^2).
         The inertia is the link's Q(q) with compliance (the motor inertia sits on the motor side)
-        and Q(q) + Q_M without. One rnea + one crba."""
-        q, v = self._link_q[0], self._link_qd[0]  # (the motor's, for a rigid arm)
+        and Q(q) + Q_M without. One RNEA + one CRBA: the compiled ones of the batch
+        (``CompiledBatchRigidBody``, one row) for the full model, the model's own calls for an
+        ablated one."""
+        q, v = self._link_q, self._link_qd  # (1, 6) (the motor's, for a rigid arm)
         midpoint = q + (0.5 * dt) * v
-        bias, inertia = self.true_model.rigid_body_terms(midpoint, v.copy(), base)
+        if self._rigid_body is None:
+            b, a = self.true_model.rigid_body_terms(midpoint[0], v[0].copy(), base)
+            bias, inertia = b[None], a[None]
+        elif base is None:
+            bias, inertia = self._rigid_body.terms(midpoint, v)
+        else:
+            bias, inertia = self._rigid_body.terms(midpoint, v, base.rotation_base_in_world[None], base.ff_velocity[None],
+                                                   base.ff_acceleration[None])
+        if not (np.isfinite(bias).all() and np.isfinite(inertia).all()):
+            raise PlantError(f"rigid-body terms not finite at q = {midpoint[0].tolist()}, qd = {v[0].tolist()} "
+                             f"(state or base out of range)")
         if self.config.compliance:
-            inertia.flat[::7] -= self._motor_inertia  # Q(q) + Q_M - Q_M, the link side
-        return bias[None], inertia[None]
+            inertia[0].flat[::7] -= self._motor_inertia  # Q(q) + Q_M - Q_M, the link side
+        return bias, inertia
 
 
 def _segment_points(table: FrictionTable) -> tuple[list[list[float]], list[list[float]]]:
