@@ -3,10 +3,11 @@
 Side by side in one run, the same configurations: ``BatchPlant.step`` of N runs (default plant:
 every effect on; a moving base, the bench_pa10_sim motion; torque mode, gravity-holding
 command) against N ``ArmPlant.step`` calls, for N = 1, 39, 273, 546; and the two rigid-body
-backends of the batch (``rigid_body="pinocchio"``: rneaInParallel + one crba per run;
+backends of the batch (``rigid_body="compiled"``, ``"pinocchio"``: rneaInParallel + one crba per run;
 ``"numpy"``: the vectorised RNEA/CRBA of pa10_dynamics.batch), with one bare ``pinocchio.rnea``
 of the floating arm as the floor. Target (issue 11): < 8 us per run-step at N >= 273; at N = 1 the
-node's path (ArmPlant) must not get slower. Writes bench/results/batch_plant.md. Not a test:
+node's path (ArmPlant) must not get slower. ``"compiled"`` (the default since 2026-12-17: the
+per-row RNEA/CRBA of pa10_dynamics.compiled, which ArmPlant also uses) is the third backend. Writes bench/results/batch_plant.md. Not a test:
 nothing here asserts on time. Run it under ``nice -n 10`` on a shared machine.
 """
 from __future__ import annotations
@@ -73,11 +74,12 @@ def main() -> None:
         mode = np.zeros(n, dtype=bool)
         bases = [BaseMotionBatch.stack([motions[k]] * n) for k in range(len(motions))]
         costs = {}
-        for backend in ("pinocchio", "numpy"):
+        for backend in ("compiled", "pinocchio", "numpy"):
             batch = BatchPlant(plants(model, n), rigid_body=backend)
             costs[backend] = best_us(lambda k: batch.step(commands, mode, bases[k]), STEPS) / n
-        rows.append([n, f"{scalar_us:.1f}", f"{costs['pinocchio']:.1f}", f"{costs['numpy']:.1f}",
-                     f"{scalar_us / costs['pinocchio']:.1f}", f"{costs['pinocchio'] / rnea_us:.1f}"])
+        rows.append([n, f"{scalar_us:.1f}", f"{costs['compiled']:.1f}", f"{costs['pinocchio']:.1f}",
+                     f"{costs['numpy']:.1f}", f"{scalar_us / costs['compiled']:.1f}",
+                     f"{costs['compiled'] / rnea_us:.1f}"])
         print(rows[-1], file=sys.stderr)
     notes = (f"CPU time of the process (`time.process_time`). One bare `pinocchio.rnea` of the floating arm "
              f"in this run: {rnea_us:.2f} us. Per run-step: "
@@ -85,9 +87,11 @@ def main() -> None:
              "(data/plant.yaml: payload, parameter errors, compliance, noises, quantisation), moving base "
              "(one frozen platform motion shared by every run, as a campaign shares its platforms), torque "
              f"mode. Best of {REPEATS} x {STEPS} steps. The rows of the batch equal the ArmPlant steps bit "
-             "for bit with the pinocchio backend (tests/pa10_sim/test_batch_plant.py).")
+             "for bit with the compiled backend (ArmPlant's own terms and the same sub-steps, "
+             "tests/pa10_sim/test_batch_plant.py); speed-up and batch / bare rnea: the compiled backend.")
     write_table("batch_plant", "pa10_sim.batch: BatchPlant.step against ArmPlant.step, per run-step",
-                ["N", "ArmPlant us/run", "BatchPlant (pinocchio) us/run", "BatchPlant (numpy RNEA/CRBA) us/run",
+                ["N", "ArmPlant us/run", "BatchPlant (compiled) us/run", "BatchPlant (pinocchio) us/run",
+                 "BatchPlant (numpy RNEA/CRBA) us/run",
                  "speed-up", "batch / bare rnea"], rows, notes)
 
 

@@ -20,9 +20,8 @@ def test_gravity_matrix_rows_equal_the_models_gravity_matrix_per_row():
 
 
 def test_compiled_rigid_body_terms_equal_pinocchios_on_fixed_and_moving_bases():
-    from pa10_dynamics import BaseMotion
+    from pa10_dynamics import BaseMotion, PA10Parameters
     from pa10_dynamics.batch import CompiledBatchRigidBody
-    from pa10_dynamics import PA10Parameters
     # another arm in the same batch: its own parameters
     heavy = PA10Model(params=PA10Parameters.default().with_overrides(
         payload_mass=3.0, payload_com=np.array([0.0, 0.02, 0.1]), payload_inertia=0.01))

@@ -47,7 +47,8 @@ class SubstepConstants:
     The friction table (eq. 3.19) as line segments per joint (``ArmPlant``'s ``_FrictionSegments``):
     friction_velocity (N, 6, W + 1) breakpoints rad/s with (0, 0) inserted, friction_torque (N, 6,
     W + 1) N m, friction_slope (N, 6, W) and its positive part friction_implicit N m s/rad,
-    friction_last (N, 6) the number of segments of each joint's table.
+    friction_last (N, 6) the number of segments of each joint's table: rows of T distinct tables,
+    run i using row friction_row[i] (N,) (runs share their tables: a batch's tables stay in cache).
     """
 
     compliant: np.ndarray
@@ -70,28 +71,50 @@ class SubstepConstants:
     friction_slope: np.ndarray
     friction_implicit: np.ndarray
     friction_last: np.ndarray
+    friction_row: np.ndarray
 
     @classmethod
     def stack(cls, runs: Sequence[SubstepConstants]) -> SubstepConstants:
-        """The rows of several runs' constants in one (their friction tables padded to the widest)."""
+        """The rows of several runs' constants in one: the per-run fields concatenated, the distinct
+        friction tables kept once each (padded to the widest) with each run's row."""
         width = max(r.friction_slope.shape[2] for r in runs)
         fields: dict[str, np.ndarray] = {}
         for name in cls.__dataclass_fields__:
-            parts = [getattr(r, name) for r in runs]
-            if name.startswith("friction_") and name not in ("friction_on", "friction_last"):
-                extra = 1 if name in ("friction_velocity", "friction_torque") else 0
-                parts = [np.pad(p, ((0, 0), (0, 0), (0, width + extra - p.shape[2]))) for p in parts]
-            fields[name] = np.ascontiguousarray(np.concatenate(parts))
+            if name not in _TABLE_FIELDS and name != "friction_row":
+                fields[name] = np.ascontiguousarray(np.concatenate([getattr(r, name) for r in runs]))
+        tables: dict[bytes, int] = {}
+        columns: list[list[np.ndarray]] = [[] for _ in _TABLE_FIELDS]
+        rows = np.empty(sum(r.friction_row.size for r in runs), dtype=np.int64)
+        k = 0
+        for r in runs:
+            for i in r.friction_row.tolist():
+                parts = [getattr(r, name)[i:i + 1] for name in _TABLE_FIELDS]
+                parts = [np.pad(p, ((0, 0), (0, 0), (0, width + (name in _POINT_FIELDS) - p.shape[2])))
+                         if p.ndim == 3 else p for p, name in zip(parts, _TABLE_FIELDS)]
+                key = b"".join(p.tobytes() for p in parts)
+                if key not in tables:
+                    tables[key] = len(tables)
+                    for column, part in zip(columns, parts):
+                        column.append(part)
+                rows[k] = tables[key]
+                k += 1
+        for name, column in zip(_TABLE_FIELDS, columns):
+            fields[name] = np.ascontiguousarray(np.concatenate(column))
+        fields["friction_row"] = rows
         return cls(**fields)
 
     def as_tuple(self) -> tuple[np.ndarray, ...]:
         return tuple(getattr(self, name) for name in self.__dataclass_fields__)
 
 
+_TABLE_FIELDS = ("friction_velocity", "friction_torque", "friction_slope", "friction_implicit", "friction_last")
+_POINT_FIELDS = ("friction_velocity", "friction_torque")  # one more column than segments
+
+
 def friction_segments(velocity: Sequence[Sequence[float]], torque: Sequence[Sequence[float]]
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One run's friction arrays of ``SubstepConstants`` (shapes (1, 6, W + 1), (1, 6, W + 1),
-    (1, 6, W), (1, 6, W), (1, 6)) from each joint's sorted breakpoints (rad/s) and torques (N m),
+    (1, 6, W), (1, 6, W), (1, 6), and its row (1,): 0) from each joint's sorted breakpoints (rad/s) and torques (N m),
     (0, 0) included. The slope of each segment is (f1 - f0) / (v1 - v0); its positive part is the
     implicit one (a falling, Stribeck, segment stays explicit: the solved matrix stays positive
     definite)."""
@@ -105,7 +128,7 @@ def friction_segments(velocity: Sequence[Sequence[float]], torque: Sequence[Sequ
         slope_out[0, j, :len(slope)] = slope
         implicit_out[0, j, :len(slope)] = [max(x, 0.0) for x in slope]
         last[0, j] = len(v) - 1
-    return v_out, f_out, slope_out, implicit_out, last
+    return v_out, f_out, slope_out, implicit_out, last, np.zeros(1, dtype=np.int64)
 
 
 class SubstepCounters:
@@ -171,8 +194,8 @@ def friction_at(constants: SubstepConstants, run: int, velocity: np.ndarray) -> 
     c = constants
     values, slopes = np.empty(6), np.empty(6)
     for j in range(6):
-        values[j], slopes[j] = _friction(run, j, float(velocity[j]), c.friction_velocity, c.friction_torque,
-                                         c.friction_slope, c.friction_implicit, c.friction_last)
+        values[j], slopes[j] = _friction(int(c.friction_row[run]), j, float(velocity[j]), c.friction_velocity,
+                                         c.friction_torque, c.friction_slope, c.friction_implicit, c.friction_last)
     return values, slopes
 
 
@@ -245,19 +268,19 @@ def _solve(inertia: np.ndarray, added: np.ndarray, stuck: np.ndarray, rhs: np.nd
 
 
 @_jit
-def _friction(i: int, j: int, velocity: float, fv: np.ndarray, ff: np.ndarray, fs: np.ndarray, fi: np.ndarray,
+def _friction(t: int, j: int, velocity: float, fv: np.ndarray, ff: np.ndarray, fs: np.ndarray, fi: np.ndarray,
               last: np.ndarray) -> tuple[float, float]:
-    """(F N m, implicit slope N m s/rad) of run i's joint j at ``velocity`` rad/s: the segment
+    """(F N m, implicit slope N m s/rad) of table t's joint j at ``velocity`` rad/s: the segment
     [v_k, v_k+1] holding it, the end segments extended (``bisect_right(v, x, 1, last) - 1``)."""
-    lo, hi = 1, last[i, j]
+    lo, hi = 1, last[t, j]
     while lo < hi:  # bisect_right over the inner breakpoints v_1 .. v_last-1
         mid = (lo + hi) // 2
-        if velocity < fv[i, j, mid]:
+        if velocity < fv[t, j, mid]:
             hi = mid
         else:
             lo = mid + 1
     k = lo - 1
-    return ff[i, j, k] + fs[i, j, k] * (velocity - fv[i, j, k]), fi[i, j, k]
+    return ff[t, j, k] + fs[t, j, k] * (velocity - fv[t, j, k]), fi[t, j, k]
 
 
 @_jit
@@ -265,7 +288,7 @@ def _integrate_rows(rows, velocity_mode, target, noise, bias, inertia, dt, state
                     constants, stuck_substeps, velocity_clamps, substep_limit_hits, last_substeps, status):
     motor_q, motor_qd, link_q, link_qd, integral, applied, stuck = state
     (compliant, friction_on, stick_velocity, tolerance, substeps_min, substeps_max, rated_torque, velocity_limit,
-     kp, ki, static_neg, static_pos, stiffness, damping, motor_inertia, fv, ff, fs, fi, last) = constants
+     kp, ki, static_neg, static_pos, stiffness, damping, motor_inertia, fv, ff, fs, fi, last, table) = constants
     # per-row work arrays, reused: the attempt's state and the solver's factors
     q, w, lq, lv, integ, u = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     held_now, no_stuck = np.zeros(6, dtype=np.bool_), np.zeros(6, dtype=np.bool_)
@@ -311,12 +334,12 @@ def _integrate_rows(rows, velocity_mode, target, noise, bias, inertia, dt, state
                         i, m, h, half, q, w, lq, lv, u, bias, inertia, s, b_h, held_now, no_stuck, r_m, a_m, rhs,
                         added, acc,
                         friction_on, stick_velocity, static_neg, static_pos, stiffness, damping, velocity_limit,
-                        fv, ff, fs, fi, last, lu, pivots, key_added, key_stuck)
+                        fv, ff, fs, fi, last, table, lu, pivots, key_added, key_stuck)
                 else:
                     change, any_stuck, clamped, ok = _substep_rigid(
                         i, m, h, half, q, w, u, bias, inertia, held_now, driving, rhs, added, acc, masked,
                         friction_on, stick_velocity, static_neg, static_pos, velocity_limit,
-                        fv, ff, fs, fi, last, lu, pivots, key_added, key_stuck)
+                        fv, ff, fs, fi, last, table, lu, pivots, key_added, key_stuck)
                 if not ok:
                     singular = True
                     break
@@ -345,7 +368,7 @@ def _integrate_rows(rows, velocity_mode, target, noise, bias, inertia, dt, state
 @_jit
 def _substep_rigid(i, m, h, half, q, w, u, bias, inertia, held, driving, rhs, added, acc, masked,
                    friction_on, stick_velocity, static_neg, static_pos, velocity_limit,
-                   fv, ff, fs, fi, last, lu, pivots, key_added, key_stuck):
+                   fv, ff, fs, fi, last, table, lu, pivots, key_added, key_stuck):
     """One rigid sub-step, friction implicit (linearised about the current velocity v = w):
         (Q + Q_M + h F'(v)) (v' - v) / h = u - bias - F(v),   q' = q + h (v + v') / 2
     with C.2's stiction: joints at rest whose driving torque u - bias lies in the static band are
@@ -357,7 +380,7 @@ def _substep_rigid(i, m, h, half, q, w, u, bias, inertia, held, driving, rhs, ad
     for j in range(6):
         driving[j] = u[j] - bias[m, j]  # the "internal part" of C.2: all but friction
         if on:
-            f, slope = _friction(i, j, w[j], fv, ff, fs, fi, last)
+            f, slope = _friction(table[i], j, w[j], fv, ff, fs, fi, last)
             held[j] = (-at_rest < w[j]) and (w[j] < at_rest) and (static_neg[i, j] < driving[j]) \
                 and (driving[j] < static_pos[i, j])
             rhs[j] = driving[j] - f
@@ -406,7 +429,7 @@ def _substep_rigid(i, m, h, half, q, w, u, bias, inertia, held, driving, rhs, ad
 @_jit
 def _substep_compliant(i, m, h, half, theta, vm, q, vl, u, bias, inertia, s, b_h, held, no_stuck, r_m, a_m, r_l,
                        added, acc, friction_on, stick_velocity, static_neg, static_pos, stiffness, damping,
-                       velocity_limit, fv, ff, fs, fi, last, lu, pivots, key_added, key_stuck):
+                       velocity_limit, fv, ff, fs, fi, last, table, lu, pivots, key_added, key_stuck):
     """Two-mass joint: B th'' = u - F(th') - tau_s; Q(q) q'' + bias(q, q') = tau_s,
     tau_s = K (th - q) + D (th' - q'); the spring-damper at the end of the sub-step (backward
     Euler), friction linearised about the motor velocity (implicit). Implicit in the new
@@ -422,7 +445,7 @@ def _substep_compliant(i, m, h, half, theta, vm, q, vl, u, bias, inertia, s, b_h
     any_held = False
     for j in range(6):
         if on:
-            f, slope = _friction(i, j, vm[j], fv, ff, fs, fi, last)
+            f, slope = _friction(table[i], j, vm[j], fv, ff, fs, fi, last)
         else:
             f, slope = 0.0, 0.0
         k_deflection = stiffness[i, j] * (theta[j] - q[j])
