@@ -18,12 +18,12 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>pa10_graph</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-scipy</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>pa10_controllers</test_depend>
   <export>

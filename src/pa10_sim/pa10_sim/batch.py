@@ -2,18 +2,19 @@
 
 ``BatchPlant(plants)`` takes N ``ArmPlant`` objects (each run's nominal model, ``PlantConfig``,
 true model, rng and current state) and steps them at once. It integrates exactly what
-``ArmPlant.step`` integrates (plant.py's module doc has the scheme; the equations are repeated
-on the functions below), in numpy over the runs instead of Python floats over the joints:
+``ArmPlant.step`` integrates (plant.py's module doc has the scheme), with the same compiled
+functions for the terms and the sub-steps, and numpy over the runs for the rest:
 
 - per step, per run: the torque noise drawn from the run's own rng, then saturation (torque
   mode) or the rated-velocity clip (velocity mode); the base at the step midpoint
   (``BaseMotionBatch.extrapolate(dt / 2)``); the slow rigid-body terms once, at the
   step-midpoint configuration q + dt/2 q' with the step-start velocity q': bias = PF + PV q' +
   C q' + g_p (eq. 7.32) and inertia Q(q) + Q_M (rigid) or Q(q) (compliant: Q_M sits on the
-  motor), by ``pa10_dynamics.batch`` (``rigid_body="pinocchio"``, the default: one
-  ``rneaInParallel`` per group of equal arms and one crba per run, Pinocchio's own numbers;
-  ``"numpy"``: a vectorised RNEA + CRBA, equal to rounding); a run whose model has ablated terms
-  takes its own ``PA10Model.rigid_body_terms``;
+  motor), by ``pa10_dynamics.batch`` (``rigid_body="compiled"``, the default: the compiled
+  per-row RNEA + CRBA that ``ArmPlant`` calls with one row; ``"pinocchio"``: one
+  ``rneaInParallel`` per group of equal arms and one crba per run; ``"numpy"``: a vectorised RNEA +
+  CRBA; the three equal to rounding); a run whose model has ablated terms takes its own
+  ``PA10Model.rigid_body_terms``;
 - the sub-steps of the step (Appendix C.1's 2^n with retries, the servo's PI loop, implicit
   friction, C.2's stiction, limits, the rigid or the compliant two-mass sub-step):
   ``substeps.integrate``, the compiled integrator ``ArmPlant.step`` calls with N = 1, here one
@@ -22,14 +23,14 @@ on the functions below), in numpy over the runs instead of Python floats over th
 
 Contract (tests/pa10_sim/test_batch_plant.py): row i equals ``ArmPlant`` i stepped alone on the
 same inputs, whatever the other rows: bit for bit with the default backend and stacked bases
-(the sub-steps are the same compiled function), to 1e-12 of each quantity's
-scale with the numpy backend or bases built from arrays (their extrapolation and rigid-body
-terms agree with Pinocchio's to rounding). Every run draws its noise from its own generator in
+(the terms and the sub-steps are the same compiled functions), to 1e-12 of each quantity's
+scale with the pinocchio or numpy backend or bases built from arrays (their extrapolation and rigid-body
+terms agree to rounding). Every run draws its noise from its own generator in
 ArmPlant's order (blocks of draws, see ``_NoiseBlocks``) and every sum over joints or
 components is written out, so a run's numbers are bit for bit the same alone or at any position
 of any batch. A run whose command, base or state is not finite, or whose step raises (a
 singular inertia), is marked failed (``failed[i]``: the reason) and is not stepped again; the
-others go on. ``ArmPlant`` stays the node's path (N = 1): it shares the sub-steps and saves the
+others go on. ``ArmPlant`` stays the node's path (N = 1): it shares the terms and sub-steps and saves the
 batch's gathers, so it is cheaper than a batch of one (bench/results/batch_plant.md).
 
 Units as plant.py: joint side rad, rad/s, N m; time s.

@@ -18,7 +18,7 @@ Per run, the structure of the thesis' Matlab solver:
   spring-damper at the end of the sub-step (backward Euler), the same friction, stiction on the
   motor, limits and trapezoid rule.
 The per-run LU factors of (inertia + diag(added)), stuck rows and columns replaced by the
-identity, are kept while its diagonal and stuck set stay the same (most sub-steps).
+identity, are kept while their diagonal and stuck set stay the same (most sub-steps).
 
 Units: rad, rad/s, N m, kg m^2, s. Compiled by numba (``pa10_dynamics.compiled.jit``: the
 machine code is cached in ``__pycache__`` after the first use; ``PA10_NO_JIT=1`` in the
@@ -36,6 +36,7 @@ from pa10_dynamics.compiled import jit as _jit
 
 STATUS_OK, STATUS_SINGULAR = 0, 1
 
+
 @dataclass(frozen=True)
 class SubstepConstants:
     """Each run's constants of the integrator, row i = run i (N runs).
@@ -44,10 +45,10 @@ class SubstepConstants:
     loop), static_neg / static_pos N m (the static band of C.2), stiffness N m/rad, damping
     N m s/rad and motor_inertia kg m^2 (compliance; zeros for rigid runs). (N,): compliant,
     friction_on (bool), stick_velocity rad/s, tolerance, substeps_min, substeps_max.
-    The friction table (eq. 3.19) as line segments per joint (``ArmPlant``'s ``_FrictionSegments``):
-    friction_velocity (N, 6, W + 1) breakpoints rad/s with (0, 0) inserted, friction_torque (N, 6,
-    W + 1) N m, friction_slope (N, 6, W) and its positive part friction_implicit N m s/rad,
-    friction_last (N, 6) the number of segments of each joint's table: rows of T distinct tables,
+    The friction table (eq. 3.19) as line segments per joint (``friction_segments``):
+    friction_velocity (T, 6, W + 1) breakpoints rad/s with (0, 0) inserted, friction_torque (T, 6,
+    W + 1) N m, friction_slope (T, 6, W) and its positive part friction_implicit N m s/rad,
+    friction_last (T, 6) the number of segments of each joint's table: rows of T distinct tables,
     run i using row friction_row[i] (N,) (runs share their tables: a batch's tables stay in cache).
     """
 
@@ -164,8 +165,7 @@ def integrate(rows: np.ndarray, velocity_mode: np.ndarray, target: np.ndarray, n
     status = np.zeros(rows.size, dtype=np.int64)
     c = np.ascontiguousarray  # one compiled specialisation: C-contiguous inputs (rows int64, mode bool)
     _integrate_rows(c(rows), c(velocity_mode), c(target), c(noise), c(bias), c(inertia), float(dt), state, substeps,
-                    constants,
-                    counters.stuck_substeps, counters.velocity_clamps, counters.substep_limit_hits,
+                    constants, counters.stuck_substeps, counters.velocity_clamps, counters.substep_limit_hits,
                     counters.last_substeps, status)
     return status
 
