@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from pa10_dynamics.compiled import chain_arrays, gravity_matrix_rows
+from pa10_dynamics.compiled import chain_arrays, gravity_matrix_rows, kernel_array
 
 from .errors import ControllerError
 from .terms import Vec
@@ -82,7 +82,7 @@ class ModelRows:
         q = _rows("q", q)
         n = q.shape[0]
         out: Vec = np.empty((n, 6, 3))
-        gravity_matrix_rows(np.ascontiguousarray(q), *self._chain, out)
+        gravity_matrix_rows(kernel_array(q), *self._chain, out)
         return out
 
     def friction(self, qd: Vec) -> Vec:

@@ -312,7 +312,8 @@ class CompiledBatchRigidBody:
               rows: np.ndarray | None = None, moving: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """As ``BatchRigidBody.terms``: (bias (M, 6) N m, inertia (M, 6, 6) kg m^2)."""
         m = q.shape[0]
-        which = self._all[:m] if rows is None else np.ascontiguousarray(rows, dtype=np.int64)
+        k = compiled.kernel_array
+        which = self._all[:m] if rows is None else k(rows, np.int64)
         if rotation is None:  # (never written: the kernel reads a moving row's base only)
             fixed = self._fixed.get(m)
             if fixed is None:
@@ -322,12 +323,10 @@ class CompiledBatchRigidBody:
         else:
             if ff_velocity is None or ff_acceleration is None:
                 raise DynamicsError("terms: a moving base needs rotation, ff_velocity and ff_acceleration")
-            on_base = np.ones(m, dtype=bool) if moving is None else np.ascontiguousarray(moving, dtype=bool)
+            on_base = np.ones(m, dtype=bool) if moving is None else k(moving, np.bool_)
         bias, inertia = np.empty((m, 6)), np.empty((m, 6, 6))
-        c = np.ascontiguousarray
-        compiled.rigid_body_terms_rows(c(q, dtype=float), c(qd, dtype=float), which, on_base, c(rotation, dtype=float),
-                                       c(ff_velocity, dtype=float), c(ff_acceleration, dtype=float), self._arm,
-                                       bias, inertia)
+        compiled.rigid_body_terms_rows(k(q), k(qd), which, on_base, k(rotation), k(ff_velocity), k(ff_acceleration),
+                                       self._arm, bias, inertia)
         return bias, inertia
 
 

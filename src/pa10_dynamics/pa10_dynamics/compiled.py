@@ -31,6 +31,16 @@ else:
         return numba.njit(cache=True, nogil=True, error_model="numpy")(function)
 
 
+def kernel_array(value: Any, dtype: Any = np.float64) -> np.ndarray:
+    """``value`` as a C-contiguous, writable array of ``dtype``, copied only when it is not one
+    already: numba compiles a kernel once per argument type, and a read-only array (a frozen
+    ``BaseMotion``'s) or a strided view is another type (another ~5 s compilation, uncached)."""
+    if (type(value) is np.ndarray and value.dtype == dtype and value.flags.c_contiguous
+            and value.flags.writeable):
+        return value
+    return np.array(value, dtype=dtype, order="C")
+
+
 def chain_arrays(pin_model: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(placed (6, 3, 4), levers (6, 3), masses (6,), tail_mass (6,)) of a 6-joint Pinocchio arm,
     the arguments of ``gravity_matrix_rows``: each joint's placement (rotation | translation m),
@@ -95,12 +105,6 @@ def gravity_matrix_rows(q: np.ndarray, placed: np.ndarray, levers: np.ndarray, m
             out[n, j, 0] = -(z1 * a2 - z2 * a1)
             out[n, j, 1] = -(z2 * a0 - z0 * a2)
             out[n, j, 2] = -(z0 * a1 - z1 * a0)
-
-
-def compile_ahead() -> None:
-    """Compile this module's kernels now (or load them from numba's cache): `make` calls it."""
-    gravity_matrix_rows(np.zeros((1, 6)), np.zeros((6, 3, 4)), np.zeros((6, 3)), np.zeros(6), np.zeros(6),
-                        np.empty((1, 6, 3)))
 
 
 def arm_arrays(pin_model: Any, gravity: float) -> tuple[np.ndarray, ...]:
@@ -273,3 +277,16 @@ def rigid_body_terms_rows(q: np.ndarray, qd: np.ndarray, which: np.ndarray, movi
                 inertia[m, i, j] = value
                 inertia[m, j, i] = value
             inertia[m, i, i] += armature[p, i]
+
+
+def compile_ahead() -> None:
+    """Compile this module's kernels now (or load them from numba's cache) for the argument types
+    the plant and the laws pass (``kernel_array``'s): `make` calls it, so that no node or test
+    compiles (~5 s per kernel) inside a start-up timeout."""
+    gravity_matrix_rows(np.zeros((1, 6)), np.zeros((6, 3, 4)), np.zeros((6, 3)), np.zeros(6), np.zeros(6),
+                        np.empty((1, 6, 3)))
+    eye = np.tile(np.eye(3), (1, 6, 1, 1))
+    arm = (eye, np.zeros((1, 6, 3)), np.ones((1, 6)), np.zeros((1, 6, 3)), eye.copy(), np.zeros((1, 6)), np.ones(1))
+    rigid_body_terms_rows(np.zeros((1, 6)), np.zeros((1, 6)), np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.bool_),
+                          np.eye(3)[None].copy(), np.zeros((1, 6)), np.zeros((1, 6)), arm, np.empty((1, 6)),
+                          np.empty((1, 6, 6)))

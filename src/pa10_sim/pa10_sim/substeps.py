@@ -163,8 +163,9 @@ def integrate(rows: np.ndarray, velocity_mode: np.ndarray, target: np.ndarray, n
     constants: ``SubstepConstants.as_tuple()``.
     """
     status = np.zeros(rows.size, dtype=np.int64)
-    c = np.ascontiguousarray  # one compiled specialisation: C-contiguous inputs (rows int64, mode bool)
-    _integrate_rows(c(rows), c(velocity_mode), c(target), c(noise), c(bias), c(inertia), float(dt), state, substeps,
+    c = compiled.kernel_array  # one compiled specialisation: C-contiguous, writable inputs
+    _integrate_rows(c(rows, np.int64), c(velocity_mode, np.bool_), c(target), c(noise), c(bias), c(inertia),
+                    float(dt), state, substeps,
                     constants, counters.stuck_substeps, counters.velocity_clamps, counters.substep_limit_hits,
                     counters.last_substeps, status)
     return status
