@@ -174,7 +174,7 @@ def integrate(rows: np.ndarray, velocity_mode: np.ndarray, target: np.ndarray, n
 def compile_ahead() -> None:
     """Compile the integrator now (or load it from numba's cache, ``__pycache__``): one step of a
     dummy rigid run (and pa10_dynamics' kernels). The first use after an install or an edit
-    compiles for about 10 s; `make` calls this once so that no node or test pays it inside a
+    compiles for about 20 s; `make` calls this once so that no node or test pays it inside a
     start-up timeout."""
     compiled.compile_ahead()
     f = np.zeros
