@@ -134,3 +134,22 @@ def test_the_uncompiled_functions_give_the_compiled_numbers():
         out[jit] = np.array(eval(done.stdout))
     np.testing.assert_allclose(out["0"], out["1"], rtol=1e-12, atol=1e-12)
     assert np.abs(out["1"][6:12]).max() > 1e-3  # a moving arm, not a still one
+
+
+def test_the_arm_plant_refuses_non_finite_rigid_body_terms_and_keeps_its_state(monkeypatch):
+    plant = ArmPlant(config=CONFIG, rng=np.random.default_rng(0))
+    plant.reset(Q0)
+    plant.step(plant.true_model.gravity(Q0))
+    before = (plant.position, plant.velocity, plant.link_position, plant.stats.steps)
+
+    def poisoned(q, qd, *base):
+        bias, inertia = np.zeros((1, 6)), np.eye(6)[None].copy()
+        bias[0, 2] = np.nan
+        return bias, inertia
+    monkeypatch.setattr(plant._rigid_body, "terms", poisoned)
+    with pytest.raises(PlantError, match="rigid-body terms not finite"):
+        plant.step(np.zeros(6))
+    after = (plant.position, plant.velocity, plant.link_position, plant.stats.steps)
+    for got, want in zip(after[:3], before[:3]):
+        assert (got == want).all()
+    assert after[3] == before[3]

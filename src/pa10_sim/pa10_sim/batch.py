@@ -50,7 +50,6 @@ from pa10_sim.plant import ArmMeasurement, ArmPlant, PlantError, PlantStats
 from pa10_sim.substeps import STATUS_SINGULAR, SubstepConstants, SubstepCounters, integrate
 
 _DIAG = np.arange(6)
-_EYE = np.eye(6)
 # the rigid-body backends by name (bench/bench_batch_plant.py); "compiled" is ArmPlant's own
 RIGID_BODY: dict[str, type[CompiledBatchRigidBody] | type[PinocchioBatchRigidBody] | type[BatchRigidBody]] = {
     "compiled": CompiledBatchRigidBody, "pinocchio": PinocchioBatchRigidBody, "numpy": BatchRigidBody}
@@ -451,15 +450,9 @@ class BatchPlant:
         self._full_index[self._full_rows] = np.arange(self._full_rows.size)
         self._noise = _NoiseBlocks([p._rng for p in plants])
         # the state, from each plant
-        self.motor_q = np.concatenate([p._motor_q for p in plants])
-        self.motor_qd = np.concatenate([p._motor_qd for p in plants])
-        self.link_q = np.concatenate([p._link_q for p in plants])
-        self.link_qd = np.concatenate([p._link_qd for p in plants])
-        self.integral = np.concatenate([p._integral for p in plants])
-        self.applied = np.concatenate([p._applied for p in plants])
-        self.stuck = np.concatenate([p._stuck for p in plants])
-        self._state = (self.motor_q, self.motor_qd, self.link_q, self.link_qd, self.integral, self.applied,
-                       self.stuck)
+        # (motor_q, motor_qd, link_q, link_qd, integral, applied, stuck): each plant's (1, 6) rows
+        self._state = tuple(np.concatenate(rows) for rows in zip(*(p._state for p in plants)))
+        self.motor_q, self.motor_qd, self.link_q, self.link_qd, self.integral, self.applied, self.stuck = self._state
         self.substeps = np.concatenate([p._substeps for p in plants])
         self.time = np.array([p.time for p in plants])
         self._position = np.array([p._measurement.position for p in plants])

@@ -445,11 +445,9 @@ class ArmPlant:
         # the rigid-body terms of a full model: the batch's compiled RNEA + CRBA, one row
         self._rigid_body = CompiledBatchRigidBody([self.true_model]) if self.true_model.terms.is_full else None
         # the state, (1, 6) arrays updated in place by substeps.integrate (N = 1)
-        self._motor_q, self._motor_qd, self._link_q, self._link_qd, self._integral, self._applied = (
-            np.zeros((1, 6)) for _ in range(6))
-        self._stuck = np.zeros((1, 6), dtype=bool)
-        self._state = (self._motor_q, self._motor_qd, self._link_q, self._link_qd, self._integral, self._applied,
-                       self._stuck)
+        self._state = (*(np.zeros((1, 6)) for _ in range(6)), np.zeros((1, 6), dtype=bool))
+        self._motor_q, self._motor_qd, self._link_q, self._link_qd, self._integral, self._applied, self._stuck = (
+            self._state)
         self._substeps = np.zeros(1, dtype=np.int64)
         self._row = np.zeros(1, dtype=np.int64)
         self._counters = SubstepCounters.zeros(1)  # one step's, added to ``stats``
