@@ -44,6 +44,7 @@ from pa10_graph.cdr import ClockWriter, JointStateWriter, read_joint_state, read
 from pa10_ros import declare_from_schema, run_node
 from pa10_sim.plant import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantError, load_plant
 from pa10_sim.scheduler import SimLoop, SimLoopConfig
+from pa10_sim.substeps import compile_ahead
 
 SCHEMA = ParameterSchema.load(Path(__file__).with_name("node.params.yaml"))
 # How often lockstep checks its timeouts (wall clock). Every wake-up of the executor costs ~0.3 ms
@@ -104,6 +105,9 @@ class ArmSimNode(Node):
         config = plant.without(*EFFECTS) if p["plant.clean"] else plant.without(
             *[effect for effect in EFFECTS if not p[f"plant.{effect}"]])
         self.model = PA10Model()
+        # load the plant's compiled kernels now, before t = 0: their first call would otherwise
+        # stall the graph's first cycle (~0.6 s, more under load)
+        compile_ahead()
         self.plant = ArmPlant(self.model, config, np.random.default_rng(p["seed"]))
         self.plant.reset(np.array(p["initial_position"], dtype=float))
         self.loop = SimLoop(self.plant, SimLoopConfig(
