@@ -4,26 +4,35 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench venv clean foxglove
+.PHONY: demo test bench venv clean foxglove bytecode
 
 $(STAMP): requirements.txt constraints.txt $(wildcard src/*/setup.py)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -r requirements.txt
-	@# compile the plant's integrator once (numba caches it), not inside a node's start-up
+	@# compile the plant's integrator and the batched laws once (numba caches them), not inside a
+	@# node's start-up or a test
 	$(PY) -c "from pa10_sim.substeps import compile_ahead; compile_ahead()"
+	$(PY) -c "from pa10_controllers.batch_kernel import compile_ahead; compile_ahead()"
 	@touch $(STAMP)
 
-venv: $(STAMP)
+# The project's bytecode, written once: the sources are editable installs, which pip does not
+# compile, and where PYTHONDONTWRITEBYTECODE is set (as on these machines) Python recompiles them in
+# every process it starts (the suite and a graph start hundreds; ~0.2 s each). compileall only
+# rewrites what changed, so it runs at every target.
+bytecode: $(STAMP)
+	@$(PY) -m compileall -q src >/dev/null
 
-demo: $(STAMP)
+venv: $(STAMP) bytecode
+
+demo: $(STAMP) bytecode
 	$(VENV)/bin/pa10 demo
 
-test: $(STAMP)
+test: $(STAMP) bytecode
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
 	$(PY) -m pytest
 
-bench: $(STAMP)
+bench: $(STAMP) bytecode
 	$(PY) bench/run_all.py
 
 # Foxglove's own MCAP and ROS 2 message libraries, for tools/foxglove/check_bag.mjs and the tests

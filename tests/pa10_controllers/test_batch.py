@@ -106,6 +106,16 @@ def test_every_row_equals_its_control_loop(model: Any, moving: bool) -> None:
     assert len(batch.groups) == 12       # the law families: the gravity source and C+C are chosen per row
 
 
+
+@pytest.mark.parametrize("switched_off", [
+    {"coriolis": False}, {"unity_inertia": True}, {"link_inertia": False}, {"gravity": False},
+    {"friction": False}, {"motor_inertia": False}], ids=lambda terms: next(iter(terms)))
+def test_a_law_model_with_terms_switched_off_gives_the_loops_numbers(model: Any, switched_off: dict[str, bool]) -> None:
+    reduced = model.with_terms(**switched_off)
+    settings = [LoopSettings.defaults(controller=name, trajectory="sine", sim_time=True, ramp_time_s=0.02)
+                for name in controller_names()]
+    run_both(reduced, settings, Inputs(len(settings), moving=True, seed=13), cycles=8)
+
 def test_a_bad_row_gets_the_safe_command_of_its_loop_and_leaves_the_others_untouched(model: Any) -> None:
     names = ["grv_frc_PD_s_acc", "W-B_FULL_s_rp", "S-L_FULL_adap", "PID", "PA10_vel", "lin_FULL_s_acc"]
     settings = [LoopSettings.defaults(controller=name, trajectory="sine", sim_time=True) for name in names * 2]

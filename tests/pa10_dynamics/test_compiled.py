@@ -58,3 +58,23 @@ def test_compiled_rigid_body_refuses_ablated_models():
     from pa10_dynamics.batch import CompiledBatchRigidBody
     with pytest.raises(DynamicsError, match="every term on"):
         CompiledBatchRigidBody([PA10Model().with_terms(coriolis=False)])
+
+
+def test_inverse_dynamics_rows_equal_pinocchios_rnea_with_and_without_gravity():
+    import pinocchio as pin
+
+    from pa10_dynamics.compiled import arm_arrays, inverse_dynamics_rows
+    model = PA10Model()
+    arm = arm_arrays(model.pin_model, model.params.gravity)
+    rng = np.random.default_rng(21)
+    q, qd, qdd = rng.uniform(-3.0, 3.0, (40, 6)), rng.uniform(-2.0, 2.0, (40, 6)), rng.uniform(-9.0, 9.0, (40, 6))
+    out = np.full((40, 6), np.nan)
+    inverse_dynamics_rows(q, qd, qdd, arm, float(model.params.gravity), out)
+    want = np.array([model.inverse_dynamics(*row) for row in zip(q, qd, qdd)])   # eq. 3.9, the armature in
+    np.testing.assert_allclose(out, want, rtol=0, atol=1e-12 * np.abs(want).max())
+    weightless = pin.Model(model.pin_model)
+    weightless.gravity = pin.Motion.Zero()
+    data = weightless.createData()
+    inverse_dynamics_rows(q, qd, qdd, arm, 0.0, out)
+    want = np.array([pin.rnea(weightless, data, *row) for row in zip(q, qd, qdd)])
+    np.testing.assert_allclose(out, want, rtol=0, atol=1e-12 * np.abs(want).max())

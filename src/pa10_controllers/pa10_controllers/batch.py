@@ -17,23 +17,20 @@ stamp repeats the last command, unanswered; a stamp that goes backwards restarts
 
 How: the runs are grouped by composition: the law family of their LawSpec (feedback x model x
 model state; the gravity source and, for the inertia laws, the C+C terms are chosen per row) and
-the structural options (velocity filter, anti-windup, push-back, skip-when-saturated); each group
-runs its law ONCE per cycle on all its rows, with the gains and limits as (n, 6) arrays (runs of
-one law with different parameters share a group), per-row state (integrals, adaptive estimates,
-filter buffers, t0, stamps) and the references of all rows sampled at once
-(`trajectories.TrajectoryRows`: any mix of names, origins and ramps). The rows are kept in group
-order (each group a contiguous slice, its rows by gravity source), so a group's inputs are views;
-G(q) and F(qd) of all rows (and at the reference, for the Wen-Bayard rows) are one call each per
-cycle, shared by the groups (`_SharedTerms`); the model terms are `batch_model.ModelRows`. The
-law itself is the scalar path's: the same `laws._feedback_term`, `_adaptation_error`,
-`_feedforward` compositions bound to (n, 6) gains, and the array forms of the saturation,
-push-back, anti-windup, gravity sources, clock and filter that the scalar path calls too
-(`terms`, `gravity`, `trajectories`, `velocity_filter`).
+the structural options (velocity filter, anti-windup, push-back, skip-when-saturated). The rows
+are kept in group order (each group a contiguous slice, its rows by gravity source), with the
+references of all rows sampled at once (`trajectories.TrajectoryRows`: any mix of names, origins
+and ramps); then ONE call of the compiled `batch_kernel.law_rows` per cycle runs every row's law:
+the chain of `laws` written per row (the terms' formulas in their order, the model terms by the
+compiled G(q), RNEA and friction table of `pa10_dynamics.compiled`), each row with its group's
+codes, its own gains and limits, and its state (integrals, adaptive estimates, filter buffers,
+clocks) held in arrays per row (`_KernelRows`). This module keeps the loop around the laws:
+stamps, the plausibility checks, the safe commands and their log lines, as ControlLoop.
 
-Cost (bench/bench_batch_laws.py, bench/results/batch_laws.md): a cycle is a fixed number of numpy
-calls per group plus a per-row part, so the batch wins from a few tens of rows on; at N = 1 it is
-several times slower than ControlLoop (Python floats), which therefore stays the node's and the
-single run's implementation, bound to this one by the contract test.
+Cost (bench/bench_batch_laws.py, bench/results/batch_laws.md): per cycle, a fixed number of numpy
+calls for the loop's checks plus the kernel's ~1-4 us per row (the model laws' RNEA calls); at
+N = 1 it is several times slower than ControlLoop (Python floats), which therefore stays the
+node's and the single run's implementation, bound to this one by the contract test.
 
 Not in the batch: run-time switching (`request_switch` raises: a blend stays with ControlLoop
 and LawSwitch), the wall-time watchdog, `update`. `tau` (the applied torque) only starts a blend
@@ -41,18 +38,17 @@ out of PA10_vel in ControlLoop, so the batch accepts and ignores it.
 """
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from . import terms
-from .batch_model import ModelRows
+from pa10_dynamics.compiled import kernel_array
+
+from .batch_kernel import DIVERGED, NO_ERROR, SOURCE, KernelModel, group_codes, law_rows
 from .config import ControllerConfig
 from .errors import ControllerError
-from .gravity import adaptation_step, roll_pitch_gravity
-from .laws import _adaptation_error, _feedback_term, _feedforward, _Gains, default_model
+from .laws import _Gains, default_model
 from .loop import (
     MAX_POSITION_RAD,
     MAX_SPECIFIC_FORCE_MPS2,
@@ -68,7 +64,6 @@ from .specs import LawSpec
 from .specs import spec as law_spec
 from .terms import Flags, Vec
 from .trajectories import Trajectory, TrajectoryRows, make_trajectory
-from .velocity_filter import filtered
 
 if TYPE_CHECKING:
     from pa10_dynamics import PA10Model
@@ -126,145 +121,57 @@ def _span_of(kinds: list[str], kind: str) -> slice | None:
     return slice(where[0], where[-1] + 1) if where else None
 
 
-class _SharedTerms:
-    """G and F of every row of a cycle, computed once, at the first group that asks: at the
-    measured state (q, qd) of every row (group order) and at the reference (q_d, qd_d) of the
-    rows whose law evaluates its model along the reference (Wen-Bayard), stacked in one call."""
-
-    def __init__(self, rows: ModelRows, reference_rows: Vec):
-        self.rows = rows
-        self.reference_rows = reference_rows      # group-order rows of the reference laws
-        self._states: tuple[Vec, Vec, Vec, Vec] | None = None
-        self._gravity: Vec | None = None
-        self._friction: Vec | None = None
-
-    def begin(self, q: Vec, qd: Vec, q_d: Vec, qd_d: Vec) -> None:
-        self._states = (q, qd, q_d, qd_d)
-        self._gravity = self._friction = None
-
-    def _stacked(self, measured: Vec, reference: Vec) -> Vec:
-        if len(self.reference_rows) == 0:
-            return measured
-        return np.concatenate([measured, reference[self.reference_rows]])
-
-    def gravity_matrix(self) -> Vec:
-        """G (N + n_ref, 6, 3): the rows' G(q), then G(q_d) of the reference rows."""
-        if self._gravity is None:
-            assert self._states is not None
-            self._gravity = self.rows.gravity_matrix(self._stacked(self._states[0], self._states[2]))
-        return self._gravity
-
-    def friction(self) -> Vec:
-        """F (N + n_ref, 6): the rows' F(qd), then F(qd_d) of the reference rows."""
-        if self._friction is None:
-            assert self._states is not None
-            self._friction = self.rows.friction(self._stacked(self._states[1], self._states[3]))
-        return self._friction
-
-
-class _GroupModel:
-    """ModelRows for one group (`terms.RigidBodyModel`): G and F asked at the group's own views of
-    the cycle's states (q, qd, or the reference q_d, qd_d) are slices of the shared values;
-    anything else is computed."""
-
-    def __init__(self, shared: _SharedTerms, span: slice, reference_span: slice | None):
-        rows = shared.rows
-        self.terms = rows.terms
-        self.inverse_dynamics = rows.inverse_dynamics
-        self.coriolis_times = rows.coriolis_times
-        self.matvec = rows.matvec
-        self._rows, self._shared, self._span = rows, shared, span
-        self._reference_span = reference_span   # where its reference rows are in the shared values
-        # this cycle's q, qd, q_d, qd_d of the group when they are views of the cycle's arrays
-        self.views: tuple[Vec, Vec, Vec, Vec] | None = None
-
-    def gravity_matrix(self, q: Vec) -> Vec:
-        views = self.views
-        if views is not None:
-            if q is views[0]:
-                return self._shared.gravity_matrix()[self._span]
-            if q is views[2] and self._reference_span is not None:
-                return self._shared.gravity_matrix()[self._reference_span]
-        return self._rows.gravity_matrix(q)
-
-    def friction(self, qd: Vec) -> Vec:
-        views = self.views
-        if views is not None:
-            if qd is views[1]:
-                return self._shared.friction()[self._span]
-            if qd is views[3] and self._reference_span is not None:
-                return self._shared.friction()[self._reference_span]
-        return self._rows.friction(qd)
-
-
 class _Group:
-    """The runs of one law family: its terms evaluated once per cycle on all its rows, the
-    gravity source (constant, roll-pitch, accelerometer, adaptive) chosen per row."""
+    """The runs of one law family, evaluated by ONE call of the compiled `batch_kernel.law_rows`
+    per cycle on all its rows: the gains, limits, gravity source and C+C terms per row, the
+    structural options (the group's key) as the kernel's codes."""
 
     def __init__(self, laws: list[LawSpec], rows: list[int], settings: list[LoopSettings],
-                 configs: list[ControllerConfig], model: PA10Model, shared: _SharedTerms, span: slice,
-                 reference_span: slice | None):
+                 configs: list[ControllerConfig], model: PA10Model, span: slice):
         law = laws[0]
         self.spec = law
         self.names = [spec.name for spec in laws]
         self.rows = np.array(rows, dtype=np.intp)       # the runs (batch rows), in group order
         self.span = span                                # where they are in the cycle's group order
         n = len(rows)
-        self.every_row = np.arange(n)
         p = model.params
         k = float(p.gear_ratio)
         config = configs[0]
-        self._model = _GroupModel(shared, span, reference_span)
-        self._g_level = np.array([0.0, 0.0, -float(p.gravity)])
-        self._g = float(p.gravity)
+        g_level = np.array([0.0, 0.0, -float(p.gravity)])
         # per-row numbers, from the scalar Controller of each row (its checks and conversions)
         controllers = [make_controller(spec.name, model, None, **dict(s.law_params))
                        for spec, s in zip(laws, settings)]
-        self.gains = _stack_gains([_Gains.of(c, k) for c in configs])
-        self.torque_limit = np.stack([c.torque_limit_nm for c in controllers])
-        self.velocity_limit = np.stack([c.velocity_limit_radps for c in controllers])
-        self.period = np.array([c.control_period_s for c in configs])
+        self.gains = np.ascontiguousarray(np.stack([np.stack(field) for field in zip(*(_Gains.of(c, k) for c in configs))]))
         rated_velocity = np.asarray(p.rated_velocity, dtype=float)
-        self.windup_speed = np.stack([rated_velocity * c.antiwindup_velocity_zone for c in configs])
-        self.lower = np.stack([c.pushback_lower_rad for c in configs])
-        self.upper = np.stack([c.pushback_upper_rad for c in configs])
+        self.velocity_limit = np.stack([c.velocity_limit_radps for c in controllers])
+        self.limits = np.ascontiguousarray(np.stack([
+            np.stack([c.torque_limit_nm for c in controllers]), self.velocity_limit,
+            np.stack([rated_velocity * c.antiwindup_velocity_zone for c in configs]),
+            np.stack([c.pushback_lower_rad for c in configs]), np.stack([c.pushback_upper_rad for c in configs])]))
+        self.period = np.array([c.control_period_s for c in configs])
         sources = [c._adaptive_gravity for c in controllers]
         self.gain_joint = np.stack([s.gain_joint if s is not None else np.zeros(3) for s in sources])
-        self.gravity_start = np.stack([s.start if s is not None else self._g_level for s in sources])
+        self.gravity_start = np.stack([s.start if s is not None else g_level for s in sources])
         kinds: list[str] = [spec.gravity for spec in laws]
-        if kinds != sorted(kinds, key=GRAVITY_ORDER.index):
-            raise ControllerError(f"_Group: rows not ordered by gravity source: {kinds}")
-        self.adaptive = np.array(kinds) == "adaptive"
-        self._accelerometer_rows = _span_of(kinds, "accelerometer")
-        self._roll_pitch_rows = _span_of(kinds, "roll_pitch")
-        self._adaptive_rows = _span_of(kinds, "adaptive")
-        self.velocity_mode = law.command == "velocity"
-        self.pid = law.feedback == "pid"
-        self.anti_windup = bool(config.anti_windup)
-        self.pushback = bool(config.pushback)
-        self.skip_when_saturated = bool(config.skip_adaptation_when_saturated)
-        self.filter_kind = config.velocity_filter
-        self.filter_length = int(config.velocity_filter_length)
-        self.filtering = self.filter_kind != "none" and self.filter_length > 1
-        self.left_boundary = law.feedback == "sat_sliding"
-        # the adaptation error of the family's adaptive law, on its adaptive rows
-        self._feedback = _feedback_term(law, self.gains)
+        self.source = np.array([SOURCE[kind] for kind in kinds], dtype=np.int64)
+        self.adaptive = self.source == SOURCE["adaptive"]
+        self._g_level = g_level
+        # the C+C terms per row: the inertia laws' "full" against "no_cc"; Slotine-Li's velocity
+        # term also needs the model's Coriolis term (laws._feedforward)
         full = np.array([spec.model == "full" for spec in laws])
-        self._model_terms = _feedforward(law, self._model, self.gains, self._g_level,  # type: ignore[arg-type]
-                                         full if law.model in ("full", "no_cc") else None)
-        self._adaptation = (None if self._adaptive_rows is None else
-                            _adaptation_error(dataclasses.replace(law, gravity="adaptive"),
-                                              _Gains(*(field[self._adaptive_rows] for field in self.gains))))
-        self._velocity_command = terms.velocity_limiter(self.velocity_limit)
+        if law.feedback != "linearised_pd" and law.model_state != "reference":
+            full &= bool(model.terms.coriolis)
+        self.full = full
+        self.codes = group_codes(law, config.velocity_filter, int(config.velocity_filter_length),
+                                 bool(config.anti_windup), bool(config.pushback),
+                                 bool(config.skip_adaptation_when_saturated))
         # per-row state (ControllerState of each row's law)
         self.has_prev = np.zeros(n, dtype=bool)
         self.t_prev = np.zeros(n)
         self.integral = np.zeros((n, 6))
         self.estimate = self.gravity_start.copy()
-        self.last_gravity = np.tile(self._g_level, (n, 1))
-        self._g_level_rows = np.tile(self._g_level, (n, 1))
-        self.buffer = np.zeros((n, self.filter_length, 6))
-        self.count = np.zeros(n, dtype=np.intp)
+        self.last_gravity = np.tile(g_level, (n, 1))
+        self.count = np.zeros(n, dtype=np.int64)
 
     # -- state --------------------------------------------------------------------------------
     def start(self, i: int) -> None:
@@ -280,109 +187,58 @@ class _Group:
         value: Vec = (self.estimate[i] if self.adaptive[i] else self.last_gravity[i]).copy()
         return value
 
-    # -- one cycle ----------------------------------------------------------------------------
+
+
+class _KernelRows:
+    """Every group's rows in group order, as the arrays of ONE `batch_kernel.law_rows` call per
+    cycle: the groups' parameters concatenated, their state held here (each group's state
+    attributes are rebound to its slice of these arrays, so `_Group.start` and
+    `gravity_estimate` act on them)."""
+
+    def __init__(self, groups: list[_Group], model: KernelModel):
+        def joined(name: str, axis: int = 0) -> Any:
+            return np.ascontiguousarray(np.concatenate([getattr(g, name) for g in groups], axis=axis))
+        self.model = model
+        self.names = [name for g in groups for name in g.names]
+        self.codes = np.ascontiguousarray(np.concatenate([np.tile(g.codes, (len(g.rows), 1)) for g in groups]))
+        self.source, self.full, self.period, self.gain_joint = (joined("source"), joined("full"), joined("period"),
+                                                                joined("gain_joint"))
+        self.gains, self.limits = joined("gains", axis=1), joined("limits", axis=1)
+        self.has_prev, self.t_prev, self.integral = joined("has_prev"), joined("t_prev"), joined("integral")
+        self.estimate, self.last_gravity, self.count = joined("estimate"), joined("last_gravity"), joined("count")
+        n = len(self.names)
+        self.buffer = np.zeros((n, max(int(g.codes[4]) for g in groups), 6))
+        for g in groups:
+            span = g.span
+            g.has_prev, g.t_prev, g.integral = self.has_prev[span], self.t_prev[span], self.integral[span]
+            g.estimate, g.last_gravity, g.count = self.estimate[span], self.last_gravity[span], self.count[span]
+        self._command, self._gravity = np.empty((n, 6)), np.empty((n, 3))
+        self._good, self._error = np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64)
+        self._bad_estimate = np.empty((n, 3))
+
     def compute(self, running: Flags, t: Vec, q: Vec, qd: Vec, specific_force: Vec, roll_pitch: Vec,
-                reference: tuple[Vec, Vec, Vec]) -> tuple[Vec, Vec, Vec, Vec, Flags, dict[int, str]]:
-        """Controller.compute on every row of the group (views of the cycle's arrays, group
-        order: t (n,) s, q, qd (n, 6), the IMU samples, the references (q_d, qd_d, qdd_d)); the
-        state of the rows `running` (n,) only changes (the others' inputs are zeros: computed,
-        never used). Returns (command (torque or velocity) (n, 6), q_d, qd_d (n, 6), g (n, 3),
-        answered (n,): running without a law error, errors {group row: reason})."""
-        errors: dict[int, str] = {}
-        every = bool(running.all())
+                reference: tuple[Vec, Vec, Vec]) -> tuple[Vec, Vec, Flags, dict[int, str]]:
+        """Controller.compute on the rows `running` (n,) (group order: t (n,) s, q, qd (n, 6), the
+        IMU samples, the references (q_d, qd_d, qdd_d)); only their state changes. Returns
+        (command (torque or velocity) (n, 6), g (n, 3), answered (n,): running without a law
+        error, errors {row: reason}); the other rows' values are undefined."""
+        k = kernel_array
         q_d, qd_d, qdd_d = reference
-        self._model.views = (q, qd, q_d, qd_d)
-        dt = np.where(self.has_prev, t - self.t_prev, self.period)
-        qd_model = self._filter(running, every, qd)
-        g = self._gravity(specific_force, roll_pitch)
-        if self.velocity_mode:
-            command, _ = self._velocity_command(qd_d)
-            self._commit(running, every, t, g)
-            return command, q_d, qd_d, g, running, errors
-        e = q - q_d
-        ed = qd - qd_d
-        integral = self.integral
-        c = self._feedback(e, ed, qdd_d, integral)  # type: ignore[misc]  # torque laws have one
-        if self._model_terms is None:
-            u, G = c, None
-        else:
-            u, G = self._model_terms(q, qd_model, q_d, qd_d, qdd_d, e, ed, c, g)
-        u, saturated = terms.clip_torque(u, self.torque_limit)
-        good: Flags = running.copy()
-        a = self._adaptive_rows
-        if a is not None and self._adaptation is not None and G is not None:
-            error, _ = self._adaptation(e[a], ed[a])
-            update: Flags = running[a]
-            if self.skip_when_saturated:
-                stopped: Flags = np.logical_or.reduce(saturated[a], axis=1)
-                if self.left_boundary:
-                    stopped = stopped | terms.sat_sliding_left_boundary(error)
-                update = update & ~stopped
-            estimate = adaptation_step(self.estimate[a], self.gain_joint[a], dt[a, None], G[a], error)
-            diverged = update & ~np.isfinite(estimate.sum(axis=1))
-            if diverged.any():
-                for j in np.flatnonzero(diverged).tolist():
-                    errors[a.start + j] = f"adaptive gravity: update diverged to {estimate[j].tolist()}"
-                good[a] &= ~diverged
-                update = update & ~diverged
-            self.estimate[a] = np.where(update[:, None], estimate, self.estimate[a])
-        if self.pushback:
-            u, saturated = terms.push_back_torque(q, u, saturated, self.lower, self.upper, self.torque_limit)
-        bad = good & ~np.logical_and.reduce(np.isfinite(u), axis=1)
-        if bad.any():
-            for j in np.flatnonzero(bad).tolist():
-                errors[j] = f"{self.names[j]}: non-finite command {u[j].tolist()} (gravity {g[j].tolist()})"
-            good &= ~bad
-            every = False
-        if self.pid:
-            if self.anti_windup:
-                new_integral = terms.anti_windup_step(integral, e, qd, dt[:, None], saturated, self.windup_speed)
-            else:
-                new_integral = integral + e * dt[:, None]
-            self.integral = new_integral if every else np.where(good[:, None], new_integral, integral)
-        self._commit(good, every, t, g)
-        return u, q_d, qd_d, g, good, errors
-
-    def _commit(self, rows: Flags, every: bool, t: Vec, g: Vec) -> None:
-        """The end of a cycle that answered (the rows `rows`): its clock and the gravity it used."""
-        if every:
-            self.t_prev, self.last_gravity = t.copy(), g.copy()
-            self.has_prev[:] = True
-            return
-        self.t_prev = np.where(rows, t, self.t_prev)
-        self.has_prev |= rows
-        self.last_gravity = np.where(rows[:, None], g, self.last_gravity)
-
-    def _filter(self, running: Flags, every: bool, qd: Vec) -> Vec:
-        """VelocityFilter.push on the running rows: the filtered velocity [rad/s] of the model
-        terms (the other rows' filters unchanged)."""
-        if not self.filtering:
-            return qd
-        index = self.every_row if every else np.flatnonzero(running)
-        count = self.count[index]
-        first = count == 0
-        if first.any():
-            self.buffer[index[first]] = qd[index[first]][:, None, :]
-        later = ~first
-        if later.any():
-            self.buffer[index[later], count[later] % self.filter_length] = qd[index[later]]
-        self.count[index] = count + 1
-        return filtered(self.buffer, self.filter_kind, 1)
-
-    def _gravity(self, specific_force: Vec, roll_pitch: Vec) -> Vec:
-        """The gravity source's value per row (gravity.py), (n, 3) m/s^2 base frame, a fresh
-        array: the rows are ordered by source (constant, accelerometer, roll-pitch, adaptive)."""
-        g = self._g_level_rows.copy()
-        sensed = self._accelerometer_rows
-        if sensed is not None:
-            g[sensed] = -specific_force[sensed]
-        sensed = self._roll_pitch_rows
-        if sensed is not None:
-            rp = roll_pitch[sensed]
-            g[sensed] = np.stack(roll_pitch_gravity(self._g, rp[:, 0], rp[:, 1], np.sin, np.cos), axis=1)
-        if self._adaptive_rows is not None:
-            g[self._adaptive_rows] = self.estimate[self._adaptive_rows]
-        return g
+        law_rows(k(running, np.bool_), k(t), k(q), k(qd), k(specific_force), k(roll_pitch), k(q_d), k(qd_d),
+                 k(qdd_d), self.codes, self.source, self.full, self.gains, self.limits, self.period,
+                 self.gain_joint, self.model, self.has_prev, self.t_prev, self.integral, self.estimate,
+                 self.last_gravity, self.buffer, self.count, self._command, self._gravity, self._good,
+                 self._error, self._bad_estimate)
+        errors: dict[int, str] = {}
+        failed = running & (self._error != NO_ERROR)
+        if failed.any():
+            for j in np.flatnonzero(failed).tolist():
+                if self._error[j] == DIVERGED:
+                    errors[j] = f"adaptive gravity: update diverged to {self._bad_estimate[j].tolist()}"
+                else:
+                    errors[j] = (f"{self.names[j]}: non-finite command {self._command[j].tolist()} "
+                                 f"(gravity {self._gravity[j].tolist()})")
+        return self._command, self._gravity, self._good & running, errors
 
 
 def _batch(name: str, value: Any, n: int, width: int) -> Vec:
@@ -412,7 +268,6 @@ class BatchControlLoop:
         self.n = len(self.settings)
         self.model = default_model() if model is None else model
         self._log = log or _no_log
-        self._model_rows = ModelRows(self.model)
         self._rated = np.asarray(self.model.params.rated_torque, dtype=float)
         self._rated_list: list[float] = self._rated.tolist()
         configs = [ControllerConfig.defaults().replace(**dict(s.law_params)) for s in self.settings]
@@ -426,29 +281,16 @@ class BatchControlLoop:
         self._local_of = np.zeros(self.n, dtype=np.intp)
         # group order: the rows of each group contiguous, so a group's inputs are views
         self._order = np.array([i for rows in by_key.values() for i in rows], dtype=np.intp)
-        along_reference = [law_spec(self.settings[rows[0]].controller).model_state == "reference"
-                           for rows in by_key.values()]
-        reference_rows: list[int] = []
         start = 0
-        for rows, reference in zip(by_key.values(), along_reference):
-            if reference:
-                reference_rows += range(start, start + len(rows))
-            start += len(rows)
-        self._shared = _SharedTerms(self._model_rows, np.array(reference_rows, dtype=np.intp))
-        start, reference_start = 0, self.n
-        for rows, reference in zip(by_key.values(), along_reference):
+        for rows in by_key.values():
             span = slice(start, start + len(rows))
             start += len(rows)
-            reference_span = None
-            if reference:
-                reference_span = slice(reference_start, reference_start + len(rows))
-                reference_start += len(rows)
             group = _Group([law_spec(self.settings[i].controller) for i in rows], rows,
-                           [self.settings[i] for i in rows], [configs[i] for i in rows], self.model,
-                           self._shared, span, reference_span)
+                           [self.settings[i] for i in rows], [configs[i] for i in rows], self.model, span)
             self._group_of[rows] = len(self._groups)
             self._local_of[rows] = np.arange(len(rows))
             self._groups.append(group)
+        self._rows = _KernelRows(self._groups, KernelModel.of(self.model))
         self._velocity_limit = np.zeros((self.n, 6))
         for group in self._groups:
             self._velocity_limit[group.rows] = group.velocity_limit
@@ -561,26 +403,15 @@ class BatchControlLoop:
         if self._trajectory_rows is None:
             self._trajectory_rows = TrajectoryRows([self._trajectories[i] for i in order])
         reference = self._trajectory_rows.sample(t_g)
-        self._shared.begin(q_g, qd_g, reference[0], reference[1])
-        command_g, q_d_g, qd_d_g = np.full((n, 6), np.nan), np.full((n, 6), np.nan), np.full((n, 6), np.nan)
-        gravity_g, done_g = np.full((n, 3), np.nan), np.zeros(n, dtype=bool)
-        for group in self._groups:
-            span = group.span
-            running = run_g[span]
-            if not running.any():
-                continue
-            command, q_d, qd_d, g, done, errors = group.compute(
-                running, t_g[span], q_g[span], qd_g[span], force_g[span], rp_g[span],
-                (reference[0][span], reference[1][span], reference[2][span]))
-            for j, reason in errors.items():
-                self._safe(int(group.rows[j]), stamp, reason, out)
-            command_g[span], q_d_g[span], qd_d_g[span], gravity_g[span], done_g[span] = command, q_d, qd_d, g, done
+        command_g, gravity_g, done_g, errors = self._rows.compute(run_g, t_g, q_g, qd_g, force_g, rp_g, reference)
+        for j, reason in errors.items():
+            self._safe(int(order[j]), stamp, reason, out)
         # back to batch order; the loop's output checks (ControlLoop._answer)
         done = np.zeros(n, dtype=bool)
         done[order] = done_g
         command_b = np.empty((n, 6))
         command_b[order] = command_g
-        q_des[order], qd_des[order], gravity[order] = q_d_g, qd_d_g, gravity_g
+        q_des[order], qd_des[order], gravity[order] = reference[0], reference[1], gravity_g
         velocity_rows = done & self._velocity_law
         torque_rows = done & ~self._velocity_law
         within = np.where(self._velocity_law[:, None], np.abs(command_b) <= self._velocity_limit,

@@ -107,15 +107,10 @@ class AdaptiveGravity:
         self.estimate = estimate
 
 
-def adaptation_step(estimate: Vec, gain_joint: Vec, dt_s: Any, gravity_matrix: Vec, error: Vec) -> Vec:
-    """The Appendix D update g_hat - Gamma/k dt G(q)^T err [m/s^2] of one run (estimate (3,),
-    G (6, 3), err (6,), dt a float) or of a batch, a row per run (estimate (N, 3), gain (N, 3),
-    G (N, 6, 3), err (N, 6), dt (N, 1))."""
-    if gravity_matrix.ndim == 2:
-        correlation = gravity_matrix.T @ error
-    else:
-        correlation = np.einsum("nij,ni->nj", gravity_matrix, error)
-    result: Vec = estimate - (gain_joint * dt_s) * correlation
+def adaptation_step(estimate: Vec, gain_joint: Vec, dt_s: float, gravity_matrix: Vec, error: Vec) -> Vec:
+    """The Appendix D update g_hat - Gamma/k dt G(q)^T err [m/s^2]: estimate (3,), gain (3,),
+    G (6, 3), err (6,), dt [s]."""
+    result: Vec = estimate - (gain_joint * dt_s) * (gravity_matrix.T @ error)
     return result
 
 

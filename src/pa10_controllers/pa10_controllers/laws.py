@@ -155,16 +155,13 @@ def _adaptation_error(law: LawSpec, gains: _Gains) -> terms.AdaptationError | No
     return terms.sliding_adaptation(gains.lam)
 
 
-def _feedforward(law: LawSpec, model: PA10Model, gains: _Gains, g_level: Vec,
-                 full: bool | Flags | None = None) -> terms.Feedforward | None:
-    """The model feedforward of the law (None: a model-free law). full: the C+C terms are in
-    (default: law.model == 'full'); a batch of laws of one family may give it per row (N,)."""
+def _feedforward(law: LawSpec, model: PA10Model, gains: _Gains, g_level: Vec) -> terms.Feedforward | None:
+    """The model feedforward of the law (None: a model-free law)."""
     if law.model == "none":
         return None
     has_gravity = bool(model.terms.gravity)
     level = g_level if has_gravity else None
-    if full is None:
-        full = law.model == "full"
+    full = law.model == "full"
     inertia: terms.InertiaTerm | None = None
     if law.model in ("full", "no_cc"):
         if law.feedback == "linearised_pd":
@@ -172,9 +169,7 @@ def _feedforward(law: LawSpec, model: PA10Model, gains: _Gains, g_level: Vec,
         elif law.model_state == "reference":
             inertia = terms.wen_bayard_inertia(model, full, level)
         else:
-            coriolis = (full and bool(model.terms.coriolis) if isinstance(full, bool)
-                        else np.logical_and(full, bool(model.terms.coriolis)))
-            inertia = terms.slotine_li_inertia(model, coriolis, gains.lam, level)
+            inertia = terms.slotine_li_inertia(model, full and bool(model.terms.coriolis), gains.lam, level)
     return terms.model_feedforward(model, reference=law.model_state == "reference", gravity=has_gravity,
                                    friction=law.model != "gravity", inertia=inertia,
                                    add_feedback=law.feedback != "linearised_pd")

@@ -11,16 +11,14 @@ strings. Conventions of every term:
 - gravity vectors g are (3,) m/s^2 in the arm base frame (axes of the platform frame, eq. 7.33),
   G(q) the (6, 3) gravity matrix of eq. 8.1 (joint N m per m/s^2), so the gravity torque is G g.
 
-Shapes: the feedback terms (`pd`, `pid`, `sat_sliding`, `sliding`, `linearised_pd`), the
-adaptation errors, `clip_torque` and the `velocity_limiter` command are elementwise, so with (6,)
-gains they take a state (6,) or a batch (N, 6) alike, and with (N, 6) gains (one row per run) a
-batch (N, 6). The model terms call a `RigidBodyModel`: a pa10_dynamics.PA10Model on one state
-(6,), or `pa10_controllers.batch_model.ModelRows` on (N, 6) states (the same names, a row per
-run). The saturation, push-back and anti-windup decisions of the per-cycle path are taken on
-Python floats of one (6,) state (a numpy call costs 0.6-1 us on 6 elements, the budget of a
-model-free law is 20 us); when one of them acts, it calls the array form the batch path calls
-for every cycle (`clip_torque`, `push_back_torque`, `anti_windup_step`,
-`sat_sliding_left_boundary`), so both paths share one formula.
+Shapes: one run's state (6,); the feedback terms, the adaptation errors, `clip_torque` and the
+`velocity_limiter` command are elementwise. The model terms call a `RigidBodyModel`
+(pa10_dynamics.PA10Model). The batched laws (`batch.BatchControlLoop`) run the same terms written
+per row and compiled (`batch_kernel.law_rows`), bound to these by the contract test
+(tests/pa10_controllers/test_batch.py, 1e-12). The saturation, push-back and anti-windup decisions
+are taken on Python floats of the (6,) state (a numpy call costs 0.6-1 us on 6 elements, the
+budget of a model-free law is 20 us); when one of them acts, it calls the array form
+(`clip_torque`, `push_back_torque`, `anti_windup_step`).
 """
 from __future__ import annotations
 
@@ -55,8 +53,7 @@ Integrator = Callable[[Vec, Vec, Vec, float, Flags, bool], Vec]
 
 
 class RigidBodyModel(Protocol):
-    """What the model terms call: PA10Model on a state (6,), or `batch_model.ModelRows` on
-    states (N, 6) (G (N, 6, 3), torques (N, 6)).
+    """What the model terms call: PA10Model on a state (6,).
 
     gravity_matrix(q) -> G(q) of eq. 8.1; friction(qd) -> F(qd) of eq. 3.19; inverse_dynamics(q,
     qd, qdd) -> eq. 3.9 (level base, friction excluded)."""
@@ -69,16 +66,12 @@ class RigidBodyModel(Protocol):
 
 
 def _matvec(model: RigidBodyModel) -> Callable[[Vec, Vec], Vec]:
-    """G g for the model's shapes: (6, 3) @ (3,) for PA10Model, a row-wise product for a batch."""
-    matvec: Callable[[Vec, Vec], Vec] = getattr(model, "matvec", operator.matmul)
-    return matvec
+    """G g: (6, 3) @ (3,)."""
+    return operator.matmul
 
 
 def _coriolis_times(model: RigidBodyModel) -> Callable[[Vec, Vec, Vec], Vec]:
-    """C(q, v) w (the Christoffel form of PA10Model.coriolis_matrix) for the model's shapes."""
-    rows: Callable[[Vec, Vec, Vec], Vec] | None = getattr(model, "coriolis_times", None)
-    if rows is not None:
-        return rows
+    """C(q, v) w with C the Christoffel form of PA10Model.coriolis_matrix."""
     coriolis_matrix = model.coriolis_matrix  # type: ignore[attr-defined]
 
     def coriolis_times(q: Vec, v: Vec, w: Vec) -> Vec:
@@ -173,14 +166,6 @@ def sat_sliding_adaptation(lam: Vec, phi: Vec) -> AdaptationError:
     return sat_sliding_adaptation_error
 
 
-def sat_sliding_left_boundary(error: Vec) -> Flags:
-    """The rows (N,) of a batch whose sliding variable left its boundary layer: some joint of
-    the sat(s / phi) adaptation error of `sat_sliding_adaptation` at +-1 (|s / phi| >= 1; the
-    clip makes >= 1 and == +-1 the same test). Array form of the scalar path's flag."""
-    left: Flags = np.abs(error).max(axis=-1) >= 1.0
-    return left
-
-
 def sliding_adaptation(lam: Vec) -> AdaptationError:
     """Eqs. 8.11, 8.14: the adaptation error of Slotine-Li sliding, s = e' + Lambda e [rad/s]."""
     def sliding_adaptation_error(e: Vec, ed: Vec) -> tuple[Vec, bool]:
@@ -189,62 +174,50 @@ def sliding_adaptation(lam: Vec) -> AdaptationError:
 
 
 # -- model feedforward (eqs. 5.9, 5.10, 5.14, 5.17, 5.21) -------------------------------------------
-def _per_row(flag: bool | Flags) -> Flags | None:
-    """A per-row flag (N,) of a batch as an (N, 1) mask; None for one bool (the scalar path)."""
-    if isinstance(flag, (bool, np.bool_)):
-        return None
-    mask: Flags = np.asarray(flag, dtype=bool)[:, None]
-    return mask
-
-
-def linearisation_inertia(model: RigidBodyModel, full: bool | Flags, g_level: Vec | None) -> InertiaTerm:
+def linearisation_inertia(model: RigidBodyModel, full: bool, g_level: Vec | None) -> InertiaTerm:
     """Eqs. 5.11, 5.14: Q(q) v + C(q, qd_m) qd_m [N m] with v = c the outer loop's acceleration
-    (`linearised_pd`); `full` False drops C (no C+C; a batch may give it per row, (N,) bool).
+    (`linearised_pd`); `full` False drops C (no C+C).
     Q a + C v is inverse_dynamics(q, v, a) minus its level-base gravity torque G(q) g_level (eq.
     3.9); g_level None: the model has no gravity."""
     zero6 = np.zeros(6)
     matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
-    rows = _per_row(full)
 
     def linearisation_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                    c: Vec) -> Vec:
-        velocity = (vm if full else zero6) if rows is None else np.where(rows, vm, 0.0)
+        velocity = vm if full else zero6
         term: Vec = inverse_dynamics(qm, velocity, c)
         return term if g_level is None else term - matvec(G, g_level)
     return linearisation_inertia_term
 
 
-def wen_bayard_inertia(model: RigidBodyModel, full: bool | Flags, g_level: Vec | None) -> InertiaTerm:
+def wen_bayard_inertia(model: RigidBodyModel, full: bool, g_level: Vec | None) -> InertiaTerm:
     """Eq. 5.17: Q(q_d) qdd_d + C(q_d, qd_d) qd_d [N m], the model along the reference (q_m = q_d,
     v_m = qd_d); `full` False drops C. Inverse dynamics minus G g_level as `linearisation_inertia`."""
     zero6 = np.zeros(6)
     matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
-    rows = _per_row(full)
 
     def wen_bayard_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                 c: Vec) -> Vec:
-        velocity = (vm if full else zero6) if rows is None else np.where(rows, vm, 0.0)
+        velocity = vm if full else zero6
         term: Vec = inverse_dynamics(qm, velocity, qdd_d)
         return term if g_level is None else term - matvec(G, g_level)
     return wen_bayard_inertia_term
 
 
-def slotine_li_inertia(model: RigidBodyModel, coriolis: bool | Flags, lam: Vec, g_level: Vec | None) -> InertiaTerm:
+def slotine_li_inertia(model: RigidBodyModel, coriolis: bool, lam: Vec, g_level: Vec | None) -> InertiaTerm:
     """Eqs. 5.19-5.21: Q(q) qdd_r + C(q, qd_m) qd_r [N m] with the reference velocity
     qd_r = qd_d - Lambda e and qdd_r = qdd_d - Lambda e'; `coriolis` False drops C (no C+C, or a
-    model without Coriolis terms; a batch may give it per row, (N,) bool). Q(q) qdd_r is
+    model without Coriolis terms). Q(q) qdd_r is
     inverse_dynamics(q, 0, qdd_r) - G(q) g_level."""
     zero6 = np.zeros(6)
     matvec, inverse_dynamics = _matvec(model), model.inverse_dynamics
-    rows = _per_row(coriolis)
-    coriolis_times = _coriolis_times(model) if np.any(coriolis) else None
+    coriolis_times = _coriolis_times(model) if coriolis else None
 
     def slotine_li_inertia_term(G: Vec, qm: Vec, vm: Vec, qd_d: Vec, qdd_d: Vec, e: Vec, ed: Vec,
                                 c: Vec) -> Vec:
         term: Vec = inverse_dynamics(qm, zero6, qdd_d - lam * ed)
         if coriolis_times is not None:
-            velocity_term = coriolis_times(qm, vm, qd_d - lam * e)
-            term = term + (velocity_term if rows is None else np.where(rows, velocity_term, 0.0))
+            term = term + coriolis_times(qm, vm, qd_d - lam * e)
         return term if g_level is None else term - matvec(G, g_level)
     return slotine_li_inertia_term
 

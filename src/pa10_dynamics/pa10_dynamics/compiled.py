@@ -107,6 +107,21 @@ def gravity_matrix_rows(q: np.ndarray, placed: np.ndarray, levers: np.ndarray, m
             out[n, j, 2] = -(z0 * a1 - z1 * a0)
 
 
+@jit
+def segment_of(breakpoints: np.ndarray, last: int, x: float) -> int:
+    """The segment k of a piecewise-linear table holding x: [v_k, v_k+1] with v = ``breakpoints``
+    (ascending), the two end segments extended beyond the ends (``bisect_right(v, x, 1, last) - 1``,
+    as ``FrictionTable.evaluate``; a NaN x gives the last segment, and so a NaN value)."""
+    lo, hi = 1, last
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < breakpoints[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo - 1
+
+
 def arm_arrays(pin_model: Any, gravity: float) -> tuple[np.ndarray, ...]:
     """The rigid-body parameters of a 6-joint Pinocchio arm as one run's rows of the arguments of
     ``rigid_body_terms_rows`` (shapes with a leading 1): placement rotations (1, 6, 3, 3) and
@@ -119,6 +134,110 @@ def arm_arrays(pin_model: Any, gravity: float) -> tuple[np.ndarray, ...]:
     return (np.array([[p.rotation for p in placements]]), np.array([[p.translation for p in placements]]),
             np.array([[b.mass for b in bodies]]), np.array([[b.lever for b in bodies]]),
             np.array([[b.inertia for b in bodies]]), np.array([pin_model.armature]), np.array([float(gravity)]))
+
+
+@jit
+def _link_frames(q: np.ndarray, p: int, placement_r: np.ndarray, placement_p: np.ndarray, masses: np.ndarray,
+                 levers: np.ndarray, inertias_com: np.ndarray, r: np.ndarray, o: np.ndarray, z: np.ndarray,
+                 s_lin: np.ndarray, com: np.ndarray, hm: np.ndarray, ibar: np.ndarray, a: np.ndarray,
+                 tmp: np.ndarray) -> None:
+    """The forward kinematics of one state q (6,) rad of arm ``p``, in the arm base frame 0: the
+    joint frames' rotations r (6, 3, 3) and origins o (6, 3) m, the joint axes z (6, 3) and the
+    linear parts s_lin = o x z of their spatial axes; each link's centre of mass com (6, 3) m,
+    first moment hm = m c (6, 3) kg m and rotational inertia about 0, ibar (6, 3, 3) kg m^2.
+    a, tmp: (3, 3) work arrays."""
+    for k in range(6):
+        c, s = math.cos(q[k]), math.sin(q[k])
+        for i in range(3):
+            if k == 0:
+                for j in range(3):
+                    a[i, j] = placement_r[p, 0, i, j]
+                o[0, i] = placement_p[p, 0, i]
+            else:
+                for j in range(3):
+                    a[i, j] = (r[k - 1, i, 0] * placement_r[p, k, 0, j] + r[k - 1, i, 1] * placement_r[p, k, 1, j]
+                               + r[k - 1, i, 2] * placement_r[p, k, 2, j])
+                o[k, i] = o[k - 1, i] + (r[k - 1, i, 0] * placement_p[p, k, 0] + r[k - 1, i, 1]
+                                         * placement_p[p, k, 1] + r[k - 1, i, 2] * placement_p[p, k, 2])
+        for i in range(3):
+            r[k, i, 0] = a[i, 0] * c + a[i, 1] * s
+            r[k, i, 1] = a[i, 1] * c - a[i, 0] * s
+            r[k, i, 2] = a[i, 2]
+            z[k, i] = a[i, 2]
+        s_lin[k, 0] = o[k, 1] * z[k, 2] - o[k, 2] * z[k, 1]
+        s_lin[k, 1] = o[k, 2] * z[k, 0] - o[k, 0] * z[k, 2]
+        s_lin[k, 2] = o[k, 0] * z[k, 1] - o[k, 1] * z[k, 0]
+        # the link's inertia in frame 0: mass, first moment h = m c, rotational inertia at 0
+        mass = masses[p, k]
+        for i in range(3):
+            com[k, i] = o[k, i] + (r[k, i, 0] * levers[p, k, 0] + r[k, i, 1] * levers[p, k, 1]
+                                   + r[k, i, 2] * levers[p, k, 2])
+            hm[k, i] = mass * com[k, i]
+        for i in range(3):
+            for j in range(3):
+                tmp[i, j] = (r[k, i, 0] * inertias_com[p, k, 0, j] + r[k, i, 1] * inertias_com[p, k, 1, j]
+                             + r[k, i, 2] * inertias_com[p, k, 2, j])
+        square = mass * (com[k, 0] * com[k, 0] + com[k, 1] * com[k, 1] + com[k, 2] * com[k, 2])
+        for i in range(3):
+            for j in range(3):
+                ibar[k, i, j] = (tmp[i, 0] * r[k, j, 0] + tmp[i, 1] * r[k, j, 1] + tmp[i, 2] * r[k, j, 2]
+                                 - mass * (com[k, i] * com[k, j]))
+            ibar[k, i, i] += square
+
+
+@jit
+def _link_forces(qd: np.ndarray, qdd: np.ndarray, p: int, masses: np.ndarray, z: np.ndarray, s_lin: np.ndarray,
+                 hm: np.ndarray, ibar: np.ndarray, v_lin: np.ndarray, v_ang: np.ndarray, ac_lin: np.ndarray,
+                 ac_ang: np.ndarray, f_lin: np.ndarray, f_ang: np.ndarray) -> None:
+    """RNEA's forward pass at one state (qd, qdd (6,) rad/s, rad/s^2) of the frames of
+    ``_link_frames``: from the base's twist (v_lin, v_ang) and acceleration (ac_lin, ac_ang), both
+    updated in place link by link (v_k = v_k-1 + S_k qd_k, a_k = a_k-1 + v_k x S_k qd_k + S_k
+    qdd_k), each link's spatial force f_k = I_k a_k + v_k x* I_k v_k (f_lin, f_ang (6, 3))."""
+    for k in range(6):
+        w = qd[k]
+        jl0, jl1, jl2 = s_lin[k, 0] * w, s_lin[k, 1] * w, s_lin[k, 2] * w
+        ja0, ja1, ja2 = z[k, 0] * w, z[k, 1] * w, z[k, 2] * w
+        v_lin[0] += jl0
+        v_lin[1] += jl1
+        v_lin[2] += jl2
+        v_ang[0] += ja0
+        v_ang[1] += ja1
+        v_ang[2] += ja2
+        # v_k x S_k qd_k = (w x l + v x a, w x a)
+        ac_lin[0] += (v_ang[1] * jl2 - v_ang[2] * jl1) + (v_lin[1] * ja2 - v_lin[2] * ja1)
+        ac_lin[1] += (v_ang[2] * jl0 - v_ang[0] * jl2) + (v_lin[2] * ja0 - v_lin[0] * ja2)
+        ac_lin[2] += (v_ang[0] * jl1 - v_ang[1] * jl0) + (v_lin[0] * ja1 - v_lin[1] * ja0)
+        ac_ang[0] += v_ang[1] * ja2 - v_ang[2] * ja1
+        ac_ang[1] += v_ang[2] * ja0 - v_ang[0] * ja2
+        ac_ang[2] += v_ang[0] * ja1 - v_ang[1] * ja0
+        w = qdd[k]
+        for i in range(3):
+            ac_lin[i] += s_lin[k, i] * w
+            ac_ang[i] += z[k, i] * w
+        mass = masses[p, k]
+        h0, h1, h2 = hm[k, 0], hm[k, 1], hm[k, 2]
+        # I v = (m v - h x w, Ibar w + h x v); f = I a + v x* (I v)
+        pl0 = mass * v_lin[0] - (h1 * v_ang[2] - h2 * v_ang[1])
+        pl1 = mass * v_lin[1] - (h2 * v_ang[0] - h0 * v_ang[2])
+        pl2 = mass * v_lin[2] - (h0 * v_ang[1] - h1 * v_ang[0])
+        pa0 = (ibar[k, 0, 0] * v_ang[0] + ibar[k, 0, 1] * v_ang[1] + ibar[k, 0, 2] * v_ang[2]
+               + (h1 * v_lin[2] - h2 * v_lin[1]))
+        pa1 = (ibar[k, 1, 0] * v_ang[0] + ibar[k, 1, 1] * v_ang[1] + ibar[k, 1, 2] * v_ang[2]
+               + (h2 * v_lin[0] - h0 * v_lin[2]))
+        pa2 = (ibar[k, 2, 0] * v_ang[0] + ibar[k, 2, 1] * v_ang[1] + ibar[k, 2, 2] * v_ang[2]
+               + (h0 * v_lin[1] - h1 * v_lin[0]))
+        f_lin[k, 0] = mass * ac_lin[0] - (h1 * ac_ang[2] - h2 * ac_ang[1]) + (v_ang[1] * pl2 - v_ang[2] * pl1)
+        f_lin[k, 1] = mass * ac_lin[1] - (h2 * ac_ang[0] - h0 * ac_ang[2]) + (v_ang[2] * pl0 - v_ang[0] * pl2)
+        f_lin[k, 2] = mass * ac_lin[2] - (h0 * ac_ang[1] - h1 * ac_ang[0]) + (v_ang[0] * pl1 - v_ang[1] * pl0)
+        f_ang[k, 0] = (ibar[k, 0, 0] * ac_ang[0] + ibar[k, 0, 1] * ac_ang[1] + ibar[k, 0, 2] * ac_ang[2]
+                       + (h1 * ac_lin[2] - h2 * ac_lin[1]) + (v_ang[1] * pa2 - v_ang[2] * pa1)
+                       + (v_lin[1] * pl2 - v_lin[2] * pl1))
+        f_ang[k, 1] = (ibar[k, 1, 0] * ac_ang[0] + ibar[k, 1, 1] * ac_ang[1] + ibar[k, 1, 2] * ac_ang[2]
+                       + (h2 * ac_lin[0] - h0 * ac_lin[2]) + (v_ang[2] * pa0 - v_ang[0] * pa2)
+                       + (v_lin[2] * pl0 - v_lin[0] * pl2))
+        f_ang[k, 2] = (ibar[k, 2, 0] * ac_ang[0] + ibar[k, 2, 1] * ac_ang[1] + ibar[k, 2, 2] * ac_ang[2]
+                       + (h0 * ac_lin[1] - h1 * ac_lin[0]) + (v_ang[0] * pa1 - v_ang[1] * pa0)
+                       + (v_lin[0] * pl1 - v_lin[1] * pl0))
 
 
 @jit
@@ -149,6 +268,7 @@ def rigid_body_terms_rows(q: np.ndarray, qd: np.ndarray, which: np.ndarray, movi
     f_lin, f_ang = np.empty((6, 3)), np.empty((6, 3))
     g_lin, g_ang = np.empty((6, 3)), np.empty((6, 3))
     v_lin, v_ang, ac_lin, ac_ang = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    zero = np.zeros(6)
     for m in range(q.shape[0]):
         p = which[m]
         g = gravity[p]
@@ -161,86 +281,10 @@ def rigid_body_terms_rows(q: np.ndarray, qd: np.ndarray, which: np.ndarray, movi
             for i in range(3):
                 v_lin[i] = v_ang[i] = ac_lin[i] = ac_ang[i] = 0.0
             ac_lin[2] = g
-        # forward kinematics of the joint frames in frame 0
-        for k in range(6):
-            c, s = math.cos(q[m, k]), math.sin(q[m, k])
-            for i in range(3):
-                if k == 0:
-                    for j in range(3):
-                        a[i, j] = placement_r[p, 0, i, j]
-                    o[0, i] = placement_p[p, 0, i]
-                else:
-                    for j in range(3):
-                        a[i, j] = (r[k - 1, i, 0] * placement_r[p, k, 0, j] + r[k - 1, i, 1] * placement_r[p, k, 1, j]
-                                   + r[k - 1, i, 2] * placement_r[p, k, 2, j])
-                    o[k, i] = o[k - 1, i] + (r[k - 1, i, 0] * placement_p[p, k, 0] + r[k - 1, i, 1]
-                                             * placement_p[p, k, 1] + r[k - 1, i, 2] * placement_p[p, k, 2])
-            for i in range(3):
-                r[k, i, 0] = a[i, 0] * c + a[i, 1] * s
-                r[k, i, 1] = a[i, 1] * c - a[i, 0] * s
-                r[k, i, 2] = a[i, 2]
-                z[k, i] = a[i, 2]
-            s_lin[k, 0] = o[k, 1] * z[k, 2] - o[k, 2] * z[k, 1]
-            s_lin[k, 1] = o[k, 2] * z[k, 0] - o[k, 0] * z[k, 2]
-            s_lin[k, 2] = o[k, 0] * z[k, 1] - o[k, 1] * z[k, 0]
-            # the link's inertia in frame 0: mass, first moment h = m c, rotational inertia at 0
-            mass = masses[p, k]
-            for i in range(3):
-                com[k, i] = o[k, i] + (r[k, i, 0] * levers[p, k, 0] + r[k, i, 1] * levers[p, k, 1]
-                                       + r[k, i, 2] * levers[p, k, 2])
-                hm[k, i] = mass * com[k, i]
-            for i in range(3):
-                for j in range(3):
-                    tmp[i, j] = (r[k, i, 0] * inertias_com[p, k, 0, j] + r[k, i, 1] * inertias_com[p, k, 1, j]
-                                 + r[k, i, 2] * inertias_com[p, k, 2, j])
-            square = mass * (com[k, 0] * com[k, 0] + com[k, 1] * com[k, 1] + com[k, 2] * com[k, 2])
-            for i in range(3):
-                for j in range(3):
-                    ibar[k, i, j] = (tmp[i, 0] * r[k, j, 0] + tmp[i, 1] * r[k, j, 1] + tmp[i, 2] * r[k, j, 2]
-                                     - mass * (com[k, i] * com[k, j]))
-                ibar[k, i, i] += square
+        _link_frames(q[m], p, placement_r, placement_p, masses, levers, inertias_com, r, o, z, s_lin, com, hm, ibar,
+                     a, tmp)
         # RNEA at qdd = 0, forward: velocities and accelerations; the links' forces
-        for k in range(6):
-            w = qd[m, k]
-            jl0, jl1, jl2 = s_lin[k, 0] * w, s_lin[k, 1] * w, s_lin[k, 2] * w
-            ja0, ja1, ja2 = z[k, 0] * w, z[k, 1] * w, z[k, 2] * w
-            v_lin[0] += jl0
-            v_lin[1] += jl1
-            v_lin[2] += jl2
-            v_ang[0] += ja0
-            v_ang[1] += ja1
-            v_ang[2] += ja2
-            # v_k x S_k qd_k = (w x l + v x a, w x a)
-            ac_lin[0] += (v_ang[1] * jl2 - v_ang[2] * jl1) + (v_lin[1] * ja2 - v_lin[2] * ja1)
-            ac_lin[1] += (v_ang[2] * jl0 - v_ang[0] * jl2) + (v_lin[2] * ja0 - v_lin[0] * ja2)
-            ac_lin[2] += (v_ang[0] * jl1 - v_ang[1] * jl0) + (v_lin[0] * ja1 - v_lin[1] * ja0)
-            ac_ang[0] += v_ang[1] * ja2 - v_ang[2] * ja1
-            ac_ang[1] += v_ang[2] * ja0 - v_ang[0] * ja2
-            ac_ang[2] += v_ang[0] * ja1 - v_ang[1] * ja0
-            mass = masses[p, k]
-            h0, h1, h2 = hm[k, 0], hm[k, 1], hm[k, 2]
-            # I v = (m v - h x w, Ibar w + h x v); f = I a + v x* (I v)
-            pl0 = mass * v_lin[0] - (h1 * v_ang[2] - h2 * v_ang[1])
-            pl1 = mass * v_lin[1] - (h2 * v_ang[0] - h0 * v_ang[2])
-            pl2 = mass * v_lin[2] - (h0 * v_ang[1] - h1 * v_ang[0])
-            pa0 = (ibar[k, 0, 0] * v_ang[0] + ibar[k, 0, 1] * v_ang[1] + ibar[k, 0, 2] * v_ang[2]
-                   + (h1 * v_lin[2] - h2 * v_lin[1]))
-            pa1 = (ibar[k, 1, 0] * v_ang[0] + ibar[k, 1, 1] * v_ang[1] + ibar[k, 1, 2] * v_ang[2]
-                   + (h2 * v_lin[0] - h0 * v_lin[2]))
-            pa2 = (ibar[k, 2, 0] * v_ang[0] + ibar[k, 2, 1] * v_ang[1] + ibar[k, 2, 2] * v_ang[2]
-                   + (h0 * v_lin[1] - h1 * v_lin[0]))
-            f_lin[k, 0] = mass * ac_lin[0] - (h1 * ac_ang[2] - h2 * ac_ang[1]) + (v_ang[1] * pl2 - v_ang[2] * pl1)
-            f_lin[k, 1] = mass * ac_lin[1] - (h2 * ac_ang[0] - h0 * ac_ang[2]) + (v_ang[2] * pl0 - v_ang[0] * pl2)
-            f_lin[k, 2] = mass * ac_lin[2] - (h0 * ac_ang[1] - h1 * ac_ang[0]) + (v_ang[0] * pl1 - v_ang[1] * pl0)
-            f_ang[k, 0] = (ibar[k, 0, 0] * ac_ang[0] + ibar[k, 0, 1] * ac_ang[1] + ibar[k, 0, 2] * ac_ang[2]
-                           + (h1 * ac_lin[2] - h2 * ac_lin[1]) + (v_ang[1] * pa2 - v_ang[2] * pa1)
-                           + (v_lin[1] * pl2 - v_lin[2] * pl1))
-            f_ang[k, 1] = (ibar[k, 1, 0] * ac_ang[0] + ibar[k, 1, 1] * ac_ang[1] + ibar[k, 1, 2] * ac_ang[2]
-                           + (h2 * ac_lin[0] - h0 * ac_lin[2]) + (v_ang[2] * pa0 - v_ang[0] * pa2)
-                           + (v_lin[2] * pl0 - v_lin[0] * pl2))
-            f_ang[k, 2] = (ibar[k, 2, 0] * ac_ang[0] + ibar[k, 2, 1] * ac_ang[1] + ibar[k, 2, 2] * ac_ang[2]
-                           + (h0 * ac_lin[1] - h1 * ac_lin[0]) + (v_ang[0] * pa1 - v_ang[1] * pa0)
-                           + (v_lin[0] * pl1 - v_lin[1] * pl0))
+        _link_forces(qd[m], zero, p, masses, z, s_lin, hm, ibar, v_lin, v_ang, ac_lin, ac_ang, f_lin, f_ang)
         # backward: bias_i = S_i . (sum of the forces of links i..6); the composite inertias
         tl0 = tl1 = tl2 = ta0 = ta1 = ta2 = 0.0
         mc = hc0 = hc1 = hc2 = 0.0
@@ -279,6 +323,51 @@ def rigid_body_terms_rows(q: np.ndarray, qd: np.ndarray, which: np.ndarray, movi
             inertia[m, i, i] += armature[p, i]
 
 
+@jit
+def rnea_work() -> tuple[np.ndarray, ...]:
+    """The work arrays of ``inverse_dynamics_row``, allocated once per kernel call."""
+    return (np.empty((6, 3, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3)),
+            np.empty((6, 3)), np.empty((6, 3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 3)),
+            np.empty((6, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty(3))
+
+
+@jit
+def inverse_dynamics_row(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, arm: tuple[np.ndarray, ...], p: int,
+                         gravity_z: float, work: tuple[np.ndarray, ...], out: np.ndarray) -> None:
+    """out (6,) N m = Q(q) qdd + C(q, qd) qd + G(q) (0, 0, -gravity_z) + Q_M qdd on the fixed
+    level base (eq. 3.9 without friction): RNEA with the base accelerating upwards at gravity_z
+    m/s^2 (0: no gravity), what Pinocchio's rnea gives for arm ``p`` of ``arm``
+    (``arm_arrays``) with that gravity, to rounding. q, qd, qdd (6,) rad, rad/s, rad/s^2;
+    ``work`` from ``rnea_work``."""
+    placement_r, placement_p, masses, levers, inertias_com, armature, _ = arm
+    r, o, z, s_lin, com, hm, ibar, a, tmp, f_lin, f_ang, v_lin, v_ang, ac_lin, ac_ang = work
+    _link_frames(q, p, placement_r, placement_p, masses, levers, inertias_com, r, o, z, s_lin, com, hm, ibar, a, tmp)
+    for i in range(3):
+        v_lin[i] = v_ang[i] = ac_lin[i] = ac_ang[i] = 0.0
+    ac_lin[2] = gravity_z
+    _link_forces(qd, qdd, p, masses, z, s_lin, hm, ibar, v_lin, v_ang, ac_lin, ac_ang, f_lin, f_ang)
+    tl0 = tl1 = tl2 = ta0 = ta1 = ta2 = 0.0
+    for k in range(5, -1, -1):
+        tl0 += f_lin[k, 0]
+        tl1 += f_lin[k, 1]
+        tl2 += f_lin[k, 2]
+        ta0 += f_ang[k, 0]
+        ta1 += f_ang[k, 1]
+        ta2 += f_ang[k, 2]
+        out[k] = ((s_lin[k, 0] * tl0 + s_lin[k, 1] * tl1 + s_lin[k, 2] * tl2) + (z[k, 0] * ta0 + z[k, 1] * ta1
+                                                                                 + z[k, 2] * ta2)
+                  + armature[p, k] * qdd[k])
+
+
+@jit
+def inverse_dynamics_rows(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, arm: tuple[np.ndarray, ...],
+                          gravity_z: float, out: np.ndarray) -> None:
+    """``inverse_dynamics_row`` of arm 0 for each row of q, qd, qdd (N, 6) into out (N, 6)."""
+    work = rnea_work()
+    for m in range(q.shape[0]):
+        inverse_dynamics_row(q[m], qd[m], qdd[m], arm, 0, gravity_z, work, out[m])
+
+
 def compile_ahead() -> None:
     """Compile this module's kernels now (or load them from numba's cache) for the argument types
     the plant and the laws pass (``kernel_array``'s): `make` calls it, so that no node or test
@@ -290,3 +379,4 @@ def compile_ahead() -> None:
     rigid_body_terms_rows(np.zeros((1, 6)), np.zeros((1, 6)), np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.bool_),
                           np.eye(3)[None].copy(), np.zeros((1, 6)), np.zeros((1, 6)), arm, np.empty((1, 6)),
                           np.empty((1, 6, 6)))
+    inverse_dynamics_rows(np.zeros((1, 6)), np.zeros((1, 6)), np.zeros((1, 6)), arm, 9.81, np.empty((1, 6)))

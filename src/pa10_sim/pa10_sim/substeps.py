@@ -33,6 +33,7 @@ import numpy as np
 
 from pa10_dynamics import compiled
 from pa10_dynamics.compiled import jit as _jit
+from pa10_dynamics.compiled import segment_of
 
 STATUS_OK, STATUS_SINGULAR = 0, 1
 
@@ -273,14 +274,7 @@ def _friction(t: int, j: int, velocity: float, fv: np.ndarray, ff: np.ndarray, f
               last: np.ndarray) -> tuple[float, float]:
     """(F N m, implicit slope N m s/rad) of table t's joint j at ``velocity`` rad/s: the segment
     [v_k, v_k+1] holding it, the end segments extended (``bisect_right(v, x, 1, last) - 1``)."""
-    lo, hi = 1, last[t, j]
-    while lo < hi:  # bisect_right over the inner breakpoints v_1 .. v_last-1
-        mid = (lo + hi) // 2
-        if velocity < fv[t, j, mid]:
-            hi = mid
-        else:
-            lo = mid + 1
-    k = lo - 1
+    k = segment_of(fv[t, j], last[t, j], velocity)
     return ff[t, j, k] + fs[t, j, k] * (velocity - fv[t, j, k]), fi[t, j, k]
 
 
