@@ -47,17 +47,30 @@ def settings_for(names: list[str]) -> list[LoopSettings]:
             for i, name in enumerate(names)]
 
 
-def time_batch(model: Any, settings: list[LoopSettings], data: list[tuple[np.ndarray, ...]]) -> float:
-    """Best per-run cost [us] of one cycle of BatchControlLoop.step."""
-    best = float("inf")
+def time_batch(model: Any, settings: list[LoopSettings], data: list[tuple[np.ndarray, ...]]) -> tuple[float, float]:
+    """Best per-run cost [us] of one cycle of BatchControlLoop.step, and of the compiled laws'
+    call inside it (``batch_kernel.law_rows`` through ``_KernelRows.compute``) in the same pass."""
+    best, best_laws = float("inf"), float("inf")
     for _ in range(REPEATS):
         loop = BatchControlLoop(settings, model)
         loop.step(0, *data[0])                      # the first state builds the trajectories
+        rows, spent = loop._rows, [0]
+        compute = rows.compute
+
+        def timed_compute(*args: Any) -> Any:
+            start = time.perf_counter_ns()
+            result = compute(*args)
+            spent[0] += time.perf_counter_ns() - start
+            return result
+        rows.compute = timed_compute  # type: ignore[method-assign]
         start = time.perf_counter_ns()
         for k in range(1, CYCLES + 1):
             loop.step(k * PERIOD_NS, *data[k])
-        best = min(best, (time.perf_counter_ns() - start) / CYCLES / len(settings) / 1e3)
-    return best
+        elapsed = time.perf_counter_ns() - start
+        if elapsed < best * CYCLES * len(settings) * 1e3:
+            best = elapsed / CYCLES / len(settings) / 1e3
+            best_laws = spent[0] / CYCLES / len(settings) / 1e3
+    return best, best_laws
 
 
 def time_loops(model: Any, settings: list[LoopSettings], data: list[tuple[np.ndarray, ...]]) -> float:
@@ -103,15 +116,17 @@ def main() -> None:
     for n in (14, 39, 273, 546):
         cases.append((f"N = {n}, the {len(names)} laws repeated", [names[i % len(names)] for i in range(n)]))
     single: list[float] = []
+    single_laws: list[float] = []
     for label, chosen in cases:
         settings = settings_for(chosen)
         data = inputs(len(settings))
-        batch_us = time_batch(model, settings, data)
+        batch_us, laws_us = time_batch(model, settings, data)
         loop_us = time_loops(model, settings, data)
         groups = len(BatchControlLoop(settings, model).groups)
-        rows.append([label, groups, f"{batch_us:.1f}", f"{loop_us:.1f}", f"{loop_us / batch_us:.2f}"])
+        rows.append([label, groups, f"{batch_us:.1f}", f"{laws_us:.1f}", f"{loop_us:.1f}", f"{loop_us / batch_us:.2f}"])
         if len(chosen) == 1:
             single.append(batch_us / loop_us)
+            single_laws.append(laws_us)
     gauge_after = bare_rnea_us(model)
     load = os.getloadavg()[0]
     notes = (f"One bare pinocchio.rnea call in this run: {gauge_before:.2f} us before, {gauge_after:.2f} us "
@@ -119,15 +134,18 @@ def main() -> None:
              "(a loaded machine slows the many small numpy and Python calls of both loops more than one "
              "Pinocchio call: compare the two columns, not the absolute numbers).\n\n"
              f"Per-run cost of one control cycle [us] (best of {REPEATS} passes of {CYCLES} cycles): the batch's "
-             "step divided by N, against ControlLoop.step per run on the same rows and inputs in "
-             "the same run. Groups: law compositions evaluated once per cycle.\n\n"
-             f"N = 1 (the node): the batch costs {min(single):.0f} to {max(single):.0f} times ControlLoop.step, far "
-             "outside the 10 % that would let ControlLoop be a thin N = 1 view of it (a cycle of the batch is "
-             "a fixed number of numpy calls on small arrays, about 3 us each here, where ControlLoop works "
-             "on Python floats); so ControlLoop stays the node's and the single run's implementation and "
-             "tests/pa10_controllers/test_batch.py binds the two (row i = ControlLoop.step to 1e-12).")
+             "step divided by N, and within it the laws' one call per cycle (batch_kernel.law_rows, compiled: "
+             "every row's law), against ControlLoop.step per run on the same rows and inputs in the same run. "
+             "Groups: the law families (the rows' codes; one kernel call for all of them).\n\n"
+             f"N = 1 (the node): the batch's step costs {min(single):.0f} to {max(single):.0f} times "
+             "ControlLoop.step: its loop around the laws (stamps, checks, safe commands) is a fixed number "
+             "of numpy calls on small arrays, where ControlLoop works on Python floats; so ControlLoop stays "
+             "the node's and the single run's implementation and tests/pa10_controllers/test_batch.py binds "
+             f"the two (row i = ControlLoop.step to 1e-12). The compiled laws alone cost {min(single_laws):.0f} "
+             f"to {max(single_laws):.0f} us for one row.")
     write_table("batch_laws", "Batched control laws: per-run cost per 2 ms cycle",
-                ["case", "groups", "BatchControlLoop [us/run]", "ControlLoop.step [us/run]", "speed-up"],
+                ["case", "groups", "BatchControlLoop [us/run]", "of which law_rows [us/run]",
+                 "ControlLoop.step [us/run]", "speed-up"],
                 rows, notes)
 
 

@@ -241,6 +241,22 @@ def _link_forces(qd: np.ndarray, qdd: np.ndarray, p: int, masses: np.ndarray, z:
 
 
 @jit
+def _joint_torques(s_lin: np.ndarray, z: np.ndarray, f_lin: np.ndarray, f_ang: np.ndarray, out: np.ndarray) -> None:
+    """RNEA's backward pass: out[k] (6,) N m = S_k . (sum of the links' forces f_i, i >= k), S_k the
+    spatial axis (s_lin, z) of joint k and f the forces of ``_link_forces`` (frame 0)."""
+    tl0 = tl1 = tl2 = ta0 = ta1 = ta2 = 0.0
+    for k in range(5, -1, -1):
+        tl0 += f_lin[k, 0]
+        tl1 += f_lin[k, 1]
+        tl2 += f_lin[k, 2]
+        ta0 += f_ang[k, 0]
+        ta1 += f_ang[k, 1]
+        ta2 += f_ang[k, 2]
+        out[k] = (s_lin[k, 0] * tl0 + s_lin[k, 1] * tl1 + s_lin[k, 2] * tl2) + (z[k, 0] * ta0 + z[k, 1] * ta1
+                                                                              + z[k, 2] * ta2)
+
+
+@jit
 def rigid_body_terms_rows(q: np.ndarray, qd: np.ndarray, which: np.ndarray, moving: np.ndarray,
                           rotation: np.ndarray, ff_velocity: np.ndarray, ff_acceleration: np.ndarray,
                           arm: tuple[np.ndarray, ...], bias: np.ndarray, inertia: np.ndarray) -> None:
@@ -285,19 +301,11 @@ def rigid_body_terms_rows(q: np.ndarray, qd: np.ndarray, which: np.ndarray, movi
                      a, tmp)
         # RNEA at qdd = 0, forward: velocities and accelerations; the links' forces
         _link_forces(qd[m], zero, p, masses, z, s_lin, hm, ibar, v_lin, v_ang, ac_lin, ac_ang, f_lin, f_ang)
-        # backward: bias_i = S_i . (sum of the forces of links i..6); the composite inertias
-        tl0 = tl1 = tl2 = ta0 = ta1 = ta2 = 0.0
+        # backward: bias_i = S_i . (sum of the forces of links i..6); then the composite inertias
+        _joint_torques(s_lin, z, f_lin, f_ang, bias[m])
         mc = hc0 = hc1 = hc2 = 0.0
         ic[:, :] = 0.0
         for k in range(5, -1, -1):
-            tl0 += f_lin[k, 0]
-            tl1 += f_lin[k, 1]
-            tl2 += f_lin[k, 2]
-            ta0 += f_ang[k, 0]
-            ta1 += f_ang[k, 1]
-            ta2 += f_ang[k, 2]
-            bias[m, k] = (s_lin[k, 0] * tl0 + s_lin[k, 1] * tl1 + s_lin[k, 2] * tl2) + (z[k, 0] * ta0 + z[k, 1] * ta1
-                                                                                         + z[k, 2] * ta2)
             mc += masses[p, k]
             hc0 += hm[k, 0]
             hc1 += hm[k, 1]
@@ -346,17 +354,9 @@ def inverse_dynamics_row(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, arm: tu
         v_lin[i] = v_ang[i] = ac_lin[i] = ac_ang[i] = 0.0
     ac_lin[2] = gravity_z
     _link_forces(qd, qdd, p, masses, z, s_lin, hm, ibar, v_lin, v_ang, ac_lin, ac_ang, f_lin, f_ang)
-    tl0 = tl1 = tl2 = ta0 = ta1 = ta2 = 0.0
-    for k in range(5, -1, -1):
-        tl0 += f_lin[k, 0]
-        tl1 += f_lin[k, 1]
-        tl2 += f_lin[k, 2]
-        ta0 += f_ang[k, 0]
-        ta1 += f_ang[k, 1]
-        ta2 += f_ang[k, 2]
-        out[k] = ((s_lin[k, 0] * tl0 + s_lin[k, 1] * tl1 + s_lin[k, 2] * tl2) + (z[k, 0] * ta0 + z[k, 1] * ta1
-                                                                                 + z[k, 2] * ta2)
-                  + armature[p, k] * qdd[k])
+    _joint_torques(s_lin, z, f_lin, f_ang, out)
+    for k in range(6):
+        out[k] = out[k] + armature[p, k] * qdd[k]
 
 
 @jit
