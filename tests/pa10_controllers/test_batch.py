@@ -3,6 +3,9 @@
 commands included, whatever the other rows are."""
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from typing import Any
 
 import numpy as np
@@ -212,3 +215,40 @@ def test_the_batch_refuses_run_time_switching_and_bad_shapes(model: Any) -> None
         batch.step(0, np.zeros((3, 6)), np.zeros((3, 6)), None, np.zeros((3, 3)), np.zeros((3, 2)), [True])
     with pytest.raises(ControllerError, match="no run"):
         BatchControlLoop([], model)
+
+
+_UNCOMPILED_SCRIPT = """
+import numpy as np
+from pa10_controllers import controller_names
+from pa10_controllers.batch import BatchControlLoop
+from pa10_controllers.loop import LoopSettings
+from pa10_dynamics import PA10Model
+settings = [LoopSettings.defaults(controller=name, trajectory="ssine", sim_time=True, ramp_time_s=0.02)
+            for name in controller_names()]
+rng = np.random.default_rng(17)
+n = len(settings)
+batch = BatchControlLoop(settings, PA10Model())
+q = np.array([0.1, 0.5, 0.6, -0.2, 0.3, 0.1]) + 0.01 * rng.standard_normal((n, 6))
+out = []
+for k in range(12):
+    q = q + 0.004 * rng.standard_normal((n, 6))
+    command = batch.step(k * 2_000_000, q, 0.2 * rng.standard_normal((n, 6)), None,
+                         np.array([0.0, 0.0, 9.81]) + 0.8 * rng.standard_normal((n, 3)),
+                         0.1 * rng.standard_normal((n, 2)))
+    out.append(np.where(command.velocity_mode[:, None], command.velocity_radps, command.torque_nm))
+print(repr(np.array(out).tolist()))
+"""
+
+
+def test_the_uncompiled_kernel_gives_the_compiled_commands() -> None:
+    """batch_kernel.law_rows as plain Python (PA10_NO_JIT=1, the debugging mode) and compiled give
+    the same commands for every law: the source read is the code run."""
+    out = {}
+    for jit in ("0", "1"):
+        env = dict(os.environ, PA10_NO_JIT="1" if jit == "0" else "0")
+        done = subprocess.run([sys.executable, "-c", _UNCOMPILED_SCRIPT], env=env, capture_output=True, text=True,
+                              timeout=500)
+        assert done.returncode == 0, done.stderr
+        out[jit] = np.array(eval(done.stdout))
+    assert out["1"].shape == (12, len(controller_names()), 6) and np.abs(out["1"]).max() > 1.0
+    np.testing.assert_allclose(out["0"], out["1"], rtol=1e-12, atol=1e-12)
