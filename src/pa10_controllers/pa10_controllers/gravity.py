@@ -54,14 +54,14 @@ class RollPitchGravity:
         # Python floats: g * (each element), the operations of g * np.array([...]) without two
         # numpy calls on 3 elements
         roll, pitch = roll_pitch.tolist() if type(roll_pitch) is np.ndarray else (roll_pitch[0], roll_pitch[1])
-        return np.array(roll_pitch_gravity(self.g, roll, pitch, math.sin, math.cos))
+        return np.array(roll_pitch_gravity(self.g, roll, pitch))
 
 
-def roll_pitch_gravity(g: Any, roll: Any, pitch: Any, sin: Any, cos: Any) -> tuple[Any, Any, Any]:
-    """Eq. 8.2 component by component, g (sin b, -sin a cos b, -cos a cos b), on floats (sin, cos
-    = math's) or on (N,) arrays of a batch (numpy's): one formula for both paths."""
-    cos_p = cos(pitch)
-    return g * sin(pitch), g * (-sin(roll) * cos_p), g * (-cos(roll) * cos_p)
+def roll_pitch_gravity(g: float, roll: float, pitch: float) -> tuple[float, float, float]:
+    """Eq. 8.2 component by component: g (sin b, -sin a cos b, -cos a cos b) [m/s^2], base frame,
+    for the clinometer's roll a and pitch b [rad] (`batch_kernel.law_rows` writes the same per row)."""
+    cos_p = math.cos(pitch)
+    return g * math.sin(pitch), g * (-math.sin(roll) * cos_p), g * (-math.cos(roll) * cos_p)
 
 
 class AccelerometerGravity:

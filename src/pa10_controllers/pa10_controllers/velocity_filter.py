@@ -66,20 +66,20 @@ class VelocityFilter:
         else:
             self._buffer[self._count % self.length] = qd_radps
         self._count += 1
-        return filtered(self._buffer, self.kind, 0)
+        return filtered(self._buffer, self.kind)
 
 
-def filtered(buffer: Vec, kind: str, axis: int) -> Vec:
-    """The filtered velocity [rad/s] of the samples along `axis` of `buffer`: (length, 6) of one
-    run (axis 0), or (N, length, 6) of a batch (axis 1); kind 'mean', 'median' or 'mean_median'."""
+def filtered(buffer: Vec, kind: str) -> Vec:
+    """The filtered velocity (6,) [rad/s] of the samples (length, 6) in `buffer`: kind 'mean',
+    'median' or 'mean_median' ((mean + median) / 2) per joint."""
     if kind == "mean":
-        mean: Vec = buffer.mean(axis=axis)
+        mean: Vec = buffer.mean(axis=0)
         return mean
-    length = buffer.shape[axis]
-    ordered = np.moveaxis(np.sort(buffer, axis=axis), axis, 0)
+    length = buffer.shape[0]
+    ordered = np.sort(buffer, axis=0)
     half = length // 2
     median: Vec = ordered[half] if length % 2 else 0.5 * (ordered[half - 1] + ordered[half])
     if kind == "median":
         return median
-    both: Vec = 0.5 * (buffer.mean(axis=axis) + median)
+    both: Vec = 0.5 * (buffer.mean(axis=0) + median)
     return both
