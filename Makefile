@@ -12,7 +12,7 @@ $(STAMP): requirements.txt constraints.txt $(wildcard src/*/setup.py)
 	@# compile the plant's integrator and the batched laws once (numba caches them), not inside a
 	@# node's start-up or a test
 	$(PY) -c "from pa10_sim.substeps import compile_ahead; compile_ahead()"
-	$(PY) -c "from pa10_controllers.batch_kernel import compile_ahead; compile_ahead()"
+	$(PY) -c "from pa10_controllers.law_kernel import compile_ahead; compile_ahead()"
 	@touch $(STAMP)
 
 # The project's bytecode, written once: the sources are editable installs, which pip does not

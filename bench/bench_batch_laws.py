@@ -49,7 +49,7 @@ def settings_for(names: list[str]) -> list[LoopSettings]:
 
 def time_batch(model: Any, settings: list[LoopSettings], data: list[tuple[np.ndarray, ...]]) -> tuple[float, float]:
     """Best per-run cost [us] of one cycle of BatchControlLoop.step, and of the compiled laws'
-    call inside it (``batch_kernel.law_rows`` through ``_KernelRows.compute``) in the same pass."""
+    call inside it (``law_kernel.law_rows`` through ``_KernelRows.compute``) in the same pass."""
     best, best_laws = float("inf"), float("inf")
     for _ in range(REPEATS):
         loop = BatchControlLoop(settings, model)
@@ -134,15 +134,16 @@ def main() -> None:
              "(a loaded machine slows the many small numpy and Python calls of both loops more than one "
              "Pinocchio call: compare the two columns, not the absolute numbers).\n\n"
              f"Per-run cost of one control cycle [us] (best of {REPEATS} passes of {CYCLES} cycles): the batch's "
-             "step divided by N, and within it the laws' one call per cycle (batch_kernel.law_rows, compiled: "
+             "step divided by N, and within it the laws' one call per cycle (law_kernel.law_rows, compiled: "
              "every row's law), against ControlLoop.step per run on the same rows and inputs in the same run. "
              "Groups: the law families (the rows' codes; one kernel call for all of them).\n\n"
              f"N = 1 (the node): the batch's step costs {min(single):.0f} to {max(single):.0f} times "
              "ControlLoop.step: its loop around the laws (stamps, checks, safe commands) is a fixed number "
              "of numpy calls on small arrays, where ControlLoop works on Python floats; so ControlLoop stays "
-             "the node's and the single run's implementation and tests/pa10_controllers/test_batch.py binds "
-             f"the two (row i = ControlLoop.step to 1e-12). The compiled laws alone cost {min(single_laws):.0f} "
-             f"to {max(single_laws):.0f} us for one row.")
+             "the node's and the single run's loop, around the same compiled laws (Controller.compute calls "
+             "law_rows with one row), and tests/pa10_controllers/test_batch.py binds the two loops (row i = "
+             f"ControlLoop.step to 1e-12). The compiled laws inside the batch of one cost {min(single_laws):.0f} "
+             f"to {max(single_laws):.0f} us.")
     write_table("batch_laws", "Batched control laws: per-run cost per 2 ms cycle",
                 ["case", "groups", "BatchControlLoop [us/run]", "of which law_rows [us/run]",
                  "ControlLoop.step [us/run]", "speed-up"],

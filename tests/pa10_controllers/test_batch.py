@@ -241,7 +241,7 @@ print(repr(np.array(out).tolist()))
 
 
 def test_the_uncompiled_kernel_gives_the_compiled_commands() -> None:
-    """batch_kernel.law_rows as plain Python (PA10_NO_JIT=1, the debugging mode) and compiled give
+    """law_kernel.law_rows as plain Python (PA10_NO_JIT=1, the debugging mode) and compiled give
     the same commands for every law: the source read is the code run."""
     out = {}
     for jit in ("0", "1"):

@@ -210,9 +210,9 @@ def test_pd_command_is_the_clipped_feedback_with_exact_saturation_flags(model, t
 
 
 def test_roll_pitch_gravity_is_eq_8_2():
-    source = pc.gravity.RollPitchGravity(9.81)
-    for roll, pitch in ((0.1, -0.05), (-0.4, 0.3), (0.0, 0.0)):
-        g = source.value(None, np.array([roll, pitch]))
-        expected = 9.81 * np.array([np.sin(pitch), -np.sin(roll) * np.cos(pitch), -np.cos(roll) * np.cos(pitch)])
-        assert g.tolist() == expected.tolist()
-        assert source.value(None, [roll, pitch]).tolist() == expected.tolist()
+    law = pc.make_controller("grv_frc_PD_s_rp", trajectory=pc.make_trajectory("hold"))
+    g0 = float(law.model.params.gravity)
+    for k, (roll, pitch) in enumerate(((0.1, -0.05), (-0.4, 0.3), (0.0, 0.0))):
+        g = law.compute(0.002 * k, np.zeros(6), np.zeros(6), roll_pitch=[roll, pitch]).gravity_base_mps2
+        expected = g0 * np.array([np.sin(pitch), -np.sin(roll) * np.cos(pitch), -np.cos(roll) * np.cos(pitch)])
+        np.testing.assert_allclose(g, expected, rtol=1e-15, atol=1e-15)

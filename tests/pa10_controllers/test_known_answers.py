@@ -241,21 +241,20 @@ def test_joint_limit_push_back(model):
 
 def test_velocity_filter_feeds_the_model_terms_only(model):
     samples = [np.full(6, v) for v in (0.1, 0.5, 0.2)]
-    for kind, expected in (("mean", 0.8 / 3), ("median", 0.2), ("mean_median", (0.8 / 3 + 0.2) / 2),
-                           ("none", 0.2)):
-        f = pc.VelocityFilter(kind, 3)
-        out = [f.push(s) for s in samples][-1]
-        np.testing.assert_allclose(out, expected)
     traj = pc.make_trajectory("hold", q0_rad=Q0)
-    law = pc.make_controller("grv_frc_PD", model, traj, velocity_filter="median", velocity_filter_length=3)
-    for k, s in enumerate(samples):
-        u = law.compute(0.002 * k, Q0, s).torque_nm
-    # friction sees the filtered 0.2 rad/s, the D term the raw 0.2 rad/s of the last sample
-    np.testing.assert_allclose(u, model.gravity(Q0) + model.friction(np.full(6, 0.2)) - KD * 0.2, atol=1e-9)
+    for kind, filtered in (("mean", 0.8 / 3), ("median", 0.2), ("mean_median", (0.8 / 3 + 0.2) / 2),
+                           ("none", 0.2)):
+        law = pc.make_controller("grv_frc_PD", model, traj, velocity_filter=kind, velocity_filter_length=3)
+        for k, s in enumerate(samples):
+            u = law.compute(0.002 * k, Q0, s).torque_nm
+        # friction sees the filtered velocity, the D term the raw 0.2 rad/s of the last sample
+        np.testing.assert_allclose(u, model.gravity(Q0) + model.friction(np.full(6, filtered)) - KD * 0.2,
+                                   atol=1e-9, err_msg=kind)
+    # the ring buffer starts full of the first sample: a second cycle's mean of 3 is (2 x 0.1 + 0.2) / 3
     law = pc.make_controller("grv_frc_PD", model, traj, velocity_filter="mean", velocity_filter_length=3)
-    for k, s in enumerate(samples):
+    for k, s in enumerate((samples[0], samples[2])):
         u = law.compute(0.002 * k, Q0, s).torque_nm
-    np.testing.assert_allclose(u, model.gravity(Q0) + model.friction(np.full(6, 0.8 / 3)) - KD * 0.2, atol=1e-9)
+    np.testing.assert_allclose(u, model.gravity(Q0) + model.friction(np.full(6, 0.4 / 3)) - KD * 0.2, atol=1e-9)
 
 
 def test_pa10_velocity_mode_sends_the_clipped_desired_velocity(model):

@@ -108,3 +108,10 @@ def test_data_file_holds_the_thesis_tables():
     assert d["sliding"]["lambda_per_s"] == [8.0, 10.0, 10.0, 50.0, 50.0, 22.5]         # Table 5.2
     assert d["linearisation"]["kd_per_s"] == [40.0, 40.0, 35.0, 45.0, 75.0, 75.0]      # Table 5.4
     assert d["adaptive_gravity"]["gain_motor"] == [6400.0] * 3                         # 8.3.1
+
+
+def test_registry_names_and_make() -> None:
+    assert pc.names() == pc.controller_names() and len(pc.names()) == 40
+    assert pc.make("Wen-Bayard").name == "W-B_FULL"
+    with pytest.raises(pc.ControllerError, match="valid: PD, PID"):
+        pc.make("W-B_FULL_adapt")

@@ -17,7 +17,6 @@ from .safety import SAFE_COMMANDS, safe_torque
 from .specs import FEEDBACKS, MODEL_STATES, MODELS, LawSpec, aliases, canonical_name, controller_names, spec
 from .switching import LawSwitch
 from .trajectories import Trajectory, make_trajectory, trajectory_names
-from .velocity_filter import VelocityFilter
 
 __all__ = [
                    "FEEDBACKS",
@@ -36,7 +35,6 @@ __all__ = [
                    "LawSwitch",
                    "LoopSettings",
                    "Trajectory",
-                   "VelocityFilter",
                    "aliases",
                    "canonical_name",
                    "controller_names",

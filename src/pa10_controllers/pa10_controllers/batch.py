@@ -12,7 +12,7 @@ with the same reason (a non-finite or absurd q, qd or specific force, a law erro
 non-finite roll-pitch sample or a diverged adaptive estimate), the same reference and gravity,
 the same log lines (with the row). That is the lockstep cycle of the in-process lab: the IMU
 sample of each state comes with it, so the IMU pairing, the pending state and the watchdog of
-ControlLoop do not arise (the node keeps ControlLoop). Stamps: as ControlLoop, per row (a re-sent
+ControlLoop do not arise (the node keeps ControlLoop around the same compiled laws). Stamps: as ControlLoop, per row (a re-sent
 stamp repeats the last command, unanswered; a stamp that goes backwards restarts the row).
 
 How: the runs are grouped by composition: the law family of their LawSpec (feedback x model x
@@ -20,7 +20,7 @@ model state; the gravity source and, for the inertia laws, the C+C terms are cho
 the structural options (velocity filter, anti-windup, push-back, skip-when-saturated). The rows
 are kept in group order (each group a contiguous slice, its rows by gravity source), with the
 references of all rows sampled at once (`trajectories.TrajectoryRows`: any mix of names, origins
-and ramps); then ONE call of the compiled `batch_kernel.law_rows` per cycle runs every row's law:
+and ramps); then ONE call of the compiled `law_kernel.law_rows` per cycle runs every row's law:
 the chain of `laws` written per row (the terms' formulas in their order, the model terms by the
 compiled G(q), RNEA and friction table of `pa10_dynamics.compiled`), each row with its group's
 codes, its own gains and limits, and its state (integrals, adaptive estimates, filter buffers,
@@ -29,8 +29,8 @@ stamps, the plausibility checks, the safe commands and their log lines, as Contr
 
 Cost (bench/bench_batch_laws.py, bench/results/batch_laws.md): per cycle, a fixed number of numpy
 calls for the loop's checks plus the kernel's ~1-4 us per row (the model laws' RNEA calls); at
-N = 1 it is several times slower than ControlLoop (Python floats), which therefore stays the
-node's and the single run's implementation, bound to this one by the contract test.
+N = 1 it is several times slower than ControlLoop, which therefore stays the node's and the single
+run's loop (around the same kernel, with one row), bound to this one by the contract test.
 
 Not in the batch: run-time switching (`request_switch` raises: a blend stays with ControlLoop
 and LawSwitch), the wall-time watchdog, `update`. `tau` (the applied torque) only starts a blend
@@ -45,9 +45,9 @@ import numpy as np
 
 from pa10_dynamics.compiled import kernel_array
 
-from .batch_kernel import DIVERGED, NO_ERROR, SOURCE, KernelModel, group_codes, law_rows
 from .config import ControllerConfig
 from .errors import ControllerError
+from .law_kernel import DIVERGED, NO_ERROR, kernel_model, law_rows
 from .laws import _Gains, default_model
 from .loop import (
     MAX_POSITION_RAD,
@@ -122,55 +122,33 @@ def _span_of(kinds: list[str], kind: str) -> slice | None:
 
 
 class _Group:
-    """The runs of one law family, evaluated by ONE call of the compiled `batch_kernel.law_rows`
-    per cycle on all its rows: the gains, limits, gravity source and C+C terms per row, the
-    structural options (the group's key) as the kernel's codes."""
+    """The runs of one law family (their rows contiguous in the cycle's group order): each row's
+    parameters are its own Controller's `LawRow` (the law bound once, as the node binds it)."""
 
-    def __init__(self, laws: list[LawSpec], rows: list[int], settings: list[LoopSettings],
-                 configs: list[ControllerConfig], model: PA10Model, span: slice):
-        law = laws[0]
-        self.spec = law
+    def __init__(self, laws: list[LawSpec], rows: list[int], settings: list[LoopSettings], model: PA10Model,
+                 span: slice):
+        self.spec = laws[0]
         self.names = [spec.name for spec in laws]
         self.rows = np.array(rows, dtype=np.intp)       # the runs (batch rows), in group order
         self.span = span                                # where they are in the cycle's group order
         n = len(rows)
-        p = model.params
-        k = float(p.gear_ratio)
-        config = configs[0]
-        g_level = np.array([0.0, 0.0, -float(p.gravity)])
-        # per-row numbers, from the scalar Controller of each row (its checks and conversions)
         controllers = [make_controller(spec.name, model, None, **dict(s.law_params))
                        for spec, s in zip(laws, settings)]
-        self.gains = np.ascontiguousarray(np.stack([np.stack(field) for field in zip(*(_Gains.of(c, k) for c in configs))]))
-        rated_velocity = np.asarray(p.rated_velocity, dtype=float)
+        self.law_rows = [c.row for c in controllers]
         self.velocity_limit = np.stack([c.velocity_limit_radps for c in controllers])
-        self.limits = np.ascontiguousarray(np.stack([
-            np.stack([c.torque_limit_nm for c in controllers]), self.velocity_limit,
-            np.stack([rated_velocity * c.antiwindup_velocity_zone for c in configs]),
-            np.stack([c.pushback_lower_rad for c in configs]), np.stack([c.pushback_upper_rad for c in configs])]))
-        self.period = np.array([c.control_period_s for c in configs])
-        sources = [c._adaptive_gravity for c in controllers]
-        self.gain_joint = np.stack([s.gain_joint if s is not None else np.zeros(3) for s in sources])
-        self.gravity_start = np.stack([s.start if s is not None else g_level for s in sources])
+        self.gravity_start = np.concatenate([r.gravity_start for r in self.law_rows])
+        self.adaptive = np.array([spec.gravity == "adaptive" for spec in laws])
         kinds: list[str] = [spec.gravity for spec in laws]
-        self.source = np.array([SOURCE[kind] for kind in kinds], dtype=np.int64)
-        self.adaptive = self.source == SOURCE["adaptive"]
-        self._g_level = g_level
-        # the C+C terms per row: the inertia laws' "full" against "no_cc"; Slotine-Li's velocity
-        # term also needs the model's Coriolis term (laws._feedforward)
-        full = np.array([spec.model == "full" for spec in laws])
-        if law.feedback != "linearised_pd" and law.model_state != "reference":
-            full &= bool(model.terms.coriolis)
-        self.full = full
-        self.codes = group_codes(law, config.velocity_filter, int(config.velocity_filter_length),
-                                 bool(config.anti_windup), bool(config.pushback),
-                                 bool(config.skip_adaptation_when_saturated))
-        # per-row state (ControllerState of each row's law)
+        if kinds != sorted(kinds, key=GRAVITY_ORDER.index):
+            raise ControllerError(f"_Group: rows not ordered by gravity source: {kinds}")
+        self._g_level = np.array([0.0, 0.0, -float(model.params.gravity)])
+        self.filter_length = int(self.law_rows[0].codes[0, 4])
+        # per-row state (ControllerState of each row's law; rebound to _KernelRows' arrays)
         self.has_prev = np.zeros(n, dtype=bool)
         self.t_prev = np.zeros(n)
         self.integral = np.zeros((n, 6))
         self.estimate = self.gravity_start.copy()
-        self.last_gravity = np.tile(g_level, (n, 1))
+        self.last_gravity = np.tile(self._g_level, (n, 1))
         self.count = np.zeros(n, dtype=np.int64)
 
     # -- state --------------------------------------------------------------------------------
@@ -190,24 +168,27 @@ class _Group:
 
 
 class _KernelRows:
-    """Every group's rows in group order, as the arrays of ONE `batch_kernel.law_rows` call per
+    """Every group's rows in group order, as the arrays of ONE `law_kernel.law_rows` call per
     cycle: the groups' parameters concatenated, their state held here (each group's state
     attributes are rebound to its slice of these arrays, so `_Group.start` and
     `gravity_estimate` act on them)."""
 
-    def __init__(self, groups: list[_Group], model: KernelModel):
+    def __init__(self, groups: list[_Group], model: tuple[Any, ...]):
         def joined(name: str, axis: int = 0) -> Any:
             return np.ascontiguousarray(np.concatenate([getattr(g, name) for g in groups], axis=axis))
+
+        def rows_of(name: str, axis: int = 0) -> Any:
+            return np.ascontiguousarray(np.concatenate([getattr(r, name) for g in groups for r in g.law_rows],
+                                                       axis=axis))
         self.model = model
         self.names = [name for g in groups for name in g.names]
-        self.codes = np.ascontiguousarray(np.concatenate([np.tile(g.codes, (len(g.rows), 1)) for g in groups]))
-        self.source, self.full, self.period, self.gain_joint = (joined("source"), joined("full"), joined("period"),
-                                                                joined("gain_joint"))
-        self.gains, self.limits = joined("gains", axis=1), joined("limits", axis=1)
+        self.codes, self.source, self.full = rows_of("codes"), rows_of("source"), rows_of("full")
+        self.period, self.gain_joint = rows_of("period"), rows_of("gain_joint")
+        self.gains, self.limits = rows_of("gains", axis=1), rows_of("limits", axis=1)
         self.has_prev, self.t_prev, self.integral = joined("has_prev"), joined("t_prev"), joined("integral")
         self.estimate, self.last_gravity, self.count = joined("estimate"), joined("last_gravity"), joined("count")
         n = len(self.names)
-        self.buffer = np.zeros((n, max(int(g.codes[4]) for g in groups), 6))
+        self.buffer = np.zeros((n, max(g.filter_length for g in groups), 6))
         for g in groups:
             span = g.span
             g.has_prev, g.t_prev, g.integral = self.has_prev[span], self.t_prev[span], self.integral[span]
@@ -215,6 +196,7 @@ class _KernelRows:
         self._command, self._gravity = np.empty((n, 6)), np.empty((n, 3))
         self._good, self._error = np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64)
         self._bad_estimate = np.empty((n, 3))
+        self._saturated, self._updated = np.zeros((n, 6), dtype=bool), np.zeros(n, dtype=bool)
 
     def compute(self, running: Flags, t: Vec, q: Vec, qd: Vec, specific_force: Vec, roll_pitch: Vec,
                 reference: tuple[Vec, Vec, Vec]) -> tuple[Vec, Vec, Flags, dict[int, str]]:
@@ -228,7 +210,7 @@ class _KernelRows:
                  k(qdd_d), self.codes, self.source, self.full, self.gains, self.limits, self.period,
                  self.gain_joint, self.model, self.has_prev, self.t_prev, self.integral, self.estimate,
                  self.last_gravity, self.buffer, self.count, self._command, self._gravity, self._good,
-                 self._error, self._bad_estimate)
+                 self._error, self._bad_estimate, self._saturated, self._updated)
         errors: dict[int, str] = {}
         failed = running & (self._error != NO_ERROR)
         if failed.any():
@@ -286,11 +268,11 @@ class BatchControlLoop:
             span = slice(start, start + len(rows))
             start += len(rows)
             group = _Group([law_spec(self.settings[i].controller) for i in rows], rows,
-                           [self.settings[i] for i in rows], [configs[i] for i in rows], self.model, span)
+                           [self.settings[i] for i in rows], self.model, span)
             self._group_of[rows] = len(self._groups)
             self._local_of[rows] = np.arange(len(rows))
             self._groups.append(group)
-        self._rows = _KernelRows(self._groups, KernelModel.of(self.model))
+        self._rows = _KernelRows(self._groups, kernel_model(self.model))
         self._velocity_limit = np.zeros((self.n, 6))
         for group in self._groups:
             self._velocity_limit[group.rows] = group.velocity_limit

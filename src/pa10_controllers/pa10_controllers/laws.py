@@ -1,23 +1,26 @@
 """Every control law of the thesis as one composition: error feedback x model feedforward x
 gravity source (chapters 5 and 8, Appendix D), bound once when the law is built.
 
-`Controller` is the one shape every law has. Building it picks the terms of its `LawSpec` (see
-`terms` for each term's equation, units and frames) and binds their gains; one cycle then runs
-the chain, following the C code of Appendix D:
+`Controller` is the one shape every law has. Building it binds its `LawSpec` and gains into a
+`law_kernel.LawRow`; one cycle (`compute`) then runs the chain of the C code of Appendix D in
+the compiled `law_kernel.law_rows` with that one row (the batch calls the same function with all
+its runs' rows: one implementation; `terms` has each term's equation, units and frames):
   1. desired state from the trajectory; raw velocity into the velocity filter (model terms only);
   2. gravity vector from the source (constant, eq. 8.2 roll+pitch, eq. 8.3 accelerometer, or
      the adaptive estimate: `gravity`);
-  3. error feedback from the raw measurement, e = q - q_d (eq. 5.13): `terms.pd`, `pid`,
-     `sat_sliding`, `sliding`, `linearised_pd`;
-  4. model feedforward (`terms.model_feedforward`) at the measurement, along the reference
-     (Wen-Bayard) or with the Slotine-Li reference velocity;
-  5. saturation at the torque limits (`terms.torque_saturation`);
+  3. error feedback from the raw measurement, e = q - q_d (eq. 5.13): PD, PID, saturated
+     sliding, sliding, linearised PD;
+  4. model feedforward at the measurement, along the reference (Wen-Bayard) or with the
+     Slotine-Li reference velocity;
+  5. saturation at the torque limits;
   6. adaptive gravity update unless the cycle saturated (section 8.2.4), with the adaptation
-     error of the feedback (`terms.*_adaptation`);
-  7. joint-limit push-back (`terms.joint_limit_push_back`);
-  8. PID integrator with the anti-windup of eq. 5.6 (`terms.anti_windup_integrator`).
-PA10_vel runs steps 1, 2 and the velocity command (`terms.velocity_limiter`) only.
+     error of the feedback;
+  7. joint-limit push-back;
+  8. PID integrator with the anti-windup of eq. 5.6.
+PA10_vel runs steps 1, 2 and the velocity command only.
 Gains of Tables 5.1 and 5.2 are on the motor scale: they are multiplied by the gear ratio (50).
+The input checks (shapes, finite values, the sensors a law needs, an increasing clock) are here,
+before the kernel: a refused input changes no state.
 """
 from __future__ import annotations
 
@@ -28,13 +31,13 @@ from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 
-from . import _checks, terms
+from . import _checks
 from .config import ControllerConfig
 from .errors import ControllerError
-from .gravity import AdaptiveGravity, GravitySource, make_gravity_source
+from .gravity import AdaptiveGravity
+from .law_kernel import DIVERGED, NON_FINITE, LawRow, kernel_model, law_rows
 from .specs import LawSpec, Need
 from .terms import Flags, Vec
-from .velocity_filter import VelocityFilter
 
 if TYPE_CHECKING:
     from pa10_dynamics import PA10Model
@@ -128,53 +131,6 @@ class _Gains(NamedTuple):
                    config.lin_kp.copy(), config.lin_kd.copy())
 
 
-def _feedback_term(law: LawSpec, gains: _Gains) -> terms.FeedbackTerm | None:
-    """The error feedback of the law (None: PA10_vel has none)."""
-    fb = law.feedback
-    if fb == "pd":
-        return terms.pd(gains.kp, gains.kd)
-    if fb == "pid":
-        return terms.pid(gains.kp, gains.ki, gains.kd)
-    if fb == "sat_sliding":
-        return terms.sat_sliding(gains.lam, gains.phi, gains.k_sl)
-    if fb == "sliding":
-        return terms.sliding(gains.lam, gains.kd)
-    if fb == "linearised_pd":
-        return terms.linearised_pd(gains.kp_lin, gains.kd_lin)
-    return None
-
-
-def _adaptation_error(law: LawSpec, gains: _Gains) -> terms.AdaptationError | None:
-    """The adaptation error of an adaptive law's feedback (None: the law does not adapt)."""
-    if law.gravity != "adaptive":
-        return None
-    if law.feedback == "pd":
-        return terms.pd_adaptation(gains.kp / gains.kd)     # K_A = Kp / Kd (eq. 8.13)
-    if law.feedback == "sat_sliding":
-        return terms.sat_sliding_adaptation(gains.lam, gains.phi)
-    return terms.sliding_adaptation(gains.lam)
-
-
-def _feedforward(law: LawSpec, model: PA10Model, gains: _Gains, g_level: Vec) -> terms.Feedforward | None:
-    """The model feedforward of the law (None: a model-free law)."""
-    if law.model == "none":
-        return None
-    has_gravity = bool(model.terms.gravity)
-    level = g_level if has_gravity else None
-    full = law.model == "full"
-    inertia: terms.InertiaTerm | None = None
-    if law.model in ("full", "no_cc"):
-        if law.feedback == "linearised_pd":
-            inertia = terms.linearisation_inertia(model, full, level)
-        elif law.model_state == "reference":
-            inertia = terms.wen_bayard_inertia(model, full, level)
-        else:
-            inertia = terms.slotine_li_inertia(model, full and bool(model.terms.coriolis), gains.lam, level)
-    return terms.model_feedforward(model, reference=law.model_state == "reference", gravity=has_gravity,
-                                   friction=law.model != "gravity", inertia=inertia,
-                                   add_feedback=law.feedback != "linearised_pd")
-
-
 class Controller:
     """One named control law. Build with `make_controller`; step with `compute`."""
 
@@ -198,28 +154,43 @@ class Controller:
         self.torque_limit_nm: Vec = np.where(np.abs(limit - rated) <= rated * 1e-9, rated, limit)
         self.velocity_limit_radps: Vec = np.asarray(p.rated_velocity, dtype=float) * config.velocity_limit_scale
         self._g_level: Vec = np.array([0.0, 0.0, -float(p.gravity)])
-        self._period = float(config.control_period_s)
-        self._gravity: GravitySource = make_gravity_source(
-            law.gravity, float(p.gravity), config.adaptation_start_mps2, config.adaptation_gain_motor, k)
-        self._adaptive_gravity = self._gravity if isinstance(self._gravity, AdaptiveGravity) else None
-        self._filter = VelocityFilter(config.velocity_filter, config.velocity_filter_length)
-        # the law's terms, bound once
+        adaptive = (AdaptiveGravity.of(float(p.gravity), config.adaptation_start_mps2, config.adaptation_gain_motor, k)
+                    if law.gravity == "adaptive" else None)
         self.needs: tuple[Need, ...] = () if law.needs is None else (law.needs,)
         self._check_sensors = _sensor_check(law)
-        self._feedback = _feedback_term(law, gains)
-        self._model_terms = _feedforward(law, model, gains, self._g_level)
-        self._saturate = terms.torque_saturation(self.torque_limit_nm)
-        self._adaptation = _adaptation_error(law, gains)
-        self._skip_when_saturated = bool(config.skip_adaptation_when_saturated)
-        self._push_back = (terms.joint_limit_push_back(config.pushback_lower_rad, config.pushback_upper_rad,
-                                                       self.torque_limit_nm) if config.pushback else None)
-        windup_speed = np.asarray(p.rated_velocity, dtype=float) * config.antiwindup_velocity_zone
-        self._integrate: terms.Integrator | None = None
-        if law.feedback == "pid":
-            self._integrate = (terms.anti_windup_integrator(windup_speed) if config.anti_windup
-                               else terms.plain_integrator)
-        self._velocity_command = terms.velocity_limiter(self.velocity_limit_radps)
         self._velocity_mode = law.command == "velocity"
+        # the law bound once: its row of the compiled kernel (law_kernel.law_rows)
+        self.row = LawRow.of(law, model, config, gains, self.torque_limit_nm, self.velocity_limit_radps,
+                             self._g_level if adaptive is None else adaptive.start,
+                             np.zeros(3) if adaptive is None else adaptive.gain_joint)
+        self._adaptive = adaptive is not None
+        self._kernel_model = kernel_model(model)
+        self._filtering = config.velocity_filter != "none" and config.velocity_filter_length > 1
+        self._filter_length = int(config.velocity_filter_length)
+        # the row's state (ControllerState) and the kernel's inputs and outputs, reused every cycle
+        self._has_prev, self._t_prev_s = np.zeros(1, dtype=bool), np.zeros(1)
+        self._integral, self._estimate, self._last_gravity = np.zeros((1, 6)), np.zeros((1, 3)), np.zeros((1, 3))
+        self._buffer, self._count = np.zeros((1, int(self.row.codes[0, 4]), 6)), np.zeros(1, dtype=np.int64)
+        self._running, self._t = np.ones(1, dtype=bool), np.zeros(1)
+        # the cycle's inputs copied into one block: q, qd, q_d, qd_d, qdd_d (1, 6) each, the IMU
+        # samples (1, 3) and (1, 2) (C-contiguous writable views: the one type the kernel is
+        # compiled for); qd stays there as the filter's newest raw sample
+        self._inputs = np.zeros((5, 1, 6))
+        self._inputs_flat = self._inputs.reshape(30)
+        self._force, self._roll_pitch = np.zeros((1, 3)), np.zeros((1, 2))
+        self._has_sample = False
+        self._command, self._gravity_out = np.zeros((1, 6)), np.zeros((1, 3))
+        self._good, self._error = np.zeros(1, dtype=bool), np.zeros(1, dtype=np.int64)
+        self._bad_estimate = np.zeros((1, 3))
+        self._saturated, self._updated = np.zeros((1, 6), dtype=bool), np.zeros(1, dtype=bool)
+        # the kernel's arguments: the same arrays every cycle (their contents change)
+        row, inputs = self.row, self._inputs
+        self._kernel_args = (self._running, self._t, inputs[0], inputs[1], self._force, self._roll_pitch, inputs[2],
+                             inputs[3], inputs[4], row.codes, row.source, row.full, row.gains, row.limits, row.period,
+                             row.gain_joint, self._kernel_model, self._has_prev, self._t_prev_s, self._integral,
+                             self._estimate, self._last_gravity, self._buffer, self._count, self._command,
+                             self._gravity_out, self._good, self._error, self._bad_estimate, self._saturated,
+                             self._updated)
         self.reset()
 
     def __repr__(self) -> str:
@@ -229,16 +200,20 @@ class Controller:
     def reset(self, gravity_start_mps2: Any = None) -> None:
         """Forget everything: integrators zero, filter empty, adaptive estimate at its start
         (or at `gravity_start_mps2`, (3,) m/s^2 base frame), clock unset."""
-        self._t_prev: float | None = None
-        self._integral: Vec = np.zeros(6)
-        self._filter.reset()
-        if self._adaptive_gravity is not None:
-            start = None if gravity_start_mps2 is None else _checks.vector(
-                "gravity_start_mps2", gravity_start_mps2, 3)
-            self._adaptive_gravity.reset(start)
+        self._has_prev[0] = False
+        self._integral[:] = 0.0
+        self._count[0] = 0
+        self._has_sample = False
+        start = self.row.gravity_start[0]
+        if self._adaptive and gravity_start_mps2 is not None:
+            start = _checks.vector("gravity_start_mps2", gravity_start_mps2, 3)
+        self._estimate[0] = start
         # before its first measurement a sensed source reports the level-base gravity
-        self._last_gravity: Vec = (self._g_level.copy() if self.spec.needs
-                                   else self._gravity.value(None, None).copy())
+        self._last_gravity[0] = self._g_level if (self.spec.needs or not self._adaptive) else start
+
+    @property
+    def _t_prev(self) -> float | None:
+        return float(self._t_prev_s[0]) if self._has_prev[0] else None
 
     @property
     def t_prev_s(self) -> float | None:
@@ -248,30 +223,48 @@ class Controller:
     @property
     def gravity_estimate_mps2(self) -> Vec:
         """The gravity vector last used (adaptive: the current estimate), base frame m/s^2."""
-        if self._adaptive_gravity is not None:
-            return self._adaptive_gravity.estimate.copy()
-        return self._last_gravity.copy()
+        value: Vec = (self._estimate[0] if self._adaptive else self._last_gravity[0]).copy()
+        return value
+
+    @property
+    def _filter_samples(self) -> Vec | None:
+        """The velocity filter's samples (length, 6) rad/s in ring order (not filtering: the newest
+        raw sample (1, 6)); None before the first sample."""
+        if self._filtering and self._count[0] > 0:
+            samples: Vec = self._buffer[0].copy()
+            return samples
+        return self._inputs[1].copy() if self._has_sample else None
 
     def state(self) -> ControllerState:
         """A copy of the carried state (see ControllerState)."""
-        return ControllerState(self._t_prev, self._integral.copy(), self.gravity_estimate_mps2,
-                               self._filter.samples)
+        return ControllerState(self._t_prev, self._integral[0].copy(), self.gravity_estimate_mps2,
+                               self._filter_samples)
 
     def reset_from(self, other: Controller) -> Controller:
         """Take over the state of the law `other` that this one replaces (switch at run time).
 
-        Carried over: the clock (so dt stays the control period), the velocity filter samples,
+        Carried over: the clock (so dt stays the control period), the velocity filter samples
+        (all of them when both filters have the same length, else the newest one in every slot),
         the PID integrator (if both laws integrate) and the gravity in use: an adaptive law
         starts its estimate from the gravity vector `other` used last (its estimate, measurement
         or constant). Everything else starts fresh (as `reset`).
         """
         self.reset()
-        self._t_prev = other._t_prev
-        self._filter.copy_from(other._filter)
+        self._has_prev[0], self._t_prev_s[0] = other._has_prev[0], other._t_prev_s[0]
+        if other._has_sample:
+            self._inputs[1] = other._inputs[1]
+            self._has_sample = True
+            if self._filtering:
+                if other._filtering and other._filter_length == self._filter_length and other._count[0] > 0:
+                    self._buffer[:] = other._buffer
+                    self._count[0] = other._count[0]
+                else:   # every slot the newest sample, written over from slot 0 on
+                    self._buffer[0] = self._inputs[1]
+                    self._count[0] = self._filter_length
         if self.spec.feedback == "pid" and other.spec.feedback == "pid":
-            self._integral = other._integral.copy()
-        if self._adaptive_gravity is not None and other._t_prev is not None:
-            self._adaptive_gravity.reset(other.gravity_estimate_mps2)
+            self._integral[:] = other._integral
+        if self._adaptive and other._t_prev is not None:
+            self._estimate[0] = other.gravity_estimate_mps2
         return self
 
     # -- one cycle -----------------------------------------------------------------------------
@@ -295,53 +288,26 @@ class Controller:
         t_prev = self._t_prev
         if not t > (-math.inf if t_prev is None else t_prev) or t == math.inf:
             raise ControllerError(f"t: must be finite and increase, got {t} after {t_prev}")
-        dt = self._period if t_prev is None else t - t_prev
         q_d, qd_d, qdd_d = self.trajectory.sample(t)
-        qd_model = self._filter.push(qd)
-        g = self._gravity.value(specific_force, roll_pitch)
+        self._t[0] = t
+        np.concatenate((q, qd, q_d, qd_d, qdd_d), out=self._inputs_flat)
+        self._has_sample = True
+        if self.spec.needs == "specific_force":
+            self._force[0] = specific_force
+        elif self.spec.needs == "roll_pitch":
+            self._roll_pitch[0] = roll_pitch
+        law_rows(*self._kernel_args)
+        error = self._error[0]
+        if error == DIVERGED:
+            raise ControllerError(f"adaptive gravity: update diverged to {self._bad_estimate[0].tolist()}")
+        if error == NON_FINITE:
+            raise ControllerError(f"{self.name}: non-finite command {self._command[0].tolist()} "
+                                  f"(gravity {self._gravity_out[0].tolist()})")
+        command, g, saturated = self._command[0].copy(), self._gravity_out[0].copy(), self._saturated[0].copy()
         if self._velocity_mode:
-            return self._velocity_cycle(t, q_d, qd_d, qdd_d, g)
-        # steps 3-8 of a torque law (module docstring)
-        e = q - q_d
-        ed = qd - qd_d
-        c = self._feedback(e, ed, qdd_d, self._integral)  # type: ignore[misc]  # torque laws have one
-        model_terms = self._model_terms
-        if model_terms is None:
-            u, G = c, None
-        else:
-            u, G = model_terms(q, qd_model, q_d, qd_d, qdd_d, e, ed, c, g)
-        u, saturated, any_saturated = self._saturate(u)
-        updated = False
-        adaptation = self._adaptation
-        if adaptation is not None:
-            error, left_boundary = adaptation(e, ed)
-            if not (self._skip_when_saturated and (left_boundary or any_saturated)):
-                self._adaptive_gravity.update(G, error, dt)  # type: ignore[union-attr, arg-type]
-                updated = True
-        if self._push_back is not None:
-            pushed = self._push_back(q, u, saturated)
-            if pushed is not None:
-                u, saturated = pushed
-                any_saturated = any(saturated.tolist())
-        # a command that passed the saturation's float test unclipped and was not pushed back is
-        # finite (NaN and Inf fail that test); otherwise check: a NaN is only reachable through a
-        # diverged estimate or model, and is never handed out
-        if saturated is not terms.NOT_SATURATED and not math.isfinite(sum(u.tolist())):
-            raise ControllerError(f"{self.name}: non-finite command {u.tolist()} (gravity {g.tolist()})")
-        if self._integrate is not None:
-            self._integral = self._integrate(self._integral, e, qd, dt, saturated, any_saturated)
-        self._t_prev = t
-        self._last_gravity = g
+            # PA10_vel (section 5.2.2 footnote 3, Appendix D): the desired velocity clipped at the
+            # servo's rated velocities; the torque field zero as in the C code (pT = 0)
+            return _new_tuple(ControlResult, (np.zeros(6), command, q_d, qd_d, qdd_d, g, saturated, False, self.name))
         # ControlResult(...) without the generated __new__'s argument handling (as its _make does)
-        return _new_tuple(ControlResult, (u, None, q_d, qd_d, qdd_d, g.copy(), saturated, updated,
+        return _new_tuple(ControlResult, (command, None, q_d, qd_d, qdd_d, g, saturated, bool(self._updated[0]),
                                           self.name))
-
-    def _velocity_cycle(self, t: float, q_d: Vec, qd_d: Vec, qdd_d: Vec, g: Vec) -> ControlResult:
-        """PA10_vel (section 5.2.2 footnote 3, Appendix D): the command is the desired velocity,
-        clipped at the servo's rated velocities (its "tighter internal limits", section 5.3);
-        the torque field is zero as in the C code (pT = 0). The servo unit's own velocity loop
-        that tracks it belongs to the plant (pa10_sim ArmPlant velocity mode)."""
-        v_cmd, clipped = self._velocity_command(qd_d)
-        self._t_prev = t
-        self._last_gravity = g
-        return ControlResult(np.zeros(6), v_cmd, q_d, qd_d, qdd_d, g.copy(), clipped, False, self.name)

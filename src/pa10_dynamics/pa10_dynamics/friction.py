@@ -88,7 +88,7 @@ class FrictionTable:
         self._segments = v.shape[1] - 1
         self._flat = (v[:, :-1].ravel().copy(), f[:, :-1].ravel().copy(), slope.ravel().copy())
         self._joint_offset = np.arange(6) * self._segments
-        # the padded curves for the compiled kernels (pa10_controllers.batch_kernel): breakpoints
+        # the padded curves for the compiled kernels (pa10_controllers.law_kernel): breakpoints
         # (6, P) rad/s, torques (6, P) N m, slopes (6, P - 1); segment k of x is
         # compiled.segment_of(v[j], P - 1, x), the search of ``evaluate``
         self.segment_arrays = (np.ascontiguousarray(v), np.ascontiguousarray(f), np.ascontiguousarray(slope))

@@ -1,10 +1,10 @@
-"""One law family's cycle on its rows, compiled: what `batch._Group.compute` calls (issue 11).
+"""Every control law's cycle, compiled per row: what `laws.Controller.compute` calls with one row
+and `batch.BatchControlLoop` with all its rows (issue 11: one implementation).
 
-`law_rows` runs, row by row, the chain of `laws` (the module docstring's steps 1-8) for the rows of
-one group of `BatchControlLoop` (a law family: feedback x model x model state, with the
-structural options of the group's key), the numbers per row: gains, limits, gravity source, the
-C+C terms. It is the composition of `terms` and `gravity` written out per row, each step the
-formula of the term it names, in the order the scalar path applies them:
+`law_rows` runs, row by row, the chain of `laws` (the module docstring's steps 1-8), each row with
+its law's codes (feedback x model x model state, the structural options) and numbers (gains,
+limits, gravity source, the C+C terms) as bound once in a `LawRow`, each step the formula of the
+term it names (`terms` has them one by one with their equations):
 
   1. model velocity: the velocity filter (mean, median, (mean + median) / 2 of the last L samples
      per joint, the buffer filled with the first sample; `velocity_filter`);
@@ -27,8 +27,8 @@ Units as `terms`: rad, rad/s, rad/s^2, joint-side N m, m/s^2 in the arm base fra
 terms: G(q) by `pa10_dynamics.compiled.gravity_matrix_rows`, inverse dynamics by its
 `inverse_dynamics_row` (RNEA on the level base; a model with ModelTerms switched off composes
 PA10Model's terms: unity or armature-only inertia, Coriolis and gravity as switched), friction
-by the model's table (`segment_of`, the search of `FrictionTable.evaluate`). Row i equals
-`ControlLoop` for its run to 1e-12 (the contract test, tests/pa10_controllers/test_batch.py).
+by the model's table (`segment_of`, the search of `FrictionTable.evaluate`). A row's numbers do
+not depend on the other rows (tests/pa10_controllers/test_batch.py).
 
 Codes: `FEEDBACK`, `MODEL`, `STATE`, `SOURCE`, `FILTER` below; errors per row: `NO_ERROR`,
 `DIVERGED` (the adaptive update is not finite: the estimate is kept, `bad_estimate` holds the
@@ -37,6 +37,7 @@ update), `NON_FINITE` (the command u is not finite).
 from __future__ import annotations
 
 import math
+import weakref
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -51,6 +52,7 @@ from pa10_dynamics.compiled import (
     segment_of,
 )
 
+from .config import ControllerConfig
 from .specs import LawSpec
 
 if TYPE_CHECKING:
@@ -64,6 +66,44 @@ FILTER = {"none": 0, "mean": 1, "median": 2, "mean_median": 3}
 NO_ERROR, DIVERGED, NON_FINITE = 0, 1, 2
 
 _PD, _PID, _SAT_SLIDING, _SLIDING, _LINEARISED, _VELOCITY = range(6)
+
+
+class LawRow(NamedTuple):
+    """One law's parameters as `law_rows` reads them, each with a leading row axis of 1 (a batch
+    concatenates its runs' rows): codes (1, 8) (`group_codes`), source (1,) (`SOURCE`), full (1,)
+    (the C+C terms), gains (8, 1, 6) joint scale, limits (5, 1, 6) (torque N m, velocity rad/s,
+    anti-windup speed rad/s, push-back lower and upper rad), period (1,) s, gain_joint (1, 3)
+    Gamma / k and gravity_start (1, 3) m/s^2 of the adaptive estimate."""
+
+    codes: np.ndarray
+    source: np.ndarray
+    full: np.ndarray
+    gains: np.ndarray
+    limits: np.ndarray
+    period: np.ndarray
+    gain_joint: np.ndarray
+    gravity_start: np.ndarray
+
+    @classmethod
+    def of(cls, law: LawSpec, model: PA10Model, config: ControllerConfig, gains: Any, torque_limit_nm: np.ndarray,
+           velocity_limit_radps: np.ndarray, gravity_start_mps2: np.ndarray, gain_joint: np.ndarray) -> LawRow:
+        """The row of a law built with `config` (`gains`: its joint-scale `laws._Gains`)."""
+        rated_velocity = np.asarray(model.params.rated_velocity, dtype=float)
+        # the C+C terms: the inertia laws' "full" against "no_cc"; Slotine-Li's velocity term also
+        # needs the model's Coriolis term (its Christoffel form ignores ModelTerms otherwise)
+        full = law.model == "full"
+        if law.feedback != "linearised_pd" and law.model_state != "reference":
+            full = full and bool(model.terms.coriolis)
+        codes = group_codes(law, config.velocity_filter, int(config.velocity_filter_length), bool(config.anti_windup),
+                            bool(config.pushback), bool(config.skip_adaptation_when_saturated))
+        return cls(codes[None].copy(), np.array([SOURCE[law.gravity]], dtype=np.int64), np.array([full]),
+                   np.ascontiguousarray(np.array(gains)[:, None, :], dtype=float),
+                   np.ascontiguousarray(np.stack([torque_limit_nm, velocity_limit_radps,
+                                                  rated_velocity * config.antiwindup_velocity_zone,
+                                                  config.pushback_lower_rad, config.pushback_upper_rad])[:, None, :],
+                                        dtype=float),
+                   np.array([float(config.control_period_s)]), np.array(gain_joint, dtype=float).reshape(1, 3),
+                   np.array(gravity_start_mps2, dtype=float).reshape(1, 3))
 
 
 class KernelModel(NamedTuple):
@@ -87,6 +127,18 @@ class KernelModel(NamedTuple):
                          dtype=np.int64)
         return cls(chain_arrays(model.pin_model), arm_arrays(model.pin_model, model.params.gravity),
                    float(model.params.gravity), (v, f, slope), v.shape[1] - 1, flags)
+
+
+_MODELS: weakref.WeakKeyDictionary[Any, tuple[Any, ...]] = weakref.WeakKeyDictionary()
+
+
+def kernel_model(model: PA10Model) -> tuple[Any, ...]:
+    """`KernelModel.of(model)` as the plain tuple `law_rows` takes (numba types a plain tuple
+    faster than a NamedTuple: 8 against 12 us a call), built once per model."""
+    arrays = _MODELS.get(model)
+    if arrays is None:
+        arrays = _MODELS[model] = tuple(KernelModel.of(model))
+    return arrays
 
 
 def group_codes(law: LawSpec, filter_kind: str, filter_length: int, anti_windup: bool, pushback: bool,
@@ -150,7 +202,7 @@ def law_rows(running: np.ndarray, t: np.ndarray, q: np.ndarray, qd: np.ndarray, 
              gain_joint: np.ndarray, model: Any, has_prev: np.ndarray, t_prev: np.ndarray, integral: np.ndarray,
              estimate: np.ndarray, last_gravity: np.ndarray, buffer: np.ndarray, count: np.ndarray,
              command: np.ndarray, gravity_out: np.ndarray, good: np.ndarray, error: np.ndarray,
-             bad_estimate: np.ndarray) -> None:
+             bad_estimate: np.ndarray, saturated_out: np.ndarray, updated: np.ndarray) -> None:
     """One cycle of a group's law on its rows (module docstring), in place.
 
     Inputs (n rows): running (n,) bool (the other rows are skipped: their state is unchanged,
@@ -163,7 +215,8 @@ def law_rows(running: np.ndarray, t: np.ndarray, q: np.ndarray, qd: np.ndarray, 
     (updated for the rows that answer): has_prev, t_prev (n,), integral (n, 6), estimate,
     last_gravity (n, 3), buffer (n, L, 6) (L: the longest filter), count (n,). Outputs: command (n, 6) (torque N m, or
     velocity rad/s for PA10_vel), gravity_out (n, 3), good (n,) the row answered, error (n,),
-    bad_estimate (n, 3)."""
+    bad_estimate (n, 3), saturated_out (n, 6) the joints clipped (torque, push-back; PA10_vel:
+    velocity), updated (n,) the adaptive estimate was updated (or, with error DIVERGED, tried)."""
     chain, arm, g, friction, last, terms = model
     placed, levers, masses, tail = chain
     fv, ff, fs = friction
@@ -183,6 +236,7 @@ def law_rows(running: np.ndarray, t: np.ndarray, q: np.ndarray, qd: np.ndarray, 
         if not running[n]:
             continue
         error[n] = NO_ERROR
+        updated[n] = False
         feedback, kind, state, filter_kind, length = codes[n, 0], codes[n, 1], codes[n, 2], codes[n, 3], codes[n, 4]
         anti_windup, pushback, skip = codes[n, 5] != 0, codes[n, 6] != 0, codes[n, 7] != 0
         friction_on = terms[2] != 0 and kind >= 2
@@ -232,6 +286,7 @@ def law_rows(running: np.ndarray, t: np.ndarray, q: np.ndarray, qd: np.ndarray, 
             for j in range(6):
                 limit = velocity_limit[n, j]
                 command[n, j] = _clip(qd_d[n, j], -limit, limit)
+                saturated_out[n, j] = command[n, j] != qd_d[n, j]
             good[n] = True
             has_prev[n], t_prev[n] = True, t[n]
             for i in range(3):
@@ -316,6 +371,7 @@ def law_rows(running: np.ndarray, t: np.ndarray, q: np.ndarray, qd: np.ndarray, 
                 else:
                     err[j] = ed[j] + lam[n, j] * e[j]
             update = not (skip and (clipped or left))
+            updated[n] = update
             for i in range(3):
                 correlation = 0.0
                 for j in range(6):
@@ -341,6 +397,7 @@ def law_rows(running: np.ndarray, t: np.ndarray, q: np.ndarray, qd: np.ndarray, 
                     saturated[j] = True
         for j in range(6):
             command[n, j] = u[j]
+            saturated_out[n, j] = saturated[j]
         if answered and not math.isfinite(u[0] + u[1] + u[2] + u[3] + u[4] + u[5]):
             error[n] = NON_FINITE
             answered = False
@@ -362,7 +419,7 @@ def compile_ahead() -> None:
     """Compile `law_rows` now (or load it from numba's cache) for the argument types the batch
     passes: `make` calls it with the plant's kernels, so no test or campaign compiles it."""
     from pa10_dynamics import PA10Model
-    model = KernelModel.of(PA10Model())
+    model = kernel_model(PA10Model())
     n = 1
     z6, z3 = np.zeros((n, 6)), np.zeros((n, 3))
     law_rows(np.ones(n, dtype=np.bool_), np.zeros(n), z6, z6, z3, np.zeros((n, 2)), z6, z6, z6,
@@ -370,4 +427,4 @@ def compile_ahead() -> None:
              np.ones((8, n, 6)), np.ones((5, n, 6)), np.ones(n), z3.copy(), model, np.zeros(n, dtype=np.bool_),
              np.zeros(n), z6.copy(), z3.copy(), z3.copy(), np.zeros((n, 2, 6)), np.zeros(n, dtype=np.int64),
              np.empty((n, 6)), np.empty((n, 3)), np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.int64),
-             np.empty((n, 3)))
+             np.empty((n, 3)), np.zeros((n, 6), dtype=np.bool_), np.zeros(n, dtype=np.bool_))
