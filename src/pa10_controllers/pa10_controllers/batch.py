@@ -47,8 +47,8 @@ from pa10_dynamics.compiled import kernel_array
 
 from .config import ControllerConfig
 from .errors import ControllerError
-from .law_kernel import DIVERGED, NO_ERROR, kernel_model, law_rows
-from .laws import _Gains, default_model
+from .law_kernel import DIVERGED, NO_ERROR, SOURCE, kernel_model, law_rows
+from .laws import default_model
 from .loop import (
     MAX_POSITION_RAD,
     MAX_SPECIFIC_FORCE_MPS2,
@@ -98,10 +98,6 @@ class BatchCommand(NamedTuple):
     safe_reason: list[str | None]
 
 
-def _stack_gains(gains: list[_Gains]) -> _Gains:
-    return _Gains(*(np.stack(field) for field in zip(*gains)))
-
-
 def _group_key(law: LawSpec, config: ControllerConfig) -> tuple[Any, ...]:
     """What runs of one group share: the law's family (feedback x model x model state; the
     gravity source is per row) and the structural options; the numbers are per row."""
@@ -115,68 +111,30 @@ def _group_key(law: LawSpec, config: ControllerConfig) -> tuple[Any, ...]:
 GRAVITY_ORDER = ("constant", "accelerometer", "roll_pitch", "adaptive")   # rows of a group, by source
 
 
-def _span_of(kinds: list[str], kind: str) -> slice | None:
-    """The slice of the (sorted) rows whose gravity source is `kind`, None if there is none."""
-    where = [i for i, k in enumerate(kinds) if k == kind]
-    return slice(where[0], where[-1] + 1) if where else None
-
-
 class _Group:
     """The runs of one law family (their rows contiguous in the cycle's group order): each row's
     parameters are its own Controller's `LawRow` (the law bound once, as the node binds it)."""
 
     def __init__(self, laws: list[LawSpec], rows: list[int], settings: list[LoopSettings], model: PA10Model,
                  span: slice):
-        self.spec = laws[0]
         self.names = [spec.name for spec in laws]
         self.rows = np.array(rows, dtype=np.intp)       # the runs (batch rows), in group order
         self.span = span                                # where they are in the cycle's group order
-        n = len(rows)
+        kinds: list[str] = [spec.gravity for spec in laws]
+        if kinds != sorted(kinds, key=GRAVITY_ORDER.index):
+            raise ControllerError(f"_Group: rows not ordered by gravity source: {kinds}")
         controllers = [make_controller(spec.name, model, None, **dict(s.law_params))
                        for spec, s in zip(laws, settings)]
         self.law_rows = [c.row for c in controllers]
         self.velocity_limit = np.stack([c.velocity_limit_radps for c in controllers])
-        self.gravity_start = np.concatenate([r.gravity_start for r in self.law_rows])
-        self.adaptive = np.array([spec.gravity == "adaptive" for spec in laws])
-        kinds: list[str] = [spec.gravity for spec in laws]
-        if kinds != sorted(kinds, key=GRAVITY_ORDER.index):
-            raise ControllerError(f"_Group: rows not ordered by gravity source: {kinds}")
-        self._g_level = np.array([0.0, 0.0, -float(model.params.gravity)])
         self.filter_length = int(self.law_rows[0].codes[0, 4])
-        # per-row state (ControllerState of each row's law; rebound to _KernelRows' arrays)
-        self.has_prev = np.zeros(n, dtype=bool)
-        self.t_prev = np.zeros(n)
-        self.integral = np.zeros((n, 6))
-        self.estimate = self.gravity_start.copy()
-        self.last_gravity = np.tile(self._g_level, (n, 1))
-        self.count = np.zeros(n, dtype=np.int64)
-
-    # -- state --------------------------------------------------------------------------------
-    def start(self, i: int) -> None:
-        """Row i's law built afresh (Controller.reset)."""
-        self.has_prev[i] = False
-        self.integral[i] = 0.0
-        self.estimate[i] = self.gravity_start[i]
-        self.last_gravity[i] = self._g_level     # every source before its first cycle
-        self.count[i] = 0
-
-    def gravity_estimate(self, i: int) -> Vec:
-        """Controller.gravity_estimate_mps2 of row i."""
-        value: Vec = (self.estimate[i] if self.adaptive[i] else self.last_gravity[i]).copy()
-        return value
-
 
 
 class _KernelRows:
     """Every group's rows in group order, as the arrays of ONE `law_kernel.law_rows` call per
-    cycle: the groups' parameters concatenated, their state held here (each group's state
-    attributes are rebound to its slice of these arrays, so `_Group.start` and
-    `gravity_estimate` act on them)."""
+    cycle: the rows' `LawRow` parameters concatenated, and their state."""
 
-    def __init__(self, groups: list[_Group], model: tuple[Any, ...]):
-        def joined(name: str, axis: int = 0) -> Any:
-            return np.ascontiguousarray(np.concatenate([getattr(g, name) for g in groups], axis=axis))
-
+    def __init__(self, groups: list[_Group], model: tuple[Any, ...], g_level: Vec):
         def rows_of(name: str, axis: int = 0) -> Any:
             return np.ascontiguousarray(np.concatenate([getattr(r, name) for g in groups for r in g.law_rows],
                                                        axis=axis))
@@ -185,18 +143,32 @@ class _KernelRows:
         self.codes, self.source, self.full = rows_of("codes"), rows_of("source"), rows_of("full")
         self.period, self.gain_joint = rows_of("period"), rows_of("gain_joint")
         self.gains, self.limits = rows_of("gains", axis=1), rows_of("limits", axis=1)
-        self.has_prev, self.t_prev, self.integral = joined("has_prev"), joined("t_prev"), joined("integral")
-        self.estimate, self.last_gravity, self.count = joined("estimate"), joined("last_gravity"), joined("count")
+        self.gravity_start = rows_of("gravity_start")
+        self.adaptive = self.source == SOURCE["adaptive"]
         n = len(self.names)
+        self._g_level = g_level
+        # per-row state (each row's ControllerState)
+        self.has_prev, self.t_prev, self.integral = np.zeros(n, dtype=bool), np.zeros(n), np.zeros((n, 6))
+        self.estimate, self.last_gravity = self.gravity_start.copy(), np.tile(g_level, (n, 1))
         self.buffer = np.zeros((n, max(g.filter_length for g in groups), 6))
-        for g in groups:
-            span = g.span
-            g.has_prev, g.t_prev, g.integral = self.has_prev[span], self.t_prev[span], self.integral[span]
-            g.estimate, g.last_gravity, g.count = self.estimate[span], self.last_gravity[span], self.count[span]
+        self.count = np.zeros(n, dtype=np.int64)
         self._command, self._gravity = np.empty((n, 6)), np.empty((n, 3))
         self._good, self._error = np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64)
         self._bad_estimate = np.empty((n, 3))
         self._saturated, self._updated = np.zeros((n, 6), dtype=bool), np.zeros(n, dtype=bool)
+
+    def start(self, j: int) -> None:
+        """Row j's law built afresh (Controller.reset)."""
+        self.has_prev[j] = False
+        self.integral[j] = 0.0
+        self.estimate[j] = self.gravity_start[j]
+        self.last_gravity[j] = self._g_level     # every source before its first cycle
+        self.count[j] = 0
+
+    def gravity_estimate(self, j: int) -> Vec:
+        """Controller.gravity_estimate_mps2 of row j."""
+        value: Vec = (self.estimate[j] if self.adaptive[j] else self.last_gravity[j]).copy()
+        return value
 
     def compute(self, running: Flags, t: Vec, q: Vec, qd: Vec, specific_force: Vec, roll_pitch: Vec,
                 reference: tuple[Vec, Vec, Vec]) -> tuple[Vec, Vec, Flags, dict[int, str]]:
@@ -259,8 +231,6 @@ class BatchControlLoop:
         for rows in by_key.values():     # each group's rows by gravity source: one slice per source
             rows.sort(key=lambda i: GRAVITY_ORDER.index(law_spec(self.settings[i].controller).gravity))
         self._groups: list[_Group] = []
-        self._group_of = np.zeros(self.n, dtype=np.intp)
-        self._local_of = np.zeros(self.n, dtype=np.intp)
         # group order: the rows of each group contiguous, so a group's inputs are views
         self._order = np.array([i for rows in by_key.values() for i in rows], dtype=np.intp)
         start = 0
@@ -269,10 +239,11 @@ class BatchControlLoop:
             start += len(rows)
             group = _Group([law_spec(self.settings[i].controller) for i in rows], rows,
                            [self.settings[i] for i in rows], self.model, span)
-            self._group_of[rows] = len(self._groups)
-            self._local_of[rows] = np.arange(len(rows))
             self._groups.append(group)
-        self._rows = _KernelRows(self._groups, kernel_model(self.model))
+        self._rows = _KernelRows(self._groups, kernel_model(self.model),
+                                 np.array([0.0, 0.0, -float(self.model.params.gravity)]))
+        self._position = np.empty(self.n, dtype=np.intp)     # each run's row in group order
+        self._position[self._order] = np.arange(self.n)
         self._velocity_limit = np.zeros((self.n, 6))
         for group in self._groups:
             self._velocity_limit[group.rows] = group.velocity_limit
@@ -428,7 +399,7 @@ class BatchControlLoop:
                                      ramp_time_s=s.ramp_time_s)
         self._trajectories[i] = trajectory
         self._trajectory_rows = None
-        self._groups[self._group_of[i]].start(int(self._local_of[i]))
+        self._rows.start(int(self._position[i]))
         self._started[i] = True
         self._t0_ns[i] = stamp_ns
         self._log(i, "info", f"running {s.controller} on trajectory {s.trajectory}")
@@ -453,7 +424,7 @@ class BatchControlLoop:
         if self.fault[i] != reason:
             self._log(i, "warn", f"safe command ({s.safe_command}): {reason}")
             self.fault[i] = reason
-        gravity = (self._groups[self._group_of[i]].gravity_estimate(int(self._local_of[i]))
+        gravity = (self._rows.gravity_estimate(int(self._position[i]))
                    if self._started[i] else None)
         held = self._last_plausible_q[i] if self._has_plausible[i] else None
         torque[i] = safe_torque(s.safe_command, self.model, held, gravity)

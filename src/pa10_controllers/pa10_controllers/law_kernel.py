@@ -167,12 +167,17 @@ def _inverse_dynamics(q: np.ndarray, v: np.ndarray, a: np.ndarray, model: Any, l
     """out (6,) = PA10Model.inverse_dynamics(q, v, a) on the level base (eq. 3.9, friction
     excluded), ModelTerms as the model's: every term on, one RNEA with gravity; otherwise the
     inertial term (unity: a; no link inertia: Q_M a; else RNEA(q, 0, a) without gravity) plus
-    C(q, v) v and G(q) g_level as switched. G: G(q) (6, 3), used for the gravity term."""
+    C(q, v) v and G(q) g_level as switched. G: G(q) (6, 3), used for the gravity term; scratch:
+    a (2, 6) work array (a zero vector, the bias)."""
     chain, arm, gravity, friction, last, terms = model
     if terms[0]:
         inverse_dynamics_row(q, v, a, arm, 0, level_z, work, out)
         return
     armature = arm[5]
+    zero, bias = scratch[0], scratch[1]
+    for j in range(6):
+        zero[j] = 0.0
+        bias[j] = 0.0
     if terms[4]:
         for j in range(6):
             out[j] = a[j]
@@ -180,14 +185,9 @@ def _inverse_dynamics(q: np.ndarray, v: np.ndarray, a: np.ndarray, model: Any, l
         for j in range(6):
             out[j] = armature[0, j] * a[j]
     else:
-        for j in range(6):
-            scratch[j] = 0.0
-        inverse_dynamics_row(q, scratch, a, arm, 0, 0.0, work, out)
-    bias = np.zeros(6)
+        inverse_dynamics_row(q, zero, a, arm, 0, 0.0, work, out)
     if terms[5]:
-        for j in range(6):
-            scratch[j] = 0.0
-        inverse_dynamics_row(q, v, scratch, arm, 0, 0.0, work, bias)
+        inverse_dynamics_row(q, v, zero, arm, 0, 0.0, work, bias)
     if terms[1]:
         for j in range(6):
             bias[j] = bias[j] + (G[j, 0] * 0.0 + G[j, 1] * 0.0 + G[j, 2] * -gravity)
@@ -226,9 +226,10 @@ def law_rows(running: np.ndarray, t: np.ndarray, q: np.ndarray, qd: np.ndarray, 
     torque_limit, velocity_limit, windup_speed, lower, upper = limits[0], limits[1], limits[2], limits[3], limits[4]
     work = rnea_work()
     G = np.empty((1, 6, 3))
-    vm_model, e, ed, c, u, term, w, plus, minus, h_plus, h_minus, scratch, zero, acc = (
+    vm_model, e, ed, c, u, term, w, plus, minus, h_plus, h_minus, zero, acc = (
         np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6),
-        np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.zeros(6), np.empty(6))
+        np.empty(6), np.empty(6), np.empty(6), np.zeros(6), np.empty(6))
+    scratch = np.empty((2, 6))
     saturated = np.zeros(6, dtype=np.bool_)
     gv, err, new_estimate = np.empty(3), np.empty(6), np.empty(3)
     ordered = np.empty(buffer.shape[1])
