@@ -385,3 +385,28 @@ def test_a_command_message_carries_the_mode_it_commands_whatever_the_mode_before
             assert list(msg.effort) == list(range(6)) and list(msg.velocity) == []
         else:
             assert list(msg.velocity) == [0.25] * 6 and list(msg.effort) == []
+
+
+def test_the_node_loads_its_compiled_law_kernel_before_the_first_state():
+    # Its first call loads numba's cached machine code (0.5-1.1 s): inside the graph's first cycle
+    # that passed the sim's 1 s command_timeout on a slow machine, whose safe command then changed
+    # the run's numbers. A fresh process: this one may have loaded the kernel already.
+    import subprocess
+    import sys
+
+    probe = ("import rclpy\n"
+             "from pa10_controllers import law_kernel\n"
+             "from pa10_controllers.node import ControllerNode\n"
+             "jit = hasattr(law_kernel.law_rows, 'signatures')\n"
+             "before = len(law_kernel.law_rows.signatures) if jit else None\n"
+             "rclpy.init()\n"
+             "node = ControllerNode()\n"
+             "print(jit, before, len(law_kernel.law_rows.signatures) if jit else None)\n"
+             "node.destroy_node()\n"
+             "rclpy.shutdown()\n")
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    jit, before, after = result.stdout.split()[-3:]
+    if jit == "False":
+        pytest.skip("PA10_NO_JIT: the law kernel runs as Python, there is nothing to load")
+    assert (before, after) == ("0", "1")
