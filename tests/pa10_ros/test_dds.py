@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from pa10_ros.dds import PROFILES_FILE, PROFILES_VARIABLE, use_lab_profiles
+from pa10_ros.dds import COMPOSED_PROFILES_FILE, PROFILES_FILE, PROFILES_VARIABLE, fast_dds, use_lab_profiles
 
 HERE = Path(__file__).parent
 NS = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
@@ -43,3 +43,23 @@ def test_a_node_run_by_run_node_reads_the_lab_profile_or_the_users(preset: str |
                             capture_output=True, text=True, timeout=30, env=env)
     assert result.returncode == 0, result.stderr
     assert f"profiles: {preset or PROFILES_FILE}" in result.stdout + result.stderr
+
+
+def test_a_composed_process_gets_the_lab_profile_and_ignores_its_own_endpoints() -> None:
+    env: dict[str, str] = {}
+    assert use_lab_profiles(env, composed=True) and env[PROFILES_VARIABLE] == str(COMPOSED_PROFILES_FILE)
+    base, composed = ET.parse(PROFILES_FILE).getroot(), ET.parse(COMPOSED_PROFILES_FILE).getroot()
+    # the same writer profile (one source: a change to one file fails here until made in both)
+    assert [ET.tostring(w) for w in composed.findall("p:data_writer", NS)] == \
+        [ET.tostring(w) for w in base.findall("p:data_writer", NS)]
+    (participant,) = composed.findall("p:participant", NS)
+    assert participant.get("is_default_profile") == "true"
+    properties = {p.findtext("p:name", namespaces=NS): p.findtext("p:value", namespaces=NS)
+                  for p in participant.findall("p:rtps/p:propertiesPolicy/p:properties/p:property", NS)}
+    assert properties == {"fastdds.ignore_local_endpoints": "true"}
+    assert not base.findall("p:participant", NS)  # a process of one node matches its own endpoints
+
+
+def test_fast_dds_is_the_default_rmw_and_another_is_recognised() -> None:
+    assert fast_dds({}) and fast_dds({"RMW_IMPLEMENTATION": "rmw_fastrtps_cpp"})
+    assert not fast_dds({"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"})

@@ -25,6 +25,11 @@ in one pass, ahead of the platform side's callbacks (which run ahead of the arm,
 periods, and can wait). The passes are bounded (``MAX_FIRST_PASSES``): a lockstep chain of
 state, command, next state cannot starve the others.
 
+With ``intra_process=True`` (a composed process whose participant ignores its own endpoints:
+``pa10_ros.intra``) the executor links its nodes' publishers to their local subscriptions whenever
+its nodes or their entities change, and serves the in-memory queue after the DDS-ready entities
+of every pass (at most ``intra.MAX_SERVED_PER_PASS`` messages, then a wait of zero).
+
 Callbacks run in the spinning thread, one at a time (a single-threaded executor: callback groups
 have nothing to arbitrate); an exception in a callback propagates out of ``spin_once`` as with
 rclpy's executors. This module uses rclpy's wait-set binding and the executor's guard conditions
@@ -40,6 +45,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 from rclpy.utilities import timeout_sec_to_nsec
+
+from .intra import IntraProcess
 
 # Messages taken from one subscription per wait at most, so that one flooded topic cannot starve
 # the others (and the services) forever.
@@ -80,9 +87,11 @@ class LeanExecutor(SingleThreadedExecutor):
 
     housekeeping_period_s: wall seconds between two passes of the stock executor over the
     entities the fast path does not wait on (QoS event handlers); > 0.
+    intra_process: deliver the messages between its nodes in memory (``pa10_ros.intra``; only
+    where the participant ignores its own endpoints, else every such message arrives twice).
     """
 
-    def __init__(self, *, context=None, housekeeping_period_s: float = 0.05):
+    def __init__(self, *, context=None, housekeeping_period_s: float = 0.05, intra_process: bool = False):
         super().__init__(context=context)  # first: its __del__ expects a whole executor
         if not housekeeping_period_s > 0.0:
             raise ValueError(f"housekeeping_period_s must be > 0 s, got {housekeeping_period_s!r}")
@@ -91,6 +100,14 @@ class LeanExecutor(SingleThreadedExecutor):
         self.messages_taken = 0  # by the fast path, for tests and diagnostics
         self.housekeeping_passes = 0  # stock passes, likewise
         self._plan: _Entities | None = None
+        self.intra = IntraProcess() if intra_process else None
+        if self.intra is not None:
+            self.intra.install()
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        if self.intra is not None:
+            self.intra.uninstall()
+        return super().shutdown(timeout_sec)
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         """Wait up to ``timeout_sec`` (None: forever) for work, then do all of it that is ready."""
@@ -100,7 +117,7 @@ class LeanExecutor(SingleThreadedExecutor):
             self._stock_pass()
         if self._is_shutdown or not self._context.ok():
             return
-        timeout_ns = timeout_sec_to_nsec(timeout_sec)
+        timeout_ns = 0 if self.intra is not None and self.intra.pending else timeout_sec_to_nsec(timeout_sec)
         until_housekeeping_ns = max(0, int((self._next_housekeeping - time.monotonic()) * 1e9))
         timeout_ns = until_housekeeping_ns if timeout_ns < 0 else min(timeout_ns, until_housekeeping_ns)
         self._wait_and_serve(timeout_ns)
@@ -125,9 +142,11 @@ class LeanExecutor(SingleThreadedExecutor):
         """The wait plan of the current nodes, rebuilt only when an entity was added or removed."""
         nodes = self.get_nodes()
         key = tuple((id(node), len(node._subscriptions), len(node._timers), len(node._services),
-                     len(node._clients), len(node._guards)) for node in nodes)
+                     len(node._clients), len(node._guards), len(node._publishers)) for node in nodes)
         if self._plan is None or self._plan.key != key:
             self._plan = _Entities(key, nodes, (self._guard, self._sigint_gc), self._context)
+            if self.intra is not None:
+                self.intra.link(nodes)
         return self._plan
 
     def _wait_and_serve(self, timeout_ns: int) -> None:
@@ -183,6 +202,8 @@ class LeanExecutor(SingleThreadedExecutor):
                             continue
                         timer.handle.call_timer()
                     timer.callback()
+        if self.intra is not None and self.intra.pending:
+            self.messages_taken += self.intra.serve()
         if hand_over:
             self._stock_pass()
 

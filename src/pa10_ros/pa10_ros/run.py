@@ -33,7 +33,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from .dds import use_lab_profiles
+from .dds import fast_dds, use_lab_profiles
 from .executor import LeanExecutor
 
 EXIT_OK = 0
@@ -105,18 +105,23 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] 
     previous = {sig: signal.signal(sig, note) for sig in _SIGNALS}
     nodes: list[Any] = []
     stop_messages: list[str] = []
+    executor: LeanExecutor | None = None
     try:
         problem = _params_file_problem(sys.argv if args is None else args)
         if problem:
             print(f"{label}: {problem}", file=sys.stderr)
             return EXIT_BAD_PARAMETERS
-        use_lab_profiles()  # before the first participant: Fast DDS reads its profiles then
+        # before the first participant: Fast DDS reads its profiles then. Several nodes: their
+        # messages to each other in memory, if this process's participant ignores its own
+        # endpoints (the composed profile, pa10_ros.intra)
+        composed = len(node_factories) > 1
+        intra_process = use_lab_profiles(composed=composed) and composed and fast_dds()
         try:
             rclpy.init(args=list(args) if args is not None else None)
         except _RCL_ERRORS as error:
             print(f"{label}: bad ROS arguments or params file: {_one_line(error)}", file=sys.stderr)
             return EXIT_BAD_PARAMETERS
-        executor = LeanExecutor()  # before the node: a signal from now on finds a whole executor
+        executor = LeanExecutor(intra_process=intra_process)  # before the node: a signal from now on finds a whole executor
         for index, factory in enumerate(node_factories):
             try:
                 if before_each is not None and not before_each(index, executor):
@@ -143,6 +148,9 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] 
         for logger, message in zip(loggers, stop_messages):
             if message:  # after destroy_node: nothing is published to /rosout any more
                 logger.info(message)
+        if executor is not None and executor.intra is not None and loggers:
+            loggers[0].info(f"{label}: {executor.intra.delivered} messages delivered in memory "
+                            "between its nodes (pa10_ros.intra)")
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
