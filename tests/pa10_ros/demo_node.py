@@ -3,9 +3,11 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from pathlib import Path
 
 from rclpy.node import Node
+from std_msgs.msg import String
 
 from pa10_graph import ParameterSchema
 from pa10_ros import declare_from_schema, run_node
@@ -18,6 +20,10 @@ class DemoNode(Node):
     def __init__(self, **kwargs: object) -> None:
         super().__init__("demo_node", **kwargs)
         self.values = declare_from_schema(self, SCHEMA)
+        if self.values["start_delay_s"]:
+            self.get_logger().info("starting")
+            time.sleep(self.values["start_delay_s"])
+            self.create_publisher(String, "started", 1)  # as a node builds its entities after a slow step
         self.finished = False
         self.exit_code = 0
         self.ticks = 0

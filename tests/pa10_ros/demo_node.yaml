@@ -37,3 +37,9 @@ demo_node:
     default_value: 0
     range: [0, 3]
     description: exit status when finished
+  start_delay_s:
+    type: double
+    default_value: 0.0
+    unit: s
+    range: [0.0, 30.0]
+    description: wall time the constructor takes after 'starting' (a slow start, e.g. loading compiled code)

@@ -39,6 +39,23 @@ def test_a_signal_stops_the_node_with_status_0(sig: int, reason: str) -> None:
     assert "Traceback" not in output
 
 
+@pytest.mark.parametrize("sig, reason", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
+def test_a_signal_while_the_node_starts_stops_it_with_status_0_and_says_why(sig: int, reason: str) -> None:
+    process = subprocess.Popen(_command("-p", "start_delay_s:=3.0"), stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True,
+                               env={**os.environ, "RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
+    assert process.stdout is not None
+    deadline = time.monotonic() + 20
+    line = ""
+    while "starting" not in line and time.monotonic() < deadline:
+        line = process.stdout.readline()
+    process.send_signal(sig)  # inside the constructor
+    output = process.communicate(timeout=20)[0]
+    assert process.returncode == 0, output
+    assert f"stopped by {reason}" in output and "while starting" in output, output
+    assert "Traceback" not in output
+
+
 def test_a_finished_node_exits_with_its_status() -> None:
     result = _run("-p", "ticks:=3", "-p", "exit_code:=3")
     assert result.returncode == 3, result.stderr

@@ -94,13 +94,14 @@ class ControllerNode(Node):
     serve_first = True
 
     def __init__(self, model: Any = None, **kwargs: Any) -> None:
+        # load the law kernel's compiled code first, before the node is in the graph (a node
+        # there is ready to answer): its first call would otherwise stall the graph's first cycle
+        # (0.5 s, 1.1 s on a slow machine: past the sim's 1 s command_timeout, which then applies
+        # the safe command and changes the run's numbers)
+        law_kernel.compile_ahead()
         super().__init__(parameters.NODE_NAME, **kwargs)
         self._model = default_model() if model is None else model
         self._values = declare_from_schema(self, parameters.schema())
-        # load the law kernel's compiled code now, before the first state: its first call would
-        # otherwise stall the graph's first cycle (0.5 s, 1.1 s on a slow machine: past the sim's
-        # 1 s command_timeout, which then applies the safe command and changes the run's numbers)
-        law_kernel.compile_ahead()
         self.loop = ControlLoop(parameters.settings(self._values, self._model), self._model, self._log)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         # published pre-serialized, read from their bytes (pa10_graph.cdr): filling a message and

@@ -27,6 +27,7 @@ from types import FrameType
 from typing import Any
 
 import rclpy
+import rclpy.logging
 import yaml
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
@@ -125,12 +126,15 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] 
         for index, factory in enumerate(node_factories):
             try:
                 if before_each is not None and not before_each(index, executor):
+                    _stopped_while_starting(label, received)
                     return EXIT_OK
                 node = factory()
             except (KeyboardInterrupt, ExternalShutdownException):
+                _stopped_while_starting(label, received)
                 return EXIT_OK
             except _STARTUP_ERRORS as error:
                 if received or not rclpy.ok():  # stopped while starting: not a configuration problem
+                    _stopped_while_starting(label, received)
                     return EXIT_OK
                 who = label if len(node_factories) == 1 else f"{label}: {getattr(factory, '__name__', 'node')}"
                 print(f"{who}: {_one_line(error)}", file=sys.stderr)
@@ -154,6 +158,16 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] 
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def _reason(received: list[int]) -> str:
+    return ", ".join(_SIGNALS.get(s, str(s)) for s in dict.fromkeys(received)) or "external shutdown (launch)"
+
+
+def _stopped_while_starting(label: str, received: list[int]) -> None:
+    """A stop before every node was built (a signal during a node's constructor) still says why,
+    on the process's log, as a stop of a running node does."""
+    rclpy.logging.get_logger(label).info(f"stopped by {_reason(received)} while starting")
 
 
 def _settle(executor: LeanExecutor, others: list[Any], done: Any) -> None:
@@ -201,7 +215,7 @@ def _spin(executor: LeanExecutor, nodes: list[Any], received: list[int]) -> tupl
         return int(getattr(done, "exit_code", EXIT_OK)), [
             "" if node is done else others + (f"; {node.stop_summary()}" if hasattr(node, "stop_summary") else "")
             for node in nodes]
-    reason = ", ".join(_SIGNALS.get(s, str(s)) for s in dict.fromkeys(received)) or "external shutdown (launch)"
+    reason = _reason(received)
     messages = []
     for node in nodes:
         summary = node.stop_summary() if hasattr(node, "stop_summary") else ""
