@@ -20,7 +20,7 @@ def test_descriptors_carry_type_unit_range_and_read_only(context: rclpy.Context)
     node = DemoNode(context=context)
     try:
         assert node.values == {"use_sim_time": False, "gain": 1.0, "mode": "a", "count": 3, "q0": [0.0, 0.0],
-                               "ticks": 0, "exit_code": 0}
+                               "ticks": 0, "exit_code": 0, "start_delay_s": 0.0}
         gain = node.describe_parameter("gain")
         assert gain.type == ParameterType.PARAMETER_DOUBLE and not gain.read_only
         assert "[N m/rad]" in gain.description and gain.floating_point_range[0].to_value == 100.0

@@ -23,6 +23,10 @@ the lab's composed processes:
   which that publish's non-raw subscriptions in the process share, as rclcpp hands its
   subscriptions one const message (the lab's callbacks read their messages, never write them).
 
+Measured (bench/bench_intra.py, side by side with the DDS path): 1.16-1.24x less CPU in the
+composed processes of ``--compose arm`` and ``all``, none for ``sides``: every 500 Hz topic still
+has a reader in another process (the recorder), so each publish still goes to DDS once.
+
 A latched (transient_local) publisher keeps its last ``depth`` messages for a local subscription
 linked later, as DDS keeps them for a late reader. Readers and writers of other processes are
 untouched: they discover and match this process's endpoints as before.
