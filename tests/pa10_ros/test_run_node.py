@@ -23,35 +23,32 @@ def _run(*ros_args: str) -> subprocess.CompletedProcess:
     return subprocess.run(_command(*ros_args), capture_output=True, text=True, timeout=30)
 
 
-@pytest.mark.parametrize("sig, reason", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
-def test_a_signal_stops_the_node_with_status_0(sig: int, reason: str) -> None:
-    process = subprocess.Popen(_command(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+def _signal_after(marker: str, sig: int, *ros_args: str) -> tuple[int, str]:
+    """Start the demo node, send ``sig`` once it logged ``marker``: (exit status, its output)."""
+    process = subprocess.Popen(_command(*ros_args), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                env={**os.environ, "RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
     assert process.stdout is not None
     deadline = time.monotonic() + 20
     line = ""
-    while "ready" not in line and time.monotonic() < deadline:
+    while marker not in line and time.monotonic() < deadline:
         line = process.stdout.readline()
     process.send_signal(sig)
     output = process.communicate(timeout=20)[0]
-    assert process.returncode == 0, output
+    return process.returncode, output
+
+
+@pytest.mark.parametrize("sig, reason", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
+def test_a_signal_stops_the_node_with_status_0(sig: int, reason: str) -> None:
+    returncode, output = _signal_after("ready", sig)
+    assert returncode == 0, output
     assert f"stopped by {reason}" in output and "ticks 0" in output
     assert "Traceback" not in output
 
 
 @pytest.mark.parametrize("sig, reason", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
 def test_a_signal_while_the_node_starts_stops_it_with_status_0_and_says_why(sig: int, reason: str) -> None:
-    process = subprocess.Popen(_command("-p", "start_delay_s:=3.0"), stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True,
-                               env={**os.environ, "RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
-    assert process.stdout is not None
-    deadline = time.monotonic() + 20
-    line = ""
-    while "starting" not in line and time.monotonic() < deadline:
-        line = process.stdout.readline()
-    process.send_signal(sig)  # inside the constructor
-    output = process.communicate(timeout=20)[0]
-    assert process.returncode == 0, output
+    returncode, output = _signal_after("starting", sig, "-p", "start_delay_s:=3.0")  # inside the constructor
+    assert returncode == 0, output
     assert f"stopped by {reason}" in output and "while starting" in output, output
     assert "Traceback" not in output
 

@@ -115,11 +115,6 @@ class IntraProcess:
                     queue = self._first if subscription in first else self._others
                     queue.extend((subscription, data, [None]) for data in history)
 
-    @property
-    def links(self) -> int:
-        """(publisher, subscription) pairs linked so far (the publishers seen since the last link)."""
-        return sum(len(first) + len(others) for first, others in self._targets.values())
-
     def _targets_of(self, publisher: Publisher) -> tuple[tuple[Subscription, ...], tuple[Subscription, ...]]:
         targets = self._targets.get(id(publisher))
         if targets is None:
@@ -161,8 +156,8 @@ class IntraProcess:
             served += 1
             if subscription.raw:
                 message = data
-            else:
-                if shared[0] is None or type(shared[0]) is not subscription.msg_type:
+            else:  # (every target of a publish has its type: _compatible)
+                if shared[0] is None:
                     shared[0] = deserialize_message(data, subscription.msg_type)
                 message = shared[0]
             if subscription._callback_type is Subscription.CallbackType.MessageOnly:
