@@ -125,4 +125,8 @@ def test_a_frozen_motion_is_read_only_and_shares_one_extrapolation():
         assert getattr(later, name).tolist() == getattr(plain, name).tolist()
     with pytest.raises(ValueError, match="read-only"):
         later.ff_velocity[0] = 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        later.ff_configuration[0] = 1.0  # derived after the freeze: read-only too
+    with pytest.raises(ValueError, match="read-only"):
+        base.ff_configuration[0] = 1.0
     assert not BaseMotion.from_roll_pitch(0.1, 0.0).extrapolate(0.001).frozen

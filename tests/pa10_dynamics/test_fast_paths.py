@@ -69,7 +69,7 @@ def test_free_flyer_form_is_built_on_first_use_with_the_documented_formulas():
     np.testing.assert_allclose(base.ff_acceleration, np.concatenate((
         r.T @ base.linear_acceleration_base_in_world - np.cross(w_local, v_local),
         r.T @ base.angular_acceleration_base_in_world)), rtol=1e-14, atol=1e-15)
-    assert base.ff_velocity is base.ff_velocity  # computed once
+    assert base.ff_velocity is base.ff_velocity and base.ff_configuration is base.ff_configuration  # computed once
 
 
 def test_is_fixed_only_for_the_level_base_at_rest():

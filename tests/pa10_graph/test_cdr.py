@@ -85,6 +85,21 @@ def test_an_imu_view_holds_every_field_bit_for_bit():
         assert view.__getattribute__(field) == tuple(getattr(msg, field)), field
 
 
+def test_a_second_reader_of_the_same_payload_gets_the_first_readers_view():
+    """A composed process hands one bytes object to every raw subscription of a topic: the
+    second read of it is the first's view; other bytes, even equal ones, are decoded afresh."""
+    first = serialize_message(JointState(name=["S1"], position=[1.0]))
+    view = read_joint_state(first)
+    assert read_joint_state(first) is view
+    equal = bytes(bytearray(first))
+    assert equal is not first and read_joint_state(equal) == view and read_joint_state(equal) is not view
+    other = serialize_message(JointState(name=["S1"], position=[2.0]))
+    assert read_joint_state(other).position == (2.0,)
+    assert read_joint_state(first) == view  # decoded again (one entry per type), the same values
+    mutable = bytearray(other)
+    assert read_joint_state(mutable) is not read_joint_state(mutable)  # never remembered: it can change
+
+
 @pytest.mark.parametrize("cut", [0, 3, 20, -1])
 def test_a_truncated_or_foreign_payload_is_refused_naming_the_type(cut):
     data = serialize_message(JointState(name=["S1"], position=[1.0]))

@@ -4,6 +4,7 @@ import dataclasses
 import os
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -60,11 +61,19 @@ def test_a_singular_inertia_is_reported_and_leaves_the_state_at_the_step_start()
         assert (got == want).all()
 
 
-def test_the_arm_plant_refuses_a_step_on_a_singular_inertia(monkeypatch):
+@pytest.mark.parametrize("path", ["compiled", "ablated model"])
+def test_the_arm_plant_refuses_a_step_on_a_singular_inertia(monkeypatch, path):
     plant = ArmPlant(config=CONFIG.without("compliance"), rng=np.random.default_rng(0))
     plant.reset(Q0)
     plant._constants = one_row(plant, friction_on=np.array([False]))[0]
-    monkeypatch.setattr(plant, "_rigid_body_terms", lambda base, dt: (np.zeros((1, 6)), np.zeros((1, 6, 6))))
+    if path == "compiled":  # an arm without mass, inertia or armature: a zero inertia matrix
+        placement_r, placement_p, masses, levers, inertias, armature, gravity = plant._rigid_body.arrays
+        arm = (placement_r, placement_p, np.zeros_like(masses), levers, np.zeros_like(inertias),
+               np.zeros_like(armature), gravity)
+        monkeypatch.setattr(plant, "_rigid_body", SimpleNamespace(arrays=arm))
+    else:
+        monkeypatch.setattr(plant, "_rigid_body", None)
+        monkeypatch.setattr(plant, "_rigid_body_terms", lambda base, dt: (np.zeros((1, 6)), np.zeros((1, 6, 6))))
     before = plant.position
     with pytest.raises(PlantError, match="singular inertia"):
         plant.step(np.ones(6))
@@ -136,17 +145,22 @@ def test_the_uncompiled_functions_give_the_compiled_numbers():
     assert np.abs(out["1"][6:12]).max() > 1e-3  # a moving arm, not a still one
 
 
-def test_the_arm_plant_refuses_non_finite_rigid_body_terms_and_keeps_its_state(monkeypatch):
+@pytest.mark.parametrize("path", ["compiled", "ablated model"])
+def test_the_arm_plant_refuses_non_finite_rigid_body_terms_and_keeps_its_state(monkeypatch, path):
     plant = ArmPlant(config=CONFIG, rng=np.random.default_rng(0))
     plant.reset(Q0)
     plant.step(plant.true_model.gravity(Q0))
     before = (plant.position, plant.velocity, plant.link_position, plant.stats.steps)
-
-    def poisoned(q, qd, *base):
-        bias, inertia = np.zeros((1, 6)), np.eye(6)[None].copy()
-        bias[0, 2] = np.nan
-        return bias, inertia
-    monkeypatch.setattr(plant._rigid_body, "terms", poisoned)
+    if path == "compiled":  # gravity NaN: every term with it
+        *arm, gravity = plant._rigid_body.arrays
+        monkeypatch.setattr(plant, "_rigid_body", SimpleNamespace(arrays=(*arm, np.full_like(gravity, np.nan))))
+    else:
+        def poisoned(q, qd, base):
+            bias, inertia = np.zeros(6), np.eye(6)
+            bias[2] = np.nan
+            return bias, inertia
+        monkeypatch.setattr(plant, "_rigid_body", None)
+        monkeypatch.setattr(plant.true_model, "rigid_body_terms", poisoned)
     with pytest.raises(PlantError, match="rigid-body terms not finite"):
         plant.step(np.zeros(6))
     after = (plant.position, plant.velocity, plant.link_position, plant.stats.steps)

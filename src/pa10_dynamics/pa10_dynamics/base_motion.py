@@ -127,7 +127,8 @@ class BaseMotion:
     __slots__ = (
         "rotation_base_in_world", "position_base_in_world", "linear_velocity_base_in_world",
         "angular_velocity_base_in_world", "linear_acceleration_base_in_world",
-        "angular_acceleration_base_in_world", "_free_flyer", "_is_fixed", "_frozen", "_extrapolated",
+        "angular_acceleration_base_in_world", "_free_flyer", "_ff_configuration", "_is_fixed", "_frozen",
+        "_extrapolated",
     )
 
     def __init__(self, rotation_base_in_world, position_base_in_world, linear_velocity_base_in_world,
@@ -153,7 +154,8 @@ class BaseMotion:
         self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world = a, dw
         # Derived on first use: a motion that is only extrapolated (the simulator's input sample)
         # or only read never pays for them.
-        self._free_flyer: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._free_flyer: tuple[np.ndarray, np.ndarray] | None = None
+        self._ff_configuration: np.ndarray | None = None  # apart: the compiled terms never need the quaternion
         self._is_fixed: bool | None = None
         self._frozen = False
         self._extrapolated: tuple[float, BaseMotion] | None = None  # memo of a frozen motion's last extrapolation
@@ -172,9 +174,9 @@ class BaseMotion:
                           self.linear_velocity_base_in_world, self.angular_velocity_base_in_world,
                           self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world):
                 array.setflags(write=False)
-            if self._free_flyer is not None:
-                for array in self._free_flyer:
-                    array.setflags(write=False)
+            for array in (*(self._free_flyer or ()), *(() if self._ff_configuration is None
+                                                        else (self._ff_configuration,))):
+                array.setflags(write=False)
             self._frozen = True
         return self
 
@@ -184,15 +186,13 @@ class BaseMotion:
         return self._frozen
 
     def _free_flyer_form(self) -> tuple:
-        """The Pinocchio free-flyer form, computed once: configuration (7,) (position, quaternion
-        xyzw), body twist (6,) in the LOCAL frame, spatial acceleration (6,) in the local frame.
-        The model's hot path only copies these."""
+        """The Pinocchio free-flyer motion, computed once: body twist (6,) in the LOCAL frame,
+        spatial acceleration (6,) in the local frame. The model's hot path only copies these."""
         if self._free_flyer is None:
             r, v, w = self.rotation_base_in_world, self.linear_velocity_base_in_world, self.angular_velocity_base_in_world
             rt = r.T
             v_local, w_local = rt @ v, rt @ w
             self._free_flyer = (
-                np.concatenate((self.position_base_in_world, pin.Quaternion(r).coeffs())),
                 np.concatenate((v_local, w_local)),
                 np.concatenate((rt @ self.linear_acceleration_base_in_world - _cross(w_local, v_local),
                                 rt @ self.angular_acceleration_base_in_world)),
@@ -205,17 +205,22 @@ class BaseMotion:
     @property
     def ff_configuration(self) -> np.ndarray:
         """Free-flyer configuration (7,): base position in world (m), quaternion (x, y, z, w)."""
-        return self._free_flyer_form()[0]
+        if self._ff_configuration is None:
+            self._ff_configuration = np.concatenate((self.position_base_in_world,
+                                                     pin.Quaternion(self.rotation_base_in_world).coeffs()))
+            if self._frozen:
+                self._ff_configuration.setflags(write=False)
+        return self._ff_configuration
 
     @property
     def ff_velocity(self) -> np.ndarray:
         """Free-flyer twist (6,): linear (m/s) and angular (rad/s) velocity in the base frame."""
-        return self._free_flyer_form()[1]
+        return self._free_flyer_form()[0]
 
     @property
     def ff_acceleration(self) -> np.ndarray:
         """Free-flyer spatial acceleration (6,) in the base frame (m/s^2, rad/s^2)."""
-        return self._free_flyer_form()[2]
+        return self._free_flyer_form()[1]
 
     @property
     def is_fixed(self) -> bool:

@@ -307,6 +307,12 @@ class CompiledBatchRigidBody:
         self._all = np.arange(self.n)
         self._fixed: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}  # M -> a fixed base's inputs
 
+    @property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The models' parameters as ``compiled.rigid_body_terms_rows`` reads them (its ``arm``),
+        stacked by model: for a compiled caller of that kernel (``pa10_sim.substeps.step_row``)."""
+        return self._arm
+
     def terms(self, q: np.ndarray, qd: np.ndarray, rotation: np.ndarray | None = None,
               ff_velocity: np.ndarray | None = None, ff_acceleration: np.ndarray | None = None,
               rows: np.ndarray | None = None, moving: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

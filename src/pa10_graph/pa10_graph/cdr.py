@@ -172,11 +172,24 @@ class _Reader:
         return Twist(Vector3(v[0], v[1], v[2]), Vector3(v[3], v[4], v[5]))
 
 
+# The last payload each reader decoded, with its view. In a composed process (pa10_ros.intra)
+# every raw subscription of a topic gets the same bytes object, and /platform/motion has two raw
+# readers (the sim and the base sensors): the second gets the first's view instead of decoding
+# the bytes again. Only for ``bytes`` (immutable, as the views are); one entry per message type.
+_LAST_READ: dict[str, tuple[bytes, Any]] = {}
+
+
 def _read(what: str, data: bytes, body):  # type: ignore[no-untyped-def]
+    last = _LAST_READ.get(what)
+    if last is not None and last[0] is data:
+        return last[1]
     try:
-        return body(_Reader(bytes(data), what))
+        view = body(_Reader(bytes(data), what))
     except (struct.error, UnicodeDecodeError) as error:
         raise GraphError(f"{what}: malformed CDR payload ({error})") from None
+    if type(data) is bytes:
+        _LAST_READ[what] = (data, view)
+    return view
 
 
 def read_joint_state(data: bytes) -> JointStateView:

@@ -41,7 +41,16 @@ import yaml
 from pa10_dynamics import BaseMotion, FrictionTable, JointFriction, PA10Model
 from pa10_dynamics.batch import CompiledBatchRigidBody
 
-from .substeps import STATUS_SINGULAR, SubstepConstants, SubstepCounters, friction_segments, integrate
+from .substeps import (
+    STATUS_NOT_FINITE,
+    STATUS_SINGULAR,
+    RowScratch,
+    SubstepConstants,
+    SubstepCounters,
+    friction_segments,
+    integrate,
+    step_row,
+)
 
 EFFECTS = ("payload", "parameter_errors", "compliance", "torque_noise", "velocity_noise",
            "encoder_quantisation")
@@ -451,6 +460,9 @@ class ArmPlant:
         self._substeps = np.zeros(1, dtype=np.int64)
         self._row = np.zeros(1, dtype=np.int64)
         self._counters = SubstepCounters.zeros(1)  # one step's, added to ``stats``
+        self._scratch = RowScratch()
+        # subtracted from the inertia's diagonal: the motor inertia on the motor side with compliance
+        self._link_offset = self._motor_inertia.copy() if c.compliance else np.zeros(6)
         self.stats = PlantStats()
         self.time = 0.0
         self.reset(np.zeros(6))
@@ -540,24 +552,23 @@ class ArmPlant:
         if base is not None and base.is_fixed:
             base = None  # the model's level fixed-base path is the same motion, and faster
         # Noise drawn once per step, before any retry, so the draws never depend on sub-steps.
-        noise = self._torque_noise * self._rng.standard_normal(6)
-        value = command.value
         velocity_mode = command.mode != "torque"
-        rated = self._rated_velocity if velocity_mode else self._rated_torque
-        target = np.minimum(np.maximum(value, -rated), rated)  # (values are finite: ArmCommand checks)
-        if not velocity_mode and (target != value).any():
-            self.stats.torque_saturations += 1
+        limit = self._rated_velocity if velocity_mode else self._rated_torque
         if base is not None:
             # The base forcing of the whole step is taken at the step's midpoint (midpoint rule,
             # second order in dt): one extrapolation per step instead of one per sub-step.
             base = base.extrapolate(0.5 * dt)
-        bias, inertia = self._rigid_body_terms(base, dt)
-        counters = self._counters
-        counters.values.fill(0)
-        status = integrate(self._row, np.array([velocity_mode]), target[None], noise[None], bias, inertia, float(dt),
-                           self._state, self._substeps, self._constants, counters)
-        if status[0] == STATUS_SINGULAR:
+        rigid_body = self._rigid_body
+        if rigid_body is not None:
+            status, saturated = self._step_compiled(rigid_body.arrays, command.value, velocity_mode, limit, base,
+                                                    float(dt))
+        else:
+            status, saturated = self._step_ablated(command.value, velocity_mode, limit, base, float(dt))
+        if not velocity_mode and saturated:
+            self.stats.torque_saturations += 1
+        if status == STATUS_SINGULAR:
             raise PlantError("singular inertia at the step's configuration")
+        counters = self._counters
         s = self.stats
         s.stuck_substeps += int(counters.stuck_substeps[0])
         s.velocity_clamps += int(counters.velocity_clamps[0])
@@ -568,30 +579,57 @@ class ArmPlant:
         self._measurement = self._measure_now()
         return self.measure()
 
+    def _step_compiled(self, arm: tuple[np.ndarray, ...], value: np.ndarray, velocity_mode: bool, limit: np.ndarray,
+                       base: BaseMotion | None, dt: float) -> tuple[int, bool]:
+        """The full model's step: ``substeps.step_row`` (saturation; the slow rigid-body terms of
+        the step as ``_rigid_body_terms`` describes them, from the compiled RNEA + CRBA of
+        ``arm``, the true model's ``CompiledBatchRigidBody.arrays``; their check; the sub-steps)
+        in one compiled call."""
+        x = self._scratch
+        np.multiply(self._torque_noise, self._rng.standard_normal(6), out=x.noise[0])
+        if base is None:
+            x.moving[0] = False
+        else:
+            x.moving[0] = True
+            x.rotation[0], x.ff_velocity[0], x.ff_acceleration[0] = (
+                base.rotation_base_in_world, base.ff_velocity, base.ff_acceleration)
+        status, saturated = step_row(velocity_mode, value, limit, dt, arm, self._link_offset,
+                                     self._state, self._substeps, self._constants, self._counters, x)
+        if status == STATUS_NOT_FINITE:
+            self._terms_not_finite(x.midpoint[0], self._link_qd[0])
+        return status, saturated
+
+    def _step_ablated(self, value: np.ndarray, velocity_mode: bool, limit: np.ndarray, base: BaseMotion | None,
+                      dt: float) -> tuple[int, bool]:
+        """A model with terms switched off: its own rigid-body terms, then ``integrate``."""
+        noise = self._torque_noise * self._rng.standard_normal(6)
+        target = np.minimum(np.maximum(value, -limit), limit)  # (values are finite: ArmCommand checks)
+        bias, inertia = self._rigid_body_terms(base, dt)
+        self._counters.values.fill(0)
+        status = integrate(self._row, np.array([velocity_mode]), target[None], noise[None], bias, inertia, dt,
+                           self._state, self._substeps, self._constants, self._counters)
+        return int(status[0]), bool((target != value).any())
+
     def _rigid_body_terms(self, base, dt) -> tuple:
         """The slow rigid-body terms of one step (multi-rate: they change little in 2 ms), at the
         step-midpoint configuration q + dt/2 q' and the step-start velocity q', on the midpoint
         base: (bias (1, 6) N m = PF + PV q' + C q' + g_p of eq. 7.32, inertia (1, 6, 6) kg m^2).
         The inertia is the link's Q(q) with compliance (the motor inertia sits on the motor side)
-        and Q(q) + Q_M without. One RNEA + one CRBA: the compiled ones of the batch
-        (``CompiledBatchRigidBody``, one row) for the full model, the model's own calls for an
-        ablated one."""
+        and Q(q) + Q_M without. One RNEA + one CRBA: the model's own calls (an ablated model; the
+        full model's are compiled into ``substeps.step_row``)."""
         q, v = self._link_q, self._link_qd  # (1, 6) (the motor's, for a rigid arm)
         midpoint = q + (0.5 * dt) * v
-        if self._rigid_body is None:
-            b, a = self.true_model.rigid_body_terms(midpoint[0], v[0].copy(), base)
-            bias, inertia = b[None], a[None]
-        elif base is None:
-            bias, inertia = self._rigid_body.terms(midpoint, v)
-        else:
-            bias, inertia = self._rigid_body.terms(midpoint, v, base.rotation_base_in_world[None], base.ff_velocity[None],
-                                                   base.ff_acceleration[None])
+        b, a = self.true_model.rigid_body_terms(midpoint[0], v[0].copy(), base)
+        bias, inertia = b[None], a[None]
         if not (np.isfinite(bias).all() and np.isfinite(inertia).all()):
-            raise PlantError(f"rigid-body terms not finite at q = {midpoint[0].tolist()}, qd = {v[0].tolist()} "
-                             f"(state or base out of range)")
-        if self.config.compliance:
-            inertia[0].flat[::7] -= self._motor_inertia  # Q(q) + Q_M - Q_M, the link side
+            self._terms_not_finite(midpoint[0], v[0])
+        inertia[0].flat[::7] -= self._link_offset  # Q(q) + Q_M - Q_M, the link side (zeros: rigid)
         return bias, inertia
+
+    @staticmethod
+    def _terms_not_finite(midpoint: np.ndarray, velocity: np.ndarray) -> None:
+        raise PlantError(f"rigid-body terms not finite at q = {midpoint.tolist()}, qd = {velocity.tolist()} "
+                         f"(state or base out of range)")
 
 
 def _segment_points(table: FrictionTable) -> tuple[list[list[float]], list[list[float]]]:

@@ -35,7 +35,8 @@ from pa10_dynamics import compiled
 from pa10_dynamics.compiled import jit as _jit
 from pa10_dynamics.compiled import segment_of
 
-STATUS_OK, STATUS_SINGULAR = 0, 1
+# STATUS_NOT_FINITE: ``step_row``'s rigid-body terms were not finite (the state left unchanged)
+STATUS_OK, STATUS_SINGULAR, STATUS_NOT_FINITE = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -172,6 +173,77 @@ def integrate(rows: np.ndarray, velocity_mode: np.ndarray, target: np.ndarray, n
     return status
 
 
+class RowScratch:
+    """The (1, ...) arrays ``step_row`` reads and writes for one run (``ArmPlant``), allocated
+    once: the step's saturated target and torque noise (1, 6), its base (``moving`` (1,) bool,
+    rotation (1, 3, 3), free-flyer twist and acceleration (1, 6)), the midpoint configuration,
+    the rigid-body terms (bias (1, 6), inertia (1, 6, 6)), the velocity-mode flag and the status."""
+
+    def __init__(self) -> None:
+        self.target, self.noise = np.zeros((1, 6)), np.zeros((1, 6))
+        self.moving = np.zeros(1, dtype=np.bool_)
+        self.rotation, self.ff_velocity, self.ff_acceleration = np.zeros((1, 3, 3)), np.zeros((1, 6)), np.zeros((1, 6))
+        self.midpoint, self.bias, self.inertia = np.zeros((1, 6)), np.zeros((1, 6)), np.zeros((1, 6, 6))
+        self.velocity_mode, self.status = np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.int64)
+        self.rows = np.zeros(1, dtype=np.int64)
+
+
+def step_row(velocity_mode: bool, value: np.ndarray, limit: np.ndarray, dt: float, arm: tuple[np.ndarray, ...],
+             link_inertia_offset: np.ndarray, state: tuple[np.ndarray, ...], substeps: np.ndarray,
+             constants: tuple[np.ndarray, ...], counters: SubstepCounters, scratch: RowScratch) -> tuple[int, bool]:
+    """One run's whole step in one compiled call (``ArmPlant.step``: N = 1): the command
+    saturated at ``limit`` (6,) (rated torque N m, or rated velocity rad/s in velocity mode), the
+    rigid-body terms at the step-midpoint configuration q + dt/2 q' and the step-start velocity
+    q' (``pa10_dynamics.compiled.rigid_body_terms_rows`` on ``arm``; the base in ``scratch``: its
+    ``moving`` flag and free-flyer form), their finiteness, the link side's inertia (diagonal
+    minus ``link_inertia_offset`` (6,) kg m^2: the motor inertia with compliance, else zeros),
+    then ``integrate``'s sub-steps with ``scratch.noise``. The same operations, in the same order,
+    as those calls made one by one (bit for bit: BatchPlant makes them one by one,
+    tests/pa10_sim/test_batch_plant.py).
+
+    Returns (status, saturated): ``STATUS_OK``, ``STATUS_SINGULAR`` or ``STATUS_NOT_FINITE`` (the
+    state unchanged), and whether the command was clipped. ``counters`` hold this step's counts."""
+    k = compiled.kernel_array
+    x = scratch
+    status, saturated = _step_row(bool(velocity_mode), k(value), limit, float(dt), arm, link_inertia_offset, state,
+                                  substeps, constants, counters.values, x.target, x.noise, x.moving, x.rotation,
+                                  x.ff_velocity, x.ff_acceleration, x.midpoint, x.bias, x.inertia, x.velocity_mode,
+                                  x.rows, x.status)
+    return int(status), bool(saturated)
+
+
+@_jit
+def _step_row(velocity_mode, value, limit, dt, arm, offset, state, substeps, constants, counters, target, noise,
+              moving, rotation, ff_velocity, ff_acceleration, midpoint, bias, inertia, modes, rows, status):
+    saturated = False
+    for j in range(6):  # np.minimum(np.maximum(value, -limit), limit), the values being finite
+        low, high, v = -limit[j], limit[j], value[j]
+        clipped = v if v >= low else low
+        clipped = clipped if clipped <= high else high
+        target[0, j] = clipped
+        saturated = saturated or clipped != v
+    link_q, link_qd = state[2], state[3]
+    half_dt = 0.5 * dt
+    for j in range(6):
+        midpoint[0, j] = link_q[0, j] + half_dt * link_qd[0, j]
+    compiled.rigid_body_terms_rows(midpoint, link_qd, rows, moving, rotation, ff_velocity, ff_acceleration, arm,
+                                   bias, inertia)
+    for j in range(6):
+        if not np.isfinite(bias[0, j]):
+            return STATUS_NOT_FINITE, saturated
+        for i in range(6):
+            if not np.isfinite(inertia[0, j, i]):
+                return STATUS_NOT_FINITE, saturated
+    for j in range(6):
+        inertia[0, j, j] -= offset[j]
+    counters[:] = 0
+    modes[0] = velocity_mode
+    status[0] = STATUS_OK
+    _integrate_rows(rows, modes, target, noise, bias, inertia, dt, state, substeps, constants, counters[0],
+                    counters[1], counters[2], counters[3], status)
+    return status[0], saturated
+
+
 def compile_ahead() -> None:
     """Compile the integrator now (or load it from numba's cache, ``__pycache__``): one step of a
     dummy rigid run (and pa10_dynamics' kernels). The first use after an install or an edit
@@ -187,6 +259,10 @@ def compile_ahead() -> None:
     integrate(np.zeros(1, dtype=np.int64), f(1, dtype=bool), f((1, 6)), f((1, 6)), f((1, 6)),
               np.eye(6)[None].copy(), 0.002, state, np.ones(1, dtype=np.int64), constants.as_tuple(),
               SubstepCounters.zeros(1))
+    eye = np.tile(np.eye(3), (1, 6, 1, 1))
+    arm = (eye, f((1, 6, 3)), np.ones((1, 6)), f((1, 6, 3)), eye.copy(), np.ones((1, 6)), np.ones(1))
+    step_row(False, f(6), np.ones(6), 0.002, arm, f(6), state, np.ones(1, dtype=np.int64), constants.as_tuple(),
+             SubstepCounters.zeros(1), RowScratch())
     friction_at(constants, 0, f(6))
 
 
