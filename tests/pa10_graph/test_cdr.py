@@ -87,17 +87,24 @@ def test_an_imu_view_holds_every_field_bit_for_bit():
 
 def test_a_second_reader_of_the_same_payload_gets_the_first_readers_view():
     """A composed process hands one bytes object to every raw subscription of a topic: the
-    second read of it is the first's view; other bytes, even equal ones, are decoded afresh."""
+    second read of it is the first's view, also after other payloads were read in between (the
+    sim reads the motions ten cycles ahead of the base sensors); other bytes, even equal ones,
+    are decoded afresh, and a mutable buffer never comes from the cache."""
     first = serialize_message(JointState(name=["S1"], position=[1.0]))
     view = read_joint_state(first)
     assert read_joint_state(first) is view
+    later = [serialize_message(JointState(name=["S1"], position=[float(k)])) for k in range(10)]
+    for data in later:
+        read_joint_state(data)
+    assert read_joint_state(first) is view
+    assert [read_joint_state(data).position for data in later] == [(float(k),) for k in range(10)]
     equal = bytes(bytearray(first))
     assert equal is not first and read_joint_state(equal) == view and read_joint_state(equal) is not view
-    other = serialize_message(JointState(name=["S1"], position=[2.0]))
-    assert read_joint_state(other).position == (2.0,)
-    assert read_joint_state(first) == view  # decoded again (one entry per type), the same values
-    mutable = bytearray(other)
-    assert read_joint_state(mutable) is not read_joint_state(mutable)  # never remembered: it can change
+    for k in range(100):  # the cache is bounded: old entries go, their payloads are decoded again
+        read_joint_state(serialize_message(JointState(name=["S1"], position=[-float(k)])))
+    assert read_joint_state(first) == view and read_joint_state(first) is not view
+    mutable = bytearray(later[0])
+    assert read_joint_state(mutable) is not read_joint_state(mutable)
 
 
 @pytest.mark.parametrize("cut", [0, 3, 20, -1])

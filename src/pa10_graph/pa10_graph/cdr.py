@@ -33,6 +33,7 @@ int32 seconds, or the wrong number of values for a fixed field, raises GraphErro
 from __future__ import annotations
 
 import struct
+from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
@@ -172,23 +173,31 @@ class _Reader:
         return Twist(Vector3(v[0], v[1], v[2]), Vector3(v[3], v[4], v[5]))
 
 
-# The last payload each reader decoded, with its view. In a composed process (pa10_ros.intra)
+# The payloads each reader decoded last, with their views. In a composed process (pa10_ros.intra)
 # every raw subscription of a topic gets the same bytes object, and /platform/motion has two raw
 # readers (the sim and the base sensors): the second gets the first's view instead of decoding
-# the bytes again. Only for ``bytes`` (immutable, as the views are); one entry per message type.
-_LAST_READ: dict[str, tuple[bytes, Any]] = {}
+# the bytes again. The sim reads the emulator's motions up to ten cycles ahead of the base
+# sensors (it is served first), hence several entries per message type. Only for ``bytes``
+# (immutable, as the views are); an entry holds its bytes, so their id is not reused meanwhile.
+_READ_CACHE_SIZE = 32
+_READ_CACHE: dict[str, OrderedDict[int, tuple[bytes, Any]]] = {}
 
 
 def _read(what: str, data: bytes, body):  # type: ignore[no-untyped-def]
-    last = _LAST_READ.get(what)
-    if last is not None and last[0] is data:
-        return last[1]
+    cache = _READ_CACHE.get(what)
+    if cache is None:
+        cache = _READ_CACHE[what] = OrderedDict()
+    entry = cache.get(id(data))
+    if entry is not None and entry[0] is data:
+        return entry[1]
     try:
         view = body(_Reader(bytes(data), what))
     except (struct.error, UnicodeDecodeError) as error:
         raise GraphError(f"{what}: malformed CDR payload ({error})") from None
     if type(data) is bytes:
-        _LAST_READ[what] = (data, view)
+        cache[id(data)] = (data, view)
+        if len(cache) > _READ_CACHE_SIZE:
+            cache.popitem(last=False)
     return view
 
 
