@@ -102,3 +102,20 @@ def test_a_bad_plant_is_one_line_and_exit_2_before_any_run(capsys, tmp_path, ver
         args += ["--out", str(tmp_path / "out")]
     assert "neither a preset (default, uncalibrated, torque_fit) nor a file" in one_line(capsys, args, status=2)
     assert not (tmp_path / "out" / "results.csv").exists()
+
+
+def test_a_reader_that_closes_the_pipe_early_gets_no_traceback(tmp_path):
+    """`pa10 bag info BAG | head -1`: the command stops quietly (status 141, 128 + SIGPIPE, as a
+    shell reports it) instead of a BrokenPipeError traceback."""
+    from pa10_bags import BagWriter
+
+    bag = tmp_path / "bag"
+    with BagWriter(bag) as writer:
+        for i in range(150):  # ~80 kB of listing: more than a pipe holds, so a write after the close fails
+            writer.add_topic(f"/topic_{i}_" + "x" * 500, "std_msgs/msg/String")
+    reader = subprocess.Popen([sys.executable, "-m", "pa10_bringup.cli", "bag", "info", str(bag)],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, bufsize=0)
+    assert reader.stdout is not None and reader.stdout.read(1)  # the first byte, then the pipe closes
+    reader.stdout.close()
+    _, err = reader.communicate(timeout=60)
+    assert reader.returncode == 141 and b"Traceback" not in err, err.decode()

@@ -11,6 +11,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from pa10_bags import read_bag
 from pa10_bringup.orchestrator import PER_STATE_TOPICS, run_graph_experiment
@@ -186,16 +187,20 @@ def test_a_real_time_run_tracks_as_the_lockstep_run_does(tmp_path):
         assert c.wmise / 3 < g.wmise < 3 * c.wmise, f"{g.joint}: sim counters {counters}"
 
 
-@pytest.mark.parametrize("compose", ["arm", "sides"])
+@pytest.mark.parametrize("compose", ["arm", "sides", "all"])
 def test_a_composed_graph_records_the_messages_of_separate_processes(two_runs, tmp_path, compose):
-    """--compose arm|sides: the same nodes in one process (one executor) per side: the same
-    messages, so the numbers of the campaign (pa10_bringup.graph.processes). The whole graph in one
-    process (compose all) is the README's composed launch: tests/ros2_cli/test_launch.py checks it
-    against the campaign."""
+    """--compose arm|sides|all: the same nodes in one process (one executor) per side, or all of
+    them: the same messages, so the numbers of the campaign (pa10_bringup.graph.processes). With
+    --compose all the process records the graph itself (its messages to the bag in memory, no
+    recorder process), the bag as complete and with the same configuration. The README's composed
+    launch (a recorder of its own) is tests/ros2_cli/test_launch.py's."""
     outcome = run_graph_experiment(CONFIG, tmp_path / compose, log=lambda *_: None, compose=compose)
     assert outcome.ok, outcome.problems
-    process = {"arm": "pa10_arm", "sides": "pa10_arm"}[compose]
-    assert (tmp_path / f"{compose}.logs" / f"{process}.composition.yaml").exists()
+    process = {"arm": "pa10_arm", "sides": "pa10_arm", "all": "pa10_lab"}[compose]
+    logs = tmp_path / f"{compose}.logs"
+    document = yaml.safe_load((logs / f"{process}.composition.yaml").read_text())
+    assert ("recorder" in document) == (compose == "all")
+    assert (logs / "recorder.log").exists() == (compose != "all")
     for topic in PER_STATE_TOPICS:
         assert outcome.counts[topic] == expected_count(topic), topic
     separate, composed = read_bag(two_runs[0].bag), read_bag(outcome.bag)
@@ -203,6 +208,8 @@ def test_a_composed_graph_records_the_messages_of_separate_processes(two_runs, t
         assert _by_stamp(composed, topic) == _by_stamp(separate, topic), f"{topic} differs when composed"
     assert list(composed.raw("/pa10/markers")) == list(separate.raw("/pa10/markers"))
     assert composed.message_counts["/pa10/markers"] == CONFIG.steps // 20 + 1
+    assert {k: v for k, v in composed.config.items() if k != "graph"} == {
+        k: v for k, v in separate.config.items() if k != "graph"}  # (each run has a ROS domain of its own)
     # --overwrite may replace a composed run's bag and its logs (composition files included)
     from pa10_bags import remove_bag
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import importlib
+import os
 import subprocess
 import sys
 from dataclasses import replace
@@ -140,6 +141,55 @@ def test_a_bad_composition_file_is_refused_in_one_line(tmp_path: Path):
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "no.such:Node" in result.stderr
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_composition_with_the_recorder_names_its_files(tmp_path: Path):
+    process = processes(lab_graph(CONFIG, recorder=False), "all")[0]
+    files = {"bag": tmp_path / "bag", "config_json": tmp_path / "c.json", "ready_file": tmp_path / "ready",
+             "status_file": tmp_path / "status.json"}
+    document = composition_document(process, {}, start_after=tmp_path / "ready", recorder=files)
+    assert document["recorder"] == {key: str(value) for key, value in files.items()}
+    assert "recorder" not in composition_document(process, {})
+    # the sim does not wait for a recorder process: one subscriber fewer on its joint states
+    def joint_state_readers(nodes):
+        (entry,) = [e for e in nodes[-1].parameters["startup_subscribers"] if e.startswith("joint_states=")]
+        return int(entry.split("=")[1])
+    assert joint_state_readers(process.nodes) == joint_state_readers(lab_graph(CONFIG)) - 1
+
+
+@pytest.mark.parametrize("section, problem", [
+    ({"bag": "b"}, "the recorder section needs exactly bag, config_json, ready_file, status_file"),
+    ({"bag": "b", "config_json": "/no/such.json", "ready_file": "r", "status_file": "s"},
+     "cannot read the configuration /no/such.json"),
+])
+def test_a_bad_recorder_section_is_refused_in_one_line(tmp_path: Path, section, problem):
+    bad = tmp_path / "c.yaml"
+    bad.write_text(yaml.safe_dump({"nodes": [{"factory": "pa10_description.viz_node:VizNode", "ros_args": []}],
+                                   "recorder": section}))
+    result = subprocess.run([sys.executable, "-m", "pa10_bringup.composed_node", str(bad)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and problem in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_composed_recorder_never_overwrites_a_bag(tmp_path: Path):
+    """A bag that exists (ours or not) is refused by the process's recorder, in one line, before
+    any node is built; the bag is left as it was."""
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "data.txt").write_text("not ours")
+    (tmp_path / "c.json").write_text("{}")
+    composition = tmp_path / "c.yaml"
+    composition.write_text(yaml.safe_dump({
+        "nodes": [{"factory": "pa10_description.viz_node:VizNode", "ros_args": []}],
+        "recorder": {"bag": str(bag), "config_json": str(tmp_path / "c.json"), "ready_file": str(tmp_path / "r"),
+                     "status_file": str(tmp_path / "s")}}))
+    env = {**os.environ, "ROS_DOMAIN_ID": str(150 + os.getpid() % 50), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    result = subprocess.run([sys.executable, "-m", "pa10_bringup.composed_node", str(composition)],
+                            capture_output=True, text=True, timeout=120, env=env)
+    assert result.returncode == 2 and "pa10_recorder" in result.stderr and str(bag) in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in bag.iterdir()) == ["data.txt"] and not (tmp_path / "r").exists()
 
 
 def test_in_real_time_the_loop_and_below_it_the_platform_side_ask_for_sched_fifo():

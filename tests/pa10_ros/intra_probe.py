@@ -4,7 +4,7 @@ intra-process delivery, under the composed Fast DDS profile (set by the test's e
     python intra_probe.py N EXTERNAL
 
 Publishes N Int32 (as objects) and N as CDR bytes on "numbers", one latched String before the
-late subscriptions exist, and N on "lossy" (best effort, which the reliable reader there must not
+late subscriptions exist, a String of 11 CDR bytes on "text", and N on "lossy" (best effort, which the reliable reader there must not
 get, as DDS would not match them); with EXTERNAL=1 first waits until a reader of another process
 is matched on "numbers". Prints one JSON line of what each subscription got.
 """
@@ -17,7 +17,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Int32, String
 
-from pa10_ros import LeanExecutor
+from pa10_ros import LeanExecutor, matched_publishers, matched_subscriptions
 
 
 def main() -> int:
@@ -29,15 +29,17 @@ def main() -> int:
     executor = LeanExecutor(context=context, intra_process=True)
     executor.add_node(sender)
     executor.add_node(receiver)
-    got = {"raw": [], "objects": [], "lossy": [], "latched_late": [], "volatile_late": []}
+    got = {"raw": [], "objects": [], "lossy": [], "latched_late": [], "volatile_late": [], "text": []}
     publisher = sender.create_publisher(Int32, "numbers", 1000)
     latched_qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     latched = sender.create_publisher(String, "latched", latched_qos)
     lossy = sender.create_publisher(Int32, "lossy", QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
     receiver.create_subscription(Int32, "numbers", lambda d: got["raw"].append(deserialize_message(d, Int32).data),
                                  1000, raw=True)
-    receiver.create_subscription(Int32, "numbers", lambda m: got["objects"].append(m.data), 1000)
+    objects = receiver.create_subscription(Int32, "numbers", lambda m: got["objects"].append(m.data), 1000)
     receiver.create_subscription(Int32, "lossy", lambda m: got["lossy"].append(m.data), 10)  # reliable
+    text = sender.create_publisher(String, "text", 10)
+    receiver.create_subscription(String, "text", lambda d: got["text"].append(bytes(d).hex()), 10, raw=True)
     latched.publish(String(data="first"))
     latched.publish(String(data="latest"))
     executor.spin_once(timeout_sec=0.0)
@@ -47,10 +49,12 @@ def main() -> int:
     while external and publisher.get_subscription_count() < 1 and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
     matched_outside = publisher.get_subscription_count()
+    counted = {"subscriptions": matched_subscriptions(publisher), "publishers": matched_publishers(objects)}
     for i in range(n):
         publisher.publish(Int32(data=i))
         publisher.publish(serialize_message(Int32(data=n + i)))
         lossy.publish(Int32(data=i))
+    text.publish(String(data="ab"))  # 11 bytes of CDR
     deadline = time.monotonic() + 10.0
     while time.monotonic() < deadline and (len(got["raw"]) < 2 * n or len(got["objects"]) < 2 * n):
         executor.spin_once(timeout_sec=0.05)
@@ -59,7 +63,8 @@ def main() -> int:
         executor.spin_once(timeout_sec=0.05)
     if external:
         publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=5))
-    print(json.dumps({**got, "matched_outside": matched_outside, "delivered": executor.intra.delivered}), flush=True)
+    print(json.dumps({**got, "matched_outside": matched_outside, "counted": counted,
+                      "delivered": executor.intra.delivered}), flush=True)
     for node in (sender, receiver):
         node.destroy_node()
     rclpy.shutdown(context=context)

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 import rclpy
-from std_msgs.msg import Int32
+from rclpy.serialization import deserialize_message, serialize_message
+from std_msgs.msg import Int32, String
 
 from pa10_ros import LeanExecutor
 from pa10_ros.dds import COMPOSED_PROFILES_FILE, PROFILES_VARIABLE
@@ -45,6 +46,26 @@ def test_messages_between_the_nodes_of_a_process_arrive_once_in_order_without_dd
     assert got["raw"] == published_order()  # once each: no second copy through DDS
     assert got["objects"] == published_order()
     assert got["delivered"] >= 4 * N
+
+
+def test_a_raw_reader_gets_the_payload_padded_to_four_bytes_as_through_dds() -> None:
+    """RTPS carries serialized data in multiples of 4 bytes: a raw reader of another process gets
+    the CDR bytes with up to 3 zeros after them (a recorder writes those), and so does one in the
+    process (tests/pa10_bringup/test_graph.py compares such bags byte for byte)."""
+    got = result(probe(external=False))
+    cdr = bytes(serialize_message(String(data="ab")))
+    assert len(cdr) == 11
+    assert got["text"] == [(cdr + b"\0").hex()]
+    assert deserialize_message(bytes.fromhex(got["text"][0]), String).data == "ab"
+
+
+def test_a_start_up_wait_counts_the_processs_own_readers_and_writers() -> None:
+    """DDS does not match a composed process's own endpoints (the composed profile), so a wait for
+    subscribers or publishers (pa10_ros.StartupGate, the sim's start-up) counts those it delivers
+    to in memory too: what the same wait counts when the nodes are separate processes."""
+    got = result(probe(external=False))
+    assert got["matched_outside"] == 0
+    assert got["counted"] == {"subscriptions": 2, "publishers": 1}  # the raw and the object readers; the sender
 
 
 def test_qos_that_dds_would_not_match_is_not_linked() -> None:

@@ -14,6 +14,15 @@ and by the launch files) lists the nodes in construction order:
         factory: pa10_sim.node:ArmSimNode
         ros_args: [...]
         start_after: /path/recorder.ready                  # optional: spin the others until it exists
+    recorder:                                              # optional: the recorder in this process
+      bag: /path/bag
+      config_json: /path/bag.logs/config.json
+      ready_file: /path/bag.logs/recorder.ready
+      status_file: /path/bag.logs/recorder.status.json
+
+With a ``recorder`` section (`pa10 experiment --compose all`), the process records the graph itself
+(pa10_bringup.recorder_node.ComposedRecorder): built before the nodes, its messages in memory,
+the bag finished when the process ends.
 
 Each node gets only its own ROS arguments (``use_global_arguments=False``), so its name,
 namespace, remappings and params file are exactly those of its own process in the separate-process
@@ -35,6 +44,7 @@ import rclpy
 import yaml
 from rclpy.node import Node
 
+from pa10_bringup.recorder_node import ComposedRecorder
 from pa10_ros import EXIT_BAD_PARAMETERS, LeanExecutor, run_nodes
 
 # How long a held-back node waits for its start_after file (wall s) before it starts anyway.
@@ -102,11 +112,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         factory.__name__ = str(entry.get("name", entry["factory"]))  # type: ignore[attr-defined]
         factories.append(factory)
 
+    recorder = None
+    if document.get("recorder") is not None:
+        try:
+            recorder = _recorder(document["recorder"])
+        except ValueError as error:
+            print(f"pa10_composed: {plain[0]}: {error}", file=sys.stderr)
+            return EXIT_BAD_PARAMETERS
+        factories.insert(0, recorder)  # first: it hears the others' first messages
+        entries = [{}, *entries]
+
     def before_each(index: int, executor: LeanExecutor) -> bool:
         start_after = entries[index].get("start_after")
         return True if not start_after else _wait_for_file(Path(start_after), executor)
 
-    return run_nodes(factories, argv, name=str(document.get("process", "pa10_composed")), before_each=before_each)
+    try:
+        return run_nodes(factories, argv, name=str(document.get("process", "pa10_composed")), before_each=before_each)
+    finally:
+        if recorder is not None:  # after every node is gone: nothing is recorded any more
+            recorder.close()
+
+
+def _recorder(section: Any) -> ComposedRecorder:
+    """The recorder of a ``recorder`` section; ValueError naming what is wrong."""
+    keys = ("bag", "config_json", "ready_file", "status_file")
+    if not isinstance(section, dict) or set(section) != set(keys):
+        raise ValueError(f"the recorder section needs exactly {', '.join(keys)}")
+    return ComposedRecorder(str(section["bag"]), str(section["config_json"]), str(section["ready_file"]),
+                            str(section["status_file"]))
 
 
 if __name__ == "__main__":

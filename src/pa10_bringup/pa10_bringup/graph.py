@@ -13,7 +13,8 @@ Processes (`processes(nodes, compose)`):
   other node alone;
 - compose "sides": two processes, the arm (sim, controller) and the platform side with the viz node
   (base sensors, emulator, bridge, viz);
-- compose "all": every node of the graph in one process.
+- compose "all": every node of the graph in one process (`pa10 experiment` records it in that
+  process too: ``composition_document``'s ``recorder``).
 The clock source (pa10_sim) is in the last process; its process starts last (separate processes)
 or holds the sim back until the recorder is ready (a composed process: `start_after`).
 """
@@ -334,10 +335,12 @@ def processes(nodes: list[GraphNode], compose: str = "none") -> list[GraphProces
 
 
 def composition_document(process: GraphProcess, params_files: Mapping[str, Path | str],
-                         start_after: Path | str | None = None) -> dict[str, Any]:
+                         start_after: Path | str | None = None,
+                         recorder: Mapping[str, str] | None = None) -> dict[str, Any]:
     """The YAML document `pa10_composed` reads: its nodes in construction order, each with its
     factory, ROS arguments and, for the clock source, the file to wait for (the recorder's ready
-    file) before it is constructed."""
+    file) before it is constructed; ``recorder`` (bag, config_json, ready_file, status_file): the
+    process records the graph itself (pa10_bringup.composed_node)."""
     entries = []
     for node in process.nodes:
         entry: dict[str, Any] = {"name": node.fully_qualified_name, "factory": node.spec.factory,
@@ -345,4 +348,7 @@ def composition_document(process: GraphProcess, params_files: Mapping[str, Path 
         if node.name == CLOCK_NODE and start_after is not None:
             entry["start_after"] = str(start_after)
         entries.append(entry)
-    return {"process": process.name, "nodes": entries}
+    document: dict[str, Any] = {"process": process.name, "nodes": entries}
+    if recorder is not None:
+        document["recorder"] = {key: str(value) for key, value in recorder.items()}
+    return document

@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -117,11 +118,13 @@ def hold_until(path: str, timeout_s: float = HOLD_TIMEOUT_S, period_s: float = 0
 COMPOSED_ENTRY_POINT = "pa10_bringup.composed_node:main"
 
 
-def process_spec(process: GraphProcess, log_dir: Path, start_after: Path | None = None) -> NodeSpec:
+def process_spec(process: GraphProcess, log_dir: Path, start_after: Path | None = None,
+                 recorder: Mapping[str, str] | None = None) -> NodeSpec:
     """The NodeSpec of one process of the graph description: a node's console-script function
     with its ROS arguments, or `pa10_composed` with a composition file (written into ``log_dir``
     with the nodes' params files) whose clock source waits for ``start_after`` (a single node's
-    process waits for it before constructing its node)."""
+    process waits for it before constructing its node) and that records the graph itself when
+    ``recorder`` is given (``composition_document``)."""
     if not process.composed:
         node = process.nodes[0]
         return NodeSpec(node.name, node.spec.entry_point, node.namespace, dict(node.parameters),
@@ -129,7 +132,7 @@ def process_spec(process: GraphProcess, log_dir: Path, start_after: Path | None 
                         start_after=start_after)
     files = {node.name: write_params_file(node, Path(log_dir)) for node in process.nodes}
     path = Path(log_dir) / f"{process.name}.composition.yaml"
-    path.write_text(yaml.safe_dump(composition_document(process, files, start_after), sort_keys=False))
+    path.write_text(yaml.safe_dump(composition_document(process, files, start_after, recorder), sort_keys=False))
     return NodeSpec(process.name, COMPOSED_ENTRY_POINT, extra_args=[str(path)], ros=False, nice=process.nice,
                     fifo_priority=process.fifo_priority)
 

@@ -3,7 +3,10 @@ node, recorded to a bag.
 
 The experiment starts the recorder first and waits until it subscribes, then the controller,
 the base sensors, the platform emulator and bridge, and last the arm simulator, which is the clock
-source and ends the run after `--duration` simulated seconds. Everything is then stopped with
+source and ends the run after `--duration` simulated seconds. With `--compose all` the one
+process of the graph records it itself (its messages reach the bag in memory, without the DDS
+hop to a recorder process: ~60 us of the publisher's CPU per message, bench/results/recorder_hop.md),
+writing the same ready and status files. Everything is then stopped with
 SIGINT (Ctrl-C), the bag is closed and checked (every state answered, nothing dropped), and a
 one-screen summary is printed. A node that dies or never comes up fails the run (exit status 1).
 
@@ -55,10 +58,11 @@ RECORDER_NICE = 10
 
 
 def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
-                bridge_port: int = -1, loop_priority: bool = True, viz: bool = True):
-    """The experiment's nodes (pa10_bringup.graph.lab_graph), the clock source last."""
+                bridge_port: int = -1, loop_priority: bool = True, viz: bool = True, recorder_apart: bool = True):
+    """The experiment's nodes (pa10_bringup.graph.lab_graph), the clock source last;
+    recorder_apart: the recorder is a process of its own (the nodes wait for it to match)."""
     return lab_graph(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
-                     loop_priority=loop_priority, viz=viz)
+                     loop_priority=loop_priority, viz=viz, recorder=recorder_apart)
 
 
 @dataclass
@@ -155,8 +159,10 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
         raise ExperimentError(f"bag {bag}: cannot create {log_dir}: {error.strerror}") from None
     ready, status = log_dir / "recorder.ready", log_dir / "recorder.status.json"
     emulator_port, bridge_port = free_udp_ports(2)
+    # --compose all: the one process records the graph too (its messages to the bag in memory)
+    recorder_inside = compose == "all"
     nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
-                        loop_priority=loop_priority, viz=viz)
+                        loop_priority=loop_priority, viz=viz, recorder_apart=not recorder_inside)
     # the clock source's process last (pa10_bringup.graph.processes); composed, it holds the
     # clock source back until the recorder is ready, separate, it is started then
     *peer_processes, clock_process = processes(nodes, compose)
@@ -165,7 +171,9 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     # The clock source starts last, once the recorder has matched every other publisher and the
     # sim has discovered every subscriber of its own topics: no message of the run can be missed.
     # Its process is started with the others and held (the ready file) after its imports.
-    sim = process_spec(clock_process, log_dir, start_after=ready)
+    inside = {"bag": str(bag), "config_json": str(log_dir / "config.json"), "ready_file": str(ready),
+              "status_file": str(status)} if recorder_inside and clock_process.composed else None
+    sim = process_spec(clock_process, log_dir, start_after=ready, recorder=inside)
     recorder = NodeSpec("recorder", "pa10_bringup.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
                                     "--ready-file", str(ready), "--status-file", str(status),
@@ -175,12 +183,13 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     watch_file = log_dir / WATCH_FILE
     watch = NodeSpec("graph_watch", "pa10_bringup.graph_watch_node:main", ros=False,
                      extra_args=["--out", str(watch_file), *WATCHED_TOPICS], nice=RECORDER_NICE)
-    group = ProcessGroup([recorder, watch, *peers, sim], log_dir, env=lease.environment())
+    group = ProcessGroup([*([] if inside else [recorder]), watch, *peers, sim], log_dir, env=lease.environment())
     problems = []
     started = True  # the graph came up (else the counts and stamps below say nothing new)
     start = time.monotonic()
     try:
-        group.start(recorder)
+        if not inside:
+            group.start(recorder)
         group.start(watch)
         for spec in peers:
             group.start(spec)

@@ -25,8 +25,10 @@ import sys
 import threading
 import time
 from collections.abc import Mapping
+from pathlib import Path
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -180,6 +182,60 @@ class RecorderNode(Node):
     @property
     def total_received(self) -> int:
         return sum(self.received.values())
+
+    def stop_summary(self) -> str:
+        return f"{self.total_received} messages recorded"
+
+
+class ComposedRecorder:
+    """The recorder inside a composed process (``pa10_composed``, `pa10 experiment --compose
+    all`): the same RecorderNode on the process's executor, so that the graph's messages reach the
+    bag in memory (pa10_ros.intra) instead of through DDS to a recorder process, where each one
+    costs its publisher ~60 us more (bench/results/recorder_hop.md).
+
+    It does what ``record()`` does for a recorder process, for the files of the same names: the
+    bag opened (``path``, a new one) with the experiment's configuration (``config_json``) first;
+    the ready file written as soon as its subscriptions exist (the nodes it records are built
+    after it, in this process: nothing to wait for); the status file (counts received) every
+    ``status_period_s`` and at the end; ``close()`` finishes the bag. Built before the process's
+    other nodes, so that it hears their first messages; closed after them, whatever ended the
+    process (``pa10_bringup.composed_node``)."""
+
+    def __init__(self, path: str, config_json: str, ready_file: str, status_file: str,
+                 status_period_s: float = 0.25) -> None:
+        self.path, self.ready_file, self.status_file = path, ready_file, status_file
+        self.status_period_s = status_period_s
+        self.writer: BagWriter | None = None
+        self.node: RecorderNode | None = None
+        try:
+            self._config = json.loads(Path(config_json).read_text())
+        except (OSError, json.JSONDecodeError) as error:
+            raise ValueError(f"recorder: cannot read the configuration {config_json}: {error}") from None
+
+    __name__ = "pa10_recorder"  # what a composed process's start-up refusal names it
+
+    def __call__(self) -> RecorderNode:
+        """Open the bag and construct the node (inside the process's rclpy context: the
+        process's node factory); ValueError naming the bag if it cannot be written."""
+        try:
+            self.writer = BagWriter(self.path)
+            self.writer.write_config(self._config, time.time_ns())
+        except BagError as error:
+            raise ValueError(str(error)) from None
+        self.node = RecorderNode(self.writer, config_from_topic=False, use_global_arguments=False)
+        self.node.create_timer(self.status_period_s, self._write_status, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        write_text_atomically(self.ready_file, json.dumps({"bag": str(self.path), "unmatched": []}))
+        return self.node
+
+    def _write_status(self) -> None:
+        if self.node is not None:
+            write_text_atomically(self.status_file, json.dumps(self.node.received))
+
+    def close(self) -> None:
+        """Finish the bag (MCAP summary, metadata.yaml) and write the final counts. Idempotent."""
+        if self.writer is not None:
+            self.writer.close()
+            self._write_status()
 
 
 # [s] a DDS teardown longer than this dumps every thread's stack to stderr (the recorder's log).

@@ -39,9 +39,9 @@ import numpy as np
 import yaml
 
 from .errors import ParameterError
+from .parameters import JOINT_NAMES
 
 FORMAT = "pa10-friction-table/1"
-JOINT_NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 _FAR = 1.0e6  # rad/s: padding points on the extrapolation lines, far outside any real velocity
 
 

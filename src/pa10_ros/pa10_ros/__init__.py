@@ -6,8 +6,10 @@ Fast DDS profile (``dds``)."""
 from .dds import PROFILES_FILE, use_lab_profiles
 from .executor import LeanExecutor, spin
 from .gate import StartupGate
+from .intra import matched_publishers, matched_subscriptions
 from .params import declare_from_schema, descriptor
 from .run import EXIT_BAD_PARAMETERS, EXIT_FAILED, EXIT_OK, run_node, run_nodes
 
 __all__ = ["EXIT_BAD_PARAMETERS", "EXIT_FAILED", "EXIT_OK", "PROFILES_FILE", "LeanExecutor", "StartupGate",
-           "declare_from_schema", "descriptor", "run_node", "run_nodes", "spin", "use_lab_profiles"]
+           "declare_from_schema", "descriptor", "matched_publishers", "matched_subscriptions", "run_node", "run_nodes", "spin",
+           "use_lab_profiles"]

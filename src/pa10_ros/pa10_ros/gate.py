@@ -12,7 +12,9 @@ samples lost to the controller).
 The gate takes the node's ``startup_subscribers`` parameter (``TOPIC=COUNT`` entries, the graph
 description's counts from the one topic table) and holds every message published on a gated
 topic, in order, until each gated publisher's MATCHED subscription count
-(``Publisher.get_subscription_count``, the writer's own view) reaches its COUNT; then it sends
+(``Publisher.get_subscription_count``, the writer's own view; in a composed process plus the
+process's own subscriptions it delivers to in memory: ``pa10_ros.intra.matched_subscriptions``)
+reaches its COUNT; then it sends
 them and stays open for the rest of the run (a subscriber that leaves later never blocks the
 node). An empty list (``ros2 run`` with the defaults) means no gate. A wall-clock timer checks the
 counts every ``CHECK_PERIOD_S``; after ``OPEN_TIMEOUT_S`` the gate opens anyway with one warning
@@ -30,6 +32,8 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 
 from pa10_graph import parse_subscriber_counts
+
+from .intra import matched_subscriptions
 
 CHECK_PERIOD_S = 0.002   # how often a closed gate looks at the matched counts (wall)
 OPEN_TIMEOUT_S = 10.0    # a gate still closed after this long (wall) opens with a warning
@@ -67,11 +71,11 @@ class StartupGate:
 
     def short(self) -> list[str]:
         """The gated topics still short of their subscribers: 'TOPIC (matched/required)'."""
-        return [f"{p.topic_name} ({p.get_subscription_count()}/{count})" for p, count in self._required
-                if p.get_subscription_count() < count]
+        return [f"{p.topic_name} ({matched_subscriptions(p)}/{count})" for p, count in self._required
+                if matched_subscriptions(p) < count]
 
     def _matched(self) -> bool:
-        return all(p.get_subscription_count() >= count for p, count in self._required)
+        return all(matched_subscriptions(p) >= count for p, count in self._required)
 
     def _check(self) -> None:
         if self.open:

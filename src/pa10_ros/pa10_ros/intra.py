@@ -72,6 +72,7 @@ class IntraProcess:
         self._first: deque[tuple[Subscription, bytes, list[Any]]] = deque()
         self._others: deque[tuple[Subscription, bytes, list[Any]]] = deque()
         self._subscriptions: list[tuple[Subscription, bool]] = []  # (subscription, serve first)
+        self._publishers: list[Publisher] = []  # of the linked nodes
         self._targets: dict[int, tuple[tuple[Subscription, ...], tuple[Subscription, ...]]] = {}
         self._latched: dict[int, tuple[Publisher, deque[bytes]]] = {}  # id(publisher) -> its last messages
         self._latched_served: set[tuple[int, int]] = set()  # (publisher, subscription) ids
@@ -97,6 +98,7 @@ class IntraProcess:
         nodes = list(nodes)
         self._subscriptions = [(s, len(nodes) > 1 and bool(getattr(node, "serve_first", False)))
                                for node in nodes for s in node.subscriptions]
+        self._publishers = [p for node in nodes for p in node.publishers]
         self._targets.clear()
         # what was queued for a subscription that is gone (its node removed) is dropped with it
         present = {id(s) for s, _ in self._subscriptions}
@@ -115,6 +117,15 @@ class IntraProcess:
                     queue = self._first if subscription in first else self._others
                     queue.extend((subscription, data, [None]) for data in history)
 
+    def subscription_count(self, publisher: Publisher) -> int:
+        """The subscriptions of this process's linked nodes that ``publisher`` delivers to."""
+        first, others = self._targets_of(publisher)
+        return len(first) + len(others)
+
+    def publisher_count(self, subscription: Subscription) -> int:
+        """The publishers of this process's linked nodes that deliver to ``subscription``."""
+        return sum(1 for p in self._publishers if _topic(p) == _topic(subscription) and _compatible(p, subscription))
+
     def _targets_of(self, publisher: Publisher) -> tuple[tuple[Subscription, ...], tuple[Subscription, ...]]:
         targets = self._targets.get(id(publisher))
         if targets is None:
@@ -131,6 +142,11 @@ class IntraProcess:
         latched = publisher.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
         if first or others or latched:
             data = msg if isinstance(msg, bytes) else serialize_message(msg)
+            if len(data) % 4:
+                # what a raw reader gets through DDS: the payload padded with zeros to a multiple
+                # of 4 bytes (RTPS aligns serialized data), so a recorder in the process writes
+                # the bytes a recorder of another process would
+                data = data + bytes(-len(data) % 4)
             shared: list[Any] = [None]
             for subscription in first:
                 self._first.append((subscription, data, shared))
@@ -170,6 +186,22 @@ class IntraProcess:
 
 _dds_publish: Callable[[Publisher, Any], None] = Publisher.publish
 _active: IntraProcess | None = None
+
+
+def matched_subscriptions(publisher: Publisher) -> int:
+    """The readers ``publisher`` delivers to, as DDS would count them in a process without
+    intra-process delivery: the matched ones of other processes (``get_subscription_count``; the
+    composed profile hides this process's own from DDS) plus this process's linked subscriptions.
+    What a start-up wait counts (pa10_ros.StartupGate, the sim's wait for its subscribers)."""
+    in_memory = _active.subscription_count(publisher) if _active is not None else 0
+    return publisher.get_subscription_count() + in_memory
+
+
+def matched_publishers(subscription: Subscription) -> int:
+    """The publishers that deliver to ``subscription``, counted as ``matched_subscriptions``
+    counts readers: those of other processes matched by DDS plus this process's linked ones."""
+    in_memory = _active.publisher_count(subscription) if _active is not None else 0
+    return subscription.get_publisher_count() + in_memory
 
 
 def _publish(publisher: Publisher, msg: Any) -> None:

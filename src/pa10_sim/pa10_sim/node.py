@@ -41,7 +41,7 @@ from pa10_graph import (
     stamp_to_ns,
 )
 from pa10_graph.cdr import ClockWriter, JointStateWriter, read_joint_state, read_multi_dof_joint_trajectory
-from pa10_ros import declare_from_schema, run_node
+from pa10_ros import declare_from_schema, matched_publishers, matched_subscriptions, run_node
 from pa10_sim.plant import EFFECTS, ArmCommand, ArmMeasurement, ArmPlant, PlantError, load_plant
 from pa10_sim.scheduler import SimLoop, SimLoopConfig
 from pa10_sim.substeps import compile_ahead
@@ -188,14 +188,15 @@ class ArmSimNode(Node):
 
     def _graph_ready(self) -> bool:
         # the sim's own topics: subscriptions MATCHED to its publishers (a reader that matches
-        # after /clock t_0 was sent would never get it); other topics: discovered subscribers
+        # after /clock t_0 was sent would never get it; in a composed process, with those it
+        # delivers to in memory); other topics: discovered subscribers
         own = {"/clock": self._clock_pub, "joint_states": self._state_pub,
                self._state_pub.topic_name: self._state_pub}
-        ready = self._command_sub.get_publisher_count() > 0 and all(
-            (own[topic].get_subscription_count() if topic in own else self.count_subscribers(topic)) >= count
+        ready = matched_publishers(self._command_sub) > 0 and all(
+            (matched_subscriptions(own[topic]) if topic in own else self.count_subscribers(topic)) >= count
             for topic, count in self._startup_subscribers)
         if self._motion_sub is not None:
-            ready = ready and self._motion_sub.get_publisher_count() > 0
+            ready = ready and matched_publishers(self._motion_sub) > 0
         return ready
 
     def _on_motion(self, data: bytes) -> None:
