@@ -28,7 +28,6 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import rclpy
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -196,15 +195,15 @@ class ComposedRecorder:
     It does what ``record()`` does for a recorder process, for the files of the same names: the
     bag opened (``path``, a new one) with the experiment's configuration (``config_json``) first;
     the ready file written as soon as its subscriptions exist (the nodes it records are built
-    after it, in this process: nothing to wait for); the status file (counts received) every
-    ``status_period_s`` and at the end; ``close()`` finishes the bag. Built before the process's
+    after it, in this process: nothing to wait for); ``close()`` finishes the bag and writes the
+    status file (the counts received). Not rewritten during the run, as a recorder process does:
+    the orchestrator reads it once this process has ended, and each write (an fsync) would fall on
+    the arm loop's thread. Built before the process's
     other nodes, so that it hears their first messages; closed after them, whatever ended the
     process (``pa10_bringup.composed_node``)."""
 
-    def __init__(self, path: str, config_json: str, ready_file: str, status_file: str,
-                 status_period_s: float = 0.25) -> None:
+    def __init__(self, path: str, config_json: str, ready_file: str, status_file: str) -> None:
         self.path, self.ready_file, self.status_file = path, ready_file, status_file
-        self.status_period_s = status_period_s
         self.writer: BagWriter | None = None
         self.node: RecorderNode | None = None
         try:
@@ -223,19 +222,15 @@ class ComposedRecorder:
         except BagError as error:
             raise ValueError(str(error)) from None
         self.node = RecorderNode(self.writer, config_from_topic=False, use_global_arguments=False)
-        self.node.create_timer(self.status_period_s, self._write_status, clock=Clock(clock_type=ClockType.STEADY_TIME))
         write_text_atomically(self.ready_file, json.dumps({"bag": str(self.path), "unmatched": []}))
         return self.node
 
-    def _write_status(self) -> None:
-        if self.node is not None:
-            write_text_atomically(self.status_file, json.dumps(self.node.received))
-
     def close(self) -> None:
-        """Finish the bag (MCAP summary, metadata.yaml) and write the final counts. Idempotent."""
+        """Finish the bag (MCAP summary, metadata.yaml) and write the counts. Idempotent."""
         if self.writer is not None:
             self.writer.close()
-            self._write_status()
+        if self.node is not None:
+            write_text_atomically(self.status_file, json.dumps(self.node.received))
 
 
 # [s] a DDS teardown longer than this dumps every thread's stack to stderr (the recorder's log).

@@ -174,9 +174,9 @@ class BaseMotion:
                           self.linear_velocity_base_in_world, self.angular_velocity_base_in_world,
                           self.linear_acceleration_base_in_world, self.angular_acceleration_base_in_world):
                 array.setflags(write=False)
-            for array in (*(self._free_flyer or ()), *(() if self._ff_configuration is None
-                                                        else (self._ff_configuration,))):
-                array.setflags(write=False)
+            for derived in (*(self._free_flyer or ()), self._ff_configuration):
+                if derived is not None:
+                    derived.setflags(write=False)
             self._frozen = True
         return self
 

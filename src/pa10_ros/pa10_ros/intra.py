@@ -24,8 +24,10 @@ the lab's composed processes:
   subscriptions one const message (the lab's callbacks read their messages, never write them).
 
 Measured (bench/bench_intra.py, side by side with the DDS path): 1.16-1.24x less CPU in the
-composed processes of ``--compose arm`` and ``all``, none for ``sides``: every 500 Hz topic still
-has a reader in another process (the recorder), so each publish still goes to DDS once.
+composed processes of ``--compose arm`` and ``all``, none for ``sides``, while every 500 Hz topic
+had a reader in another process (the recorder) and each publish still went to DDS once. Since
+`pa10 experiment --compose all` records in its own process, nothing goes to DDS there unless a
+reader of another process (``ros2 topic echo``) is matched (bench/results/intra.md).
 
 A latched (transient_local) publisher keeps its last ``depth`` messages for a local subscription
 linked later, as DDS keeps them for a late reader. Readers and writers of other processes are

@@ -177,7 +177,8 @@ class RowScratch:
     """The (1, ...) arrays ``step_row`` reads and writes for one run (``ArmPlant``), allocated
     once: the step's saturated target and torque noise (1, 6), its base (``moving`` (1,) bool,
     rotation (1, 3, 3), free-flyer twist and acceleration (1, 6)), the midpoint configuration,
-    the rigid-body terms (bias (1, 6), inertia (1, 6, 6)), the velocity-mode flag and the status."""
+    the rigid-body terms (bias (1, 6), inertia (1, 6, 6)), the velocity-mode flag, the status and
+    the row index (0) of the one-run arrays."""
 
     def __init__(self) -> None:
         self.target, self.noise = np.zeros((1, 6)), np.zeros((1, 6))
