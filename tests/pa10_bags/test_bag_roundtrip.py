@@ -211,3 +211,34 @@ def test_builders_refuse_wrong_sizes():
         schema.vector3_stamped(0, (1.0, 2.0))
     with pytest.raises(BagError, match="stamp must be >= 0"):
         schema.clock(-5)
+
+
+def test_offered_qos_reads_back_what_was_recorded_in_every_metadata_form(tmp_path):
+    latched = QosProfile(history="unknown", depth=0, reliability="reliable", durability="transient_local")
+    with BagWriter(tmp_path / "bag") as writer:
+        writer.add_topic("/robot_description", "std_msgs/msg/String", latched)
+        writer.write_message("/robot_description", schema.string("<robot/>"), 1)
+        writer.add_topic("/plain", "std_msgs/msg/String")
+    bag = read_bag(tmp_path / "bag")
+    assert bag.offered_qos("/robot_description") == [latched]
+    assert bag.offered_qos("/plain") == [QosProfile.default()]
+    assert bag.offered_qos("/not_in_the_bag") == []
+    # bags before rosbag2 version 9 store the rmw numbers, some a YAML string
+    meta = bag.metadata["topics_with_message_count"][0]["topic_metadata"]
+    meta["offered_qos_profiles"] = yaml.safe_dump([{"history": 1, "depth": 5, "reliability": 2, "durability": 1}])
+    assert bag.offered_qos(meta["name"]) == [QosProfile("keep_last", 5, "best_effort", "transient_local")]
+    meta["offered_qos_profiles"] = [{"history": "keep_last", "depth": 1, "reliability": "sometimes"}]
+    with pytest.raises(BagError, match="offered_qos_profiles are not QoS profiles.*sometimes"):
+        bag.offered_qos(meta["name"])
+
+
+@pytest.mark.parametrize(("offers", "expected"), [
+    ((), ("reliable", "volatile")),
+    ((("reliable", "volatile"),), ("reliable", "volatile")),
+    ((("reliable", "transient_local"),), ("reliable", "transient_local")),
+    ((("best_effort", "volatile"), ("best_effort", "transient_local")), ("best_effort", "volatile")),
+    ((("reliable", "transient_local"), ("best_effort", "transient_local")), ("reliable", "transient_local")),
+])
+def test_a_topic_replays_with_the_policies_all_its_recorded_publishers_offered(offers, expected):
+    profiles = [QosProfile(reliability=r, durability=d) for r, d in offers]
+    assert schema.replay_policies(profiles) == expected

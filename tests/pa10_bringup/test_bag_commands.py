@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
-from pa10_bags import BagError, BagWriter, schema
+from pa10_bags import BagError, BagWriter, QosProfile, schema
 from pa10_bringup.cli import main
 from pa10_bringup.player_node import play
 
@@ -103,3 +104,40 @@ def test_play_cli_refuses_bad_rate(bag_path, capsys):
 def test_play_cli_refuses_a_negative_ack_wait(bag_path, capsys):
     assert main(["bag", "play", str(bag_path), "--wait-for-all-acked", "-1"]) == 1
     assert "--wait-for-all-acked must be >= 0 ms, got -1" in capsys.readouterr().err
+
+
+def test_a_latched_topic_replays_latched_so_a_late_subscriber_still_gets_it(tmp_path):
+    """/robot_description is latched in the graph (RViz subscribes it transient_local and late):
+    played back volatile, RViz would never get it (the QoS would not even match)."""
+    path = tmp_path / "bag"
+    latched = QosProfile(history="unknown", depth=0, reliability="reliable", durability="transient_local")
+    with BagWriter(path) as bag:
+        bag.add_topic("/robot_description", "std_msgs/msg/String", latched)
+        bag.write_message("/robot_description", schema.string("<robot name='pa10'/>"), 0)
+        for k in range(400):  # 0.8 s of bag time: the player is still running when the subscriber joins
+            bag.write_message("/pa10/joint_states", schema.joint_state(k * 2_000_000, NAMES, np.zeros(6)),
+                              k * 2_000_000)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("late_viewer", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    counts = []
+    player = threading.Thread(target=lambda: counts.append(play(path, delay_s=0.2, context=context)))
+    descriptions = []
+    try:
+        player.start()
+        time.sleep(0.6)  # the description went out at the start of the playback
+        late = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_subscription(String, "/robot_description", lambda m: descriptions.append(m.data), late)
+        deadline = time.monotonic() + 10
+        while not descriptions and player.is_alive() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        player.join(timeout=30)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    assert counts and counts[0]["/robot_description"] == 1
+    assert descriptions == ["<robot name='pa10'/>"]

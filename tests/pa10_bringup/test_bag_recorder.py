@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 import rclpy
 from mcap.reader import make_reader
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
+from pa10_bags import QosProfile as BagQos
 from pa10_bags import read_bag
 
 NAMES = ["S1", "S2", "E1", "E2", "W1", "W2"]
@@ -184,3 +186,42 @@ def test_the_bag_is_whole_on_disk_before_the_dds_teardown_starts(tmp_path, monke
     thread.join(timeout=60)
     assert seen == [True] and reports and reports[0]["stopped_by"] == "stop_event"
     assert read_bag(tmp_path / "bag").config == CONFIG
+
+
+def test_a_topic_is_recorded_with_the_qos_its_publishers_offer_even_when_they_come_later(tmp_path):
+    """The recorder subscribes before the graph's publishers exist: the bag's offered QoS must still
+    be theirs (a latched /robot_description replays latched), and a topic nobody published is
+    still listed, with the default profile."""
+    from pa10_bringup.recorder_node import record
+
+    stop = threading.Event()
+    reports = []
+    ready = tmp_path / "ready"
+    topics = {"/robot_description": "std_msgs/msg/String", "/never": "std_msgs/msg/String"}
+    thread = threading.Thread(target=lambda: reports.append(record(
+        tmp_path / "bag", topics, config=CONFIG, ready_file=ready, stop_event=stop)))
+    thread.start()
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("latched_publisher", context=context)
+    try:
+        deadline = time.monotonic() + 30
+        while not ready.exists():
+            assert time.monotonic() < deadline, "the recorder never became ready"
+            time.sleep(0.05)
+        latched = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_publisher(String, "/robot_description", latched).publish(String(data="<robot/>"))
+        time.sleep(2.0)  # discovery, match, the latched sample delivered
+    finally:
+        stop.set()
+        thread.join(timeout=30)
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    assert reports[0]["message_counts"] == {"/robot_description": 1, "/never": 0}
+    bag = read_bag(tmp_path / "bag")
+    (offered,) = bag.offered_qos("/robot_description")
+    assert (offered.reliability, offered.durability) == ("reliable", "transient_local")
+    assert offered.history == "unknown"  # DDS discovery does not carry it: what rosbag2 records
+    assert bag.offered_qos("/never") == [BagQos.default()]
+    assert bag.message_counts["/never"] == 0

@@ -24,7 +24,7 @@ from rosbags.highlevel import AnyReader
 
 from .errors import BagError
 from .files import METADATA_FILE
-from .schema import deserialize, joint_state_layout, typestore
+from .schema import QosProfile, deserialize, joint_state_layout, typestore
 from .settings import load_settings
 
 _T = TypeVar("_T")
@@ -133,6 +133,21 @@ def _stamp_ns(msg: Any) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
+# rmw's enum values, which bags before rosbag2 version 9 store instead of the names
+_HISTORY_NUMBERS = ("system_default", "keep_last", "keep_all", "unknown")
+_RELIABILITY_NUMBERS = ("system_default", "reliable", "best_effort", "unknown", "best_available")
+_DURABILITY_NUMBERS = ("system_default", "transient_local", "volatile", "unknown", "best_available")
+
+
+def _policy(value: object, numbers: tuple[str, ...]) -> str:
+    """A QoS policy's name from a bag's metadata: its name, or its rmw number (older bags)."""
+    if value is None:
+        return "unknown"
+    if isinstance(value, int):
+        return numbers[value] if 0 <= value < len(numbers) else "unknown"
+    return str(value)
+
+
 class Bag:
     """A bag read into memory: topics, counts, configuration and typed series per topic."""
 
@@ -162,6 +177,27 @@ class Bag:
     @property
     def custom_data(self) -> dict[str, str]:
         return dict(self.metadata.get("custom_data") or {})
+
+    def offered_qos(self, topic: str) -> list[QosProfile]:
+        """The QoS profiles that `topic`'s publishers offered when it was recorded (metadata.yaml's
+        offered_qos_profiles: a list, or the YAML string of older bags); [] if it has none."""
+        for entry in self.metadata.get("topics_with_message_count") or ():
+            meta = entry["topic_metadata"]
+            if meta["name"] != topic:
+                continue
+            offers = meta.get("offered_qos_profiles") or []
+            if isinstance(offers, str):
+                offers = yaml.safe_load(offers) or []
+            try:
+                return [QosProfile(history=_policy(q.get("history"), _HISTORY_NUMBERS),
+                                   depth=int(q.get("depth", 0)),
+                                   reliability=_policy(q.get("reliability"), _RELIABILITY_NUMBERS),
+                                   durability=_policy(q.get("durability"), _DURABILITY_NUMBERS))
+                        for q in offers]
+            except (AttributeError, TypeError, ValueError, BagError) as error:
+                raise BagError(f"bag {self.path}: {topic}'s offered_qos_profiles are not QoS "
+                               f"profiles ({error})") from None
+        return []
 
     def has_topic(self, topic: str) -> bool:
         """True when `topic` has at least one message in the bag."""

@@ -23,9 +23,11 @@ from .settings import load_settings
 
 # rosbag2 writes an infinite duration (RMW_DURATION_INFINITE) as these two numbers.
 _INFINITE = {"sec": 9223372036, "nsec": 854775807}
-_HISTORIES = ("keep_last", "keep_all", "system_default")
-_RELIABILITIES = ("reliable", "best_effort", "system_default")
-_DURABILITIES = ("volatile", "transient_local", "system_default")
+# rmw's policy names (rmw_qos_*_policy_to_str); "unknown" is what DDS discovery reports of a
+# publisher's history (its depth then 0): discovery does not carry them, so rosbag2 records that
+_HISTORIES = ("keep_last", "keep_all", "system_default", "unknown")
+_RELIABILITIES = ("reliable", "best_effort", "system_default", "unknown", "best_available")
+_DURABILITIES = ("volatile", "transient_local", "system_default", "unknown", "best_available")
 _STAMPED_FIRST_FIELDS = ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
 # A rosbags message object (the typestore's generated dataclasses carry no static types).
 Msg = Any
@@ -116,6 +118,16 @@ class QosProfile:
             "liveliness_lease_duration": dict(_INFINITE),
             "avoid_ros_namespace_conventions": False,
         }
+
+
+def replay_policies(offers: Sequence[QosProfile]) -> tuple[str, str]:
+    """(reliability, durability) for replaying a topic recorded with these offered profiles, as
+    rosbag2's player offers them: the recorded publishers' policy where they all agree, the
+    default (reliable, volatile) otherwise or with no offers. So a latched topic such as
+    /robot_description replays transient_local, and a late subscriber still gets it."""
+    best_effort = bool(offers) and all(q.reliability == "best_effort" for q in offers)
+    latched = bool(offers) and all(q.durability == "transient_local" for q in offers)
+    return ("best_effort" if best_effort else "reliable", "transient_local" if latched else "volatile")
 
 
 def qos_yaml(profiles: Sequence[QosProfile]) -> str:

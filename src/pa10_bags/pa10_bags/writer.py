@@ -283,6 +283,11 @@ class BagWriter:
 
     # --- finalisation ---
 
+    @property
+    def writable(self) -> bool:
+        """Neither closed nor cut short by a failed write: topics and messages can be added."""
+        return not self._closed and self._failed is None
+
     def close(self) -> None:
         """Finish the MCAP file (summary, indexes) and write metadata.yaml. Idempotent."""
         if self._closed:

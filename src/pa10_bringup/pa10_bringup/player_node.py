@@ -5,7 +5,11 @@ The experiment's configuration is not replayed as a timed message: it is publish
 the first message, on the config topic (/experiment/config) latched (reliable, transient_local,
 depth 1: the `/robot_description` convention), and stays available to late subscribers while
 the player runs. `pa10 bag record` subscribes it so and makes it the new bag's configuration:
-record, play, record again keeps the experiment, and `pa10 analyze` gives the same numbers."""
+record, play, record again keeps the experiment, and `pa10 analyze` gives the same numbers.
+
+Every other topic is published with the reliability and durability its recorded publishers
+offered (as `ros2 bag play` does): /robot_description, latched in the graph, replays latched, so
+RViz started after the player still draws the robot."""
 from __future__ import annotations
 
 import time
@@ -16,8 +20,9 @@ from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from pa10_bags import BagError, config_topic, read_bag
+from pa10_bags.schema import QosProfile as BagQos
 from pa10_bags.schema import clock as clock_msg
-from pa10_bags.schema import has_leading_stamp, leading_stamp_ns, serialize, string
+from pa10_bags.schema import has_leading_stamp, leading_stamp_ns, replay_policies, serialize, string
 from pa10_bags.settings import load_settings
 
 from .recorder_node import message_class
@@ -81,7 +86,8 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
                            durability=DurabilityPolicy.TRANSIENT_LOCAL))
             config_publisher.publish(config_data)
             counts[latched_topic] = 1
-        publishers = {t: node.create_publisher(message_class(bag.topic_types[t]), t, qos)
+        publishers = {t: node.create_publisher(message_class(bag.topic_types[t]), t,
+                                               _replay_qos(qos, bag.offered_qos(t)))
                       for t in wanted}
         clock_publisher = node.create_publisher(message_class("rosgraph_msgs/msg/Clock"),
                                                 "/clock", qos) if clock else None
@@ -116,6 +122,18 @@ def play(path, *, rate: float = 1.0, clock: bool = False, clock_rate_hz: float =
         node.destroy_node()
         if own_context:
             rclpy.shutdown(context=context)
+
+
+def _replay_qos(base: QoSProfile, offers: list[BagQos]) -> QoSProfile:
+    """``base`` (the player's history and depth) with the reliability and durability that the
+    recorded publishers offered (pa10_bags.schema.replay_policies, as `ros2 bag play` adapts them):
+    a latched topic replays latched, a best-effort one best-effort."""
+    reliability, durability = replay_policies(offers)
+    return QoSProfile(history=base.history, depth=base.depth,
+                      reliability=(ReliabilityPolicy.BEST_EFFORT if reliability == "best_effort"
+                                   else ReliabilityPolicy.RELIABLE),
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == "transient_local"
+                                  else DurabilityPolicy.VOLATILE))
 
 
 def _wait_for_all_acked(node, publishers, timeout_s: float | None) -> None:

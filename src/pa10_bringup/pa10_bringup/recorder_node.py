@@ -58,16 +58,15 @@ def message_class(msgtype: str):
 
 
 def _qos_from_rclpy(profile) -> QosProfile:
-    """The bag's QosProfile of a publisher's rclpy QoS (the policies are IntEnums with
-    overlapping values: one table per policy)."""
-    history = {HistoryPolicy.KEEP_LAST: "keep_last", HistoryPolicy.KEEP_ALL: "keep_all"}
-    reliability = {ReliabilityPolicy.RELIABLE: "reliable",
-                   ReliabilityPolicy.BEST_EFFORT: "best_effort"}
-    durability = {DurabilityPolicy.VOLATILE: "volatile",
-                  DurabilityPolicy.TRANSIENT_LOCAL: "transient_local"}
-    return QosProfile(history=history.get(profile.history, "system_default"), depth=profile.depth,
-                      reliability=reliability.get(profile.reliability, "system_default"),
-                      durability=durability.get(profile.durability, "system_default"))
+    """The bag's QosProfile of a publisher's rclpy QoS as discovery reports it: rmw's names
+    of the policies (IntEnums with overlapping values, hence one table per policy). DDS
+    discovery does not carry the history: it reads "unknown", depth 0, as rosbag2 records it."""
+    def name(policy) -> str:
+        return str(policy.name).lower()
+
+    return QosProfile(history=name(HistoryPolicy(profile.history)), depth=int(profile.depth),
+                      reliability=name(ReliabilityPolicy(profile.reliability)),
+                      durability=name(DurabilityPolicy(profile.durability)))
 
 
 class RecorderNode(Node):
@@ -88,6 +87,7 @@ class RecorderNode(Node):
                                durability=DurabilityPolicy.VOLATILE)
         self.received: dict[str, int] = {}
         self._recorded = {}
+        self._unregistered: dict[str, str] = {}  # topic -> type: subscribed, not yet in the bag
         self._latched = set(load_settings()["recorder"].get("latched_topics", ()))
         wanted = dict(graph_topics() if topics is None else topics)
         for topic, msgtype in wanted.items():
@@ -103,9 +103,14 @@ class RecorderNode(Node):
         if topic in self._recorded:
             return
         check_msgtype(msgtype)
-        offered = [_qos_from_rclpy(info.qos_profile)
-                   for info in self.get_publishers_info_by_topic(topic)]
-        self._writer.add_topic(topic, msgtype, offered or None)
+        offered = self._offered(topic)
+        if offered:
+            self._writer.add_topic(topic, msgtype, offered)
+        else:
+            # As rosbag2 records a topic once it has publishers, with the QoS they offer: the
+            # bag's topic is registered at its first message, when its publishers are known (a
+            # latched /robot_description must replay transient_local), or when the bag closes.
+            self._unregistered[topic] = msgtype
         # like rosbag2: match best-effort-only publishers (a reliable reader would get nothing)
         # and latched (transient_local-only) publishers
         qos = QoSProfile(history=self._qos.history, depth=self._qos.depth,
@@ -119,12 +124,32 @@ class RecorderNode(Node):
 
         def on_message(data: bytes, topic=topic, stamped=stamped) -> None:
             log_time_ns = time.time_ns()
+            if topic in self._unregistered:
+                self._register(topic)
             self._writer.write(topic, data, log_time_ns,
                                leading_stamp_ns(data) if stamped else log_time_ns)
             self.received[topic] += 1
 
         self._recorded[topic] = self.create_subscription(
             message_class(msgtype), topic, on_message, qos, raw=True)
+
+    def _offered(self, topic: str) -> list[QosProfile]:
+        """The QoS that the publishers of `topic` known to the graph offer (none: [])."""
+        return [_qos_from_rclpy(info.qos_profile) for info in self.get_publishers_info_by_topic(topic)]
+
+    def _register(self, topic: str) -> None:
+        msgtype = self._unregistered.pop(topic)
+        self._writer.add_topic(topic, msgtype, self._offered(topic) or None)
+
+    def finish(self) -> None:
+        """Register in the bag every subscribed topic that received nothing (with the QoS of its
+        publishers if there are any now, else the data file's default profile): the bag lists
+        every topic it was asked for. Called before the bag is closed; nothing on a bag that is
+        closed or cut short by a failed write (the error of that write stands)."""
+        if not self._writer.writable:
+            return
+        for topic in list(self._unregistered):
+            self._register(topic)
 
     def _subscribe_config(self) -> None:
         """The experiment's configuration, latched (transient_local) on the config topic by
@@ -228,6 +253,8 @@ class ComposedRecorder:
     def close(self) -> None:
         """Finish the bag (MCAP summary, metadata.yaml) and write the counts. Idempotent."""
         if self.writer is not None:
+            if self.node is not None:
+                self.node.finish()
             self.writer.close()
         if self.node is not None:
             write_text_atomically(self.status_file, json.dumps(self.node.received))
@@ -319,6 +346,7 @@ def record(path, topics: Mapping[str, str] | None = None, *, config: Mapping | N
                         break
             finally:
                 received = dict(node.received)
+                node.finish()
         # Leaving the `with` wrote the bag whole (metadata.yaml) before any DDS teardown: nothing
         # runs a callback after the loop (one thread, no more spins), and a teardown that hangs
         # (seen once, 2026-12-17: a launch had to SIGKILL the recorder after its SIGINT) loses no message.

@@ -106,7 +106,8 @@ def bag_info(path) -> dict:
         qos = (meta.get("offered_qos_profiles") or [{}])[0]
         topics.append({"name": meta["name"], "type": meta["type"],
                        "message_count": int(entry["message_count"]),
-                       "reliability": qos.get("reliability", "?"), "depth": qos.get("depth", "?"),
+                       "reliability": qos.get("reliability", "?"), "durability": qos.get("durability", "?"),
+                       "depth": qos.get("depth", "?"),
                        "stamp_gaps": stamp_gaps(bag, meta["name"])})
     size = sum(p.stat().st_size for p in path.iterdir() if p.is_file())
     return {"path": str(path), "version": metadata["version"],
@@ -151,8 +152,10 @@ def run_info(args) -> int:
     print("Topics:")
     for t in info["topics"]:
         gaps = "" if t["stamp_gaps"] is None else f", {t['stamp_gaps']} stamp gaps"
+        # depth 0: discovery does not carry a publisher's history (rosbag2 records it so)
+        depth = f", depth {t['depth']}" if t["depth"] not in (0, "?") else ""
         print(f"  {t['name']:<{width}}  {t['type']:<45} {t['message_count']:>8}  "
-              f"{t['reliability']}, depth {t['depth']}{gaps}")
+              f"{t['reliability']}, {t['durability']}{depth}{gaps}")
     config = info["config"]
     if config is None:
         print("Config:       none (this bag does not describe its experiment)")
