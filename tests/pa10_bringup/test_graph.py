@@ -30,16 +30,17 @@ def expected_count(topic):
 
 
 class AfterFirstState:
-    """on_running hook: calls `action(group)` once, `delay_s` (wall) after the controller's first cycle."""
+    """on_running hook: calls `action(group)` once, `delay_s` (wall) after the controller's first
+    cycle (in its log, or in its composed process's: `log`)."""
 
-    def __init__(self, action, delay_s):
-        self.action, self.delay_s, self.first, self.done = action, delay_s, None, False
+    def __init__(self, action, delay_s, log="pa10_controller.log"):
+        self.action, self.delay_s, self.first, self.done, self.log = action, delay_s, None, False, log
 
     def __call__(self, group, elapsed):
         if self.done:
             return
         if self.first is None:
-            if "running " in (group.log_dir / "pa10_controller.log").read_text():
+            if "running " in (group.log_dir / self.log).read_text():
                 self.first = elapsed
             return
         if elapsed - self.first >= self.delay_s:
@@ -151,6 +152,29 @@ def test_a_killed_controller_leaves_the_arm_on_its_safe_command_and_fails_the_ru
     assert "safe command" in sim_log
     bag = read_bag(outcome.bag)  # closed properly although the run failed
     assert bag.message_counts["/pa10/joint_states"] > bag.message_counts["/pa10/command"]
+
+
+def test_a_killed_composed_process_fails_the_run_at_once_and_leaves_its_bag_for_recovery(tmp_path, monkeypatch):
+    """`--compose all` SIGKILLed (the OOM killer, say): the run fails naming the exit and `pa10 bag
+    recover`; nothing waits for a recorder that died with the process (the orchestrator waited out
+    its 30 s drain for nothing); the unfinished bag is left as it is, and recover saves it."""
+    from pa10_bags import recover_bag
+    from pa10_bringup import orchestrator
+
+    drained = []
+    monkeypatch.setattr(orchestrator, "_drain", lambda *args, **kwargs: drained.append(args))
+    kill = AfterFirstState(lambda group: os.kill(group.processes["pa10_lab"].pid, signal.SIGKILL), 4.0,
+                           log="pa10_lab.log")
+    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="zero", duration_s=30.0, seed=0)
+    bag = tmp_path / "killed"
+    outcome = run_graph_experiment(config, bag, log=lambda *_: None, on_running=kill, compose="all")
+    assert not outcome.ok
+    assert any("pa10_lab exited with -9" in p for p in outcome.problems), outcome.problems
+    assert any(f"pa10 bag recover {bag}" in p for p in outcome.problems), outcome.problems
+    assert drained == []
+    assert (bag / "killed_0.mcap").exists() and not (bag / "metadata.yaml").exists()
+    report = recover_bag(bag)
+    assert report.message_counts["/pa10/joint_states"] > 100
 
 
 def test_a_real_time_run_tracks_as_the_lockstep_run_does(tmp_path):

@@ -233,7 +233,11 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
             if on_running is not None:
                 on_running(group, time.monotonic() - sim_started)
             time.sleep(0.1)
-        _drain(status, expected_counts(config, nodes) if not (realtime or problems) else None)
+        # Wait for the last messages only where a recorder still receives: a composed recorder
+        # ended with its process (the status file is final), and a dead one gets nothing more
+        # (a SIGKILLed composed process had the orchestrator wait out DRAIN_TIMEOUT_S for nothing).
+        if not inside and "recorder" not in group.dead():
+            _drain(status, expected_counts(config, nodes) if not (realtime or problems) else None)
     except _StartupFailed as failure:
         problems.append(str(failure))
         started = False
