@@ -7,10 +7,12 @@ The launches are the README's own (`readme_run`, conftest.py: its steps run once
 test_readme checks that every node of them exited cleanly); the tests here check their bags."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
 import pytest
+import yaml
 from ros2_cli_support import ReadmeRun
 
 from pa10_bags import read_bag
@@ -87,7 +89,11 @@ def test_a_launch_run_records_what_pa10_experiment_records(launched: Path, isola
 def test_a_composed_launch_gives_the_numbers_of_the_campaign(readme_run: ReadmeRun) -> None:
     assert readme_run.returncode == 0, readme_run.output[-5000:]
     bag = readme_run.bags / "ros2_composed"
-    assert (readme_run.bags / "ros2_composed.logs" / "pa10_lab.composition.yaml").exists()  # one process
+    composition = yaml.safe_load((readme_run.bags / "ros2_composed.logs" / "pa10_lab.composition.yaml").read_text())
+    # one process, which records the bag itself (as `pa10 experiment --compose all`)
+    assert Path(composition["recorder"]["bag"]).name == bag.name
+    received = json.loads((readme_run.bags / "ros2_composed.logs" / "recorder.status.json").read_text())
+    assert received["/pa10/joint_states"] == read_bag(bag).message_counts["/pa10/joint_states"]
     assert_complete(bag, CONFIG)
     graph, campaign = analyze_run(run_data_from_bag(bag)), analyze_run(run_in_process(CONFIG))
     for g, c in zip(graph, campaign):

@@ -334,6 +334,16 @@ def processes(nodes: list[GraphNode], compose: str = "none") -> list[GraphProces
     return [GraphProcess(n.name, (n,)) for n in nodes]
 
 
+def recorder_section(bag: Path | str, config_json: Path | str, ready_file: Path | str,
+                     status_file: Path | str) -> dict[str, str]:
+    """The ``recorder`` of a composition document: the process records the graph into ``bag``
+    with the configuration in ``config_json``, writes ``ready_file`` once it records and
+    ``status_file`` (the counts) at its end (pa10_bringup.recorder_node.ComposedRecorder). What
+    `pa10 experiment --compose all` and lab.launch.py ``compose:=all`` with a bag both run."""
+    return {"bag": str(bag), "config_json": str(config_json), "ready_file": str(ready_file),
+            "status_file": str(status_file)}
+
+
 def composition_document(process: GraphProcess, params_files: Mapping[str, Path | str],
                          start_after: Path | str | None = None,
                          recorder: Mapping[str, str] | None = None) -> dict[str, Any]:

@@ -11,7 +11,9 @@ lab.launch.py (the whole graph; arguments as `pa10 experiment`'s options):
      message; then Shutdown: launch stops every process with SIGINT, each exits 0, the recorder
      closes the bag.
 With ``compose:=arm|all`` the sim and the controller (or every node) run in one `pa10_composed`
-process that holds the sim back until the recorder is ready.
+process that holds the sim back until the recorder is ready; with ``compose:=all`` and a bag that
+process records the bag itself, as `pa10 experiment --compose all` does (no recorder process,
+no waits: it writes the bag whole as it ends, then Shutdown).
 
 arm.launch.py: the controller, the viz node and the sim. ``fixed_base:=true`` (default): the arm
 alone on a fixed level base; ``fixed_base:=false``: the arm half of the lab, whose sim waits for
@@ -59,6 +61,7 @@ from .graph import (
     lab_graph,
     peer_topics,
     processes,
+    recorder_section,
     write_params_file,
 )
 from .launcher import free_udp_ports
@@ -120,11 +123,13 @@ def _prefix(nice: int, fifo_priority: int) -> str | None:
     return " ".join(parts) or None
 
 
-def _process_action(process: GraphProcess, log_dir: Path, start_after: Path | None) -> Node:
+def _process_action(process: GraphProcess, log_dir: Path, start_after: Path | None,
+                    recorder: dict[str, str] | None = None) -> Node:
     if process.composed:
         files = {node.name: write_params_file(node, log_dir) for node in process.nodes}
         path = log_dir / f"{process.name}.composition.yaml"
-        path.write_text(yaml.safe_dump(composition_document(process, files, start_after), sort_keys=False))
+        path.write_text(yaml.safe_dump(composition_document(process, files, start_after, recorder),
+                                       sort_keys=False))
         return Node(package=COMPOSED_PACKAGE, executable=COMPOSED_EXECUTABLE, arguments=[str(path)],
                     output="screen", prefix=_prefix(process.nice, process.fifo_priority), exec_name=process.name,
                     sigterm_timeout="10", sigkill_timeout="5")
@@ -159,10 +164,12 @@ def _actions(context: LaunchContext, side: str) -> list[Any]:
         logs_dir(bag) if bag is not None else Path(tempfile.mkdtemp(prefix="pa10_launch_")))
     log_dir.mkdir(parents=True, exist_ok=True)
     emulator_port, bridge_port = free_udp_ports(2)
+    # as `pa10 experiment --compose all`: the one process records the bag itself (no recorder process)
+    inside = bag is not None and compose == "all"
     nodes = lab_graph(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
                       loop_priority=_flag(values.get("loop_priority", "true"), "loop_priority"), side=side,
                       fixed_base=_flag(values.get("fixed_base", "false"), "fixed_base"),
-                      viz=_flag(values.get("viz", "true"), "viz"), recorder=bag is not None)
+                      viz=_flag(values.get("viz", "true"), "viz"), recorder=bag is not None and not inside)
     actions: list[Any] = [LogInfo(msg=f"pa10 {config.name}: {config.duration_s:g} s simulated, "
                                       f"{'real time' if realtime else 'lockstep'}, compose {compose}, "
                                       f"params in {log_dir}" + (f", bag {bag}" if bag else ""))]
@@ -172,18 +179,20 @@ def _actions(context: LaunchContext, side: str) -> list[Any]:
     *peers, clock = procs
     ready = log_dir / "recorder.ready"
     status = log_dir / "recorder.status.json"
+    config_json = log_dir / "config.json"
+    recorder = recorder_section(bag, config_json, ready, status) if inside and bag is not None else None
     if bag is not None:
-        config_json = log_dir / "config.json"
         config_json.write_text(json.dumps(config.to_dict(), indent=1))
         for stale in (ready, status):
             stale.unlink(missing_ok=True)
+    if bag is not None and recorder is None:
         actions.append(ExecuteProcess(
             cmd=[sys.executable, "-m", "pa10_bringup.cli", "bag", "record", str(bag), "--config-json",
                  str(config_json), "--ready-file", str(ready), "--status-file", str(status),
                  "--wait-for-publishers", *peer_topics(n for n in nodes if n.name != CLOCK_NODE)],
             name="recorder", output="screen", prefix="nice -n 10", sigterm_timeout="20", sigkill_timeout="5"))
     actions += [_process_action(p, log_dir, None) for p in peers]
-    sim = _process_action(clock, log_dir, ready if bag is not None and clock.composed else None)
+    sim = _process_action(clock, log_dir, ready if bag is not None and clock.composed else None, recorder)
     if bag is None or clock.composed:
         actions.append(sim)
     else:
@@ -201,6 +210,8 @@ def _actions(context: LaunchContext, side: str) -> list[Any]:
         reason = f"{clock.name} exited {event.returncode}"
         if bag is None:
             return [_shutdown(reason)]
+        if recorder is not None:  # the process closed its bag as it ended: nothing to wait for
+            return [_shutdown(reason + ("; bag complete" if event.returncode == 0 else ""))]
         drain = _waiter("drained", str(status), *(["--expected", json.dumps(expected)] if expected else []))
         return [drain, RegisterEventHandler(OnProcessExit(target_action=drain,
                                                           on_exit=[_shutdown(reason + "; bag complete")]))]

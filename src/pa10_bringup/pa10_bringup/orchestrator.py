@@ -45,6 +45,7 @@ from .graph import (  # noqa: F401  re-exported: the graph description lives in 
     lab_graph,
     peer_topics,
     processes,
+    recorder_section,
 )
 from .launcher import NodeSpec, ProcessGroup, free_udp_ports, process_spec, wait_until
 
@@ -171,8 +172,8 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     # The clock source starts last, once the recorder has matched every other publisher and the
     # sim has discovered every subscriber of its own topics: no message of the run can be missed.
     # Its process is started with the others and held (the ready file) after its imports.
-    inside = {"bag": str(bag), "config_json": str(log_dir / "config.json"), "ready_file": str(ready),
-              "status_file": str(status)} if recorder_inside and clock_process.composed else None
+    inside = (recorder_section(bag, log_dir / "config.json", ready, status)
+              if recorder_inside and clock_process.composed else None)
     sim = process_spec(clock_process, log_dir, start_after=ready, recorder=inside)
     recorder = NodeSpec("recorder", "pa10_bringup.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
