@@ -22,7 +22,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from pa10_description.geometry import arm_markers
-from pa10_description.viz_node import serialize_marker_array
+from pa10_description.viz_node import MarkerArrayWriter, serialize_marker_array
 from pa10_dynamics import JOINT_NAMES
 from pa10_graph.cdr import JointStateWriter
 
@@ -110,6 +110,12 @@ def main() -> None:
     theirs = per_call_us(rclpy_markers)
     rows.append([f"MarkerArray of one drawn frame ({len(specs)} markers), no DDS", f"{ours:.1f}", f"{theirs:.1f}",
                  f"{theirs / ours:.2f}x"])
+    writer = MarkerArrayWriter()
+    writer.serialize(specs, 0)  # the template, once per run
+    in_place = per_call_us(lambda: writer.serialize(specs, 2_000_000))
+    rows.append(["MarkerArray of one drawn frame: MarkerArrayWriter (its template filled in place) vs "
+                 "serialize_marker_array (built field by field)", f"{in_place:.1f}", f"{ours:.1f} (built)",
+                 f"{ours / in_place:.2f}x"])
     load = os.getloadavg()[0]
     write_table("cdr", "pa10_graph.cdr: pre-serialized publishing next to rclpy's conversion",
                 ["what", "pa10_graph.cdr, us", "rclpy message, us", "ratio"], rows,

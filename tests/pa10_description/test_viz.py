@@ -86,3 +86,19 @@ def test_the_serialized_marker_array_is_the_message_of_the_specs_of_one_frame():
     state = JointState()
     state.header.stamp.sec, state.header.stamp.nanosec = 3, 40_000_000
     assert leading_stamp_ns(serialize_message(state)) == 3_040_000_000
+
+
+def test_the_marker_writer_gives_the_bytes_of_serialize_marker_array_frame_after_frame():
+    from pa10_description.geometry import MarkerSpec
+    from pa10_description.viz_node import MarkerArrayWriter, serialize_marker_array
+
+    writer = MarkerArrayWriter()
+    frames = [(arm_markers([x + 0.1 * k for x in Q], POSE), 1_234_000_000 + 40_000_000 * k) for k in range(4)]
+    # a resized marker is written in place; another layout (a marker fewer, one recoloured)
+    # rebuilds the template, then the first one again
+    specs, stamp_ns = frames[0]
+    resized = MarkerSpec(**{**specs[0].__dict__, "scale": (2.0, 2.0, 0.05)})
+    recoloured = MarkerSpec(**{**specs[0].__dict__, "color": (1.0, 0.0, 0.0, 1.0)})
+    frames += [([resized, *specs[1:]], 4_000_000_000), ([recoloured, *specs[1:-1]], 5_000_000_000), frames[1]]
+    for specs, stamp_ns in frames:
+        assert writer.serialize(specs, stamp_ns) == serialize_marker_array(specs, stamp_ns)

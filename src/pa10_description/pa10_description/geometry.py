@@ -122,7 +122,7 @@ def _cross(a: Sequence[float] | NDArray[np.float64], b: Sequence[float] | NDArra
 
 
 def _t(values: ArrayLike) -> tuple[Any, ...]:  # the caller's fixed length
-    return tuple(float(v) for v in np.asarray(values).ravel())
+    return tuple(np.asarray(values, dtype=float).ravel().tolist())  # Python floats, in one call
 
 
 def arm_markers(q: Sequence[float] | ArrayLike, platform_pose: ArrayLike | None = None,

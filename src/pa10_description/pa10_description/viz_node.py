@@ -63,17 +63,25 @@ def serialize_marker_array(specs: Sequence[MarkerSpec], stamp_ns: int) -> bytes:
     stamped ``stamp_ns``, ADD, lifetime 0 (until replaced), no points, texture, text or mesh: what
     rclpy would send for that message (tests/pa10_description/test_viz.py reads it back with
     rclpy). Written directly (pa10_graph.cdr.CdrBuilder): rclpy's conversion of ~12 nested
-    Markers costs ~1 ms per drawn frame, in the arm loop's thread when the graph is composed."""
+    Markers costs ~1 ms per drawn frame, in the arm loop's thread when the graph is composed.
+    ``MarkerArrayWriter`` gives the same bytes from a template."""
+    return bytes(_build_marker_array(specs, stamp_ns)[0])
+
+
+def _build_marker_array(specs: Sequence[MarkerSpec], stamp_ns: int
+                        ) -> tuple[CdrBuilder, list[int], list[tuple[int, int]]]:
+    """The MarkerArray's bytes, the offsets of each marker's header stamp, and of its pose and scale."""
     out = CdrBuilder()
+    stamps, poses = [], []
     out.count(len(specs))
     for spec in specs:
-        out.time(stamp_ns)                  # header
+        stamps.append(out.time(stamp_ns))   # header
         out.string(spec.frame_id)
         out.string(spec.ns)
         for value in (spec.id, spec.type, MARKER_ADD):
             out.int32(value)
-        out.float64s(spec.position + spec.orientation)   # pose
-        out.float64s(spec.scale)
+        pose = out.float64s(spec.position + spec.orientation)
+        poses.append((pose, out.float64s(spec.scale)))
         out.float32s(spec.color)            # std_msgs/ColorRGBA: float32 r, g, b, a
         out.time(0)                         # lifetime
         out.boolean(False)                  # frame_locked
@@ -90,7 +98,41 @@ def serialize_marker_array(specs: Sequence[MarkerSpec], stamp_ns: int) -> bytes:
         out.string("")                      # mesh_file: filename, data
         out.count(0)
         out.boolean(False)                  # mesh_use_embedded_materials
-    return bytes(out)
+    return out, stamps, poses
+
+
+class MarkerArrayWriter:
+    """``serialize_marker_array`` for a run's frames: the layout of a frame's markers (their ids,
+    kinds, frames, colours) does not change from frame to frame, only their stamp, poses and sizes
+    (a link's length, recomputed from its world frames, to the last bit), so the bytes are built
+    once and only those fields are written in place afterwards (~15x cheaper than building them;
+    bench/results/cdr.md). A frame of another layout rebuilds the template. The same bytes as
+    ``serialize_marker_array`` (tests/pa10_description/test_viz.py)."""
+
+    _POSE = struct.Struct("<7d")
+    _SCALE = struct.Struct("<3d")
+
+    def __init__(self) -> None:
+        self._layout: tuple[Any, ...] | None = None
+        self._template = b""
+        self._stamps: list[int] = []
+        self._poses: list[tuple[int, int]] = []
+
+    def serialize(self, specs: Sequence[MarkerSpec], stamp_ns: int) -> bytes:
+        layout = tuple((spec.ns, spec.id, spec.kind, spec.frame_id, spec.color) for spec in specs)
+        if layout != self._layout:
+            built, self._stamps, self._poses = _build_marker_array(specs, stamp_ns)
+            self._layout, self._template = layout, bytes(built)
+            return self._template
+        data = bytearray(self._template)
+        sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+        for offset in self._stamps:
+            _STAMP.pack_into(data, offset, sec, nanosec)
+        pose, scale = self._POSE.pack_into, self._SCALE.pack_into
+        for (at_pose, at_scale), spec in zip(self._poses, specs):
+            pose(data, at_pose, *spec.position, *spec.orientation)
+            scale(data, at_scale, *spec.scale)
+        return bytes(data)
 
 
 class VizNode(Node):
@@ -105,6 +147,7 @@ class VizNode(Node):
             raise ValueError(f"rate {p['rate']} Hz: 1 / rate must be a whole number of periods of {p['period']} s")
         self.schedule = MarkerSchedule(every_ns, platform=p["platform"])
         self.published = 0
+        self._writer = MarkerArrayWriter()
         self._description_pub = self.create_publisher(String, ROBOT_DESCRIPTION_TOPIC, latched_qos())
         self._description_pub.publish(String(data=robot_description()))
         self._markers_pub = self.create_publisher(MarkerArray, "markers", RECORDED_QOS_DEPTH)
@@ -147,7 +190,7 @@ class VizNode(Node):
 
     def _publish(self, frames: list[Frame]) -> None:
         for frame in frames:
-            markers = serialize_marker_array(arm_markers(frame.q, frame.platform_pose), frame.stamp_ns)
+            markers = self._writer.serialize(arm_markers(frame.q, frame.platform_pose), frame.stamp_ns)
             self._gate.publish(self._markers_pub, markers)
             self.published += 1
 
