@@ -1,6 +1,7 @@
 """A tiny node for the pa10_ros tests: declares the schema demo_node.yaml, runs with run_node."""
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import time
@@ -27,11 +28,15 @@ class DemoNode(Node):
         self.finished = False
         self.exit_code = 0
         self.ticks = 0
+        self.frozen_at_first_tick: int | None = None  # objects out of the collector's reach then
         if self.values["ticks"]:
             self.create_timer(0.01, self._tick)
         self.get_logger().info(f"ready; profiles: {os.environ.get(PROFILES_VARIABLE)}")
 
     def _tick(self) -> None:
+        if self.frozen_at_first_tick is None:
+            self.frozen_at_first_tick = gc.get_freeze_count()
+            self.get_logger().info(f"frozen at the first tick {self.frozen_at_first_tick}")
         self.ticks += 1
         if self.ticks >= self.values["ticks"]:
             self.finished, self.exit_code = True, self.values["exit_code"]

@@ -3,6 +3,7 @@ bad params file or parameter; the node's own status when it finishes."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -51,6 +52,14 @@ def test_a_signal_while_the_node_starts_stops_it_with_status_0_and_says_why(sig:
     assert returncode == 0, output
     assert f"stopped by {reason}" in output and "while starting" in output, output
     assert "Traceback" not in output
+
+
+def test_the_start_up_is_out_of_the_collectors_reach_before_the_first_callback() -> None:
+    # a full collection of the start-up heap costs ~70 ms here (35 cycles of the 2 ms loop); frozen: none
+    result = _run("-p", "ticks:=2")
+    assert result.returncode == 0, result.stderr
+    (count,) = re.findall(r"frozen at the first tick (\d+)", result.stdout + result.stderr)
+    assert int(count) > 10_000  # the modules and the node, at least
 
 
 def test_a_finished_node_exits_with_its_status() -> None:

@@ -17,6 +17,7 @@ readers acknowledged the last messages) and ``stop_summary() -> str`` (appended 
 """
 from __future__ import annotations
 
+import gc
 import itertools
 import signal
 import sys
@@ -141,6 +142,7 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] 
                 return EXIT_FAILED if isinstance(error, OSError) else EXIT_BAD_PARAMETERS
             nodes.append(node)
             executor.add_node(node)
+        _freeze_startup_objects()
         code, stop_messages = _spin(executor, nodes, received)
         return code
     except KeyboardInterrupt:  # a signal before rclpy's handlers were in place
@@ -188,6 +190,19 @@ def _settle(executor: LeanExecutor, others: list[Any], done: Any) -> None:
                 publisher.wait_for_all_acked(timeout)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+
+
+def _freeze_startup_objects() -> None:
+    """Put every object that exists before the first cycle (modules, the nodes, the plant's and
+    the laws' tables) out of the cyclic garbage collector's reach (``gc.freeze``; cheap: no
+    collection), so that a collection during the run walks only what the run allocated. Why: a
+    full collection walks every tracked object; of the start-up heap (~140 000 objects: the
+    lab's modules, before any node) it takes ~70 ms on the 2.0 GHz CI machine, 35 cycles of the
+    2 ms loop lost at once in real time, and ~0 ms frozen. The collector's thresholds called none
+    during 10 s and 40 s `--compose all` runs here (the three of a composed process fall in its
+    imports), so this guards long runs, at no cost. Cycles the run itself creates are still
+    collected; start-up objects that become garbage later stay (the process ends with the run)."""
+    gc.freeze()
 
 
 def _spin(executor: LeanExecutor, nodes: list[Any], received: list[int]) -> tuple[int, list[str]]:
