@@ -24,7 +24,15 @@ from rosbags.highlevel import AnyReader
 
 from .errors import BagError
 from .files import METADATA_FILE
-from .schema import QosProfile, deserialize, joint_state_layout, typestore
+from .schema import (
+    QOS_DURABILITIES,
+    QOS_HISTORIES,
+    QOS_RELIABILITIES,
+    QosProfile,
+    deserialize,
+    joint_state_layout,
+    typestore,
+)
 from .settings import load_settings
 
 _T = TypeVar("_T")
@@ -133,18 +141,13 @@ def _stamp_ns(msg: Any) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
-# rmw's enum values, which bags before rosbag2 version 9 store instead of the names
-_HISTORY_NUMBERS = ("system_default", "keep_last", "keep_all", "unknown")
-_RELIABILITY_NUMBERS = ("system_default", "reliable", "best_effort", "unknown", "best_available")
-_DURABILITY_NUMBERS = ("system_default", "transient_local", "volatile", "unknown", "best_available")
-
-
-def _policy(value: object, numbers: tuple[str, ...]) -> str:
-    """A QoS policy's name from a bag's metadata: its name, or its rmw number (older bags)."""
+def _policy(value: object, names: tuple[str, ...]) -> str:
+    """A QoS policy's name from a bag's metadata: its name, or its rmw number (the bags before
+    rosbag2 version 9; ``names`` in rmw's order, pa10_bags.schema)."""
     if value is None:
         return "unknown"
     if isinstance(value, int):
-        return numbers[value] if 0 <= value < len(numbers) else "unknown"
+        return names[value] if 0 <= value < len(names) else "unknown"
     return str(value)
 
 
@@ -189,10 +192,10 @@ class Bag:
             if isinstance(offers, str):
                 offers = yaml.safe_load(offers) or []
             try:
-                return [QosProfile(history=_policy(q.get("history"), _HISTORY_NUMBERS),
+                return [QosProfile(history=_policy(q.get("history"), QOS_HISTORIES),
                                    depth=int(q.get("depth", 0)),
-                                   reliability=_policy(q.get("reliability"), _RELIABILITY_NUMBERS),
-                                   durability=_policy(q.get("durability"), _DURABILITY_NUMBERS))
+                                   reliability=_policy(q.get("reliability"), QOS_RELIABILITIES),
+                                   durability=_policy(q.get("durability"), QOS_DURABILITIES))
                         for q in offers]
             except (AttributeError, TypeError, ValueError, BagError) as error:
                 raise BagError(f"bag {self.path}: {topic}'s offered_qos_profiles are not QoS "

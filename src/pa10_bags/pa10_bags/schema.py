@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 import yaml
+from rosbags.interfaces import QosDurability, QosHistory, QosReliability
 from rosbags.typesys import Stores, get_typestore
 
 from .errors import BagError
@@ -23,11 +24,12 @@ from .settings import load_settings
 
 # rosbag2 writes an infinite duration (RMW_DURATION_INFINITE) as these two numbers.
 _INFINITE = {"sec": 9223372036, "nsec": 854775807}
-# rmw's policy names (rmw_qos_*_policy_to_str); "unknown" is what DDS discovery reports of a
-# publisher's history (its depth then 0): discovery does not carry them, so rosbag2 records that
-_HISTORIES = ("keep_last", "keep_all", "system_default", "unknown")
-_RELIABILITIES = ("reliable", "best_effort", "system_default", "unknown", "best_available")
-_DURABILITIES = ("volatile", "transient_local", "system_default", "unknown", "best_available")
+# rmw's policy names (rmw_qos_*_policy_to_str), in the order of its numbers (rosbags' enums);
+# "unknown" is what DDS discovery reports of a publisher's history (its depth then 0): discovery
+# does not carry it, so rosbag2 records that
+QOS_HISTORIES = tuple(policy.name.lower() for policy in QosHistory)
+QOS_RELIABILITIES = tuple(policy.name.lower() for policy in QosReliability)
+QOS_DURABILITIES = tuple(policy.name.lower() for policy in QosDurability)
 _STAMPED_FIRST_FIELDS = ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
 # A rosbags message object (the typestore's generated dataclasses carry no static types).
 Msg = Any
@@ -92,9 +94,9 @@ class QosProfile:
     durability: str = "volatile"
 
     def __post_init__(self) -> None:
-        for name, value, valid in (("history", self.history, _HISTORIES),
-                                   ("reliability", self.reliability, _RELIABILITIES),
-                                   ("durability", self.durability, _DURABILITIES)):
+        for name, value, valid in (("history", self.history, QOS_HISTORIES),
+                                   ("reliability", self.reliability, QOS_RELIABILITIES),
+                                   ("durability", self.durability, QOS_DURABILITIES)):
             if value not in valid:
                 raise BagError(f"QoS {name} {value!r} is not one of {', '.join(valid)}")
         if int(self.depth) < 0:

@@ -362,3 +362,14 @@ def composition_document(process: GraphProcess, params_files: Mapping[str, Path 
     if recorder is not None:
         document["recorder"] = {key: str(value) for key, value in recorder.items()}
     return document
+
+
+def write_composition_file(process: GraphProcess, log_dir: Path, start_after: Path | str | None = None,
+                           recorder: Mapping[str, str] | None = None) -> Path:
+    """Write a composed process's params files and its composition file
+    (``<process>.composition.yaml``, ``composition_document``) into ``log_dir``; the file's path.
+    What `pa10 experiment` (pa10_bringup.launcher.process_spec) and the launch files start."""
+    files = {node.name: write_params_file(node, Path(log_dir)) for node in process.nodes}
+    path = Path(log_dir) / f"{process.name}.composition.yaml"
+    path.write_text(yaml.safe_dump(composition_document(process, files, start_after, recorder), sort_keys=False))
+    return path

@@ -31,7 +31,6 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-import yaml
 from launch.actions import (
     DeclareLaunchArgument,
     EmitEvent,
@@ -56,12 +55,12 @@ from .graph import (
     COMPOSED_EXECUTABLE,
     COMPOSED_PACKAGE,
     GraphProcess,
-    composition_document,
     expected_counts,
     lab_graph,
     peer_topics,
     processes,
     recorder_section,
+    write_composition_file,
     write_params_file,
 )
 from .launcher import free_udp_ports
@@ -126,10 +125,7 @@ def _prefix(nice: int, fifo_priority: int) -> str | None:
 def _process_action(process: GraphProcess, log_dir: Path, start_after: Path | None,
                     recorder: dict[str, str] | None = None) -> Node:
     if process.composed:
-        files = {node.name: write_params_file(node, log_dir) for node in process.nodes}
-        path = log_dir / f"{process.name}.composition.yaml"
-        path.write_text(yaml.safe_dump(composition_document(process, files, start_after, recorder),
-                                       sort_keys=False))
+        path = write_composition_file(process, log_dir, start_after, recorder)
         return Node(package=COMPOSED_PACKAGE, executable=COMPOSED_EXECUTABLE, arguments=[str(path)],
                     output="screen", prefix=_prefix(process.nice, process.fifo_priority), exec_name=process.name,
                     sigterm_timeout="10", sigkill_timeout="5")

@@ -20,7 +20,7 @@ import yaml
 
 from cuesim_bridge.config import free_udp_ports as free_udp_ports  # re-exported: the launchers' ports
 
-from .graph import GraphProcess, composition_document, write_params_file
+from .graph import GraphProcess, write_composition_file
 
 
 def _die_with_the_launcher() -> None:
@@ -130,9 +130,7 @@ def process_spec(process: GraphProcess, log_dir: Path, start_after: Path | None 
         return NodeSpec(node.name, node.spec.entry_point, node.namespace, dict(node.parameters),
                         dict(node.remappings), nice=node.nice, fifo_priority=node.fifo_priority,
                         start_after=start_after)
-    files = {node.name: write_params_file(node, Path(log_dir)) for node in process.nodes}
-    path = Path(log_dir) / f"{process.name}.composition.yaml"
-    path.write_text(yaml.safe_dump(composition_document(process, files, start_after, recorder), sort_keys=False))
+    path = write_composition_file(process, Path(log_dir), start_after, recorder)
     return NodeSpec(process.name, COMPOSED_ENTRY_POINT, extra_args=[str(path)], ros=False, nice=process.nice,
                     fifo_priority=process.fifo_priority)
 

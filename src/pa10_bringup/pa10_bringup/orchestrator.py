@@ -172,8 +172,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     # The clock source starts last, once the recorder has matched every other publisher and the
     # sim has discovered every subscriber of its own topics: no message of the run can be missed.
     # Its process is started with the others and held (the ready file) after its imports.
-    inside = (recorder_section(bag, log_dir / "config.json", ready, status)
-              if recorder_inside and clock_process.composed else None)
+    inside = recorder_section(bag, log_dir / "config.json", ready, status) if recorder_inside else None
     sim = process_spec(clock_process, log_dir, start_after=ready, recorder=inside)
     recorder = NodeSpec("recorder", "pa10_bringup.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),

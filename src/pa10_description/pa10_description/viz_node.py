@@ -33,7 +33,7 @@ from visualization_msgs.msg import MarkerArray
 
 from pa10_dynamics import JOINT_NAMES
 from pa10_graph import NS_PER_S, RECORDED_QOS_DEPTH, GraphError, ParameterSchema, decode_platform_motion
-from pa10_graph.cdr import CdrBuilder
+from pa10_graph.cdr import CdrBuilder, TemplateWriter
 from pa10_ros import StartupGate, declare_from_schema, run_node
 
 from .geometry import MARKER_ADD, MarkerSpec, arm_markers
@@ -70,9 +70,11 @@ def serialize_marker_array(specs: Sequence[MarkerSpec], stamp_ns: int) -> bytes:
 
 def _build_marker_array(specs: Sequence[MarkerSpec], stamp_ns: int
                         ) -> tuple[CdrBuilder, list[int], list[tuple[int, int]]]:
-    """The MarkerArray's bytes, the offsets of each marker's header stamp, and of its pose and scale."""
+    """The MarkerArray's bytes, the offset of each marker's header stamp, and the (offset, count)
+    of each marker's pose (7) and scale (3), in order."""
     out = CdrBuilder()
-    stamps, poses = [], []
+    stamps: list[int] = []
+    fields: list[tuple[int, int]] = []
     out.count(len(specs))
     for spec in specs:
         stamps.append(out.time(stamp_ns))   # header
@@ -80,8 +82,8 @@ def _build_marker_array(specs: Sequence[MarkerSpec], stamp_ns: int
         out.string(spec.ns)
         for value in (spec.id, spec.type, MARKER_ADD):
             out.int32(value)
-        pose = out.float64s(spec.position + spec.orientation)
-        poses.append((pose, out.float64s(spec.scale)))
+        fields.append((out.float64s(spec.position + spec.orientation), 7))   # pose
+        fields.append((out.float64s(spec.scale), 3))
         out.float32s(spec.color)            # std_msgs/ColorRGBA: float32 r, g, b, a
         out.time(0)                         # lifetime
         out.boolean(False)                  # frame_locked
@@ -98,41 +100,32 @@ def _build_marker_array(specs: Sequence[MarkerSpec], stamp_ns: int
         out.string("")                      # mesh_file: filename, data
         out.count(0)
         out.boolean(False)                  # mesh_use_embedded_materials
-    return out, stamps, poses
+    return out, stamps, fields
 
 
 class MarkerArrayWriter:
     """``serialize_marker_array`` for a run's frames: the layout of a frame's markers (their ids,
     kinds, frames, colours) does not change from frame to frame, only their stamp, poses and sizes
     (a link's length, recomputed from its world frames, to the last bit), so the bytes are built
-    once and only those fields are written in place afterwards (~15x cheaper than building them;
-    bench/results/cdr.md). A frame of another layout rebuilds the template. The same bytes as
-    ``serialize_marker_array`` (tests/pa10_description/test_viz.py)."""
-
-    _POSE = struct.Struct("<7d")
-    _SCALE = struct.Struct("<3d")
+    once and only those fields are written in place afterwards (pa10_graph.cdr.TemplateWriter;
+    ~10-20x cheaper than building them, bench/results/cdr.md). A frame of another layout rebuilds
+    the template. The same bytes as ``serialize_marker_array`` (tests/pa10_description/test_viz.py)."""
 
     def __init__(self) -> None:
         self._layout: tuple[Any, ...] | None = None
-        self._template = b""
-        self._stamps: list[int] = []
-        self._poses: list[tuple[int, int]] = []
+        self._template: TemplateWriter | None = None
 
     def serialize(self, specs: Sequence[MarkerSpec], stamp_ns: int) -> bytes:
         layout = tuple((spec.ns, spec.id, spec.kind, spec.frame_id, spec.color) for spec in specs)
-        if layout != self._layout:
-            built, self._stamps, self._poses = _build_marker_array(specs, stamp_ns)
-            self._layout, self._template = layout, bytes(built)
-            return self._template
-        data = bytearray(self._template)
-        sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
-        for offset in self._stamps:
-            _STAMP.pack_into(data, offset, sec, nanosec)
-        pose, scale = self._POSE.pack_into, self._SCALE.pack_into
-        for (at_pose, at_scale), spec in zip(self._poses, specs):
-            pose(data, at_pose, *spec.position, *spec.orientation)
-            scale(data, at_scale, *spec.scale)
-        return bytes(data)
+        if layout != self._layout or self._template is None:
+            built, stamps, fields = _build_marker_array(specs, stamp_ns)
+            self._layout = layout
+            self._template = TemplateWriter(built, fields, "visualization_msgs/MarkerArray", stamps)
+            return bytes(built)
+        values: list[Sequence[float]] = []
+        for spec in specs:
+            values += (spec.position + spec.orientation, spec.scale)
+        return self._template.fill(stamp_ns, values)
 
 
 class VizNode(Node):

@@ -262,7 +262,7 @@ class CdrBuilder:
     """A message's CDR bytes built field by field, in the order of its definition (alignment as
     Fast CDR writes it; padding zeroed): ``time``, ``string``, ``int32``, ``float64s``,
     ``float32s``, ``boolean``, ``count``. ``time`` and ``float64s`` return the field's offset, so a
-    template's numbers can be filled later (``_Writer``). ``bytes()`` is the message. A nested
+    template's numbers can be filled later (``TemplateWriter``). ``bytes()`` is the message. A nested
     message is its fields in order; a sequence its ``count`` and then its elements."""
 
     def __init__(self) -> None:
@@ -329,17 +329,24 @@ def _stamp(stamp_ns: int) -> tuple[int, int]:
     return sec, nanosec
 
 
-class _Writer:
-    """A template and the (offset, float64 count) of its number fields, filled by ``_fill``."""
+class TemplateWriter:
+    """A message's bytes built once (``template``) and the (offset, float64 count) of its number
+    fields, filled in place by ``fill(stamp_ns, values)``: the stamp at ``stamp_offsets`` (the
+    leading header's, or every header of a message holding several, as a MarkerArray), each
+    field from its values (GraphError naming ``what`` for a wrong count)."""
 
-    def __init__(self, template: CdrBuilder, fields: Sequence[tuple[int, int]], what: str) -> None:
+    def __init__(self, template: CdrBuilder, fields: Sequence[tuple[int, int]], what: str,
+                 stamp_offsets: Sequence[int] = (_STAMP_OFFSET,)) -> None:
         self._data = bytes(template.data)
         self._fields = [(offset, n, _doubles_struct(n)) for offset, n in fields]
         self._what = what
+        self._stamp_offsets = tuple(stamp_offsets)
 
-    def _fill(self, stamp_ns: int, values: Sequence[Sequence[float]]) -> bytes:
+    def fill(self, stamp_ns: int, values: Sequence[Sequence[float]]) -> bytes:
         data = bytearray(self._data)
-        _STAMP.pack_into(data, _STAMP_OFFSET, *_stamp(stamp_ns))
+        sec, nanosec = _stamp(stamp_ns)
+        for offset in self._stamp_offsets:
+            _STAMP.pack_into(data, offset, sec, nanosec)
         for (offset, n, layout), field in zip(self._fields, values):
             if len(field) != n:
                 raise GraphError(f"{self._what}: expected {n} numbers, got {len(field)}")
@@ -354,9 +361,9 @@ class JointStateWriter:
 
     def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
         self.names, self.frame_id = tuple(names), frame_id
-        self._writers: dict[tuple[int, int, int], _Writer] = {}
+        self._writers: dict[tuple[int, int, int], TemplateWriter] = {}
 
-    def _writer(self, sizes: tuple[int, int, int]) -> _Writer:
+    def _writer(self, sizes: tuple[int, int, int]) -> TemplateWriter:
         width = len(self.names)
         if any(n not in (0, width) for n in sizes):
             raise GraphError(f"sensor_msgs/JointState: each array must have 0 or {width} values, got {list(sizes)}")
@@ -369,14 +376,14 @@ class JointStateWriter:
         for n in sizes:
             t.count(n)
             fields.append((t.zeros(n), n))
-        writer = self._writers[sizes] = _Writer(t, fields, "sensor_msgs/JointState")
+        writer = self._writers[sizes] = TemplateWriter(t, fields, "sensor_msgs/JointState")
         return writer
 
     def write(self, stamp_ns: int, position: Sequence[float] = (), velocity: Sequence[float] = (),
               effort: Sequence[float] = ()) -> bytes:
         sizes = (len(position), len(velocity), len(effort))
         writer = self._writers.get(sizes) or self._writer(sizes)
-        return writer._fill(stamp_ns, (position, velocity, effort))
+        return writer.fill(stamp_ns, (position, velocity, effort))
 
 
 class ClockWriter:
@@ -385,10 +392,10 @@ class ClockWriter:
     def __init__(self) -> None:
         t = CdrBuilder()
         t.time()
-        self._writer = _Writer(t, (), "rosgraph_msgs/Clock")
+        self._writer = TemplateWriter(t, (), "rosgraph_msgs/Clock")
 
     def write(self, stamp_ns: int) -> bytes:
-        return self._writer._fill(stamp_ns, ())
+        return self._writer.fill(stamp_ns, ())
 
 
 class Vector3StampedWriter:
@@ -397,10 +404,10 @@ class Vector3StampedWriter:
     def __init__(self, frame_id: str = "") -> None:
         t = CdrBuilder()
         t.header(frame_id)
-        self._writer = _Writer(t, [(t.zeros(3), 3)], "geometry_msgs/Vector3Stamped")
+        self._writer = TemplateWriter(t, [(t.zeros(3), 3)], "geometry_msgs/Vector3Stamped")
 
     def write(self, stamp_ns: int, vector: Sequence[float]) -> bytes:
-        return self._writer._fill(stamp_ns, (vector,))
+        return self._writer.fill(stamp_ns, (vector,))
 
 
 class ImuWriter:
@@ -410,12 +417,12 @@ class ImuWriter:
     def __init__(self, frame_id: str = "") -> None:
         t = CdrBuilder()
         t.header(frame_id)
-        self._writer = _Writer(t, [(t.zeros(n), n) for n in (4, 9, 3, 9, 3, 9)], "sensor_msgs/Imu")
+        self._writer = TemplateWriter(t, [(t.zeros(n), n) for n in (4, 9, 3, 9, 3, 9)], "sensor_msgs/Imu")
 
     def write(self, stamp_ns: int, orientation_xyzw: Sequence[float], orientation_covariance: Sequence[float],
               angular_velocity: Sequence[float], angular_velocity_covariance: Sequence[float],
               linear_acceleration: Sequence[float], linear_acceleration_covariance: Sequence[float]) -> bytes:
-        return self._writer._fill(stamp_ns, (orientation_xyzw, orientation_covariance, angular_velocity,
+        return self._writer.fill(stamp_ns, (orientation_xyzw, orientation_covariance, angular_velocity,
                                              angular_velocity_covariance, linear_acceleration,
                                              linear_acceleration_covariance))
 
@@ -437,8 +444,8 @@ class PlatformMotionWriter:
             t.count(1)
             fields.append((t.zeros(n), n))
         t.time()  # time_from_start, 0
-        self._writer = _Writer(t, fields, "trajectory_msgs/MultiDOFJointTrajectory")
+        self._writer = TemplateWriter(t, fields, "trajectory_msgs/MultiDOFJointTrajectory")
 
     def write(self, stamp_ns: int, transform: Sequence[float], velocity: Sequence[float],
               acceleration: Sequence[float]) -> bytes:
-        return self._writer._fill(stamp_ns, (transform, velocity, acceleration))
+        return self._writer.fill(stamp_ns, (transform, velocity, acceleration))
