@@ -96,12 +96,20 @@ def test_processes_of_each_composition():
 
 def test_the_composition_file_holds_each_nodes_own_ros_arguments(tmp_path: Path):
     process = processes(lab_graph(CONFIG), "arm")[-1]
-    document = composition_document(process, {"pa10_sim": tmp_path / "s.yaml"}, start_after=tmp_path / "ready")
+    document = composition_document(process, {"pa10_sim": tmp_path / "s.yaml"})
     controller, sim = document["nodes"]
-    assert controller["factory"] == "pa10_controllers.node:ControllerNode" and "start_after" not in controller
+    assert controller["factory"] == "pa10_controllers.node:ControllerNode"
     assert sim["ros_args"] == ["--ros-args", "-r", "__node:=pa10_sim", "-r", "__ns:=/pa10",
                                "--params-file", str(tmp_path / "s.yaml")]
-    assert sim["start_after"] == str(tmp_path / "ready")
+
+
+def test_only_the_clock_source_is_held_for_the_recorder_and_by_a_parameter(tmp_path: Path):
+    ready = tmp_path / "recorder.ready"
+    nodes = lab_graph(CONFIG, start_after=ready)
+    assert [n.name for n in nodes if "start_after" in n.parameters] == ["pa10_sim"]
+    assert nodes[-1].parameters["start_after"] == str(ready)
+    assert nodes[-1].params_document()["/pa10/pa10_sim"]["ros__parameters"]["start_after"] == str(ready)
+    assert all("start_after" not in n.parameters for n in lab_graph(CONFIG))
 
 
 def test_expected_counts_and_the_recorders_wait():
@@ -147,7 +155,7 @@ def test_a_composition_with_the_recorder_names_its_files(tmp_path: Path):
     process = processes(lab_graph(CONFIG, recorder=False), "all")[0]
     files = {"bag": tmp_path / "bag", "config_json": tmp_path / "c.json", "ready_file": tmp_path / "ready",
              "status_file": tmp_path / "status.json"}
-    document = composition_document(process, {}, start_after=tmp_path / "ready", recorder=files)
+    document = composition_document(process, {}, recorder=files)
     assert document["recorder"] == {key: str(value) for key, value in files.items()}
     assert "recorder" not in composition_document(process, {})
     # the sim does not wait for a recorder process: one subscriber fewer on its joint states

@@ -64,6 +64,8 @@ def test_stamp_pairing_waits_for_the_imu_sample_of_the_state(model: Any) -> None
 
 def test_a_state_that_waits_too_long_gets_the_safe_command(model: Any) -> None:
     loop = make(model, controller="W-B_FULL_s_rp", sim_time=True, sensor_timeout_s=0.05)
+    answered = loop.step(1998 * MS, Q0, np.zeros(6), None, LEVEL_FORCE, np.zeros(2))  # the run's first state
+    assert answered is not None and answered.safe_reason is None
     assert loop.on_state(10.0, 2000 * MS, Q0, np.zeros(6)) == []
     assert loop.tick(10.04) == []
     command = only(loop.tick(10.06))
@@ -73,6 +75,26 @@ def test_a_state_that_waits_too_long_gets_the_safe_command(model: Any) -> None:
     assert loop.on_state(10.1, 2002 * MS, Q0, np.zeros(6)) == []
     commands = loop.on_state(10.2, 2004 * MS, Q0, np.zeros(6))
     assert [c.stamp_ns for c in commands] == [2002 * MS] and commands[0].safe_reason
+
+
+def test_the_first_state_waits_for_the_platform_sides_start_up_then_the_timeout_applies(model: Any) -> None:
+    """A lockstep run's first state may come before the platform side's nodes have matched their
+    readers (their start-up gates hold the IMU samples): it waits up to FIRST_SENSOR_TIMEOUT_S,
+    so that the run's numbers do not depend on the start-up's wall time; later states wait
+    sensor_timeout_s."""
+    from pa10_controllers.loop import FIRST_SENSOR_TIMEOUT_S
+
+    loop = make(model, controller="grv_frc_PD_s_acc", sim_time=True, sensor_timeout_s=0.05)
+    assert loop.on_state(10.0, 0, Q0, np.zeros(6)) == []
+    assert loop.tick(10.0 + FIRST_SENSOR_TIMEOUT_S - 0.1) == []          # still waiting, long past 0.05 s
+    first = only(loop.on_imu(10.0 + FIRST_SENSOR_TIMEOUT_S - 0.05, 0, FORCE, np.zeros(2)))
+    assert first.safe_reason is None and first.stamp_ns == 0              # the law's answer
+    assert loop.on_state(30.0, 2 * MS, Q0, np.zeros(6)) == []
+    assert only(loop.tick(30.06)).safe_reason                             # later states: sensor_timeout_s
+    # a first state whose sample never comes still ends on the safe command
+    never = make(model, controller="grv_frc_PD_s_acc", sim_time=True)
+    assert never.on_state(0.0, 0, Q0, np.zeros(6)) == []
+    assert only(never.tick(FIRST_SENSOR_TIMEOUT_S + 0.01)).safe_reason
 
 
 def test_latest_pairing_takes_the_newest_sample_at_or_before_the_state(model: Any) -> None:

@@ -170,8 +170,12 @@ def test_latest_pairing_answers_at_once_with_the_newest_imu_sample(rig_factory, 
 
 def test_sim_time_imu_timeout_gives_the_safe_command(rig_factory, model):
     rig = rig_factory(use_sim_time=True, controller="W-B_FULL_s_rp", sensor_timeout_s=0.05)
-    rig.publish_state(2.0, Q0)
+    rig.publish_imu(1.998, (0.0, 0.0, 9.81))
+    rig.spin(0.2)
+    rig.publish_state(1.998, Q0)  # the run's first state (it may wait longer: its IMU sample is here)
     assert rig.spin_until(lambda: rig.commands, timeout=3.0)
+    rig.publish_state(2.0, Q0)
+    assert rig.spin_until(lambda: len(rig.commands) == 2, timeout=3.0)
     assert stamp_s(rig.commands[-1]) == 2.0
     np.testing.assert_allclose(rig.commands[-1].effort, model.gravity(Q0), atol=1e-9)   # gravity hold
     assert "IMU" in rig.node.loop.fault

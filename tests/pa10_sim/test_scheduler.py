@@ -69,6 +69,38 @@ def test_lockstep_waits_for_command_and_motion_then_steps_and_finishes() -> None
     assert "run complete at t = 0.010 s" in out.logs[-1][1]
 
 
+@pytest.mark.parametrize("mode", ["lockstep", "realtime"])
+def test_a_held_start_sends_nothing_and_its_start_up_timeout_runs_only_after_the_hold(mode: str) -> None:
+    plant = ArmPlant(MODEL, PlantConfig.clean(), np.random.default_rng(1))
+    plant.reset(np.zeros(6))
+    out, hold, discovered = Outputs(), [True], [False]
+    loop = SimLoop(plant, SimLoopConfig(mode=mode, platform=False, duration_s=0.01, startup_timeout_s=5.0,
+                                        discovery_settle_s=0.5), out,
+                   graph_ready=lambda: discovered[0], held=lambda: hold[0])
+    for now in (0.0, 1.0, 10.0, 100.0):  # held far past startup_timeout: still nothing, no warning
+        loop.tick(now)
+    assert out.states == out.clocks == [] and out.logs == [] and loop.state == "starting"
+    discovered[0] = True
+    loop.tick(100.2)  # discovered during the hold: the settle starts now, the hold still stops it
+    loop.tick(101.0)
+    assert out.states == out.clocks == []
+    hold[0] = False
+    loop.tick(101.001)  # released after the settle: the first cycle goes out at once
+    assert (out.clocks or out.states) and not out.logs
+    # released with nobody discovered: the start-up timeout runs from the release
+    loop2, out2 = make_loop(duration_s=0.01, platform=False, startup_timeout_s=5.0)
+    hold2 = [True]
+    loop2.graph_ready, loop2.held = (lambda: False), (lambda: hold2[0])
+    loop2.tick(0.0)
+    loop2.tick(199.0)
+    hold2[0] = False
+    loop2.tick(200.0)
+    loop2.tick(204.9)
+    assert out2.states == out2.logs == []
+    loop2.tick(205.1)
+    assert "not discovered within startup_timeout" in out2.logs[0][1] and out2.states
+
+
 def test_a_motion_of_t0_already_here_at_the_start_is_not_waited_for_again() -> None:
     loop, out = make_loop(duration_s=0.01)
     loop.on_motion(0, BaseMotion.fixed(), 0.0)   # before the start-up wait is over
@@ -87,6 +119,28 @@ def test_lockstep_missing_command_times_out_to_the_safe_command_logged_once() ->
     assert loop.exit_code == 0 and loop.counters["missing_commands"] == 6
     assert sum("within command_timeout" in text for _, text in out.logs) == 1
     assert np.abs(out.states[-1][1].position - out.states[0][1].position).max() < 1e-3  # hold
+
+
+def test_the_first_states_command_may_wait_for_the_platform_sides_start_up() -> None:
+    """t_0's answer waits for the IMU sample of t_0, which the base sensors' start-up gate may
+    still hold: the first command waits FIRST_COMMAND_TIMEOUT_S, the later ones command_timeout_s."""
+    from pa10_sim.scheduler import FIRST_COMMAND_TIMEOUT_S
+
+    loop, out = make_loop(duration_s=0.01, command_timeout_s=0.02)
+    loop.tick(0.0)
+    loop.on_motion(0, BaseMotion.fixed(), 0.0)  # the state t_0 goes out
+    loop.tick(FIRST_COMMAND_TIMEOUT_S - 0.1)   # long past command_timeout: still waiting for t_0's answer
+    assert loop.counters["missing_commands"] == 0 and loop.index == 0
+    loop.on_command(0, ArmCommand.torque(np.zeros(6)), FIRST_COMMAND_TIMEOUT_S - 0.05)
+    assert loop.index == 1
+    loop.on_motion(PERIOD_NS, BaseMotion.fixed(), FIRST_COMMAND_TIMEOUT_S - 0.05)
+    loop.tick(FIRST_COMMAND_TIMEOUT_S + 0.1)   # t_1 unanswered for 0.15 s > command_timeout
+    assert loop.counters["missing_commands"] == 1 and loop.index == 2
+    # a fixed base has no platform side to wait for: t_0 gets command_timeout_s too
+    fixed, _ = make_loop(duration_s=0.01, platform=False, command_timeout_s=0.02)
+    fixed.tick(0.0)
+    fixed.tick(0.05)
+    assert fixed.counters["missing_commands"] == 1
 
 
 def test_lockstep_missing_motion_resends_the_clock_then_fails() -> None:

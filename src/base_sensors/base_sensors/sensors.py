@@ -31,6 +31,9 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 import yaml
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 CHANNEL_NAMES = ("accel_x", "accel_y", "accel_z", "roll", "pitch")
 _FLOAT64 = np.dtype(np.float64)
 
@@ -128,7 +131,7 @@ class SensorConfig:
         else:
             with open(path, encoding="utf-8") as stream:
                 text = stream.read()
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=YAML_LOADER)
         fields: dict[str, Any] = dict(
             gravity_m_s2=float(data["gravity_m_s2"]),
             adc_bits=int(data["adc"]["bits"]),

@@ -14,6 +14,9 @@ import yaml
 
 from .errors import CueSimError
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 DATA_FILE = Path(__file__).with_name("data") / "platform.yaml"
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 NS_PER_S = 1_000_000_000
@@ -23,7 +26,7 @@ NS_PER_S = 1_000_000_000
 def load_data() -> dict:
     """The parsed data file (cached; treat as read-only)."""
     with DATA_FILE.open() as handle:
-        data = yaml.safe_load(handle)
+        data = yaml.load(handle, Loader=YAML_LOADER)
     if tuple(data["axes"]) != AXES:
         raise CueSimError(f"{DATA_FILE}: axes must be {AXES}, got {data['axes']}")
     return data

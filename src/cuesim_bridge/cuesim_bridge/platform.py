@@ -23,7 +23,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from .config import NS_PER_S, LinkTiming, MotionQueueing, as_pose, seconds_to_ns
 from .envelope import Envelope, EnvelopeLimiter, LimitResult
@@ -140,6 +139,10 @@ class PlatformEmulator:
         self._a = np.array([[0.0, 1.0, 0.0, 0.0], [-wn * wn, -2.0 * zeta * wn, wn * wn, 0.0],
                             [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
         self._phi_cache: dict[int, np.ndarray] = {}
+        # scipy (~0.5 s to import here) only where an emulator is built: the bridge, the
+        # orchestrator and the CLI import this package for its names and never step one
+        from scipy.linalg import expm
+        self._expm = expm
         self._zero6 = np.zeros(6)
         self._slope_key: tuple[int, int] | None = None  # (start, end) ns of the segment whose slope is cached
         self._slope: np.ndarray = self._zero6
@@ -186,7 +189,7 @@ class PlatformEmulator:
         if phi is None:
             if len(self._phi_cache) > 512:      # irregular query times: keep the cache bounded
                 self._phi_cache.clear()
-            phi = self._phi_cache[dt_ns] = expm(self._a * (dt_ns / NS_PER_S))
+            phi = self._phi_cache[dt_ns] = self._expm(self._a * (dt_ns / NS_PER_S))
         return phi
 
     def _input(self, index: int, tau: int) -> tuple[np.ndarray, np.ndarray]:

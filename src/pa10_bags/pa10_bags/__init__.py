@@ -6,15 +6,39 @@
         bag.write_message("/pa10/joint_states", schema.joint_state(t_ns, names, q, qd, tau), t_ns, t_ns)
     bag = read_bag("bags/run"); bag.config; bag.joint_states("/pa10/joint_states").position
 """
-from . import schema
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from .errors import BagError
 from .files import METADATA_FILE, bag_problems, logs_dir, removable_files, remove_bag, write_text_atomically
-from .reader import Bag, ImuSeries, JointStateSeries, Vector3Series, load_metadata, read_bag
-from .recover import RecoverReport, default_output, recover_bag
-from .scan import McapScan, scan_mcap
-from .schema import QosProfile
 from .settings import load_settings
-from .writer import BagWriter, TopicRecord
+
+if TYPE_CHECKING:
+    from . import schema
+    from .reader import Bag, ImuSeries, JointStateSeries, Vector3Series, load_metadata, read_bag
+    from .recover import RecoverReport, default_output, recover_bag
+    from .scan import McapScan, scan_mcap
+    from .schema import QosProfile
+    from .writer import BagWriter, TopicRecord
+
+# The modules of rosbags, mcap and numpy load when a name of theirs is first used (PEP 562): the
+# graph watch and the ready/status files of a node process need only .files (an import of the
+# whole package cost those processes ~0.5-1.5 s of start-up here).
+_LAZY = {"schema": "", "Bag": "reader", "ImuSeries": "reader", "JointStateSeries": "reader",
+         "Vector3Series": "reader", "load_metadata": "reader", "read_bag": "reader", "RecoverReport": "recover",
+         "default_output": "recover", "recover_bag": "recover", "McapScan": "scan", "scan_mcap": "scan",
+         "QosProfile": "schema", "BagWriter": "writer", "TopicRecord": "writer"}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    module = importlib.import_module(f"{__name__}.{_LAZY[name] or name}")
+    value = module if not _LAZY[name] else getattr(module, name)
+    globals()[name] = value
+    return value
 
 
 def graph_topics() -> dict[str, str]:

@@ -35,6 +35,9 @@ from .schema import (
 )
 from .settings import load_settings
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 _T = TypeVar("_T")
 
 
@@ -190,7 +193,7 @@ class Bag:
                 continue
             offers = meta.get("offered_qos_profiles") or []
             if isinstance(offers, str):
-                offers = yaml.safe_load(offers) or []
+                offers = yaml.load(offers, Loader=YAML_LOADER) or []
             try:
                 return [QosProfile(history=_policy(q.get("history"), QOS_HISTORIES),
                                    depth=int(q.get("depth", 0)),
@@ -373,7 +376,9 @@ def load_metadata(path: str | os.PathLike[str]) -> dict[str, Any]:
                 if any(path.glob("*.mcap")) else "")
         raise BagError(f"bag {path}: no {METADATA_FILE}{hint}")
     try:
-        document = yaml.safe_load(meta_path.read_text())
+        # libyaml's safe loader where PyYAML has it (the same documents, ~8x faster than PyYAML's
+        # Python one: every read of a bag starts here)
+        document = yaml.load(meta_path.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
         info = document["rosbag2_bagfile_information"]
         _ = info["topics_with_message_count"], info["duration"], info["starting_time"]
     except (yaml.YAMLError, TypeError, KeyError) as error:

@@ -7,10 +7,13 @@ from typing import Any
 
 import yaml
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 @functools.cache
 def load_settings() -> dict[str, Any]:
     """The parsed `data/bags.yaml` (sections `bags`, `recorder`)."""
     text = resources.files("pa10_bags").joinpath("data/bags.yaml").read_text()
-    settings: dict[str, Any] = yaml.safe_load(text)
+    settings: dict[str, Any] = yaml.load(text, Loader=YAML_LOADER)
     return settings

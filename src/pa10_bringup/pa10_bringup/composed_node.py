@@ -12,8 +12,7 @@ and by the launch files) lists the nodes in construction order:
         ros_args: [--ros-args, -r, __node:=pa10_controller, -r, __ns:=/pa10, --params-file, ...]
       - name: /pa10/pa10_sim
         factory: pa10_sim.node:ArmSimNode
-        ros_args: [...]
-        start_after: /path/recorder.ready                  # optional: spin the others until it exists
+        ros_args: [...]                                    # its params file: start_after, the ready file
     recorder:                                              # optional: the recorder in this process
       bag: /path/bag
       config_json: /path/bag.logs/config.json
@@ -34,21 +33,16 @@ from __future__ import annotations
 
 import importlib
 import sys
-import time
 from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
 
-import rclpy
 import yaml
 from rclpy.node import Node
 
 from pa10_bringup.recorder_node import ComposedRecorder
-from pa10_ros import EXIT_BAD_PARAMETERS, LeanExecutor, run_nodes
-
-# How long a held-back node waits for its start_after file (wall s) before it starts anyway.
-START_AFTER_TIMEOUT_S = 120.0
+from pa10_ros import EXIT_BAD_PARAMETERS, run_nodes
 
 
 def node_class(factory: str) -> Callable[..., Node]:
@@ -77,16 +71,6 @@ def load_composition(path: Path | str) -> dict[str, Any]:
     if not nodes or not all(isinstance(n, dict) and {"factory", "ros_args"} <= set(n) for n in nodes):
         raise ValueError(f"composition file {path}: needs `nodes:` entries with factory and ros_args")
     return document
-
-
-def _wait_for_file(path: Path, executor: LeanExecutor, timeout_s: float = START_AFTER_TIMEOUT_S) -> bool:
-    """Spin the nodes built so far until ``path`` exists (True), or the context ends (False)."""
-    deadline = time.monotonic() + timeout_s
-    while not path.exists() and time.monotonic() < deadline:
-        if not rclpy.ok():
-            return False
-        executor.spin_once(timeout_sec=0.05)
-    return rclpy.ok()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -122,12 +106,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         factories.insert(0, recorder)  # first: it hears the others' first messages
         entries = [{}, *entries]
 
-    def before_each(index: int, executor: LeanExecutor) -> bool:
-        start_after = entries[index].get("start_after")
-        return True if not start_after else _wait_for_file(Path(start_after), executor)
-
     try:
-        return run_nodes(factories, argv, name=str(document.get("process", "pa10_composed")), before_each=before_each)
+        return run_nodes(factories, argv, name=str(document.get("process", "pa10_composed")))
     finally:
         if recorder is not None:  # after every node is gone: nothing is recorded any more
             recorder.close()

@@ -15,8 +15,9 @@ Processes (`processes(nodes, compose)`):
   (base sensors, emulator, bridge, viz);
 - compose "all": every node of the graph in one process (`pa10 experiment` records it in that
   process too: ``composition_document``'s ``recorder``).
-The clock source (pa10_sim) is in the last process; its process starts last (separate processes)
-or holds the sim back until the recorder is ready (a composed process: `start_after`).
+The clock source (pa10_sim) is in the last process. With a recorder, every process starts at
+once: the sim's ``start_after`` (the recorder's ready file) holds its first state and /clock, not
+its construction, so its imports, compiled kernels and discovery overlap the rest of the start-up.
 """
 from __future__ import annotations
 
@@ -203,7 +204,7 @@ def _gate_entries(node: GraphNode, present: set[str], recorder: bool) -> list[st
 
 def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
               bridge_port: int = -1, loop_priority: bool = True, side: str = "all", fixed_base: bool = False,
-              viz: bool = True, recorder: bool = True) -> list[GraphNode]:
+              viz: bool = True, recorder: bool = True, start_after: Path | str | None = None) -> list[GraphNode]:
     """The nodes of one experiment (namespaces /pa10, /platform, /base), the clock source (pa10_sim)
     last, parameters validated. The parameters come from the configuration, with the seeds of
     pa10_lab.run_in_process, so the graph gives the in-process numbers.
@@ -215,6 +216,7 @@ def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port
     controller pairs none; its law should be sensorless). Ports: -1 lets the nodes derive them from
     ROS_DOMAIN_ID. loop_priority: in real time, the sim and the controller ask for SCHED_FIFO.
     viz: include the pa10_viz node. recorder: count a recorder among the subscribers the sim waits for.
+    start_after: the sim sends nothing before this file exists (the recorder's ready file).
     """
     if side not in ("all", "arm", "platform"):
         raise GraphDescriptionError(f"side must be all, arm or platform, got {side!r}")
@@ -246,7 +248,7 @@ def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port
     sim = GraphNode("pa10_sim", "/pa10", {
         "mode": "realtime" if realtime else "lockstep", "platform": platform, "seed": config.seed,
         "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), "plant_file": config.plant or "",
-        **plant}, fifo_priority=fifo)
+        **plant, **({"start_after": str(start_after)} if start_after is not None else {})}, fifo_priority=fifo)
     nodes = [controller] + ([sensors, emulator, bridge] if platform else []) + ([viz_node] if viz else [])
     startup = _startup_subscribers([*nodes, sim], recorder)
     present = {n.fully_qualified_name for n in [*nodes, sim]}
@@ -345,31 +347,23 @@ def recorder_section(bag: Path | str, config_json: Path | str, ready_file: Path 
 
 
 def composition_document(process: GraphProcess, params_files: Mapping[str, Path | str],
-                         start_after: Path | str | None = None,
                          recorder: Mapping[str, str] | None = None) -> dict[str, Any]:
     """The YAML document `pa10_composed` reads: its nodes in construction order, each with its
-    factory, ROS arguments and, for the clock source, the file to wait for (the recorder's ready
-    file) before it is constructed; ``recorder`` (bag, config_json, ready_file, status_file): the
+    factory and ROS arguments; ``recorder`` (bag, config_json, ready_file, status_file): the
     process records the graph itself (pa10_bringup.composed_node)."""
-    entries = []
-    for node in process.nodes:
-        entry: dict[str, Any] = {"name": node.fully_qualified_name, "factory": node.spec.factory,
-                                 "ros_args": node.ros_arguments(params_files.get(node.name))}
-        if node.name == CLOCK_NODE and start_after is not None:
-            entry["start_after"] = str(start_after)
-        entries.append(entry)
+    entries = [{"name": node.fully_qualified_name, "factory": node.spec.factory,
+                "ros_args": node.ros_arguments(params_files.get(node.name))} for node in process.nodes]
     document: dict[str, Any] = {"process": process.name, "nodes": entries}
     if recorder is not None:
         document["recorder"] = {key: str(value) for key, value in recorder.items()}
     return document
 
 
-def write_composition_file(process: GraphProcess, log_dir: Path, start_after: Path | str | None = None,
-                           recorder: Mapping[str, str] | None = None) -> Path:
+def write_composition_file(process: GraphProcess, log_dir: Path, recorder: Mapping[str, str] | None = None) -> Path:
     """Write a composed process's params files and its composition file
     (``<process>.composition.yaml``, ``composition_document``) into ``log_dir``; the file's path.
     What `pa10 experiment` (pa10_bringup.launcher.process_spec) and the launch files start."""
     files = {node.name: write_params_file(node, Path(log_dir)) for node in process.nodes}
     path = Path(log_dir) / f"{process.name}.composition.yaml"
-    path.write_text(yaml.safe_dump(composition_document(process, files, start_after, recorder), sort_keys=False))
+    path.write_text(yaml.safe_dump(composition_document(process, files, recorder), sort_keys=False))
     return path

@@ -4,16 +4,18 @@ platform.launch.py`), built from the one graph description (pa10_bringup.graph.l
 remappings and niceness, and the same start-up order.
 
 lab.launch.py (the whole graph; arguments as `pa10 experiment`'s options):
-  1. the recorder (`pa10 bag record`, when ``bag`` is given) and every node but the clock source;
-  2. once the recorder matched their publishers (a `waits ready` process exits 0): the sim, which
-     ends the run after ``duration`` simulated seconds;
-  3. when the sim exits: (with a bag) a `waits drained` process until the recorder has every
+  1. the recorder (`pa10 bag record`, when ``bag`` is given) and every node, at once: with a bag,
+     the sim (the clock source) sends its first state only once the recorder matched the other
+     publishers (its ``start_after``: the recorder's ready file), and ends the run after
+     ``duration`` simulated seconds; a `waits ready` process shuts the launch down if the
+     recorder never gets ready;
+  2. when the sim exits: (with a bag) a `waits drained` process until the recorder has every
      message; then Shutdown: launch stops every process with SIGINT, each exits 0, the recorder
      closes the bag.
 With ``compose:=arm|all`` the sim and the controller (or every node) run in one `pa10_composed`
-process that holds the sim back until the recorder is ready; with ``compose:=all`` and a bag that
-process records the bag itself, as `pa10 experiment --compose all` does (no recorder process,
-no waits: it writes the bag whole as it ends, then Shutdown).
+process; with ``compose:=all`` and a bag that process records the bag itself, as
+`pa10 experiment --compose all` does (no recorder process, no waits: it writes the bag whole as
+it ends, then Shutdown).
 
 arm.launch.py: the controller, the viz node and the sim. ``fixed_base:=true`` (default): the arm
 alone on a fixed level base; ``fixed_base:=false``: the arm half of the lab, whose sim waits for
@@ -122,10 +124,9 @@ def _prefix(nice: int, fifo_priority: int) -> str | None:
     return " ".join(parts) or None
 
 
-def _process_action(process: GraphProcess, log_dir: Path, start_after: Path | None,
-                    recorder: dict[str, str] | None = None) -> Node:
+def _process_action(process: GraphProcess, log_dir: Path, recorder: dict[str, str] | None = None) -> Node:
     if process.composed:
-        path = write_composition_file(process, log_dir, start_after, recorder)
+        path = write_composition_file(process, log_dir, recorder)
         return Node(package=COMPOSED_PACKAGE, executable=COMPOSED_EXECUTABLE, arguments=[str(path)],
                     output="screen", prefix=_prefix(process.nice, process.fifo_priority), exec_name=process.name,
                     sigterm_timeout="10", sigkill_timeout="5")
@@ -162,18 +163,19 @@ def _actions(context: LaunchContext, side: str) -> list[Any]:
     emulator_port, bridge_port = free_udp_ports(2)
     # as `pa10 experiment --compose all`: the one process records the bag itself (no recorder process)
     inside = bag is not None and compose == "all"
+    ready = log_dir / "recorder.ready"
     nodes = lab_graph(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
                       loop_priority=_flag(values.get("loop_priority", "true"), "loop_priority"), side=side,
                       fixed_base=_flag(values.get("fixed_base", "false"), "fixed_base"),
-                      viz=_flag(values.get("viz", "true"), "viz"), recorder=bag is not None and not inside)
+                      viz=_flag(values.get("viz", "true"), "viz"), recorder=bag is not None and not inside,
+                      start_after=ready if bag is not None else None)
     actions: list[Any] = [LogInfo(msg=f"pa10 {config.name}: {config.duration_s:g} s simulated, "
                                       f"{'real time' if realtime else 'lockstep'}, compose {compose}, "
                                       f"params in {log_dir}" + (f", bag {bag}" if bag else ""))]
     procs = processes(nodes, compose)
     if not any(p.has_clock for p in procs):  # the platform side: no clock source here
-        return actions + [_process_action(p, log_dir, None) for p in procs]
+        return actions + [_process_action(p, log_dir) for p in procs]
     *peers, clock = procs
-    ready = log_dir / "recorder.ready"
     status = log_dir / "recorder.status.json"
     config_json = log_dir / "config.json"
     recorder = recorder_section(bag, config_json, ready, status) if inside and bag is not None else None
@@ -187,17 +189,13 @@ def _actions(context: LaunchContext, side: str) -> list[Any]:
                  str(config_json), "--ready-file", str(ready), "--status-file", str(status),
                  "--wait-for-publishers", *peer_topics(n for n in nodes if n.name != CLOCK_NODE)],
             name="recorder", output="screen", prefix="nice -n 10", sigterm_timeout="20", sigkill_timeout="5"))
-    actions += [_process_action(p, log_dir, None) for p in peers]
-    sim = _process_action(clock, log_dir, ready if bag is not None and clock.composed else None, recorder)
-    if bag is None or clock.composed:
-        actions.append(sim)
-    else:
+    sim = _process_action(clock, log_dir, recorder)
+    actions += [*(_process_action(p, log_dir) for p in peers), sim]
+    if bag is not None and recorder is None:
         ready_wait = _waiter("ready", str(ready))
 
         def on_ready(event: ProcessExited, _context: LaunchContext) -> list[Any]:
-            if event.returncode != 0:
-                return [_shutdown("the recorder did not come up")]
-            return [sim]
+            return [_shutdown("the recorder did not come up")] if event.returncode != 0 else []
 
         actions += [ready_wait, RegisterEventHandler(OnProcessExit(target_action=ready_wait, on_exit=on_ready))]
     expected = None if realtime else expected_counts(config, nodes)

@@ -69,19 +69,11 @@ class NodeSpec:
     # Real-time (SCHED_FIFO) priority for the processes of a wall-clock control loop, where the
     # system permits it (root, CAP_SYS_NICE or an rtprio limit); 0: the normal scheduler.
     fifo_priority: int = 0
-    # Hold the node back until this file exists (the recorder's ready file): the process starts
-    # with the others and imports its modules (seconds of start-up), then waits (hold_until).
-    start_after: Path | None = None
 
     def command(self, params_file: Path | None) -> list[str]:
         module, function = self.entry_point.split(":")
-        # the same function the console script calls; sys.argv carries the ROS arguments; a held
-        # node imports first, then waits for its file (hold_until)
-        code, call = f"import sys; from {module} import {function} as main", "main()"
-        if self.start_after is not None:
-            code += "; from pa10_bringup.launcher import hold_until"
-            call = f"main() if hold_until({str(self.start_after)!r}) else 0"
-        code += f"; sys.exit({call})"
+        # the same function the console script calls; sys.argv carries the ROS arguments
+        code = f"import sys; from {module} import {function} as main; sys.exit(main())"
         cmd = [sys.executable, "-c", code, *map(str, self.extra_args)]
         if self.ros:
             cmd += ["--ros-args", "-r", f"__node:={self.name}", "-r", f"__ns:={self.namespace}"]
@@ -96,41 +88,19 @@ class NodeSpec:
         return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
 
 
-HOLD_TIMEOUT_S = 600.0  # a held node whose file never comes gives up (its launcher stops it long before)
-
-
-def hold_until(path: str, timeout_s: float = HOLD_TIMEOUT_S, period_s: float = 0.01) -> bool:
-    """Wait until the file ``path`` exists: True then; False when stopped first (SIGINT: the
-    launcher gave up on the graph) or after ``timeout_s``, with one line on stderr."""
-    deadline = time.monotonic() + timeout_s
-    try:
-        while not os.path.exists(path):
-            if time.monotonic() > deadline:
-                print(f"not started: {path} did not appear within {timeout_s:g} s", file=sys.stderr, flush=True)
-                return False
-            time.sleep(period_s)
-    except KeyboardInterrupt:
-        print(f"stopped by SIGINT (Ctrl-C) before the start (waiting for {path})", file=sys.stderr, flush=True)
-        return False
-    return True
-
-
 COMPOSED_ENTRY_POINT = "pa10_bringup.composed_node:main"
 
 
-def process_spec(process: GraphProcess, log_dir: Path, start_after: Path | None = None,
-                 recorder: Mapping[str, str] | None = None) -> NodeSpec:
+def process_spec(process: GraphProcess, log_dir: Path, recorder: Mapping[str, str] | None = None) -> NodeSpec:
     """The NodeSpec of one process of the graph description: a node's console-script function
     with its ROS arguments, or `pa10_composed` with a composition file (written into ``log_dir``
-    with the nodes' params files) whose clock source waits for ``start_after`` (a single node's
-    process waits for it before constructing its node) and that records the graph itself when
-    ``recorder`` is given (``composition_document``)."""
+    with the nodes' params files) that records the graph itself when ``recorder`` is given
+    (``composition_document``)."""
     if not process.composed:
         node = process.nodes[0]
         return NodeSpec(node.name, node.spec.entry_point, node.namespace, dict(node.parameters),
-                        dict(node.remappings), nice=node.nice, fifo_priority=node.fifo_priority,
-                        start_after=start_after)
-    path = write_composition_file(process, Path(log_dir), start_after, recorder)
+                        dict(node.remappings), nice=node.nice, fifo_priority=node.fifo_priority)
+    path = write_composition_file(process, Path(log_dir), recorder)
     return NodeSpec(process.name, COMPOSED_ENTRY_POINT, extra_args=[str(path)], ros=False, nice=process.nice,
                     fifo_priority=process.fifo_priority)
 

@@ -1,9 +1,10 @@
 """The graph orchestrator of `pa10 experiment` and `pa10 demo`: the whole graph, one process per
 node, recorded to a bag.
 
-The experiment starts the recorder first and waits until it subscribes, then the controller,
-the base sensors, the platform emulator and bridge, and last the arm simulator, which is the clock
-source and ends the run after `--duration` simulated seconds. With `--compose all` the one
+The experiment starts the recorder, the controller, the base sensors, the platform emulator and
+bridge and the arm simulator at once; the simulator, which is the clock source, sends its first
+state once the recorder has matched every other publisher (its ready file, the sim's
+``start_after``), and ends the run after `--duration` simulated seconds. With `--compose all` the one
 process of the graph records it itself (its messages reach the bag in memory, without the DDS
 hop to a recorder process: ~60 us of the publisher's CPU per message, bench/results/recorder_hop.md),
 writing the same ready and status files. Everything is then stopped with
@@ -29,12 +30,12 @@ from pathlib import Path
 from typing import Any
 
 from pa10_bags import BagError, logs_dir, remove_bag
-from pa10_bags.reader import load_metadata, read_bag
+from pa10_bags.reader import Bag, load_metadata, read_bag
 from pa10_bags.schema import leading_stamp_ns
 from pa10_graph.stamps import step_count
 from pa10_graph.topics import recorded_topics
 from pa10_lab.lab import EMULATOR_LEAD_PERIODS, ExperimentConfig, ExperimentError
-from pa10_metrics.run import analyze_run, completeness, run_data_from_bag
+from pa10_metrics.run import analyze_run, completeness, run_data_from_bag, run_data_topics
 
 from .domains import DomainError, DomainLease, acquire_domain
 from .graph import (  # noqa: F401  re-exported: the graph description lives in pa10_bringup.graph
@@ -59,11 +60,13 @@ RECORDER_NICE = 10
 
 
 def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
-                bridge_port: int = -1, loop_priority: bool = True, viz: bool = True, recorder_apart: bool = True):
+                bridge_port: int = -1, loop_priority: bool = True, viz: bool = True, recorder_apart: bool = True,
+                start_after: Path | None = None):
     """The experiment's nodes (pa10_bringup.graph.lab_graph), the clock source last;
-    recorder_apart: the recorder is a process of its own (the nodes wait for it to match)."""
+    recorder_apart: the recorder is a process of its own (the nodes wait for it to match);
+    start_after: the recorder's ready file, before which the sim sends nothing."""
     return lab_graph(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
-                     loop_priority=loop_priority, viz=viz, recorder=recorder_apart)
+                     loop_priority=loop_priority, viz=viz, recorder=recorder_apart, start_after=start_after)
 
 
 @dataclass
@@ -77,6 +80,9 @@ class ExperimentOutcome:
     ros_domain_id: int | None = None
     isolated: bool = False
     publishers: dict = field(default_factory=dict)  # topic -> endpoints seen by the graph watch
+    # The bag as read once at the end (the checks and the summary's metrics; each read parses its
+    # metadata and every chunk again: ~0.2-0.5 s here); None when it could not be read.
+    recorded: Bag | None = None
 
     @property
     def ok(self) -> bool:
@@ -162,18 +168,17 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     emulator_port, bridge_port = free_udp_ports(2)
     # --compose all: the one process records the graph too (its messages to the bag in memory)
     recorder_inside = compose == "all"
+    # The clock source sends its first state once the recorder has matched every other publisher
+    # (its ready file: the sim's start_after) and the sim has discovered every subscriber of its
+    # own topics: no message of the run can be missed. Every process starts at once: the sim's
+    # construction (its kernels, its discovery) overlaps the others'.
     nodes = graph_nodes(config, realtime=realtime, emulator_port=emulator_port, bridge_port=bridge_port,
-                        loop_priority=loop_priority, viz=viz, recorder_apart=not recorder_inside)
-    # the clock source's process last (pa10_bringup.graph.processes); composed, it holds the
-    # clock source back until the recorder is ready, separate, it is started then
-    *peer_processes, clock_process = processes(nodes, compose)
+                        loop_priority=loop_priority, viz=viz, recorder_apart=not recorder_inside, start_after=ready)
+    *peer_processes, clock_process = processes(nodes, compose)  # the clock source's process last
     clock = clock_process.name
     peers = [process_spec(p, log_dir) for p in peer_processes]
-    # The clock source starts last, once the recorder has matched every other publisher and the
-    # sim has discovered every subscriber of its own topics: no message of the run can be missed.
-    # Its process is started with the others and held (the ready file) after its imports.
     inside = recorder_section(bag, log_dir / "config.json", ready, status) if recorder_inside else None
-    sim = process_spec(clock_process, log_dir, start_after=ready, recorder=inside)
+    sim = process_spec(clock_process, log_dir, recorder=inside)
     recorder = NodeSpec("recorder", "pa10_bringup.cli:main", ros=False,
                         extra_args=["bag", "record", str(bag), "--config-json", str(log_dir / "config.json"),
                                     "--ready-file", str(ready), "--status-file", str(status),
@@ -274,10 +279,16 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     if publishers is None:
         intruders = [f"the graph watch wrote no list of publishers ({watch_file}):\n{group.log_tail('graph_watch')}"]
     problems.extend(intruders)
-    if counts and started:
-        problems.extend(stamp_problems(bag, config, realtime))
+    recorded = None
+    if counts:
+        try:
+            recorded = read_bag(bag, topics=list(dict.fromkeys([*PER_STATE_TOPICS, *run_data_topics()])))
+        except BagError as error:
+            problems.append(f"the bag is not readable: {error}")
+    if recorded is not None and started:
+        problems.extend(stamp_problems(recorded, config, realtime))
     return ExperimentOutcome(bag, codes, counts, expected, wall, problems, lease.domain_id, lease.isolated,
-                             publishers or {})
+                             publishers or {}, recorded)
 
 
 # -- a full disk: refused up front, named when it happens during the run ------------------------------
@@ -353,13 +364,10 @@ def publisher_problems(publishers: dict[str, Any] | None, our_pids: dict[str, in
     return problems
 
 
-def stamp_problems(bag: Path, config: ExperimentConfig, realtime: bool) -> list[str]:
-    """One message per state with strictly increasing stamps on every per-state topic; in
-    lockstep at most the states t_0..t_N (the platform side: and its lead)."""
-    try:
-        recorded = read_bag(bag, topics=list(PER_STATE_TOPICS))
-    except BagError as error:
-        return [f"the bag is not readable: {error}"]
+def stamp_problems(recorded: Bag, config: ExperimentConfig, realtime: bool) -> list[str]:
+    """One message per state with strictly increasing stamps on every per-state topic of the
+    bag as read (``read_bag`` with at least PER_STATE_TOPICS); in lockstep at most the states
+    t_0..t_N (the platform side: and its lead)."""
     problems = []
     for topic in PER_STATE_TOPICS:
         if not recorded.has_topic(topic):
@@ -382,8 +390,10 @@ def stamp_problems(bag: Path, config: ExperimentConfig, realtime: bool) -> list[
 
 def _run_phase(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
     """' (start-up A s, run B s: Cx real time)': the run is first to last recorded arm state."""
+    if outcome.recorded is None:
+        return ""
     try:
-        stamps = read_bag(outcome.bag, topics=["/pa10/joint_states"]).log_time_ns("/pa10/joint_states")
+        stamps = outcome.recorded.log_time_ns("/pa10/joint_states")
     except (BagError, KeyError, ValueError):
         return ""
     if len(stamps) < 2:
@@ -419,7 +429,7 @@ def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
         lines.append(f"  messages: {shown}")
         lines.extend(_law_answers(outcome.counts))
     try:
-        rows = analyze_run(run_data_from_bag(outcome.bag))
+        rows = analyze_run(run_data_from_bag(outcome.recorded if outcome.recorded is not None else outcome.bag))
         lines.append("  joint      " + "  ".join(f"{r.joint:>9}" for r in rows))
         lines.append("  WMISE      " + "  ".join(f"{r.wmise:9.2e}" for r in rows))
         lines.append("  WMCNR      " + "  ".join(f"{r.wmcnr:9.2e}" for r in rows))

@@ -19,6 +19,9 @@ import yaml
 from . import _checks
 from .errors import ControllerError
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 VELOCITY_FILTERS = ("none", "mean", "median", "mean_median")
 MAX_FILTER_LENGTH = 20  # the C code's temp_buf[20] (Appendix D)
 
@@ -27,7 +30,7 @@ MAX_FILTER_LENGTH = 20  # the C code's temp_buf[20] (Appendix D)
 def load_data() -> dict[str, Any]:
     """The parsed data/controllers.yaml (cached; treat as read-only)."""
     text = resources.files(__package__).joinpath("data/controllers.yaml").read_text()
-    data: dict[str, Any] = yaml.safe_load(text)
+    data: dict[str, Any] = yaml.load(text, Loader=YAML_LOADER)
     return data
 
 

@@ -68,6 +68,11 @@ MAX_POSITION_RAD = 2.0 * math.pi
 MAX_VELOCITY_RADPS = 30.0
 MAX_SPECIFIC_FORCE_MPS2 = 100.0
 NS_PER_S = 1_000_000_000
+# The first state of a run waits this long (wall s) for its IMU sample (the later ones
+# sensor_timeout_s): when the clock source sends it, the platform side's nodes may still be
+# matching their readers (their start-up gates, pa10_ros.gate, open within 10 s and hold the
+# samples until then); a lockstep run's numbers must not depend on how long that took.
+FIRST_SENSOR_TIMEOUT_S = 10.0
 
 LogLevel = Literal["info", "warn"]
 Log = Callable[[LogLevel, str], None]
@@ -194,6 +199,7 @@ class ControlLoop:
         self._t0_ns = 0
         self._last_stamp_ns: int | None = None       # the last state a law answered
         self._seen_stamp_ns: int | None = None       # the last state received
+        self._first_stamp_ns: int | None = None      # the first state received
         self._last_command: Command | None = None
         self._last_state_s: float | None = None
         self._last_plausible_q: Vec | None = None
@@ -263,6 +269,8 @@ class ControlLoop:
         the previous state."""
         self._last_state_s = now_s
         self._seen_stamp_ns = stamp_ns
+        if self._first_stamp_ns is None:
+            self._first_stamp_ns = stamp_ns
         if self.stale:
             self.stale = False
             self._log("info", "joint states are back")
@@ -310,11 +318,15 @@ class ControlLoop:
 
     def tick(self, now_s: float) -> list[Command]:
         """The watchdog (call it every few tens of ms): a state that waited longer than
-        sensor_timeout_s for its IMU sample gets the safe command; in wall time (not sim_time),
-        no state for state_timeout_s gives the safe command on every tick."""
+        sensor_timeout_s for its IMU sample (the run's first state: FIRST_SENSOR_TIMEOUT_S) gets
+        the safe command; in wall time (not sim_time), no state for state_timeout_s gives the
+        safe command on every tick."""
         out: list[Command] = []
         pending = self._pending
-        if pending is not None and now_s - pending.since_s > self.settings.sensor_timeout_s:
+        timeout_s = self.settings.sensor_timeout_s
+        if pending is not None and pending.stamp_ns == self._first_stamp_ns:
+            timeout_s = max(timeout_s, FIRST_SENSOR_TIMEOUT_S)
+        if pending is not None and now_s - pending.since_s > timeout_s:
             self._pending = None
             out.append(self._safe(pending.stamp_ns, "no IMU sample with the state's stamp within sensor_timeout_s"))
         last = self._last_state_s

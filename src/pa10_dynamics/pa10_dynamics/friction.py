@@ -41,6 +41,9 @@ import yaml
 from .errors import ParameterError
 from .parameters import JOINT_NAMES
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 FORMAT = "pa10-friction-table/1"
 _FAR = 1.0e6  # rad/s: padding points on the extrapolation lines, far outside any real velocity
 
@@ -145,7 +148,7 @@ class FrictionTable:
         """Read a table file; any malformed content raises ParameterError naming the file and field."""
         path = Path(path)
         try:
-            document = yaml.safe_load(path.read_text())
+            document = yaml.load(path.read_text(), Loader=YAML_LOADER)
         except (OSError, yaml.YAMLError) as error:
             raise ParameterError(f"friction table {path}: cannot read: {error}") from error
         if not isinstance(document, dict) or document.get("format") != FORMAT:

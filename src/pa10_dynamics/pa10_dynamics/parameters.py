@@ -14,6 +14,9 @@ import yaml
 
 from .errors import ParameterError
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 FORMAT = "pa10-parameters/1"
 DATA_DIR = Path(__file__).parent / "data"
 DEFAULT_FILE = DATA_DIR / "pa10_parameters.yaml"
@@ -104,7 +107,7 @@ class PA10Parameters:
         """
         path = Path(path) if path is not None else DEFAULT_FILE
         try:
-            doc = yaml.safe_load(path.read_text())
+            doc = yaml.load(path.read_text(), Loader=YAML_LOADER)
         except (OSError, yaml.YAMLError) as error:
             raise ParameterError(f"parameters {path}: cannot read: {error}") from error
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:

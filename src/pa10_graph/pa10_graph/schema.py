@@ -34,6 +34,9 @@ import yaml
 
 from .errors import SchemaError
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 SCALAR_TYPES = ("bool", "int", "double", "string")
 ARRAY_TYPES = ("bool_array", "int_array", "double_array", "string_array")
 TYPES = SCALAR_TYPES + ARRAY_TYPES
@@ -168,7 +171,7 @@ class ParameterSchema:
         """Read a schema YAML (module docstring); SchemaError if it is malformed."""
         path = Path(path)
         try:
-            document = yaml.safe_load(path.read_text())
+            document = yaml.load(path.read_text(), Loader=YAML_LOADER)
         except (OSError, yaml.YAMLError) as error:
             raise SchemaError("", f"cannot read parameter schema {path}: {error}") from error
         if not isinstance(document, Mapping) or len(document) != 1:

@@ -27,12 +27,15 @@ import yaml
 from . import zero_phase
 from .errors import MetricsError
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 @functools.cache
 def settings() -> dict[str, Any]:
     """The parsed `data/metrics.yaml`: every number of section 5.2 used here (sample rate,
     Butterworth spec, stamp tolerance)."""
-    values: dict[str, Any] = yaml.safe_load(resources.files("pa10_metrics").joinpath("data/metrics.yaml").read_text())
+    values: dict[str, Any] = yaml.load(resources.files("pa10_metrics").joinpath("data/metrics.yaml").read_text(), Loader=YAML_LOADER)
     return values
 
 

@@ -371,14 +371,19 @@ def _commands(bag: Bag) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], np.nda
     return stamp_ns * 1e-9, torque, names, velocity_mode, velocity if has_velocity else None
 
 
+def run_data_topics(*, sensors: bool = True) -> list[str]:
+    """The topics `run_data_from_bag` reads (a Bag given to it must hold them)."""
+    topics = [STATE_TOPIC, COMMAND_TOPIC, REFERENCE_TOPIC, load_settings()["bags"]["config_topic"]]
+    return topics + ([GRAVITY_TOPIC, IMU_TOPIC] if sensors else [])
+
+
 def run_data_from_bag(bag: Bag | str | os.PathLike[str], *, sensors: bool = True) -> RunData:
     """RunData of a bag (BagError naming the bag and the problem: missing topic, no config, ...).
 
     sensors=False leaves out the gravity estimate and the IMU (only the plots need them).
     """
     if not isinstance(bag, Bag):
-        topics = [STATE_TOPIC, COMMAND_TOPIC, REFERENCE_TOPIC, load_settings()["bags"]["config_topic"]]
-        bag = read_bag(bag, topics=topics + ([GRAVITY_TOPIC, IMU_TOPIC] if sensors else []))
+        bag = read_bag(bag, topics=run_data_topics(sensors=sensors))
     config = bag.config
     state = bag.joint_states(STATE_TOPIC)
     reference = bag.joint_states(REFERENCE_TOPIC)

@@ -38,6 +38,9 @@ from rclpy.node import Node
 from .dds import fast_dds, use_lab_profiles
 from .executor import LeanExecutor
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_PARAMETERS = 2
@@ -73,7 +76,7 @@ def _params_file_problem(args: Sequence[str]) -> str | None:
         if flag != "--params-file":
             continue
         try:
-            document = yaml.safe_load(Path(path).read_text())
+            document = yaml.load(Path(path).read_text(), Loader=YAML_LOADER)
         except (OSError, yaml.YAMLError) as error:
             return f"cannot use params file {path}: {_one_line(error)}"
         if not isinstance(document, dict):
@@ -89,13 +92,11 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
 
 
 def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None, *,
-              name: str = "nodes", before_each: Callable[[int, LeanExecutor], bool] | None = None) -> int:
+              name: str = "nodes") -> int:
     """Run several nodes in this one process on ONE ``LeanExecutor`` (composition), constructed in
     order, until one of them is finished (its ``exit_code`` is the status; the others are then
     stopped) or a signal or an external shutdown stops them all; exit status and logging as for
-    one node (module docstring). ``before_each(i, executor)``, if given, is called before factory
-    ``i`` is constructed and may spin the executor (the nodes built so far) while it waits for
-    something; it returns False to stop the process (exit 0)."""
+    one node (module docstring)."""
     label = name
     received: list[int] = []
 
@@ -124,11 +125,8 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: Sequence[str] 
             print(f"{label}: bad ROS arguments or params file: {_one_line(error)}", file=sys.stderr)
             return EXIT_BAD_PARAMETERS
         executor = LeanExecutor(intra_process=intra_process)  # before the node: a signal from now on finds a whole executor
-        for index, factory in enumerate(node_factories):
+        for factory in node_factories:
             try:
-                if before_each is not None and not before_each(index, executor):
-                    _stopped_while_starting(label, received)
-                    return EXIT_OK
                 node = factory()
             except (KeyboardInterrupt, ExternalShutdownException):
                 _stopped_while_starting(label, received)

@@ -82,6 +82,13 @@ pa10_sim:
     unit: s (wall)
     range: [0.0, 600.0]
     description: wall-clock wait for the controller (and platform) to appear before t = 0
+  start_after:
+    type: string
+    default_value: ""
+    description: "a file (the recorder's ready file): no state and no /clock go out before it exists,
+      and the start-up wait (startup_subscribers, startup_timeout) runs from then. The node is in the
+      graph at once, so its discovery and the loading of its compiled kernels overlap the rest of the
+      graph's start-up instead of following it. Empty: no hold"
   platform_timeout:
     type: double
     default_value: 10.0

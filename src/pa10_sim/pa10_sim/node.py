@@ -13,6 +13,7 @@ clock, never on the simulated time it publishes.
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -99,6 +100,7 @@ class ArmSimNode(Node):
             self.get_logger().info("use_sim_time ignored: pa10_sim publishes /clock itself")
         p = declare_from_schema(self, SCHEMA)
         self._startup_subscribers = parse_subscriber_counts(p["startup_subscribers"])
+        self._start_after = p["start_after"]
         self.platform = p["platform"]
         self._motion_topic = p["platform_motion_topic"]
         plant = load_plant(p["plant_file"])  # PlantError (a bad file) refuses the start
@@ -115,7 +117,9 @@ class ArmSimNode(Node):
             platform=self.platform, command_timeout_s=p["command_timeout"],
             command_timeout_periods=p["command_timeout_periods"], startup_timeout_s=p["startup_timeout"],
             platform_timeout_s=p["platform_timeout"], safe_command=p["safe_command"]),
-            self, graph_ready=self._graph_ready)
+            self, graph_ready=self._graph_ready, held=self._held)
+        if self._start_after:
+            self.get_logger().info(f"holding the start until {self._start_after} exists")
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
         # published pre-serialized and read from their bytes (pa10_graph.cdr): filling a message
@@ -185,6 +189,12 @@ class ArmSimNode(Node):
                 self.loop.command_timeout_periods = int(parameter.value)
             elif parameter.name == "safe_command":
                 self.loop.safe_command = str(parameter.value)
+
+    def _held(self) -> bool:
+        """The start_after file is not there yet (checked until it is, then never again)."""
+        if self._start_after and os.path.exists(self._start_after):
+            self._start_after = ""
+        return bool(self._start_after)
 
     def _graph_ready(self) -> bool:
         # the sim's own topics: subscriptions MATCHED to its publishers (a reader that matches

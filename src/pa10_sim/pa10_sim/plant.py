@@ -52,6 +52,9 @@ from .substeps import (
     step_row,
 )
 
+# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 EFFECTS = ("payload", "parameter_errors", "compliance", "torque_noise", "velocity_noise",
            "encoder_quantisation")
 
@@ -66,7 +69,7 @@ class PlantError(ValueError):
 def _parameter_bounds() -> dict[str, tuple[float, float]]:
     """The physical bounds of the per-joint plant parameters (data/plant.yaml ``bounds``): the
     one source of truth for PlantConfig's checks and `pa10 calibrate`'s search box."""
-    doc = yaml.safe_load(resources.files("pa10_sim").joinpath(PLANT_FILE).read_text())
+    doc = yaml.load(resources.files("pa10_sim").joinpath(PLANT_FILE).read_text(), Loader=YAML_LOADER)
     return {name: (float(low), float(high)) for name, (low, high) in doc["bounds"].items()}
 
 
@@ -181,7 +184,7 @@ class PlantConfig:
     def parse(cls, text: str, where: str = "plant file") -> PlantConfig:
         """A plant of a plant file's text (data/plant.yaml's layout); PlantError naming ``where``."""
         try:
-            doc = yaml.safe_load(text)
+            doc = yaml.load(text, Loader=YAML_LOADER)
         except yaml.YAMLError as error:
             raise PlantError(f"{where}: not YAML ({str(error).splitlines()[0]})") from None
         if not isinstance(doc, dict):

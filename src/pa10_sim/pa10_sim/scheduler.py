@@ -8,8 +8,9 @@ Lockstep (``mode="lockstep"``, deterministic): ``tick(now_s)`` is the watchdog (
 and, every ``clock_every`` steps, /clock; it then waits for the command stamped t_k
 (``on_command``) and, with a platform, the motion stamped t_k (``on_motion``; motions stamped
 ahead are kept until their cycle, at most ``MOTION_BUFFER_SIZE``), integrates t_k -> t_k+1 and
-goes on. A command missing for ``command_timeout_s`` (wall, from when the motion of t_k is here) is
-replaced by the safe command; a motion missing for ``platform_timeout_s`` fails the run (exit 1);
+goes on. A command missing for ``command_timeout_s`` (wall, from when the motion of t_k is here;
+for t_0 on a moving base ``FIRST_COMMAND_TIMEOUT_S``: the platform side may still be starting) is replaced by the
+safe command; a motion missing for ``platform_timeout_s`` fails the run (exit 1);
 /clock t_k is sent again every ``CLOCK_RESEND_S`` while the motion is missing (a reader that
 matched late never got it). A graph's first cycle (after the start-up wait, ``tick``) is primed:
 /clock t_0 goes out first and the state t_0 only once the motion of t_0 is here, so the
@@ -52,6 +53,13 @@ SAFE_COMMANDS = ("hold", "zero_torque")
 CLOCK_RESEND_S = 3.0
 # Platform motions kept ahead of the current cycle (the emulator leads by 10 cycles in `pa10 experiment`).
 MOTION_BUFFER_SIZE = 64
+# Lockstep on a moving base: the wall wait for the command of the run's first state (later states,
+# and a fixed base: command_timeout_s). The controller answers t_0 once it has the base sensors'
+# IMU sample of t_0, which their start-up
+# gate (pa10_ros.gate, <= 10 s) may still hold when the motion of t_0 is here; the controller waits
+# up to 10 s for it (pa10_controllers.loop.FIRST_SENSOR_TIMEOUT_S). A lockstep run's numbers must
+# not depend on how long the start-up took.
+FIRST_COMMAND_TIMEOUT_S = 12.0
 # Real time: a state still unanswered after this long (wall) counts as a missed deadline.
 UNANSWERED_S = 0.1
 # Real time: the newest earlier motion is extrapolated to the tick when it is at most this old.
@@ -100,12 +108,16 @@ class SimLoopConfig:
 
 class SimLoop:
     """See the module docstring. ``plant`` is reset by the caller; ``graph_ready()`` says whether
-    every peer is discovered (default: always)."""
+    every peer is discovered (default: always); ``held()`` whether the start is held back (the
+    recorder is not ready yet; default: never): while it is, nothing goes out and the start-up
+    timeout does not run, but the discovery settle does (a graph discovered during the hold starts
+    as soon as it ends)."""
 
     def __init__(self, plant: ArmPlant, config: SimLoopConfig, outputs: SimOutputs, *,
-                 graph_ready: Callable[[], bool] | None = None) -> None:
+                 graph_ready: Callable[[], bool] | None = None, held: Callable[[], bool] | None = None) -> None:
         self.plant, self.config, self.out = plant, config, outputs
         self.graph_ready = graph_ready or (lambda: True)
+        self.held = held or (lambda: False)
         self.period_ns = config.period_ns
         self.period_s = config.period_ns / NS_PER_S
         self.last_index = config.last_index
@@ -168,12 +180,16 @@ class SimLoop:
         self.out.log("info" if code == 0 else "error", self.finish_reason)
 
     def _startup_done(self, now_s: float) -> bool:
-        """True once the peers are discovered (plus a settle time) or startup_timeout is over."""
+        """True once the hold is over and the peers are discovered (plus a settle time), or once
+        startup_timeout is over after the hold."""
+        ready = self.graph_ready()
+        if ready and self._ready_s is None:
+            self._ready_s = now_s
+        if self.held():
+            return False
         if self._started_s is None:
             self._started_s = now_s
-        if self.graph_ready():
-            if self._ready_s is None:
-                self._ready_s = now_s
+        if ready and self._ready_s is not None:  # (set above whenever ready)
             return now_s - self._ready_s >= self.config.discovery_settle_s
         if now_s - self._started_s < self.config.startup_timeout_s:
             return False
@@ -333,7 +349,9 @@ class SimLoop:
     def _start_command_wait(self, now_s: float) -> None:
         # The controller answers once it has the base sensors' reading of t_k, which follows the
         # platform motion of t_k: the command timeout runs from when that motion is here.
-        self._deadline_s = now_s + self.command_timeout_s if not self._motion_missing() else math.inf
+        first = self.index == 0 and self.config.platform
+        timeout_s = max(self.command_timeout_s, FIRST_COMMAND_TIMEOUT_S) if first else self.command_timeout_s
+        self._deadline_s = now_s + timeout_s if not self._motion_missing() else math.inf
 
     def _try_advance(self, now_s: float) -> None:
         if self._command is None or self._motion_missing():
