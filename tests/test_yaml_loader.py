@@ -16,7 +16,11 @@ FILES = sorted(p for p in (ROOT / "src").rglob("*.yaml") if "egg-info" not in st
 
 
 def test_the_fast_loader_is_libyamls_here() -> None:
+    from pa10_dynamics.parameters import YAML_LOADER as DYNAMICS_LOADER
+    from pa10_graph import YAML_LOADER as GRAPH_LOADER
+
     assert yaml.__with_libyaml__ and YAML_LOADER is yaml.CSafeLoader
+    assert DYNAMICS_LOADER is GRAPH_LOADER is yaml.CSafeLoader
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))

@@ -31,8 +31,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 import yaml
 
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+from pa10_graph import YAML_LOADER
 
 CHANNEL_NAMES = ("accel_x", "accel_y", "accel_z", "roll", "pitch")
 _FLOAT64 = np.dtype(np.float64)

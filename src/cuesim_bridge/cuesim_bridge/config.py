@@ -12,10 +12,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .errors import CueSimError
+from pa10_graph import YAML_LOADER
 
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+from .errors import CueSimError
 
 DATA_FILE = Path(__file__).with_name("data") / "platform.yaml"
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")

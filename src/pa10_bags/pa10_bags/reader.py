@@ -33,10 +33,7 @@ from .schema import (
     joint_state_layout,
     typestore,
 )
-from .settings import load_settings
-
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+from .settings import YAML_LOADER, load_settings
 
 _T = TypeVar("_T")
 
@@ -376,9 +373,7 @@ def load_metadata(path: str | os.PathLike[str]) -> dict[str, Any]:
                 if any(path.glob("*.mcap")) else "")
         raise BagError(f"bag {path}: no {METADATA_FILE}{hint}")
     try:
-        # libyaml's safe loader where PyYAML has it (the same documents, ~8x faster than PyYAML's
-        # Python one: every read of a bag starts here)
-        document = yaml.load(meta_path.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        document = yaml.load(meta_path.read_text(), Loader=YAML_LOADER)  # every read of a bag starts here
         info = document["rosbag2_bagfile_information"]
         _ = info["topics_with_message_count"], info["duration"], info["starting_time"]
     except (yaml.YAMLError, TypeError, KeyError) as error:

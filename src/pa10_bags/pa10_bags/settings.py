@@ -7,7 +7,8 @@ from typing import Any
 
 import yaml
 
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+# libyaml's safe loader where PyYAML has it (as pa10_graph.YAML_LOADER, which this package
+# does not depend on): the same documents, ~10x faster to read
 YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 

@@ -16,11 +16,10 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from pa10_graph import YAML_LOADER
+
 from . import _checks
 from .errors import ControllerError
-
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 VELOCITY_FILTERS = ("none", "mean", "median", "mean_median")
 MAX_FILTER_LENGTH = 20  # the C code's temp_buf[20] (Appendix D)

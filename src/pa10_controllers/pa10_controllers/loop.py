@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 import numpy as np
 
 from pa10_dynamics import JOINT_NAMES
+from pa10_graph import STARTUP_GATE_TIMEOUT_S
 
 from .config import ControllerConfig, load_data
 from .errors import ControllerError
@@ -69,10 +70,9 @@ MAX_VELOCITY_RADPS = 30.0
 MAX_SPECIFIC_FORCE_MPS2 = 100.0
 NS_PER_S = 1_000_000_000
 # The first state of a run waits this long (wall s) for its IMU sample (the later ones
-# sensor_timeout_s): when the clock source sends it, the platform side's nodes may still be
-# matching their readers (their start-up gates, pa10_ros.gate, open within 10 s and hold the
-# samples until then); a lockstep run's numbers must not depend on how long that took.
-FIRST_SENSOR_TIMEOUT_S = 10.0
+# sensor_timeout_s): when the clock source sends it, the base sensors' start-up gate may still
+# hold the sample (pa10_graph.STARTUP_GATE_TIMEOUT_S).
+FIRST_SENSOR_TIMEOUT_S = STARTUP_GATE_TIMEOUT_S
 
 LogLevel = Literal["info", "warn"]
 Log = Callable[[LogLevel, str], None]

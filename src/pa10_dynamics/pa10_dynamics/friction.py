@@ -39,10 +39,7 @@ import numpy as np
 import yaml
 
 from .errors import ParameterError
-from .parameters import JOINT_NAMES
-
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+from .parameters import JOINT_NAMES, YAML_LOADER
 
 FORMAT = "pa10-friction-table/1"
 _FAR = 1.0e6  # rad/s: padding points on the extrapolation lines, far outside any real velocity

@@ -14,7 +14,8 @@ import yaml
 
 from .errors import ParameterError
 
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+# libyaml's safe loader where PyYAML has it (as pa10_graph.YAML_LOADER, which this package
+# does not depend on): the same documents, ~10x faster to read
 YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 FORMAT = "pa10-parameters/1"

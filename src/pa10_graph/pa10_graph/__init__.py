@@ -12,7 +12,7 @@ from .motion import (
     rotation_from_quaternion,
     serialize_platform_motion,
 )
-from .schema import ParameterSchema, ParameterSpec
+from .schema import YAML_LOADER, ParameterSchema, ParameterSpec
 from .seeds import EXPERIMENT_SEED_MAX, SEED_MAX, SEED_MIN, SENSOR_SEED_OFFSET, check_experiment_seed, sensor_seed
 from .stamps import (
     NS_PER_S,
@@ -30,6 +30,7 @@ from .topics import (
     CLOCK_SUBSCRIPTION_DEPTH,
     DIAGNOSTICS_QOS_DEPTH,
     RECORDED_QOS_DEPTH,
+    STARTUP_GATE_TIMEOUT_S,
     TOPICS,
     Topic,
     parse_subscriber_counts,
@@ -40,7 +41,7 @@ from .topics import (
 
 __all__ = [
     "CLOCK_SUBSCRIPTION_DEPTH", "DIAGNOSTICS_QOS_DEPTH", "EXPERIMENT_SEED_MAX", "NS_PER_S", "PERIOD_NS",
-    "PERIOD_S", "RECORDED_QOS_DEPTH", "SEED_MAX", "SEED_MIN", "SENSOR_SEED_OFFSET", "TOPICS", "GraphError",
+    "PERIOD_S", "RECORDED_QOS_DEPTH", "SEED_MAX", "SEED_MIN", "SENSOR_SEED_OFFSET", "STARTUP_GATE_TIMEOUT_S", "TOPICS", "YAML_LOADER", "GraphError",
     "MotionTypes", "ParameterSchema", "ParameterSpec", "PlatformMotionSample", "SchemaError", "Topic",
     "check_experiment_seed", "decode_platform_motion", "encode_platform_motion", "fill_platform_motion", "ns_to_sec_nanosec",
     "ns_to_seconds", "parse_subscriber_counts", "period_ns", "recorded_topics", "rotation_from_quaternion", "seconds_to_ns",

@@ -34,7 +34,10 @@ import yaml
 
 from .errors import SchemaError
 
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
+# libyaml's safe loader where PyYAML was built with it: the same documents, ~10x faster to read
+# (the Python one cost every node process 0.1-1 s of start-up). The loader of the project's data
+# files from layer 2 up (pa10_graph.YAML_LOADER); pa10_dynamics and pa10_bags, which do not depend
+# on pa10_graph, state it once each too.
 YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 SCALAR_TYPES = ("bool", "int", "double", "string")

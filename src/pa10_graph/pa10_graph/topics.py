@@ -16,6 +16,11 @@ from .errors import GraphError, SchemaError
 # History depth of every publisher the recorder records (reliable, keep-last): a recorder that
 # falls behind by up to 20 s of 500 Hz data loses nothing. The recorder reads with the same depth.
 RECORDED_QOS_DEPTH = 10000
+# How long (wall s) a node's start-up gate (pa10_ros.gate) holds its publishers' first messages for
+# readers that have not matched yet, before it opens anyway with a warning. A lockstep run's first
+# state waits at least this long for what the gates may hold (pa10_controllers.loop,
+# pa10_sim.scheduler), so its numbers do not depend on how long the start-up took.
+STARTUP_GATE_TIMEOUT_S = 10.0
 # Depth of the /clock subscriptions of the platform side (a clock tick per 2 ms at most).
 CLOCK_SUBSCRIPTION_DEPTH = 100
 # Depth of the diagnostics publishers (not recorded; latest counters only).

@@ -24,11 +24,10 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from pa10_graph import YAML_LOADER
+
 from . import zero_phase
 from .errors import MetricsError
-
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 @functools.cache

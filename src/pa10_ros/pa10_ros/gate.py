@@ -31,12 +31,12 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
-from pa10_graph import parse_subscriber_counts
+from pa10_graph import STARTUP_GATE_TIMEOUT_S, parse_subscriber_counts
 
 from .intra import matched_subscriptions
 
 CHECK_PERIOD_S = 0.002   # how often a closed gate looks at the matched counts (wall)
-OPEN_TIMEOUT_S = 10.0    # a gate still closed after this long (wall) opens with a warning
+OPEN_TIMEOUT_S = STARTUP_GATE_TIMEOUT_S  # a gate still closed after this long (wall) opens with a warning
 
 
 class StartupGate:

@@ -35,11 +35,10 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from pa10_graph import YAML_LOADER
+
 from .dds import fast_dds, use_lab_profiles
 from .executor import LeanExecutor
-
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 EXIT_OK = 0
 EXIT_FAILED = 1

@@ -40,6 +40,7 @@ import yaml
 
 from pa10_dynamics import BaseMotion, FrictionTable, JointFriction, PA10Model
 from pa10_dynamics.batch import CompiledBatchRigidBody
+from pa10_graph import YAML_LOADER
 
 from .substeps import (
     STATUS_NOT_FINITE,
@@ -51,9 +52,6 @@ from .substeps import (
     integrate,
     step_row,
 )
-
-# libyaml's safe loader where PyYAML was built with it (the same documents, ~10x faster to read)
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 EFFECTS = ("payload", "parameter_errors", "compliance", "torque_noise", "velocity_noise",
            "encoder_quantisation")

@@ -9,8 +9,8 @@ and, every ``clock_every`` steps, /clock; it then waits for the command stamped 
 (``on_command``) and, with a platform, the motion stamped t_k (``on_motion``; motions stamped
 ahead are kept until their cycle, at most ``MOTION_BUFFER_SIZE``), integrates t_k -> t_k+1 and
 goes on. A command missing for ``command_timeout_s`` (wall, from when the motion of t_k is here;
-for t_0 on a moving base ``FIRST_COMMAND_TIMEOUT_S``: the platform side may still be starting) is replaced by the
-safe command; a motion missing for ``platform_timeout_s`` fails the run (exit 1);
+for t_0 on a moving base ``FIRST_COMMAND_TIMEOUT_S``: the platform side may still be starting)
+is replaced by the safe command; a motion missing for ``platform_timeout_s`` fails the run (exit 1);
 /clock t_k is sent again every ``CLOCK_RESEND_S`` while the motion is missing (a reader that
 matched late never got it). A graph's first cycle (after the start-up wait, ``tick``) is primed:
 /clock t_0 goes out first and the state t_0 only once the motion of t_0 is here, so the
@@ -42,7 +42,7 @@ from typing import Protocol
 import numpy as np
 
 from pa10_dynamics import BaseMotion
-from pa10_graph import NS_PER_S, step_count
+from pa10_graph import NS_PER_S, STARTUP_GATE_TIMEOUT_S, step_count
 
 from .plant import ArmCommand, ArmMeasurement, ArmPlant, PlantError
 
@@ -55,11 +55,9 @@ CLOCK_RESEND_S = 3.0
 MOTION_BUFFER_SIZE = 64
 # Lockstep on a moving base: the wall wait for the command of the run's first state (later states,
 # and a fixed base: command_timeout_s). The controller answers t_0 once it has the base sensors'
-# IMU sample of t_0, which their start-up
-# gate (pa10_ros.gate, <= 10 s) may still hold when the motion of t_0 is here; the controller waits
-# up to 10 s for it (pa10_controllers.loop.FIRST_SENSOR_TIMEOUT_S). A lockstep run's numbers must
-# not depend on how long the start-up took.
-FIRST_COMMAND_TIMEOUT_S = 12.0
+# IMU sample of t_0, which their start-up gate may still hold when the motion of t_0 is here
+# (pa10_graph.STARTUP_GATE_TIMEOUT_S; the controller waits as long for it); 2 s more for its answer.
+FIRST_COMMAND_TIMEOUT_S = STARTUP_GATE_TIMEOUT_S + 2.0
 # Real time: a state still unanswered after this long (wall) counts as a missed deadline.
 UNANSWERED_S = 0.1
 # Real time: the newest earlier motion is extrapolated to the tick when it is at most this old.
