@@ -27,10 +27,13 @@ venv: $(STAMP) bytecode
 demo: $(STAMP) bytecode
 	$(VENV)/bin/pa10 demo
 
+# The tests marked `parallel` (pure computation) on every core, then the others one at a time: the
+# graph and process tests measure timing and start processes of their own (tests/conftest.py).
 test: $(STAMP) bytecode
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
-	$(PY) -m pytest
+	$(PY) -m pytest -m parallel -n logical
+	$(PY) -m pytest -m "not parallel"
 
 bench: $(STAMP) bytecode
 	$(PY) bench/run_all.py

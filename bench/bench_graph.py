@@ -16,9 +16,7 @@ so a change of load falls on all of them alike), every row gives the load averag
 start of its runs, and the CPU of the graph's processes (children's user + system time, start-up
 and shut-down included) per simulated second, which load changes much less than wall time.
 """
-import json
 import os
-import re
 import resource
 import subprocess
 import sys
@@ -85,7 +83,6 @@ def ping_pong(n=2000):
 
 
 COMPOSED = ("arm", "sides", "all")
-CLOCK_LOG = {"none": "pa10_sim", "arm": "pa10_arm", "sides": "pa10_arm", "all": "pa10_lab"}  # the clock source's process log
 
 
 LOADS: dict[str, list[float]] = {}
@@ -108,9 +105,7 @@ def graph_run(realtime: bool, out: Path, loop_priority: bool = True, compose: st
         raise SystemExit(f"graph run failed: {outcome.problems}")
     state_t = read_bag(outcome.bag, topics=["/pa10/joint_states"]).log_time_ns("/pa10/joint_states")
     phase = (state_t[-1] - state_t[0]) * 1e-9
-    log = (outcome.bag.parent / f"{outcome.bag.name}.logs" / f"{CLOCK_LOG[compose]}.log").read_text()
-    counters = re.findall(r"counters: (\{.*?\})", log)
-    counters = json.loads(counters[-1].replace("'", '"')) if counters else {}
+    counters = outcome.sim  # the sim's final counters, from its log
     CPU.setdefault(key, []).append((_children_cpu_s() - cpu_before) / DURATION)
     # the controller publishes a reference only with a law's command: the states without one got
     # its safe command (in real time: no IMU sample recent enough, the platform side behind)
@@ -137,8 +132,12 @@ def answered_cell(runs) -> str:
 
 
 def lateness_cell(run) -> str:
+    """Missed deadlines, and how far the run fell behind the wall clock: the periods without a tick
+    (pa10_sim's lost_periods) and the run's pace (its recorded states' span)."""
     misses, cycles = run[1].get("deadline_misses", 0), run[3]
-    return (f"{misses} of {cycles} ({100 * misses / max(cycles, 1):.2f} %); loop p50 / p99 "
+    ticks, lost = run[1].get("cycles", 1), run[1].get("lost_periods", 0)
+    return (f"{misses} of {cycles} ({100 * misses / max(cycles, 1):.2f} %); {lost} periods without a tick "
+            f"(the sim at {(ticks - 1) / max(ticks - 1 + lost, 1):.2f}x real time); loop p50 / p99 "
             f"{run[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {run[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms; "
             f"{answered_cell([run])}; {context_cell([run])}")
 
@@ -162,7 +161,6 @@ def main():
     composed_realtime = graph_run(True, out, compose="all")   # what the README advises on 2 cores
     plain = graph_run(True, out, loop_priority=False)   # baseline: the normal scheduler
     composed_plain = {c: graph_run(True, out, loop_priority=False, compose=c) for c in COMPOSED}
-    plain_misses, plain_cycles = plain[1].get("deadline_misses", 0), plain[3]
     in_process = float(np.median(in_process_runs))
     one_way = ping_pong()
     cycles = sum(run[3] for run in realtime)
@@ -173,14 +171,12 @@ def main():
         ["lockstep graph, a process per node", speed_cell(lockstep), "in-process lab, same run",
          f"{DURATION / in_process:.2f}x real time (median of {REPEATS}, one before each repeat)", ">= 1x"],
         ["real-time mode: cycles that missed their 2 ms deadline",
-         f"{sum(misses)} of {cycles} ({100 * sum(misses) / max(cycles, 1):.2f} %; per run {misses}; "
+         f"{sum(misses)} of {cycles} ({100 * sum(misses) / max(cycles, 1):.2f} %; per run {misses}; periods "
+         f"without a tick per run {[run[1].get('lost_periods', 0) for run in realtime]}; "
          f"{answered_cell(realtime)}; {context_cell(realtime)})", "", "", "< 1 %"],
         ["real-time mode, every node in one process (--compose all): missed deadlines",
          lateness_cell(composed_realtime), "a process per node (the row above)", answered_cell(realtime), "< 1 %"],
-        ["real-time mode without SCHED_FIFO (--no-loop-priority): missed deadlines",
-         f"{plain_misses} of {plain_cycles} ({100 * plain_misses / max(plain_cycles, 1):.2f} %); loop p50 / p99 "
-         f"{plain[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {plain[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms; "
-         f"{answered_cell([plain])}; {context_cell([plain])}", "", "", ""],
+        ["real-time mode without SCHED_FIFO (--no-loop-priority): missed deadlines", lateness_cell(plain), "", "", ""],
         ["lockstep graph, sim and controller in one process (--compose arm)", speed_cell(composed_lockstep["arm"]),
          "lockstep graph, a process per node", speed_cell(lockstep), ">= 2x"],
         ["lockstep graph, arm in one process, platform side and viz in another (--compose sides)",
@@ -210,7 +206,9 @@ def main():
                 "process (one LeanExecutor), `--compose sides` also the platform side and the viz node in a second one, `--compose all` every node but the recorder; the same nodes and "
                 "numbers (tests/pa10_bringup/test_graph.py). The real-time rows come from "
                 "pa10_sim's counters (its log): deadline_misses = late_answers (a state answered more than one "
-                "period after it went out, or never) + overruns (a tick a whole period late).")
+                "period after it went out, or never) + overruns (a tick a whole period late); periods without a "
+                "tick = lost_periods (wall time the sim fell behind, in periods: an overrun may lose several), "
+                "and the sim's pace from them.")
 
 
 if __name__ == "__main__":

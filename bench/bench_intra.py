@@ -10,7 +10,6 @@ shut-down, 30 s of imports on a slow machine, are left out), the composed proces
 real time without SCHED_FIFO, `--compose all`, both ways: cycles late (pa10_sim's counters).
 """
 import glob
-import json
 import os
 import re
 import sys
@@ -88,8 +87,7 @@ def run(layout: str, intra: bool, out: Path, realtime: bool = False) -> dict:
     composed = sum(cpu - a.get(pid, (c, cpu))[1] for pid, (c, cpu) in b.items() if c)
     total = sum(cpu - a.get(pid, (c, cpu))[1] for pid, (c, cpu) in b.items())
     log = (outcome.bag.parent / f"{outcome.bag.name}.logs" / f"{CLOCK_LOG[layout]}.log").read_text()
-    counters = re.findall(r"counters: (\{.*?\})", log)
-    counters = json.loads(counters[-1].replace("'", '"')) if counters else {}
+    counters = outcome.sim  # the sim's final counters, from its log
     delivered = re.findall(r"(\d+) messages delivered in memory", log)
     return {"speed": cycles * 0.002 / ((t[-1] - t[0]) * 1e-9), "composed_ms": 1e3 * composed / cycles,
             "total_ms": 1e3 * total / cycles, "load": load, "cycles": cycles,

@@ -29,6 +29,15 @@ os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 from pa10_bags import read_bag
 from pa10_lab.lab import ExperimentConfig
 
+
+def pytest_configure(config: pytest.Config) -> None:
+    # here, not in pytest.ini: `colcon test` runs a package's tests with its setup.cfg's settings
+    config.addinivalue_line(
+        "markers", "parallel: pure computation (no DDS participant, no process, no socket, no wall-clock timing): "
+        "`make test` runs these on every core (pytest-xdist), then the others one at a time, as the graph and "
+        "process tests measure timing and share the machine (tests/test_markers.py keeps the mark honest)")
+
+
 PAIR_CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)
 
 

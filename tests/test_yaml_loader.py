@@ -11,6 +11,8 @@ import yaml
 
 from pa10_bags.reader import YAML_LOADER
 
+pytestmark = pytest.mark.parallel
+
 ROOT = Path(__file__).resolve().parents[1]
 FILES = sorted(p for p in (ROOT / "src").rglob("*.yaml") if "egg-info" not in str(p))
 

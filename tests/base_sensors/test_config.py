@@ -6,6 +6,8 @@ import pytest
 
 from base_sensors import CHANNEL_NAMES, SensorConfig, SensorError
 
+pytestmark = pytest.mark.parallel
+
 
 def test_data_file_numbers():
     config = SensorConfig.load()

@@ -6,6 +6,8 @@ import pytest
 
 from base_sensors import AdcBlock, AdcSource, BaseSensorFilter, SensorConfig, SensorError
 
+pytestmark = pytest.mark.parallel
+
 
 class ScriptedAdc(AdcSource):
     """A 'real' ADC stand-in: codes from a function of the sample index."""

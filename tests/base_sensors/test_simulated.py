@@ -7,6 +7,8 @@ import pytest
 
 from base_sensors import BaseSensorFilter, SensorConfig, SensorError, SimulatedAdcSource
 
+pytestmark = pytest.mark.parallel
+
 G = 9.81
 
 

@@ -1,8 +1,11 @@
 """PlatformCommander: the 33 Hz schedule, limiting, the hold on a non-finite pose."""
 import numpy as np
+import pytest
 
 from cuesim_bridge import Envelope, make_platform_trajectory
 from cuesim_bridge.commander import PlatformCommander
+
+pytestmark = pytest.mark.parallel
 
 
 def test_schedule_is_every_30_ms_in_order_and_never_repeats():

@@ -6,6 +6,8 @@ import pytest
 
 from cuesim_bridge import CueSimError, Envelope, EnvelopeLimiter, make_platform_trajectory
 
+pytestmark = pytest.mark.parallel
+
 DEG = math.pi / 180.0
 
 

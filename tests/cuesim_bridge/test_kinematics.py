@@ -5,6 +5,8 @@ import pytest
 from cuesim_bridge import CueSimError, PlatformMotion
 from cuesim_bridge.kinematics import quaternion_from_rpy, rotation_from_rpy, rpy_from_quaternion
 
+pytestmark = pytest.mark.parallel
+
 
 def _quat_to_matrix(x, y, z, w):
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],

@@ -14,6 +14,8 @@ from cuesim_bridge import (
     make_platform_trajectory,
 )
 
+pytestmark = pytest.mark.parallel
+
 T = 0.03
 DT = 0.002
 ROLL, PITCH = 3, 4

@@ -16,6 +16,8 @@ from cuesim_bridge import (
     encode_measured,
 )
 
+pytestmark = pytest.mark.parallel
+
 POSE = [0.01, -0.02, 0.03, 0.1, -0.2, 0.05]
 
 

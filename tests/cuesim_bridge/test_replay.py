@@ -5,6 +5,8 @@ import pytest
 from cuesim_bridge import CueSimError
 from cuesim_bridge.replay import RecordedTrajectory, load_bag_trajectory
 
+pytestmark = pytest.mark.parallel
+
 SAMPLES = [(5.0 + 0.03 * k, np.array([0.001 * k, 0.0, -0.002 * k, 0.01 * k, -0.005 * k, 0.002 * k]))
            for k in range(20)]
 

@@ -7,6 +7,8 @@ import pytest
 from cuesim_bridge import CueSimError, make_platform_trajectory, platform_trajectory_names
 from cuesim_bridge.config import AXES, load_data
 
+pytestmark = pytest.mark.parallel
+
 ROLL, PITCH = AXES.index("roll"), AXES.index("pitch")
 NAMES = ("zero", "sin_r2p0", "sin_r0p2", "sin_r2p2", "sin_r1p2_pi2", "sin2_s20", "sin2_s20_2", "sea_all_2")
 T18 = np.arange(0.0, 18.0 + 1e-9, 0.002)

@@ -7,6 +7,8 @@ from mcap.reader import make_reader
 
 from pa10_bags import BagError, BagWriter, read_bag, schema
 
+pytestmark = pytest.mark.parallel
+
 NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 
 

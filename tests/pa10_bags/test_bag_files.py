@@ -22,6 +22,8 @@ from pa10_bags import (
     write_text_atomically,
 )
 
+pytestmark = pytest.mark.parallel
+
 NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 
 

@@ -11,6 +11,8 @@ import pytest
 
 from pa10_bags import BagError, BagWriter, bag_problems, read_bag, recover_bag, removable_files, schema
 
+pytestmark = pytest.mark.parallel
+
 NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 CASES = int(__import__("os").environ.get("PA10_FUZZ_CASES", "40"))  # ~10 s
 

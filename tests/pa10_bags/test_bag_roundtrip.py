@@ -12,6 +12,8 @@ from rosbags.highlevel import AnyReader
 from pa10_bags import BagError, BagWriter, QosProfile, read_bag, schema
 from pa10_bags.reader import _decode_joint_states_vectorised
 
+pytestmark = pytest.mark.parallel
+
 NAMES = ("S1", "S2", "E1", "E2", "W1", "W2")
 CONFIG = {"controller": "PD", "platform": "zero", "arm": "sine", "seed": 3,
           "parameters": {"/pa10_controller": {"law": "PD"}}}

@@ -148,3 +148,41 @@ def test_the_experiment_summary_says_when_the_law_did_not_answer_every_state(sig
     every = summary(config, ExperimentOutcome(tmp_path / "none", {}, {**counts, "/pa10/reference": 1000},
                                               config.steps + 1, 1.0, []))
     assert "the law answered" not in every
+
+
+def test_the_experiment_summary_flags_a_real_time_run_that_did_not_keep_its_500_hz(tmp_path):
+    """From the sim's counters: a real-time run whose ticks lost more than 2 % of its periods (the
+    machine could not keep the 2 ms loop) says so, as does a bag with fewer states than the sim
+    published; a run that kept it, and a lockstep run, do not. Flagged, not failed: the run is a
+    valid simulation at the machine's pace."""
+    from pa10_bringup.orchestrator import ExperimentOutcome, summary
+    from pa10_lab.lab import ExperimentConfig
+
+    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=4.0, seed=4)
+    counts = {"/pa10/joint_states": 2001, "/pa10/command": 2001, "/pa10/reference": 2001}
+
+    def text(sim, realtime=True, counts=counts):
+        return summary(config, ExperimentOutcome(tmp_path / "none", {}, counts, 2001, 9.0, [], realtime=realtime,
+                                                 sim=sim))
+
+    behind = text({"cycles": 2001, "lost_periods": 1000})
+    assert ("real time NOT held: the sim's 2001 ticks took 3000 periods of wall time (0.67x real time; 1000 periods "
+            "without a tick)") in behind
+    assert "result: OK" in behind and "recorder:" not in behind
+    assert "NOT held" not in text({"cycles": 2001, "lost_periods": 40})  # 2 %: the slack
+    assert "NOT held" not in text({"cycles": 2001, "lost_periods": 1000}, realtime=False)
+    assert "NOT held" not in text({})  # no counters (the sim did not finish): nothing claimed
+    short = text({"cycles": 2001, "lost_periods": 0}, counts={**counts, "/pa10/joint_states": 653})
+    assert "recorder: 653 of the 2001 states the sim published are in the bag" in short and "NOT held" not in short
+
+
+def test_the_sims_counters_are_read_from_its_own_log_or_its_composed_process_log(tmp_path):
+    from pa10_bringup.orchestrator import sim_counters
+
+    assert sim_counters(tmp_path) == {}
+    (tmp_path / "pa10_lab.log").write_text(
+        "[INFO] [1.0] [pa10.pa10_controller]: running\n"
+        "[INFO] [2.0] [pa10.pa10_sim]: run complete at t = 4.000 s; counters: {'cycles': 2001, 'lost_periods': 7}\n")
+    assert sim_counters(tmp_path) == {"cycles": 2001, "lost_periods": 7}
+    (tmp_path / "pa10_lab.log").write_text("[INFO] [2.0] [pa10.pa10_sim]: run complete; counters: {'cycles': 20\n")
+    assert sim_counters(tmp_path) == {}  # a line cut short by a killed process: nothing claimed

@@ -48,16 +48,6 @@ class AfterFirstState:
             self.action(group)
 
 
-def sim_counters(log_dir):
-    """The counters of the sim's final log line (``[pa10.pa10_sim]: ...; counters: {...}``), in its
-    own log or its composed process's."""
-    import ast
-
-    lines = [line for log in sorted(log_dir.glob("*.log")) for line in log.read_text().splitlines()
-             if "[pa10.pa10_sim]" in line and "; counters: {" in line]
-    return ast.literal_eval(lines[-1].split("; counters: ", 1)[1])
-
-
 def param_set(name, value, group):
     """`pa10 param set` on the running controller, as a user would type it (in the run's own
     ROS domain: the group's environment)."""
@@ -113,7 +103,10 @@ def test_a_campaign_run_gives_the_numbers_of_the_graph_run(two_runs):
 def test_a_refused_parameter_leaves_the_running_law_and_a_valid_one_switches_it(tmp_path):
     """One run, two `pa10 param set` as a user would type them: a bad law name (refused, naming
     it), then a valid one (switched, without a torque jump). Every command before the switch's
-    cycle equals the unswitched in-process run's: the refusal left the running law untouched."""
+    cycle equals the unswitched in-process run's: the refusal left the running law untouched.
+    Composed (one process, the fastest start-up): the controller node and its parameter callbacks
+    are the same in every layout; tests/ros2_cli/test_graph_tools.py sets the parameter of a
+    process per node with the real `ros2 param set`."""
     answers = {}
 
     def refuse_then_switch(group):
@@ -121,13 +114,13 @@ def test_a_refused_parameter_leaves_the_running_law_and_a_valid_one_switches_it(
         answers["good"] = param_set("controller", "W-B_FULL_adap", group)
 
     config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="sin_r2p0", duration_s=10.0, seed=1)
-    outcome = run_graph_experiment(config, tmp_path / "switch", log=lambda *_: None,
-                                   on_running=AfterFirstState(refuse_then_switch, 0.5))
+    outcome = run_graph_experiment(config, tmp_path / "switch", log=lambda *_: None, compose="all",
+                                   on_running=AfterFirstState(refuse_then_switch, 0.5, log="pa10_lab.log"))
     assert "good" in answers, "the run ended before the switch"
     assert answers["bad"].returncode != 0 and "no_such_law" in answers["bad"].stdout + answers["bad"].stderr
     assert answers["good"].returncode == 0, answers["good"].stdout + answers["good"].stderr
     assert outcome.ok, outcome.problems
-    log = (tmp_path / "switch.logs" / "pa10_controller.log").read_text()
+    log = (tmp_path / "switch.logs" / "pa10_lab.log").read_text()
     (switched_at,) = re.findall(r"grv_frc_PD -> W-B_FULL_adap at t = ([0-9.]+) s", log)
     run, unswitched = run_data_from_bag(outcome.bag), run_in_process(config)
     before = run.command_stamp_s < float(switched_at) - 1e-6
@@ -187,7 +180,7 @@ def test_a_real_time_run_tracks_as_the_lockstep_run_does(tmp_path):
     states = config.steps + 1
     outcome = run_graph_experiment(config, tmp_path / "rt", realtime=True, log=lambda *_: None, compose="all")
     assert outcome.ok, outcome.problems
-    counters = sim_counters(tmp_path / "rt.logs")
+    counters = outcome.sim  # the sim's final counters, read from its log (orchestrator.sim_counters)
     assert counters["cycles"] == states and "loop_latency_p50_us" in counters   # every tick, accounted
     graph = analyze_run(run_data_from_bag(outcome.bag))
     # The comparison holds for a machine that kept the 500 Hz. Ticks on the safe hold (no command

@@ -25,17 +25,42 @@ def _pair(tmp_path, extra):
 
 
 def test_two_experiments_in_one_domain_detect_each_other(tmp_path):
+    """Composed (`--compose all`: the fastest start-up; the watch is the same in every layout): the
+    intruder is named with its process and the composition file of the other run's bag."""
     with acquire_domain() as free:  # a domain no one else uses, then both runs are put in it
         domain = free.domain_id
-    results = _pair(tmp_path, ["--ros-domain-id", str(domain)])
+    results = _pair(tmp_path, ["--ros-domain-id", str(domain), "--compose", "all"])
     failed = [out for code, out, err in results if "result: FAILED" in out]
     assert failed, [r[1] + r[2] for r in results]
     assert any("intruder on /pa10/command: a publisher of node /pa10/pa10_controller (pid " in out
-               and ".logs/pa10_controller.params.yaml) that this run did not start" in out for out in failed), failed
+               and ".logs/pa10_lab.composition.yaml) that this run did not start" in out for out in failed), failed
     for code, out, err in results:
         assert "Traceback" not in out + err
         assert f"ROS domain {domain}" in out
     assert all(code == 1 for code, out, err in results if "result: FAILED" in out)
+
+
+def test_a_host_process_is_named_with_the_file_that_says_which_run_it_belongs_to(tmp_path):
+    """The watch's lookup of a publisher's process: a node's params file, a composed process's
+    composition file, else the pid alone."""
+    from pa10_bringup.graph_watch_node import host_processes
+
+    sleep = [sys.executable, "-c", "import time; time.sleep(30)"]
+    commands = {"node": [*sleep, "--ros-args", "--params-file", str(tmp_path / "run.logs/pa10_sim.params.yaml")],
+                "composed": [*sleep, str(tmp_path / "run.logs/pa10_lab.composition.yaml"), "--ros-args"],
+                "other": sleep}
+    processes = {name: subprocess.Popen(command) for name, command in commands.items()}
+    try:
+        named = {name: [p for p in host_processes(process.pid & 0xFFFF) if p.startswith(f"pid {process.pid}")]
+                 for name, process in processes.items()}
+    finally:
+        for process in processes.values():
+            process.kill()
+            process.wait()
+    assert named["node"] == [f"pid {processes['node'].pid}, params {tmp_path}/run.logs/pa10_sim.params.yaml"]
+    assert named["composed"] == [f"pid {processes['composed'].pid}, composition "
+                                 f"{tmp_path}/run.logs/pa10_lab.composition.yaml"]
+    assert named["other"] == [f"pid {processes['other'].pid}"]
 
 
 def test_two_isolated_experiments_both_pass(isolated_pair):

@@ -18,7 +18,7 @@ class Switches:
 
     def __call__(self, group, elapsed):
         if self.first is None:
-            if "running " in (group.log_dir / "pa10_controller.log").read_text():
+            if "running " in (group.log_dir / "pa10_lab.log").read_text():
                 self.first = elapsed
             return
         if self.plan and elapsed - self.first >= self.plan[0][0]:
@@ -29,11 +29,16 @@ class Switches:
 
 
 def test_a_run_switched_through_pa10_vel_is_analysed_per_mode(tmp_path, capsys):
+    """Composed (`--compose all`, the fastest start-up): the switch goes through the same nodes'
+    parameter callbacks and messages in every layout."""
     switches = Switches([(0.6, "PA10_vel"), (1.6, "grv_frc_PD")])
-    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="zero", duration_s=5.0, seed=1)
-    outcome = run_graph_experiment(config, tmp_path / "switched", log=lambda *_: None, on_running=switches)
+    config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="zero", duration_s=8.0, seed=1)
+    outcome = run_graph_experiment(config, tmp_path / "switched", log=lambda *_: None, on_running=switches,
+                                   compose="all")
     assert outcome.ok, outcome.problems
     assert [r.returncode for r in switches.results] == [0, 0], [r.stderr for r in switches.results]
+    log = (outcome.bag.parent / f"{outcome.bag.name}.logs" / "pa10_lab.log").read_text()
+    assert "grv_frc_PD -> PA10_vel at t = " in log and "PA10_vel -> grv_frc_PD at t = " in log, log[-3000:]
     run = run_data_from_bag(outcome.bag)
     assert run.command_velocity_mode is not None
     velocity = int(run.command_velocity_mode.sum())

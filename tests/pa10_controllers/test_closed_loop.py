@@ -5,6 +5,8 @@ import pytest
 
 import pa10_controllers as pc
 
+pytestmark = pytest.mark.parallel
+
 LEVEL_SENSORS = {"specific_force": np.array([0.0, 0.0, 9.81]), "roll_pitch": np.zeros(2)}
 
 

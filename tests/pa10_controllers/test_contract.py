@@ -5,6 +5,8 @@ import pytest
 
 import pa10_controllers as pc
 
+pytestmark = pytest.mark.parallel
+
 NAMES = pc.controller_names()
 SENSORS = {"specific_force": np.array([0.4, -0.3, 9.7]), "roll_pitch": np.array([0.1, -0.05])}
 

@@ -10,6 +10,8 @@ import pa10_controllers as pc
 
 from .golden import CONFIGS, FIXTURE, compute
 
+pytestmark = pytest.mark.parallel
+
 
 @pytest.fixture(scope="module")
 def recorded() -> dict[str, np.ndarray]:

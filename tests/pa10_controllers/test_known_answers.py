@@ -5,6 +5,8 @@ import scipy.linalg
 
 import pa10_controllers as pc
 
+pytestmark = pytest.mark.parallel
+
 K = 50.0                                                        # gear ratio
 KP = np.array([61.30, 92.00, 33.00, 7.780, 17.50, 7.875]) * K   # Table 5.1 at the joint
 KI = np.array([9.00, 11.0, 6.00, 3.00, 7.00, 4.00]) * K

@@ -11,6 +11,8 @@ import pytest
 import pa10_controllers as pc
 from pa10_controllers.loop import MAX_VELOCITY_RADPS, Command, ControlLoop, LoopSettings
 
+pytestmark = pytest.mark.parallel
+
 Q0 = np.array([0.0, 0.5, 0.6, 0.0, 0.3, 0.0])
 MS = 1_000_000
 FORCE = np.array([0.5, -0.4, 9.7])

@@ -3,6 +3,8 @@ import pytest
 
 import pa10_controllers as pc
 
+pytestmark = pytest.mark.parallel
+
 # Table 8.1 (38 controllers) + chapter 5's PD+gravity + the native velocity mode
 TABLE_8_1 = [
     "PD", "sat_sl", "slid", "PID",

@@ -11,6 +11,8 @@ import pa10_controllers as pc
 from pa10_controllers import parameters
 from pa10_graph import SchemaError
 
+pytestmark = pytest.mark.parallel
+
 
 def test_the_law_defaults_are_the_data_files_and_the_models(model: Any) -> None:
     defaults = parameters.schema().defaults()

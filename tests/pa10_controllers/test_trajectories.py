@@ -7,6 +7,8 @@ import pytest
 
 import pa10_controllers as pc
 
+pytestmark = pytest.mark.parallel
+
 R = np.array([-1.0, -0.7, 0.7, -1.2, -1.0, 1.2])
 OMEGA = 2 * math.pi / np.array([5.0, 4.5, 4.0, 4.2, 3.0, 4.1])
 DELTA = np.array([2.0, 2.1, 2.2, 2.3, 2.4, 2.5])

@@ -11,6 +11,8 @@ from pa10_description import MARKER_TYPE, arm_markers, link_poses, render_run
 from pa10_description.kinematics import matrix_to_quaternion, pose_matrix, quaternion_to_matrix
 from pa10_dynamics import PA10Model
 
+pytestmark = pytest.mark.parallel
+
 
 def _platform_pose(roll: float, pitch: float, yaw: float, position=(0.1, -0.05, 0.2)) -> np.ndarray:
     cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)

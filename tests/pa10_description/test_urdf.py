@@ -12,6 +12,8 @@ from pa10_description import BASE_LINK, ROOT_LINK, robot_description
 from pa10_description.urdf import matrix_to_rpy
 from pa10_dynamics import JOINT_NAMES, ModelTerms, PA10Model, PA10Parameters
 
+pytestmark = pytest.mark.parallel
+
 TOLERANCE = 1e-9
 
 

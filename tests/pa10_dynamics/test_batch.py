@@ -5,6 +5,8 @@ import pytest
 from pa10_dynamics import BaseMotion, DynamicsError, PA10Model, PA10Parameters
 from pa10_dynamics.batch import BatchRigidBody, PinocchioBatchRigidBody
 
+pytestmark = pytest.mark.parallel
+
 NOMINAL = PA10Model()
 PAYLOAD = PA10Model(PA10Parameters.default().with_overrides(payload_mass=4.0, payload_com=np.array([0.0, 0.02, 0.1]),
                                                             payload_inertia=0.01))

@@ -1,8 +1,11 @@
 """pa10_dynamics.compiled: the per-row kernels equal the model's own calls."""
 import numpy as np
+import pytest
 
 from pa10_dynamics import PA10Model
 from pa10_dynamics.compiled import chain_arrays, gravity_matrix_rows
+
+pytestmark = pytest.mark.parallel
 
 
 def test_gravity_matrix_rows_equal_the_models_gravity_matrix_per_row():

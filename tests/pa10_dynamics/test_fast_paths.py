@@ -6,6 +6,8 @@ import pytest
 
 from pa10_dynamics import BaseMotion, DynamicsError, PA10Model
 
+pytestmark = pytest.mark.parallel
+
 Q = np.array([0.3, -0.5, 1.1, 0.4, -0.8, 0.2])
 RHS = np.array([12.0, -30.0, 8.0, 1.5, -0.7, 0.3])
 

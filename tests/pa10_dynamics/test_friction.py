@@ -4,6 +4,8 @@ import pytest
 
 from pa10_dynamics import FrictionTable, JointFriction, PA10Model, ParameterError
 
+pytestmark = pytest.mark.parallel
+
 
 def simple_table():
     joints = [JointFriction(np.array([-1.0, -0.1, 0.1, 1.0]), np.array([-3.0, -1.5, 1.0, 2.0]) * (i + 1),

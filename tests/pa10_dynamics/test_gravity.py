@@ -4,6 +4,8 @@ import pytest
 
 from pa10_dynamics import PA10Model, PA10Parameters
 
+pytestmark = pytest.mark.parallel
+
 
 def eq_4_1(q, p: PA10Parameters, g=9.81):
     """Eq. 4.1 as printed, with (q2 + q3) in place of the misprinted (q2 - q3) (reference sheet)."""

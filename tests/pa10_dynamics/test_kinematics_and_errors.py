@@ -4,6 +4,8 @@ import pytest
 
 from pa10_dynamics import BaseMotion, DynamicsError, PA10Model
 
+pytestmark = pytest.mark.parallel
+
 
 @pytest.fixture(scope="module")
 def model():

@@ -6,6 +6,8 @@ import yaml
 from pa10_dynamics import PA10Model, PA10Parameters, ParameterError
 from pa10_dynamics.parameters import DEFAULT_FILE
 
+pytestmark = pytest.mark.parallel
+
 
 def test_loads_the_thesis_values():
     p = PA10Parameters.load()

@@ -4,6 +4,8 @@ import pytest
 
 from pa10_dynamics import BaseMotion, PA10Model
 
+pytestmark = pytest.mark.parallel
+
 rng = np.random.default_rng(3)
 
 

@@ -5,6 +5,8 @@ from trace_model import TraceModel, platform_transform
 
 from pa10_dynamics import BaseMotion, PA10Model
 
+pytestmark = pytest.mark.parallel
+
 TOL = 1e-8
 rng = np.random.default_rng(7)
 STATES = [(rng.uniform(-np.pi, np.pi, 6), rng.uniform(-2, 2, 6), rng.uniform(-3, 3, 6)) for _ in range(6)]

@@ -29,6 +29,8 @@ from pa10_fidelity.real_arm import JOINTS
 from pa10_fidelity.results import SimCell, SimResults
 from pa10_sim import PlantConfig, load_plant
 
+pytestmark = pytest.mark.parallel
+
 TRUE_SCALES = (1.3, 0.9, 1.6, 2.2, 2.6, 1.9)  # joint_friction_scale of the "real" arm
 SUBSET = Subset(tables=("E.1", "E.5"), controllers=("PD", "W-B_FULL"), duration_s=20.0, seed=0)
 

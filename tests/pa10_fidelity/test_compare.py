@@ -9,6 +9,8 @@ from pa10_fidelity import FAMILIES, JOINTS, UnknownNameError, compare, family_of
 from pa10_fidelity.compare import figures, gravity_source_of, spearman
 from pa10_fidelity.report import cells_csv, tables_csv, to_markdown
 
+pytestmark = pytest.mark.parallel
+
 N_CONTROLLERS = 38  # Appendix E's 39 rows less PA10_vel
 CELLS_ALL, CELLS_TRAIN, CELLS_HELDOUT = 14 * 38 * 6, 6 * 38 * 6, 8 * 38 * 6
 

@@ -9,6 +9,8 @@ import pytest
 
 from pa10_fidelity.references import check_table_8_2, equation_peaks, mismatches, peak_velocities
 
+pytestmark = pytest.mark.parallel
+
 R = np.array([-1.0, -0.7, 0.7, -1.2, -1.0, 1.2])        # Table 5.3
 OMEGA = 2.0 * math.pi / np.array([5.0, 4.5, 4.0, 4.2, 3.0, 4.1])
 RATED = np.array([1.0, 1.0, 2.0, 6.28, 6.28, 6.28])     # Table 8.2

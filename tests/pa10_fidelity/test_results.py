@@ -5,6 +5,8 @@ import pytest
 
 from pa10_fidelity import FidelityError, ResultsFileError, parse_results, read_results
 
+pytestmark = pytest.mark.parallel
+
 HEADER = "controller,platform,arm,joint,wmise,wmcnr"
 
 RUN = "".join(f"PD,zero,sine,{j},1.0e-5,1.0e-2\n" for j in ("S1", "S2", "E1", "E2", "W1", "W2"))

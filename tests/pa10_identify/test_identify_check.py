@@ -8,6 +8,8 @@ from pa10_identify import simulated_plant
 from pa10_identify.check import run_check, sine_torques, summary_table
 from pa10_sim import ArmPlant, PlantConfig
 
+pytestmark = pytest.mark.parallel
+
 
 def test_sine_torques_are_table_4_8():
     u = sine_torques(PA10Model(), 5.0 / 4.0)  # a quarter of S1's 5 s period

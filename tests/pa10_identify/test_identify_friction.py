@@ -25,6 +25,8 @@ from pa10_identify import (
     write_bag,
 )
 
+pytestmark = pytest.mark.parallel
+
 MODEL = PA10Model()
 # A known table unlike the shipped one: every joint's friction scaled by its own factor.
 KNOWN = FrictionTable.default().scaled([1.2, 0.9, 0.8, 1.1, 1.0, 1.3])

@@ -17,6 +17,8 @@ from pa10_identify.motor_inertia import (
     step_torques,
 )
 
+pytestmark = pytest.mark.parallel
+
 # Known motor inertias in the plant, one per class (S1, S2), (E1), (E2), (W1, W2), unlike Table 4.9.
 KNOWN = np.array([3.0, 3.0, 0.7, 0.08, 0.14, 0.14])
 MODEL = model_with()  # the identifier's model: thesis parameters, the plant's (shipped) friction

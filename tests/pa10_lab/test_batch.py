@@ -17,6 +17,8 @@ from pa10_lab.batch_reference import ReferenceBatchControlLoop
 from pa10_lab.lab import ExperimentConfig, ExperimentError, platform_side, run_in_process
 from pa10_metrics.run import analyze_run
 
+pytestmark = pytest.mark.parallel
+
 ENGINES = [REFERENCE] if DEFAULT_ENGINE is REFERENCE else [REFERENCE, DEFAULT_ENGINE]
 # different controllers (torque, velocity mode, accelerometer, clinometer, adaptive), platforms,
 # arms, seeds, plant effects and durations in one batch

@@ -14,6 +14,8 @@ from pa10_lab.lab import (
     run_interleaved,
 )
 
+pytestmark = pytest.mark.parallel
+
 FIELDS = ("position", "velocity", "applied_torque", "reference_position", "reference_velocity", "command_torque",
           "gravity_estimate", "imu_acceleration")
 

@@ -6,6 +6,8 @@ from scipy import signal
 from pa10_metrics import metrics
 from pa10_metrics.metrics import MetricsError
 
+pytestmark = pytest.mark.parallel
+
 FS = 500.0
 
 

@@ -8,6 +8,8 @@ import pytest
 from pa10_metrics import MetricsError
 from pa10_metrics.run import RunData, torque_wmise
 
+pytestmark = pytest.mark.parallel
+
 JOINTS = ("S1", "S2", "E1", "E2", "W1", "W2")
 
 

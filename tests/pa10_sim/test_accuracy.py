@@ -8,6 +8,8 @@ from scipy.integrate import solve_ivp
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig
 
+pytestmark = pytest.mark.parallel
+
 DT = 0.002
 STEPS = 150  # 0.3 s
 Q0 = np.array([0.2, 0.5, 0.8, 0.1, 0.6, 0.1])

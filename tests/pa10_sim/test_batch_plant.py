@@ -8,6 +8,8 @@ from pa10_dynamics import BaseMotion, ModelTerms, PA10Model
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig, PlantError
 from pa10_sim.batch import BaseMotionBatch, BatchPlant
 
+pytestmark = pytest.mark.parallel
+
 MODEL = PA10Model()
 ROUGH = PA10Model(friction=MODEL.friction_table.scaled([1.3, 0.8, 1.1, 0.9, 1.2, 0.7]))  # per-joint table
 NO_CORIOLIS = MODEL.with_terms(coriolis=False)  # an ablated model: its own rigid_body_terms

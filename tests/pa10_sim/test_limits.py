@@ -1,8 +1,11 @@
 """Rated-torque saturation, velocity limits and the servo's velocity mode (PA10_vel)."""
 import numpy as np
+import pytest
 
 from pa10_dynamics import PA10Model
 from pa10_sim import ArmCommand, ArmPlant, PlantConfig
+
+pytestmark = pytest.mark.parallel
 
 MODEL = PA10Model()
 RATED = MODEL.params.rated_torque

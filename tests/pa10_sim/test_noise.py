@@ -2,9 +2,12 @@
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from pa10_dynamics import BaseMotion, PA10Model
 from pa10_sim import ArmPlant, PlantConfig
+
+pytestmark = pytest.mark.parallel
 
 MODEL = PA10Model()
 Q0 = np.array([0.1, 0.5, 0.7, 0.0, 0.5, 0.0])

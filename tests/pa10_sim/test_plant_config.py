@@ -17,6 +17,8 @@ from pa10_sim import (
     load_plant,
 )
 
+pytestmark = pytest.mark.parallel
+
 
 def test_default_turns_every_effect_on_with_the_data_file_numbers():
     config = PlantConfig.default()

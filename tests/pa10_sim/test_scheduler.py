@@ -10,6 +10,8 @@ from pa10_dynamics import BaseMotion, PA10Model
 from pa10_sim.plant import ArmCommand, ArmMeasurement, ArmPlant, PlantConfig, PlantError
 from pa10_sim.scheduler import CLOCK_RESEND_S, MOTION_BUFFER_SIZE, SimLoop, SimLoopConfig
 
+pytestmark = pytest.mark.parallel
+
 PERIOD_NS = 2_000_000
 MODEL = PA10Model()
 
@@ -192,8 +194,22 @@ def test_realtime_accounting() -> None:
     assert loop.finished and loop.counters["cycles"] == 11
     assert loop.counters["late_answers"] == 1 and loop.counters["overruns"] == 1
     assert loop.counters["deadline_misses"] == 2 and loop.counters["held_ticks"] == 3
+    assert loop.counters["lost_periods"] == 1  # 20.5 ms of wall time for 10 periods: one had no tick
     assert loop.counters["safe_stops"] == 0 and loop.counters["missing_commands"] == 1  # tick 0: none yet
     assert loop.counters["loop_latency_p50_us"] == 500 and len(loop.loop_latencies_s) == 10
+
+
+def test_a_real_time_loop_that_cannot_keep_up_counts_every_period_it_lost() -> None:
+    """Ticks 2.5 periods apart: every tick is an overrun, and the simulated time falls 1.5 periods
+    behind the wall clock per tick (the overruns alone would say one miss per tick)."""
+    loop, out = make_loop(mode="realtime", duration_s=0.04, platform=False)
+    now = 0.0
+    for _ in range(21):
+        loop.tick(now)
+        loop.on_command(loop.t_ns - PERIOD_NS, ArmCommand.torque(np.zeros(6)), now)
+        now += 2.5 * PERIOD_NS * 1e-9
+    assert loop.finished and loop.counters["overruns"] == 20
+    assert loop.counters["lost_periods"] == 30  # 50 periods of wall time for 20 ticks after the first
 
 
 def run_and_kill(kill_s: float, after_s: float = 0.5, **settings: object) -> tuple[SimLoop, Outputs, float, np.ndarray]:

@@ -5,6 +5,8 @@ import pytest
 from pa10_dynamics import PA10Model
 from pa10_sim import ArmPlant, PlantConfig
 
+pytestmark = pytest.mark.parallel
+
 MODEL = PA10Model()
 TABLE = MODEL.friction_table
 

@@ -10,6 +10,8 @@ from pa10_dynamics import BaseMotion
 from pa10_sim import ArmPlant, load_plant
 from pa10_sim.substeps import friction_at
 
+pytestmark = pytest.mark.parallel
+
 DT = 0.002
 # The uncalibrated plant: the oracle's friction slope is a finite difference (friction_and_slope),
 # off the exact segment slope within 1e-5 rad/s of a table point; a calibrated plant's velocities

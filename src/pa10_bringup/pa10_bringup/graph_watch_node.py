@@ -29,8 +29,9 @@ UNKNOWN = "_NODE_NAME_UNKNOWN_"  # rmw's name of an endpoint whose node is not d
 
 
 def host_processes(pid16: int) -> list[str]:
-    """Processes of this host whose pid ends in `pid16`: "pid N" and, when the command line names
-    a params file (BAG.logs/NODE.params.yaml of another run), that file."""
+    """Processes of this host whose pid ends in `pid16`: "pid N" and the file its command line
+    names that says which run it belongs to: a node's params file (BAG.logs/NODE.params.yaml of
+    another run) or a composed process's composition file (BAG.logs/PROCESS.composition.yaml)."""
     found = []
     for entry in Path("/proc").iterdir():
         if not (entry.name.isdigit() and int(entry.name) & 0xFFFF == pid16):
@@ -39,9 +40,13 @@ def host_processes(pid16: int) -> list[str]:
             argv = (entry / "cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
-        params = argv[argv.index(b"--params-file") + 1].decode(errors="replace") if (
-            b"--params-file" in argv[:-1]) else ""
-        found.append(f"pid {entry.name}" + (f", params {params}" if params else ""))
+        named = ""
+        if b"--params-file" in argv[:-1]:
+            named = ", params " + argv[argv.index(b"--params-file") + 1].decode(errors="replace")
+        else:  # a composed process: `pa10_composed FILE` (the first argument that is a YAML file)
+            files = [arg for arg in argv[1:] if arg.endswith(b".yaml")]
+            named = ", composition " + files[0].decode(errors="replace") if files else ""
+        found.append(f"pid {entry.name}{named}")
     return found
 
 

@@ -20,6 +20,7 @@ message per state with strictly increasing stamps; otherwise the run fails namin
 """
 from __future__ import annotations
 
+import ast
 import json
 import re
 import shutil
@@ -57,6 +58,9 @@ SAFE_COMMAND_GRACE_S = 3.0
 # of the nodes that lag behind the control loop (the base sensors of a law that does not wait for them).
 DRAIN_TIMEOUT_S = 30.0
 RECORDER_NICE = 10
+# A real-time run slower than the wall clock by more than this fraction is flagged in the summary
+# (the ends of the run, first to last recorded state, are stamped on receipt: ~1 ms of jitter).
+REAL_TIME_SLACK = 0.02
 
 
 def graph_nodes(config: ExperimentConfig, *, realtime: bool = False, emulator_port: int = -1,
@@ -83,6 +87,8 @@ class ExperimentOutcome:
     # The bag as read once at the end (the checks and the summary's metrics; each read parses its
     # metadata and every chunk again: ~0.2-0.5 s here); None when it could not be read.
     recorded: Bag | None = None
+    realtime: bool = False
+    sim: dict = field(default_factory=dict)  # the sim's final counters (sim_counters), {} if none
 
     @property
     def ok(self) -> bool:
@@ -288,7 +294,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     if recorded is not None and started:
         problems.extend(stamp_problems(recorded, config, realtime))
     return ExperimentOutcome(bag, codes, counts, expected, wall, problems, lease.domain_id, lease.isolated,
-                             publishers or {}, recorded)
+                             publishers or {}, recorded, realtime, sim_counters(group.log_dir))
 
 
 # -- a full disk: refused up front, named when it happens during the run ------------------------------
@@ -404,6 +410,47 @@ def _run_phase(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
             f"{simulated_s / max(run_s, 1e-9):.2f}x real time)")
 
 
+def sim_counters(log_dir: Path) -> dict:
+    """The counters of the sim's final log line (``[pa10.pa10_sim]: ...; counters: {...}``), in its
+    own log or its composed process's; {} when there is none (the sim did not finish its run)."""
+    lines = [line for log in sorted(Path(log_dir).glob("*.log")) for line in _read_lines(log)
+             if "[pa10.pa10_sim]" in line and "; counters: {" in line]
+    if not lines:
+        return {}
+    try:
+        counters = ast.literal_eval(lines[-1].split("; counters: ", 1)[1])
+    except (ValueError, SyntaxError):
+        return {}
+    return counters if isinstance(counters, dict) else {}
+
+
+def _read_lines(path: Path) -> list[str]:
+    try:
+        return path.read_text(errors="replace").splitlines()
+    except OSError:
+        return []
+
+
+def _real_time_held(outcome: ExperimentOutcome) -> list[str]:
+    """Lines for a real-time run that did not keep its 500 Hz or whose bag lacks states: the sim
+    ticked slower than its period for more than REAL_TIME_SLACK of the run (its lost_periods:
+    periods of wall time without a tick), so the run is a simulation at the machine's pace, not the
+    real-time experiment asked for; or the recorder has fewer states than the sim published."""
+    cycles, lost = int(outcome.sim.get("cycles", 0)), int(outcome.sim.get("lost_periods", 0))
+    if not (outcome.realtime and cycles):
+        return []
+    lines = []
+    if lost > REAL_TIME_SLACK * cycles:
+        lines.append(f"  real time NOT held: the sim's {cycles} ticks took {cycles + lost - 1} periods of wall time "
+                     f"({(cycles - 1) / (cycles + lost - 1):.2f}x real time; {lost} periods without a tick): this "
+                     "machine did not keep the 2 ms loop, and the late answers are an overloaded machine's, not the arm's")
+    recorded = outcome.counts.get("/pa10/joint_states", 0)
+    if recorded < cycles:
+        lines.append(f"  recorder: {recorded} of the {cycles} states the sim published are in the bag (it fell behind; "
+                     "the sim's log says whether its readers acknowledged the rest)")
+    return lines
+
+
 def _law_answers(counts: Mapping[str, int]) -> list[str]:
     """A line when the law did not answer every recorded state: the controller publishes a
     reference only with a law's command, so the states without one got its safe command (in
@@ -428,6 +475,7 @@ def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
         shown = ", ".join(f"{t} {outcome.counts[t]}" for t in sorted(outcome.counts))
         lines.append(f"  messages: {shown}")
         lines.extend(_law_answers(outcome.counts))
+    lines.extend(_real_time_held(outcome))
     try:
         rows = analyze_run(run_data_from_bag(outcome.recorded if outcome.recorded is not None else outcome.bag))
         lines.append("  joint      " + "  ".join(f"{r.joint:>9}" for r in rows))

@@ -151,7 +151,11 @@ class ArmSimNode(Node):
         return self.loop.counters
 
     def before_exit(self) -> None:
-        self.flush(FLUSH_TIMEOUT_S)
+        if not self.flush(FLUSH_TIMEOUT_S):
+            # a reader that fell behind (a starved recorder in real time) loses what it has not
+            # taken when this process exits: said here, counted by the orchestrator's summary
+            self.get_logger().warning(f"the readers had not acknowledged every state and clock message "
+                                      f"{FLUSH_TIMEOUT_S:g} s after the run: a reader that fell behind lost the rest")
 
     def stop_summary(self) -> str:
         return f"t = {self.loop.t_ns / NS_PER_S:.3f} s; counters: {self.loop.counters}"

@@ -24,7 +24,9 @@ extrapolated up to 0.1 s) and publishes /clock. SAFE STOP: when no command answe
 zero torque) until commands come back;
 each entry into the safe hold is counted (``safe_stops``) and the first one logged. Counters:
 ``late_answers`` (a state answered more than one period after it went out, or never) and
-``overruns`` (a tick a whole period late) are ``deadline_misses``; ``held_ticks`` counts ticks at
+``overruns`` (a tick a whole period late) are ``deadline_misses``; ``lost_periods`` counts the
+periods that passed without a tick (an overrun of n.m periods loses n: a loop that cannot keep up
+runs slower than real time, which deadline_misses alone understates); ``held_ticks`` counts ticks at
 which the previous state's answer was not there yet; loop latency p50/p99/max at the end.
 
 A lab drives it per cycle: ``start(now)`` (no peer discovery), then for each cycle read ``t_ns``
@@ -125,7 +127,7 @@ class SimLoop:
         self._zero = np.zeros(6)
         self.counters: dict[str, int] = dict(
             cycles=0, missing_commands=0, bad_commands=0, stale_messages=0, bad_motion=0, deadline_misses=0,
-            late_answers=0, overruns=0, held_ticks=0, clock_resends=0, safe_stops=0, no_motion_ticks=0)
+            late_answers=0, overruns=0, lost_periods=0, held_ticks=0, clock_resends=0, safe_stops=0, no_motion_ticks=0)
         self.loop_latencies_s: list[float] = []  # real time: state published -> its command received, wall s
         self._state_wall: dict[int, float] = {}  # real time: stamp -> wall time its state went out
         self.finished = False
@@ -146,6 +148,7 @@ class SimLoop:
         self._motion_deadline_s = math.inf
         self._clock_resend_s = math.inf
         self._tick_origin_s: float | None = None
+        self._origin_index = 0  # the cycle of the first real-time tick
         self._tick_due_s = 0.0
 
     # -- common --------------------------------------------------------------------------------
@@ -372,6 +375,7 @@ class SimLoop:
             self.state = "running"
         if self._tick_origin_s is None:
             self._tick_origin_s = self._tick_due_s = now_s
+            self._origin_index = self.index
         else:
             # A tick a whole period late is an overrun (the timer skipped a tick; the schedule is
             # re-based so that one overrun counts once) and a missed deadline.
@@ -380,6 +384,9 @@ class SimLoop:
                 self.counters["overruns"] += 1
                 self.counters["deadline_misses"] += 1
                 self._tick_due_s = now_s
+            # the periods of wall time since the first tick that had no tick of their own
+            self.counters["lost_periods"] = max(
+                0, round((now_s - self._tick_origin_s) / self.period_s) - (self.index - self._origin_index))
             if self._latest_command_ns != self.t_ns - self.period_ns:
                 self.counters["held_ticks"] += 1  # the previous state's answer is not here yet
             for stamp in [s for s, sent in self._state_wall.items() if now_s - sent > UNANSWERED_S]:
