@@ -51,8 +51,11 @@ SCHEMA = ParameterSchema.load(Path(__file__).with_name("node.params.yaml"))
 # How often lockstep checks its timeouts (wall clock). Every wake-up of the executor costs ~0.3 ms
 # of Python on this machine, so the check is coarse: timeouts resolve within 20 ms.
 WATCHDOG_PERIOD_S = 0.02
-# At the end of a run: wall-clock wait for the readers to acknowledge the last messages.
-FLUSH_TIMEOUT_S = 2.0
+# At the end of a run: wall-clock wait for the readers to acknowledge the last messages (it returns
+# as soon as they have). A recorder that fell behind in real time (SCHED_FIFO nodes leave a niced
+# process the CPU's scraps) needed 1.5-2.2 s after a 6 s run on a 2-core machine (2026-12-18); at
+# 2 s one run in two lost up to two thirds of its states when this process exited.
+FLUSH_TIMEOUT_S = 20.0
 SETTABLE = ("command_timeout", "command_timeout_periods", "safe_command")
 
 
