@@ -32,7 +32,7 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 from pa10_bags import read_bag
-from pa10_bringup.orchestrator import run_graph_experiment
+from pa10_bringup.orchestrator import real_time_pace, run_graph_experiment
 from pa10_lab.lab import ExperimentConfig, run_in_process
 
 DURATION = 10.0
@@ -133,11 +133,10 @@ def answered_cell(runs) -> str:
 
 def lateness_cell(run) -> str:
     """Missed deadlines, and how far the run fell behind the wall clock: the periods without a tick
-    (pa10_sim's lost_periods) and the run's pace (its recorded states' span)."""
+    (pa10_sim's lost_periods) and the sim's pace from them (orchestrator.real_time_pace)."""
     misses, cycles = run[1].get("deadline_misses", 0), run[3]
-    ticks, lost = run[1].get("cycles", 1), run[1].get("lost_periods", 0)
-    return (f"{misses} of {cycles} ({100 * misses / max(cycles, 1):.2f} %); {lost} periods without a tick "
-            f"(the sim at {(ticks - 1) / max(ticks - 1 + lost, 1):.2f}x real time); loop p50 / p99 "
+    return (f"{misses} of {cycles} ({100 * misses / max(cycles, 1):.2f} %); {run[1].get('lost_periods', 0)} periods "
+            f"without a tick (the sim at {real_time_pace(run[1]) or 0.0:.2f}x real time); loop p50 / p99 "
             f"{run[1].get('loop_latency_p50_us', 0) / 1e3:.2f} / {run[1].get('loop_latency_p99_us', 0) / 1e3:.2f} ms; "
             f"{answered_cell([run])}; {context_cell([run])}")
 

@@ -58,8 +58,8 @@ SAFE_COMMAND_GRACE_S = 3.0
 # of the nodes that lag behind the control loop (the base sensors of a law that does not wait for them).
 DRAIN_TIMEOUT_S = 30.0
 RECORDER_NICE = 10
-# A real-time run slower than the wall clock by more than this fraction is flagged in the summary
-# (the ends of the run, first to last recorded state, are stamped on receipt: ~1 ms of jitter).
+# A real-time run whose sim lost more than this fraction of its periods (wall periods without a
+# tick: its lost_periods counter) is flagged in the summary: it did not keep real time.
 REAL_TIME_SLACK = 0.02
 
 
@@ -431,18 +431,26 @@ def _read_lines(path: Path) -> list[str]:
         return []
 
 
+def real_time_pace(sim: Mapping[str, Any]) -> float | None:
+    """Simulated over wall time of a real-time run from the sim's counters (its ticks after the
+    first over the wall periods they took: those ticks plus lost_periods); None without ticks."""
+    ticks, lost = int(sim.get("cycles", 0)) - 1, int(sim.get("lost_periods", 0))
+    return ticks / (ticks + lost) if ticks > 0 else None
+
+
 def _real_time_held(outcome: ExperimentOutcome) -> list[str]:
     """Lines for a real-time run that did not keep its 500 Hz or whose bag lacks states: the sim
     ticked slower than its period for more than REAL_TIME_SLACK of the run (its lost_periods:
     periods of wall time without a tick), so the run is a simulation at the machine's pace, not the
     real-time experiment asked for; or the recorder has fewer states than the sim published."""
     cycles, lost = int(outcome.sim.get("cycles", 0)), int(outcome.sim.get("lost_periods", 0))
-    if not (outcome.realtime and cycles):
+    pace = real_time_pace(outcome.sim)
+    if not outcome.realtime or pace is None:
         return []
     lines = []
     if lost > REAL_TIME_SLACK * cycles:
         lines.append(f"  real time NOT held: the sim's {cycles} ticks took {cycles + lost - 1} periods of wall time "
-                     f"({(cycles - 1) / (cycles + lost - 1):.2f}x real time; {lost} periods without a tick): this "
+                     f"({pace:.2f}x real time; {lost} periods without a tick): this "
                      "machine did not keep the 2 ms loop, and the late answers are an overloaded machine's, not the arm's")
     recorded = outcome.counts.get("/pa10/joint_states", 0)
     if recorded < cycles:
