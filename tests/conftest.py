@@ -5,11 +5,14 @@ from the process id, so two runs on one machine do not hear each other) and disc
 to this host. Set here, at import time, before any test module imports rclpy.
 
 `isolated_pair`: a shared pair of whole-graph runs, two `pa10 experiment` processes started
-together, one configuration and one seed, each isolated (a ROS domain of its own, the default).
-tests/pa10_bringup/test_isolation checks that both pass in domains of their own; test_graph that
-they recorded identical data (determinism across processes and domains) and uses them as the
-reference of the composed and campaign runs; tests/ros2_cli/test_launch that `ros2 launch` of the
-README records the same messages. One pair serves all: a graph run costs ~8-10 s of start-up here.
+together, one configuration and one seed, each isolated (a ROS domain of its own, the default):
+the first a process per node, the second `--compose all` (one process). tests/pa10_bringup/
+test_isolation checks that both pass in domains of their own; test_graph that they recorded
+identical data (determinism across processes, domains and layouts) and uses the first as the
+reference of the other composed layouts and the campaign; tests/ros2_cli/test_launch that `ros2
+launch` of the README records the first one's messages. One pair serves all: a graph run costs
+~8-15 s of start-up here, and two graphs of a process per node at once (18 processes on 2 cores)
+were the suite's slowest fixture (52 s).
 """
 from __future__ import annotations
 
@@ -71,8 +74,9 @@ def isolated_pair(tmp_path_factory: pytest.TempPathFactory) -> Pair:
     c = PAIR_CONFIG
     args = ["experiment", "--controller", c.controller, "--arm", c.arm, "--platform", c.platform,
             "--duration", str(c.duration_s), "--seed", str(c.seed)]
-    procs = [subprocess.Popen([sys.executable, "-m", "pa10_bringup.cli", *args, "--bag", str(out / f"run{i}")],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in (1, 2)]
+    layouts = {1: [], 2: ["--compose", "all"]}
+    procs = [subprocess.Popen([sys.executable, "-m", "pa10_bringup.cli", *args, "--bag", str(out / f"run{i}"),
+                               *layouts[i]], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in (1, 2)]
     outputs = [p.communicate(timeout=300) for p in procs]
     runs = tuple(GraphRun(p.returncode, o, e, out / f"run{i}") for i, (p, (o, e)) in enumerate(zip(procs, outputs), 1))
     assert len(runs) == 2

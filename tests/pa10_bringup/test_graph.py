@@ -8,6 +8,7 @@ import re
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -84,6 +85,7 @@ def _by_stamp(bag, topic):
 
 
 def test_two_runs_with_one_seed_record_identical_data(two_runs):
+    """Across processes, domains and layouts (the pair: a process per node, and one process)."""
     first, second = (read_bag(o.bag) for o in two_runs)
     for topic in COMPARED:
         a, b = _by_stamp(first, topic), _by_stamp(second, topic)
@@ -155,7 +157,7 @@ def test_a_killed_composed_process_fails_the_run_at_once_and_leaves_its_bag_for_
     from pa10_bringup import orchestrator
 
     drained = []
-    monkeypatch.setattr(orchestrator, "_drain", lambda *args, **kwargs: drained.append(args))
+    monkeypatch.setattr(orchestrator, "wait_drained", lambda *args, **kwargs: drained.append(args))
     kill = AfterFirstState(lambda group: os.kill(group.processes["pa10_lab"].pid, signal.SIGKILL), 4.0,
                            log="pa10_lab.log")
     config = ExperimentConfig(controller="grv_frc_PD", arm="sine", platform="zero", duration_s=30.0, seed=0)
@@ -204,29 +206,41 @@ def test_a_real_time_run_tracks_as_the_lockstep_run_does(tmp_path):
         assert c.wmise / 3 < g.wmise < 3 * c.wmise, f"{g.joint}: sim counters {counters}"
 
 
-@pytest.mark.parametrize("compose", ["arm", "sides", "all"])
-def test_a_composed_graph_records_the_messages_of_separate_processes(two_runs, tmp_path, compose):
-    """--compose arm|sides|all: the same nodes in one process (one executor) per side, or all of
-    them: the same messages, so the numbers of the campaign (pa10_bringup.graph.processes). With
-    --compose all the process records the graph itself (its messages to the bag in memory, no
-    recorder process), the bag as complete and with the same configuration. The README's composed
-    launch (a recorder of its own) is tests/ros2_cli/test_launch.py's."""
-    outcome = run_graph_experiment(CONFIG, tmp_path / compose, log=lambda *_: None, compose=compose)
-    assert outcome.ok, outcome.problems
+def _assert_composed_like_separate(separate_bag, composed_bag, counts, compose):
+    """A composed run's bag and logs against the process-per-node run's bag: the same messages."""
     process = {"arm": "pa10_arm", "sides": "pa10_arm", "all": "pa10_lab"}[compose]
-    logs = tmp_path / f"{compose}.logs"
+    logs = Path(f"{composed_bag}.logs")
     document = yaml.safe_load((logs / f"{process}.composition.yaml").read_text())
     assert ("recorder" in document) == (compose == "all")
     assert (logs / "recorder.log").exists() == (compose != "all")
     for topic in PER_STATE_TOPICS:
-        assert outcome.counts[topic] == expected_count(topic), topic
-    separate, composed = read_bag(two_runs[0].bag), read_bag(outcome.bag)
+        assert counts[topic] == expected_count(topic), topic
+    separate, composed = read_bag(separate_bag), read_bag(composed_bag)
     for topic in COMPARED:
         assert _by_stamp(composed, topic) == _by_stamp(separate, topic), f"{topic} differs when composed"
     assert list(composed.raw("/pa10/markers")) == list(separate.raw("/pa10/markers"))
     assert composed.message_counts["/pa10/markers"] == CONFIG.steps // 20 + 1
     assert {k: v for k, v in composed.config.items() if k != "graph"} == {
         k: v for k, v in separate.config.items() if k != "graph"}  # (each run has a ROS domain of its own)
+
+
+def test_the_whole_graph_composed_records_the_messages_of_separate_processes(two_runs):
+    """The pair's second run, --compose all: every node in one process (one executor), which
+    records the graph itself (its messages to the bag in memory, no recorder process): the same
+    messages as the pair's process-per-node run, the bag as complete, the same configuration.
+    The README's composed launch (a recorder of its own) is tests/ros2_cli/test_launch.py's."""
+    separate, composed = two_runs
+    _assert_composed_like_separate(separate.bag, composed.bag, composed.counts, "all")
+
+
+@pytest.mark.parametrize("compose", ["arm", "sides"])
+def test_a_composed_graph_records_the_messages_of_separate_processes(two_runs, tmp_path, compose):
+    """--compose arm|sides: the nodes of the arm side (sim and controller), and of the platform
+    side, in one process (one executor) each: the same messages, so the numbers of the campaign
+    (pa10_bringup.graph.processes); `all` is the pair's second run (above)."""
+    outcome = run_graph_experiment(CONFIG, tmp_path / compose, log=lambda *_: None, compose=compose)
+    assert outcome.ok, outcome.problems
+    _assert_composed_like_separate(two_runs[0].bag, outcome.bag, outcome.counts, compose)
     # --overwrite may replace a composed run's bag and its logs (composition files included)
     from pa10_bags import remove_bag
 

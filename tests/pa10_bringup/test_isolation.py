@@ -7,11 +7,13 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from pa10_bags import read_bag
 from pa10_bringup.domains import DomainError, acquire_domain, domain_in_use
+from pa10_bringup.launcher import wait_until
 
 ARGS = ["experiment", "--controller", "PD", "--platform", "zero", "--duration", "0.6"]
 
@@ -51,6 +53,9 @@ def test_a_host_process_is_named_with_the_file_that_says_which_run_it_belongs_to
                 "other": sleep}
     processes = {name: subprocess.Popen(command) for name, command in commands.items()}
     try:
+        # until exec, a child's /proc cmdline is still pytest's: wait for its own
+        for process in processes.values():
+            assert wait_until(lambda p=process: b"time.sleep(30)" in Path(f"/proc/{p.pid}/cmdline").read_bytes(), 10.0)
         named = {name: [p for p in host_processes(process.pid & 0xFFFF) if p.startswith(f"pid {process.pid}")]
                  for name, process in processes.items()}
     finally:

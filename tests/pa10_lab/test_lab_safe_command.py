@@ -8,7 +8,15 @@ from pa10_controllers.loop import ControlLoop
 from pa10_controllers.parameters import settings
 from pa10_controllers.safety import safe_torque
 from pa10_dynamics import PA10Model
-from pa10_lab.lab import PERIOD_NS, ExperimentConfig, controller_parameters, platform_side, run_in_process
+from pa10_lab.lab import (
+    LOCKSTEP_SENSOR_TIMEOUT_S,
+    PERIOD_NS,
+    ExperimentConfig,
+    controller_parameters,
+    platform_side,
+    run_in_process,
+    sim_loop_config,
+)
 from pa10_metrics.run import analyze_run
 
 CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r2p0", arm="sine", duration_s=0.6, seed=2)
@@ -56,3 +64,29 @@ def test_the_lab_answers_every_state_as_the_controller_node_does():
         (command,) = node.on_state(0.0, k * PERIOD_NS, run.position[k], run.velocity[k], run.applied_torque[k])
         assert (command.safe_reason is not None) == (k in BROKEN), k
         assert np.array_equal(command.torque_nm, run.command_torque[k]), k
+
+
+def test_a_lockstep_state_waits_out_a_starved_base_sensor_process_and_a_dead_one_gets_the_safe_command():
+    """Lockstep pairs each state with the IMU sample of its stamp and waits for it (wall time;
+    simulated time stands still): as the graph sets the controller, a sample 1.5 s late (a
+    starved, niced base-sensor process on a loaded machine) is still the law's, and only one that
+    never comes gets the safe command, before the sim's own command timeout would answer."""
+    model = PA10Model()
+    tape = platform_side(CONFIG, model.params.offset_x)
+    run = run_in_process(CONFIG, model, tape)
+    parameters = controller_parameters(CONFIG)
+    assert parameters["sensor_timeout_s"] == LOCKSTEP_SENSOR_TIMEOUT_S
+    assert LOCKSTEP_SENSOR_TIMEOUT_S + 0.5 < sim_loop_config(CONFIG).command_timeout_s
+    node = ControlLoop(settings(parameters, model), model)
+    assert node.on_state(0.0, 0, run.position[0], run.velocity[0], run.applied_torque[0]) == []
+    assert node.on_imu(0.0, 0, tape.specific_force_platform[0], tape.roll_pitch_rad[0])[0].safe_reason is None
+    node.on_state(10.0, PERIOD_NS, run.position[1], run.velocity[1], run.applied_torque[1])   # t_1 at 10 s
+    assert node.tick(11.5) == []                                                               # 1.5 s: waits
+    (late,) = node.on_imu(11.5, PERIOD_NS, tape.specific_force_platform[1], tape.roll_pitch_rad[1])
+    assert late.safe_reason is None and np.array_equal(late.torque_nm, run.command_torque[1])
+    node.on_state(20.0, 2 * PERIOD_NS, run.position[2], run.velocity[2], run.applied_torque[2])
+    (dead,) = node.tick(20.0 + LOCKSTEP_SENSOR_TIMEOUT_S + 0.1)                                 # never comes
+    assert dead.safe_reason and "IMU" in dead.safe_reason
+    for other in (controller_parameters(CONFIG, realtime=True), controller_parameters(CONFIG, fixed_base=True)):
+        # the latest sample; the node's sensor_timeout_s default (0.5 s) is then its largest age
+        assert other["imu_pairing"] == "latest" and "sensor_timeout_s" not in other

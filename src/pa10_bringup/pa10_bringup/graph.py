@@ -43,8 +43,9 @@ from pa10_lab.lab import (
     SEND_AHEAD_S,
     SENSOR_SEED_OFFSET,
     ExperimentConfig,
+    controller_parameters,
+    sim_parameters,
 )
-from pa10_sim import EFFECTS
 
 from .errors import BringupError
 
@@ -224,14 +225,11 @@ def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port
         raise GraphDescriptionError("fixed_base is an arm-side option")
     sim_time = {"use_sim_time": True}
     platform = not fixed_base
-    effects = set(config.plant_config().active_effects())
-    plant = {f"plant.{effect}": effect in effects for effect in EFFECTS}
     fifo = LOOP_FIFO_PRIORITY if realtime and loop_priority else 0
     platform_fifo = PLATFORM_FIFO_PRIORITY if realtime and loop_priority else 0
-    law_params = {k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}
-    controller = GraphNode("pa10_controller", "/pa10", {
-        **sim_time, "controller": config.controller, "trajectory": config.arm, "trajectory_joint": config.arm_joint,
-        "imu_pairing": "latest" if realtime or not platform else "stamp", **law_params}, fifo_priority=fifo)
+    controller = GraphNode("pa10_controller", "/pa10", controller_parameters(config, realtime=realtime,
+                                                                             fixed_base=fixed_base),
+                           fifo_priority=fifo)
     sensors = GraphNode("base_sensors", "/base", {**sim_time, "seed": config.seed + SENSOR_SEED_OFFSET},
                         nice=PLATFORM_SIDE_NICE, fifo_priority=platform_fifo)
     emulator = GraphNode("cuesim_emulator", "/platform", {
@@ -246,9 +244,8 @@ def lab_graph(config: ExperimentConfig, *, realtime: bool = False, emulator_port
     viz_node = GraphNode("pa10_viz", "/pa10", {"platform": platform, "rate": MARKER_RATE_HZ},
                          nice=PLATFORM_SIDE_NICE)
     sim = GraphNode("pa10_sim", "/pa10", {
-        "mode": "realtime" if realtime else "lockstep", "platform": platform, "seed": config.seed,
-        "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), "plant_file": config.plant or "",
-        **plant, **({"start_after": str(start_after)} if start_after is not None else {})}, fifo_priority=fifo)
+        **sim_parameters(config, realtime=realtime, fixed_base=fixed_base),
+        **({"start_after": str(start_after)} if start_after is not None else {})}, fifo_priority=fifo)
     nodes = [controller] + ([sensors, emulator, bridge] if platform else []) + ([viz_node] if viz else [])
     startup = _startup_subscribers([*nodes, sim], recorder)
     present = {n.fully_qualified_name for n in [*nodes, sim]}

@@ -35,7 +35,7 @@ from pa10_bags.reader import Bag, load_metadata, read_bag
 from pa10_bags.schema import leading_stamp_ns
 from pa10_graph.stamps import step_count
 from pa10_graph.topics import recorded_topics
-from pa10_lab.lab import EMULATOR_LEAD_PERIODS, ExperimentConfig, ExperimentError
+from pa10_lab.lab import EMULATOR_LEAD_PERIODS, ExperimentConfig, ExperimentError, sim_loop_config
 from pa10_metrics.run import analyze_run, completeness, run_data_from_bag, run_data_topics
 
 from .domains import DomainError, DomainLease, acquire_domain
@@ -50,13 +50,11 @@ from .graph import (  # noqa: F401  re-exported: the graph description lives in 
     recorder_section,
 )
 from .launcher import NodeSpec, ProcessGroup, free_udp_ports, process_spec, wait_until
+from .waits import wait_drained
 
-# After a node dies, how long the run goes on so the bag shows the arm on its safe command
-# (longer than pa10_sim's command_timeout of 1 s).
-SAFE_COMMAND_GRACE_S = 3.0
-# After the clock source ends the run, how long the recorder may take to receive the last messages
-# of the nodes that lag behind the control loop (the base sensors of a law that does not wait for them).
-DRAIN_TIMEOUT_S = 30.0
+# After a node dies, how long the run goes on so the bag shows the arm on its safe command: the
+# sim's lockstep command_timeout (its schema's default, 3 s) and this much more.
+SAFE_COMMAND_GRACE_S = 2.0
 RECORDER_NICE = 10
 # A real-time run whose sim lost more than this fraction of its periods (wall periods without a
 # tick: its lost_periods counter) is flagged in the summary: it did not keep real time.
@@ -93,28 +91,6 @@ class ExperimentOutcome:
     @property
     def ok(self) -> bool:
         return not self.problems
-
-
-def _recorded_counts(status: Path) -> dict:
-    try:
-        return json.loads(status.read_text())
-    except (OSError, ValueError):
-        return {}
-
-
-def _drain(status: Path, expected: dict | None, quiet_s: float = 1.5, timeout_s: float = DRAIN_TIMEOUT_S) -> None:
-    """Wait until the recorder has every message of the run: each topic of `expected` (topic ->
-    count, lockstep) at its count, or no count changing for `quiet_s` (real time), at most `timeout_s`."""
-    deadline, last, last_change = time.monotonic() + timeout_s, None, time.monotonic()
-    while time.monotonic() < deadline:
-        counts = _recorded_counts(status)
-        if expected is not None and counts and all(counts.get(t, 0) >= n for t, n in expected.items()):
-            return
-        if counts != last:
-            last, last_change = counts, time.monotonic()
-        elif time.monotonic() - last_change >= quiet_s and expected is None:
-            return
-        time.sleep(0.1)
 
 
 def run_graph_experiment(config: ExperimentConfig, bag: Path, *, realtime: bool = False, overwrite: bool = False,
@@ -235,7 +211,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
                 # let the arm take its safe command (the sim's command timeout) before stopping,
                 # then stop the clock source: the bag ends on the safe hold, and the recorder's drain
                 # below need not wait out a sim that goes on at one state per command timeout
-                wait_until(lambda: clock in group.dead(), SAFE_COMMAND_GRACE_S)
+                wait_until(lambda: clock in group.dead(), sim_loop_config(config).command_timeout_s + SAFE_COMMAND_GRACE_S)
                 group.stop(clock)
                 break
             if time.monotonic() > deadline:
@@ -248,7 +224,7 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
         # ended with its process (the status file is final), and a dead one gets nothing more
         # (a SIGKILLed composed process had the orchestrator wait out DRAIN_TIMEOUT_S for nothing).
         if not inside and "recorder" not in group.dead():
-            _drain(status, expected_counts(config, nodes) if not (realtime or problems) else None)
+            wait_drained(status, expected_counts(config, nodes) if not (realtime or problems) else None)
     except _StartupFailed as failure:
         problems.append(str(failure))
         started = False

@@ -96,8 +96,8 @@ class ControllerNode(Node):
     def __init__(self, model: Any = None, **kwargs: Any) -> None:
         # load the law kernel's compiled code first, before the node is in the graph (a node
         # there is ready to answer): its first call would otherwise stall the graph's first cycle
-        # (0.5 s, 1.1 s on a slow machine: past the sim's 1 s command_timeout, which then applies
-        # the safe command and changes the run's numbers)
+        # (0.5 s, 1.1 s on a slow machine: past the sim's command_timeout, 1 s then, the sim
+        # applied its safe command and changed the run's numbers)
         law_kernel.compile_ahead()
         super().__init__(parameters.NODE_NAME, **kwargs)
         self._model = default_model() if model is None else model

@@ -77,6 +77,15 @@ LOOP_FIFO_PRIORITY = 10
 # 2026-12-17 14:34: the law answered 51.5 % of the states on 2 loaded cores).
 PLATFORM_FIFO_PRIORITY = 5
 EMULATOR_LEAD_PERIODS = 10
+# Lockstep: how long (wall) the controller waits for a state's IMU sample (its sensor_timeout_s
+# under stamp pairing) before it answers with its safe command. Simulated time stands still while
+# it waits, so a long wait changes no number, and a dead base-sensor node still gets the arm its
+# safe command, only later in wall time; the node's 0.5 s default (its meaning in real time: the
+# oldest sample it pairs) turned a starved base-sensor process into a safe command and a run that
+# no longer equalled the campaign (an IMU sample 0.5-0.66 s late, two graphs on 2 cores,
+# 2026-12-18). Below the sim's command_timeout (3 s, pa10_sim/node.params.yaml), so that the
+# controller's safe command, not the sim's, answers a state whose IMU sample never comes.
+LOCKSTEP_SENSOR_TIMEOUT_S = 2.0
 
 
 @functools.lru_cache(maxsize=1)
@@ -319,17 +328,22 @@ def platform_side(config: ExperimentConfig, offset_x: float | None = None) -> Pl
 
 
 # -- the arm side: steps 4-6, the sim's and the controller's loops ------------------------------
-def controller_parameters(config: ExperimentConfig, *, realtime: bool = False) -> dict[str, Any]:
-    """The parameters of the controller node for ``config`` (what the graph passes it)."""
+def controller_parameters(config: ExperimentConfig, *, realtime: bool = False,
+                          fixed_base: bool = False) -> dict[str, Any]:
+    """The parameters of the controller node for ``config`` (what the graph passes it): lockstep on
+    the platform pairs each state with the IMU sample of its stamp and waits for it up to
+    LOCKSTEP_SENSOR_TIMEOUT_S; real time, or a fixed base (no IMU), takes the latest sample."""
+    stamp = not (realtime or fixed_base)
     return {"use_sim_time": True, "controller": config.controller, "trajectory": config.arm,
-            "trajectory_joint": config.arm_joint, "imu_pairing": "latest" if realtime else "stamp",
+            "trajectory_joint": config.arm_joint, "imu_pairing": "stamp" if stamp else "latest",
+            **({"sensor_timeout_s": LOCKSTEP_SENSOR_TIMEOUT_S} if stamp else {}),
             **{k: [float(x) for x in v] if isinstance(v, tuple) else v for k, v in config.controller_params}}
 
 
-def sim_parameters(config: ExperimentConfig, *, realtime: bool = False) -> dict[str, Any]:
+def sim_parameters(config: ExperimentConfig, *, realtime: bool = False, fixed_base: bool = False) -> dict[str, Any]:
     """The parameters of the arm simulator node for ``config`` (what the graph passes it)."""
     effects = set(config.plant_config().active_effects())
-    return {"mode": "realtime" if realtime else "lockstep", "platform": True, "seed": config.seed,
+    return {"mode": "realtime" if realtime else "lockstep", "platform": not fixed_base, "seed": config.seed,
             "clock_every": CLOCK_EVERY, "duration": float(config.duration_s), "plant_file": config.plant or "",
             **{f"plant.{effect}": effect in effects for effect in EFFECTS}}
 

@@ -57,11 +57,12 @@ pa10_sim:
     description: joint position at t = 0 (S1 S2 E1 E2 W1 W2)
   command_timeout:
     type: double
-    default_value: 1.0
+    default_value: 3.0
     unit: s (wall)
     range: [0.001, 60.0]
     read_only: false
     description: lockstep - wall-clock wait for the command of a state before the safe command applies
+      (simulated time stands still meanwhile; above the controller's lockstep IMU wait, 2 s)
   command_timeout_periods:
     type: int
     default_value: 3

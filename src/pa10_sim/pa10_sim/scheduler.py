@@ -86,7 +86,7 @@ class SimLoopConfig:
     duration_s: float = 0.0           # 0: forever
     clock_every: int = 1
     platform: bool = True
-    command_timeout_s: float = 1.0    # lockstep: wall wait for a command
+    command_timeout_s: float = 3.0    # lockstep: wall wait for a command (the node's default)
     command_timeout_periods: int = 3  # real time: safe stop after this many periods without a command
     startup_timeout_s: float = 30.0
     platform_timeout_s: float = 10.0
