@@ -32,7 +32,7 @@ demo: $(STAMP) bytecode
 test: $(STAMP) bytecode
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
-	$(PY) -m pytest -m parallel -n logical
+	$(PY) -m pytest -m parallel -n logical --dist worksteal
 	$(PY) -m pytest -m "not parallel"
 
 bench: $(STAMP) bytecode

@@ -41,6 +41,19 @@ def pytest_configure(config: pytest.Config) -> None:
         "process tests measure timing and share the machine (tests/test_markers.py keeps the mark honest)")
 
 
+# A test marked parallel may start no DDS participant (tests/test_markers.py checks its source):
+# while it runs, the RMW implementation is one that does not exist, and rcl ends any process it
+# starts that loads rclpy at once (exit 102, naming it), so a test that would start a node or a
+# graph there fails loudly instead of sharing the machine with the others.
+NO_DDS_RMW = "no_dds_in_a_parallel_test"
+
+
+@pytest.fixture(autouse=True)
+def _no_dds_in_a_parallel_test(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> None:
+    if request.node.get_closest_marker("parallel") is not None:
+        monkeypatch.setenv("RMW_IMPLEMENTATION", NO_DDS_RMW)
+
+
 PAIR_CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)
 
 

@@ -16,6 +16,8 @@ from pa10_metrics.errors import AnalysisError
 from pa10_metrics.run import analyze_run, run_data_from_bag, write_run_bag
 from pa10_metrics.synthetic import synthetic_run, write_synthetic_bag
 
+pytestmark = pytest.mark.parallel
+
 CONFIG = {"controller": "grv_frc_PD", "platform": "sin_r2p0", "arm": "sine", "seed": 4}
 
 

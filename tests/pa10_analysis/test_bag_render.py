@@ -6,9 +6,12 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from pa10_analysis.bag_render import platform_poses_from_messages, poses_at, render_bag
 from pa10_bringup.cli import build_parser
+
+pytestmark = pytest.mark.parallel
 
 
 def _motion(t: float, z: float):

@@ -12,6 +12,8 @@ from pa10_dynamics import ModelTerms, PA10Model
 from pa10_lab.lab import ExperimentConfig, run_in_process
 from pa10_metrics.run import RunData
 
+pytestmark = pytest.mark.parallel
+
 FIG_5_4 = ("full", "no friction", "no gravity", "no motor inertia", "no joint inertia", "unity inertia", "no C+C")
 TABLES_7 = ("full model", "no mPF", "no mPV", "no mPV no mPF", "no platform")
 JOINTS = ("S1", "S2", "E1", "E2", "W1", "W2")

@@ -23,6 +23,8 @@ from pa10_analysis.report import (
 from pa10_bringup.cli import main
 from pa10_metrics.run import ResultRow
 
+pytestmark = pytest.mark.parallel
+
 JOINTS = ("S1", "S2", "E1", "E2", "W1", "W2")
 # claims that cannot be computed from the lab's runs (their reason is in the report)
 NOT_COMPUTABLE = set()  # every claim can now be computed (8.4.3 runs its own experiments)

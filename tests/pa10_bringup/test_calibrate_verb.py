@@ -8,6 +8,8 @@ import pytest
 
 from pa10_bringup.cli import build_parser, main
 
+pytestmark = pytest.mark.parallel
+
 
 def test_the_pa10_command_has_the_verb_with_the_training_defaults():
     args = build_parser("calibrate").parse_args(["calibrate", "--out", "p.yaml"])

@@ -5,7 +5,11 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from pa10_bringup.cli import VERBS, build_parser
+
+pytestmark = pytest.mark.parallel
 
 HEAVY = ("numpy", "scipy", "rclpy", "pinocchio", "matplotlib", "dask", "distributed", "rosbags", "mcap",
          "pa10_dynamics", "pa10_sim", "pa10_controllers")

@@ -15,6 +15,8 @@ from pa10_controllers import ControllerError, controller_names
 from pa10_controllers.batch import BatchCommand, BatchControlLoop
 from pa10_controllers.loop import Command, ControlLoop, LoopSettings
 
+pytestmark = pytest.mark.parallel
+
 MS = 1_000_000
 PERIOD_NS = 2 * MS
 Q0 = np.array([0.1, 0.5, 0.6, -0.2, 0.3, 0.1])

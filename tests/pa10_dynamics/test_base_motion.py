@@ -4,6 +4,8 @@ import pytest
 
 from pa10_dynamics import BaseMotion, DynamicsError
 
+pytestmark = pytest.mark.parallel
+
 
 def _pose_at(t):
     pose = np.array([0.05 * np.sin(t), 0.03 * np.cos(2 * t), 0.02 * t, 0.2 * np.sin(1.3 * t), 0.15 * np.cos(t), 0.1 * t * t])

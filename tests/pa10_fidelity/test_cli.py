@@ -9,6 +9,8 @@ import pytest
 from pa10_bringup.cli import build_parser
 from pa10_fidelity.cli import main
 
+pytestmark = pytest.mark.parallel
+
 HEADER = "controller,platform,arm,joint,wmise,wmcnr"
 
 

@@ -6,6 +6,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.parallel
+
 TOOL = Path(__file__).resolve().parents[2] / "src" / "pa10_fidelity" / "tools" / "probe_effects.py"
 
 

@@ -11,6 +11,8 @@ import pytest
 from pa10_fidelity import JOINTS, DataFileError, FidelityError, UnknownNameError, load_real_arm
 from pa10_fidelity.real_arm import parse
 
+pytestmark = pytest.mark.parallel
+
 ROOT = Path(__file__).resolve().parents[2]
 TOOL = ROOT / "src/pa10_fidelity/tools/extract_thesis_tables.py"
 SEED = Path("/work/shared/seed/000_b1742e4f3cd72957.txt")

@@ -29,6 +29,8 @@ from pa10_graph import (
     topic,
 )
 
+pytestmark = pytest.mark.parallel
+
 SAMPLE = PlatformMotionSample(1_234_000_000, (0.1, 0.2, 0.3), (0.0, math.sin(0.05), 0.0, math.cos(0.05)),
                               (1.0, 2.0, 3.0), (0.4, 0.5, 0.6), (7.0, 8.0, 9.0), (0.7, 0.8, 0.9))
 

@@ -7,6 +7,8 @@ import pytest
 
 from pa10_graph import SEED_MAX, SEED_MIN, ParameterSchema, SchemaError
 
+pytestmark = pytest.mark.parallel
+
 SRC = Path(__file__).resolve().parents[2] / "src"
 SCHEMAS = sorted(SRC.glob("*/*/*.params.yaml"))
 

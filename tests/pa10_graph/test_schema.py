@@ -8,6 +8,8 @@ import pytest
 
 from pa10_graph import ParameterSchema, SchemaError
 
+pytestmark = pytest.mark.parallel
+
 YAML = """
 demo_node:
   mode:

@@ -2,10 +2,13 @@
 import json
 
 import numpy as np
+import pytest
 
 from pa10_bringup.cli import main
 from pa10_dynamics import FrictionTable
 from pa10_identify import friction_run, write_bag
+
+pytestmark = pytest.mark.parallel
 
 
 def test_friction_needs_exactly_one_source(tmp_path, capsys):

@@ -9,6 +9,8 @@ from pa10_identify import IdentifyError, estimate_or_flag, run_protocol, simulat
 from pa10_identify.friction_batch import run_protocol_batch
 from pa10_lab.batch import DEFAULT_ENGINE, REFERENCE
 
+pytestmark = pytest.mark.parallel
+
 MODEL = PA10Model()
 KNOWN = FrictionTable.default().scaled([1.2, 0.9, 0.8, 1.1, 1.0, 1.3])
 GRID = {"S1": [0.02, 0.1, 0.5, 1.2], "E1": [0.02, 0.5, 1.5, 2.2]}

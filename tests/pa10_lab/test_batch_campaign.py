@@ -10,6 +10,8 @@ from pa10_lab.batch import run_bytes
 from pa10_lab.campaign import make_batches, make_matrix, rows_of, run_campaign
 from pa10_lab.lab import ExperimentConfig, ExperimentError
 
+pytestmark = pytest.mark.parallel
+
 
 def key(rows):
     return [(r.run, r.joint, r.wmise, r.wmcnr, r.samples) for r in rows]

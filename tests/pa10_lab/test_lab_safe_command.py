@@ -3,6 +3,7 @@ state through the node's own ControlLoop (issue 10 item 2), the sim side through
 import dataclasses
 
 import numpy as np
+import pytest
 
 from pa10_controllers.loop import ControlLoop
 from pa10_controllers.parameters import settings
@@ -18,6 +19,8 @@ from pa10_lab.lab import (
     sim_loop_config,
 )
 from pa10_metrics.run import analyze_run
+
+pytestmark = pytest.mark.parallel
 
 CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", platform="sin_r2p0", arm="sine", duration_s=0.6, seed=2)
 BROKEN = range(100, 105)   # cycles whose accelerometer reading is NaN (a broken sensor)

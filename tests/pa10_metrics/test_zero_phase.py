@@ -11,6 +11,8 @@ from scipy import signal
 
 from pa10_metrics import metrics, zero_phase
 
+pytestmark = pytest.mark.parallel
+
 
 def test_the_data_file_design_is_scipys_design_bit_for_bit():
     stored = metrics.torque_filter_sos()

@@ -13,6 +13,8 @@ from pa10_sim import ArmPlant, PlantError, load_plant, substeps
 from pa10_sim.batch import BatchPlant
 from pa10_sim.substeps import STATUS_SINGULAR, SubstepCounters, integrate
 
+pytestmark = pytest.mark.parallel
+
 CONFIG = load_plant("default")
 Q0 = np.array([0.3, 0.6, 0.9, -0.4, 0.7, 0.2])
 

@@ -32,7 +32,7 @@ import yaml
 
 from pa10_graph import TOPICS, ParameterSchema, SchemaError
 from pa10_graph.topics import RECORDER
-from pa10_lab.lab import (
+from pa10_lab.config import (
     CLOCK_EVERY,
     EMULATOR_LEAD_PERIODS,
     LOOP_FIFO_PRIORITY,

@@ -50,7 +50,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from pa10_bags import logs_dir, remove_bag
-from pa10_lab.lab import ExperimentConfig
+from pa10_lab.config import ExperimentConfig
 
 from .graph import (
     CLOCK_NODE,

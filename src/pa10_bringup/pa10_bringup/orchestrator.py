@@ -28,15 +28,19 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pa10_bags import BagError, logs_dir, remove_bag
-from pa10_bags.reader import Bag, load_metadata, read_bag
-from pa10_bags.schema import leading_stamp_ns
 from pa10_graph.stamps import step_count
 from pa10_graph.topics import recorded_topics
-from pa10_lab.lab import EMULATOR_LEAD_PERIODS, ExperimentConfig, ExperimentError, sim_loop_config
-from pa10_metrics.run import analyze_run, completeness, run_data_from_bag, run_data_topics
+from pa10_lab.config import EMULATOR_LEAD_PERIODS, ExperimentConfig, sim_node_parameters
+from pa10_lab.errors import ExperimentError
+
+if TYPE_CHECKING:
+    from pa10_bags.reader import Bag
+
+# The bag reader (rosbags, mcap) and the metrics load where a run's bag is read, at its end: the
+# nodes start meanwhile (`pa10 experiment`'s own start-up is on the graph's critical path).
 
 from .domains import DomainError, DomainLease, acquire_domain
 from .graph import (  # noqa: F401  re-exported: the graph description lives in pa10_bringup.graph
@@ -211,7 +215,8 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
                 # let the arm take its safe command (the sim's command timeout) before stopping,
                 # then stop the clock source: the bag ends on the safe hold, and the recorder's drain
                 # below need not wait out a sim that goes on at one state per command timeout
-                wait_until(lambda: clock in group.dead(), sim_loop_config(config).command_timeout_s + SAFE_COMMAND_GRACE_S)
+                wait_until(lambda: clock in group.dead(),
+                           sim_node_parameters(config)["command_timeout"] + SAFE_COMMAND_GRACE_S)
                 group.stop(clock)
                 break
             if time.monotonic() > deadline:
@@ -242,6 +247,9 @@ def _run_in_domain(config: ExperimentConfig, bag: Path, lease: DomainLease, *, r
     if codes.get("recorder") not in (0, None):
         problems.append(f"the recorder exited with {codes['recorder']}{death_cause(group.log_tail('recorder', 60))}:\n"
                         f"{group.log_tail('recorder')}")
+    from pa10_bags.reader import load_metadata, read_bag
+    from pa10_metrics.run import run_data_topics
+
     counts = {}
     try:
         counts = {t["topic_metadata"]["name"]: t["message_count"]
@@ -350,6 +358,8 @@ def stamp_problems(recorded: Bag, config: ExperimentConfig, realtime: bool) -> l
     """One message per state with strictly increasing stamps on every per-state topic of the
     bag as read (``read_bag`` with at least PER_STATE_TOPICS); in lockstep at most the states
     t_0..t_N (the platform side: and its lead)."""
+    from pa10_bags.schema import leading_stamp_ns
+
     problems = []
     for topic in PER_STATE_TOPICS:
         if not recorded.has_topic(topic):
@@ -448,6 +458,8 @@ def _law_answers(counts: Mapping[str, int]) -> list[str]:
 
 
 def summary(config: ExperimentConfig, outcome: ExperimentOutcome) -> str:
+    from pa10_metrics.run import analyze_run, completeness, run_data_from_bag
+
     lines = [f"experiment {config.name}",
              f"  controller {config.controller}, arm {config.arm}, platform {config.platform}, seed {config.seed}",
              f"  {config.duration_s:g} s simulated in {outcome.wall_s:.1f} s wall{_run_phase(config, outcome)}, "

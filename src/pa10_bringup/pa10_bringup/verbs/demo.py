@@ -13,7 +13,7 @@ def _demo(args) -> int:
     """A moving-base run that shows the point of the thesis: gravity compensation that knows the
     platform's tilt (accelerometer, eq. 8.3) against the constant-gravity model, same disturbance."""
     from pa10_lab import ExperimentError
-    from pa10_lab.lab import ExperimentConfig
+    from pa10_lab.config import ExperimentConfig
     from pa10_metrics.run import analyze_run, run_data_from_bag
 
     from ..orchestrator import run_graph_experiment, summary

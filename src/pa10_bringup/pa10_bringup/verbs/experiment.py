@@ -19,7 +19,7 @@ from .arguments import duration, experiment_seed, ros_domain_id
 
 
 def _config_from_args(args):
-    from pa10_lab.lab import ExperimentConfig
+    from pa10_lab.config import ExperimentConfig
 
     effects = None
     if args.clean:
