@@ -6,9 +6,11 @@ summary's metrics), per layout; optionally next to another checkout of the repos
 
 Each repeat runs `pa10 experiment` (0.5 s simulated, lockstep) once per layout and per tree, in
 turn (the trees alternate within a repeat, so a change of the machine's load falls on both), with
-that tree's own `.venv`. Measured: the wall time of the whole command, its "start-up and
-shut-down" (the summary's: the wall time outside first-to-last recorded state) and the CPU of all
-its processes (children's user + system). With ``--baseline DIR`` (a clone at an older commit,
+that tree's own `.venv`. Measured: the wall time of the whole command, the command's own start
+(until it writes the first node's parameters file, just before it starts the node processes: its
+imports and the graph's description and checks), its "start-up and shut-down" (the summary's: the
+wall time outside first-to-last recorded state, counted from after the command's imports) and the
+CPU of all its processes (children's user + system). With ``--baseline DIR`` (a clone at an older commit,
 `make venv` done there) the table has both trees' medians and their ratio.
 """
 from __future__ import annotations
@@ -17,6 +19,7 @@ import argparse
 import os
 import re
 import resource
+import shutil
 import statistics
 import subprocess
 import tempfile
@@ -35,17 +38,33 @@ def one_run(tree: Path, layout: str, bag: Path) -> dict[str, float]:
     env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)  # the tree's own venv sets its library path
     env.pop("LD_LIBRARY_PATH", None)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    logs = Path(f"{bag}.logs")
+    shutil.rmtree(logs, ignore_errors=True)
     start = time.monotonic()
-    out = subprocess.run([str(tree / ".venv" / "bin" / "pa10"), "experiment", *ARGS, "--compose", layout,
-                          "--bag", str(bag), "--overwrite"], capture_output=True, text=True, env=env, timeout=600)
-    wall = time.monotonic() - start
+    with tempfile.TemporaryFile("w+") as stdout, tempfile.TemporaryFile("w+") as stderr:
+        process = subprocess.Popen([str(tree / ".venv" / "bin" / "pa10"), "experiment", *ARGS, "--compose", layout,
+                                    "--bag", str(bag), "--overwrite"], stdout=stdout, stderr=stderr, text=True, env=env)
+        # the command's own start: until it writes its first node's parameters (or its composition)
+        # file, just before it starts the node processes (the summary's phases begin after it)
+        spawned = None
+        while process.poll() is None and time.monotonic() - start < 600:
+            if spawned is None and logs.is_dir() and any(f.suffix == ".yaml" for f in logs.iterdir()):
+                spawned = time.monotonic() - start
+            time.sleep(0.01)
+        if process.poll() is None:
+            process.kill()
+        process.wait()
+        wall = time.monotonic() - start
+        stdout.seek(0)
+        stderr.seek(0)
+        out, err = stdout.read(), stderr.read()
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if out.returncode != 0 or "result: OK" not in out.stdout:
-        raise RuntimeError(f"{tree} {layout}: exit {out.returncode}\n{out.stdout[-2000:]}{out.stderr[-2000:]}")
-    phase = re.search(r"start-up and shut-down ([0-9.]+) s, run ([0-9.]+) s", out.stdout)
-    assert phase, out.stdout
+    if process.returncode != 0 or "result: OK" not in out or spawned is None:
+        raise RuntimeError(f"{tree} {layout}: exit {process.returncode}\n{out[-2000:]}{err[-2000:]}")
+    phase = re.search(r"start-up and shut-down ([0-9.]+) s, run ([0-9.]+) s", out)
+    assert phase, out
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return {"wall": wall, "around": float(phase.group(1)), "run": float(phase.group(2)), "cpu": cpu}
+    return {"wall": wall, "spawn": spawned, "around": float(phase.group(1)), "run": float(phase.group(2)), "cpu": cpu}
 
 
 def main() -> None:
@@ -71,8 +90,8 @@ def main() -> None:
     def cell(label: str, layout: str) -> str:
         runs = results[(label, layout)]
         return (f"{median(label, layout, 'wall'):.1f} s wall ({min(r['wall'] for r in runs):.1f}-"
-                f"{max(r['wall'] for r in runs):.1f}); around the run {median(label, layout, 'around'):.1f} s; "
-                f"CPU {median(label, layout, 'cpu'):.1f} s")
+                f"{max(r['wall'] for r in runs):.1f}); the command's own start {median(label, layout, 'spawn'):.2f} s; "
+                f"around the run {median(label, layout, 'around'):.1f} s; CPU {median(label, layout, 'cpu'):.1f} s")
 
     rows = []
     for layout in LAYOUTS:
