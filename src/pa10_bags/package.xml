@@ -9,6 +9,7 @@
   <!-- run dependencies: what the package imports (rosdep keys; checked against rosdistro's
        rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml) -->
   <exec_depend>pa10_dynamics</exec_depend>
+  <exec_depend>pa10_graph</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

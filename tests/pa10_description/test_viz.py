@@ -72,7 +72,8 @@ def test_the_serialized_marker_array_is_the_message_of_the_specs_of_one_frame():
     from sensor_msgs.msg import JointState
     from visualization_msgs.msg import MarkerArray
 
-    from pa10_description.viz_node import leading_stamp_ns, serialize_marker_array
+    from pa10_description.viz_node import serialize_marker_array
+    from pa10_graph.cdr import leading_stamp_ns
 
     for q, stamp_ns in ((Q, 1_234_000_000), ([x + 0.3 for x in Q], 1_274_000_000)):
         specs = arm_markers(q, POSE)
@@ -102,3 +103,26 @@ def test_the_marker_writer_gives_the_bytes_of_serialize_marker_array_frame_after
     frames += [([resized, *specs[1:]], 4_000_000_000), ([recoloured, *specs[1:-1]], 5_000_000_000), frames[1]]
     for specs, stamp_ns in frames:
         assert writer.serialize(specs, stamp_ns) == serialize_marker_array(specs, stamp_ns)
+
+
+def test_the_viz_node_drops_bytes_that_are_no_stamped_message_and_goes_on():
+    import rclpy
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    from pa10_description.viz_node import VizNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = VizNode(context=context)
+        for junk in (b"", b"\x00\x01\x00", b"\x00\x00" + bytes(20)):   # empty, cut, big-endian
+            node._on_state(junk)
+            node._on_motion(junk)
+        state = JointState(name=["S1", "S2", "E1", "E2", "W1", "W2"], position=[0.0] * 6)
+        node._on_state(serialize_message(state))   # a valid state after them is still taken:
+        assert list(node.schedule._states) == [0]    # it waits for its platform pose
+        assert node.published == 0 and node.schedule.dropped == 0
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)

@@ -18,6 +18,7 @@ from pa10_graph.cdr import (
     ImuWriter,
     JointStateWriter,
     Vector3StampedWriter,
+    leading_stamp_ns,
     read_imu,
     read_joint_state,
     read_multi_dof_joint_trajectory,
@@ -113,6 +114,16 @@ def test_a_truncated_or_foreign_payload_is_refused_naming_the_type(cut):
     broken = data[:cut] if cut >= 0 else b"\x00\x00" + data[2:]  # big-endian header
     with pytest.raises(GraphError, match="sensor_msgs/JointState"):
         read_joint_state(broken)
+
+
+def test_the_leading_stamp_is_read_without_deserializing_and_a_payload_without_one_is_refused():
+    state = JointState(name=["S1"], position=[1.0])
+    state.header.stamp.sec, state.header.stamp.nanosec = 3, 40_000_000
+    data = serialize_message(state)
+    assert leading_stamp_ns(data) == leading_stamp_ns(memoryview(data)) == 3_040_000_000
+    for broken in (data[:11], b"", b"\x00\x00" + data[2:]):   # cut inside the stamp; big-endian header
+        with pytest.raises(GraphError, match="leading stamp"):
+            leading_stamp_ns(broken)
 
 
 def test_a_count_beyond_the_payload_is_refused():

@@ -19,6 +19,8 @@ import yaml
 from rosbags.interfaces import QosDurability, QosHistory, QosReliability
 from rosbags.typesys import Stores, get_typestore
 
+from pa10_graph import GraphError, cdr
+
 from .errors import BagError
 from .settings import load_settings
 
@@ -67,11 +69,12 @@ def has_leading_stamp(msgtype: str) -> bool:
 
 
 def leading_stamp_ns(data: bytes | memoryview) -> int:
-    """Stamp [ns] of a little-endian CDR message whose first field is a Header or a Time."""
-    if len(data) < 12 or bytes(data[:2]) != b"\x00\x01":
-        raise BagError("message is not little-endian CDR with a leading stamp")
-    sec, nanosec = struct.unpack_from("<iI", data, 4)
-    return int(sec) * 1_000_000_000 + int(nanosec)
+    """Stamp [ns] of a little-endian CDR message whose first field is a Header or a Time (the graph
+    contract's reader, pa10_graph.cdr); BagError for a recorded message that is not one."""
+    try:
+        return cdr.leading_stamp_ns(data)
+    except GraphError as error:
+        raise BagError(str(error)) from None
 
 
 def serialize(msg: Msg) -> bytes:

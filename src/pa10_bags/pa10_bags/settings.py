@@ -7,8 +7,9 @@ from typing import Any
 
 import yaml
 
-# libyaml's safe loader where PyYAML has it (as pa10_graph.YAML_LOADER, which this package
-# does not depend on): the same documents, ~10x faster to read
+# libyaml's safe loader where PyYAML has it (as pa10_graph.YAML_LOADER, which this module does
+# not import: the graph watch and the nodes' ready files need only it and .files, and pa10_graph
+# loads numpy): the same documents, ~10x faster to read
 YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 

@@ -17,7 +17,6 @@ cost this node little.
 """
 from __future__ import annotations
 
-import struct
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,7 +32,7 @@ from visualization_msgs.msg import MarkerArray
 
 from pa10_dynamics import JOINT_NAMES
 from pa10_graph import NS_PER_S, RECORDED_QOS_DEPTH, GraphError, ParameterSchema, decode_platform_motion
-from pa10_graph.cdr import CdrBuilder, TemplateWriter
+from pa10_graph.cdr import CdrBuilder, TemplateWriter, leading_stamp_ns
 from pa10_ros import StartupGate, declare_from_schema, run_node
 
 from .geometry import MARKER_ADD, MarkerSpec, arm_markers
@@ -43,14 +42,6 @@ from .viz import Frame, MarkerSchedule
 SCHEMA = ParameterSchema.load(Path(__file__).with_name("viz_node.params.yaml"))
 NODE_NAME = "pa10_viz"
 ROBOT_DESCRIPTION_TOPIC = "/robot_description"
-_STAMP = struct.Struct("<iI")  # builtin_interfaces/Time after the 4-byte CDR encapsulation header
-
-
-def leading_stamp_ns(data: bytes) -> int:
-    """The header stamp (ns) of a serialized stamped message (little-endian CDR)."""
-    sec, nanosec = _STAMP.unpack_from(data, 4)
-    return int(sec) * NS_PER_S + int(nanosec)
-
 
 def latched_qos() -> QoSProfile:
     """/robot_description: reliable, transient-local, depth 1 (what robot_state_publisher offers)."""
@@ -156,9 +147,17 @@ class VizNode(Node):
     def stop_summary(self) -> str:
         return f"{self.published} MarkerArrays published, {self.schedule.dropped} unpaired dropped"
 
+    def _stamp_ns(self, data: bytes, what: str) -> int | None:
+        """The message's stamp, or None (a throttled warning) for bytes that are not a stamped message."""
+        try:
+            return leading_stamp_ns(data)
+        except GraphError as error:
+            self.get_logger().warning(f"{what} not drawn: {error}", throttle_duration_sec=5.0)
+            return None
+
     def _on_state(self, data: bytes) -> None:
-        stamp_ns = leading_stamp_ns(data)
-        if not self.schedule.wants(stamp_ns):
+        stamp_ns = self._stamp_ns(data, "joint_states")
+        if stamp_ns is None or not self.schedule.wants(stamp_ns):
             return
         msg = deserialize_message(data, JointState)
         names = list(msg.name)
@@ -171,8 +170,8 @@ class VizNode(Node):
         self._publish(self.schedule.on_state(stamp_ns, q))
 
     def _on_motion(self, data: bytes) -> None:
-        stamp_ns = leading_stamp_ns(data)
-        if not self.schedule.wants(stamp_ns):
+        stamp_ns = self._stamp_ns(data, "platform motion")
+        if stamp_ns is None or not self.schedule.wants(stamp_ns):
             return
         try:
             sample = decode_platform_motion(deserialize_message(data, MultiDOFJointTrajectory), require_velocity=False)

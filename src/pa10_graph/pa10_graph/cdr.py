@@ -242,9 +242,21 @@ def read_multi_dof_joint_trajectory(data: bytes) -> MultiDOFJointTrajectoryView:
     return _read("trajectory_msgs/MultiDOFJointTrajectory", data, body)  # type: ignore[no-any-return]
 
 
-# -- writers ---------------------------------------------------------------------------------------
 _NS_PER_S = 1_000_000_000
 _STAMP_OFFSET = _HEADER  # every stamped message here starts with its header's stamp
+
+
+def leading_stamp_ns(data: bytes | memoryview) -> int:
+    """The stamp [ns] of a serialized message whose first field is a Header or a Time (little-endian
+    CDR: the stamp's int32 sec and uint32 nanosec right after the 4-byte encapsulation header), without
+    deserializing the rest; GraphError for bytes that are not such a message."""
+    if len(data) < _STAMP_OFFSET + _STAMP.size or bytes(data[:2]) != _LITTLE_ENDIAN_CDR:
+        raise GraphError("message is not little-endian CDR with a leading stamp")
+    sec, nanosec = _STAMP.unpack_from(data, _STAMP_OFFSET)
+    return int(sec) * _NS_PER_S + int(nanosec)
+
+
+# -- writers ---------------------------------------------------------------------------------------
 
 
 def _doubles_struct(n: int) -> struct.Struct:

@@ -36,8 +36,8 @@ from .errors import SchemaError
 
 # libyaml's safe loader where PyYAML was built with it: the same documents, ~10x faster to read
 # (the Python one cost every node process 0.1-1 s of start-up). The loader of the project's data
-# files from layer 2 up (pa10_graph.YAML_LOADER); pa10_dynamics and pa10_bags, which do not depend
-# on pa10_graph, state it once each too.
+# files from layer 2 up (pa10_graph.YAML_LOADER); pa10_dynamics (below pa10_graph) and pa10_bags'
+# light modules (the graph watch's: pa10_graph would load numpy) state it once each too.
 YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 SCALAR_TYPES = ("bool", "int", "double", "string")
