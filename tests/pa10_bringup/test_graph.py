@@ -16,7 +16,8 @@ import yaml
 
 from pa10_bags import read_bag
 from pa10_bringup.orchestrator import PER_STATE_TOPICS, run_graph_experiment
-from pa10_lab.lab import CLOCK_EVERY, EMULATOR_LEAD_PERIODS, ExperimentConfig, run_in_process
+from pa10_lab.config import CLOCK_EVERY, EMULATOR_LEAD_PERIODS
+from pa10_lab.lab import ExperimentConfig, run_in_process
 from pa10_metrics.run import analyze_run, run_data_from_bag
 
 CONFIG = ExperimentConfig(controller="grv_frc_PD_s_acc", arm="sine", platform="sin_r0p2", duration_s=1.5, seed=3)

@@ -204,7 +204,7 @@ def test_in_real_time_the_loop_and_below_it_the_platform_side_ask_for_sched_fifo
     """The sim and the controller at LOOP_FIFO_PRIORITY, the platform side (which must deliver
     each state's IMU sample in time) below them; the viz node never; lockstep or
     loop_priority=False: nobody."""
-    from pa10_lab.lab import LOOP_FIFO_PRIORITY, PLATFORM_FIFO_PRIORITY
+    from pa10_lab.config import LOOP_FIFO_PRIORITY, PLATFORM_FIFO_PRIORITY
 
     assert 0 < PLATFORM_FIFO_PRIORITY < LOOP_FIFO_PRIORITY
     fifo = {n.name: n.fifo_priority for n in lab_graph(CONFIG, realtime=True)}

@@ -3,14 +3,8 @@ import numpy as np
 import pytest
 
 from pa10_bringup.orchestrator import graph_nodes
-from pa10_lab.lab import (
-    ExperimentConfig,
-    ExperimentError,
-    controller_parameters,
-    run_in_process,
-    sim_loop_config,
-    sim_parameters,
-)
+from pa10_lab.config import controller_parameters, sim_parameters
+from pa10_lab.lab import ExperimentConfig, ExperimentError, run_in_process, sim_loop_config
 from pa10_metrics.run import analyze_run, run_data_from_bag, write_run_bag
 
 WRONG_START = (5.66, -5.66, -5.66)

@@ -9,15 +9,8 @@ from pa10_controllers.loop import ControlLoop
 from pa10_controllers.parameters import settings
 from pa10_controllers.safety import safe_torque
 from pa10_dynamics import PA10Model
-from pa10_lab.lab import (
-    LOCKSTEP_SENSOR_TIMEOUT_S,
-    PERIOD_NS,
-    ExperimentConfig,
-    controller_parameters,
-    platform_side,
-    run_in_process,
-    sim_loop_config,
-)
+from pa10_lab.config import LOCKSTEP_SENSOR_TIMEOUT_S, PERIOD_NS, controller_parameters
+from pa10_lab.lab import ExperimentConfig, platform_side, run_in_process, sim_loop_config
 from pa10_metrics.run import analyze_run
 
 pytestmark = pytest.mark.parallel

@@ -18,7 +18,8 @@ from ros2_cli_support import ReadmeRun
 from pa10_bags import read_bag
 from pa10_bags.schema import deserialize, leading_stamp_ns
 from pa10_bringup.graph import expected_counts, lab_graph
-from pa10_lab.lab import CLOCK_EVERY, EMULATOR_LEAD_PERIODS, ExperimentConfig, run_in_process
+from pa10_lab.config import CLOCK_EVERY, EMULATOR_LEAD_PERIODS
+from pa10_lab.lab import ExperimentConfig, run_in_process
 from pa10_metrics.run import analyze_run, run_data_from_bag
 
 pytestmark = pytest.mark.timeout(600)

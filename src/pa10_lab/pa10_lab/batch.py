@@ -51,9 +51,9 @@ from .batch_reference import (
     ReferenceBatchControlLoop,
     ReferenceBatchPlant,
 )
+from .config import PERIOD_NS
 from .errors import ExperimentError
 from .lab import (
-    PERIOD_NS,
     ExperimentConfig,
     PlatformTape,
     arm_plant,

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import math
 import os
 from collections.abc import Iterable
@@ -237,10 +236,3 @@ def sim_node_parameters(config: ExperimentConfig, *, realtime: bool = False) -> 
         return dict(_sim_schema().validate(sim_parameters(config, realtime=realtime)))
     except SchemaError as error:
         raise ExperimentError(f"pa10_sim parameters: {error}") from error
-
-
-def config_json(config: ExperimentConfig, parameters: dict[str, Any] | None = None) -> str:
-    d = config.to_dict()
-    if parameters:
-        d["parameters"] = parameters
-    return json.dumps(d, sort_keys=True)

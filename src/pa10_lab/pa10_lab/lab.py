@@ -44,23 +44,14 @@ from pa10_metrics.run import RunData
 from pa10_sim import ArmCommand, ArmMeasurement, ArmPlant
 from pa10_sim.scheduler import SimLoop, SimLoopConfig
 
-from .config import (  # the configuration and the nodes' parameters (re-exported: one import for the lab)
-    CLOCK_EVERY,
-    EMULATOR_LEAD_PERIODS,
-    LOCKSTEP_SENSOR_TIMEOUT_S,
-    LOOP_FIFO_PRIORITY,
+from .config import (  # ExperimentConfig re-exported: the lab's users import it with the lab
     NS_PER_S,
     PERIOD_NS,
-    PLATFORM_FIFO_PRIORITY,
-    PLATFORM_SIDE_NICE,
     SEND_AHEAD_S,
     SENSOR_SEED_OFFSET,
     ExperimentConfig,
-    config_json,
     controller_parameters,
-    plant_of,
     sim_node_parameters,
-    sim_parameters,
 )
 from .errors import ExperimentError
 
@@ -353,9 +344,6 @@ def run_interleaved(config: ExperimentConfig, model: PA10Model | None = None) ->
     return arm.run_data(imu)
 
 
-__all__ = ["CLOCK_EVERY", "EMULATOR_LEAD_PERIODS", "LOCKSTEP_SENSOR_TIMEOUT_S", "LOOP_FIFO_PRIORITY", "NS_PER_S",
-           "PERIOD_NS", "PLATFORM_FIFO_PRIORITY", "PLATFORM_SIDE_NICE", "SEND_AHEAD_S", "SENSOR_SEED_OFFSET",
-           "ArmSide", "ExperimentConfig", "ExperimentError", "PlatformSide", "PlatformTape", "arm_plant",
-           "config_json", "controller_names", "controller_parameters", "loop_settings", "plant_of",
-           "platform_side", "recorded_run", "run_in_process", "run_interleaved", "sim_loop_config",
-           "sim_node_parameters", "sim_parameters", "tape_key", "velocity_mode"]
+__all__ = ["ArmSide", "ExperimentConfig", "ExperimentError", "PlatformSide", "PlatformTape", "arm_plant",
+           "controller_names", "loop_settings", "platform_side", "recorded_run", "run_in_process", "run_interleaved",
+           "sim_loop_config", "tape_key", "velocity_mode"]
