@@ -43,7 +43,8 @@ def _parallel_modules() -> list[Path]:
 def _forbidden_import(name: str) -> bool:
     top, last = name.split(".")[0], name.rsplit(".", 1)[-1]
     if top == "pa10_bringup":
-        return not name.startswith(ALLOWED_BRINGUP) or last in GRAPH_VERBS
+        allowed = any(name == module or name.startswith(f"{module}.") for module in ALLOWED_BRINGUP)
+        return not allowed or last in GRAPH_VERBS
     # a node or launch module imports rclpy (or launch) itself
     return top in FORBIDDEN_MODULES or last == "node" or last.endswith(("_node", "_launch"))
 
@@ -69,8 +70,8 @@ def test_the_parallel_modules_start_no_participant_long_lived_process_or_socket(
 
 def test_the_rule_refuses_a_node_a_graph_and_rclpy_and_allows_the_offline_command() -> None:
     refused = ("rclpy.node", "pa10_sim.node", "cuesim_bridge.bridge_node", "pa10_bringup.lab_launch",
-               "pa10_bringup.orchestrator", "pa10_bringup", "pa10_bringup.verbs.experiment", "socket",
-               "dask.distributed")
+               "pa10_bringup.orchestrator", "pa10_bringup", "pa10_bringup.verbs.experiment", "pa10_bringup.client",
+               "socket", "dask.distributed")
     assert all(_forbidden_import(name) for name in refused)
     allowed = ("pa10_bringup.cli", "pa10_bringup.verbs", "pa10_bringup.verbs.report", "pa10_sim.scheduler",
                "subprocess")

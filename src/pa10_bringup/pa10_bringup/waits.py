@@ -87,15 +87,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.wait == "ready":
             ok = wait_ready(args.file, args.timeout)
-            what = f"the recorder's ready file {args.file}"
+            failure = f"the recorder wrote no ready file {args.file} within {args.timeout:g} s"
         else:
             ok = wait_drained(args.file, args.expected, args.quiet, args.timeout, args.stall)
-            what = (f"every expected message in {args.file} (a count stayed short for {args.stall:g} s)"
-                    if args.expected else f"a quiet {args.quiet:g} s in {args.file}")
+            failure = (f"the recorder's counts in {args.file} stayed short of the expected ones (none changed "
+                       f"for {args.stall:g} s, or {args.timeout:g} s passed)" if args.expected else
+                       f"the recorder's counts in {args.file} still changing after {args.timeout:g} s")
     except KeyboardInterrupt:
         return 0
     if not ok:
-        print(f"pa10_bringup.waits: no {what} within {args.timeout:g} s", file=sys.stderr)
+        print(f"pa10_bringup.waits: {failure}", file=sys.stderr)
     return 0 if ok else 1
 
 
